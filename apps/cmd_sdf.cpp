@@ -1,0 +1,187 @@
+// nlgeo sdf MESH --voxel H: signed distance band, normals, boundary layer and phase field,
+// written as .vti (ParaView) or .vdb (OpenVDB), with a JSON report.
+#include <tbb/global_control.h>
+
+#include <chrono>
+#include <iostream>
+#include <memory>
+
+#include "apps/commands.hpp"
+#include "apps/json_report.hpp"
+#include "apps/mesh_options.hpp"
+#include "apps/sdf_job.hpp"
+#include "geometry/atomic_file.hpp"
+#include "geometry/errors.hpp"
+#include "geometry/vdb_band.hpp"
+#include "geometry/vdb_writer.hpp"
+#include "geometry/vtk_writer.hpp"
+
+namespace nlgeo::app {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct SdfArgs {
+  MeshArgs mesh;
+  double voxel = 0.0;
+  double band = 0.0;
+  double epsilon = 0.0;
+  double sigma = 1.0;
+  std::string backend = "exact";
+  std::string sign = "auto";
+  std::string kernel = "constant";
+  std::string phase = "clamp";
+  std::vector<std::string> fields{"sdf", "normal", "layer", "phase", "region"};
+  std::string out;
+  std::string report;
+  int threads = 0;
+  bool no_curvature = false;
+  bool no_self_intersections = false;
+  bool quiet = false;
+};
+
+/// Dense fill for inactive nodes: the sign is known everywhere (flood-filled tiles), so s is
+/// ±(band half width) and φ is 1 inside, 0 outside; other fields are zero (region −1).
+std::vector<DenseArray> dense_arrays(const SdfResult& result, const SdfArgs& args) {
+  const DistanceBand& band = result.band;
+  const UniformGrid& grid = band.active.grid;
+  const double background = band.vdb_half_width_voxels * grid.spacing;
+  std::vector<DenseArray> arrays;
+  std::vector<double> sign;  // ±1 per node, from OpenVDB's flood-filled grid
+  auto node_sign = [&](std::int64_t linear) {
+    if (sign.empty()) {
+      sign.resize(static_cast<std::size_t>(grid.node_count()));
+      for (std::int64_t i = 0; i < grid.node_count(); ++i) sign[static_cast<std::size_t>(i)] = band.vdb->sign_at(grid.coord(i));
+    }
+    return sign[static_cast<std::size_t>(linear)];
+  };
+  for (const GridField& f : result.fields) {
+    std::vector<double> dense = expand_to_dense(band.active, f, f.name == "region" ? -1.0 : 0.0);
+    if (f.name == "sdf" || f.name == "phase") {
+      std::vector<char> active(static_cast<std::size_t>(grid.node_count()), 0);
+      for (std::int64_t node : band.active.nodes) active[static_cast<std::size_t>(node)] = 1;
+      for (std::int64_t i = 0; i < grid.node_count(); ++i) {
+        if (active[static_cast<std::size_t>(i)]) continue;
+        const double sg = node_sign(i);
+        dense[static_cast<std::size_t>(i)] = f.name == "sdf" ? sg * background : (sg < 0.0 ? 1.0 : 0.0);
+      }
+    }
+    DenseArray a;
+    a.name = f.name;
+    a.components = f.components;
+    a.values = std::move(dense);
+    a.kind = f.name == "region" ? DenseArray::Kind::Int32 : DenseArray::Kind::Float64;
+    arrays.push_back(std::move(a));
+  }
+  (void)args;
+  return arrays;
+}
+
+void write_outputs(const SdfResult& result, const SdfArgs& args) {
+  const std::filesystem::path out(args.out);
+  const std::string ext = out.extension().string();
+  const DistanceBand& band = result.band;
+  if (ext == ".vti") {
+    constexpr std::int64_t max_dense = 400'000'000;
+    if (band.active.grid.node_count() > max_dense)
+      throw ParameterError("a dense .vti of " + std::to_string(band.active.grid.node_count()) +
+                           " nodes is too large; write .vdb (sparse) or use a larger --voxel");
+    write_vti(out, band.active.grid, dense_arrays(result, args));
+  } else if (ext == ".vdb") {
+    std::vector<VdbField> fields;
+    for (const GridField& f : result.fields) {
+      VdbField v{.name = f.name, .components = f.components, .values = f.values, .integer = f.name == "region",
+                 .level_set = f.name == "sdf", .background = f.name == "sdf" ? band.vdb_half_width_voxels * band.active.grid.spacing : 0.0};
+      fields.push_back(std::move(v));
+    }
+    write_vdb(out, band.active, fields);
+  } else {
+    throw ParameterError("output '" + args.out + "' must end in .vti (ParaView ImageData) or .vdb (OpenVDB)");
+  }
+}
+
+}  // namespace
+
+Command register_sdf(CLI::App& app) {
+  auto args = std::make_shared<SdfArgs>();
+  CLI::App* cmd = app.add_subcommand("sdf", "signed distance field, normals, boundary layer and phase field of a mesh");
+  add_mesh_options(*cmd, args->mesh);
+  cmd->add_option("--voxel", args->voxel, "voxel size h, world units (required)")->required();
+  cmd->add_option("--band", args->band,
+                  "band half-width, world units; default: epsilon x layer support + 2 voxels");
+  cmd->add_option("--backend", args->backend, "exact: exact closest-point distances in the OpenVDB band; vdb: OpenVDB values")
+      ->check(CLI::IsMember({"exact", "vdb"}))
+      ->capture_default_str();
+  cmd->add_option("--sign", args->sign, "auto: flood fill for closed meshes, winding number for open ones")
+      ->check(CLI::IsMember({"auto", "vdb", "winding"}))
+      ->capture_default_str();
+  cmd->add_option("--epsilon", args->epsilon, "boundary-layer width epsilon, world units; default 3 voxels");
+  cmd->add_option("--layer-kernel", args->kernel, "constant | cosine | ddm-clamp | ddm-tanh")->capture_default_str();
+  cmd->add_option("--sigma", args->sigma, "support of the constant layer kernel, in units of epsilon")->capture_default_str();
+  cmd->add_option("--phase", args->phase, "phase field: clamp = clamp(-s/eps,0,1) | tanh = (1 - tanh(3s/eps))/2")
+      ->capture_default_str();
+  cmd->add_option("--fields", args->fields, "fields to write: sdf normal closest layer phase region curvature")
+      ->delimiter(',')
+      ->capture_default_str();
+  cmd->add_option("--out", args->out, "output file: .vti (ParaView) or .vdb (OpenVDB)");
+  cmd->add_option("--report", args->report, "write the JSON report here (default: print it to stdout)");
+  cmd->add_option("--threads", args->threads, "worker threads (default: all cores); results do not depend on it");
+  cmd->add_flag("--no-curvature", args->no_curvature, "skip the curvature Jacobian of the area identity");
+  cmd->add_flag("--no-self-intersections", args->no_self_intersections, "skip the self-intersection test of the mesh check");
+  cmd->add_flag("--quiet", args->quiet, "print nothing but errors");
+  return [args] {
+    std::unique_ptr<tbb::global_control> threads;
+    if (args->threads > 0)
+      threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                      static_cast<std::size_t>(args->threads));
+    // Refuse unwritable outputs before doing any work.
+    if (!args->out.empty()) ensure_writable_target(args->out);
+    if (!args->report.empty()) ensure_writable_target(args->report);
+    const auto start = Clock::now();
+    const TriangleMesh mesh = load_mesh(args->mesh.path, args->mesh.load_options());
+    const double load_seconds = std::chrono::duration<double>(Clock::now() - start).count();
+
+    SdfSettings settings;
+    settings.voxel = args->voxel;
+    settings.band = args->band;
+    settings.backend = args->backend == "vdb" ? DistanceBackend::vdb : DistanceBackend::exact;
+    settings.sign = args->sign == "vdb" ? SignSource::vdb : args->sign == "winding" ? SignSource::winding : SignSource::automatic;
+    settings.layer = {.kernel = parse_layer_kernel(args->kernel), .epsilon = args->epsilon, .sigma = args->sigma};
+    settings.phase = parse_phase_field(args->phase);
+    settings.fields = args->fields;
+    settings.curvature = !args->no_curvature;
+    settings.self_intersections = !args->no_self_intersections;
+    if (!args->quiet)
+      std::cerr << "nlgeo sdf: " << args->mesh.path << ", " << mesh.triangles.size() << " triangles, voxel " << args->voxel
+                << ", backend " << args->backend << '\n';
+    SdfResult result = run_sdf(mesh, settings);
+    result.report["file"] = args->mesh.path;
+    result.report["stages"].insert(result.report["stages"].begin(),
+                                   nlohmann::json::object({{"stage", "mesh-load"}, {"status", "run"}, {"seconds", load_seconds}}));
+    auto t0 = Clock::now();
+    if (!args->out.empty()) {
+      write_outputs(result, *args);
+      result.report["output"] = args->out;
+    }
+    result.report["stages"].push_back({{"stage", "output"}, {"status", args->out.empty() ? "skipped" : "run"},
+                                       {"seconds", std::chrono::duration<double>(Clock::now() - t0).count()}});
+    result.report["total_seconds"] = std::chrono::duration<double>(Clock::now() - start).count();
+    if (!args->report.empty()) {
+      write_json_file(args->report, result.report);
+    } else if (!args->quiet || args->out.empty()) {
+      std::cout << result.report.dump(2) << '\n';
+    }
+    if (!args->quiet) {
+      const AreaIdentity& a = result.area;
+      std::cerr << "nlgeo sdf: " << result.band.active.size() << " active voxels; area identity " << a.layer_sum << " vs mesh area "
+                << a.exact_area << " (" << 100.0 * a.relative_error << "%";
+      if (a.corrected) std::cerr << ", curvature-corrected " << 100.0 * a.relative_error_corrected << "%";
+      std::cerr << ")";
+      if (!args->out.empty()) std::cerr << "; wrote " << args->out;
+      std::cerr << '\n';
+    }
+    return 0;
+  };
+}
+
+}  // namespace nlgeo::app

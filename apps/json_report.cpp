@@ -1,0 +1,62 @@
+#include "apps/json_report.hpp"
+
+#include "geometry/atomic_file.hpp"
+
+namespace nlgeo::app {
+
+nlohmann::json to_json(const BoundingBox& box) {
+  return {{"min", {box.min[0], box.min[1], box.min[2]}}, {"max", {box.max[0], box.max[1], box.max[2]}}};
+}
+
+nlohmann::json to_json(const MeshReport& r) {
+  nlohmann::json regions = nlohmann::json::array();
+  for (const auto& region : r.regions) regions.push_back({{"name", region.name}, {"triangles", region.triangles}});
+  return {
+      {"vertices", r.vertices},
+      {"triangles", r.triangles},
+      {"bounding_box", to_json(r.bounds)},
+      {"surface_area", r.area},
+      {"enclosed_volume", r.signed_volume},
+      {"closed", r.closed},
+      {"boundary_edges", r.boundary_edges},
+      {"non_manifold_edges", r.non_manifold_edges},
+      {"consistently_oriented", r.consistently_oriented},
+      {"orientation_conflicts", r.orientation_conflicts},
+      {"outward", r.outward},
+      {"components", r.components},
+      {"non_orientable_components", r.non_orientable_components},
+      {"degenerate_faces", r.degenerate_faces},
+      {"self_intersections", r.self_intersections},
+      {"self_intersections_capped", r.self_intersections_capped},
+      {"regions", regions},
+      {"usable_for_signed_distance", r.usable_for_signed_distance},
+      {"unusable_reason", r.unusable_reason},
+      {"warnings", r.warnings},
+  };
+}
+
+nlohmann::json to_json(const AreaIdentity& a) {
+  nlohmann::json j = {{"mesh_area", a.exact_area},
+                      {"layer_sum", a.layer_sum},
+                      {"relative_error", a.relative_error},
+                      {"layer_nodes", a.layer_nodes}};
+  if (a.corrected) {
+    j["layer_sum_curvature_corrected"] = a.layer_sum_corrected;
+    j["relative_error_curvature_corrected"] = a.relative_error_corrected;
+  }
+  return j;
+}
+
+nlohmann::json to_json(const std::vector<StageTime>& stages) {
+  nlohmann::json j = nlohmann::json::array();
+  for (const auto& s : stages) j.push_back({{"stage", s.name}, {"seconds", s.seconds}});
+  return j;
+}
+
+void write_json_file(const std::filesystem::path& path, const nlohmann::json& value) {
+  AtomicFile file(path);
+  file.stream() << value.dump(2) << '\n';
+  file.commit();
+}
+
+}  // namespace nlgeo::app

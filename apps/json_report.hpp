@@ -1,0 +1,22 @@
+// JSON views of library results, and atomic JSON file output.
+#pragma once
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "geometry/boundary_layer.hpp"
+#include "geometry/distance_band.hpp"
+#include "geometry/mesh_check.hpp"
+
+namespace nlgeo::app {
+
+nlohmann::json to_json(const BoundingBox& box);
+nlohmann::json to_json(const MeshReport& report);
+nlohmann::json to_json(const AreaIdentity& identity);
+nlohmann::json to_json(const std::vector<StageTime>& stages);
+
+/// Writes `value` (indented) to a temporary sibling and renames it onto `path`.
+/// @throw OutputError when it cannot be written.
+void write_json_file(const std::filesystem::path& path, const nlohmann::json& value);
+
+}  // namespace nlgeo::app

@@ -1,0 +1,22 @@
+# Geometry: meshes, mesh I/O and checks, signed distance backends, analytic shapes, grids,
+# boundary layers and phase fields, and the VTK/VDB writers.
+add_library(nlgeo_geometry
+  analytic_shapes.cpp
+  atomic_file.cpp
+  boundary_layer.cpp
+  curvature.cpp
+  distance_band.cpp
+  exact_distance.cpp
+  mesh_check.cpp
+  mesh_io.cpp
+  triangle_mesh.cpp
+  uniform_grid.cpp
+  vdb_band.cpp
+  vdb_writer.cpp
+  vtk_writer.cpp
+  winding_number.cpp
+)
+target_include_directories(nlgeo_geometry PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(nlgeo_geometry
+  PUBLIC nlgeo_warnings
+  PRIVATE CGAL::CGAL OpenVDB::openvdb assimp::assimp TBB::tbb)

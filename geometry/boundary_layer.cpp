@@ -1,0 +1,110 @@
+#include "geometry/boundary_layer.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <sstream>
+
+#include "geometry/errors.hpp"
+
+namespace nlgeo {
+namespace {
+
+void require_epsilon(double epsilon) {
+  if (!(epsilon > 0.0) || !std::isfinite(epsilon)) {
+    std::ostringstream msg;
+    msg << "boundary-layer width epsilon must be a positive number, got " << epsilon << "; e.g. 3 voxels";
+    throw ParameterError(msg.str());
+  }
+}
+
+}  // namespace
+
+LayerKernel parse_layer_kernel(const std::string& name) {
+  if (name == "constant") return LayerKernel::constant;
+  if (name == "cosine") return LayerKernel::cosine;
+  if (name == "ddm-clamp") return LayerKernel::ddm_clamp;
+  if (name == "ddm-tanh") return LayerKernel::ddm_tanh;
+  throw ParameterError("unknown boundary-layer kernel '" + name + "'; use constant, cosine, ddm-clamp or ddm-tanh");
+}
+
+std::string to_string(LayerKernel kernel) {
+  switch (kernel) {
+    case LayerKernel::constant: return "constant";
+    case LayerKernel::cosine: return "cosine";
+    case LayerKernel::ddm_clamp: return "ddm-clamp";
+    case LayerKernel::ddm_tanh: return "ddm-tanh";
+  }
+  return "?";
+}
+
+PhaseField parse_phase_field(const std::string& name) {
+  if (name == "clamp") return PhaseField::clamp;
+  if (name == "tanh") return PhaseField::tanh;
+  throw ParameterError("unknown phase field '" + name + "'; use clamp or tanh");
+}
+
+std::string to_string(PhaseField phase) { return phase == PhaseField::clamp ? "clamp" : "tanh"; }
+
+double layer_support(const BoundaryLayerOptions& options) {
+  switch (options.kernel) {
+    case LayerKernel::constant: return options.sigma;
+    case LayerKernel::cosine: return 1.0;
+    case LayerKernel::ddm_clamp: return 1.0;
+    case LayerKernel::ddm_tanh: return 3.0;
+  }
+  return 1.0;
+}
+
+double boundary_layer(const BoundaryLayerOptions& options, double s) {
+  require_epsilon(options.epsilon);
+  const double eps = options.epsilon;
+  const double r = -s / eps;  // depth inside Ω in units of ε
+  switch (options.kernel) {
+    case LayerKernel::constant:
+      if (!(options.sigma > 0.0)) throw ParameterError("constant layer support sigma must be positive");
+      return (r > 0.0 && r < options.sigma) ? 1.0 / (options.sigma * eps) : 0.0;
+    case LayerKernel::cosine:
+      return (r > 0.0 && r < 1.0) ? (1.0 + std::cos(std::numbers::pi * r)) / eps : 0.0;
+    case LayerKernel::ddm_clamp:
+      return (r > 0.0 && r < 1.0) ? 1.0 / eps : 0.0;
+    case LayerKernel::ddm_tanh: {
+      if (std::abs(r) >= 3.0) return 0.0;
+      const double c = std::cosh(3.0 * s / eps);
+      return 1.5 / (eps * c * c);
+    }
+  }
+  return 0.0;
+}
+
+double phase_field(PhaseField phase, double epsilon, double s) {
+  require_epsilon(epsilon);
+  if (phase == PhaseField::clamp) return std::clamp(-s / epsilon, 0.0, 1.0);
+  return 0.5 * (1.0 - std::tanh(3.0 * s / epsilon));
+}
+
+AreaIdentity area_identity(const std::vector<double>& s, double cell_volume, const BoundaryLayerOptions& options,
+                           double exact_area, const std::vector<double>& jacobian) {
+  if (!jacobian.empty() && jacobian.size() != s.size())
+    throw ParameterError("area identity: " + std::to_string(jacobian.size()) + " Jacobians for " + std::to_string(s.size()) + " nodes");
+  AreaIdentity result;
+  result.exact_area = exact_area;
+  result.corrected = !jacobian.empty();
+  double sum = 0.0, corrected = 0.0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const double z = boundary_layer(options, s[i]);
+    if (z == 0.0) continue;
+    ++result.layer_nodes;
+    sum += z;
+    if (result.corrected) corrected += z / jacobian[i];
+  }
+  result.layer_sum = sum * cell_volume;
+  result.relative_error = exact_area > 0.0 ? (result.layer_sum - exact_area) / exact_area : 0.0;
+  if (result.corrected) {
+    result.layer_sum_corrected = corrected * cell_volume;
+    result.relative_error_corrected = exact_area > 0.0 ? (result.layer_sum_corrected - exact_area) / exact_area : 0.0;
+  }
+  return result;
+}
+
+}  // namespace nlgeo

@@ -1,0 +1,80 @@
+// Boundary layer ζ^b_ε(d_Γ(x)) and diffuse-domain phase fields φ_ε built from a signed distance.
+//
+// Paper section 3.3: ζ^b is a kernel on (0, σ) with ∫_0^σ ζ^b = 1 and ζ^b_ε(r) = ε⁻¹ ζ^b(r/ε), so
+// that ∫_Ω ζ^b_ε(d_Γ) g̃ v dx → ∫_Γ g v (eq. 12d). DDM (eq. 20b) uses ζ^b_ε = |∇φ_ε|.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace nlgeo {
+
+/// Boundary-layer kernels.
+enum class LayerKernel {
+  /// ζ^b = 1/σ on (0, σ) (Example 1 uses σ = 1/2, i.e. ζ^b = 2).
+  constant,
+  /// ζ^b = 1 + cos(π r) on (0, 1): smooth, compactly supported, flat at both ends, ∫ = 1.
+  cosine,
+  /// |∇φ_ε| of φ_ε = clamp(−s/ε, 0, 1): 1/ε on (0, ε) inside Ω (equals `constant` with σ = 1).
+  ddm_clamp,
+  /// |∇φ_ε| of φ_ε = ½(1 − tanh(3s/ε)): (3/2ε) sech²(3s/ε), on both sides of Γ.
+  ddm_tanh,
+};
+
+/// Phase fields φ_ε (smoothed indicators of Ω).
+enum class PhaseField {
+  /// clamp(−s/ε, 0, 1): 0 outside, 1 deeper than ε inside.
+  clamp,
+  /// ½(1 − tanh(3s/ε)).
+  tanh,
+};
+
+/// Parses "constant" | "cosine" | "ddm-clamp" | "ddm-tanh". @throw ParameterError otherwise.
+LayerKernel parse_layer_kernel(const std::string& name);
+std::string to_string(LayerKernel kernel);
+/// Parses "clamp" | "tanh". @throw ParameterError otherwise.
+PhaseField parse_phase_field(const std::string& name);
+std::string to_string(PhaseField phase);
+
+/// Layer parameters.
+struct BoundaryLayerOptions {
+  LayerKernel kernel = LayerKernel::constant;
+  /// Layer width ε, world units (> 0).
+  double epsilon = 0.0;
+  /// Support σ of the constant kernel, in units of ε (ignored by the others).
+  double sigma = 1.0;
+};
+
+/// Distance from Γ, in units of ε, beyond which the layer is zero (for ddm_tanh: below 3e-8 of
+/// its peak, |s| < 3ε, so the truncated mass is tanh(9) = 1 − 3·10⁻⁸).
+double layer_support(const BoundaryLayerOptions& options);
+
+/// ζ^b_ε at a node with signed distance s (world units, negative inside). One-sided kernels are
+/// zero outside Ω (s ≥ 0). @throw ParameterError when ε ≤ 0.
+double boundary_layer(const BoundaryLayerOptions& options, double s);
+
+/// φ_ε at signed distance s. @throw ParameterError when ε ≤ 0.
+double phase_field(PhaseField phase, double epsilon, double s);
+
+/// The discrete surface-area identity Σ_i ζ^b_ε(s_i) V_i ≈ |Γ|, plain and with the curvature
+/// Jacobian correction Σ_i ζ^b_ε(s_i) V_i / |J_i| (section 3.3, last paragraph).
+struct AreaIdentity {
+  double exact_area = 0.0;
+  double layer_sum = 0.0;
+  double relative_error = 0.0;
+  /// Only when Jacobians were given.
+  bool corrected = false;
+  double layer_sum_corrected = 0.0;
+  double relative_error_corrected = 0.0;
+  /// Nodes with a non-zero layer value.
+  std::int64_t layer_nodes = 0;
+};
+
+/// Evaluates the identity over nodes with signed distances `s` and cell volume `cell_volume`.
+/// @param jacobian per-node |J| = 1 + 2 H s + K s² at the closest point, or empty for none.
+/// Sums run in node order (deterministic).
+AreaIdentity area_identity(const std::vector<double>& s, double cell_volume, const BoundaryLayerOptions& options,
+                           double exact_area, const std::vector<double>& jacobian = {});
+
+}  // namespace nlgeo

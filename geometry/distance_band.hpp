@@ -1,0 +1,95 @@
+// The signed-distance stage of the pipeline: a narrow band of grid nodes around Γ with s, n, p,
+// closest triangle and region at each node, and inside/outside known everywhere.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "geometry/triangle_mesh.hpp"
+#include "geometry/uniform_grid.hpp"
+
+namespace nlgeo {
+
+class VdbBand;
+class ExactDistance;
+
+/// Which values the band carries.
+enum class DistanceBackend {
+  /// OpenVDB topology and sign, exact CGAL closest-point distances as values (default).
+  exact,
+  /// OpenVDB's own narrow-band values (faster, not exact: error reported by the exact path).
+  vdb,
+};
+
+/// Where the sign comes from.
+enum class SignSource {
+  /// OpenVDB's flood fill for closed, consistently oriented meshes; the generalised winding
+  /// number otherwise (flood fill fails on open meshes).
+  automatic,
+  /// Always OpenVDB's flood fill.
+  vdb,
+  /// Always the generalised winding number.
+  winding,
+};
+
+/// Options of build_distance_band.
+struct DistanceBandOptions {
+  /// Voxel size h, world units (voxel ijk is centred at h·ijk).
+  double voxel = 0.0;
+  /// Half-width of the band the caller needs, world units: every node with |s| < half_width is
+  /// in the band. The caller derives it (largest of boundary-layer width, horizon δ, ...).
+  double half_width = 0.0;
+  DistanceBackend backend = DistanceBackend::exact;
+  SignSource sign = SignSource::automatic;
+  /// Compute normals and closest points (and with the exact backend, triangles and regions).
+  bool closest_points = true;
+};
+
+/// Wall-clock seconds of one sub-stage.
+struct StageTime {
+  std::string name;
+  double seconds = 0.0;
+};
+
+/// The band and what was measured while building it.
+struct DistanceBand {
+  ActiveSet active;
+  /// Signed distance at each active node, world units, negative inside.
+  std::vector<double> s;
+  /// Outward unit normals and closest points (empty unless closest_points).
+  std::vector<Vec3> normal;
+  std::vector<Vec3> closest;
+  /// Closest triangle and its region (exact backend with closest_points; else empty).
+  std::vector<int> triangle;
+  std::vector<int> region;
+  /// Inside/outside anywhere, and the raw OpenVDB grid (for .vdb export).
+  std::shared_ptr<const VdbBand> vdb;
+  /// "pseudo-normal" (exact backend, closed mesh), "vdb-flood-fill" (vdb backend, closed mesh)
+  /// or "winding-number" (open meshes, or when asked).
+  std::string sign_method;
+  /// Half width actually requested from OpenVDB, in voxels (needed width plus a one-voxel margin).
+  double vdb_half_width_voxels = 0.0;
+  /// With the exact backend: OpenVDB's value error |s_vdb − s_exact| / h over the nodes with
+  /// |s_exact| < half_width (mean and worst).
+  double vdb_error_mean_voxels = 0.0;
+  double vdb_error_max_voxels = 0.0;
+  /// Exact backend on a closed mesh: band nodes where OpenVDB's flood-fill sign differs from the
+  /// exact pseudo-normal sign (measured, not hidden).
+  std::int64_t vdb_sign_disagreements = 0;
+  std::vector<StageTime> stages;
+};
+
+/// Builds the band: OpenVDB meshToVolume for topology and inside/outside, the requested sign,
+/// and the backend's values. Deterministic: identical results for any thread count.
+/// @param exact an exact backend built on the same mesh, or null (one is built when needed).
+/// @throw ParameterError for a non-positive voxel or band, or a voxel larger than the mesh.
+/// @throw InputError when OpenVDB returns an empty band.
+DistanceBand build_distance_band(const TriangleMesh& mesh, const DistanceBandOptions& options,
+                                 const ExactDistance* exact = nullptr);
+
+/// True when every edge is used by exactly two triangles traversing it in opposite directions.
+bool is_closed_and_oriented(const TriangleMesh& mesh);
+
+}  // namespace nlgeo

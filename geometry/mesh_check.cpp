@@ -1,0 +1,309 @@
+#include "geometry/mesh_check.hpp"
+
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Polygon_mesh_processing/orient_polygon_soup.h>
+#include <CGAL/Polygon_mesh_processing/polygon_soup_to_polygon_mesh.h>
+#include <CGAL/Polygon_mesh_processing/self_intersections.h>
+#include <CGAL/Surface_mesh.h>
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <map>
+#include <unordered_map>
+
+#include "geometry/winding_number.hpp"
+
+namespace nlgeo {
+namespace {
+
+using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
+using Point = Kernel::Point_3;
+using SurfaceMesh = CGAL::Surface_mesh<Point>;
+
+struct EdgeUse {
+  int triangle;
+  bool forward;  // traversed from the smaller to the larger vertex index
+};
+
+using EdgeKey = std::uint64_t;
+EdgeKey edge_key(int a, int b) {
+  const auto lo = static_cast<std::uint64_t>(std::min(a, b)), hi = static_cast<std::uint64_t>(std::max(a, b));
+  return (lo << 32) | hi;
+}
+
+/// Undirected edge → the triangles using it, in triangle order (deterministic).
+std::unordered_map<EdgeKey, std::vector<EdgeUse>> edge_uses(const TriangleMesh& mesh) {
+  std::unordered_map<EdgeKey, std::vector<EdgeUse>> uses;
+  uses.reserve(mesh.triangles.size() * 2);
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+    const auto& tri = mesh.triangles[t];
+    for (int k = 0; k < 3; ++k) {
+      const int a = tri[static_cast<std::size_t>(k)], b = tri[static_cast<std::size_t>((k + 1) % 3)];
+      if (a == b) continue;
+      uses[edge_key(a, b)].push_back({static_cast<int>(t), a < b});
+    }
+  }
+  return uses;
+}
+
+bool is_degenerate(const TriangleMesh& mesh, std::size_t t) {
+  const auto& tri = mesh.triangles[t];
+  return tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] || !(triangle_area(mesh, static_cast<int>(t)) > 0.0);
+}
+
+std::int64_t count_self_intersections(const TriangleMesh& mesh, std::int64_t cap, bool* capped) {
+  std::vector<Point> points;
+  points.reserve(mesh.vertices.size());
+  for (const Vec3& v : mesh.vertices) points.emplace_back(v[0], v[1], v[2]);
+  std::vector<std::vector<std::size_t>> polygons;
+  polygons.reserve(mesh.triangles.size());
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+    if (is_degenerate(mesh, t)) continue;  // CGAL's predicates assume non-degenerate triangles
+    const auto& tri = mesh.triangles[t];
+    polygons.push_back({static_cast<std::size_t>(tri[0]), static_cast<std::size_t>(tri[1]), static_cast<std::size_t>(tri[2])});
+  }
+  namespace PMP = CGAL::Polygon_mesh_processing;
+  // Orienting the soup splits non-manifold vertices so the soup becomes a valid halfedge mesh;
+  // geometry is unchanged, which is all the intersection test looks at.
+  PMP::orient_polygon_soup(points, polygons);
+  SurfaceMesh sm;
+  PMP::polygon_soup_to_polygon_mesh(points, polygons, sm);
+  std::vector<std::pair<SurfaceMesh::Face_index, SurfaceMesh::Face_index>> pairs;
+  PMP::self_intersections(faces(sm), sm, std::back_inserter(pairs),
+                          CGAL::parameters::maximum_number(static_cast<unsigned>(cap)));
+  *capped = static_cast<std::int64_t>(pairs.size()) >= cap;
+  return static_cast<std::int64_t>(pairs.size());
+}
+
+}  // namespace
+
+OrientationResult consistent_orientation(const TriangleMesh& mesh) {
+  const auto uses = edge_uses(mesh);
+  const std::size_t n = mesh.triangles.size();
+  // Adjacency over manifold edges only: a non-manifold edge gives no orientation constraint.
+  std::vector<std::vector<std::pair<int, bool>>> adjacent(n);  // (neighbour, must_differ)
+  std::vector<std::vector<int>> touching(n);                   // any shared edge, for components
+  // Iterate edges in a fixed order so results never depend on hash order.
+  std::vector<EdgeKey> keys;
+  keys.reserve(uses.size());
+  for (const auto& [key, list] : uses) keys.push_back(key);
+  std::sort(keys.begin(), keys.end());
+  for (EdgeKey key : keys) {
+    const auto& list = uses.at(key);
+    for (std::size_t i = 1; i < list.size(); ++i) {
+      touching[static_cast<std::size_t>(list[0].triangle)].push_back(list[i].triangle);
+      touching[static_cast<std::size_t>(list[i].triangle)].push_back(list[0].triangle);
+    }
+    if (list.size() == 2) {
+      // Consistent neighbours traverse the shared edge in opposite directions.
+      const bool same_direction = list[0].forward == list[1].forward;
+      adjacent[static_cast<std::size_t>(list[0].triangle)].push_back({list[1].triangle, same_direction});
+      adjacent[static_cast<std::size_t>(list[1].triangle)].push_back({list[0].triangle, same_direction});
+    }
+  }
+  OrientationResult result;
+  result.flip.assign(n, false);
+  result.component.assign(n, -1);
+  std::vector<char> assigned(n, 0);
+  for (std::size_t seed = 0; seed < n; ++seed) {
+    if (result.component[seed] >= 0) continue;
+    const int comp = static_cast<int>(result.components++);
+    // Component by any shared edge.
+    std::deque<int> queue{static_cast<int>(seed)};
+    result.component[seed] = comp;
+    std::vector<int> members;
+    while (!queue.empty()) {
+      const int t = queue.front();
+      queue.pop_front();
+      members.push_back(t);
+      for (int u : touching[static_cast<std::size_t>(t)]) {
+        if (result.component[static_cast<std::size_t>(u)] < 0) {
+          result.component[static_cast<std::size_t>(u)] = comp;
+          queue.push_back(u);
+        }
+      }
+    }
+    // Orientation by parity propagation over manifold edges.
+    bool orientable = true;
+    for (int start : members) {
+      if (assigned[static_cast<std::size_t>(start)]) continue;
+      assigned[static_cast<std::size_t>(start)] = 1;
+      queue.assign(1, start);
+      while (!queue.empty()) {
+        const int t = queue.front();
+        queue.pop_front();
+        for (const auto& [u, differ] : adjacent[static_cast<std::size_t>(t)]) {
+          const bool want = result.flip[static_cast<std::size_t>(t)] != differ;
+          if (!assigned[static_cast<std::size_t>(u)]) {
+            assigned[static_cast<std::size_t>(u)] = 1;
+            result.flip[static_cast<std::size_t>(u)] = want;
+            queue.push_back(u);
+          } else if (result.flip[static_cast<std::size_t>(u)] != want) {
+            orientable = false;
+          }
+        }
+      }
+    }
+    if (!orientable) ++result.non_orientable_components;
+  }
+  return result;
+}
+
+MeshReport check_mesh(const TriangleMesh& mesh, const MeshCheckOptions& options) {
+  MeshReport r;
+  r.vertices = static_cast<std::int64_t>(mesh.vertices.size());
+  r.triangles = static_cast<std::int64_t>(mesh.triangles.size());
+  r.bounds = bounding_box(mesh);
+  r.area = surface_area(mesh);
+  r.signed_volume = signed_volume(mesh);
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) r.degenerate_faces += is_degenerate(mesh, t) ? 1 : 0;
+
+  const auto uses = edge_uses(mesh);
+  for (const auto& [key, list] : uses) {
+    if (list.size() == 1) ++r.boundary_edges;
+    else if (list.size() > 2) ++r.non_manifold_edges;
+    else if (list[0].forward == list[1].forward) ++r.orientation_conflicts;
+  }
+  const OrientationResult orientation = consistent_orientation(mesh);
+  r.components = orientation.components;
+  r.non_orientable_components = orientation.non_orientable_components;
+  r.closed = r.boundary_edges == 0 && r.non_manifold_edges == 0;
+  r.consistently_oriented = r.orientation_conflicts == 0 && r.non_orientable_components == 0;
+  r.outward = r.closed && r.consistently_oriented && r.signed_volume > 0.0;
+
+  std::vector<std::int64_t> per_region(mesh.region_names.size(), 0);
+  for (int region : mesh.triangle_region) ++per_region[static_cast<std::size_t>(region)];
+  for (std::size_t i = 0; i < mesh.region_names.size(); ++i) r.regions.push_back({mesh.region_names[i], per_region[i]});
+
+  if (options.self_intersections && r.triangles > r.degenerate_faces) {
+    try {
+      r.self_intersections = count_self_intersections(mesh, options.self_intersection_cap, &r.self_intersections_capped);
+    } catch (const std::exception& e) {
+      r.warnings.push_back(std::string("self-intersection test failed: ") + e.what());
+    }
+  }
+
+  // Usability for a signed distance.
+  if (r.triangles == r.degenerate_faces) {
+    r.unusable_reason = "every triangle has zero area: the surface encloses nothing";
+  } else if (r.non_orientable_components == r.components) {
+    r.unusable_reason = "the surface is non-orientable (like a Moebius band): it has no inside, so no signed distance exists";
+  } else {
+    // Does the robust sign find an inside? Probe a coarse lattice of the box with the
+    // generalised winding number.
+    const WindingNumber winding(mesh);
+    const BoundingBox& b = r.bounds;
+    constexpr int n = 12;
+    int inside = 0;
+    for (int k = 0; k < n; ++k)
+      for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) {
+          const Vec3 q{b.min[0] + (i + 0.5) / n * (b.max[0] - b.min[0]), b.min[1] + (j + 0.5) / n * (b.max[1] - b.min[1]),
+                       b.min[2] + (k + 0.5) / n * (b.max[2] - b.min[2])};
+          inside += winding.inside(q) ? 1 : 0;
+        }
+    if (inside == 0 && !(r.closed && r.consistently_oriented && std::abs(r.signed_volume) > 0.0)) {
+      r.unusable_reason = "the surface encloses no volume (generalised winding number below 1/2 everywhere sampled)";
+    } else {
+      r.usable_for_signed_distance = true;
+    }
+  }
+  if (r.boundary_edges > 0)
+    r.warnings.push_back("open surface: " + std::to_string(r.boundary_edges) +
+                         " boundary edges; the signed distance takes its sign from the generalised winding number");
+  if (r.non_manifold_edges > 0) r.warnings.push_back(std::to_string(r.non_manifold_edges) + " non-manifold edges");
+  if (r.orientation_conflicts > 0)
+    r.warnings.push_back(std::to_string(r.orientation_conflicts) + " edges with inconsistent winding; --repair orients the mesh");
+  if (r.non_orientable_components > 0 && r.usable_for_signed_distance)
+    r.warnings.push_back(std::to_string(r.non_orientable_components) + " non-orientable components");
+  if (r.degenerate_faces > 0) r.warnings.push_back(std::to_string(r.degenerate_faces) + " zero-area triangles; --repair removes them");
+  if (r.self_intersections > 0) r.warnings.push_back(std::to_string(r.self_intersections) + " self-intersecting triangle pairs");
+  if (r.closed && r.consistently_oriented && r.signed_volume < 0.0)
+    r.warnings.push_back("closed mesh oriented inward (negative volume); --repair flips it");
+  return r;
+}
+
+TriangleMesh repair_mesh(const TriangleMesh& mesh, const MeshRepairOptions& options, MeshRepairLog* log) {
+  MeshRepairLog local;
+  TriangleMesh out = mesh;
+  if (options.remove_degenerate) {
+    TriangleMesh kept;
+    kept.vertices = out.vertices;
+    kept.region_names = out.region_names;
+    for (std::size_t t = 0; t < out.triangles.size(); ++t) {
+      if (is_degenerate(out, t)) { ++local.removed_degenerate; continue; }
+      kept.triangles.push_back(out.triangles[t]);
+      kept.triangle_region.push_back(out.triangle_region[t]);
+    }
+    out = std::move(kept);
+  }
+  if (options.stitch) {
+    // Snap vertices to a lattice of the tolerance and merge those that land together and are
+    // within tolerance of the cell's first vertex: deterministic, O(n log n).
+    const double tol = options.stitch_tolerance * bounding_box(out).diagonal();
+    if (tol > 0.0) {
+      std::map<std::array<std::int64_t, 3>, std::vector<int>> cells;
+      std::vector<int> remap(out.vertices.size());
+      std::vector<Vec3> vertices;
+      for (std::size_t v = 0; v < out.vertices.size(); ++v) {
+        const Vec3& p = out.vertices[v];
+        const std::array<std::int64_t, 3> cell{static_cast<std::int64_t>(std::floor(p[0] / tol)),
+                                               static_cast<std::int64_t>(std::floor(p[1] / tol)),
+                                               static_cast<std::int64_t>(std::floor(p[2] / tol))};
+        int found = -1;
+        for (std::int64_t dz = -1; dz <= 1 && found < 0; ++dz)
+          for (std::int64_t dy = -1; dy <= 1 && found < 0; ++dy)
+            for (std::int64_t dx = -1; dx <= 1 && found < 0; ++dx) {
+              const auto it = cells.find({cell[0] + dx, cell[1] + dy, cell[2] + dz});
+              if (it == cells.end()) continue;
+              for (int w : it->second)
+                if (norm(vertices[static_cast<std::size_t>(w)] - p) <= tol) { found = w; break; }
+            }
+        if (found < 0) {
+          found = static_cast<int>(vertices.size());
+          vertices.push_back(p);
+          cells[cell].push_back(found);
+        } else {
+          ++local.merged_vertices;
+        }
+        remap[v] = found;
+      }
+      out.vertices = std::move(vertices);
+      TriangleMesh kept;
+      kept.vertices = out.vertices;
+      kept.region_names = out.region_names;
+      for (std::size_t t = 0; t < out.triangles.size(); ++t) {
+        std::array<int, 3> tri{};
+        for (int k = 0; k < 3; ++k) tri[static_cast<std::size_t>(k)] = remap[static_cast<std::size_t>(out.triangles[t][static_cast<std::size_t>(k)])];
+        if (tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2]) { ++local.removed_degenerate; continue; }
+        kept.triangles.push_back(tri);
+        kept.triangle_region.push_back(out.triangle_region[t]);
+      }
+      out = std::move(kept);
+    }
+  }
+  if (options.orient_outward) {
+    const OrientationResult o = consistent_orientation(out);
+    std::vector<double> volume(static_cast<std::size_t>(o.components), 0.0);
+    for (std::size_t t = 0; t < out.triangles.size(); ++t) {
+      if (o.flip[t]) std::swap(out.triangles[t][1], out.triangles[t][2]);
+      const auto& tri = out.triangles[t];
+      volume[static_cast<std::size_t>(o.component[t])] +=
+          dot(out.vertices[static_cast<std::size_t>(tri[0])],
+              cross(out.vertices[static_cast<std::size_t>(tri[1])], out.vertices[static_cast<std::size_t>(tri[2])]));
+    }
+    for (std::size_t t = 0; t < out.triangles.size(); ++t) {
+      bool flipped = o.flip[t];
+      if (volume[static_cast<std::size_t>(o.component[t])] < 0.0) {
+        std::swap(out.triangles[t][1], out.triangles[t][2]);
+        flipped = !flipped;
+      }
+      local.flipped_triangles += flipped ? 1 : 0;
+    }
+  }
+  if (log) *log = local;
+  return out;
+}
+
+}  // namespace nlgeo

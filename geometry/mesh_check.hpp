@@ -1,0 +1,104 @@
+// Mesh diagnostics (what `nlgeo check` reports) and optional repairs.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "geometry/triangle_mesh.hpp"
+
+namespace nlgeo {
+
+/// One boundary region and how many triangles carry it.
+struct RegionCount {
+  std::string name;
+  std::int64_t triangles = 0;
+};
+
+/// Everything `nlgeo check` says about a mesh. Edge counts are over the welded mesh.
+struct MeshReport {
+  std::int64_t vertices = 0;
+  std::int64_t triangles = 0;
+  BoundingBox bounds;
+  /// Total area, world units squared (degenerate faces contribute 0).
+  double area = 0.0;
+  /// Signed volume by the divergence theorem; meaningful only when closed.
+  double signed_volume = 0.0;
+  /// Edges used by exactly one triangle (holes).
+  std::int64_t boundary_edges = 0;
+  /// Edges used by three or more triangles.
+  std::int64_t non_manifold_edges = 0;
+  /// Manifold edges whose two triangles traverse them in the same direction (winding conflicts).
+  std::int64_t orientation_conflicts = 0;
+  /// Edge-connected components.
+  std::int64_t components = 0;
+  /// Components that admit no consistent orientation (a Möbius band): such a surface has no inside.
+  std::int64_t non_orientable_components = 0;
+  /// Triangles of zero area (coincident or collinear corners).
+  std::int64_t degenerate_faces = 0;
+  /// Pairs of non-adjacent triangles that intersect (CGAL PMP::self_intersections), capped at
+  /// `self_intersection_cap`; `self_intersections_capped` says when the cap was hit.
+  std::int64_t self_intersections = 0;
+  bool self_intersections_capped = false;
+  /// No boundary and no non-manifold edges.
+  bool closed = false;
+  /// No winding conflicts and every component orientable.
+  bool consistently_oriented = false;
+  /// Closed, consistently oriented and with positive signed volume.
+  bool outward = false;
+  std::vector<RegionCount> regions;
+  /// True when a signed distance can be defined: some component is orientable and the surface
+  /// encloses a volume. Open meshes are usable (the robust winding-number sign is used).
+  bool usable_for_signed_distance = false;
+  /// Why the mesh is not usable, or empty.
+  std::string unusable_reason;
+  /// Human-readable notes (defects that do not block a signed distance).
+  std::vector<std::string> warnings;
+};
+
+/// Options of check_mesh.
+struct MeshCheckOptions {
+  /// Stop counting self-intersecting pairs after this many (the test is O(n log n) but a soup can
+  /// have O(n²) pairs).
+  std::int64_t self_intersection_cap = 100000;
+  /// Run the self-intersection test at all (it is the slowest check).
+  bool self_intersections = true;
+};
+
+/// Computes the diagnostics of a (welded) mesh. Never throws on a bad mesh: defects are reported.
+MeshReport check_mesh(const TriangleMesh& mesh, const MeshCheckOptions& options = {});
+
+/// Options of repair_mesh; each repair can be switched off.
+struct MeshRepairOptions {
+  /// Remove zero-area triangles.
+  bool remove_degenerate = true;
+  /// Merge vertices closer than `stitch_tolerance` × bounding-box diagonal, closing cracks
+  /// between pieces that were exported separately.
+  bool stitch = true;
+  double stitch_tolerance = 1e-7;
+  /// Make each orientable component consistently oriented, then flip closed components with
+  /// negative volume so that normals point outward.
+  bool orient_outward = true;
+};
+
+/// What repair_mesh changed.
+struct MeshRepairLog {
+  std::int64_t removed_degenerate = 0;
+  std::int64_t merged_vertices = 0;
+  std::int64_t flipped_triangles = 0;
+};
+
+/// Applies the requested repairs and returns the repaired mesh; `log` receives the counts.
+TriangleMesh repair_mesh(const TriangleMesh& mesh, const MeshRepairOptions& options, MeshRepairLog* log);
+
+/// Per-triangle orientation that makes each orientable component consistent (flip[t] = true
+/// means reverse triangle t), and the number of non-orientable components.
+struct OrientationResult {
+  std::vector<bool> flip;
+  std::vector<int> component;
+  std::int64_t components = 0;
+  std::int64_t non_orientable_components = 0;
+};
+OrientationResult consistent_orientation(const TriangleMesh& mesh);
+
+}  // namespace nlgeo

@@ -1,0 +1,38 @@
+// Loading surface meshes (STL ASCII/binary, OBJ, PLY, OFF) into a TriangleMesh.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include "geometry/triangle_mesh.hpp"
+
+namespace nlgeo {
+
+/// How a mesh file is turned into world coordinates: x_world = scale * x_file + translate.
+struct MeshLoadOptions {
+  /// Multiplies file coordinates (e.g. 0.001 for a part written in mm, solved in m). Must be > 0.
+  double scale = 1.0;
+  /// Added after scaling, world units.
+  Vec3 translate{0.0, 0.0, 0.0};
+  /// Merge vertices with bit-identical coordinates (needed for STL and split-normal exports,
+  /// which store one vertex per corner). Welding is exact, never by tolerance.
+  bool weld = true;
+};
+
+/// Loads a surface mesh through assimp, fan-triangulating polygons and keeping each mesh group,
+/// STL solid or material as a named boundary region.
+///
+/// The file is checked before and after assimp sees it, because assimp 5.2 accepts some broken
+/// files silently (DESIGN.md section 9): binary STL sizes must equal 84 + 50 n, a UTF-8 byte-order
+/// mark is stripped, every coordinate must be finite, every index in range, and at least one
+/// triangle must have non-zero area. Points and line primitives are ignored.
+///
+/// @param path    mesh file; format from its content and extension (stl, obj, ply, off).
+/// @param options unit scale and translation.
+/// @return the mesh in world coordinates, triangles in file order within each region.
+/// @throw InputError when the file is missing, a directory, empty, truncated, not a mesh, or holds
+///        non-finite coordinates or only zero-area faces; the message names the file and the fix.
+/// @throw ParameterError when options.scale is not a positive finite number.
+TriangleMesh load_mesh(const std::filesystem::path& path, const MeshLoadOptions& options = {});
+
+}  // namespace nlgeo

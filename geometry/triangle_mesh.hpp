@@ -1,0 +1,62 @@
+// The plain triangle-mesh value type every geometry stage works on.
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "geometry/vec3.hpp"
+
+namespace nlgeo {
+
+/// An indexed triangle mesh with named boundary regions.
+///
+/// `vertices` are world-space positions (file units after the loader's scale/translate);
+/// `triangles` index into `vertices` (counter-clockwise seen from outside = outward orientation);
+/// `triangle_region[t]` indexes `region_names` and names the boundary region of triangle t
+/// (mesh groups, STL solids, materials). Every mesh has at least one region.
+struct TriangleMesh {
+  std::vector<Vec3> vertices;
+  std::vector<std::array<int, 3>> triangles;
+  std::vector<int> triangle_region;
+  std::vector<std::string> region_names;
+};
+
+/// Axis-aligned bounding box, world space.
+struct BoundingBox {
+  Vec3 min{0.0, 0.0, 0.0};
+  Vec3 max{0.0, 0.0, 0.0};
+  /// Largest edge length of the box.
+  double max_extent() const;
+  /// Length of the box diagonal.
+  double diagonal() const;
+};
+
+/// Bounding box of the vertices actually referenced by triangles. Returns a zero box for an empty mesh.
+BoundingBox bounding_box(const TriangleMesh& mesh);
+
+/// Area of triangle t (world units squared).
+double triangle_area(const TriangleMesh& mesh, int t);
+
+/// Unnormalised normal (b - a) x (c - a) of triangle t; its length is twice the area.
+Vec3 triangle_area_normal(const TriangleMesh& mesh, int t);
+
+/// Total surface area, sum of triangle areas (world units squared).
+double surface_area(const TriangleMesh& mesh);
+
+/// Signed enclosed volume by the divergence theorem; positive for a closed outward-oriented mesh.
+/// For an open mesh the value depends on the origin and is only indicative.
+double signed_volume(const TriangleMesh& mesh);
+
+/// Merges vertices with bit-identical coordinates (STL and split-normal exports store a copy per
+/// corner) and returns the welded mesh. Triangle order and regions are unchanged.
+TriangleMesh weld_identical_vertices(const TriangleMesh& mesh);
+
+/// Squared distance from x to triangle (a, b, c) and the closest point on it, by the exact
+/// region test of Ericson, "Real-Time Collision Detection", 5.1.5. Used as a brute-force oracle.
+/// `feature` (optional) receives which part of the triangle holds the closest point:
+/// 0 = interior, 1/2/3 = corner a/b/c, 4/5/6 = edge ab/bc/ca.
+double point_triangle_squared_distance(const Vec3& x, const Vec3& a, const Vec3& b, const Vec3& c,
+                                       Vec3* closest, int* feature = nullptr);
+
+}  // namespace nlgeo

@@ -1,0 +1,208 @@
+#include "geometry/vdb_band.hpp"
+
+#include <openvdb/openvdb.h>
+#include <openvdb/tools/Interpolation.h>
+#include <openvdb/tools/MeshToVolume.h>
+#include <openvdb/tools/SignedFloodFill.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <sstream>
+
+#include "geometry/errors.hpp"
+
+namespace nlgeo {
+
+struct VdbBand::Handle {
+  openvdb::FloatGrid::Ptr grid;
+  openvdb::Coord min;  // lowest active voxel: node (0,0,0) of the tight UniformGrid
+  ActiveSet active;
+  std::vector<double> values;
+  double voxel = 0.0;
+  double half_width = 0.0;
+};
+
+namespace {
+
+void initialize_openvdb() {
+  static std::once_flag once;
+  std::call_once(once, [] { openvdb::initialize(); });
+}
+
+void validate(const TriangleMesh& mesh, double voxel, double half_width_voxels) {
+  if (!(voxel > 0.0) || !std::isfinite(voxel)) {
+    std::ostringstream msg;
+    msg << "voxel size must be a positive number, got " << voxel << "; pass e.g. --voxel 0.01 (world units)";
+    throw ParameterError(msg.str());
+  }
+  if (!(half_width_voxels >= 1.0) || !std::isfinite(half_width_voxels)) {
+    std::ostringstream msg;
+    msg << "band half-width must be at least one voxel, got " << half_width_voxels << " voxels";
+    throw ParameterError(msg.str());
+  }
+  const BoundingBox box = bounding_box(mesh);
+  const double extent = box.max_extent();
+  if (voxel > extent) {
+    std::ostringstream msg;
+    msg << "voxel size " << voxel << " is larger than the mesh (largest extent " << extent
+        << "); use a voxel of at most " << extent / 10 << " (a tenth of the part), or check the units";
+    throw ParameterError(msg.str());
+  }
+  // OpenVDB coordinates are 32-bit and unchecked: stay far from overflow, and refuse bands that
+  // cannot fit in memory rather than dying in the allocator.
+  const double max_index = std::max({std::abs(box.min[0]), std::abs(box.min[1]), std::abs(box.min[2]), std::abs(box.max[0]),
+                                     std::abs(box.max[1]), std::abs(box.max[2])}) / voxel + half_width_voxels;
+  if (max_index > 1.0e9) {
+    std::ostringstream msg;
+    msg << "voxel size " << voxel << " puts the mesh at voxel index " << max_index
+        << ", beyond OpenVDB's 32-bit coordinates; use a larger voxel or translate the mesh near the origin";
+    throw ParameterError(msg.str());
+  }
+  const double estimate = surface_area(mesh) / (voxel * voxel) * 2.0 * half_width_voxels;
+  if (estimate > 2.0e9) {
+    std::ostringstream msg;
+    msg << "voxel size " << voxel << " would make a band of about " << estimate << " voxels (~" << estimate * 60.0 / 1e9
+        << " GB); use a larger voxel or a narrower band";
+    throw ParameterError(msg.str());
+  }
+}
+
+struct VdbMesh {
+  std::vector<openvdb::Vec3s> points;
+  std::vector<openvdb::Vec3I> triangles;
+};
+
+VdbMesh to_vdb(const TriangleMesh& mesh) {
+  VdbMesh out;
+  out.points.reserve(mesh.vertices.size());
+  for (const Vec3& v : mesh.vertices) out.points.emplace_back(static_cast<float>(v[0]), static_cast<float>(v[1]), static_cast<float>(v[2]));
+  out.triangles.reserve(mesh.triangles.size());
+  for (const auto& t : mesh.triangles)
+    out.triangles.emplace_back(static_cast<openvdb::Index32>(t[0]), static_cast<openvdb::Index32>(t[1]), static_cast<openvdb::Index32>(t[2]));
+  return out;
+}
+
+}  // namespace
+
+VdbBand::VdbBand(const TriangleMesh& mesh, const VdbBandOptions& options) : impl_(std::make_unique<Handle>()) {
+  validate(mesh, options.voxel, options.half_width_voxels);
+  initialize_openvdb();
+  Handle& h = *impl_;
+  h.voxel = options.voxel;
+  h.half_width = options.half_width_voxels * options.voxel;
+  const VdbMesh vm = to_vdb(mesh);
+  const auto transform = openvdb::math::Transform::createLinearTransform(options.voxel);
+  const auto width = static_cast<float>(options.half_width_voxels);
+  if (options.vdb_sign) {
+    h.grid = openvdb::tools::meshToLevelSet<openvdb::FloatGrid>(*transform, vm.points, vm.triangles, width);
+  } else {
+    if (!options.inside) throw ParameterError("an unsigned VDB band needs an inside test for its sign");
+    h.grid = openvdb::tools::meshToUnsignedDistanceField<openvdb::FloatGrid>(*transform, vm.points, vm.triangles, {}, width);
+  }
+  if (!h.grid || h.grid->activeVoxelCount() == 0) {
+    throw InputError("OpenVDB produced an empty narrow band for this mesh and voxel size; the mesh may be degenerate "
+                     "(all faces flat or zero-area) or the voxel too large");
+  }
+
+  // Collect the active voxels (meshToVolume activates voxels only, never tiles).
+  std::vector<std::pair<openvdb::Coord, float>> voxels;
+  voxels.reserve(static_cast<std::size_t>(h.grid->activeVoxelCount()));
+  for (auto it = h.grid->cbeginValueOn(); it; ++it) voxels.emplace_back(it.getCoord(), *it);
+  openvdb::Coord lo(std::numeric_limits<int>::max()), hi(std::numeric_limits<int>::min());
+  for (const auto& [c, v] : voxels) {
+    lo.minComponent(c);
+    hi.maxComponent(c);
+  }
+  h.min = lo;
+  UniformGrid& g = h.active.grid;
+  g.dimension = 3;
+  g.spacing = options.voxel;
+  g.origin = {options.voxel * lo.x(), options.voxel * lo.y(), options.voxel * lo.z()};
+  g.dims = {hi.x() - lo.x() + 1, hi.y() - lo.y() + 1, hi.z() - lo.z() + 1};
+  std::vector<std::pair<std::int64_t, float>> keyed(voxels.size());
+  for (std::size_t i = 0; i < voxels.size(); ++i) {
+    const openvdb::Coord c = voxels[i].first - lo;
+    keyed[i] = {g.linear_index({c.x(), c.y(), c.z()}), voxels[i].second};
+  }
+  std::sort(keyed.begin(), keyed.end());
+  h.active.nodes.resize(keyed.size());
+  h.values.resize(keyed.size());
+  for (std::size_t i = 0; i < keyed.size(); ++i) {
+    h.active.nodes[i] = keyed[i].first;
+    h.values[i] = static_cast<double>(keyed[i].second);
+  }
+
+  if (!options.vdb_sign) {
+    // Robust sign per active voxel, then flood the sign into the inactive tiles.
+    std::vector<char> inside(h.values.size(), 0);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, h.values.size(), 1024), [&](const auto& range) {
+      for (std::size_t a = range.begin(); a != range.end(); ++a) inside[a] = options.inside(h.active.position(a)) ? 1 : 0;
+    });
+    auto acc = h.grid->getAccessor();
+    for (std::size_t a = 0; a < h.values.size(); ++a) {
+      if (!inside[a]) continue;
+      h.values[a] = -h.values[a];
+      const Coord c = h.active.coord(a);
+      acc.setValueOnly(openvdb::Coord(c[0], c[1], c[2]) + lo, static_cast<float>(h.values[a]));
+    }
+    h.grid->setGridClass(openvdb::GRID_LEVEL_SET);
+    openvdb::tools::signedFloodFill(h.grid->tree());
+  }
+  h.grid->setName("sdf");
+}
+
+VdbBand::~VdbBand() = default;
+
+const ActiveSet& VdbBand::active() const { return impl_->active; }
+const std::vector<double>& VdbBand::values() const { return impl_->values; }
+const UniformGrid& VdbBand::grid() const { return impl_->active.grid; }
+double VdbBand::half_width() const { return impl_->half_width; }
+const VdbBand::Handle& VdbBand::handle() const { return *impl_; }
+
+double VdbBand::sign_at(const Coord& c) const {
+  const auto acc = impl_->grid->getConstAccessor();
+  return acc.getValue(openvdb::Coord(c[0], c[1], c[2]) + impl_->min) < 0.0f ? -1.0 : 1.0;
+}
+
+bool VdbBand::inside(const Vec3& x) const {
+  const auto acc = impl_->grid->getConstAccessor();
+  const openvdb::Vec3d index = impl_->grid->transform().worldToIndex(openvdb::Vec3d(x[0], x[1], x[2]));
+  return acc.getValue(openvdb::Coord::round(index)) < 0.0f;
+}
+
+SurfacePoint VdbBand::query(const Vec3& x) const {
+  const auto acc = impl_->grid->getConstAccessor();
+  const openvdb::Vec3d index = impl_->grid->transform().worldToIndex(openvdb::Vec3d(x[0], x[1], x[2]));
+  auto sample = [&](const openvdb::Vec3d& p) {
+    return static_cast<double>(openvdb::tools::BoxSampler::sample(acc, p));
+  };
+  SurfacePoint sp;
+  sp.s = sample(index);
+  Vec3 gradient{};
+  for (int k = 0; k < 3; ++k) {
+    openvdb::Vec3d e(0.0);
+    e[k] = 1.0;
+    gradient[static_cast<std::size_t>(k)] = (sample(index + e) - sample(index - e)) / (2.0 * impl_->voxel);
+  }
+  sp.normal = normalized(gradient);
+  sp.closest = x - sp.s * sp.normal;
+  return sp;
+}
+
+BareVdbTiming time_bare_mesh_to_volume(const TriangleMesh& mesh, double voxel, double half_width_voxels) {
+  validate(mesh, voxel, half_width_voxels);
+  initialize_openvdb();
+  const auto start = std::chrono::steady_clock::now();
+  const VdbMesh vm = to_vdb(mesh);
+  const auto transform = openvdb::math::Transform::createLinearTransform(voxel);
+  const auto grid = openvdb::tools::meshToLevelSet<openvdb::FloatGrid>(*transform, vm.points, vm.triangles,
+                                                                       static_cast<float>(half_width_voxels));
+  const auto stop = std::chrono::steady_clock::now();
+  return {std::chrono::duration<double>(stop - start).count(), static_cast<std::int64_t>(grid->activeVoxelCount())};
+}
+
+}  // namespace nlgeo

@@ -1,0 +1,73 @@
+// The `vdb` backend: an OpenVDB narrow-band level set of a mesh (tools::meshToVolume).
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include "geometry/surface_query.hpp"
+#include "geometry/triangle_mesh.hpp"
+#include "geometry/uniform_grid.hpp"
+
+namespace nlgeo {
+
+/// How the band is built.
+struct VdbBandOptions {
+  /// Voxel size h, world units. Voxel (i, j, k) is centred at h·(i, j, k).
+  double voxel = 0.0;
+  /// Half-width of the band in voxels (OpenVDB's units): every voxel with |s| < half_width·h is
+  /// active. Derived by the caller from what it needs; never a fixed guess.
+  double half_width_voxels = 3.0;
+  /// Closed, consistently oriented mesh: OpenVDB computes the sign (flood fill). Otherwise an
+  /// unsigned band is built and `sign_of` gives the sign of every active voxel, after which
+  /// the inactive tiles are flood-filled from the band so inside/outside is known everywhere.
+  bool vdb_sign = true;
+  /// Inside test used when vdb_sign is false: true when the world point is inside Ω. Called from
+  /// several threads.
+  std::function<bool(const Vec3&)> inside;
+};
+
+/// A narrow-band level set held by OpenVDB. Queries are thread-safe.
+class VdbBand final : public DistanceField {
+ public:
+  /// Runs meshToVolume (and the robust sign when asked).
+  /// @throw ParameterError when the voxel size is not positive/finite or the grid would overflow
+  ///        OpenVDB's 32-bit coordinates; InputError when the result is empty.
+  VdbBand(const TriangleMesh& mesh, const VdbBandOptions& options);
+  ~VdbBand() override;
+  VdbBand(const VdbBand&) = delete;
+  VdbBand& operator=(const VdbBand&) = delete;
+
+  /// Trilinear s, gradient normal and p = x − s n. Outside the band s is ±(half width)·h with
+  /// the correct sign (the flood-filled tiles), the normal is zero there.
+  SurfacePoint query(const Vec3& x) const override;
+  /// Active voxel coordinates (sorted by x-fastest linear index of `grid()`) and their values.
+  const ActiveSet& active() const;
+  /// OpenVDB's signed distance at each active voxel, world units, aligned with active().nodes.
+  const std::vector<double>& values() const;
+  /// The tight uniform grid around the band (origin at the lowest active voxel).
+  const UniformGrid& grid() const;
+  /// Inside test anywhere (band or flood-filled tiles): value at the voxel containing x < 0.
+  bool inside(const Vec3& x) const;
+  /// Sign at node c of grid(): −1 inside, +1 outside (valid for every node, active or not).
+  double sign_at(const Coord& c) const;
+  /// Half width in world units.
+  double half_width() const;
+  /// Writes the grid as an OpenVDB file (helper for vdb_writer).
+  struct Handle;
+  const Handle& handle() const;
+
+ private:
+  std::unique_ptr<Handle> impl_;
+};
+
+/// Seconds taken by a bare meshToVolume call on the same mesh and settings (the baseline of
+/// `nlgeo bench sdf`), and the active voxel count it produced.
+struct BareVdbTiming {
+  double seconds = 0.0;
+  std::int64_t active_voxels = 0;
+};
+BareVdbTiming time_bare_mesh_to_volume(const TriangleMesh& mesh, double voxel, double half_width_voxels);
+
+}  // namespace nlgeo

@@ -1,0 +1,139 @@
+#include "geometry/vdb_writer.hpp"
+
+#include <openvdb/openvdb.h>
+#include <openvdb/tools/SignedFloodFill.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cmath>
+#include <mutex>
+
+#include "geometry/errors.hpp"
+
+namespace nlgeo {
+namespace {
+
+void initialize_openvdb() {
+  static std::once_flag once;
+  std::call_once(once, [] { openvdb::initialize(); });
+}
+
+openvdb::Coord index_offset(const UniformGrid& grid) {
+  return {static_cast<int>(std::lround(grid.origin[0] / grid.spacing)), static_cast<int>(std::lround(grid.origin[1] / grid.spacing)),
+          static_cast<int>(std::lround(grid.origin[2] / grid.spacing))};
+}
+
+template <typename GridT, typename Convert>
+typename GridT::Ptr make_grid(const ActiveSet& active, const VdbField& field, const openvdb::math::Transform::Ptr& xform,
+                              typename GridT::ValueType background, Convert convert) {
+  auto grid = GridT::create(background);
+  grid->setTransform(xform);
+  grid->setName(field.name);
+  auto acc = grid->getAccessor();
+  const openvdb::Coord offset = index_offset(active.grid);
+  for (std::size_t a = 0; a < active.size(); ++a) {
+    const Coord c = active.coord(a);
+    acc.setValue(openvdb::Coord(c[0], c[1], c[2]) + offset, convert(&field.values[a * static_cast<std::size_t>(field.components)]));
+  }
+  return grid;
+}
+
+}  // namespace
+
+void write_vdb(const std::filesystem::path& path, const ActiveSet& active, const std::vector<VdbField>& fields) {
+  initialize_openvdb();
+  const auto xform = openvdb::math::Transform::createLinearTransform(active.grid.spacing);
+  openvdb::GridPtrVec grids;
+  for (const VdbField& field : fields) {
+    if (field.values.size() != active.size() * static_cast<std::size_t>(field.components))
+      throw ParameterError("vdb field '" + field.name + "' has " + std::to_string(field.values.size()) + " values for " +
+                           std::to_string(active.size()) + " nodes");
+    if (field.integer) {
+      grids.push_back(make_grid<openvdb::Int32Grid>(active, field, xform, 0,
+                                                     [](const double* v) { return static_cast<openvdb::Int32>(std::lround(*v)); }));
+    } else if (field.components == 3) {
+      grids.push_back(make_grid<openvdb::Vec3SGrid>(active, field, xform, openvdb::Vec3s(0.0f), [](const double* v) {
+        return openvdb::Vec3s(static_cast<float>(v[0]), static_cast<float>(v[1]), static_cast<float>(v[2]));
+      }));
+    } else {
+      auto grid = make_grid<openvdb::FloatGrid>(active, field, xform, static_cast<float>(field.background),
+                                                [](const double* v) { return static_cast<float>(*v); });
+      if (field.level_set) {
+        grid->setGridClass(openvdb::GRID_LEVEL_SET);
+        openvdb::tools::signedFloodFill(grid->tree());
+      }
+      grids.push_back(grid);
+    }
+  }
+  // OpenVDB writes by path: write a temporary sibling and rename it into place.
+  static std::atomic<int> counter{0};
+  const std::filesystem::path parent = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
+  std::error_code ec;
+  if (!std::filesystem::is_directory(parent, ec))
+    throw OutputError("cannot write " + path.string() + ": directory '" + parent.string() + "' does not exist; create it first");
+  if (std::filesystem::is_directory(path, ec)) throw OutputError("cannot write " + path.string() + ": it is a directory; give a file name");
+  const std::filesystem::path temp =
+      parent / ("." + path.filename().string() + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++));
+  try {
+    openvdb::io::File file(temp.string());
+    file.write(grids);
+    file.close();
+    std::filesystem::rename(temp, path);
+  } catch (const std::exception& e) {
+    std::filesystem::remove(temp, ec);
+    throw OutputError("cannot write " + path.string() + ": " + e.what());
+  }
+}
+
+std::vector<VdbGridInfo> read_vdb_info(const std::filesystem::path& path) {
+  initialize_openvdb();
+  std::vector<VdbGridInfo> out;
+  try {
+    openvdb::io::File file(path.string());
+    file.open();
+    for (const auto& base : *file.getGrids()) {
+      out.push_back({base->getName(), base->type(), static_cast<std::int64_t>(base->activeVoxelCount()), base->voxelSize()[0],
+                     base->getGridClass() == openvdb::GRID_LEVEL_SET});
+    }
+    file.close();
+  } catch (const openvdb::Exception& e) {
+    throw InputError("cannot read " + path.string() + " as an OpenVDB file: " + e.what());
+  }
+  return out;
+}
+
+std::vector<double> read_vdb_values(const std::filesystem::path& path, const std::string& name, const std::vector<Vec3>& world_points) {
+  initialize_openvdb();
+  openvdb::GridBase::Ptr base;
+  try {
+    openvdb::io::File file(path.string());
+    file.open();
+    if (!file.hasGrid(name)) throw InputError("OpenVDB file " + path.string() + " has no grid named '" + name + "'");
+    base = file.readGrid(name);
+    file.close();
+  } catch (const openvdb::Exception& e) {
+    throw InputError("cannot read " + path.string() + " as an OpenVDB file: " + e.what());
+  }
+  std::vector<double> out;
+  auto index_of = [&](const Vec3& p) {
+    return openvdb::Coord::round(base->transform().worldToIndex(openvdb::Vec3d(p[0], p[1], p[2])));
+  };
+  if (auto f = openvdb::gridPtrCast<openvdb::FloatGrid>(base)) {
+    auto acc = f->getConstAccessor();
+    for (const Vec3& p : world_points) out.push_back(static_cast<double>(acc.getValue(index_of(p))));
+  } else if (auto v = openvdb::gridPtrCast<openvdb::Vec3SGrid>(base)) {
+    auto acc = v->getConstAccessor();
+    for (const Vec3& p : world_points) {
+      const openvdb::Vec3s value = acc.getValue(index_of(p));
+      for (int k = 0; k < 3; ++k) out.push_back(static_cast<double>(value[k]));
+    }
+  } else if (auto i = openvdb::gridPtrCast<openvdb::Int32Grid>(base)) {
+    auto acc = i->getConstAccessor();
+    for (const Vec3& p : world_points) out.push_back(static_cast<double>(acc.getValue(index_of(p))));
+  } else {
+    throw InputError("grid '" + name + "' has unsupported type " + base->type());
+  }
+  return out;
+}
+
+}  // namespace nlgeo

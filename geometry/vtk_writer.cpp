@@ -1,0 +1,398 @@
+#include "geometry/vtk_writer.hpp"
+
+#include <algorithm>
+#include <bit>
+#include <charconv>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#include <ostream>
+#include <set>
+#include <sstream>
+#include <string_view>
+
+#include "geometry/atomic_file.hpp"
+#include "geometry/errors.hpp"
+
+namespace nlgeo {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// ---- formatting --------------------------------------------------------------------------------
+
+/// Shortest decimal that parses back to exactly `v`, so Origin/Spacing/timestep round-trip.
+std::string format_double(double v) {
+  char buffer[64];
+  const auto result = std::to_chars(buffer, buffer + sizeof(buffer), v);
+  return std::string(buffer, result.ptr);
+}
+
+std::string xml_escape(std::string_view text) {
+  std::string out;
+  out.reserve(text.size());
+  for (const char c : text) {
+    switch (c) {
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&apos;";
+        break;
+      default:
+        out += c;
+    }
+  }
+  return out;
+}
+
+std::string quoted(const fs::path& p) { return "'" + p.string() + "'"; }
+
+const char* vtk_type_name(DenseArray::Kind kind) {
+  switch (kind) {
+    case DenseArray::Kind::Float64:
+      return "Float64";
+    case DenseArray::Kind::Float32:
+      return "Float32";
+    case DenseArray::Kind::Int32:
+      return "Int32";
+  }
+  return "Float64";
+}
+
+std::size_t bytes_per_value(DenseArray::Kind kind) {
+  switch (kind) {
+    case DenseArray::Kind::Float64:
+      return sizeof(double);
+    case DenseArray::Kind::Float32:
+      return sizeof(float);
+    case DenseArray::Kind::Int32:
+      return sizeof(std::int32_t);
+  }
+  return sizeof(double);
+}
+
+// ---- validation --------------------------------------------------------------------------------
+
+void validate_grid(const fs::path& path, const UniformGrid& grid) {
+  for (int axis = 0; axis < 3; ++axis) {
+    if (grid.dims[static_cast<std::size_t>(axis)] < 1) {
+      throw ParameterError("cannot write " + quoted(path) + ": grid dims[" + std::to_string(axis) +
+                           "] = " + std::to_string(grid.dims[static_cast<std::size_t>(axis)]) +
+                           "; every axis needs at least 1 node");
+    }
+  }
+  if (!(grid.spacing > 0.0) || !std::isfinite(grid.spacing)) {
+    throw ParameterError("cannot write " + quoted(path) + ": grid spacing = " +
+                         format_double(grid.spacing) + "; it must be positive and finite");
+  }
+  if (!all_finite(grid.origin)) {
+    throw ParameterError("cannot write " + quoted(path) + ": grid origin (" +
+                         format_double(grid.origin[0]) + ", " + format_double(grid.origin[1]) +
+                         ", " + format_double(grid.origin[2]) + ") is not finite");
+  }
+}
+
+/// Checks that `value` survives storage as `kind` (NaN and inf are fine for floats).
+void validate_value(const fs::path& path, const DenseArray& array, std::size_t index) {
+  const double v = array.values[index];
+  const std::string where = "cannot write " + quoted(path) + ": array '" + array.name + "' value " +
+                            format_double(v) + " at index " + std::to_string(index);
+  switch (array.kind) {
+    case DenseArray::Kind::Float64:
+      return;
+    case DenseArray::Kind::Float32:
+      if (std::isfinite(v) &&
+          std::fabs(v) > static_cast<double>(std::numeric_limits<float>::max())) {
+        throw ParameterError(where + " exceeds the Float32 range; store the array as Float64");
+      }
+      return;
+    case DenseArray::Kind::Int32:
+      if (!std::isfinite(v) || v != std::trunc(v) ||
+          v < static_cast<double>(std::numeric_limits<std::int32_t>::min()) ||
+          v > static_cast<double>(std::numeric_limits<std::int32_t>::max())) {
+        throw ParameterError(where +
+                             " is not a 32-bit integer; store the array as Float64 or "
+                             "Float32");
+      }
+      return;
+  }
+}
+
+void validate_arrays(const fs::path& path, const std::vector<DenseArray>& arrays,
+                     std::int64_t point_count, const char* point_word) {
+  std::set<std::string> names;
+  for (const DenseArray& array : arrays) {
+    if (array.name.empty()) {
+      throw ParameterError("cannot write " + quoted(path) +
+                           ": an array has an empty name; every "
+                           "array needs a name for ParaView to show it");
+    }
+    if (!names.insert(array.name).second) {
+      throw ParameterError("cannot write " + quoted(path) + ": two arrays are named '" +
+                           array.name + "'; array names must be unique within a file");
+    }
+    if (array.components < 1) {
+      throw ParameterError("cannot write " + quoted(path) + ": array '" + array.name + "' has " +
+                           std::to_string(array.components) + " components; it needs at least 1");
+    }
+    const auto expected =
+        static_cast<std::uint64_t>(point_count) * static_cast<std::uint64_t>(array.components);
+    if (array.values.size() != expected) {
+      throw ParameterError("cannot write " + quoted(path) + ": array '" + array.name + "' has " +
+                           std::to_string(array.values.size()) + " values, expected " +
+                           std::to_string(expected) + " (" + std::to_string(point_count) + " " +
+                           point_word + " * " + std::to_string(array.components) + " components)");
+    }
+    if (array.kind != DenseArray::Kind::Float64) {
+      for (std::size_t i = 0; i < array.values.size(); ++i) validate_value(path, array, i);
+    }
+  }
+}
+
+// ---- appended raw data -------------------------------------------------------------------------
+
+/// Appends the bytes of `value` to `out` in little-endian order, whatever the host order.
+template <class T>
+void append_little_endian(std::vector<char>& out, T value) {
+  char bytes[sizeof(T)];
+  std::memcpy(bytes, &value, sizeof(T));
+  if constexpr (std::endian::native == std::endian::big) std::reverse(bytes, bytes + sizeof(T));
+  out.insert(out.end(), bytes, bytes + sizeof(T));
+}
+
+/// Writes one appended block: UInt64 byte count, then `count` values of type T from get(i).
+/// Converts in chunks so a large grid never needs a second full-size copy.
+template <class T, class Get>
+void write_block(std::ostream& os, std::size_t count, Get get) {
+  constexpr std::size_t chunk = 1 << 14;
+  std::vector<char> buffer;
+  buffer.reserve(sizeof(std::uint64_t) + chunk * sizeof(T));
+  append_little_endian(buffer, static_cast<std::uint64_t>(count * sizeof(T)));
+  for (std::size_t begin = 0; begin < count; begin += chunk) {
+    const std::size_t end = std::min(count, begin + chunk);
+    for (std::size_t i = begin; i < end; ++i) append_little_endian(buffer, get(i));
+    os.write(buffer.data(), static_cast<std::streamsize>(buffer.size()));
+    buffer.clear();
+  }
+  if (!buffer.empty()) os.write(buffer.data(), static_cast<std::streamsize>(buffer.size()));
+}
+
+void write_array_block(std::ostream& os, const DenseArray& array) {
+  const std::vector<double>& v = array.values;
+  switch (array.kind) {
+    case DenseArray::Kind::Float64:
+      write_block<double>(os, v.size(), [&](std::size_t i) { return v[i]; });
+      return;
+    case DenseArray::Kind::Float32:
+      write_block<float>(os, v.size(), [&](std::size_t i) { return static_cast<float>(v[i]); });
+      return;
+    case DenseArray::Kind::Int32:
+      write_block<std::int32_t>(os, v.size(),
+                                [&](std::size_t i) { return static_cast<std::int32_t>(v[i]); });
+      return;
+  }
+}
+
+/// Hands out appended-data offsets in the order blocks will be written.
+class OffsetCounter {
+ public:
+  std::uint64_t take(std::uint64_t payload_bytes) {
+    const std::uint64_t offset = next_;
+    next_ += sizeof(std::uint64_t) + payload_bytes;
+    return offset;
+  }
+
+ private:
+  std::uint64_t next_ = 0;
+};
+
+std::string data_array_tag(const char* type, const std::string& name, int components,
+                           std::uint64_t offset) {
+  return std::string("<DataArray type=\"") + type + "\" Name=\"" + xml_escape(name) +
+         "\" NumberOfComponents=\"" + std::to_string(components) +
+         "\" format=\"appended\" offset=\"" + std::to_string(offset) + "\"/>\n";
+}
+
+void write_point_data(std::ostream& xml, const std::vector<DenseArray>& arrays,
+                      OffsetCounter& offsets, const char* indent) {
+  xml << indent << "<PointData>\n";
+  for (const DenseArray& array : arrays) {
+    const std::uint64_t offset = offsets.take(array.values.size() * bytes_per_value(array.kind));
+    xml << indent << "  "
+        << data_array_tag(vtk_type_name(array.kind), array.name, array.components, offset);
+  }
+  xml << indent << "</PointData>\n";
+}
+
+std::string vtk_file_open(const char* type) {
+  return std::string("<?xml version=\"1.0\"?>\n<VTKFile type=\"") + type +
+         "\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n";
+}
+
+void begin_appended_data(std::ostream& os) { os << "  <AppendedData encoding=\"raw\">\n   _"; }
+void end_appended_data(std::ostream& os) { os << "\n  </AppendedData>\n</VTKFile>\n"; }
+
+}  // namespace
+
+void write_vti(const fs::path& path, const UniformGrid& grid,
+               const std::vector<DenseArray>& point_arrays) {
+  validate_grid(path, grid);
+  validate_arrays(path, point_arrays, grid.node_count(), "nodes");
+
+  std::string extent;
+  for (int axis = 0; axis < 3; ++axis) {
+    if (axis > 0) extent += ' ';
+    extent += "0 " + std::to_string(grid.dims[static_cast<std::size_t>(axis)] - 1);
+  }
+  const std::string h = format_double(grid.spacing);
+
+  std::ostringstream xml;
+  xml << vtk_file_open("ImageData");
+  xml << "  <ImageData WholeExtent=\"" << extent << "\" Origin=\"" << format_double(grid.origin[0])
+      << ' ' << format_double(grid.origin[1]) << ' ' << format_double(grid.origin[2])
+      << "\" Spacing=\"" << h << ' ' << h << ' ' << h << "\">\n";
+  xml << "    <Piece Extent=\"" << extent << "\">\n";
+  OffsetCounter offsets;
+  write_point_data(xml, point_arrays, offsets, "      ");
+  xml << "      <CellData>\n      </CellData>\n";
+  xml << "    </Piece>\n  </ImageData>\n";
+
+  AtomicFile file(path);
+  std::ostream& os = file.stream();
+  os << xml.str();
+  begin_appended_data(os);
+  for (const DenseArray& array : point_arrays) write_array_block(os, array);
+  end_appended_data(os);
+  file.commit();
+}
+
+void write_vti(const fs::path& path, const ActiveSet& active, const std::vector<GridField>& fields,
+               const std::vector<double>& fill) {
+  if (fill.size() != fields.size()) {
+    throw ParameterError("cannot write " + quoted(path) + ": " + std::to_string(fields.size()) +
+                         " fields but " + std::to_string(fill.size()) +
+                         " fill values; give one fill value per field");
+  }
+  validate_grid(path, active.grid);
+  const std::int64_t node_count = active.grid.node_count();
+  for (std::size_t a = 0; a < active.size(); ++a) {
+    if (active.nodes[a] < 0 || active.nodes[a] >= node_count) {
+      throw ParameterError("cannot write " + quoted(path) + ": active node " + std::to_string(a) +
+                           " has linear index " + std::to_string(active.nodes[a]) +
+                           ", outside the grid of " + std::to_string(node_count) + " nodes");
+    }
+  }
+  std::vector<DenseArray> arrays;
+  arrays.reserve(fields.size());
+  for (std::size_t f = 0; f < fields.size(); ++f) {
+    const GridField& field = fields[f];
+    if (field.components < 1) {
+      throw ParameterError("cannot write " + quoted(path) + ": field '" + field.name + "' has " +
+                           std::to_string(field.components) + " components; it needs at least 1");
+    }
+    const std::size_t expected = active.size() * static_cast<std::size_t>(field.components);
+    if (field.values.size() != expected) {
+      throw ParameterError("cannot write " + quoted(path) + ": field '" + field.name + "' has " +
+                           std::to_string(field.values.size()) + " values, expected " +
+                           std::to_string(expected) + " (" + std::to_string(active.size()) +
+                           " active nodes * " + std::to_string(field.components) + " components)");
+    }
+    arrays.push_back(DenseArray{
+        .name = field.name,
+        .components = field.components,
+        .values = expand_to_dense(active, field, fill[f]),
+        .kind = field.single_precision ? DenseArray::Kind::Float32 : DenseArray::Kind::Float64,
+    });
+  }
+  write_vti(path, active.grid, arrays);
+}
+
+void write_vtp_points(const fs::path& path, const std::vector<Vec3>& points,
+                      const std::vector<DenseArray>& point_arrays) {
+  for (std::size_t p = 0; p < points.size(); ++p) {
+    if (!all_finite(points[p])) {
+      throw ParameterError("cannot write " + quoted(path) + ": point " + std::to_string(p) + " (" +
+                           format_double(points[p][0]) + ", " + format_double(points[p][1]) + ", " +
+                           format_double(points[p][2]) + ") is not finite");
+    }
+  }
+  const auto point_count = static_cast<std::int64_t>(points.size());
+  validate_arrays(path, point_arrays, point_count, "points");
+
+  const std::string n = std::to_string(points.size());
+  std::ostringstream xml;
+  xml << vtk_file_open("PolyData");
+  xml << "  <PolyData>\n";
+  xml << "    <Piece NumberOfPoints=\"" << n << "\" NumberOfVerts=\"" << n
+      << "\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n";
+  // Block order: point arrays, Points, connectivity, offsets — the order they are written below.
+  OffsetCounter offsets;
+  write_point_data(xml, point_arrays, offsets, "      ");
+  xml << "      <CellData>\n      </CellData>\n";
+  xml << "      <Points>\n        "
+      << data_array_tag("Float64", "Points", 3, offsets.take(points.size() * 3 * sizeof(double)))
+      << "      </Points>\n";
+  const std::uint64_t index_bytes = points.size() * sizeof(std::int64_t);
+  xml << "      <Verts>\n        "
+      << data_array_tag("Int64", "connectivity", 1, offsets.take(index_bytes)) << "        "
+      << data_array_tag("Int64", "offsets", 1, offsets.take(index_bytes)) << "      </Verts>\n";
+  xml << "    </Piece>\n  </PolyData>\n";
+
+  AtomicFile file(path);
+  std::ostream& os = file.stream();
+  os << xml.str();
+  begin_appended_data(os);
+  for (const DenseArray& array : point_arrays) write_array_block(os, array);
+  write_block<double>(os, points.size() * 3, [&](std::size_t i) { return points[i / 3][i % 3]; });
+  // Vertex cell c holds point c; VTK XML offsets are the end of each cell, without a leading 0.
+  write_block<std::int64_t>(os, points.size(),
+                            [](std::size_t i) { return static_cast<std::int64_t>(i); });
+  write_block<std::int64_t>(os, points.size(),
+                            [](std::size_t i) { return static_cast<std::int64_t>(i + 1); });
+  end_appended_data(os);
+  file.commit();
+}
+
+void write_pvd(const fs::path& path,
+               const std::vector<std::pair<double, std::string>>& time_and_file) {
+  const fs::path pvd_dir = fs::absolute(path).parent_path();
+  std::ostringstream xml;
+  xml << "<?xml version=\"1.0\"?>\n"
+         "<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
+         "  <Collection>\n";
+  for (std::size_t i = 0; i < time_and_file.size(); ++i) {
+    const auto& [time, file] = time_and_file[i];
+    if (!std::isfinite(time)) {
+      throw ParameterError("cannot write " + quoted(path) + ": entry " + std::to_string(i) +
+                           " has time " + format_double(time) + "; times must be finite");
+    }
+    if (file.empty()) {
+      throw ParameterError("cannot write " + quoted(path) + ": entry " + std::to_string(i) +
+                           " has an empty file name");
+    }
+    fs::path name(file);
+    if (name.is_absolute())
+      name = name.lexically_normal().lexically_relative(pvd_dir.lexically_normal());
+    xml << "    <DataSet timestep=\"" << format_double(time) << "\" group=\"\" part=\"0\" file=\""
+        << xml_escape(name.generic_string()) << "\"/>\n";
+  }
+  xml << "  </Collection>\n</VTKFile>\n";
+
+  AtomicFile out(path);
+  out.stream() << xml.str();
+  out.commit();
+}
+
+}  // namespace nlgeo

@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# One-step set-up for nlgeo on Debian 12 (run as root, or with sudo available):
+#   scripts/setup.sh run        install what is missing, build (Release), run the default job
+#   scripts/setup.sh test       install what is missing, build (Release, -Werror), run all tests
+#   scripts/setup.sh sanitize   the same tests under AddressSanitizer + UBSan (Debug-ish, -O1)
+# Idempotent: packages already installed are not touched, builds are incremental.
+set -euo pipefail
+mode="${1:-run}"
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$root"
+
+packages=(cmake g++ make libcgal-dev libgmp-dev libmpfr-dev libopenvdb-dev libboost-iostreams-dev libtbb-dev
+          libeigen3-dev libassimp-dev libgtest-dev libgmock-dev libmuparser-dev libtomlplusplus-dev libcli11-dev
+          nlohmann-json3-dev python3-vtk9 python3-numpy)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  echo "setup: installing ${missing[*]}"
+  sudo_cmd=""
+  [ "$(id -u)" -eq 0 ] || sudo_cmd="sudo"
+  $sudo_cmd apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo_cmd apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+jobs="$(nproc)"
+case "$mode" in
+  run)
+    cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DNLGEO_BUILD_TESTS=OFF >/dev/null
+    cmake --build build --target nlgeo -j "$jobs"
+    mkdir -p out
+    ./build/apps/nlgeo sdf data/meshes/spot.obj --voxel 0.01 --out out/spot_sdf.vti --report out/spot_report.json
+    echo "setup: wrote out/spot_sdf.vti (open in ParaView: fields sdf, normal, layer, phase, region) and out/spot_report.json"
+    ;;
+  test)
+    cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DNLGEO_WERROR=ON -DNLGEO_BUILD_TESTS=ON >/dev/null
+    cmake --build build -j "$jobs"
+    ctest --test-dir build --output-on-failure -j "$jobs"
+    ;;
+  sanitize)
+    cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" \
+      -DNLGEO_WERROR=ON -DNLGEO_SANITIZE=ON -DNLGEO_BUILD_TESTS=ON >/dev/null
+    cmake --build build-asan -j "$jobs"
+    ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest --test-dir build-asan --output-on-failure -j "$jobs"
+    ;;
+  *)
+    echo "usage: scripts/setup.sh run|test|sanitize" >&2
+    exit 2
+    ;;
+esac

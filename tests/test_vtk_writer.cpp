@@ -1,0 +1,800 @@
+// VTK writers and AtomicFile.
+//
+// Oracle: every file is read back by VTK itself (tests/read_vtk.py under /usr/bin/python3 with
+// Debian's python3-vtk9), so a pass means ParaView reads what we meant to write. Float64 values
+// must come back bit-exact, Float32 values equal to the written double rounded to float.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "geometry/atomic_file.hpp"
+#include "geometry/errors.hpp"
+#include "geometry/uniform_grid.hpp"
+#include "geometry/vtk_writer.hpp"
+
+#ifndef NLGEO_SOURCE_DIR
+#define NLGEO_SOURCE_DIR "."
+#endif
+
+namespace nlgeo {
+namespace {
+
+namespace fs = std::filesystem;
+
+// ---- a minimal JSON reader for read_vtk.py's output (accepts Python's NaN/Infinity) -------------
+
+struct Json {
+  enum class Type { Null, Bool, Number, String, Array, Object };
+  Type type = Type::Null;
+  double number = 0.0;
+  bool boolean = false;
+  std::string text;
+  std::vector<Json> items;        // Array elements, or Object values
+  std::vector<std::string> keys;  // Object keys, aligned with items
+
+  const Json& operator[](const std::string& key) const {
+    if (type != Type::Object) throw std::runtime_error("JSON: not an object, looking for " + key);
+    for (std::size_t i = 0; i < keys.size(); ++i)
+      if (keys[i] == key) return items[i];
+    throw std::runtime_error("JSON: missing key '" + key + "'");
+  }
+  bool has(const std::string& key) const {
+    for (const auto& k : keys)
+      if (k == key) return true;
+    return false;
+  }
+  const Json& operator[](std::size_t i) const {
+    if (type != Type::Array || i >= items.size()) throw std::runtime_error("JSON: bad array index");
+    return items[i];
+  }
+  std::size_t size() const { return items.size(); }
+  double num() const {
+    if (type != Type::Number) throw std::runtime_error("JSON: not a number");
+    return number;
+  }
+  std::vector<double> numbers() const {
+    if (type != Type::Array) throw std::runtime_error("JSON: not an array");
+    std::vector<double> out;
+    for (const Json& item : items) out.push_back(item.num());
+    return out;
+  }
+};
+
+class JsonParser {
+ public:
+  explicit JsonParser(const std::string& text) : s_(text) {}
+  Json parse() {
+    Json value = parse_value();
+    skip_space();
+    if (pos_ != s_.size()) fail("trailing characters");
+    return value;
+  }
+
+ private:
+  [[noreturn]] void fail(const std::string& what) const {
+    throw std::runtime_error("JSON parse error at " + std::to_string(pos_) + ": " + what);
+  }
+  void skip_space() {
+    while (pos_ < s_.size() && std::isspace(static_cast<unsigned char>(s_[pos_]))) ++pos_;
+  }
+  bool consume(const std::string& word) {
+    if (s_.compare(pos_, word.size(), word) == 0) {
+      pos_ += word.size();
+      return true;
+    }
+    return false;
+  }
+  std::string parse_string() {
+    if (s_[pos_] != '"') fail("expected string");
+    ++pos_;
+    std::string out;
+    while (pos_ < s_.size() && s_[pos_] != '"') {
+      char c = s_[pos_++];
+      if (c == '\\') {
+        const char e = s_.at(pos_++);
+        switch (e) {
+          case 'n':
+            c = '\n';
+            break;
+          case 't':
+            c = '\t';
+            break;
+          case 'u': {
+            const long code = std::strtol(s_.substr(pos_, 4).c_str(), nullptr, 16);
+            pos_ += 4;
+            if (code > 127) fail("non-ASCII \\u escape not supported");
+            c = static_cast<char>(code);
+            break;
+          }
+          default:
+            c = e;  // \" \\ \/
+        }
+      }
+      out += c;
+    }
+    if (pos_ >= s_.size()) fail("unterminated string");
+    ++pos_;
+    return out;
+  }
+  Json parse_value() {
+    skip_space();
+    if (pos_ >= s_.size()) fail("unexpected end");
+    Json v;
+    const char c = s_[pos_];
+    if (c == '{') {
+      v.type = Json::Type::Object;
+      ++pos_;
+      skip_space();
+      if (s_[pos_] == '}') {
+        ++pos_;
+        return v;
+      }
+      while (true) {
+        skip_space();
+        v.keys.push_back(parse_string());
+        skip_space();
+        if (s_[pos_++] != ':') fail("expected ':'");
+        v.items.push_back(parse_value());
+        skip_space();
+        const char d = s_[pos_++];
+        if (d == '}') return v;
+        if (d != ',') fail("expected ',' or '}'");
+      }
+    }
+    if (c == '[') {
+      v.type = Json::Type::Array;
+      ++pos_;
+      skip_space();
+      if (s_[pos_] == ']') {
+        ++pos_;
+        return v;
+      }
+      while (true) {
+        v.items.push_back(parse_value());
+        skip_space();
+        const char d = s_[pos_++];
+        if (d == ']') return v;
+        if (d != ',') fail("expected ',' or ']'");
+      }
+    }
+    if (c == '"') {
+      v.type = Json::Type::String;
+      v.text = parse_string();
+      return v;
+    }
+    if (consume("true")) {
+      v.type = Json::Type::Bool;
+      v.boolean = true;
+      return v;
+    }
+    if (consume("false")) {
+      v.type = Json::Type::Bool;
+      return v;
+    }
+    if (consume("null")) return v;
+    // Numbers, and Python's NaN / Infinity / -Infinity, which strtod also understands.
+    const char* begin = s_.c_str() + pos_;
+    char* end = nullptr;
+    v.number = std::strtod(begin, &end);
+    if (end == begin) fail("unexpected character");
+    pos_ += static_cast<std::size_t>(end - begin);
+    v.type = Json::Type::Number;
+    return v;
+  }
+
+  const std::string& s_;
+  std::size_t pos_ = 0;
+};
+
+// ---- running the VTK reader --------------------------------------------------------------------
+
+std::string shell_quote(const std::string& s) {
+  std::string out = "'";
+  for (const char c : s) {
+    if (c == '\'')
+      out += "'\\''";
+    else
+      out += c;
+  }
+  return out + "'";
+}
+
+std::string read_text(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+struct ReaderRun {
+  int status = -1;
+  std::string out;
+  std::string err;
+};
+
+/// Runs tests/read_vtk.py on `file` and returns its exit status, stdout and stderr.
+ReaderRun run_reader(const fs::path& file, const std::string& array,
+                     const std::string& indices = "") {
+  const fs::path script = fs::path(NLGEO_SOURCE_DIR) / "tests" / "read_vtk.py";
+  if (!fs::exists(script)) throw std::runtime_error("read_vtk.py not found at " + script.string());
+  const fs::path err_file =
+      file.parent_path() / ("reader_stderr_" + std::to_string(::getpid()) + ".txt");
+  std::string command = "/usr/bin/python3 " + shell_quote(script.string()) + " " +
+                        shell_quote(file.string()) + " " + shell_quote(array);
+  if (!indices.empty()) command += " " + shell_quote(indices);
+  command += " 2>" + shell_quote(err_file.string());
+  ReaderRun run;
+  FILE* pipe = ::popen(command.c_str(), "r");
+  if (pipe == nullptr) throw std::runtime_error("popen failed for: " + command);
+  char buffer[65536];
+  std::size_t n = 0;
+  while ((n = std::fread(buffer, 1, sizeof(buffer), pipe)) > 0) run.out.append(buffer, n);
+  const int status = ::pclose(pipe);
+  run.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  run.err = read_text(err_file);
+  fs::remove(err_file);
+  return run;
+}
+
+/// Reads `array` from `file` through VTK; throws (failing the test) if the reader fails.
+Json read_back(const fs::path& file, const std::string& array, const std::string& indices = "") {
+  const ReaderRun run = run_reader(file, array, indices);
+  if (run.status != 0) {
+    throw std::runtime_error("read_vtk.py failed with status " + std::to_string(run.status) +
+                             " on " + file.string() + ": " + run.err +
+                             " (is python3-vtk9 installed for /usr/bin/python3?)");
+  }
+  return JsonParser(run.out).parse();
+}
+
+double to_float(double v) { return static_cast<double>(static_cast<float>(v)); }
+
+/// Checks a read-back array against what was written, value by value.
+void expect_array_matches(const Json& dataset, const DenseArray& written) {
+  SCOPED_TRACE("array " + written.name);
+  const Json& array = dataset["array"];
+  EXPECT_EQ(array["name"].text, written.name);
+  EXPECT_EQ(static_cast<int>(array["components"].num()), written.components);
+  EXPECT_EQ(static_cast<std::size_t>(array["tuples"].num()),
+            written.values.size() / static_cast<std::size_t>(written.components));
+  EXPECT_TRUE(dataset["warnings"].items.empty());
+  const char* expected_type = written.kind == DenseArray::Kind::Float64   ? "double"
+                              : written.kind == DenseArray::Kind::Float32 ? "float"
+                                                                          : "int";
+  EXPECT_EQ(array["data_type"].text, expected_type);
+  const std::vector<double> values = array["values"].numbers();
+  ASSERT_EQ(values.size(), written.values.size());
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    const double expected =
+        written.kind == DenseArray::Kind::Float32 ? to_float(written.values[i]) : written.values[i];
+    if (std::isnan(expected)) {
+      EXPECT_TRUE(std::isnan(values[i])) << "index " << i;
+    } else {
+      EXPECT_EQ(values[i], expected) << "index " << i;  // exact: Float64 and rounded Float32
+    }
+  }
+}
+
+void expect_grid_matches(const Json& dataset, const UniformGrid& grid) {
+  EXPECT_EQ(dataset["type"].text, "ImageData");
+  const std::vector<double> dims = dataset["dims"].numbers();
+  const std::vector<double> origin = dataset["origin"].numbers();
+  const std::vector<double> spacing = dataset["spacing"].numbers();
+  ASSERT_EQ(dims.size(), 3u);
+  ASSERT_EQ(origin.size(), 3u);
+  ASSERT_EQ(spacing.size(), 3u);
+  for (std::size_t a = 0; a < 3; ++a) {
+    EXPECT_EQ(dims[a], grid.dims[a]) << "axis " << a;
+    EXPECT_EQ(origin[a], grid.origin[a]) << "axis " << a;  // exact: shortest round-trip decimal
+    EXPECT_EQ(spacing[a], grid.spacing) << "axis " << a;
+  }
+  EXPECT_EQ(dataset["number_of_points"].num(), static_cast<double>(grid.node_count()));
+}
+
+/// A fresh empty directory per test, removed afterwards.
+class TempDirTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = fs::temp_directory_path() / ("nlgeo_vtk_" + std::to_string(::getpid()) + "_" +
+                                        info->test_suite_name() + "_" + info->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(dir_, ec);
+  }
+  std::vector<std::string> entries() const {
+    std::vector<std::string> names;
+    for (const auto& e : fs::directory_iterator(dir_))
+      names.push_back(e.path().filename().string());
+    return names;
+  }
+  fs::path dir_;
+};
+
+/// Node values of f(x) over the grid, x fastest.
+template <class F>
+std::vector<double> sample(const UniformGrid& grid, int components, F f) {
+  std::vector<double> values;
+  for (std::int64_t n = 0; n < grid.node_count(); ++n) {
+    const Vec3 x = grid.position(grid.coord(n));
+    for (int c = 0; c < components; ++c) values.push_back(f(x, c));
+  }
+  return values;
+}
+
+using VtkWriter = TempDirTest;
+using AtomicFileTest = TempDirTest;
+using ReadVtkScript = TempDirTest;
+
+// ---- ImageData ---------------------------------------------------------------------------------
+
+TEST_F(VtkWriter, ImageDataRoundTripsThroughVtkReader) {
+  // Non-cubic dims, non-zero origin, a spacing with no exact decimal form.
+  const UniformGrid grid{
+      .dimension = 3, .origin = {-1.5, 0.25, 2.0}, .spacing = 0.1, .dims = {4, 3, 5}};
+  const auto linear = [](const Vec3& x, int) { return x[0] + 2.0 * x[1] + 3.0 * x[2]; };
+  const std::vector<DenseArray> arrays{
+      {.name = "f", .components = 1, .values = sample(grid, 1, linear)},
+      {.name = "velocity",
+       .components = 3,
+       .values = sample(grid, 3,
+                        [](const Vec3& x, int c) {
+                          return c == 0 ? x[0] * x[1] : c == 1 ? std::sin(x[2]) : -x[2];
+                        })},
+      {.name = "f_single",
+       .components = 1,
+       .values = sample(grid, 1, linear),
+       .kind = DenseArray::Kind::Float32},
+      {.name = "region",
+       .components = 1,
+       .values = sample(
+           grid, 1,
+           [&](const Vec3& x, int) { return std::round((x[0] - x[2]) / grid.spacing) - 7.0; }),
+       .kind = DenseArray::Kind::Int32},
+  };
+  const fs::path file = dir_ / "grid3d.vti";
+  write_vti(file, grid, arrays);
+
+  for (const DenseArray& array : arrays) {
+    const Json dataset = read_back(file, array.name);
+    expect_grid_matches(dataset, grid);
+    expect_array_matches(dataset, array);
+  }
+  const std::string text = read_text(file);
+  EXPECT_NE(text.find("<AppendedData encoding=\"raw\">"), std::string::npos);
+  EXPECT_NE(text.find("header_type=\"UInt64\""), std::string::npos);
+  EXPECT_NE(text.find("byte_order=\"LittleEndian\""), std::string::npos);
+  EXPECT_NE(text.find("WholeExtent=\"0 3 0 2 0 4\""), std::string::npos);
+}
+
+TEST_F(VtkWriter, OneDimensionalGridHasSingleNodeOnUnusedAxes) {
+  const UniformGrid grid{
+      .dimension = 1, .origin = {3.5, 0.0, 0.0}, .spacing = 0.5, .dims = {7, 1, 1}};
+  const DenseArray f{.name = "x_squared",
+                     .values = sample(grid, 1, [](const Vec3& x, int) { return x[0] * x[0]; })};
+  const fs::path file = dir_ / "line.vti";
+  write_vti(file, grid, {f});
+  const Json dataset = read_back(file, f.name);
+  expect_grid_matches(dataset, grid);
+  expect_array_matches(dataset, f);
+}
+
+TEST_F(VtkWriter, TwoDimensionalGridRoundTripsFloat32AndInt32) {
+  const UniformGrid grid{
+      .dimension = 2, .origin = {-0.3, 1.7, 0.0}, .spacing = 1.0 / 3.0, .dims = {5, 8, 1}};
+  const std::vector<DenseArray> arrays{
+      {.name = "f",
+       .values = sample(grid, 1, [](const Vec3& x, int) { return x[0] + 2.0 * x[1]; }),
+       .kind = DenseArray::Kind::Float32},
+      {.name = "gradient",
+       .components = 2,
+       .values = sample(grid, 2, [](const Vec3&, int c) { return c + 1.0; }),
+       .kind = DenseArray::Kind::Float32},
+      {.name = "node_id",
+       .values = sample(grid, 1,
+                        [&](const Vec3& x, int) {
+                          return std::round((x[0] - grid.origin[0]) / grid.spacing) +
+                                 5.0 * std::round((x[1] - grid.origin[1]) / grid.spacing);
+                        }),
+       .kind = DenseArray::Kind::Int32},
+  };
+  const fs::path file = dir_ / "plane.vti";
+  write_vti(file, grid, arrays);
+  for (const DenseArray& array : arrays) {
+    const Json dataset = read_back(file, array.name);
+    expect_grid_matches(dataset, grid);
+    expect_array_matches(dataset, array);
+  }
+  // node_id is the linear index, so VTK's point order is x fastest as documented.
+  const std::vector<double> ids = read_back(file, "node_id")["array"]["values"].numbers();
+  for (std::size_t n = 0; n < ids.size(); ++n) EXPECT_EQ(ids[n], static_cast<double>(n));
+}
+
+TEST_F(VtkWriter, LargeImageDataSummaryMatchesWrittenValues) {
+  // 15000 nodes: beyond read_vtk.py's value listing, so count/min/max/sum and sampled indices.
+  const UniformGrid grid{
+      .dimension = 3, .origin = {0.5, -2.0, 1.0}, .spacing = 0.05, .dims = {30, 20, 25}};
+  const DenseArray f{.name = "f", .values = sample(grid, 1, [](const Vec3& x, int) {
+                                    return x[0] + 2.0 * x[1] + 3.0 * x[2];
+                                  })};
+  const fs::path file = dir_ / "large.vti";
+  write_vti(file, grid, {f});
+  const std::vector<std::size_t> probes{0, 1, 29, 30, 599, 600, 7777, 14999};
+  std::string indices;
+  for (const std::size_t p : probes) indices += (indices.empty() ? "" : ",") + std::to_string(p);
+  const Json dataset = read_back(file, "f", indices);
+  expect_grid_matches(dataset, grid);
+  const Json& array = dataset["array"];
+  EXPECT_EQ(array["count"].num(), 15000.0);
+  EXPECT_EQ(array["nan_count"].num(), 0.0);
+  double lo = f.values[0], hi = f.values[0], sum = 0.0;
+  for (const double v : f.values) {
+    lo = std::min(lo, v);
+    hi = std::max(hi, v);
+    sum += v;
+  }
+  EXPECT_EQ(array["min"].num(), lo);
+  EXPECT_EQ(array["max"].num(), hi);
+  EXPECT_NEAR(array["sum"].num(), sum, 1e-9 * std::abs(sum));
+  const std::vector<double> first = array["first"].numbers();
+  ASSERT_EQ(first.size(), 20u);
+  for (std::size_t i = 0; i < first.size(); ++i) EXPECT_EQ(first[i], f.values[i]);
+  ASSERT_EQ(array["at"].size(), probes.size());
+  for (std::size_t k = 0; k < probes.size(); ++k) {
+    EXPECT_EQ(array["at"][k][0].num(), static_cast<double>(probes[k]));
+    EXPECT_EQ(array["at"][k][1].num(), f.values[probes[k]]) << "index " << probes[k];
+  }
+}
+
+TEST_F(VtkWriter, SparseFieldsAreExpandedWithTheirFillValues) {
+  ActiveSet active;
+  active.grid =
+      UniformGrid{.dimension = 2, .origin = {1.0, 2.0, 0.0}, .spacing = 0.25, .dims = {4, 3, 1}};
+  active.nodes = {1, 2, 5, 6, 11};
+  std::vector<double> phi, grad;
+  for (std::size_t a = 0; a < active.size(); ++a) {
+    const Vec3 x = active.position(a);
+    phi.push_back(x[0] - 2.0 * x[1]);
+    grad.push_back(x[0]);
+    grad.push_back(-x[1]);
+  }
+  const std::vector<GridField> fields{
+      {.name = "phi", .components = 1, .values = phi},
+      {.name = "grad", .components = 2, .values = grad, .single_precision = true},
+  };
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const fs::path file = dir_ / "sparse.vti";
+  write_vti(file, active, fields, {nan, -1.0});
+
+  DenseArray phi_dense{.name = "phi", .values = std::vector<double>(12, nan)};
+  DenseArray grad_dense{.name = "grad",
+                        .components = 2,
+                        .values = std::vector<double>(24, -1.0),
+                        .kind = DenseArray::Kind::Float32};
+  for (std::size_t a = 0; a < active.size(); ++a) {
+    const auto n = static_cast<std::size_t>(active.nodes[a]);
+    phi_dense.values[n] = phi[a];
+    grad_dense.values[2 * n] = grad[2 * a];
+    grad_dense.values[2 * n + 1] = grad[2 * a + 1];
+  }
+  const Json phi_read = read_back(file, "phi");
+  expect_grid_matches(phi_read, active.grid);
+  expect_array_matches(phi_read, phi_dense);
+  expect_array_matches(read_back(file, "grad"), grad_dense);
+}
+
+TEST_F(VtkWriter, ArrayNamesWithXmlSpecialCharactersRoundTrip) {
+  const UniformGrid grid{
+      .dimension = 1, .origin = {0.0, 0.0, 0.0}, .spacing = 1.0, .dims = {3, 1, 1}};
+  const DenseArray f{.name = "a<b & \"c\" 'd'>", .values = {1.0, -2.0, 3.0}};
+  const fs::path file = dir_ / "names.vti";
+  write_vti(file, grid, {f});
+  expect_array_matches(read_back(file, f.name), f);
+}
+
+// ---- PolyData and collections ------------------------------------------------------------------
+
+TEST_F(VtkWriter, PointSetRoundTripsAsOneVertexCellPerPoint) {
+  const std::vector<Vec3> points{
+      {0.1, 0.2, 0.3}, {-1.0, 2.5, 1e-12}, {3.0, -4.0, 5.0}, {1.0 / 3.0, 0.0, -7.25}};
+  std::vector<double> distance, normal;
+  for (const Vec3& p : points) {
+    distance.push_back(norm(p) - 1.0);
+    const Vec3 u = normalized(p);
+    normal.insert(normal.end(), u.begin(), u.end());
+  }
+  const std::vector<DenseArray> arrays{
+      {.name = "distance", .values = distance},
+      {.name = "normal", .components = 3, .values = normal, .kind = DenseArray::Kind::Float32},
+      {.name = "index", .values = {0, 1, 2, 3}, .kind = DenseArray::Kind::Int32},
+  };
+  const fs::path file = dir_ / "points.vtp";
+  write_vtp_points(file, points, arrays);
+
+  for (const DenseArray& array : arrays) {
+    const Json dataset = read_back(file, array.name);
+    expect_array_matches(dataset, array);
+  }
+  const Json dataset = read_back(file, "distance");
+  EXPECT_EQ(dataset["type"].text, "PolyData");
+  EXPECT_EQ(dataset["number_of_points"].num(), 4.0);
+  EXPECT_EQ(dataset["number_of_verts"].num(), 4.0);
+  EXPECT_EQ(dataset["number_of_cells"].num(), 4.0);
+  EXPECT_EQ(dataset["points"]["data_type"].text, "double");
+  const std::vector<double> xyz = dataset["points"]["values"].numbers();
+  ASSERT_EQ(xyz.size(), 12u);
+  for (std::size_t i = 0; i < 12; ++i)
+    EXPECT_EQ(xyz[i], points[i / 3][i % 3]) << "coordinate " << i;
+  // VTK's in-memory offsets carry a leading 0: vertex c spans [c, c + 1) and holds point c.
+  EXPECT_EQ(dataset["verts_connectivity"]["values"].numbers(), (std::vector<double>{0, 1, 2, 3}));
+  EXPECT_EQ(dataset["verts_offsets"]["values"].numbers(), (std::vector<double>{0, 1, 2, 3, 4}));
+}
+
+TEST_F(VtkWriter, EmptyPointSetIsReadable) {
+  const fs::path file = dir_ / "empty.vtp";
+  write_vtp_points(file, {}, {{.name = "distance", .values = {}}});
+  const Json dataset = read_back(file, "distance");
+  EXPECT_EQ(dataset["number_of_points"].num(), 0.0);
+  EXPECT_EQ(dataset["array"]["tuples"].num(), 0.0);
+}
+
+TEST_F(VtkWriter, CollectionListsEveryStepWithItsTime) {
+  const UniformGrid grid{
+      .dimension = 2, .origin = {0.0, -1.0, 0.0}, .spacing = 0.5, .dims = {3, 2, 1}};
+  const std::vector<double> times{0.0, 0.1, 0.25};
+  std::vector<std::pair<double, std::string>> entries;
+  std::vector<DenseArray> written;
+  fs::create_directories(dir_ / "steps");
+  for (std::size_t s = 0; s < times.size(); ++s) {
+    const double t = times[s];
+    DenseArray u{.name = "u",
+                 .values = sample(grid, 1, [&](const Vec3& x, int) { return x[0] + t * x[1]; })};
+    const std::string name = "steps/u_" + std::to_string(s) + ".vti";
+    write_vti(dir_ / name, grid, {u});
+    // The last entry is given as an absolute path and must be written relative to the .pvd.
+    entries.emplace_back(t, s + 1 == times.size() ? (dir_ / name).string() : name);
+    written.push_back(u);
+  }
+  const fs::path pvd = dir_ / "series.pvd";
+  write_pvd(pvd, entries);
+
+  EXPECT_NE(read_text(pvd).find("file=\"steps/u_2.vti\""), std::string::npos);
+  const Json collection = read_back(pvd, "u");
+  EXPECT_EQ(collection["type"].text, "Collection");
+  const Json& datasets = collection["datasets"];
+  ASSERT_EQ(datasets.size(), times.size());
+  for (std::size_t s = 0; s < times.size(); ++s) {
+    EXPECT_EQ(datasets[s]["timestep"].num(), times[s]);
+    EXPECT_EQ(datasets[s]["dataset_file"].text, "steps/u_" + std::to_string(s) + ".vti");
+    expect_grid_matches(datasets[s], grid);
+    expect_array_matches(datasets[s], written[s]);
+  }
+}
+
+// ---- rejected input ----------------------------------------------------------------------------
+
+TEST_F(VtkWriter, SizeMismatchThrowsParameterErrorNamingTheArray) {
+  const UniformGrid grid{
+      .dimension = 2, .origin = {0.0, 0.0, 0.0}, .spacing = 1.0, .dims = {3, 2, 1}};
+  const fs::path file = dir_ / "bad.vti";
+  try {
+    write_vti(file, grid,
+              {{.name = "ok", .values = std::vector<double>(6, 1.0)},
+               {.name = "velocity", .components = 3, .values = std::vector<double>(17, 0.0)}});
+    FAIL() << "expected ParameterError";
+  } catch (const ParameterError& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find("'velocity'"), std::string::npos) << message;
+    EXPECT_NE(message.find("17"), std::string::npos) << message;
+    EXPECT_NE(message.find("18"), std::string::npos) << message;
+  }
+  EXPECT_TRUE(entries().empty()) << "a rejected write must leave nothing behind";
+
+  EXPECT_THROW(
+      write_vtp_points(dir_ / "bad.vtp", {{0, 0, 0}, {1, 1, 1}}, {{.name = "d", .values = {1.0}}}),
+      ParameterError);
+  ActiveSet active;
+  active.grid = grid;
+  active.nodes = {0, 4};
+  EXPECT_THROW(write_vti(file, active, {{.name = "phi", .values = {1.0}}}, {0.0}), ParameterError);
+  EXPECT_THROW(write_vti(file, active, {{.name = "phi", .values = {1.0, 2.0}}}, {}),
+               ParameterError);
+  active.nodes = {0, 6};  // outside the 6-node grid
+  EXPECT_THROW(write_vti(file, active, {{.name = "phi", .values = {1.0, 2.0}}}, {0.0}),
+               ParameterError);
+  EXPECT_TRUE(entries().empty());
+}
+
+TEST_F(VtkWriter, ValuesTheStorageTypeCannotHoldThrowParameterError) {
+  const UniformGrid grid{
+      .dimension = 1, .origin = {0.0, 0.0, 0.0}, .spacing = 1.0, .dims = {2, 1, 1}};
+  const fs::path file = dir_ / "bad.vti";
+  EXPECT_THROW(write_vti(file, grid,
+                         {{.name = "id", .values = {1.0, 2.5}, .kind = DenseArray::Kind::Int32}}),
+               ParameterError);
+  EXPECT_THROW(write_vti(file, grid,
+                         {{.name = "id", .values = {1.0, 3e9}, .kind = DenseArray::Kind::Int32}}),
+               ParameterError);
+  EXPECT_THROW(
+      write_vti(file, grid,
+                {{.name = "f", .values = {1.0, 1e300}, .kind = DenseArray::Kind::Float32}}),
+      ParameterError);
+  EXPECT_THROW(
+      write_vti(file, grid,
+                {{.name = "f", .values = {1.0, 2.0}}, {.name = "f", .values = {1.0, 2.0}}}),
+      ParameterError);
+  EXPECT_THROW(write_vti(file, grid, {{.name = "", .values = {1.0, 2.0}}}), ParameterError);
+  UniformGrid bad = grid;
+  bad.spacing = 0.0;
+  EXPECT_THROW(write_vti(file, bad, {}), ParameterError);
+  bad = grid;
+  bad.dims = {0, 1, 1};
+  EXPECT_THROW(write_vti(file, bad, {}), ParameterError);
+  const double inf = std::numeric_limits<double>::infinity();
+  EXPECT_THROW(write_vtp_points(dir_ / "bad.vtp", {{0.0, inf, 0.0}}, {}), ParameterError);
+  EXPECT_THROW(write_pvd(dir_ / "bad.pvd", {{std::nan(""), "a.vti"}}), ParameterError);
+  EXPECT_TRUE(entries().empty());
+}
+
+TEST_F(VtkWriter, MissingDirectoryThrowsOutputErrorWithThePath) {
+  const UniformGrid grid{
+      .dimension = 1, .origin = {0.0, 0.0, 0.0}, .spacing = 1.0, .dims = {2, 1, 1}};
+  const fs::path file = dir_ / "no_such_dir" / "out.vti";
+  try {
+    write_vti(file, grid, {{.name = "f", .values = {1.0, 2.0}}});
+    FAIL() << "expected OutputError";
+  } catch (const OutputError& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find(file.string()), std::string::npos) << message;
+    EXPECT_NE(message.find("does not exist"), std::string::npos) << message;
+  }
+  EXPECT_THROW(write_vtp_points(dir_ / "no_such_dir" / "p.vtp", {}, {}), OutputError);
+  EXPECT_THROW(write_pvd(dir_ / "no_such_dir" / "s.pvd", {}), OutputError);
+  EXPECT_FALSE(fs::exists(dir_ / "no_such_dir"));
+}
+
+TEST_F(VtkWriter, TargetThatIsADirectoryThrowsOutputError) {
+  fs::create_directories(dir_ / "out.vti");
+  try {
+    write_vti(dir_ / "out.vti", UniformGrid{}, {});
+    FAIL() << "expected OutputError";
+  } catch (const OutputError& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find((dir_ / "out.vti").string()), std::string::npos) << message;
+    EXPECT_NE(message.find("is a directory"), std::string::npos) << message;
+  }
+  EXPECT_TRUE(fs::is_directory(dir_ / "out.vti"));
+  EXPECT_EQ(entries().size(), 1u);
+}
+
+// ---- AtomicFile --------------------------------------------------------------------------------
+
+TEST_F(AtomicFileTest, LeavesNoFileAndNoTemporaryWhenNotCommitted) {
+  const fs::path target = dir_ / "result.vti";
+  fs::path temporary;
+  try {
+    AtomicFile file(target);
+    temporary = file.temporary();
+    file.stream() << "half of a file";
+    ASSERT_TRUE(fs::exists(temporary));
+    throw std::runtime_error("interrupted mid-write");
+  } catch (const std::runtime_error&) {
+  }
+  EXPECT_FALSE(temporary.empty());
+  EXPECT_FALSE(fs::exists(target));
+  EXPECT_FALSE(fs::exists(temporary));
+  EXPECT_TRUE(entries().empty());
+}
+
+TEST_F(AtomicFileTest, KeepsThePreviousFileWhenNotCommitted) {
+  const fs::path target = dir_ / "result.txt";
+  {
+    AtomicFile file(target);
+    file.stream() << "version 1";
+    file.commit();
+  }
+  {
+    AtomicFile file(target);
+    file.stream() << "version 2, never committed";
+  }
+  EXPECT_EQ(read_text(target), "version 1");
+  EXPECT_EQ(entries(), std::vector<std::string>{"result.txt"});
+}
+
+TEST_F(AtomicFileTest, TemporaryLivesNextToTargetUntilCommitReplacesIt) {
+  const fs::path target = dir_ / "data.bin";
+  { std::ofstream(target) << "old"; }
+  AtomicFile file(target);
+  EXPECT_EQ(file.temporary().parent_path(), target.parent_path());
+  const std::string prefix = ".data.bin.tmp." + std::to_string(::getpid()) + ".";
+  EXPECT_EQ(file.temporary().filename().string().rfind(prefix, 0), 0u) << file.temporary();
+  EXPECT_TRUE(fs::exists(file.temporary()));
+  const std::string payload("binary\0\r\n\x01\xff", 11);
+  file.stream().write(payload.data(), static_cast<std::streamsize>(payload.size()));
+  EXPECT_EQ(read_text(target), "old");
+  file.commit();
+  EXPECT_TRUE(file.committed());
+  EXPECT_FALSE(fs::exists(file.temporary()));
+  EXPECT_EQ(read_text(target), payload);  // binary mode: no newline translation, NUL kept
+  EXPECT_THROW(file.commit(), std::logic_error);
+}
+
+TEST_F(AtomicFileTest, TwoWritersInOneProcessGetDistinctTemporaries) {
+  AtomicFile a(dir_ / "same.txt");
+  AtomicFile b(dir_ / "same.txt");
+  EXPECT_NE(a.temporary(), b.temporary());
+}
+
+TEST_F(AtomicFileTest, UnwritableDirectoryThrowsOutputErrorSayingPermissionDenied) {
+  if (::geteuid() == 0) GTEST_SKIP() << "root bypasses directory permissions";
+  const fs::path locked = dir_ / "locked";
+  fs::create_directories(locked);
+  fs::permissions(locked, fs::perms::owner_read | fs::perms::owner_exec);
+  try {
+    AtomicFile file(locked / "x.vti");
+    ADD_FAILURE() << "expected OutputError";
+  } catch (const OutputError& e) {
+    EXPECT_NE(std::string(e.what()).find("permission denied"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find((locked / "x.vti").string()), std::string::npos)
+        << e.what();
+  }
+  fs::permissions(locked, fs::perms::owner_all);
+}
+
+TEST_F(AtomicFileTest, EnsureWritableTargetRejectsMissingDirectoryAndDirectoryTarget) {
+  EXPECT_NO_THROW(ensure_writable_target(dir_ / "fine.vti"));
+  EXPECT_THROW(ensure_writable_target(dir_ / "missing" / "x.vti"), OutputError);
+  EXPECT_THROW(ensure_writable_target(dir_), OutputError);
+  EXPECT_THROW(ensure_writable_target(""), OutputError);
+  { std::ofstream(dir_ / "plain_file") << "x"; }
+  EXPECT_THROW(ensure_writable_target(dir_ / "plain_file" / "x.vti"),
+               OutputError);  // parent is a file
+  EXPECT_EQ(entries(), std::vector<std::string>{"plain_file"});
+}
+
+// ---- the oracle itself can fail ----------------------------------------------------------------
+
+TEST_F(ReadVtkScript, ReportsMissingArrayAndCorruptFile) {
+  const UniformGrid grid{
+      .dimension = 3, .origin = {0.0, 0.0, 0.0}, .spacing = 1.0, .dims = {4, 4, 4}};
+  const fs::path file = dir_ / "g.vti";
+  write_vti(file, grid, {{.name = "f", .values = std::vector<double>(64, 1.0)}});
+  EXPECT_EQ(run_reader(file, "f").status, 0);
+
+  const ReaderRun missing = run_reader(file, "no_such_array");
+  EXPECT_EQ(missing.status, 2) << missing.err;
+  EXPECT_NE(missing.err.find("no_such_array"), std::string::npos) << missing.err;
+
+  // Raw appended data cut short: VTK itself reads zeros silently, the script's layout check fails.
+  const std::string text = read_text(file);
+  const fs::path truncated = dir_ / "truncated.vti";
+  std::ofstream(truncated, std::ios::binary) << text.substr(0, text.size() - 300);
+  const ReaderRun cut = run_reader(truncated, "f");
+  EXPECT_EQ(cut.status, 1) << cut.out;
+  EXPECT_NE(cut.err.find("truncated"), std::string::npos) << cut.err;
+
+  // A header VTK rejects: the error reported through VTK's output window must fail the script.
+  std::string bad_type = text;
+  bad_type.replace(bad_type.find("type=\"Float64\""), 14, "type=\"Float99\"");
+  const fs::path rejected = dir_ / "rejected.vti";
+  std::ofstream(rejected, std::ios::binary) << bad_type;
+  const ReaderRun vtk_error = run_reader(rejected, "f");
+  EXPECT_EQ(vtk_error.status, 1) << vtk_error.out;
+  EXPECT_NE(vtk_error.err.find("Float99"), std::string::npos) << vtk_error.err;
+}
+
+}  // namespace
+}  // namespace nlgeo
