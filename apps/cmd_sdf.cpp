@@ -116,7 +116,7 @@ Command register_sdf(CLI::App& app) {
       ->check(CLI::IsMember({"auto", "vdb", "winding"}))
       ->capture_default_str();
   cmd->add_option("--epsilon", args->epsilon, "boundary-layer width epsilon, world units; default 3 voxels");
-  cmd->add_option("--layer-kernel", args->kernel, "constant | cosine | ddm-clamp | ddm-tanh")->capture_default_str();
+  cmd->add_option("--layer-kernel", args->kernel, "constant | smooth | ddm-clamp | ddm-tanh")->capture_default_str();
   cmd->add_option("--sigma", args->sigma, "support of the constant layer kernel, in units of epsilon")->capture_default_str();
   cmd->add_option("--phase", args->phase, "phase field: clamp = clamp(-s/eps,0,1) | tanh = (1 - tanh(3s/eps))/2")
       ->capture_default_str();

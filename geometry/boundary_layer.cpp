@@ -22,16 +22,16 @@ void require_epsilon(double epsilon) {
 
 LayerKernel parse_layer_kernel(const std::string& name) {
   if (name == "constant") return LayerKernel::constant;
-  if (name == "cosine") return LayerKernel::cosine;
+  if (name == "smooth") return LayerKernel::smooth;
   if (name == "ddm-clamp") return LayerKernel::ddm_clamp;
   if (name == "ddm-tanh") return LayerKernel::ddm_tanh;
-  throw ParameterError("unknown boundary-layer kernel '" + name + "'; use constant, cosine, ddm-clamp or ddm-tanh");
+  throw ParameterError("unknown boundary-layer kernel '" + name + "'; use constant, smooth, ddm-clamp or ddm-tanh");
 }
 
 std::string to_string(LayerKernel kernel) {
   switch (kernel) {
     case LayerKernel::constant: return "constant";
-    case LayerKernel::cosine: return "cosine";
+    case LayerKernel::smooth: return "smooth";
     case LayerKernel::ddm_clamp: return "ddm-clamp";
     case LayerKernel::ddm_tanh: return "ddm-tanh";
   }
@@ -49,7 +49,7 @@ std::string to_string(PhaseField phase) { return phase == PhaseField::clamp ? "c
 double layer_support(const BoundaryLayerOptions& options) {
   switch (options.kernel) {
     case LayerKernel::constant: return options.sigma;
-    case LayerKernel::cosine: return 1.0;
+    case LayerKernel::smooth: return 1.0;
     case LayerKernel::ddm_clamp: return 1.0;
     case LayerKernel::ddm_tanh: return 3.0;
   }
@@ -64,8 +64,8 @@ double boundary_layer(const BoundaryLayerOptions& options, double s) {
     case LayerKernel::constant:
       if (!(options.sigma > 0.0)) throw ParameterError("constant layer support sigma must be positive");
       return (r > 0.0 && r < options.sigma) ? 1.0 / (options.sigma * eps) : 0.0;
-    case LayerKernel::cosine:
-      return (r > 0.0 && r < 1.0) ? (1.0 + std::cos(std::numbers::pi * r)) / eps : 0.0;
+    case LayerKernel::smooth:
+      return (r > 0.0 && r < 1.0) ? (1.0 - std::cos(2.0 * std::numbers::pi * r)) / eps : 0.0;
     case LayerKernel::ddm_clamp:
       return (r > 0.0 && r < 1.0) ? 1.0 / eps : 0.0;
     case LayerKernel::ddm_tanh: {

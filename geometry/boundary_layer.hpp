@@ -14,8 +14,9 @@ namespace nlgeo {
 enum class LayerKernel {
   /// ζ^b = 1/σ on (0, σ) (Example 1 uses σ = 1/2, i.e. ζ^b = 2).
   constant,
-  /// ζ^b = 1 + cos(π r) on (0, 1): smooth, compactly supported, flat at both ends, ∫ = 1.
-  cosine,
+  /// ζ^b = 1 − cos(2π r) = 2 sin²(π r) on (0, 1): smooth, compactly supported, zero with zero
+  /// slope at both ends (on Γ too), so grid sums of it converge fast; ∫ = 1, mean depth 1/2.
+  smooth,
   /// |∇φ_ε| of φ_ε = clamp(−s/ε, 0, 1): 1/ε on (0, ε) inside Ω (equals `constant` with σ = 1).
   ddm_clamp,
   /// |∇φ_ε| of φ_ε = ½(1 − tanh(3s/ε)): (3/2ε) sech²(3s/ε), on both sides of Γ.
@@ -30,7 +31,7 @@ enum class PhaseField {
   tanh,
 };
 
-/// Parses "constant" | "cosine" | "ddm-clamp" | "ddm-tanh". @throw ParameterError otherwise.
+/// Parses "constant" | "smooth" | "ddm-clamp" | "ddm-tanh". @throw ParameterError otherwise.
 LayerKernel parse_layer_kernel(const std::string& name);
 std::string to_string(LayerKernel kernel);
 /// Parses "clamp" | "tanh". @throw ParameterError otherwise.

@@ -4,7 +4,8 @@ find_package(Python3 COMPONENTS Interpreter)
 
 function(nlgeo_test name)
   add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE nlgeo_geometry nlgeo_nonlocal nlgeo_warnings GTest::gtest GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE nlgeo_geometry nlgeo_nonlocal nlgeo_warnings GTest::gtest GTest::gtest_main
+                                        nlohmann_json::nlohmann_json TBB::tbb)
   target_compile_definitions(${name} PRIVATE NLGEO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              NLGEO_BINARY="$<TARGET_FILE:nlgeo>")
   add_test(NAME ${name} COMMAND ${name} --gtest_brief=1)
