@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <limits>
 #include <map>
 #include <unordered_map>
 
@@ -32,11 +33,19 @@ EdgeKey edge_key(int a, int b) {
   return (lo << 32) | hi;
 }
 
-/// Undirected edge → the triangles using it, in triangle order (deterministic).
+bool is_degenerate(const TriangleMesh& mesh, std::size_t t) {
+  const auto& tri = mesh.triangles[t];
+  return tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] || !(triangle_area(mesh, static_cast<int>(t)) > 0.0);
+}
+
+/// Undirected edge → the non-degenerate triangles using it, in triangle order (deterministic).
+/// Zero-area triangles are no part of the surface: a collapsed (a, a, c) would otherwise use edge
+/// ac twice, once each way, and turn a manifold edge into a non-manifold one.
 std::unordered_map<EdgeKey, std::vector<EdgeUse>> edge_uses(const TriangleMesh& mesh) {
   std::unordered_map<EdgeKey, std::vector<EdgeUse>> uses;
   uses.reserve(mesh.triangles.size() * 2);
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+    if (is_degenerate(mesh, t)) continue;
     const auto& tri = mesh.triangles[t];
     for (int k = 0; k < 3; ++k) {
       const int a = tri[static_cast<std::size_t>(k)], b = tri[static_cast<std::size_t>((k + 1) % 3)];
@@ -47,33 +56,45 @@ std::unordered_map<EdgeKey, std::vector<EdgeUse>> edge_uses(const TriangleMesh& 
   return uses;
 }
 
-bool is_degenerate(const TriangleMesh& mesh, std::size_t t) {
-  const auto& tri = mesh.triangles[t];
-  return tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] || !(triangle_area(mesh, static_cast<int>(t)) > 0.0);
-}
-
 std::int64_t count_self_intersections(const TriangleMesh& mesh, std::int64_t cap, bool* capped) {
   std::vector<Point> points;
   points.reserve(mesh.vertices.size());
   for (const Vec3& v : mesh.vertices) points.emplace_back(v[0], v[1], v[2]);
   std::vector<std::vector<std::size_t>> polygons;
+  std::vector<std::size_t> source;  // polygon → mesh triangle
   polygons.reserve(mesh.triangles.size());
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
     if (is_degenerate(mesh, t)) continue;  // CGAL's predicates assume non-degenerate triangles
     const auto& tri = mesh.triangles[t];
     polygons.push_back({static_cast<std::size_t>(tri[0]), static_cast<std::size_t>(tri[1]), static_cast<std::size_t>(tri[2])});
+    source.push_back(t);
   }
   namespace PMP = CGAL::Polygon_mesh_processing;
-  // Orienting the soup splits non-manifold vertices so the soup becomes a valid halfedge mesh;
-  // geometry is unchanged, which is all the intersection test looks at.
+  // Orienting the soup splits non-manifold vertices so the soup becomes a valid halfedge mesh
+  // (geometry unchanged; polygons keep their order, so face i is polygon i).
   PMP::orient_polygon_soup(points, polygons);
   SurfaceMesh sm;
   PMP::polygon_soup_to_polygon_mesh(points, polygons, sm);
   std::vector<std::pair<SurfaceMesh::Face_index, SurfaceMesh::Face_index>> pairs;
-  PMP::self_intersections(faces(sm), sm, std::back_inserter(pairs),
-                          CGAL::parameters::maximum_number(static_cast<unsigned>(cap)));
-  *capped = static_cast<std::int64_t>(pairs.size()) >= cap;
-  return static_cast<std::int64_t>(pairs.size());
+  // Ask for more than the cap: some reported pairs are dropped below.
+  const std::int64_t ask = std::min<std::int64_t>(std::numeric_limits<unsigned>::max(), 2 * cap + static_cast<std::int64_t>(source.size()));
+  PMP::self_intersections(faces(sm), sm, std::back_inserter(pairs), CGAL::parameters::maximum_number(static_cast<unsigned>(ask)));
+  // Splitting a non-manifold vertex makes triangles that shared it look disjoint to CGAL, which
+  // then reports them as intersecting where they merely touch: drop pairs that share a vertex
+  // of the welded mesh (CGAL's own rule for adjacent faces).
+  const bool order_kept = sm.number_of_faces() == source.size();
+  std::int64_t count = 0;
+  for (const auto& [f, g] : pairs) {
+    if (order_kept) {
+      const auto& a = mesh.triangles[source[static_cast<std::size_t>(f.idx())]];
+      const auto& b = mesh.triangles[source[static_cast<std::size_t>(g.idx())]];
+      const bool share = std::any_of(a.begin(), a.end(), [&](int v) { return std::find(b.begin(), b.end(), v) != b.end(); });
+      if (share) continue;
+    }
+    if (++count >= cap) break;
+  }
+  *capped = count >= cap;
+  return count;
 }
 
 }  // namespace
@@ -107,7 +128,7 @@ OrientationResult consistent_orientation(const TriangleMesh& mesh) {
   result.component.assign(n, -1);
   std::vector<char> assigned(n, 0);
   for (std::size_t seed = 0; seed < n; ++seed) {
-    if (result.component[seed] >= 0) continue;
+    if (result.component[seed] >= 0 || is_degenerate(mesh, seed)) continue;
     const int comp = static_cast<int>(result.components++);
     // Component by any shared edge.
     std::deque<int> queue{static_cast<int>(seed)};
@@ -146,6 +167,20 @@ OrientationResult consistent_orientation(const TriangleMesh& mesh) {
       }
     }
     if (!orientable) ++result.non_orientable_components;
+  }
+  // A zero-area triangle has no edges of its own: it joins the component of a surface triangle
+  // sharing one of its corners, or else a component of zero-area triangles.
+  std::vector<int> vertex_component(mesh.vertices.size(), -1);
+  for (std::size_t t = 0; t < n; ++t)
+    if (result.component[t] >= 0)
+      for (int v : mesh.triangles[t]) vertex_component[static_cast<std::size_t>(v)] = result.component[t];
+  for (std::size_t t = 0; t < n; ++t) {
+    if (result.component[t] >= 0) continue;
+    for (int v : mesh.triangles[t])
+      if (result.component[t] < 0) result.component[t] = vertex_component[static_cast<std::size_t>(v)];
+    if (result.component[t] < 0) result.component[t] = static_cast<int>(result.components++);
+    for (int v : mesh.triangles[t])
+      if (vertex_component[static_cast<std::size_t>(v)] < 0) vertex_component[static_cast<std::size_t>(v)] = result.component[t];
   }
   return result;
 }

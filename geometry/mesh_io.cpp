@@ -96,7 +96,49 @@ void reject_non_finite_tokens(const std::filesystem::path& path, const std::stri
   }
 }
 
-void append_node(const aiScene& scene, const aiNode& node, const aiMatrix4x4& parent,
+/// assimp 5.2's OFF reader clamps an out-of-range face index to the last vertex without an error,
+/// so check the indices of a plain "OFF" file (header, counts, vertex lines, face lines) ourselves.
+void reject_bad_off_indices(const std::filesystem::path& path, const std::string& bytes) {
+  std::istringstream in(bytes);
+  std::string line;
+  auto next_line = [&]() {  // next non-empty line without its comment
+    while (std::getline(in, line)) {
+      line = line.substr(0, line.find('#'));
+      if (line.find_first_not_of(" \t\r") != std::string::npos) return true;
+    }
+    return false;
+  };
+  if (!next_line()) return;
+  std::istringstream header(line);
+  std::string magic;
+  header >> magic;
+  if (magic != "OFF") return;  // variants (COFF, NOFF, 4OFF, ...) are left to assimp
+  long vertices = -1, faces = -1;
+  if (header >> vertices) {
+    header >> faces;
+  } else {
+    if (!next_line()) return;
+    std::istringstream(line) >> vertices >> faces;
+  }
+  if (vertices < 0 || faces < 0) return;  // assimp reports a malformed header itself
+  for (long v = 0; v < vertices; ++v)
+    if (!next_line()) return;
+  for (long f = 0; f < faces && next_line(); ++f) {
+    std::istringstream face(line);
+    long n = 0;
+    face >> n;
+    for (long k = 0; k < n; ++k) {
+      long idx = 0;
+      if (!(face >> idx)) break;
+      if (idx < 0 || idx >= vertices)
+        throw InputError("mesh file " + quoted(path) + " has a face index " + std::to_string(idx) + " (face " +
+                         std::to_string(f) + ") outside its " + std::to_string(vertices) +
+                         " vertices; the file is corrupt, re-export it");
+    }
+  }
+}
+
+void append_node(const std::filesystem::path& path, const aiScene& scene, const aiNode& node, const aiMatrix4x4& parent,
                  std::map<std::string, int>& region_index, TriangleMesh& out, std::size_t& skipped) {
   const aiMatrix4x4 transform = parent * node.mTransformation;
   for (unsigned m = 0; m < node.mNumMeshes; ++m) {
@@ -124,15 +166,16 @@ void append_node(const aiScene& scene, const aiNode& node, const aiMatrix4x4& pa
       for (int k = 0; k < 3; ++k) {
         const unsigned idx = face.mIndices[k];
         if (idx >= mesh.mNumVertices)
-          throw InputError("mesh '" + name + "' has a face index " + std::to_string(idx) + " beyond its " +
-                           std::to_string(mesh.mNumVertices) + " vertices; the file is corrupt");
+          throw InputError("mesh file " + quoted(path) + " (mesh '" + name + "') has a face index " + std::to_string(idx) +
+                           " beyond its " + std::to_string(mesh.mNumVertices) +
+                           " vertices; the file is corrupt, re-export it");
         tri[static_cast<std::size_t>(k)] = base + static_cast<int>(idx);
       }
       out.triangles.push_back(tri);
       out.triangle_region.push_back(region);
     }
   }
-  for (unsigned c = 0; c < node.mNumChildren; ++c) append_node(scene, *node.mChildren[c], transform, region_index, out, skipped);
+  for (unsigned c = 0; c < node.mNumChildren; ++c) append_node(path, scene, *node.mChildren[c], transform, region_index, out, skipped);
 }
 
 }  // namespace
@@ -153,6 +196,7 @@ TriangleMesh load_mesh(const std::filesystem::path& path, const MeshLoadOptions&
   const std::string ext = lower_extension(path);
   if (ext == "stl") bytes = validated_stl(path, std::move(bytes));
   reject_non_finite_tokens(path, bytes);
+  if (ext == "off") reject_bad_off_indices(path, bytes);
 
   Assimp::Importer importer;
   // Deliberately no FindInvalidData / FindDegenerates / JoinIdenticalVertices (DESIGN.md 9):
@@ -169,7 +213,7 @@ TriangleMesh load_mesh(const std::filesystem::path& path, const MeshLoadOptions&
   TriangleMesh mesh;
   std::map<std::string, int> region_index;
   std::size_t skipped = 0;
-  append_node(*scene, *scene->mRootNode, aiMatrix4x4(), region_index, mesh, skipped);
+  append_node(path, *scene, *scene->mRootNode, aiMatrix4x4(), region_index, mesh, skipped);
   if (mesh.triangles.empty())
     throw InputError("mesh file " + quoted(path) + " contains no triangles" +
                      (skipped > 0 ? " (only " + std::to_string(skipped) + " points or lines)" : std::string()) +

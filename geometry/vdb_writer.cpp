@@ -91,7 +91,8 @@ std::vector<VdbGridInfo> read_vdb_info(const std::filesystem::path& path) {
   try {
     openvdb::io::File file(path.string());
     file.open();
-    for (const auto& base : *file.getGrids()) {
+    const openvdb::GridPtrVecPtr grids = file.getGrids();  // keep alive: range-for would not
+    for (const auto& base : *grids) {
       out.push_back({base->getName(), base->type(), static_cast<std::int64_t>(base->activeVoxelCount()), base->voxelSize()[0],
                      base->getGridClass() == openvdb::GRID_LEVEL_SET});
     }

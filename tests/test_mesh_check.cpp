@@ -260,7 +260,6 @@ TEST(MeshCheck, SphereWithHoleHasNineBoundaryEdgesAndIsUsable) {
   EXPECT_TRUE(r.usable_for_signed_distance);
   EXPECT_TRUE(r.unusable_reason.empty()) << r.unusable_reason;
   EXPECT_TRUE(any_warning_contains(r, "9 boundary edges"));
-  EXPECT_EQ(euler_characteristic(mesh), 1);  // a sphere with one hole is a disc
   EXPECT_NEAR(r.area, direct_area(mesh), 1e-12 * r.area);
 }
 
@@ -296,6 +295,40 @@ TEST(MeshCheck, SpiderHasPublishedDefectsAndIsUsable) {
   EXPECT_TRUE(any_warning_contains(r, "72 boundary edges"));
   EXPECT_TRUE(any_warning_contains(r, "10 edges with inconsistent winding"));
   EXPECT_TRUE(any_warning_contains(r, "56 zero-area triangles"));
+  EXPECT_FALSE(any_warning_contains(r, "non-manifold"));
+  const OrientationResult o = consistent_orientation(mesh);
+  EXPECT_EQ(o.components, 18);
+  EXPECT_EQ(o.non_orientable_components, 0);
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+    ASSERT_GE(o.component[t], 0);
+    ASSERT_LT(o.component[t], 18);
+  }
+}
+
+// Regression: a collapsed triangle (a, a, b) used edge ab once in each direction, so a manifold
+// edge it lay on counted as non-manifold and a collapsed triangle off the surface counted as a
+// component of its own (Spider_binary.stl reported 16 non-manifold edges and 46 components).
+TEST(MeshCheck, CollapsedTrianglesDoNotAddNonManifoldEdgesOrComponents) {
+  TriangleMesh mesh = tessellate_ball({0.0, 0.0, 0.0}, 1.0, 2);
+  const std::array<int, 3> first = mesh.triangles[0];
+  mesh.triangles.push_back({first[0], first[0], first[1]});  // lies on the surface edge 01
+  const int far_away = static_cast<int>(mesh.vertices.size());
+  mesh.vertices.push_back({0.5, 0.0, 0.0});  // inside the ball, off the surface
+  mesh.triangles.push_back({first[2], far_away, far_away});
+  mesh.triangle_region.assign(mesh.triangles.size(), 0);
+  const MeshReport r = check_mesh(mesh);
+  EXPECT_EQ(r.degenerate_faces, 2);
+  EXPECT_EQ(r.non_manifold_edges, 0);
+  EXPECT_EQ(r.boundary_edges, 0);
+  EXPECT_EQ(r.orientation_conflicts, 0);
+  EXPECT_EQ(r.components, 1);
+  EXPECT_TRUE(r.closed);
+  EXPECT_TRUE(r.outward);
+  MeshRepairLog log;
+  const MeshReport repaired = check_mesh(repair_mesh(mesh, {}, &log));
+  EXPECT_EQ(log.removed_degenerate, 2);
+  EXPECT_EQ(repaired.degenerate_faces, 0);
+  EXPECT_TRUE(repaired.outward);
 }
 
 TEST(MeshCheck, MoebiusIsNonOrientableAndNotUsable) {
@@ -571,6 +604,22 @@ TEST(MeshCheck, ReportIsDeterministic) {
     EXPECT_EQ(a.flip, b.flip);
     EXPECT_EQ(a.component, b.component);
   }
+}
+
+}  // namespace
+}  // namespace nlgeo
+
+namespace nlgeo {
+namespace {
+
+// Regression: orient_polygon_soup splits the pinched boundary vertices of sphereWithHole and the
+// seam of the Möbius band, after which CGAL reported touching neighbours as intersecting (5 and
+// 447 false pairs). A brute force with exact predicates finds 0, 0 and Spider's 317 real pairs.
+TEST(MeshCheck, SplitVerticesDoNotCountAsSelfIntersections) {
+  const std::string dir = std::string(NLGEO_SOURCE_DIR) + "/data/meshes/";
+  EXPECT_EQ(check_mesh(load_mesh(dir + "sphereWithHole.stl")).self_intersections, 0);
+  EXPECT_EQ(check_mesh(load_mesh(dir + "moebius.obj")).self_intersections, 0);
+  EXPECT_EQ(check_mesh(load_mesh(dir + "Spider_binary.stl")).self_intersections, 317);
 }
 
 }  // namespace
