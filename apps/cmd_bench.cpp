@@ -16,6 +16,7 @@
 #include "geometry/distance_band.hpp"
 #include "geometry/errors.hpp"
 #include "geometry/exact_distance.hpp"
+#include "geometry/mesh_check.hpp"
 #include "geometry/mesh_io.hpp"
 #include "geometry/vdb_band.hpp"
 
@@ -68,6 +69,13 @@ int bench_sdf(const BenchArgs& args) {
       mesh = load_mesh(file);
     } catch (const Error& e) {
       std::printf("%-24s skipped: %s\n", file.filename().string().c_str(), e.what());
+      continue;
+    }
+    MeshCheckOptions quick;
+    quick.self_intersections = false;
+    const MeshReport report = check_mesh(mesh, quick);
+    if (!report.usable_for_signed_distance) {
+      std::printf("%-24s skipped: %s\n", file.filename().string().c_str(), report.unusable_reason.c_str());
       continue;
     }
     const bool closed = is_closed_and_oriented(mesh);

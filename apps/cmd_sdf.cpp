@@ -135,7 +135,12 @@ Command register_sdf(CLI::App& app) {
       threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
                                                       static_cast<std::size_t>(args->threads));
     // Refuse unwritable outputs before doing any work.
-    if (!args->out.empty()) ensure_writable_target(args->out);
+    if (!args->out.empty()) {
+      const std::string ext = std::filesystem::path(args->out).extension().string();
+      if (ext != ".vti" && ext != ".vdb")
+        throw ParameterError("output '" + args->out + "' must end in .vti (ParaView ImageData) or .vdb (OpenVDB)");
+      ensure_writable_target(args->out);
+    }
     if (!args->report.empty()) ensure_writable_target(args->report);
     const auto start = Clock::now();
     const TriangleMesh mesh = load_mesh(args->mesh.path, args->mesh.load_options());

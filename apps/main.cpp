@@ -13,6 +13,8 @@
 int main(int argc, char** argv) {
   CLI::App app{"nlgeo: signed distance fields, boundary layers and nonlocal diffusion on meshes"};
   app.require_subcommand(1);
+  app.footer("Example: nlgeo sdf part.stl --voxel 0.01 --out part.vti --report part.json\n"
+             "Run 'nlgeo SUBCOMMAND --help' for the options of each subcommand.");
   app.set_version_flag("--version", "nlgeo 0.1.0");
   const nlgeo::app::Command check = nlgeo::app::register_check(app);
   const nlgeo::app::Command sdf = nlgeo::app::register_sdf(app);

@@ -3,8 +3,9 @@
 add_library(nlgeo_warnings INTERFACE)
 target_compile_options(nlgeo_warnings INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wold-style-cast -Wcast-align
-  -Woverloaded-virtual -Wnull-dereference -Wdouble-promotion
-  # GCC 12 reports false -Wrestrict positives inside libstdc++ string code (GCC bug 105329).
+  -Woverloaded-virtual -Wdouble-promotion
+  # GCC 12 reports false -Wrestrict positives inside libstdc++ string code (GCC bug 105329);
+  # -Wnull-dereference is left out for the same reason (false positives in <streambuf> at -O2).
   -Wno-restrict)
 if(NLGEO_WERROR)
   target_compile_options(nlgeo_warnings INTERFACE -Werror)

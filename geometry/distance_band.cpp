@@ -88,15 +88,9 @@ DistanceBand build_distance_band(const TriangleMesh& mesh, const DistanceBandOpt
   if (!need_exact) {
     band.s = vdb_values;
     if (options.closest_points) {
-      band.normal.resize(n);
+      band.normal = vdb->normals();
       band.closest.resize(n);
-      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, kChunk), [&](const auto& range) {
-        for (std::size_t a = range.begin(); a != range.end(); ++a) {
-          const SurfacePoint sp = vdb->query(band.active.position(a));
-          band.normal[a] = sp.normal;
-          band.closest[a] = band.active.position(a) - band.s[a] * sp.normal;
-        }
-      });
+      for (std::size_t a = 0; a < n; ++a) band.closest[a] = band.active.position(a) - band.s[a] * band.normal[a];
     }
     band.stages.push_back({"vdb-normals", seconds_since(t0)});
   } else {

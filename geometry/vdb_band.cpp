@@ -4,7 +4,9 @@
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/MeshToVolume.h>
 #include <openvdb/tools/SignedFloodFill.h>
+#include <openvdb/tree/LeafManager.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
 
 #include <algorithm>
 #include <chrono>
@@ -108,33 +110,39 @@ VdbBand::VdbBand(const TriangleMesh& mesh, const VdbBandOptions& options) : impl
                      "(all faces flat or zero-area) or the voxel too large");
   }
 
-  // Collect the active voxels (meshToVolume activates voxels only, never tiles).
-  std::vector<std::pair<openvdb::Coord, float>> voxels;
-  voxels.reserve(static_cast<std::size_t>(h.grid->activeVoxelCount()));
-  for (auto it = h.grid->cbeginValueOn(); it; ++it) voxels.emplace_back(it.getCoord(), *it);
-  openvdb::Coord lo(std::numeric_limits<int>::max()), hi(std::numeric_limits<int>::min());
-  for (const auto& [c, v] : voxels) {
-    lo.minComponent(c);
-    hi.maxComponent(c);
-  }
+  // Collect the active voxels (meshToVolume activates voxels only, never tiles) leaf by leaf
+  // in parallel, each leaf writing at its prefix-sum offset, then sort by linear index.
+  openvdb::tree::LeafManager<const openvdb::FloatTree> leaves(h.grid->tree());
+  const std::size_t leaf_count = leaves.leafCount();
+  std::vector<std::size_t> offset(leaf_count + 1, 0);
+  for (std::size_t l = 0; l < leaf_count; ++l) offset[l + 1] = offset[l] + leaves.leaf(l).onVoxelCount();
+  const openvdb::CoordBBox bbox = h.grid->evalActiveVoxelBoundingBox();
+  const openvdb::Coord lo = bbox.min(), hi = bbox.max();
   h.min = lo;
   UniformGrid& g = h.active.grid;
   g.dimension = 3;
   g.spacing = options.voxel;
   g.origin = {options.voxel * lo.x(), options.voxel * lo.y(), options.voxel * lo.z()};
   g.dims = {hi.x() - lo.x() + 1, hi.y() - lo.y() + 1, hi.z() - lo.z() + 1};
-  std::vector<std::pair<std::int64_t, float>> keyed(voxels.size());
-  for (std::size_t i = 0; i < voxels.size(); ++i) {
-    const openvdb::Coord c = voxels[i].first - lo;
-    keyed[i] = {g.linear_index({c.x(), c.y(), c.z()}), voxels[i].second};
-  }
-  std::sort(keyed.begin(), keyed.end());
+  std::vector<std::pair<std::int64_t, float>> keyed(offset.back());
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, leaf_count, 16), [&](const auto& range) {
+    for (std::size_t l = range.begin(); l != range.end(); ++l) {
+      std::size_t k = offset[l];
+      for (auto it = leaves.leaf(l).cbeginValueOn(); it; ++it) {
+        const openvdb::Coord c = it.getCoord() - lo;
+        keyed[k++] = {g.linear_index({c.x(), c.y(), c.z()}), *it};
+      }
+    }
+  });
+  tbb::parallel_sort(keyed.begin(), keyed.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
   h.active.nodes.resize(keyed.size());
   h.values.resize(keyed.size());
-  for (std::size_t i = 0; i < keyed.size(); ++i) {
-    h.active.nodes[i] = keyed[i].first;
-    h.values[i] = static_cast<double>(keyed[i].second);
-  }
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, keyed.size(), 4096), [&](const auto& range) {
+    for (std::size_t i = range.begin(); i != range.end(); ++i) {
+      h.active.nodes[i] = keyed[i].first;
+      h.values[i] = static_cast<double>(keyed[i].second);
+    }
+  });
 
   if (!options.vdb_sign) {
     // Robust sign per active voxel, then flood the sign into the inactive tiles.
@@ -191,6 +199,27 @@ SurfacePoint VdbBand::query(const Vec3& x) const {
   sp.normal = normalized(gradient);
   sp.closest = x - sp.s * sp.normal;
   return sp;
+}
+
+std::vector<Vec3> VdbBand::normals() const {
+  const Handle& h = *impl_;
+  std::vector<Vec3> out(h.values.size());
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, out.size(), 4096), [&](const auto& range) {
+    const auto acc = h.grid->getConstAccessor();  // one accessor per task: its cache follows the scan
+    for (std::size_t a = range.begin(); a != range.end(); ++a) {
+      const Coord c = h.active.coord(a);
+      const openvdb::Coord ijk = openvdb::Coord(c[0], c[1], c[2]) + h.min;
+      Vec3 gradient{};
+      for (int k = 0; k < 3; ++k) {
+        openvdb::Coord e(0);
+        e[k] = 1;
+        gradient[static_cast<std::size_t>(k)] =
+            static_cast<double>(acc.getValue(ijk + e)) - static_cast<double>(acc.getValue(ijk - e));
+      }
+      out[a] = normalized(gradient);
+    }
+  });
+  return out;
 }
 
 BareVdbTiming time_bare_mesh_to_volume(const TriangleMesh& mesh, double voxel, double half_width_voxels) {

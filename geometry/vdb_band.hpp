@@ -52,6 +52,9 @@ class VdbBand final : public DistanceField {
   bool inside(const Vec3& x) const;
   /// Sign at node c of grid(): −1 inside, +1 outside (valid for every node, active or not).
   double sign_at(const Coord& c) const;
+  /// Unit normals at the active voxels from central differences of OpenVDB's values (aligned
+  /// with active().nodes); zero where the gradient vanishes.
+  std::vector<Vec3> normals() const;
   /// Half width in world units.
   double half_width() const;
   /// Writes the grid as an OpenVDB file (helper for vdb_writer).

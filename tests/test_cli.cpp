@@ -1,1 +1,412 @@
-// placeholder: written in this session
+// End-to-end through the nlgeo executable: `nlgeo check` verdicts on the bundled meshes, the
+// bad-input contract of `nlgeo sdf` (DESIGN.md section 8: non-zero exit, one "nlgeo: error:" line
+// naming the problem, no output or temporary file left behind), a successful run and --help.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path bundled(const std::string& name) { return fs::path(NLGEO_SOURCE_DIR) / "data" / "meshes" / name; }
+
+std::string read_bytes(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  return buffer.str();
+}
+
+void write_bytes(const fs::path& path, const std::string& bytes) {
+  std::ofstream out(path, std::ios::binary);
+  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  out.close();
+  ASSERT_TRUE(out.good()) << "could not write test file " << path;
+}
+
+/// Single-quoted for /bin/sh.
+std::string shell_quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+std::vector<std::string> lines_of(const std::string& text) {
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) lines.push_back(line);
+  return lines;
+}
+
+/// Names of every entry in `dir` (hidden temporaries included).
+std::vector<std::string> listing(const fs::path& dir) {
+  std::vector<std::string> names;
+  for (const auto& entry : fs::directory_iterator(dir)) names.push_back(entry.path().filename().string());
+  return names;
+}
+
+std::string joined(const std::vector<std::string>& names) {
+  std::string s;
+  for (const std::string& n : names) s += "'" + n + "' ";
+  return s;
+}
+
+struct RunResult {
+  int exit_code = -1;
+  std::string out;
+  std::string err;
+};
+
+/// A scratch area per test: `inputs/` for generated meshes, `out/` as the (initially empty)
+/// output directory whose listing proves nothing was left behind. Removed at scope exit.
+class Workspace {
+ public:
+  Workspace() {
+    static std::atomic<int> counter{0};
+    root_ = fs::temp_directory_path() /
+            ("nlgeo-test-cli-" + std::to_string(::getpid()) + "-" + std::to_string(counter.fetch_add(1)));
+    fs::remove_all(root_);
+    fs::create_directories(root_ / "inputs");
+    fs::create_directories(root_ / "out");
+  }
+  ~Workspace() {
+    std::error_code ec;
+    fs::remove_all(root_, ec);
+  }
+  Workspace(const Workspace&) = delete;
+  Workspace& operator=(const Workspace&) = delete;
+
+  fs::path input(const std::string& name) const { return root_ / "inputs" / name; }
+  fs::path out_dir() const { return root_ / "out"; }
+  fs::path out(const std::string& name) const { return out_dir() / name; }
+
+  /// Runs nlgeo with `args` (each shell-quoted) from the workspace root, capturing both streams.
+  RunResult run(const std::vector<std::string>& args) const {
+    std::string command = shell_quote(NLGEO_BINARY);
+    for (const std::string& a : args) command += " " + shell_quote(a);
+    const fs::path out_file = root_ / "stdout.txt";
+    const fs::path err_file = root_ / "stderr.txt";
+    command = "cd " + shell_quote(root_.string()) + " && " + command + " >" + shell_quote(out_file.string()) + " 2>" +
+              shell_quote(err_file.string());
+    const int status = std::system(command.c_str());
+    RunResult r;
+    r.exit_code = status != -1 && WIFEXITED(status) ? WEXITSTATUS(status) : 1000;  // 1000: killed by a signal
+    r.out = read_bytes(out_file);
+    r.err = read_bytes(err_file);
+    fs::remove(out_file);
+    fs::remove(err_file);
+    return r;
+  }
+
+ private:
+  fs::path root_;
+};
+
+/// Whether a refusal may follow the "nlgeo sdf: <mesh>, N triangles, ..." echo line, which is
+/// printed once the mesh is loaded (checks that need the mesh, or run after it, come later).
+enum class Echo { forbidden, allowed };
+
+/// The refusal contract: non-zero exit (1, not a crash or a CLI11 usage code), exactly one
+/// "nlgeo: error:" line on stderr, last, containing every keyword; the only other stderr line
+/// allowed is the echo of the loaded mesh; and the output directory stays empty (no output, no
+/// report, no ".name.tmp.*" temporary).
+void expect_refusal(const Workspace& ws, const std::vector<std::string>& args, const std::vector<std::string>& keywords,
+                    Echo echo) {
+  const RunResult r = ws.run(args);
+  EXPECT_EQ(r.exit_code, 1) << "stderr: " << r.err;
+  const std::vector<std::string> lines = lines_of(r.err);
+  ASSERT_FALSE(lines.empty()) << "nothing on stderr";
+  if (echo == Echo::forbidden) {
+    EXPECT_EQ(lines.size(), 1U) << "stderr: " << r.err;
+  }
+  int error_lines = 0;
+  for (const std::string& line : lines) {
+    if (line.rfind("nlgeo: error: ", 0) == 0) {
+      ++error_lines;
+    } else {
+      EXPECT_EQ(line.rfind("nlgeo sdf: ", 0), 0U) << "unexpected stderr line: " << line;
+    }
+  }
+  EXPECT_EQ(error_lines, 1) << "stderr: " << r.err;
+  const std::string& error = lines.back();
+  EXPECT_EQ(error.rfind("nlgeo: error: ", 0), 0U) << "the error must be the last line: " << r.err;
+  for (const std::string& k : keywords) EXPECT_NE(error.find(k), std::string::npos) << "'" << k << "' missing from: " << error;
+  EXPECT_TRUE(listing(ws.out_dir()).empty()) << "left in the output directory: " << joined(listing(ws.out_dir()));
+}
+
+/// Refusal of a bad mesh file: the message names the file, and nothing is echoed before it.
+void expect_mesh_refusal(const Workspace& ws, const fs::path& mesh, std::vector<std::string> keywords) {
+  SCOPED_TRACE(mesh.string());
+  keywords.push_back(mesh.string());
+  expect_refusal(ws,
+                 {"sdf", mesh.string(), "--voxel", "0.05", "--out", ws.out("field.vti").string(), "--report",
+                  ws.out("report.json").string()},
+                 keywords, Echo::forbidden);
+}
+
+/// Refusal of bob_small.ply with these extra options (voxel, fields, output), --report in out/.
+void expect_option_refusal(const Workspace& ws, const std::vector<std::string>& options,
+                           const std::vector<std::string>& keywords, Echo echo) {
+  std::vector<std::string> args{"sdf", bundled("bob_small.ply").string(), "--report", ws.out("report.json").string()};
+  args.insert(args.end(), options.begin(), options.end());
+  expect_refusal(ws, args, keywords, echo);
+}
+
+nlohmann::json parse_json(const std::string& text) {
+  nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
+  EXPECT_FALSE(j.is_discarded()) << "not JSON: " << text.substr(0, 400);
+  return j;
+}
+
+// ---- nlgeo check ---------------------------------------------------------------------------------
+
+TEST(Cli, CheckReportsSpotAsClosedAndUsable) {
+  Workspace ws;
+  const RunResult r = ws.run({"check", bundled("spot.obj").string()});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("\"closed\": true"), std::string::npos) << r.out;
+  const nlohmann::json j = parse_json(r.out);
+  ASSERT_TRUE(j.contains("mesh"));
+  EXPECT_EQ(j["mesh"]["closed"], true);
+  EXPECT_EQ(j["mesh"]["usable_for_signed_distance"], true);
+  EXPECT_EQ(j["mesh"]["triangles"], 5856);
+  EXPECT_EQ(j["mesh"]["vertices"], 2930);
+  EXPECT_EQ(j["mesh"]["boundary_edges"], 0);
+  EXPECT_EQ(r.err.find("error"), std::string::npos) << r.err;
+}
+
+TEST(Cli, CheckRejectsNonOrientableMoebiusWithTheReason) {
+  Workspace ws;
+  const RunResult r = ws.run({"check", bundled("moebius.obj").string()});
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  const std::vector<std::string> lines = lines_of(r.err);
+  ASSERT_EQ(lines.size(), 1U) << r.err;
+  EXPECT_EQ(lines[0].rfind("nlgeo: error: ", 0), 0U) << r.err;
+  EXPECT_NE(lines[0].find("non-orientable"), std::string::npos) << r.err;
+  EXPECT_NE(lines[0].find("moebius.obj"), std::string::npos) << r.err;
+  // The diagnostics are still printed, and agree with the verdict.
+  const nlohmann::json j = parse_json(r.out);
+  EXPECT_EQ(j["mesh"]["usable_for_signed_distance"], false);
+  EXPECT_EQ(j["mesh"]["closed"], false);
+  EXPECT_EQ(j["mesh"]["triangles"], 448);
+}
+
+TEST(Cli, CheckAcceptsOpenSphereWithHoleAndCountsItsNineBoundaryEdges) {
+  Workspace ws;
+  const RunResult r = ws.run({"check", bundled("sphereWithHole.stl").string()});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = parse_json(r.out);
+  EXPECT_EQ(j["mesh"]["closed"], false);
+  EXPECT_EQ(j["mesh"]["usable_for_signed_distance"], true);
+  EXPECT_EQ(j["mesh"]["boundary_edges"], 9);
+  EXPECT_EQ(j["mesh"]["triangles"], 285);
+  EXPECT_EQ(r.err.find("error"), std::string::npos) << r.err;
+}
+
+TEST(Cli, CheckRefusesMissingFile) {
+  Workspace ws;
+  const RunResult r = ws.run({"check", ws.input("absent.obj").string()});
+  EXPECT_EQ(r.exit_code, 1);
+  ASSERT_EQ(lines_of(r.err).size(), 1U) << r.err;
+  EXPECT_EQ(r.err.rfind("nlgeo: error: ", 0), 0U) << r.err;
+  EXPECT_NE(r.err.find("does not exist"), std::string::npos) << r.err;
+  EXPECT_TRUE(r.out.empty()) << r.out;
+}
+
+// ---- nlgeo sdf: bad meshes -----------------------------------------------------------------------
+
+TEST(Cli, SdfRefusesMissingFile) {
+  Workspace ws;
+  expect_mesh_refusal(ws, ws.input("absent.stl"), {"does not exist"});
+}
+
+TEST(Cli, SdfRefusesDirectoryAsMesh) {
+  Workspace ws;
+  fs::create_directory(ws.input("folder.obj"));
+  expect_mesh_refusal(ws, ws.input("folder.obj"), {"is a directory"});
+}
+
+TEST(Cli, SdfRefusesEmptyFile) {
+  Workspace ws;
+  write_bytes(ws.input("empty.stl"), "");
+  expect_mesh_refusal(ws, ws.input("empty.stl"), {"empty"});
+}
+
+TEST(Cli, SdfRefusesTruncatedBinaryStl) {
+  Workspace ws;
+  const std::string spider = read_bytes(bundled("Spider_binary.stl"));
+  write_bytes(ws.input("spider_cut.stl"), spider.substr(0, spider.size() / 3));
+  expect_mesh_refusal(ws, ws.input("spider_cut.stl"), {"truncated"});
+  // Header starting with "solid": must not be mistaken for ASCII (DESIGN.md section 9).
+  const std::string plate = read_bytes(bundled("plate_holes.STL"));
+  write_bytes(ws.input("plate_cut.stl"), plate.substr(0, plate.size() - 7));
+  expect_mesh_refusal(ws, ws.input("plate_cut.stl"), {"truncated"});
+}
+
+TEST(Cli, SdfRefusesBinaryStlHeaderClaimingMoreTriangles) {
+  Workspace ws;
+  std::string bytes = read_bytes(bundled("Spider_binary.stl"));
+  const std::uint32_t claimed = 5000;
+  std::memcpy(bytes.data() + 80, &claimed, 4);
+  write_bytes(ws.input("spider_claims_more.stl"), bytes);
+  expect_mesh_refusal(ws, ws.input("spider_claims_more.stl"), {"declares 5000 triangles"});
+}
+
+TEST(Cli, SdfRefusesNanCoordinates) {
+  Workspace ws;
+  write_bytes(ws.input("nan.stl"),
+              "solid s\n facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n   vertex 1 0 0\n   vertex 0 nan 0\n"
+              "  endloop\n endfacet\nendsolid s\n");
+  expect_mesh_refusal(ws, ws.input("nan.stl"), {"non-finite"});
+  write_bytes(ws.input("nan.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 NaN\nv 0 0 1\nf 1 2 3\nf 1 2 4\n");
+  expect_mesh_refusal(ws, ws.input("nan.obj"), {"non-finite"});
+}
+
+TEST(Cli, SdfRefusesInfiniteCoordinates) {
+  Workspace ws;
+  write_bytes(ws.input("inf.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 -inf\nf 1 2 3\n");
+  expect_mesh_refusal(ws, ws.input("inf.obj"), {"non-finite"});
+}
+
+TEST(Cli, SdfRefusesZeroAreaFacesOnly) {
+  Workspace ws;
+  write_bytes(ws.input("flat.obj"), "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\nf 3 2 1\n");
+  expect_mesh_refusal(ws, ws.input("flat.obj"), {"zero-area"});
+}
+
+TEST(Cli, SdfRefusesNonMeshFile) {
+  Workspace ws;
+  const std::string text = "This is a README that was renamed by mistake.\nIt has no vertices, no faces, nothing.\n";
+  write_bytes(ws.input("readme.obj"), text);
+  expect_mesh_refusal(ws, ws.input("readme.obj"), {"no triangles"});
+  write_bytes(ws.input("readme.stl"), text);
+  expect_mesh_refusal(ws, ws.input("readme.stl"), {"corrupt"});
+  std::string png("\x89PNG\r\n\x1a\n\0\0\0\rIHDR", 16);
+  for (int i = 0; i < 400; ++i) png.push_back(static_cast<char>((i * 37 + 5) % 256));
+  write_bytes(ws.input("picture.png"), png);
+  expect_mesh_refusal(ws, ws.input("picture.png"), {"cannot read", "supported formats"});
+}
+
+TEST(Cli, SdfRefusesNonOrientableMesh) {
+  Workspace ws;
+  expect_refusal(ws,
+                 {"sdf", bundled("moebius.obj").string(), "--voxel", "0.5", "--out", ws.out("moebius.vti").string(),
+                  "--report", ws.out("moebius.json").string()},
+                 {"non-orientable"}, Echo::allowed);
+}
+
+// ---- nlgeo sdf: bad options ----------------------------------------------------------------------
+
+TEST(Cli, SdfRefusesZeroVoxel) {
+  Workspace ws;
+  expect_option_refusal(ws, {"--voxel", "0", "--out", ws.out("field.vti").string()}, {"voxel size", "positive", "got 0"},
+                        Echo::allowed);
+}
+
+TEST(Cli, SdfRefusesNegativeVoxel) {
+  Workspace ws;
+  expect_option_refusal(ws, {"--voxel", "-1", "--out", ws.out("field.vti").string()}, {"voxel size", "positive", "got -1"},
+                        Echo::allowed);
+}
+
+TEST(Cli, SdfRefusesVoxelLargerThanTheMesh) {
+  Workspace ws;
+  // bob_small's largest extent is 1.856.
+  expect_option_refusal(ws, {"--voxel", "5", "--out", ws.out("field.vti").string()}, {"larger than the mesh", "units"},
+                        Echo::allowed);
+}
+
+TEST(Cli, SdfRefusesUnknownFieldsValue) {
+  Workspace ws;
+  expect_option_refusal(ws, {"--voxel", "0.05", "--fields", "sdf,temperature", "--out", ws.out("field.vti").string()},
+                        {"unknown field 'temperature'", "sdf, normal"}, Echo::allowed);
+}
+
+TEST(Cli, SdfRefusesOutputExtensionOtherThanVtiOrVdb) {
+  Workspace ws;
+  for (const char* name : {"field.vtk", "field.png", "field"}) {
+    SCOPED_TRACE(name);
+    // Refused before the mesh is even loaded, so nothing is echoed.
+    expect_option_refusal(ws, {"--voxel", "0.05", "--out", ws.out(name).string()}, {".vti", ".vdb", name}, Echo::forbidden);
+  }
+}
+
+TEST(Cli, SdfRefusesMissingOutputDirectory) {
+  Workspace ws;
+  const fs::path missing = ws.out("no_such_dir") / "field.vti";
+  expect_option_refusal(ws, {"--voxel", "0.05", "--out", missing.string()}, {"does not exist", "mkdir -p", "no_such_dir"},
+                        Echo::forbidden);
+  // A missing report directory is refused the same way, and the field is not written either.
+  const fs::path missing_report = ws.out("no_such_dir") / "report.json";
+  expect_refusal(ws,
+                 {"sdf", bundled("bob_small.ply").string(), "--voxel", "0.05", "--out", ws.out("field.vti").string(),
+                  "--report", missing_report.string()},
+                 {"does not exist", "no_such_dir"}, Echo::forbidden);
+}
+
+// ---- nlgeo sdf: success, help ---------------------------------------------------------------------
+
+TEST(Cli, SdfWritesVtiAndAParsableReportAndNothingElse) {
+  Workspace ws;
+  const fs::path vti = ws.out("bob.vti");
+  const fs::path report = ws.out("bob.json");
+  const RunResult r =
+      ws.run({"sdf", bundled("bob_small.ply").string(), "--voxel", "0.05", "--out", vti.string(), "--report", report.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err.find("error"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("wrote " + vti.string()), std::string::npos) << r.err;
+  ASSERT_TRUE(fs::is_regular_file(vti));
+  ASSERT_TRUE(fs::is_regular_file(report));
+  EXPECT_EQ(listing(ws.out_dir()).size(), 2U) << "temporaries left: " << joined(listing(ws.out_dir()));
+
+  const std::string vti_text = read_bytes(vti);
+  EXPECT_NE(vti_text.find("<VTKFile"), std::string::npos);
+  EXPECT_NE(vti_text.find("ImageData"), std::string::npos);
+  for (const char* field : {"\"sdf\"", "\"normal\"", "\"layer\"", "\"phase\"", "\"region\""})
+    EXPECT_NE(vti_text.find(field), std::string::npos) << field;
+
+  const nlohmann::json j = parse_json(read_bytes(report));
+  ASSERT_TRUE(j.is_object());
+  EXPECT_EQ(j["mesh"]["triangles"], 500);
+  EXPECT_EQ(j["mesh"]["closed"], true);
+  EXPECT_DOUBLE_EQ(j["parameters"]["voxel"].get<double>(), 0.05);
+  EXPECT_DOUBLE_EQ(j["grid"]["spacing"].get<double>(), 0.05);
+  EXPECT_EQ(j["output"], vti.string());
+  EXPECT_GT(j["grid"]["active_nodes"].get<double>(), 0.0);
+  ASSERT_TRUE(j["stages"].is_array());
+  bool output_stage_ran = false;
+  for (const auto& stage : j["stages"]) output_stage_ran |= stage["stage"] == "output" && stage["status"] == "run";
+  EXPECT_TRUE(output_stage_ran);
+  EXPECT_TRUE(j.contains("area_identity"));
+  EXPECT_TRUE(j.contains("total_seconds"));
+}
+
+TEST(Cli, HelpExitsZeroAndMentionsVoxel) {
+  Workspace ws;
+  const RunResult top = ws.run({"--help"});
+  EXPECT_EQ(top.exit_code, 0);
+  EXPECT_NE(top.out.find("sdf"), std::string::npos) << top.out;
+  EXPECT_NE(top.out.find("check"), std::string::npos) << top.out;
+  EXPECT_NE(top.out.find("--voxel"), std::string::npos) << top.out;  // the example run
+  const RunResult sdf = ws.run({"sdf", "--help"});
+  EXPECT_EQ(sdf.exit_code, 0);
+  EXPECT_NE(sdf.out.find("--voxel"), std::string::npos) << sdf.out;
+  EXPECT_NE(sdf.out.find("--out"), std::string::npos) << sdf.out;
+  EXPECT_NE(sdf.out.find("--fields"), std::string::npos) << sdf.out;
+}
+
+}  // namespace
