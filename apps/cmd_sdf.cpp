@@ -1,5 +1,5 @@
 // nlgeo sdf MESH --voxel H: signed distance band, normals, boundary layer and phase field,
-// written as .vti (ParaView) or .vdb (OpenVDB), with a JSON report.
+// written as .vti/.vtp (ParaView) or .vdb (OpenVDB), with a JSON report.
 #include <tbb/global_control.h>
 
 #include <chrono>
@@ -77,6 +77,10 @@ std::vector<DenseArray> dense_arrays(const SdfResult& result, const SdfArgs& arg
   return arrays;
 }
 
+std::string bad_extension(const std::string& out) {
+  return "output '" + out + "' must end in .vti (ParaView ImageData of the box), .vtp (ParaView points of the band) or .vdb (OpenVDB)";
+}
+
 void write_outputs(const SdfResult& result, const SdfArgs& args) {
   const std::filesystem::path out(args.out);
   const std::string ext = out.extension().string();
@@ -95,8 +99,22 @@ void write_outputs(const SdfResult& result, const SdfArgs& args) {
       fields.push_back(std::move(v));
     }
     write_vdb(out, band.active, fields);
+  } else if (ext == ".vtp") {
+    // The band alone as a point set: memory and file size follow the band, not the box.
+    std::vector<Vec3> points(band.active.size());
+    for (std::size_t a = 0; a < points.size(); ++a) points[a] = band.active.position(a);
+    std::vector<DenseArray> arrays;
+    for (const GridField& f : result.fields) {
+      DenseArray a;
+      a.name = f.name;
+      a.components = f.components;
+      a.values = f.values;
+      a.kind = f.name == "region" ? DenseArray::Kind::Int32 : DenseArray::Kind::Float64;
+      arrays.push_back(std::move(a));
+    }
+    write_vtp_points(out, points, arrays);
   } else {
-    throw ParameterError("output '" + args.out + "' must end in .vti (ParaView ImageData) or .vdb (OpenVDB)");
+    throw ParameterError(bad_extension(args.out));
   }
 }
 
@@ -123,7 +141,7 @@ Command register_sdf(CLI::App& app) {
   cmd->add_option("--fields", args->fields, "fields to write: sdf normal closest layer phase region curvature")
       ->delimiter(',')
       ->capture_default_str();
-  cmd->add_option("--out", args->out, "output file: .vti (ParaView) or .vdb (OpenVDB)");
+  cmd->add_option("--out", args->out, "output file: .vti (ParaView image of the box), .vtp (ParaView points of the band only) or .vdb (OpenVDB sparse grids)");
   cmd->add_option("--report", args->report, "write the JSON report here (default: print it to stdout)");
   cmd->add_option("--threads", args->threads, "worker threads (default: all cores); results do not depend on it");
   cmd->add_flag("--no-curvature", args->no_curvature, "skip the curvature Jacobian of the area identity");
@@ -137,8 +155,7 @@ Command register_sdf(CLI::App& app) {
     // Refuse unwritable outputs before doing any work.
     if (!args->out.empty()) {
       const std::string ext = std::filesystem::path(args->out).extension().string();
-      if (ext != ".vti" && ext != ".vdb")
-        throw ParameterError("output '" + args->out + "' must end in .vti (ParaView ImageData) or .vdb (OpenVDB)");
+      if (ext != ".vti" && ext != ".vdb" && ext != ".vtp") throw ParameterError(bad_extension(args->out));
       ensure_writable_target(args->out);
     }
     if (!args->report.empty()) ensure_writable_target(args->report);

@@ -130,6 +130,25 @@ TEST_F(BandOutputs, VtiHoldsTheBandValuesAndTheSignEverywhere) {
   EXPECT_TRUE(saw_band);
 }
 
+TEST_F(BandOutputs, VtpHoldsExactlyTheBandNodesInOrder) {
+  const fs::path vtp = dir_ / "bob.vtp", report = dir_ / "bob_vtp.json";
+  const CommandResult r = run(sdf(vtp.string(), report.string()));
+  ASSERT_EQ(r.status, 0) << r.output;
+  const DistanceBand& band = *band_;
+  std::vector<std::int64_t> entries;
+  for (std::size_t a = 0; a < band.active.size(); a += 53) entries.push_back(static_cast<std::int64_t>(a));
+  const json j = read_vtk(vtp, "sdf", entries);
+  EXPECT_EQ(j["type"], "PolyData");
+  EXPECT_EQ(j["number_of_points"].get<std::size_t>(), band.active.size());
+  EXPECT_EQ(j["number_of_verts"].get<std::size_t>(), band.active.size());
+  for (std::size_t i = 0; i < entries.size(); ++i)
+    EXPECT_EQ(j["array"]["at"][i][1].get<double>(), band.s[static_cast<std::size_t>(entries[i])]);
+  const json region = read_vtk(vtp, "region", entries);
+  EXPECT_EQ(region["array"]["data_type"], "int");
+  for (std::size_t i = 0; i < entries.size(); ++i)
+    EXPECT_EQ(region["array"]["at"][i][1].get<double>(), band.region[static_cast<std::size_t>(entries[i])]);
+}
+
 TEST_F(BandOutputs, VdbHoldsTheBandAsALevelSetWithEveryField) {
   const fs::path vdb = dir_ / "bob.vdb", report = dir_ / "bob_vdb.json";
   const CommandResult r = run(sdf(vdb.string(), report.string()));
