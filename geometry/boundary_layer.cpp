@@ -18,6 +18,13 @@ void require_epsilon(double epsilon) {
   }
 }
 
+/// Indicator of (0, σ) with the mean of the one-sided limits at the jumps: a node exactly on Γ
+/// (CAD faces on grid planes) or at depth σ counts half, as the trapezoid rule would.
+double step_kernel(double r, double sigma) {
+  if (r > 0.0 && r < sigma) return 1.0;
+  return (r == 0.0 || r == sigma) ? 0.5 : 0.0;
+}
+
 }  // namespace
 
 LayerKernel parse_layer_kernel(const std::string& name) {
@@ -63,11 +70,11 @@ double boundary_layer(const BoundaryLayerOptions& options, double s) {
   switch (options.kernel) {
     case LayerKernel::constant:
       if (!(options.sigma > 0.0)) throw ParameterError("constant layer support sigma must be positive");
-      return (r > 0.0 && r < options.sigma) ? 1.0 / (options.sigma * eps) : 0.0;
+      return step_kernel(r, options.sigma) / (options.sigma * eps);
     case LayerKernel::smooth:
       return (r > 0.0 && r < 1.0) ? (1.0 - std::cos(2.0 * std::numbers::pi * r)) / eps : 0.0;
     case LayerKernel::ddm_clamp:
-      return (r > 0.0 && r < 1.0) ? 1.0 / eps : 0.0;
+      return step_kernel(r, 1.0) / eps;
     case LayerKernel::ddm_tanh: {
       if (std::abs(r) >= 3.0) return 0.0;
       const double c = std::cosh(3.0 * s / eps);

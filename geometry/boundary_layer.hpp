@@ -52,7 +52,9 @@ struct BoundaryLayerOptions {
 double layer_support(const BoundaryLayerOptions& options);
 
 /// ζ^b_ε at a node with signed distance s (world units, negative inside). One-sided kernels are
-/// zero outside Ω (s ≥ 0). @throw ParameterError when ε ≤ 0.
+/// zero outside Ω (s > 0); at their jumps (s = 0 and s = −σε) the step kernels take half their
+/// value, so nodes lying exactly on Γ are weighted as by the trapezoid rule.
+/// @throw ParameterError when ε ≤ 0.
 double boundary_layer(const BoundaryLayerOptions& options, double s);
 
 /// φ_ε at signed distance s. @throw ParameterError when ε ≤ 0.

@@ -74,11 +74,22 @@ TEST(BoundaryLayer, EveryKernelHasUnitMass) {
 TEST(BoundaryLayer, OneSidedKernelsVanishOutsideTheDomain) {
   for (const char* name : {"constant", "smooth", "ddm-clamp"}) {
     const BoundaryLayerOptions o{.kernel = parse_layer_kernel(name), .epsilon = 0.1, .sigma = 1.0};
-    EXPECT_EQ(boundary_layer(o, 0.0), 0.0) << name;
     EXPECT_EQ(boundary_layer(o, 0.05), 0.0) << name;
     EXPECT_EQ(boundary_layer(o, -0.11), 0.0) << name;
     EXPECT_GT(boundary_layer(o, -0.05), 0.0) << name;
   }
+}
+
+TEST(BoundaryLayer, StepKernelsCountNodesOnTheirJumpsHalf) {
+  // A CAD face on a grid plane puts a layer of nodes exactly on Γ: they get half weight.
+  const BoundaryLayerOptions c{.kernel = LayerKernel::constant, .epsilon = 0.25, .sigma = 1.0};
+  EXPECT_DOUBLE_EQ(boundary_layer(c, 0.0), 0.5 / 0.25);
+  EXPECT_DOUBLE_EQ(boundary_layer(c, -0.25), 0.5 / 0.25);
+  EXPECT_EQ(boundary_layer({.kernel = LayerKernel::smooth, .epsilon = 0.25, .sigma = 1.0}, 0.0), 0.0);
+  // A slab |z| < 1 sampled at h = 0.25 with nodes on its faces: the area per unit footprint is 2.
+  double sum = 0.0;
+  for (int k = -8; k <= 8; ++k) sum += boundary_layer(c, std::abs(k * 0.25) - 1.0) * 0.25;
+  EXPECT_DOUBLE_EQ(sum, 2.0);
 }
 
 TEST(BoundaryLayer, DdmLayersAreTheGradientOfTheirPhaseFields) {
