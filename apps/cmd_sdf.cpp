@@ -26,6 +26,7 @@ struct SdfArgs {
   double voxel = 0.0;
   double band = 0.0;
   double epsilon = 0.0;
+  double horizon = 0.0;
   double sigma = 1.0;
   std::string backend = "exact";
   std::string sign = "auto";
@@ -126,7 +127,8 @@ Command register_sdf(CLI::App& app) {
   add_mesh_options(*cmd, args->mesh);
   cmd->add_option("--voxel", args->voxel, "voxel size h, world units (required)")->required();
   cmd->add_option("--band", args->band,
-                  "band half-width, world units; default: epsilon x layer support + 2 voxels");
+                  "band half-width, world units; default: max(epsilon x layer support, horizon) + 2 voxels");
+  cmd->add_option("--horizon", args->horizon, "nonlocal horizon delta the band must cover, world units (default 0: none)");
   cmd->add_option("--backend", args->backend, "exact: exact closest-point distances in the OpenVDB band; vdb: OpenVDB values")
       ->check(CLI::IsMember({"exact", "vdb"}))
       ->capture_default_str();
@@ -166,6 +168,7 @@ Command register_sdf(CLI::App& app) {
     SdfSettings settings;
     settings.voxel = args->voxel;
     settings.band = args->band;
+    settings.horizon = args->horizon;
     settings.backend = args->backend == "vdb" ? DistanceBackend::vdb : DistanceBackend::exact;
     settings.sign = args->sign == "vdb" ? SignSource::vdb : args->sign == "winding" ? SignSource::winding : SignSource::automatic;
     settings.layer = {.kernel = parse_layer_kernel(args->kernel), .epsilon = args->epsilon, .sigma = args->sigma};

@@ -40,13 +40,16 @@ SdfResult run_sdf(const TriangleMesh& mesh, SdfSettings settings) {
     throw ParameterError(msg.str());
   }
   if (settings.layer.epsilon <= 0.0) settings.layer.epsilon = 3.0 * settings.voxel;
-  const double layer_width = settings.layer.epsilon * layer_support(settings.layer);
+  if (settings.horizon < 0.0 || !std::isfinite(settings.horizon))
+    throw ParameterError("horizon delta must be a non-negative number, got " + std::to_string(settings.horizon));
+  // The band is as wide as the widest thing that reads the distance: the layer or the horizon.
+  const double needed = std::max(settings.layer.epsilon * layer_support(settings.layer), settings.horizon);
   if (settings.band <= 0.0) {
-    settings.band = layer_width + 2.0 * settings.voxel;
-  } else if (settings.band < layer_width) {
+    settings.band = needed + 2.0 * settings.voxel;
+  } else if (settings.band < needed) {
     std::ostringstream msg;
-    msg << "band half-width " << settings.band << " is narrower than the boundary layer (epsilon x support = " << layer_width
-        << "); use --band " << layer_width + 2.0 * settings.voxel << " or more";
+    msg << "band half-width " << settings.band << " is narrower than what reads the distance (max of epsilon x layer support and "
+        << "horizon = " << needed << "); use --band " << needed + 2.0 * settings.voxel << " or more";
     throw ParameterError(msg.str());
   }
   // Region ids and the curvature Jacobian need closest triangles: only the exact backend has them.
@@ -124,6 +127,7 @@ SdfResult run_sdf(const TriangleMesh& mesh, SdfSettings settings) {
   r["parameters"] = {{"voxel", settings.voxel},
                      {"band_half_width", settings.band},
                      {"band_half_width_voxels", settings.band / settings.voxel},
+                     {"horizon", settings.horizon},
                      {"openvdb_half_width_voxels", band.vdb_half_width_voxels},
                      {"backend", exact ? "exact" : "vdb"},
                      {"sign", band.sign_method},

@@ -16,8 +16,10 @@ namespace nlgeo::app {
 /// Everything the job needs, resolved (no "auto" left except where documented).
 struct SdfSettings {
   double voxel = 0.0;
-  /// Band half-width in world units; ≤ 0 means derive it: ε·support(layer) + 2 voxels.
+  /// Band half-width in world units; ≤ 0 means derive it: max(ε·support(layer), δ) + 2 voxels.
   double band = 0.0;
+  /// Nonlocal horizon δ the band must also cover (0: none), world units.
+  double horizon = 0.0;
   DistanceBackend backend = DistanceBackend::exact;
   SignSource sign = SignSource::automatic;
   BoundaryLayerOptions layer{};

@@ -330,6 +330,25 @@ TEST(Cli, SdfRefusesVoxelLargerThanTheMesh) {
                         Echo::allowed);
 }
 
+TEST(Cli, SdfRefusesABandNarrowerThanTheHorizon) {
+  Workspace ws;
+  expect_option_refusal(ws, {"--voxel", "0.05", "--horizon", "0.3", "--band", "0.2", "--out", ws.out("field.vti").string()},
+                        {"band half-width", "horizon", "--band"}, Echo::allowed);
+}
+
+TEST(Cli, SdfBandCoversTheLargerOfLayerAndHorizon) {
+  Workspace ws;
+  for (const auto& [horizon, expected] : std::vector<std::pair<std::string, double>>{{"0", 0.25}, {"0.3", 0.4}}) {
+    const RunResult r = ws.run({"sdf", bundled("bob_small.ply").string(), "--voxel", "0.05", "--horizon", horizon, "--fields", "sdf",
+                                "--quiet", "--report", ws.out("r.json").string()});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    std::ifstream in(ws.out("r.json"));
+    const nlohmann::json j = nlohmann::json::parse(in);
+    // Layer: epsilon = 3h = 0.15 with support 1; band = max(0.15, horizon) + 2h.
+    EXPECT_NEAR(j["parameters"]["band_half_width"].get<double>(), expected, 1e-12) << "horizon " << horizon;
+  }
+}
+
 TEST(Cli, SdfRefusesUnknownFieldsValue) {
   Workspace ws;
   expect_option_refusal(ws, {"--voxel", "0.05", "--fields", "sdf,temperature", "--out", ws.out("field.vti").string()},

@@ -141,6 +141,8 @@ TEST(ExactDistance, MeshedBallIsWithinItsChordErrorAndConvergesAtSecondOrder) {
       if (std::abs(a.s) > 2.0 * bound) worst_angle = std::max(worst_angle, std::acos(std::clamp(dot(m.normal, a.normal), -1.0, 1.0)));
     }
     EXPECT_LE(worst, bound + 1e-12) << "level " << level;
+    RecordProperty("ball_level" + std::to_string(level), std::to_string(worst) + " <= " + std::to_string(bound) +
+                                                             ", normal angle " + std::to_string(worst_angle));
     // The normal of the polyhedral distance is a face normal or lies between adjacent face
     // normals; each face normal is within asin(ρ/R) of the radial direction over its face.
     EXPECT_LE(worst_angle, 2.0 * std::asin(rho / R)) << "level " << level;
@@ -183,6 +185,7 @@ TEST(ExactDistance, MeshedTorusIsWithinItsInterpolationErrorAndConvergesAtSecond
     double worst = 0.0;
     for (const Vec3& x : points) worst = std::max(worst, std::abs(exact.query(x).s - torus->query(x).s));
     EXPECT_LE(worst, bound) << "n = " << n;
+    RecordProperty("torus_n" + std::to_string(n), std::to_string(worst) + " <= " + std::to_string(bound));
     if (previous > 0.0) {
       EXPECT_NEAR(std::log2(previous / worst), 2.0, 0.3) << "n = " << n;
     }
