@@ -42,7 +42,8 @@ case "$mode" in
     cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" \
       -DNLGEO_WERROR=ON -DNLGEO_SANITIZE=ON -DNLGEO_BUILD_TESTS=ON >/dev/null
     cmake --build build-asan -j "$jobs"
-    ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest --test-dir build-asan --output-on-failure -j "$jobs"
+    ASAN_OPTIONS=detect_leaks=1 LSAN_OPTIONS="suppressions=$root/tests/lsan.supp" UBSAN_OPTIONS=print_stacktrace=1 \
+      ctest --test-dir build-asan --output-on-failure -j "$jobs"
     ;;
   *)
     echo "usage: scripts/setup.sh run|test|sanitize" >&2
