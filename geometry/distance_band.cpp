@@ -119,7 +119,7 @@ DistanceBand build_distance_band(const TriangleMesh& mesh, const DistanceBandOpt
           // Open meshes: the band already carries the winding-number sign. Closed meshes: the
           // exact pseudo-normal sign (OpenVDB's flood-fill sign is wrong for a few voxels
           // within a few hundredths of a voxel of Γ).
-          const bool is_inside = use_pseudo ? exact->inside_closed(x, p, tri) : vdb_values[a] < 0.0;
+          const bool is_inside = use_pseudo ? exact->inside_closed(x, tri) : vdb_values[a] < 0.0;
           if (use_pseudo && d > 0.0 && is_inside != (vdb_values[a] < 0.0)) ++sign_disagreements[chunk];
           const double sign = is_inside ? -1.0 : 1.0;
           band.s[a] = sign * d;

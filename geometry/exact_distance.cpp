@@ -10,6 +10,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "geometry/distance_band.hpp"
 #include "geometry/errors.hpp"
 
 namespace nlgeo {
@@ -35,6 +36,7 @@ struct ExactDistance::Impl {
   std::vector<int> primitive_of;    // mesh triangle → CGAL triangle, −1 for skipped ones
   Tree tree;
   WindingNumber winding;
+  bool closed = false;  // closed and consistently oriented: the pseudo-normal sign is exact
   // Pseudo-normals for the exact sign of closed meshes: unit face normals, edge normals (sum of
   // the two adjacent face normals) and angle-weighted vertex normals.
   std::vector<Vec3> face_normal;
@@ -89,6 +91,7 @@ struct ExactDistance::Impl {
     tree.build();
     tree.accelerate_distance_queries();
     build_pseudonormals();
+    closed = is_closed_and_oriented(mesh);
   }
 };
 
@@ -122,7 +125,7 @@ double ExactDistance::unsigned_distance_with_hint(const Vec3& x, const Vec3& hin
 
 bool ExactDistance::inside(const Vec3& x) const { return impl_->winding.inside(x); }
 
-bool ExactDistance::inside_closed(const Vec3& x, const Vec3& /*p*/, int triangle) const {
+bool ExactDistance::inside_closed(const Vec3& x, int triangle) const {
   const Impl& m = *impl_;
   const auto& tri = m.mesh.triangles[static_cast<std::size_t>(triangle)];
   // Classify the closest feature exactly by the Voronoi-region tests of the point–triangle
@@ -145,7 +148,8 @@ bool ExactDistance::inside_closed(const Vec3& x, const Vec3& /*p*/, int triangle
 SurfacePoint ExactDistance::query(const Vec3& x) const {
   SurfacePoint sp;
   const double d = unsigned_distance(x, &sp.closest, &sp.triangle);
-  const double sign = inside(x) ? -1.0 : 1.0;
+  const bool is_inside = impl_->closed ? inside_closed(x, sp.triangle) : inside(x);
+  const double sign = is_inside ? -1.0 : 1.0;
   sp.s = sign * d;
   sp.region = impl_->mesh.triangle_region.empty() ? 0 : impl_->mesh.triangle_region[static_cast<std::size_t>(sp.triangle)];
   const Vec3 face = normalized(triangle_area_normal(impl_->mesh, sp.triangle));

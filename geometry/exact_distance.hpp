@@ -15,8 +15,9 @@ struct ExactDistanceOptions {
   WindingNumberOptions winding{};
 };
 
-/// Exact unsigned distance, closest point and closest triangle from a CGAL AABB tree; the sign
-/// from the generalised winding number w(x) (inside ⇔ w > 1/2).
+/// Exact unsigned distance, closest point and closest triangle from a CGAL AABB tree. The sign:
+/// for a closed, consistently oriented mesh the exact pseudo-normal test (inside_closed);
+/// otherwise the generalised winding number w(x) (inside ⇔ w > 1/2).
 ///
 /// Why the winding number: it is defined for any triangle soup, equals the indicator of Ω
 /// exactly for a closed oriented mesh, and degrades gracefully (w ≈ 1/2 only near holes) for
@@ -44,11 +45,11 @@ class ExactDistance final : public DistanceField {
   double unsigned_distance_with_hint(const Vec3& x, const Vec3& hint, int hint_triangle, Vec3* closest, int* triangle) const;
   /// Robust inside test (generalised winding number > 1/2).
   bool inside(const Vec3& x) const;
-  /// Exact inside test for a closed, consistently oriented mesh, given x's closest point p on
-  /// triangle t: the sign of (x − p)·N with N the angle-weighted pseudo-normal of the feature
-  /// (face, edge or vertex) that contains p (Bærentzen & Aanæs 2005). O(1) per query.
+  /// Exact inside test for a closed, consistently oriented mesh, given x's closest triangle t:
+  /// the sign of (x − p)·N with p the closest point on t and N the angle-weighted pseudo-normal
+  /// of the feature (face, edge or vertex) that holds p (Bærentzen & Aanæs 2005). O(1).
   /// Meaningless for open or inconsistently oriented meshes: use inside() there.
-  bool inside_closed(const Vec3& x, const Vec3& p, int triangle) const;
+  bool inside_closed(const Vec3& x, int triangle) const;
   /// The mesh the backend was built from.
   const TriangleMesh& mesh() const;
 

@@ -169,7 +169,7 @@ TEST(ExactDistance, MeshedTorusIsWithinItsInterpolationErrorAndConvergesAtSecond
     const Vec3 x{u(rng), 0.3 * u(rng), u(rng)};
     if (std::abs(torus->query(x).s) < 0.1) points.push_back(x);
   }
-  double previous = 0.0;
+  double previous = 0.0, previous_angle = 0.0;
   for (int n : {24, 48, 96}) {
     const TriangleMesh mesh = tessellate_torus(c, axis, R, r, 4 * n, n);
     double rho = 0.0;
@@ -182,10 +182,22 @@ TEST(ExactDistance, MeshedTorusIsWithinItsInterpolationErrorAndConvergesAtSecond
     }
     const double bound = 1.1 * 0.5 * kappa_max * rho * rho;
     const ExactDistance exact(mesh);
-    double worst = 0.0;
-    for (const Vec3& x : points) worst = std::max(worst, std::abs(exact.query(x).s - torus->query(x).s));
+    double worst = 0.0, worst_angle = 0.0;
+    for (const Vec3& x : points) {
+      const SurfacePoint m = exact.query(x), a = torus->query(x);
+      worst = std::max(worst, std::abs(m.s - a.s));
+      if (std::abs(a.s) > 2.0 * bound) worst_angle = std::max(worst_angle, std::acos(std::clamp(dot(m.normal, a.normal), -1.0, 1.0)));
+    }
     EXPECT_LE(worst, bound) << "n = " << n;
-    RecordProperty("torus_n" + std::to_string(n), std::to_string(worst) + " <= " + std::to_string(bound));
+    // A face's normal turns away from the surface normal by at most κ_max ρ across the face; the
+    // polyhedral distance's normal lies between adjacent face normals: 2 κ_max ρ bounds it.
+    EXPECT_LE(worst_angle, 2.0 * kappa_max * rho) << "n = " << n;
+    if (previous_angle > 0.0) {
+      EXPECT_GT(std::log2(previous_angle / worst_angle), 0.8) << "normal order at n = " << n;
+    }
+    previous_angle = worst_angle;
+    RecordProperty("torus_n" + std::to_string(n),
+                   std::to_string(worst) + " <= " + std::to_string(bound) + ", normal angle " + std::to_string(worst_angle));
     if (previous > 0.0) {
       EXPECT_NEAR(std::log2(previous / worst), 2.0, 0.3) << "n = " << n;
     }
