@@ -89,9 +89,11 @@ int bench_sdf(const BenchArgs& args) {
       const double t_bare = best_of(args.repeat, [&] { bare = time_bare_mesh_to_volume(mesh, h, vdb_voxels); });
       DistanceBand band;
       const double t_vdb = best_of(args.repeat, [&] {
+        // The same product as the bare call: signed values on the band (plus nlgeo's sparse index).
         band = build_distance_band(mesh, {.voxel = h, .half_width = half_width, .backend = DistanceBackend::vdb,
-                                          .sign = SignSource::automatic, .closest_points = true}, &exact);
+                                          .sign = SignSource::automatic, .closest_points = false}, &exact);
       });
+      // The default pipeline: exact values, exact sign, normals, closest points and triangles.
       const double t_exact = best_of(args.repeat, [&] {
         band = build_distance_band(mesh, {.voxel = h, .half_width = half_width, .backend = DistanceBackend::exact,
                                           .sign = SignSource::automatic, .closest_points = true}, &exact);
