@@ -3,6 +3,8 @@
 // the same band computed in-process.
 #include <gtest/gtest.h>
 
+#include "tests/test_support.hpp"
+
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
@@ -52,7 +54,7 @@ class BandOutputs : public ::testing::Test {
     delete mesh_;
     fs::remove_all(dir_);
   }
-  static std::string mesh_file() { return std::string(NLGEO_SOURCE_DIR) + "/data/meshes/bob_small.ply"; }
+  static std::string mesh_file() { return nlgeo_test::bundled("bob_small.ply").string(); }
   static std::string sdf(const std::string& out, const std::string& report) {
     return std::string(NLGEO_BINARY) + " sdf " + mesh_file() + " --voxel " + std::to_string(kVoxel) +
            " --fields sdf,normal,layer,phase,region --quiet --out " + out + " --report " + report;

@@ -3,6 +3,8 @@
 // naming the problem, no output or temporary file left behind), a successful run and --help.
 #include <gtest/gtest.h>
 
+#include "tests/test_support.hpp"
+
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -21,21 +23,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path bundled(const std::string& name) { return fs::path(NLGEO_SOURCE_DIR) / "data" / "meshes" / name; }
-
-std::string read_bytes(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  return buffer.str();
-}
-
-void write_bytes(const fs::path& path, const std::string& bytes) {
-  std::ofstream out(path, std::ios::binary);
-  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-  out.close();
-  ASSERT_TRUE(out.good()) << "could not write test file " << path;
-}
+using nlgeo_test::bundled;
+using nlgeo_test::read_bytes;
+using nlgeo_test::write_bytes;
 
 /// Single-quoted for /bin/sh.
 std::string shell_quote(const std::string& s) {

@@ -1,6 +1,7 @@
 // Signed distance backends against exact oracles: brute-force point–triangle distances, the
 // analytic ball and torus (tessellation error bounds), and closed references for open meshes.
 #include <gtest/gtest.h>
+#include "tests/test_support.hpp"
 #include <tbb/global_control.h>
 
 #include <algorithm>
@@ -19,7 +20,7 @@
 namespace nlgeo {
 namespace {
 
-std::string mesh_path(const std::string& name) { return std::string(NLGEO_SOURCE_DIR) + "/data/meshes/" + name; }
+std::string mesh_path(const std::string& name) { return nlgeo_test::bundled(name).string(); }
 
 struct BruteForce {
   double distance;
@@ -347,18 +348,24 @@ TEST(DistanceBand, OpenVdbValuesAreWithinAVoxelOfTheExactDistances) {
 }
 
 TEST(DistanceBand, OneAndTwoThreadsGiveIdenticalResults) {
-  const TriangleMesh mesh = load_mesh(mesh_path("demosthenes-low-res.obj"));
-  const double h = bounding_box(mesh).max_extent() / 50.0;
-  auto run = [&](int threads) {
-    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
-    return build_distance_band(mesh, {.voxel = h, .half_width = 4.0 * h});
-  };
-  const DistanceBand one = run(1), two = run(2);
-  ASSERT_EQ(one.active.nodes, two.active.nodes);
-  EXPECT_EQ(one.s, two.s);
-  EXPECT_EQ(one.normal, two.normal);
-  EXPECT_EQ(one.closest, two.closest);
-  EXPECT_EQ(one.triangle, two.triangle);
+  // An open mesh (winding-number sign) and a closed one (pseudo-normal sign), both backends.
+  for (const char* name : {"demosthenes-low-res.obj", "spot.obj"}) {
+    const TriangleMesh mesh = load_mesh(mesh_path(name));
+    const double h = bounding_box(mesh).max_extent() / 50.0;
+    for (DistanceBackend backend : {DistanceBackend::exact, DistanceBackend::vdb}) {
+      auto run = [&](int threads) {
+        tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
+        return build_distance_band(mesh, {.voxel = h, .half_width = 4.0 * h, .backend = backend});
+      };
+      const DistanceBand one = run(1), two = run(2);
+      ASSERT_EQ(one.active.nodes, two.active.nodes) << name;
+      EXPECT_EQ(one.s, two.s) << name;
+      EXPECT_EQ(one.normal, two.normal) << name;
+      EXPECT_EQ(one.closest, two.closest) << name;
+      EXPECT_EQ(one.triangle, two.triangle) << name;
+      EXPECT_EQ(one.vdb_sign_disagreements, two.vdb_sign_disagreements) << name;
+    }
+  }
 }
 
 TEST(DistanceBand, RejectsVoxelsThatCannotWork) {

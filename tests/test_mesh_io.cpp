@@ -5,6 +5,8 @@
 // NaN/inf coordinates, zero-area faces).
 #include <gtest/gtest.h>
 
+#include "tests/test_support.hpp"
+
 #include <algorithm>
 #include <array>
 #include <atomic>
@@ -33,14 +35,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path bundled(const std::string& name) { return fs::path(NLGEO_SOURCE_DIR) / "data" / "meshes" / name; }
-
-std::string read_bytes(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  return buffer.str();
-}
+using nlgeo_test::bundled;
+using nlgeo_test::read_bytes;
+using nlgeo_test::write_bytes;
 
 /// A fresh directory under the system temp dir, removed with everything in it at scope exit.
 class TempDir {
@@ -62,10 +59,7 @@ class TempDir {
   /// Writes `bytes` verbatim to `name` inside the directory and returns its path.
   fs::path write(const std::string& name, const std::string& bytes) const {
     const fs::path p = path_ / name;
-    std::ofstream out(p, std::ios::binary);
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    out.close();
-    EXPECT_TRUE(out.good()) << "could not write test file " << p;
+    write_bytes(p, bytes);
     return p;
   }
   const fs::path& path() const { return path_; }
