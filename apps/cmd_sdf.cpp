@@ -41,6 +41,15 @@ struct SdfArgs {
   bool quiet = false;
 };
 
+/// How a field is stored in VTK files: distances and closest points keep double precision (they
+/// are the product), region ids are integers, and fields only looked at (normals, layer, phase,
+/// curvature) are single precision, which halves the size of a dense .vti.
+DenseArray::Kind storage_kind(const std::string& field) {
+  if (field == "region") return DenseArray::Kind::Int32;
+  if (field == "sdf" || field == "closest_point") return DenseArray::Kind::Float64;
+  return DenseArray::Kind::Float32;
+}
+
 /// Dense fill for inactive nodes: the sign is known everywhere (flood-filled tiles), so s is
 /// ±(band half width) and φ is 1 inside, 0 outside; other fields are zero (region −1).
 std::vector<DenseArray> dense_arrays(const SdfResult& result, const SdfArgs& args) {
@@ -71,7 +80,7 @@ std::vector<DenseArray> dense_arrays(const SdfResult& result, const SdfArgs& arg
     a.name = f.name;
     a.components = f.components;
     a.values = std::move(dense);
-    a.kind = f.name == "region" ? DenseArray::Kind::Int32 : DenseArray::Kind::Float64;
+    a.kind = storage_kind(f.name);
     arrays.push_back(std::move(a));
   }
   (void)args;
@@ -110,7 +119,7 @@ void write_outputs(const SdfResult& result, const SdfArgs& args) {
       a.name = f.name;
       a.components = f.components;
       a.values = f.values;
-      a.kind = f.name == "region" ? DenseArray::Kind::Int32 : DenseArray::Kind::Float64;
+      a.kind = storage_kind(f.name);
       arrays.push_back(std::move(a));
     }
     write_vtp_points(out, points, arrays);

@@ -30,7 +30,7 @@ case "$mode" in
     cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DNLGEO_BUILD_TESTS=OFF >/dev/null
     cmake --build build --target nlgeo -j "$jobs"
     mkdir -p out
-    ./build/apps/nlgeo sdf data/meshes/spot.obj --voxel 0.01 --out out/spot_sdf.vti --report out/spot_report.json
+    ./build/apps/nlgeo sdf data/meshes/spot.obj --voxel 0.015 --out out/spot_sdf.vti --report out/spot_report.json
     echo "setup: wrote out/spot_sdf.vti (open in ParaView: fields sdf, normal, layer, phase, region) and out/spot_report.json"
     ;;
   test)

@@ -99,7 +99,8 @@ TEST_F(BandOutputs, VtiHoldsTheBandValuesAndTheSignEverywhere) {
       EXPECT_DOUBLE_EQ(j["origin"][k].get<double>(), g.origin[static_cast<std::size_t>(k)]);
       EXPECT_DOUBLE_EQ(j["spacing"][k].get<double>(), kVoxel);
     }
-    EXPECT_EQ(j["array"]["data_type"], std::string(name) == "region" ? "int" : "double") << name;
+    const std::string type = std::string(name) == "region" ? "int" : std::string(name) == "sdf" ? "double" : "float";
+    EXPECT_EQ(j["array"]["data_type"], type) << name;
     const json& at = j["array"]["at"];
     ASSERT_EQ(at.size(), nodes.size());
     for (std::size_t i = 0; i < nodes.size(); ++i) {
@@ -113,12 +114,14 @@ TEST_F(BandOutputs, VtiHoldsTheBandValuesAndTheSignEverywhere) {
       if (std::string(name) == "phase") expected = a >= 0 ? phase_field(PhaseField::clamp, 3.0 * kVoxel, s) : (sign < 0 ? 1.0 : 0.0);
       if (std::string(name) == "region") expected = a >= 0 ? band.region[static_cast<std::size_t>(a)] : -1.0;
       ASSERT_EQ(at[i][0].get<std::int64_t>(), node);
-      EXPECT_EQ(at[i][1].get<double>(), expected) << name << " at node " << node;  // Float64 and Int32: exact
+      if (type == "float") expected = static_cast<double>(static_cast<float>(expected));
+      EXPECT_EQ(at[i][1].get<double>(), expected) << name << " at node " << node;  // exact in the stored precision
     }
   }
   const json n = read_vtk(vti, "normal", {3 * band.active.nodes[0], 3 * band.active.nodes[0] + 1, 3 * band.active.nodes[0] + 2});
   EXPECT_EQ(n["array"]["components"], 3);
-  for (std::size_t k = 0; k < 3; ++k) EXPECT_EQ(n["array"]["at"][k][1].get<double>(), band.normal[0][k]);
+  for (std::size_t k = 0; k < 3; ++k)
+    EXPECT_EQ(n["array"]["at"][k][1].get<double>(), static_cast<double>(static_cast<float>(band.normal[0][k])));
 
   std::ifstream in(report);
   const json rep = json::parse(in);
