@@ -21,7 +21,12 @@ namespace nlgeo {
 
 struct VdbBand::Handle {
   openvdb::FloatGrid::Ptr grid;
-  openvdb::Coord min;  // lowest active voxel: node (0,0,0) of the tight UniformGrid
+  openvdb::Coord min;  // lowest active voxel (grid-relative index): node (0,0,0) of the UniformGrid
+  // The mesh is moved by shift·h (a whole number of voxels, so the lattice is unchanged) to sit
+  // near OpenVDB's origin: its float coordinates then keep their precision for parts placed far
+  // from the origin. World index = grid index + shift.
+  openvdb::Coord shift{0, 0, 0};
+  Vec3 shift_world{0.0, 0.0, 0.0};
   ActiveSet active;
   std::vector<double> values;
   double voxel = 0.0;
@@ -78,10 +83,22 @@ struct VdbMesh {
   std::vector<openvdb::Vec3I> triangles;
 };
 
-VdbMesh to_vdb(const TriangleMesh& mesh) {
+/// The whole-voxel shift that brings the mesh's bounding-box centre to the origin.
+openvdb::Coord centring_shift(const TriangleMesh& mesh, double voxel) {
+  const BoundingBox box = bounding_box(mesh);
+  const auto k = [&](int axis) {
+    return static_cast<int>(std::llround(0.5 * (box.min[static_cast<std::size_t>(axis)] + box.max[static_cast<std::size_t>(axis)]) / voxel));
+  };
+  return {k(0), k(1), k(2)};
+}
+
+VdbMesh to_vdb(const TriangleMesh& mesh, const Vec3& shift) {
   VdbMesh out;
   out.points.reserve(mesh.vertices.size());
-  for (const Vec3& v : mesh.vertices) out.points.emplace_back(static_cast<float>(v[0]), static_cast<float>(v[1]), static_cast<float>(v[2]));
+  for (const Vec3& v : mesh.vertices) {
+    const Vec3 p = v - shift;
+    out.points.emplace_back(static_cast<float>(p[0]), static_cast<float>(p[1]), static_cast<float>(p[2]));
+  }
   out.triangles.reserve(mesh.triangles.size());
   for (const auto& t : mesh.triangles)
     out.triangles.emplace_back(static_cast<openvdb::Index32>(t[0]), static_cast<openvdb::Index32>(t[1]), static_cast<openvdb::Index32>(t[2]));
@@ -96,7 +113,9 @@ VdbBand::VdbBand(const TriangleMesh& mesh, const VdbBandOptions& options) : impl
   Handle& h = *impl_;
   h.voxel = options.voxel;
   h.half_width = options.half_width_voxels * options.voxel;
-  const VdbMesh vm = to_vdb(mesh);
+  h.shift = centring_shift(mesh, options.voxel);
+  h.shift_world = {options.voxel * h.shift.x(), options.voxel * h.shift.y(), options.voxel * h.shift.z()};
+  const VdbMesh vm = to_vdb(mesh, h.shift_world);
   const auto transform = openvdb::math::Transform::createLinearTransform(options.voxel);
   const auto width = static_cast<float>(options.half_width_voxels);
   if (options.vdb_sign) {
@@ -122,7 +141,7 @@ VdbBand::VdbBand(const TriangleMesh& mesh, const VdbBandOptions& options) : impl
   UniformGrid& g = h.active.grid;
   g.dimension = 3;
   g.spacing = options.voxel;
-  g.origin = {options.voxel * lo.x(), options.voxel * lo.y(), options.voxel * lo.z()};
+  g.origin = {options.voxel * (lo.x() + h.shift.x()), options.voxel * (lo.y() + h.shift.y()), options.voxel * (lo.z() + h.shift.z())};
   g.dims = {hi.x() - lo.x() + 1, hi.y() - lo.y() + 1, hi.z() - lo.z() + 1};
   std::vector<std::pair<std::int64_t, float>> keyed(offset.back());
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, leaf_count, 16), [&](const auto& range) {
@@ -178,13 +197,15 @@ double VdbBand::sign_at(const Coord& c) const {
 
 bool VdbBand::inside(const Vec3& x) const {
   const auto acc = impl_->grid->getConstAccessor();
-  const openvdb::Vec3d index = impl_->grid->transform().worldToIndex(openvdb::Vec3d(x[0], x[1], x[2]));
+  const Vec3 r = x - impl_->shift_world;
+  const openvdb::Vec3d index = impl_->grid->transform().worldToIndex(openvdb::Vec3d(r[0], r[1], r[2]));
   return acc.getValue(openvdb::Coord::round(index)) < 0.0f;
 }
 
 SurfacePoint VdbBand::query(const Vec3& x) const {
   const auto acc = impl_->grid->getConstAccessor();
-  const openvdb::Vec3d index = impl_->grid->transform().worldToIndex(openvdb::Vec3d(x[0], x[1], x[2]));
+  const Vec3 r = x - impl_->shift_world;
+  const openvdb::Vec3d index = impl_->grid->transform().worldToIndex(openvdb::Vec3d(r[0], r[1], r[2]));
   auto sample = [&](const openvdb::Vec3d& p) {
     return static_cast<double>(openvdb::tools::BoxSampler::sample(acc, p));
   };
@@ -226,7 +247,7 @@ BareVdbTiming time_bare_mesh_to_volume(const TriangleMesh& mesh, double voxel, d
   validate(mesh, voxel, half_width_voxels);
   initialize_openvdb();
   const auto start = std::chrono::steady_clock::now();
-  const VdbMesh vm = to_vdb(mesh);
+  const VdbMesh vm = to_vdb(mesh, {0.0, 0.0, 0.0});
   const auto transform = openvdb::math::Transform::createLinearTransform(voxel);
   const auto grid = openvdb::tools::meshToLevelSet<openvdb::FloatGrid>(*transform, vm.points, vm.triangles,
                                                                        static_cast<float>(half_width_voxels));

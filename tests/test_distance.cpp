@@ -368,6 +368,24 @@ TEST(DistanceBand, OneAndTwoThreadsGiveIdenticalResults) {
   }
 }
 
+TEST(DistanceBand, PartsFarFromTheOriginKeepTheirAccuracy) {
+  // OpenVDB takes float coordinates: a part at 1e4 would lose ~1e-3 to rounding. The band is
+  // built on the mesh moved by whole voxels to the origin, so a translated part (by a multiple of
+  // h, same lattice) gets the same band to round-off.
+  const double h = 0.0625;
+  const TriangleMesh mesh = load_mesh(mesh_path("bob_small.ply"));
+  const TriangleMesh far = load_mesh(mesh_path("bob_small.ply"), {.scale = 1.0, .translate = {12345.0, -6789.0, 1000.0}, .weld = true});
+  for (DistanceBackend backend : {DistanceBackend::exact, DistanceBackend::vdb}) {
+    const DistanceBand a = build_distance_band(mesh, {.voxel = h, .half_width = 3.0 * h, .backend = backend});
+    const DistanceBand b = build_distance_band(far, {.voxel = h, .half_width = 3.0 * h, .backend = backend});
+    ASSERT_EQ(a.active.size(), b.active.size());
+    EXPECT_EQ(a.active.grid.dims, b.active.grid.dims);
+    EXPECT_NEAR(b.active.grid.origin[0] - a.active.grid.origin[0], 12345.0, 1e-9);
+    const double tolerance = backend == DistanceBackend::exact ? 1e-9 : 1e-5 * h;
+    for (std::size_t i = 0; i < a.active.size(); ++i) ASSERT_NEAR(a.s[i], b.s[i], tolerance) << "node " << i;
+  }
+}
+
 TEST(DistanceBand, RejectsVoxelsThatCannotWork) {
   const TriangleMesh mesh = load_mesh(mesh_path("bob_small.ply"));
   EXPECT_THROW(build_distance_band(mesh, {.voxel = 0.0, .half_width = 0.1}), ParameterError);
