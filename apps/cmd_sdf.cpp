@@ -12,6 +12,7 @@
 #include "apps/sdf_job.hpp"
 #include "geometry/atomic_file.hpp"
 #include "geometry/errors.hpp"
+#include "geometry/mesh_check.hpp"
 #include "geometry/vdb_band.hpp"
 #include "geometry/vdb_writer.hpp"
 #include "geometry/vtk_writer.hpp"
@@ -38,6 +39,7 @@ struct SdfArgs {
   int threads = 0;
   bool no_curvature = false;
   bool no_self_intersections = false;
+  bool repair = false;
   bool quiet = false;
 };
 
@@ -157,6 +159,8 @@ Command register_sdf(CLI::App& app) {
   cmd->add_option("--threads", args->threads, "worker threads (default: all cores); results do not depend on it");
   cmd->add_flag("--no-curvature", args->no_curvature, "skip the curvature Jacobian of the area identity");
   cmd->add_flag("--no-self-intersections", args->no_self_intersections, "skip the self-intersection test of the mesh check");
+  cmd->add_flag("--repair", args->repair,
+                "repair the mesh first (remove degenerate faces, stitch, orient outward), as nlgeo check --repair");
   cmd->add_flag("--quiet", args->quiet, "print nothing but errors");
   return [args] {
     std::unique_ptr<tbb::global_control> threads;
@@ -171,7 +175,11 @@ Command register_sdf(CLI::App& app) {
     }
     if (!args->report.empty()) ensure_writable_target(args->report);
     const auto start = Clock::now();
-    const TriangleMesh mesh = load_mesh(args->mesh.path, args->mesh.load_options());
+    TriangleMesh mesh = load_mesh(args->mesh.path, args->mesh.load_options());
+    MeshRepairLog repairs;
+    // The winding-number sign of an open mesh assumes consistent orientation: repairing first
+    // fixes flipped faces of dirty meshes instead of letting them dent the sign.
+    if (args->repair) mesh = repair_mesh(mesh, MeshRepairOptions{}, &repairs);
     const double load_seconds = std::chrono::duration<double>(Clock::now() - start).count();
 
     SdfSettings settings;
@@ -190,6 +198,10 @@ Command register_sdf(CLI::App& app) {
                 << ", backend " << args->backend << '\n';
     SdfResult result = run_sdf(mesh, settings);
     result.report["file"] = args->mesh.path;
+    if (args->repair)
+      result.report["repairs"] = {{"removed_degenerate_faces", repairs.removed_degenerate},
+                                  {"stitched_vertices", repairs.merged_vertices},
+                                  {"flipped_triangles", repairs.flipped_triangles}};
     result.report["stages"].insert(result.report["stages"].begin(),
                                    nlohmann::json::object({{"stage", "mesh-load"}, {"status", "run"}, {"seconds", load_seconds}}));
     auto t0 = Clock::now();

@@ -339,6 +339,19 @@ TEST(Cli, SdfBandCoversTheLargerOfLayerAndHorizon) {
   }
 }
 
+TEST(Cli, SdfRepairsADirtyMeshFirstWhenAsked) {
+  Workspace ws;
+  const RunResult r = ws.run({"sdf", bundled("Spider_binary.stl").string(), "--voxel", "0.1", "--repair", "--fields", "sdf",
+                              "--quiet", "--report", ws.out("r.json").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream in(ws.out("r.json"));
+  const nlohmann::json j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["repairs"]["removed_degenerate_faces"], 56);
+  EXPECT_EQ(j["repairs"]["flipped_triangles"], 4);
+  EXPECT_EQ(j["mesh"]["orientation_conflicts"], 0);  // the check describes the repaired mesh
+  EXPECT_EQ(j["mesh"]["degenerate_faces"], 0);
+}
+
 TEST(Cli, SdfRefusesUnknownFieldsValue) {
   Workspace ws;
   expect_option_refusal(ws, {"--voxel", "0.05", "--fields", "sdf,temperature", "--out", ws.out("field.vti").string()},
