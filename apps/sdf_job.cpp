@@ -150,6 +150,10 @@ SdfResult run_sdf(const TriangleMesh& mesh, SdfSettings settings) {
     quality["openvdb_value_error_max_voxels"] = band.vdb_error_max_voxels;
     if (band.sign_method == "pseudo-normal") quality["openvdb_sign_disagreements"] = band.vdb_sign_disagreements;
   }
+  if (band.sign_method == "winding-number") {
+    quality["ambiguous_sign_nodes"] = band.ambiguous_sign_nodes;
+    quality["ambiguous_sign_fraction"] = n > 0 ? static_cast<double>(band.ambiguous_sign_nodes) / static_cast<double>(n) : 0.0;
+  }
   r["field_quality"] = quality;
   r["stages"] = stages;
   r["sdf_stage_seconds"] = band_seconds;

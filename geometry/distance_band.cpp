@@ -62,13 +62,13 @@ DistanceBand build_distance_band(const TriangleMesh& mesh, const DistanceBandOpt
     owned_exact = std::make_unique<ExactDistance>(mesh);
     exact = owned_exact.get();
   }
-  std::function<bool(const Vec3&)> inside;
+  std::function<double(const Vec3&)> winding;
   if (use_winding) {
     if (exact != nullptr) {
-      inside = [exact](const Vec3& x) { return exact->inside(x); };
+      winding = [exact](const Vec3& x) { return exact->winding_number(x); };
     } else {
       owned_winding = std::make_unique<WindingNumber>(mesh);
-      inside = [w = owned_winding.get()](const Vec3& x) { return w->inside(x); };
+      winding = [w = owned_winding.get()](const Vec3& x) { return (*w)(x); };
     }
   }
   band.stages.push_back({"build-search-structures", seconds_since(t0)});
@@ -77,10 +77,11 @@ DistanceBand build_distance_band(const TriangleMesh& mesh, const DistanceBandOpt
   t0 = Clock::now();
   band.vdb_half_width_voxels = std::ceil(options.half_width / options.voxel) + 1.0;
   VdbBandOptions vdb_options{.voxel = options.voxel, .half_width_voxels = band.vdb_half_width_voxels,
-                             .vdb_sign = !use_winding, .inside = inside};
+                             .vdb_sign = !use_winding, .winding = winding};
   auto vdb = std::make_shared<VdbBand>(mesh, vdb_options);
   band.stages.push_back({use_winding ? "openvdb-band+winding-sign" : "openvdb-band", seconds_since(t0)});
   band.active = vdb->active();
+  band.ambiguous_sign_nodes = vdb->ambiguous_sign_voxels();
   const std::vector<double>& vdb_values = vdb->values();
   const std::size_t n = band.active.size();
 

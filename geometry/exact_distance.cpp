@@ -124,6 +124,7 @@ double ExactDistance::unsigned_distance_with_hint(const Vec3& x, const Vec3& hin
 }
 
 bool ExactDistance::inside(const Vec3& x) const { return impl_->winding.inside(x); }
+double ExactDistance::winding_number(const Vec3& x) const { return impl_->winding(x); }
 
 bool ExactDistance::inside_closed(const Vec3& x, int triangle) const {
   const Impl& m = *impl_;

@@ -45,6 +45,8 @@ class ExactDistance final : public DistanceField {
   double unsigned_distance_with_hint(const Vec3& x, const Vec3& hint, int hint_triangle, Vec3* closest, int* triangle) const;
   /// Robust inside test (generalised winding number > 1/2).
   bool inside(const Vec3& x) const;
+  /// The generalised winding number w(x) itself (1 inside and 0 outside a closed mesh).
+  double winding_number(const Vec3& x) const;
   /// Exact inside test for a closed, consistently oriented mesh, given x's closest triangle t:
   /// the sign of (x − p)·N with p the closest point on t and N the angle-weighted pseudo-normal
   /// of the feature (face, edge or vertex) that holds p (Bærentzen & Aanæs 2005). O(1).

@@ -31,6 +31,7 @@ struct VdbBand::Handle {
   std::vector<double> values;
   double voxel = 0.0;
   double half_width = 0.0;
+  std::int64_t ambiguous = 0;
 };
 
 namespace {
@@ -121,7 +122,7 @@ VdbBand::VdbBand(const TriangleMesh& mesh, const VdbBandOptions& options) : impl
   if (options.vdb_sign) {
     h.grid = openvdb::tools::meshToLevelSet<openvdb::FloatGrid>(*transform, vm.points, vm.triangles, width);
   } else {
-    if (!options.inside) throw ParameterError("an unsigned VDB band needs an inside test for its sign");
+    if (!options.winding) throw ParameterError("an unsigned VDB band needs a winding number for its sign");
     h.grid = openvdb::tools::meshToUnsignedDistanceField<openvdb::FloatGrid>(*transform, vm.points, vm.triangles, {}, width);
   }
   if (!h.grid || h.grid->activeVoxelCount() == 0) {
@@ -167,11 +168,17 @@ VdbBand::VdbBand(const TriangleMesh& mesh, const VdbBandOptions& options) : impl
     // Robust sign per active voxel, then flood the sign into the inactive tiles.
     std::vector<char> inside(h.values.size(), 0);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, h.values.size(), 1024), [&](const auto& range) {
-      for (std::size_t a = range.begin(); a != range.end(); ++a) inside[a] = options.inside(h.active.position(a)) ? 1 : 0;
+      for (std::size_t a = range.begin(); a != range.end(); ++a) {
+        const double w = options.winding(h.active.position(a));
+        // On Γ itself w = 1/2 by definition; only nodes off Γ can be ambiguous.
+        const bool off_surface = h.values[a] > 0.1 * options.voxel;
+        inside[a] = static_cast<char>((w > 0.5 ? 1 : 0) | (off_surface && std::abs(w - 0.5) < 0.25 ? 2 : 0));
+      }
     });
     auto acc = h.grid->getAccessor();
     for (std::size_t a = 0; a < h.values.size(); ++a) {
-      if (!inside[a]) continue;
+      h.ambiguous += (inside[a] & 2) ? 1 : 0;
+      if (!(inside[a] & 1)) continue;
       h.values[a] = -h.values[a];
       const Coord c = h.active.coord(a);
       acc.setValueOnly(openvdb::Coord(c[0], c[1], c[2]) + lo, static_cast<float>(h.values[a]));
@@ -188,6 +195,7 @@ const ActiveSet& VdbBand::active() const { return impl_->active; }
 const std::vector<double>& VdbBand::values() const { return impl_->values; }
 const UniformGrid& VdbBand::grid() const { return impl_->active.grid; }
 double VdbBand::half_width() const { return impl_->half_width; }
+std::int64_t VdbBand::ambiguous_sign_voxels() const { return impl_->ambiguous; }
 const VdbBand::Handle& VdbBand::handle() const { return *impl_; }
 
 double VdbBand::sign_at(const Coord& c) const {

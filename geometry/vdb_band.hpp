@@ -23,9 +23,9 @@ struct VdbBandOptions {
   /// unsigned band is built and `sign_of` gives the sign of every active voxel, after which
   /// the inactive tiles are flood-filled from the band so inside/outside is known everywhere.
   bool vdb_sign = true;
-  /// Inside test used when vdb_sign is false: true when the world point is inside Ω. Called from
-  /// several threads.
-  std::function<bool(const Vec3&)> inside;
+  /// Generalised winding number at a world point, used for the sign when vdb_sign is false
+  /// (inside ⇔ w > 1/2). Called from several threads.
+  std::function<double(const Vec3&)> winding;
 };
 
 /// A narrow-band level set held by OpenVDB. Queries are thread-safe.
@@ -55,6 +55,10 @@ class VdbBand final : public DistanceField {
   /// Unit normals at the active voxels from central differences of OpenVDB's values (aligned
   /// with active().nodes); zero where the gradient vanishes.
   std::vector<Vec3> normals() const;
+  /// With the winding-number sign: active voxels farther than a tenth of a voxel from Γ whose w
+  /// lies in (1/4, 3/4): the surface only partly encloses them (near holes), so their sign is a
+  /// judgement, not a fact.
+  std::int64_t ambiguous_sign_voxels() const;
   /// Half width in world units.
   double half_width() const;
   /// Writes the grid as an OpenVDB file (helper for vdb_writer).

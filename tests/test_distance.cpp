@@ -264,7 +264,14 @@ TEST(Sign, OpenMeshesGetTheRightSignAwayFromTheirHoles) {
     const double h = bounding_box(open).max_extent() / 80.0;
     const DistanceBand band = build_distance_band(open, {.voxel = h, .half_width = 4.0 * h});
     EXPECT_EQ(band.sign_method, "winding-number");
+    // Only nodes near the hole see the surface as partly enclosing them.
+    EXPECT_GT(band.ambiguous_sign_nodes, 0) << name;
+    EXPECT_LT(band.ambiguous_sign_nodes, static_cast<std::int64_t>(band.active.size() / 10)) << name;
+    RecordProperty(std::string(name) + "_ambiguous_sign_nodes", std::to_string(band.ambiguous_sign_nodes) + " of " +
+                                                                    std::to_string(band.active.size()));
     const ExactDistance reference(closed);  // closed: its winding number is the exact indicator
+    const DistanceBand closed_band = build_distance_band(closed, {.voxel = h, .half_width = 4.0 * h, .sign = SignSource::winding});
+    EXPECT_EQ(closed_band.ambiguous_sign_nodes, 0) << name << " capped";
     std::int64_t compared = 0, wrong = 0;
     for (std::size_t a : sample_nodes(band.active.size(), 20000)) {
       const Vec3 x = band.active.position(a);
@@ -276,7 +283,7 @@ TEST(Sign, OpenMeshesGetTheRightSignAwayFromTheirHoles) {
     EXPECT_GT(compared, 1000) << name;
     EXPECT_EQ(wrong, 0) << name << ": " << wrong << " of " << compared;
     // OpenVDB's flood-fill sign on the same open mesh, measured for the record.
-    const VdbBand flood(open, {.voxel = h, .half_width_voxels = 5.0, .vdb_sign = true, .inside = {}});
+    const VdbBand flood(open, {.voxel = h, .half_width_voxels = 5.0, .vdb_sign = true, .winding = {}});
     std::int64_t flood_wrong = 0, flood_compared = 0;
     for (std::size_t a : sample_nodes(flood.active().size(), 5000)) {
       const Vec3 x = flood.active().position(a);
