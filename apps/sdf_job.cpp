@@ -148,7 +148,10 @@ SdfResult run_sdf(const TriangleMesh& mesh, SdfSettings settings) {
   if (exact) {
     quality["openvdb_value_error_mean_voxels"] = band.vdb_error_mean_voxels;
     quality["openvdb_value_error_max_voxels"] = band.vdb_error_max_voxels;
-    if (band.sign_method == "pseudo-normal") quality["openvdb_sign_disagreements"] = band.vdb_sign_disagreements;
+    if (band.sign_method == "pseudo-normal") {
+      quality["openvdb_sign_disagreements"] = band.vdb_sign_disagreements;
+      quality["winding_arbitrated_nodes"] = band.winding_arbitrated_nodes;
+    }
   }
   if (band.sign_method == "winding-number") {
     quality["ambiguous_sign_nodes"] = band.ambiguous_sign_nodes;

@@ -103,7 +103,7 @@ DistanceBand build_distance_band(const TriangleMesh& mesh, const DistanceBandOpt
       band.region.resize(n);
     }
     const std::size_t chunks = (n + kChunk - 1) / kChunk;
-    std::vector<std::int64_t> sign_disagreements(chunks, 0);
+    std::vector<std::int64_t> sign_disagreements(chunks, 0), arbitrated(chunks, 0);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks), [&](const auto& range) {
       for (std::size_t chunk = range.begin(); chunk != range.end(); ++chunk) {
         const std::size_t begin = chunk * kChunk, end = std::min(n, begin + kChunk);
@@ -118,10 +118,19 @@ DistanceBand build_distance_band(const TriangleMesh& mesh, const DistanceBandOpt
           hint = p;
           hint_triangle = tri;
           // Open meshes: the band already carries the winding-number sign. Closed meshes: the
-          // exact pseudo-normal sign (OpenVDB's flood-fill sign is wrong for a few voxels
-          // within a few hundredths of a voxel of Γ).
-          const bool is_inside = use_pseudo ? exact->inside_closed(x, tri) : vdb_values[a] < 0.0;
-          if (use_pseudo && d > 0.0 && is_inside != (vdb_values[a] < 0.0)) ++sign_disagreements[chunk];
+          // exact pseudo-normal sign, since OpenVDB's flood-fill sign is wrong for a few voxels
+          // within a few hundredths of a voxel of Γ. The pseudo-normal is relative to the nearest
+          // sheet only, so where a closed mesh intersects itself (a point inside one component,
+          // nearest to another's surface) it is wrong; there it disagrees with the flood fill
+          // far from Γ, and the winding number (≥ 1 in an overlap) settles the sign.
+          bool is_inside = use_pseudo ? exact->inside_closed(x, tri) : vdb_values[a] < 0.0;
+          if (use_pseudo && d > 0.0 && is_inside != (vdb_values[a] < 0.0)) {
+            ++sign_disagreements[chunk];
+            if (d > 0.5 * options.voxel) {
+              is_inside = exact->inside(x);
+              ++arbitrated[chunk];
+            }
+          }
           const double sign = is_inside ? -1.0 : 1.0;
           band.s[a] = sign * d;
           if (options.closest_points) {
@@ -148,6 +157,7 @@ DistanceBand build_distance_band(const TriangleMesh& mesh, const DistanceBandOpt
     band.vdb_error_mean_voxels = count > 0 ? sum / static_cast<double>(count) : 0.0;
     band.vdb_error_max_voxels = worst;
     for (std::int64_t d : sign_disagreements) band.vdb_sign_disagreements += d;
+    for (std::int64_t d : arbitrated) band.winding_arbitrated_nodes += d;
   }
   band.vdb = std::move(vdb);
   return band;

@@ -78,6 +78,9 @@ struct DistanceBand {
   /// Exact backend on a closed mesh: band nodes where OpenVDB's flood-fill sign differs from the
   /// exact pseudo-normal sign (measured, not hidden).
   std::int64_t vdb_sign_disagreements = 0;
+  /// Of those, the nodes farther than half a voxel from Γ, where the winding number decided
+  /// (self-intersecting closed meshes: overlaps of components).
+  std::int64_t winding_arbitrated_nodes = 0;
   /// Winding-number sign: band nodes with w in (1/4, 3/4), near holes, where the sign is a
   /// judgement rather than a fact.
   std::int64_t ambiguous_sign_nodes = 0;

@@ -312,6 +312,34 @@ TEST(Sign, ClosedMeshPseudoNormalSignMatchesTheExactWindingNumber) {
   EXPECT_LT(band.vdb_sign_disagreements, static_cast<std::int64_t>(band.active.size() / 100));
 }
 
+TEST(Sign, SelfIntersectingClosedMeshesAreSignedAsTheirUnion) {
+  // Two interpenetrating boxes: a point inside B but nearest to A's face inside B is outside A's
+  // sheet (the pseudo-normal's answer) yet inside the union (w = 1).
+  TriangleMesh mesh = tessellate_box({0, 0, 0}, {1, 1, 1});
+  const TriangleMesh b = tessellate_box({0.5, 0.25, 0.25}, {1.5, 0.75, 0.75});
+  const int offset = static_cast<int>(mesh.vertices.size());
+  mesh.vertices.insert(mesh.vertices.end(), b.vertices.begin(), b.vertices.end());
+  for (const auto& t : b.triangles) {
+    mesh.triangles.push_back({t[0] + offset, t[1] + offset, t[2] + offset});
+    mesh.triangle_region.push_back(0);
+  }
+  ASSERT_TRUE(is_closed_and_oriented(mesh));
+  const double h = 1.0 / 32.0;
+  const DistanceBand band = build_distance_band(mesh, {.voxel = h, .half_width = 4.0 * h});
+  EXPECT_EQ(band.sign_method, "pseudo-normal");
+  std::int64_t overlap_nodes = 0;
+  for (std::size_t a = 0; a < band.active.size(); ++a) {
+    const Vec3 x = band.active.position(a);
+    const bool in_a = x[0] > 0 && x[0] < 1 && x[1] > 0 && x[1] < 1 && x[2] > 0 && x[2] < 1;
+    const bool in_b = x[0] > 0.5 && x[0] < 1.5 && x[1] > 0.25 && x[1] < 0.75 && x[2] > 0.25 && x[2] < 0.75;
+    if (std::abs(band.s[a]) < 1e-12) continue;  // on a face
+    EXPECT_EQ(band.s[a] < 0.0, in_a || in_b) << "node at " << x[0] << " " << x[1] << " " << x[2];
+    overlap_nodes += (in_a != in_b) && std::abs(x[0] - 1.0) < 4.0 * h ? 1 : 0;
+  }
+  EXPECT_GT(overlap_nodes, 100);
+  EXPECT_GT(band.winding_arbitrated_nodes, 0);
+}
+
 TEST(DistanceBand, CoversTheRequestedWidthAndKnowsInsideOutsideEverywhere) {
   const TriangleMesh mesh = load_mesh(mesh_path("bob_small.ply"));
   const ExactDistance exact(mesh);
