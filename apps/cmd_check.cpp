@@ -5,6 +5,7 @@
 #include "apps/json_report.hpp"
 #include "apps/mesh_options.hpp"
 #include "geometry/mesh_check.hpp"
+#include "geometry/mesh_io.hpp"
 
 namespace nlgeo::app {
 
@@ -12,6 +13,7 @@ Command register_check(CLI::App& app) {
   struct Args {
     MeshArgs mesh;
     bool repair = false;
+    std::string save;
     bool self_intersections = true;
   };
   auto args = std::make_shared<Args>();
@@ -20,6 +22,7 @@ Command register_check(CLI::App& app) {
   cmd->add_flag("--repair", args->repair,
                 "remove degenerate faces, stitch coincident vertices, orient outward; report each and check the result");
   cmd->add_flag("!--no-self-intersections", args->self_intersections, "skip the self-intersection test (the slowest check)");
+  cmd->add_option("--save", args->save, "write the (repaired) mesh here: .obj (regions as groups), .stl or .ply");
   return [args] {
     TriangleMesh mesh = load_mesh(args->mesh.path, args->mesh.load_options());
     MeshCheckOptions options;
@@ -35,6 +38,10 @@ Command register_check(CLI::App& app) {
                         {"flipped_triangles", log.flipped_triangles}};
     }
     const MeshReport report = check_mesh(mesh, options);
+    if (!args->save.empty()) {
+      save_mesh(args->save, mesh);
+      out["saved"] = args->save;
+    }
     out["mesh"] = to_json(report);
     std::cout << out.dump(2) << '\n';
     if (!report.usable_for_signed_distance) {

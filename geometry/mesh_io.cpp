@@ -1,5 +1,6 @@
 #include "geometry/mesh_io.hpp"
 
+#include <assimp/Exporter.hpp>
 #include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
@@ -10,6 +11,7 @@
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <unistd.h>
 
 #include "geometry/errors.hpp"
 
@@ -231,6 +233,76 @@ TriangleMesh load_mesh(const std::filesystem::path& path, const MeshLoadOptions&
     throw InputError("mesh file " + quoted(path) + " has only zero-area faces (" + std::to_string(mesh.triangles.size()) +
                      " triangles); it encloses nothing; check the export");
   return options.weld ? weld_identical_vertices(mesh) : mesh;
+}
+
+void save_mesh(const std::filesystem::path& path, const TriangleMesh& mesh) {
+  const std::string ext = lower_extension(path);
+  const char* format = ext == "obj" ? "objnomtl" : ext == "stl" ? "stlb" : ext == "ply" ? "plyb" : nullptr;
+  if (format == nullptr)
+    throw ParameterError("cannot save a mesh as '" + path.string() + "': use a .obj, .stl or .ply file name");
+  std::error_code ec;
+  const std::filesystem::path parent = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
+  if (!std::filesystem::is_directory(parent, ec))
+    throw OutputError("cannot write " + quoted(path) + ": directory '" + parent.string() + "' does not exist; create it first");
+
+  // One assimp mesh per region (OBJ keeps them as named groups; no .mtl: regions are not
+  // materials); the scene owns what it points to.
+  aiScene scene;
+  scene.mRootNode = new aiNode();
+  scene.mMaterials = new aiMaterial*[1]{new aiMaterial()};
+  scene.mNumMaterials = 1;
+  const std::size_t regions = std::max<std::size_t>(1, mesh.region_names.size());
+  std::vector<std::vector<int>> triangles_of(regions);
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
+    triangles_of[mesh.triangle_region.empty() ? 0 : static_cast<std::size_t>(mesh.triangle_region[t])].push_back(static_cast<int>(t));
+  std::vector<aiMesh*> meshes;
+  for (std::size_t r = 0; r < regions; ++r) {
+    if (triangles_of[r].empty()) continue;
+    auto* m = new aiMesh();
+    meshes.push_back(m);
+    m->mName = mesh.region_names.empty() ? "surface" : mesh.region_names[r];
+    m->mMaterialIndex = 0;
+    m->mPrimitiveTypes = aiPrimitiveType_TRIANGLE;
+    std::map<int, unsigned> local;  // mesh vertex → this region's vertex
+    for (int t : triangles_of[r])
+      for (int v : mesh.triangles[static_cast<std::size_t>(t)]) local.emplace(v, 0u);
+    m->mNumVertices = static_cast<unsigned>(local.size());
+    m->mVertices = new aiVector3D[local.size()];
+    unsigned next = 0;
+    for (auto& [v, index] : local) {
+      index = next;
+      const Vec3& p = mesh.vertices[static_cast<std::size_t>(v)];
+      m->mVertices[next++] = aiVector3D(static_cast<ai_real>(p[0]), static_cast<ai_real>(p[1]), static_cast<ai_real>(p[2]));
+    }
+    m->mNumFaces = static_cast<unsigned>(triangles_of[r].size());
+    m->mFaces = new aiFace[triangles_of[r].size()];
+    for (std::size_t f = 0; f < triangles_of[r].size(); ++f) {
+      aiFace& face = m->mFaces[f];
+      face.mNumIndices = 3;
+      face.mIndices = new unsigned[3];
+      for (std::size_t k = 0; k < 3; ++k) face.mIndices[k] = local.at(mesh.triangles[static_cast<std::size_t>(triangles_of[r][f])][k]);
+    }
+  }
+  scene.mNumMeshes = static_cast<unsigned>(meshes.size());
+  scene.mMeshes = new aiMesh*[meshes.size()];
+  scene.mRootNode->mNumMeshes = scene.mNumMeshes;
+  scene.mRootNode->mMeshes = new unsigned[meshes.size()];
+  for (std::size_t i = 0; i < meshes.size(); ++i) {
+    scene.mMeshes[i] = meshes[i];
+    scene.mRootNode->mMeshes[i] = static_cast<unsigned>(i);
+  }
+
+  const std::filesystem::path temp = parent / ("." + path.filename().string() + ".tmp." + std::to_string(::getpid()));
+  Assimp::Exporter exporter;
+  if (exporter.Export(&scene, format, temp.string()) != AI_SUCCESS) {
+    std::filesystem::remove(temp, ec);
+    throw OutputError("cannot write " + quoted(path) + ": " + exporter.GetErrorString());
+  }
+  std::filesystem::rename(temp, path, ec);
+  if (ec) {
+    std::filesystem::remove(temp, ec);
+    throw OutputError("cannot write " + quoted(path) + ": rename failed");
+  }
 }
 
 }  // namespace nlgeo

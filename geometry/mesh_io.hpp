@@ -35,4 +35,9 @@ struct MeshLoadOptions {
 /// @throw ParameterError when options.scale is not a positive finite number.
 TriangleMesh load_mesh(const std::filesystem::path& path, const MeshLoadOptions& options = {});
 
+/// Writes a mesh through assimp's exporters, by extension: .obj (one group per region), .stl
+/// (binary) or .ply (binary). Written to a temporary sibling and renamed when complete.
+/// @throw ParameterError for another extension; OutputError when the file cannot be written.
+void save_mesh(const std::filesystem::path& path, const TriangleMesh& mesh);
+
 }  // namespace nlgeo

@@ -608,3 +608,39 @@ TEST(MeshIo, NonPositiveOrNonFiniteScaleThrowsParameterError) {
 
 }  // namespace
 }  // namespace nlgeo
+
+namespace nlgeo {
+namespace {
+
+TEST(MeshIo, SavedMeshesReloadWithTheSameTrianglesAndRegions) {
+  TempDir dir;
+  TriangleMesh mesh = load_mesh(bundled("bob_small.ply"));
+  mesh.region_names = {"left", "right"};
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
+    mesh.triangle_region[t] = mesh.vertices[static_cast<std::size_t>(mesh.triangles[t][0])][0] < 0.0 ? 0 : 1;
+  for (const char* name : {"bob.obj", "bob.stl", "bob.ply"}) {
+    const fs::path file = dir.path() / name;
+    save_mesh(file, mesh);
+    const TriangleMesh back = load_mesh(file);
+    ASSERT_EQ(back.triangles.size(), mesh.triangles.size()) << name;
+    EXPECT_EQ(back.vertices.size(), mesh.vertices.size()) << name;  // welded again to the same vertices
+    EXPECT_NEAR(surface_area(back), surface_area(mesh), 1e-6 * surface_area(mesh)) << name;  // float storage
+    EXPECT_NEAR(signed_volume(back), signed_volume(mesh), 1e-6 * std::abs(signed_volume(mesh))) << name;
+    if (std::string(name) == "bob.obj") {
+      EXPECT_EQ(back.region_names, mesh.region_names);  // OBJ groups keep the regions
+    }
+  }
+  EXPECT_TRUE(std::none_of(fs::directory_iterator(dir.path()), fs::directory_iterator(),
+                           [](const fs::directory_entry& e) { return e.path().filename().string().rfind(".", 0) == 0; }))
+      << "a temporary file was left behind";
+}
+
+TEST(MeshIo, SaveRefusesUnknownFormatsAndMissingDirectories) {
+  TempDir dir;
+  const TriangleMesh mesh = load_mesh(bundled("bob_small.ply"));
+  EXPECT_THROW(save_mesh(dir.path() / "bob.off", mesh), ParameterError);
+  EXPECT_THROW(save_mesh(dir.path() / "missing" / "bob.obj", mesh), OutputError);
+}
+
+}  // namespace
+}  // namespace nlgeo
