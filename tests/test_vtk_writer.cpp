@@ -739,18 +739,41 @@ TEST_F(AtomicFileTest, TwoWritersInOneProcessGetDistinctTemporaries) {
 }
 
 TEST_F(AtomicFileTest, UnwritableDirectoryThrowsOutputErrorSayingPermissionDenied) {
-  if (::geteuid() == 0) GTEST_SKIP() << "root bypasses directory permissions";
+  // A read-only directory (r-x for everyone). Root ignores permissions, so as root (CI) the
+  // attempt runs in a child process that has dropped to the unprivileged user 'nobody'.
   const fs::path locked = dir_ / "locked";
   fs::create_directories(locked);
-  fs::permissions(locked, fs::perms::owner_read | fs::perms::owner_exec);
-  try {
-    AtomicFile file(locked / "x.vti");
-    ADD_FAILURE() << "expected OutputError";
-  } catch (const OutputError& e) {
-    EXPECT_NE(std::string(e.what()).find("permission denied"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find((locked / "x.vti").string()), std::string::npos)
-        << e.what();
+  fs::permissions(dir_, fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec | fs::perms::others_read |
+                            fs::perms::others_exec);
+  fs::permissions(locked, fs::perms::owner_read | fs::perms::owner_exec | fs::perms::group_read | fs::perms::group_exec |
+                              fs::perms::others_read | fs::perms::others_exec);
+  const fs::path target = locked / "x.vti";
+  // 0: OutputError naming the path and the reason; 1: no error; 2: wrong message; 3: setuid failed.
+  auto attempt = [&target]() -> int {
+    try {
+      AtomicFile file(target);
+      return 1;
+    } catch (const OutputError& e) {
+      const std::string what = e.what();
+      return what.find("permission denied") != std::string::npos && what.find(target.string()) != std::string::npos ? 0 : 2;
+    }
+  };
+  int outcome = 0;
+  if (::geteuid() != 0) {
+    outcome = attempt();
+  } else {
+    const pid_t child = ::fork();
+    ASSERT_GE(child, 0) << "fork failed";
+    if (child == 0) {
+      if (::setgid(65534) != 0 || ::setuid(65534) != 0) ::_exit(3);
+      ::_exit(attempt());
+    }
+    int status = 0;
+    ::waitpid(child, &status, 0);
+    outcome = WIFEXITED(status) ? WEXITSTATUS(status) : 4;
   }
+  EXPECT_EQ(outcome, 0) << "1: no error, 2: message lacks 'permission denied' or the path, 3: could not drop root";
+  EXPECT_TRUE(fs::is_empty(locked)) << "a temporary was left in the read-only directory";
   fs::permissions(locked, fs::perms::owner_all);
 }
 
