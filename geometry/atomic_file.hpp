@@ -62,7 +62,8 @@ class AtomicFile {
 
   /// The path the data will have after commit().
   const std::filesystem::path& target() const { return target_; }
-  /// The temporary being written (same directory as the target).
+  /// The temporary being written (same directory as the target). Libraries that only write by
+  /// path (OpenVDB, assimp's exporters) may write this file themselves before commit().
   const std::filesystem::path& temporary() const { return temporary_; }
   /// True once commit() has succeeded.
   bool committed() const { return committed_; }

@@ -11,8 +11,8 @@
 #include <fstream>
 #include <map>
 #include <sstream>
-#include <unistd.h>
 
+#include "geometry/atomic_file.hpp"
 #include "geometry/errors.hpp"
 
 namespace nlgeo {
@@ -240,11 +240,7 @@ void save_mesh(const std::filesystem::path& path, const TriangleMesh& mesh) {
   const char* format = ext == "obj" ? "objnomtl" : ext == "stl" ? "stlb" : ext == "ply" ? "plyb" : nullptr;
   if (format == nullptr)
     throw ParameterError("cannot save a mesh as '" + path.string() + "': use a .obj, .stl or .ply file name");
-  std::error_code ec;
-  const std::filesystem::path parent = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
-  if (!std::filesystem::is_directory(parent, ec))
-    throw OutputError("cannot write " + quoted(path) + ": directory '" + parent.string() + "' does not exist; create it first");
-
+  AtomicFile file(path);  // assimp writes its temporary by path; renamed when complete
   // One assimp mesh per region (OBJ keeps them as named groups; no .mtl: regions are not
   // materials); the scene owns what it points to.
   aiScene scene;
@@ -292,17 +288,10 @@ void save_mesh(const std::filesystem::path& path, const TriangleMesh& mesh) {
     scene.mRootNode->mMeshes[i] = static_cast<unsigned>(i);
   }
 
-  const std::filesystem::path temp = parent / ("." + path.filename().string() + ".tmp." + std::to_string(::getpid()));
   Assimp::Exporter exporter;
-  if (exporter.Export(&scene, format, temp.string()) != AI_SUCCESS) {
-    std::filesystem::remove(temp, ec);
+  if (exporter.Export(&scene, format, file.temporary().string()) != AI_SUCCESS)
     throw OutputError("cannot write " + quoted(path) + ": " + exporter.GetErrorString());
-  }
-  std::filesystem::rename(temp, path, ec);
-  if (ec) {
-    std::filesystem::remove(temp, ec);
-    throw OutputError("cannot write " + quoted(path) + ": rename failed");
-  }
+  file.commit();
 }
 
 }  // namespace nlgeo

@@ -16,6 +16,7 @@
 #include <sstream>
 
 #include "geometry/errors.hpp"
+#include "geometry/openvdb_init.hpp"
 
 namespace nlgeo {
 
@@ -36,10 +37,6 @@ struct VdbBand::Handle {
 
 namespace {
 
-void initialize_openvdb() {
-  static std::once_flag once;
-  std::call_once(once, [] { openvdb::initialize(); });
-}
 
 void validate(const TriangleMesh& mesh, double voxel, double half_width_voxels) {
   if (!(voxel > 0.0) || !std::isfinite(voxel)) {
@@ -108,9 +105,14 @@ VdbMesh to_vdb(const TriangleMesh& mesh, const Vec3& shift) {
 
 }  // namespace
 
+void ensure_openvdb_initialized() {
+  static std::once_flag once;
+  std::call_once(once, [] { openvdb::initialize(); });
+}
+
 VdbBand::VdbBand(const TriangleMesh& mesh, const VdbBandOptions& options) : impl_(std::make_unique<Handle>()) {
   validate(mesh, options.voxel, options.half_width_voxels);
-  initialize_openvdb();
+  ensure_openvdb_initialized();
   Handle& h = *impl_;
   h.voxel = options.voxel;
   h.half_width = options.half_width_voxels * options.voxel;
@@ -253,7 +255,7 @@ std::vector<Vec3> VdbBand::normals() const {
 
 BareVdbTiming time_bare_mesh_to_volume(const TriangleMesh& mesh, double voxel, double half_width_voxels) {
   validate(mesh, voxel, half_width_voxels);
-  initialize_openvdb();
+  ensure_openvdb_initialized();
   const auto start = std::chrono::steady_clock::now();
   const VdbMesh vm = to_vdb(mesh, {0.0, 0.0, 0.0});
   const auto transform = openvdb::math::Transform::createLinearTransform(voxel);

@@ -2,21 +2,15 @@
 
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/SignedFloodFill.h>
-#include <unistd.h>
 
-#include <atomic>
 #include <cmath>
-#include <mutex>
 
+#include "geometry/atomic_file.hpp"
 #include "geometry/errors.hpp"
+#include "geometry/openvdb_init.hpp"
 
 namespace nlgeo {
 namespace {
-
-void initialize_openvdb() {
-  static std::once_flag once;
-  std::call_once(once, [] { openvdb::initialize(); });
-}
 
 openvdb::Coord index_offset(const UniformGrid& grid) {
   return {static_cast<int>(std::lround(grid.origin[0] / grid.spacing)), static_cast<int>(std::lround(grid.origin[1] / grid.spacing)),
@@ -41,7 +35,7 @@ typename GridT::Ptr make_grid(const ActiveSet& active, const VdbField& field, co
 }  // namespace
 
 void write_vdb(const std::filesystem::path& path, const ActiveSet& active, const std::vector<VdbField>& fields) {
-  initialize_openvdb();
+  ensure_openvdb_initialized();
   const auto xform = openvdb::math::Transform::createLinearTransform(active.grid.spacing);
   openvdb::GridPtrVec grids;
   for (const VdbField& field : fields) {
@@ -65,28 +59,21 @@ void write_vdb(const std::filesystem::path& path, const ActiveSet& active, const
       grids.push_back(grid);
     }
   }
-  // OpenVDB writes by path: write a temporary sibling and rename it into place.
-  static std::atomic<int> counter{0};
-  const std::filesystem::path parent = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
-  std::error_code ec;
-  if (!std::filesystem::is_directory(parent, ec))
-    throw OutputError("cannot write " + path.string() + ": directory '" + parent.string() + "' does not exist; create it first");
-  if (std::filesystem::is_directory(path, ec)) throw OutputError("cannot write " + path.string() + ": it is a directory; give a file name");
-  const std::filesystem::path temp =
-      parent / ("." + path.filename().string() + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++));
+  // OpenVDB writes by path: it writes the temporary that AtomicFile created, which is renamed
+  // into place only when the whole file is written.
+  AtomicFile file(path);
   try {
-    openvdb::io::File file(temp.string());
-    file.write(grids);
-    file.close();
-    std::filesystem::rename(temp, path);
-  } catch (const std::exception& e) {
-    std::filesystem::remove(temp, ec);
+    openvdb::io::File vdb(file.temporary().string());
+    vdb.write(grids);
+    vdb.close();
+  } catch (const openvdb::Exception& e) {
     throw OutputError("cannot write " + path.string() + ": " + e.what());
   }
+  file.commit();
 }
 
 std::vector<VdbGridInfo> read_vdb_info(const std::filesystem::path& path) {
-  initialize_openvdb();
+  ensure_openvdb_initialized();
   std::vector<VdbGridInfo> out;
   try {
     openvdb::io::File file(path.string());
@@ -104,7 +91,7 @@ std::vector<VdbGridInfo> read_vdb_info(const std::filesystem::path& path) {
 }
 
 std::vector<double> read_vdb_values(const std::filesystem::path& path, const std::string& name, const std::vector<Vec3>& world_points) {
-  initialize_openvdb();
+  ensure_openvdb_initialized();
   openvdb::GridBase::Ptr base;
   try {
     openvdb::io::File file(path.string());
