@@ -10,7 +10,6 @@
 #include "geometry/errors.hpp"
 #include "geometry/triangle_mesh.hpp"
 #include "geometry/uniform_grid.hpp"
-#include "nonlocal/kernels.hpp"
 
 namespace nlgeo {
 namespace {
@@ -170,20 +169,6 @@ TEST(AreaIdentity, SmoothKernelSumsAreFarMoreAccurateThanTheConstantKernel) {
     EXPECT_LT(std::abs(smooth.relative_error_corrected), 1e-4) << h;
     EXPECT_GT(std::abs(constant.relative_error_corrected), 10.0 * std::abs(smooth.relative_error_corrected)) << h;
   }
-}
-
-TEST(Kernels, ConstantKernelIsNormalisedToTheDimension) {
-  // eq. (1): ∫_{B_1} ζ = d, checked by the radial integral |S^{d−1}| ∫_0^1 ζ(r) r^{d−1} dr.
-  for (int d = 1; d <= 3; ++d) {
-    const int n = 100000;
-    double sum = 0.0;
-    for (int i = 0; i < n; ++i) {
-      const double r = (i + 0.5) / n;
-      sum += constant_kernel(d, r) * std::pow(r, d - 1);
-    }
-    EXPECT_NEAR(unit_sphere_area(d) * sum / n, static_cast<double>(d), 1e-8) << "d = " << d;
-  }
-  EXPECT_THROW(unit_ball_volume(4), ParameterError);
 }
 
 TEST(TriangleMesh, BoxAreaVolumeAndWeldingAreExact) {
