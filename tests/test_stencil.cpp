@@ -6,6 +6,7 @@
 #include <numbers>
 
 #include "geometry/errors.hpp"
+#include "nonlocal/kernels.hpp"
 #include "nonlocal/stencil.hpp"
 
 namespace nlgeo {
@@ -80,6 +81,29 @@ TEST(Stencil, PlainQuadratureConvergesToTheWrongDiffusionCoefficientAtFixedRatio
     // Midpoint quadrature of a kernel with a jump at r = δ: the error is O(h/δ), oscillating with
     // the lattice (measured error: 7.9e-2, 2.1e-2, 1.2e-2, 2.2e-3 for δ/h = 3, 6, 12, 24).
     EXPECT_LT(error * ratio, 1.0) << "delta/h = " << ratio;
+  }
+}
+
+TEST(Stencil, EveryKernelsPlainQuadratureMissesTheDiffusionCoefficientAtDeltaThreeH) {
+  // The headline comparison of issue 3 at its coarse end: at δ = 3h the uncorrected stencil's
+  // coefficient m differs from 1 by a kernel-dependent amount that no refinement at fixed δ/h
+  // removes; the corrected stencil has m = 1 by construction.
+  for (const char* name : {"constant", "linear", "gaussian", "quintic", "sign-changing"}) {
+    for (int d = 1; d <= 3; ++d) {
+      const Kernel kernel = make_kernel(name, d);
+      const auto zeta = [&kernel](double r) { return kernel.value(r); };
+      const Stencil plain = build_stencil({.dimension = d, .spacing = 0.01, .horizon = 0.03, .moment_correction = false}, zeta);
+      const Stencil fine = build_stencil({.dimension = d, .spacing = 0.001, .horizon = 0.03, .moment_correction = false}, zeta);
+      RecordProperty(std::string(name) + "_d" + std::to_string(d) + "_moment_at_3h", std::to_string(plain.second_moment));
+      // As δ/h grows the midpoint rule converges to the exact moment 1 (eq. 1 normalisation).
+      EXPECT_LT(std::abs(fine.second_moment - 1.0), std::abs(plain.second_moment - 1.0) + 1e-12) << name << " d=" << d;
+      // Kernels with a jump at r = 1 (constant, sign-changing) converge at O(h/δ) = 1/30 here.
+      EXPECT_NEAR(fine.second_moment, 1.0, 1.5 * 0.001 / 0.03) << name << " d=" << d;
+      const Stencil corrected = build_stencil({.dimension = d, .spacing = 0.01, .horizon = 0.03, .moment_correction = true}, zeta);
+      double m = 0.0;
+      for (const StencilOffset& o : corrected.offsets) m += o.weight * (o.offset[0] * 0.01) * (o.offset[0] * 0.01);
+      EXPECT_NEAR(m, 1.0, 1e-12) << name << " d=" << d;
+    }
   }
 }
 
