@@ -1,7 +1,9 @@
-# Nonlocal diffusion: kernels, point sets, operators, solvers (issue 3). For now the kernels.
+# Nonlocal diffusion: kernels, stencils, point sets and operators so far; formulations and solvers
+# follow (issue 3).
 add_library(nlgeo_nonlocal
   kernels.cpp
   stencil.cpp
+  stencil_operator.cpp
 )
 target_include_directories(nlgeo_nonlocal PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(nlgeo_nonlocal PUBLIC nlgeo_geometry nlgeo_warnings)
+target_link_libraries(nlgeo_nonlocal PUBLIC nlgeo_geometry nlgeo_warnings PRIVATE TBB::tbb)
