@@ -6,4 +6,4 @@ add_library(nlgeo_nonlocal
   stencil_operator.cpp
 )
 target_include_directories(nlgeo_nonlocal PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(nlgeo_nonlocal PUBLIC nlgeo_geometry nlgeo_warnings PRIVATE TBB::tbb)
+target_link_libraries(nlgeo_nonlocal PUBLIC nlgeo_geometry nlgeo_warnings Eigen3::Eigen PRIVATE TBB::tbb)

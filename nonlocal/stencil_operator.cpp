@@ -98,6 +98,41 @@ void StencilOperator::apply(const std::vector<double>& u, std::vector<double>& o
   });
 }
 
+Eigen::SparseMatrix<double, Eigen::RowMajor, std::int64_t> StencilOperator::assemble() const {
+  const std::size_t n = points_.size();
+  Eigen::SparseMatrix<double, Eigen::RowMajor, std::int64_t> a(static_cast<std::int64_t>(n), static_cast<std::int64_t>(n));
+  a.resizeNonZeros(static_cast<std::int64_t>(neighbour_.size() + n));
+  std::int64_t* outer = a.outerIndexPtr();
+  std::int64_t* inner = a.innerIndexPtr();
+  double* value = a.valuePtr();
+  for (std::size_t i = 0; i <= n; ++i) outer[i] = row_begin_[i] + static_cast<std::int64_t>(i);  // + one diagonal per row
+  const bool variable = !kappa_.empty();
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
+    for (std::size_t i = range.begin(); i != range.end(); ++i) {
+      auto out = static_cast<std::size_t>(outer[i]);
+      const double ki = variable ? kappa_[i] : 1.0;
+      double diagonal = 0.0;
+      std::size_t diagonal_at = 0;
+      bool placed = false;
+      for (auto k = static_cast<std::size_t>(row_begin_[i]); k < static_cast<std::size_t>(row_begin_[i + 1]); ++k) {
+        const auto j = static_cast<std::size_t>(neighbour_[k]);
+        if (!placed && j > i) {  // neighbours come in ascending index order: the diagonal goes here
+          diagonal_at = out++;
+          placed = true;
+        }
+        const double w = (variable ? ki + kappa_[j] : 2.0) * stencil_.offsets[static_cast<std::size_t>(offset_index_[k])].weight;
+        inner[out] = static_cast<std::int64_t>(j);
+        value[out++] = w;
+        diagonal -= w;
+      }
+      if (!placed) diagonal_at = out++;
+      inner[diagonal_at] = static_cast<std::int64_t>(i);
+      value[diagonal_at] = diagonal;
+    }
+  });
+  return a;
+}
+
 double StencilOperator::mass_of_apply(const std::vector<double>& u) const {
   std::vector<double> lu;
   apply(u, lu);

@@ -5,6 +5,7 @@
 // shared stencil.
 #pragma once
 
+#include <Eigen/SparseCore>
 #include <cstdint>
 #include <functional>
 #include <vector>
@@ -41,6 +42,12 @@ class StencilOperator {
 
   /// Σ_i V_i (L u)_i, which is zero to round-off because ψ_ij w_{j−i} V_i V_j is symmetric.
   double mass_of_apply(const std::vector<double>& u) const;
+
+  /// The same operator as an assembled sparse matrix (row-major CSR, columns ascending, the
+  /// diagonal −Σ_j ψ_ij w_{j−i} in place): (A u)_i equals apply(u)_i to round-off. A is exactly
+  /// symmetric (ψ and the stencil weights are), so V A with uniform V is the symmetric form.
+  /// Built straight from the neighbour table, no triplets.
+  Eigen::SparseMatrix<double, Eigen::RowMajor, std::int64_t> assemble() const;
 
   /// Number of (i, j) neighbour pairs stored.
   std::int64_t neighbour_count() const { return static_cast<std::int64_t>(neighbour_.size()); }

@@ -120,6 +120,41 @@ TEST(StencilOperator, IsExactOnQuadraticsInTheInteriorWithMomentCorrection) {
   }
 }
 
+TEST(StencilOperator, AssembledMatrixIsTheSameOperatorAndExactlySymmetric) {
+  for (int d = 1; d <= 3; ++d) {
+    const Ball b = make_ball(d == 3 ? 1.0 / 20.0 : 1.0 / 40.0, d);
+    std::mt19937_64 rng(21);
+    std::uniform_real_distribution<double> u01(-1.0, 1.0);
+    std::vector<double> u(b.points.size()), kappa(b.points.size());
+    for (std::size_t i = 0; i < u.size(); ++i) {
+      u[i] = u01(rng);
+      kappa[i] = 1.0 + 0.5 * u01(rng);
+    }
+    const StencilOperator op(b.points, b.stencil, kappa);
+    const auto a = op.assemble();
+    EXPECT_EQ(a.nonZeros(), op.neighbour_count() + static_cast<std::int64_t>(b.points.size()));
+    std::vector<double> lu;
+    op.apply(u, lu);
+    const Eigen::Map<const Eigen::VectorXd> uv(u.data(), static_cast<Eigen::Index>(u.size()));
+    const Eigen::VectorXd au = a * uv;
+    double worst = 0.0, scale = 0.0;
+    for (std::size_t i = 0; i < lu.size(); ++i) {
+      worst = std::max(worst, std::abs(au[static_cast<Eigen::Index>(i)] - lu[i]));
+      scale = std::max(scale, std::abs(lu[i]));
+    }
+    EXPECT_LT(worst, 1e-12 * scale) << "d = " << d;
+    const Eigen::SparseMatrix<double, Eigen::RowMajor, std::int64_t> transposed = a.transpose();
+    EXPECT_EQ((a - transposed).norm(), 0.0) << "d = " << d;  // ψ and w are symmetric bit for bit
+    for (std::int64_t row = 0; row < a.outerSize(); ++row) {
+      std::int64_t previous = -1;
+      for (decltype(a)::InnerIterator it(a, row); it; ++it) {
+        EXPECT_GT(it.col(), previous) << "columns ascending in row " << row;
+        previous = it.col();
+      }
+    }
+  }
+}
+
 TEST(StencilOperator, OneAndTwoThreadsGiveIdenticalResults) {
   const Ball b = make_ball(1.0 / 24.0, 3);
   std::vector<double> u = sample(b.points, [](const Vec3& x) { return std::sin(3.0 * x[0]) * std::cos(2.0 * x[1]) + x[2]; });
