@@ -2,6 +2,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -43,38 +44,66 @@ StencilOperator::StencilOperator(const PointSet& points, const Stencil& stencil,
     throw ParameterError("too many points for 32-bit neighbour indices");
 
   const std::size_t n = points_.size();
-  std::vector<std::int64_t> count(n + 1, 0);
-  // Two passes (count, fill) over rows in parallel; each row's entries are in stencil order.
-  auto neighbours_of = [&](std::size_t i, auto&& emit) {
-    const Coord c = points_.nodes.coord(i);
-    for (std::size_t o = 0; o < stencil_.offsets.size(); ++o) {
-      const auto& off = stencil_.offsets[o].offset;
-      const std::int64_t j = points_.nodes.find({c[0] + off[0], c[1] + off[1], c[2] + off[2]});
-      if (j >= 0) emit(j, o);
-    }
-  };
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
-    for (std::size_t i = range.begin(); i != range.end(); ++i) {
-      std::int64_t k = 0;
-      neighbours_of(i, [&](std::int64_t, std::size_t) { ++k; });
-      count[i + 1] = k;
+  const std::size_t m = stencil_.offsets.size();
+  const std::vector<std::int64_t>& nodes = points_.nodes.nodes;
+  // Neighbour j of row i through offset o has linear index L_i + Δ_o. Along a block of rows the
+  // targets of one offset increase with i, so one binary search per (block, offset) and a forward
+  // walk find them all: O(rows · offsets) without a search per neighbour. The block's table
+  // (rows × offsets) is small; rows then take their neighbours in stencil order.
+  std::vector<std::int64_t> delta(m);
+  for (std::size_t o = 0; o < m; ++o) {
+    const auto& off = stencil_.offsets[o].offset;
+    delta[o] = off[0] + static_cast<std::int64_t>(g.dims[0]) * (off[1] + static_cast<std::int64_t>(g.dims[1]) * off[2]);
+  }
+  constexpr std::size_t kBlock = 2048;
+  const std::size_t blocks = (n + kBlock - 1) / kBlock;
+  std::vector<std::vector<std::int32_t>> block_neighbours(blocks);
+  std::vector<std::vector<std::int16_t>> block_offsets(blocks);
+  std::vector<std::int64_t> count(n, 0);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks), [&](const auto& range) {
+    std::vector<std::int32_t> table;
+    for (std::size_t block = range.begin(); block != range.end(); ++block) {
+      const std::size_t begin = block * kBlock, end = std::min(n, begin + kBlock), rows = end - begin;
+      table.assign(rows * m, -1);
+      for (std::size_t o = 0; o < m; ++o) {
+        const auto& off = stencil_.offsets[o].offset;
+        auto it = std::lower_bound(nodes.begin(), nodes.end(), nodes[begin] + delta[o]);
+        for (std::size_t r = 0; r < rows; ++r) {
+          const std::int64_t target = nodes[begin + r] + delta[o];
+          while (it != nodes.end() && *it < target) ++it;
+          if (it == nodes.end()) break;
+          if (*it != target) continue;
+          const Coord c = g.coord(nodes[begin + r]);  // reject matches that wrap around a grid edge
+          if (!g.contains({c[0] + off[0], c[1] + off[1], c[2] + off[2]})) continue;
+          table[r * m + o] = static_cast<std::int32_t>(it - nodes.begin());
+        }
+      }
+      auto& nb = block_neighbours[block];
+      auto& ob = block_offsets[block];
+      nb.clear();
+      ob.clear();
+      for (std::size_t r = 0; r < rows; ++r) {
+        for (std::size_t o = 0; o < m; ++o) {
+          if (table[r * m + o] < 0) continue;
+          nb.push_back(table[r * m + o]);
+          ob.push_back(static_cast<std::int16_t>(o));
+          ++count[begin + r];
+        }
+      }
     }
   });
   row_begin_.assign(n + 1, 0);
   for (std::size_t i = 0; i < n; ++i) {
-    row_begin_[i + 1] = row_begin_[i] + count[i + 1];
-    interior_rows_ += count[i + 1] == static_cast<std::int64_t>(stencil_.offsets.size()) ? 1 : 0;
+    row_begin_[i + 1] = row_begin_[i] + count[i];
+    interior_rows_ += count[i] == static_cast<std::int64_t>(m) ? 1 : 0;
   }
   neighbour_.resize(static_cast<std::size_t>(row_begin_[n]));
   offset_index_.resize(neighbour_.size());
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
-    for (std::size_t i = range.begin(); i != range.end(); ++i) {
-      auto k = static_cast<std::size_t>(row_begin_[i]);
-      neighbours_of(i, [&](std::int64_t j, std::size_t o) {
-        neighbour_[k] = static_cast<std::int32_t>(j);
-        offset_index_[k] = static_cast<std::int16_t>(o);
-        ++k;
-      });
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks), [&](const auto& range) {
+    for (std::size_t block = range.begin(); block != range.end(); ++block) {
+      const auto first = static_cast<std::size_t>(row_begin_[block * kBlock]);
+      std::copy(block_neighbours[block].begin(), block_neighbours[block].end(), neighbour_.begin() + static_cast<std::ptrdiff_t>(first));
+      std::copy(block_offsets[block].begin(), block_offsets[block].end(), offset_index_.begin() + static_cast<std::ptrdiff_t>(first));
     }
   });
 }

@@ -155,6 +155,27 @@ TEST(StencilOperator, AssembledMatrixIsTheSameOperatorAndExactlySymmetric) {
   }
 }
 
+TEST(StencilOperator, NeighboursNeverWrapAroundTheGridEdges) {
+  // Every node of a small box grid is a point, so linear-index offsets that run off one side
+  // would land on the other; the neighbour count must be exactly the in-grid offsets.
+  UniformGrid g;
+  g.dimension = 3;
+  g.spacing = 0.1;
+  g.dims = {7, 7, 8};
+  const PointSet points = points_inside(g, [](const Vec3&) { return -1.0; });
+  const Stencil stencil = build_stencil({.dimension = 3, .spacing = 0.1, .horizon = 0.3, .moment_correction = true},
+                                        [](double r) { return r <= 1.0 ? 9.0 / (4.0 * 3.141592653589793) : 0.0; });
+  std::int64_t expected = 0;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Coord c = points.nodes.coord(i);
+    for (const StencilOffset& o : stencil.offsets)
+      expected += g.contains({c[0] + o.offset[0], c[1] + o.offset[1], c[2] + o.offset[2]}) ? 1 : 0;
+  }
+  const StencilOperator op(points, stencil);
+  EXPECT_EQ(op.neighbour_count(), expected);
+  EXPECT_EQ(op.interior_rows(), 2);  // only (3, 3, 3) and (3, 3, 4) keep all 122 neighbours in a 7×7×8 box
+}
+
 TEST(StencilOperator, OneAndTwoThreadsGiveIdenticalResults) {
   const Ball b = make_ball(1.0 / 24.0, 3);
   std::vector<double> u = sample(b.points, [](const Vec3& x) { return std::sin(3.0 * x[0]) * std::cos(2.0 * x[1]) + x[2]; });
