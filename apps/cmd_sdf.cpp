@@ -52,40 +52,41 @@ DenseArray::Kind storage_kind(const std::string& field) {
   return DenseArray::Kind::Float32;
 }
 
+/// A field as VTK stores it, with its storage precision.
+DenseArray to_dense_array(const GridField& field, std::vector<double> values) {
+  DenseArray a;
+  a.name = field.name;
+  a.components = field.components;
+  a.values = std::move(values);
+  a.kind = storage_kind(field.name);
+  return a;
+}
+
 /// Dense fill for inactive nodes: the sign is known everywhere (flood-filled tiles), so s is
 /// ±(band half width) and φ is 1 inside, 0 outside; other fields are zero (region −1).
-std::vector<DenseArray> dense_arrays(const SdfResult& result, const SdfArgs& args) {
+std::vector<DenseArray> dense_arrays(const SdfResult& result) {
   const DistanceBand& band = result.band;
   const UniformGrid& grid = band.active.grid;
   const double background = band.vdb_half_width_voxels * grid.spacing;
+  const auto nodes = static_cast<std::size_t>(grid.node_count());
+  std::vector<std::int8_t> sign;  // per node, only when a field needs it off the band
+  std::vector<char> active;
   std::vector<DenseArray> arrays;
-  std::vector<double> sign;  // ±1 per node, from OpenVDB's flood-filled grid
-  auto node_sign = [&](std::int64_t linear) {
-    if (sign.empty()) {
-      sign.resize(static_cast<std::size_t>(grid.node_count()));
-      for (std::int64_t i = 0; i < grid.node_count(); ++i) sign[static_cast<std::size_t>(i)] = band.vdb->sign_at(grid.coord(i));
-    }
-    return sign[static_cast<std::size_t>(linear)];
-  };
   for (const GridField& f : result.fields) {
     std::vector<double> dense = expand_to_dense(band.active, f, f.name == "region" ? -1.0 : 0.0);
     if (f.name == "sdf" || f.name == "phase") {
-      std::vector<char> active(static_cast<std::size_t>(grid.node_count()), 0);
-      for (std::int64_t node : band.active.nodes) active[static_cast<std::size_t>(node)] = 1;
-      for (std::int64_t i = 0; i < grid.node_count(); ++i) {
-        if (active[static_cast<std::size_t>(i)]) continue;
-        const double sg = node_sign(i);
-        dense[static_cast<std::size_t>(i)] = f.name == "sdf" ? sg * background : (sg < 0.0 ? 1.0 : 0.0);
+      if (sign.empty()) {
+        sign = band.vdb->node_signs();
+        active.assign(nodes, 0);
+        for (std::int64_t node : band.active.nodes) active[static_cast<std::size_t>(node)] = 1;
+      }
+      for (std::size_t i = 0; i < nodes; ++i) {
+        if (active[i]) continue;
+        dense[i] = f.name == "sdf" ? sign[i] * background : (sign[i] < 0 ? 1.0 : 0.0);
       }
     }
-    DenseArray a;
-    a.name = f.name;
-    a.components = f.components;
-    a.values = std::move(dense);
-    a.kind = storage_kind(f.name);
-    arrays.push_back(std::move(a));
+    arrays.push_back(to_dense_array(f, std::move(dense)));
   }
-  (void)args;
   return arrays;
 }
 
@@ -102,7 +103,7 @@ void write_outputs(const SdfResult& result, const SdfArgs& args) {
     if (band.active.grid.node_count() > max_dense)
       throw ParameterError("a dense .vti of " + std::to_string(band.active.grid.node_count()) +
                            " nodes is too large; write .vdb (sparse) or use a larger --voxel");
-    write_vti(out, band.active.grid, dense_arrays(result, args));
+    write_vti(out, band.active.grid, dense_arrays(result));
   } else if (ext == ".vdb") {
     std::vector<VdbField> fields;
     for (const GridField& f : result.fields) {
@@ -116,14 +117,7 @@ void write_outputs(const SdfResult& result, const SdfArgs& args) {
     std::vector<Vec3> points(band.active.size());
     for (std::size_t a = 0; a < points.size(); ++a) points[a] = band.active.position(a);
     std::vector<DenseArray> arrays;
-    for (const GridField& f : result.fields) {
-      DenseArray a;
-      a.name = f.name;
-      a.components = f.components;
-      a.values = f.values;
-      a.kind = storage_kind(f.name);
-      arrays.push_back(std::move(a));
-    }
+    for (const GridField& f : result.fields) arrays.push_back(to_dense_array(f, f.values));
     write_vtp_points(out, points, arrays);
   } else {
     throw ParameterError(bad_extension(args.out));

@@ -205,6 +205,22 @@ double VdbBand::sign_at(const Coord& c) const {
   return acc.getValue(openvdb::Coord(c[0], c[1], c[2]) + impl_->min) < 0.0f ? -1.0 : 1.0;
 }
 
+std::vector<std::int8_t> VdbBand::node_signs() const {
+  const Handle& h = *impl_;
+  const UniformGrid& g = h.active.grid;
+  std::vector<std::int8_t> out(static_cast<std::size_t>(g.node_count()));
+  // One accessor per z-slab task: its node cache follows the x-fastest scan.
+  tbb::parallel_for(tbb::blocked_range<int>(0, g.dims[2]), [&](const auto& range) {
+    const auto acc = h.grid->getConstAccessor();
+    for (int k = range.begin(); k != range.end(); ++k)
+      for (int j = 0; j < g.dims[1]; ++j)
+        for (int i = 0; i < g.dims[0]; ++i)
+          out[static_cast<std::size_t>(g.linear_index({i, j, k}))] =
+              acc.getValue(openvdb::Coord(i, j, k) + h.min) < 0.0f ? std::int8_t{-1} : std::int8_t{1};
+  });
+  return out;
+}
+
 bool VdbBand::inside(const Vec3& x) const {
   const auto acc = impl_->grid->getConstAccessor();
   const Vec3 r = x - impl_->shift_world;

@@ -52,6 +52,8 @@ class VdbBand final : public DistanceField {
   bool inside(const Vec3& x) const;
   /// Sign at node c of grid(): −1 inside, +1 outside (valid for every node, active or not).
   double sign_at(const Coord& c) const;
+  /// sign_at for every node of grid() (x fastest), computed in parallel: for dense exports.
+  std::vector<std::int8_t> node_signs() const;
   /// Unit normals at the active voxels from central differences of OpenVDB's values (aligned
   /// with active().nodes); zero where the gradient vanishes.
   std::vector<Vec3> normals() const;

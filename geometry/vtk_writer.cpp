@@ -107,22 +107,25 @@ void validate_grid(const fs::path& path, const UniformGrid& grid) {
 /// Checks that `value` survives storage as `kind` (NaN and inf are fine for floats).
 void validate_value(const fs::path& path, const DenseArray& array, std::size_t index) {
   const double v = array.values[index];
-  const std::string where = "cannot write " + quoted(path) + ": array '" + array.name + "' value " +
-                            format_double(v) + " at index " + std::to_string(index);
+  // Built only on failure: this runs once per value of every Float32/Int32 array.
+  const auto where = [&] {
+    return "cannot write " + quoted(path) + ": array '" + array.name + "' value " + format_double(v) + " at index " +
+           std::to_string(index);
+  };
   switch (array.kind) {
     case DenseArray::Kind::Float64:
       return;
     case DenseArray::Kind::Float32:
       if (std::isfinite(v) &&
           std::fabs(v) > static_cast<double>(std::numeric_limits<float>::max())) {
-        throw ParameterError(where + " exceeds the Float32 range; store the array as Float64");
+        throw ParameterError(where() + " exceeds the Float32 range; store the array as Float64");
       }
       return;
     case DenseArray::Kind::Int32:
       if (!std::isfinite(v) || v != std::trunc(v) ||
           v < static_cast<double>(std::numeric_limits<std::int32_t>::min()) ||
           v > static_cast<double>(std::numeric_limits<std::int32_t>::max())) {
-        throw ParameterError(where +
+        throw ParameterError(where() +
                              " is not a 32-bit integer; store the array as Float64 or "
                              "Float32");
       }
@@ -177,16 +180,20 @@ void append_little_endian(std::vector<char>& out, T value) {
 template <class T, class Get>
 void write_block(std::ostream& os, std::size_t count, Get get) {
   constexpr std::size_t chunk = 1 << 14;
-  std::vector<char> buffer;
-  buffer.reserve(sizeof(std::uint64_t) + chunk * sizeof(T));
-  append_little_endian(buffer, static_cast<std::uint64_t>(count * sizeof(T)));
+  std::vector<char> header;
+  append_little_endian(header, static_cast<std::uint64_t>(count * sizeof(T)));
+  os.write(header.data(), static_cast<std::streamsize>(header.size()));
+  std::vector<char> buffer(chunk * sizeof(T));  // filled in place: no per-value insert
   for (std::size_t begin = 0; begin < count; begin += chunk) {
     const std::size_t end = std::min(count, begin + chunk);
-    for (std::size_t i = begin; i < end; ++i) append_little_endian(buffer, get(i));
-    os.write(buffer.data(), static_cast<std::streamsize>(buffer.size()));
-    buffer.clear();
+    char* at = buffer.data();
+    for (std::size_t i = begin; i < end; ++i, at += sizeof(T)) {
+      const T value = get(i);
+      std::memcpy(at, &value, sizeof(T));
+      if constexpr (std::endian::native == std::endian::big) std::reverse(at, at + sizeof(T));
+    }
+    os.write(buffer.data(), static_cast<std::streamsize>((end - begin) * sizeof(T)));
   }
-  if (!buffer.empty()) os.write(buffer.data(), static_cast<std::streamsize>(buffer.size()));
 }
 
 void write_array_block(std::ostream& os, const DenseArray& array) {
