@@ -65,20 +65,10 @@ struct RunResult {
 /// output directory whose listing proves nothing was left behind. Removed at scope exit.
 class Workspace {
  public:
-  Workspace() {
-    static std::atomic<int> counter{0};
-    root_ = fs::temp_directory_path() /
-            ("nlgeo-test-cli-" + std::to_string(::getpid()) + "-" + std::to_string(counter.fetch_add(1)));
-    fs::remove_all(root_);
+  Workspace() : dir_("cli"), root_(dir_.path()) {
     fs::create_directories(root_ / "inputs");
     fs::create_directories(root_ / "out");
   }
-  ~Workspace() {
-    std::error_code ec;
-    fs::remove_all(root_, ec);
-  }
-  Workspace(const Workspace&) = delete;
-  Workspace& operator=(const Workspace&) = delete;
 
   fs::path input(const std::string& name) const { return root_ / "inputs" / name; }
   fs::path out_dir() const { return root_ / "out"; }
@@ -103,6 +93,7 @@ class Workspace {
   }
 
  private:
+  nlgeo_test::TempDir dir_;  // removed, with everything in it, at scope exit
   fs::path root_;
 };
 

@@ -39,33 +39,10 @@ using nlgeo_test::bundled;
 using nlgeo_test::read_bytes;
 using nlgeo_test::write_bytes;
 
-/// A fresh directory under the system temp dir, removed with everything in it at scope exit.
-class TempDir {
+/// A fresh scratch directory for this suite's generated files.
+class TempDir : public nlgeo_test::TempDir {
  public:
-  TempDir() {
-    static std::atomic<int> counter{0};
-    path_ = fs::temp_directory_path() /
-            ("nlgeo-test-mesh-io-" + std::to_string(::getpid()) + "-" + std::to_string(counter.fetch_add(1)));
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-
-  /// Writes `bytes` verbatim to `name` inside the directory and returns its path.
-  fs::path write(const std::string& name, const std::string& bytes) const {
-    const fs::path p = path_ / name;
-    write_bytes(p, bytes);
-    return p;
-  }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
+  TempDir() : nlgeo_test::TempDir("mesh-io") {}
 };
 
 // ---- Brute-force readers of the raw files (the oracle for coordinates) -------------------------
