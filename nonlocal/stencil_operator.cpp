@@ -1,15 +1,174 @@
 #include "nonlocal/stencil_operator.hpp"
 
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
+#include <map>
 #include <sstream>
+#include <tuple>
+#include <utility>
+
+#ifdef __linux__
+#include <sys/mman.h>
+#endif
 
 #include "geometry/errors.hpp"
 
 namespace nlgeo {
+namespace {
+
+/// What a run's rows read and write: row i0 + r reads its t-th neighbour (column order) at
+/// value[offset[t] + r] (f_j u_j with f_j = V_j/h^d, or 0 where the node is not a point) and, for
+/// variable κ, κ_j at kappa_of[offset[t] + r].
+struct RunRows {
+  const double* value;
+  const double* kappa_of;
+  const std::int32_t* offset;
+  const double* weight;
+  std::size_t count;
+  const double* u;
+  const double* kappa;
+  const double* diagonal;
+  double* out;
+};
+
+// Four doubles (GCC/Clang vector extension): two SSE2 registers on baseline x86-64, one AVX2
+// register in the AVX2 build of the kernel. Plain IEEE adds and multiplies lane by lane (AVX2
+// without FMA: no multiply-add is fused), so both builds give the same bits. Loaded and stored
+// with memcpy, never passed by value (its ABI differs between the builds).
+using Vec4 = double __attribute__((vector_size(32)));
+
+// Every row sums its neighbours in the same order, whichever code path or instruction set takes
+// it: four partial sums over t mod 4 (t in column order; they break the chain of dependent
+// additions), combined as (a0 + a1) + (a2 + a3):
+//   κ ≡ 1:    (L u)_i = Σ_t (2 w_t) f_j u_j + d_i u_i
+//   variable: (L u)_i = κ_i Σ_t w_t f_j u_j + Σ_t w_t κ_j f_j u_j + d_i u_i
+// so results depend neither on the thread count nor on how rows are grouped into blocks.
+
+/// Rows i0 + r .. i0 + r + Vectors × lanes(V) − 1, side by side in registers.
+template <typename V, int Vectors, bool Variable>
+[[gnu::always_inline]] inline void block_rows(const RunRows& x, std::size_t i0, std::size_t r) {
+  constexpr int kLanes = static_cast<int>(sizeof(V) / sizeof(double));
+  V a[4][Vectors], b[4][Vectors];
+  for (int lane = 0; lane < 4; ++lane)
+    for (int v = 0; v < Vectors; ++v) a[lane][v] = b[lane][v] = V{};
+  auto term = [&](std::size_t t, int lane) {
+    V w;
+    for (int k = 0; k < kLanes; ++k) w[k] = x.weight[t];
+    const std::size_t e = static_cast<std::size_t>(x.offset[t]) + r;
+    for (int v = 0; v < Vectors; ++v) {
+      V value;
+      std::memcpy(&value, x.value + e + kLanes * v, sizeof value);
+      a[lane][v] += w * value;
+      if constexpr (Variable) {
+        V k;
+        std::memcpy(&k, x.kappa_of + e + kLanes * v, sizeof k);
+        b[lane][v] += w * (k * value);
+      }
+    }
+  };
+  std::size_t t = 0;
+  for (; t + 4 <= x.count; t += 4) {
+    term(t, 0);
+    term(t + 1, 1);
+    term(t + 2, 2);
+    term(t + 3, 3);
+  }
+  if (t < x.count) term(t++, 0);
+  if (t < x.count) term(t++, 1);
+  if (t < x.count) term(t++, 2);
+  for (int v = 0; v < Vectors; ++v) {
+    const std::size_t i = i0 + r + static_cast<std::size_t>(kLanes * v);
+    V sum = (a[0][v] + a[1][v]) + (a[2][v] + a[3][v]), d, ui;
+    if constexpr (Variable) {
+      V k;
+      std::memcpy(&k, x.kappa + i, sizeof k);
+      sum = k * sum + ((b[0][v] + b[1][v]) + (b[2][v] + b[3][v]));
+    }
+    std::memcpy(&d, x.diagonal + i, sizeof d);
+    std::memcpy(&ui, x.u + i, sizeof ui);
+    sum += d * ui;
+    std::memcpy(x.out + i, &sum, sizeof sum);
+  }
+}
+
+/// Row i0 + r alone, in the same order.
+template <bool Variable>
+[[gnu::always_inline]] inline void single_row(const RunRows& x, std::size_t i0, std::size_t r) {
+  double a[4] = {}, b[4] = {};
+  auto term = [&](std::size_t t, int lane) {
+    const std::size_t e = static_cast<std::size_t>(x.offset[t]) + r;
+    const double value = x.value[e];
+    a[lane] += x.weight[t] * value;
+    if constexpr (Variable) b[lane] += x.weight[t] * (x.kappa_of[e] * value);
+  };
+  std::size_t t = 0;
+  for (; t + 4 <= x.count; t += 4) {
+    term(t, 0);
+    term(t + 1, 1);
+    term(t + 2, 2);
+    term(t + 3, 3);
+  }
+  if (t < x.count) term(t++, 0);
+  if (t < x.count) term(t++, 1);
+  if (t < x.count) term(t++, 2);
+  const std::size_t i = i0 + r;
+  double sum = (a[0] + a[1]) + (a[2] + a[3]);
+  if constexpr (Variable) sum = x.kappa[i] * sum + ((b[0] + b[1]) + (b[2] + b[3]));
+  x.out[i] = sum + x.diagonal[i] * x.u[i];
+}
+
+/// All rows of a run: register blocks of Big × lanes(V) rows, then of 4 rows, then single rows.
+template <typename V, int Big, bool Variable>
+[[gnu::always_inline]] inline void run_rows_in_blocks(const RunRows& x, std::size_t first, std::size_t length) {
+  constexpr std::size_t kRows = Big * sizeof(V) / sizeof(double);
+  std::size_t r = 0;
+  for (; r + kRows <= length; r += kRows) block_rows<V, Big, Variable>(x, first, r);
+  for (; r + 4 <= length; r += 4) block_rows<Vec4, 1, Variable>(x, first, r);
+  for (; r < length; ++r) single_row<Variable>(x, first, r);
+}
+
+// Accumulators (4 partial sums × vectors, twice with variable κ): 8 SSE2 registers for 4 rows
+// (16 with variable κ), 8 AVX2 registers for 8 rows (4 with variable κ).
+template <bool Variable>
+void run_rows_baseline(const RunRows& x, std::size_t first, std::size_t length) {
+  run_rows_in_blocks<Vec4, 1, Variable>(x, first, length);
+}
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define NLGEO_HAVE_AVX2_KERNEL 1
+template <bool Variable>
+[[gnu::target("avx2")]] void run_rows_avx2(const RunRows& x, std::size_t first, std::size_t length) {
+  run_rows_in_blocks<Vec4, Variable ? 1 : 2, Variable>(x, first, length);
+}
+#endif
+
+/// The rows of one run, with the widest vectors the processor has (the same bits either way).
+template <bool Variable>
+void run_rows(const RunRows& x, std::size_t first, std::size_t length) {
+#ifdef NLGEO_HAVE_AVX2_KERNEL
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+  if (avx2) return run_rows_avx2<Variable>(x, first, length);
+#endif
+  run_rows_baseline<Variable>(x, first, length);
+}
+
+/// Asks the kernel for transparent huge pages on a large fresh array (fewer page faults when it is
+/// first written, fewer TLB misses when it is read); a hint, without effect elsewhere.
+void advise_huge_pages([[maybe_unused]] void* data, [[maybe_unused]] std::size_t bytes) {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+  constexpr std::uintptr_t kHuge = std::uintptr_t{2} << 20;
+  const auto begin = (reinterpret_cast<std::uintptr_t>(data) + kHuge - 1) & ~(kHuge - 1);
+  const auto end = (reinterpret_cast<std::uintptr_t>(data) + bytes) & ~(kHuge - 1);
+  if (end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+#endif
+}
+
+}  // namespace
 
 PointSet points_inside(const UniformGrid& grid, const std::function<double(const Vec3&)>& signed_distance) {
   PointSet points;
@@ -26,8 +185,29 @@ PointSet points_inside(const UniformGrid& grid, const std::function<double(const
   return points;
 }
 
+void multiply(const SparseRowMatrix& a, const std::vector<double>& x, std::vector<double>& y) {
+  if (x.size() != static_cast<std::size_t>(a.cols()))
+    throw ParameterError("sparse product with a vector of " + std::to_string(x.size()) + " values for " + std::to_string(a.cols()) +
+                         " columns");
+  if (!a.isCompressed()) throw ParameterError("sparse product needs a compressed matrix; call makeCompressed() first");
+  y.resize(static_cast<std::size_t>(a.rows()));
+  const std::int64_t* outer = a.outerIndexPtr();
+  const std::int64_t* inner = a.innerIndexPtr();
+  const double* value = a.valuePtr();
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, y.size(), 1024), [&](const auto& range) {
+    for (std::size_t i = range.begin(); i != range.end(); ++i) {
+      double sum = 0.0;
+      for (std::int64_t k = outer[i]; k < outer[i + 1]; ++k) sum += value[k] * x[static_cast<std::size_t>(inner[k])];
+      y[i] = sum;
+    }
+  });
+}
+
 StencilOperator::StencilOperator(const PointSet& points, const Stencil& stencil, std::vector<double> kappa)
-    : points_(points), stencil_(stencil), kappa_(std::move(kappa)) {
+    : StencilOperator(points, stencil, StencilOperatorOptions{.kappa = std::move(kappa), .allow_zero_kappa = false}) {}
+
+StencilOperator::StencilOperator(const PointSet& points, const Stencil& stencil, StencilOperatorOptions options)
+    : points_(points), stencil_(stencil), kappa_(std::move(options.kappa)) {
   const UniformGrid& g = points_.nodes.grid;
   if (g.dimension != stencil_.dimension || std::abs(g.spacing - stencil_.spacing) > 1e-12 * g.spacing) {
     std::ostringstream msg;
@@ -35,75 +215,296 @@ StencilOperator::StencilOperator(const PointSet& points, const Stencil& stencil,
         << g.dimension << ", h = " << g.spacing << ")";
     throw ParameterError(msg.str());
   }
-  if (!kappa_.empty() && kappa_.size() != points_.size())
-    throw ParameterError("kappa has " + std::to_string(kappa_.size()) + " values for " + std::to_string(points_.size()) + " points");
-  for (double k : kappa_)
-    if (!(k > 0.0) || !std::isfinite(k))
-      throw ParameterError("the diffusion coefficient kappa must be positive everywhere, got " + std::to_string(k));
-  if (points_.size() > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max()))
-    throw ParameterError("too many points for 32-bit neighbour indices");
-
   const std::size_t n = points_.size();
-  const std::size_t m = stencil_.offsets.size();
-  const std::vector<std::int64_t>& nodes = points_.nodes.nodes;
-  // Neighbour j of row i through offset o has linear index L_i + Δ_o. Along a block of rows the
-  // targets of one offset increase with i, so one binary search per (block, offset) and a forward
-  // walk find them all: O(rows · offsets) without a search per neighbour. The block's table
-  // (rows × offsets) is small; rows then take their neighbours in stencil order.
-  std::vector<std::int64_t> delta(m);
-  for (std::size_t o = 0; o < m; ++o) {
-    const auto& off = stencil_.offsets[o].offset;
-    delta[o] = off[0] + static_cast<std::int64_t>(g.dims[0]) * (off[1] + static_cast<std::int64_t>(g.dims[1]) * off[2]);
+  if (points_.volume.size() != n)
+    throw ParameterError("the point set has " + std::to_string(points_.volume.size()) + " volumes for " + std::to_string(n) +
+                         " points; give every point its volume V_i (h^d for a full cell)");
+  for (double v : points_.volume)
+    if (!(v > 0.0) || !std::isfinite(v))
+      throw ParameterError("point volumes must be positive and finite, got " + std::to_string(v) + "; drop points with no volume");
+  if (!kappa_.empty() && kappa_.size() != n)
+    throw ParameterError("kappa has " + std::to_string(kappa_.size()) + " values for " + std::to_string(n) + " points");
+  if (options.allow_zero_kappa) {
+    bool positive = false;
+    for (double k : kappa_) {
+      if (!(k >= 0.0) || !std::isfinite(k))
+        throw ParameterError("the coefficient kappa must be non-negative and finite everywhere, got " + std::to_string(k));
+      positive = positive || k > 0.0;
+    }
+    if (!kappa_.empty() && !positive)
+      throw ParameterError("the coefficient kappa is zero everywhere: the operator would vanish; give it a positive value somewhere");
+  } else {
+    for (double k : kappa_)
+      if (!(k > 0.0) || !std::isfinite(k))
+        throw ParameterError("the diffusion coefficient kappa must be positive everywhere, got " + std::to_string(k) +
+                             " (zeros are allowed only with allow_zero_kappa, for the diffuse-domain coefficient)");
   }
-  constexpr std::size_t kBlock = 2048;
-  const std::size_t blocks = (n + kBlock - 1) / kBlock;
-  std::vector<std::vector<std::int32_t>> block_neighbours(blocks);
-  std::vector<std::vector<std::int16_t>> block_offsets(blocks);
-  std::vector<std::int64_t> count(n, 0);
+  if (n > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max()))
+    throw ParameterError("too many points (" + std::to_string(n) + ") for 32-bit neighbour indices; use a coarser grid");
+  const double cell = g.cell_volume();
+  bool reduced = false;
+  for (double v : points_.volume) reduced = reduced || v / cell != 1.0;
+  if (reduced) {
+    volume_factor_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) volume_factor_[i] = points_.volume[i] / cell;
+  }
+  build();
+}
+
+double StencilOperator::coefficient(std::size_t i, std::size_t j, std::size_t o) const {
+  double c = (kappa_.empty() ? 2.0 : kappa_[i] + kappa_[j]) * stencil_.offsets[o].weight;
+  if (!volume_factor_.empty()) c *= volume_factor_[j];
+  return c;
+}
+
+std::size_t StencilOperator::window_starts(std::int32_t length, std::size_t* start) const {
+  std::size_t size = 0;
+  for (std::size_t l = 0; l < lines_.size(); ++l) {
+    start[l] = size;
+    size += static_cast<std::size_t>(length + lines_[l].hi - lines_[l].lo);
+  }
+  return size;
+}
+
+void StencilOperator::window_indices(std::size_t r, const std::size_t* start, std::size_t size, std::int32_t* index) const {
+  std::fill(index, index + size, -1);
+  const std::size_t lines = lines_.size();
+  for (std::size_t l = 0; l < lines; ++l)
+    for (auto s = static_cast<std::size_t>(segment_begin_[r * lines + l]); s < static_cast<std::size_t>(segment_begin_[r * lines + l + 1]); ++s) {
+      const Segment& seg = segments_[s];
+      for (std::int32_t k = 0; k < seg.length; ++k) index[start[l] + static_cast<std::size_t>(seg.offset + k)] = seg.first + k;
+    }
+}
+
+void StencilOperator::build() {
+  const UniformGrid& g = points_.nodes.grid;
+  const std::vector<std::int64_t>& nodes = points_.nodes.nodes;
+  const std::size_t n = nodes.size();
+
+  // 1. The stencil in column order: lines in (oz, oy) order, o_x ascending within a line.
+  std::map<std::tuple<int, int, int>, std::size_t> by_offset;  // (oz, oy, ox) → stencil offset
+  std::map<std::pair<int, int>, std::pair<int, int>> extent;   // (oz, oy) → (lo, hi)
+  for (std::size_t o = 0; o < stencil_.offsets.size(); ++o) {
+    const auto& off = stencil_.offsets[o].offset;
+    if (!by_offset.emplace(std::make_tuple(off[2], off[1], off[0]), o).second)
+      throw ParameterError("the stencil lists the offset (" + std::to_string(off[0]) + ", " + std::to_string(off[1]) + ", " +
+                           std::to_string(off[2]) + ") twice");
+    auto [it, inserted] = extent.try_emplace(std::make_pair(off[2], off[1]), off[0], off[0]);
+    if (!inserted) it->second = {std::min(it->second.first, off[0]), std::max(it->second.second, off[0])};
+  }
+  for (const auto& [key, range] : extent) lines_.push_back({.oy = key.second, .oz = key.first, .lo = range.first, .hi = range.second});
+  const double kernel_factor = kappa_.empty() ? 2.0 : 1.0;
+  for (const auto& [key, o] : by_offset) {  // (oz, oy, ox) order is column order
+    const auto line = static_cast<std::size_t>(
+        std::find_if(lines_.begin(), lines_.end(), [&](const Line& l) { return l.oz == std::get<0>(key) && l.oy == std::get<1>(key); }) -
+        lines_.begin());
+    column_offset_.push_back(static_cast<std::int32_t>(o));
+    column_line_.push_back(static_cast<std::int32_t>(line));
+    column_shift_.push_back(std::get<2>(key) - lines_[line].lo);
+    column_weight_.push_back(kernel_factor * stencil_.offsets[o].weight);
+  }
+  const std::size_t lines = lines_.size(), columns = column_offset_.size();
+  int widest = 0;
+  for (const Line& l : lines_) widest = std::max(widest, l.hi - l.lo);
+  stride_ = static_cast<std::size_t>(kMaxRun + widest);
+  for (std::size_t t = 0; t < columns; ++t)
+    gather_offset_.push_back(static_cast<std::int32_t>(static_cast<std::size_t>(column_line_[t]) * stride_) + column_shift_[t]);
+
+  // Diagonal and absolute row sum of an interior row with κ ≡ 1 (all alike), summed in column
+  // order like every other row.
+  double full_diagonal = 0.0, full_abs = 0.0;
+  for (std::size_t t = 0; t < columns; ++t) {
+    const double c = 2.0 * stencil_.offsets[static_cast<std::size_t>(column_offset_[t])].weight;
+    full_diagonal -= c;
+    full_abs += std::abs(c);
+  }
+  diagonal_.resize(n);
+
+  // 2. Stretches: maximal sets of consecutive points of one grid line.
+  std::vector<std::int32_t> stretch_begin;
+  for (std::size_t i = 0; i < n; ++i)
+    if (i == 0 || nodes[i] != nodes[i - 1] + 1 || nodes[i] % g.dims[0] == 0) stretch_begin.push_back(static_cast<std::int32_t>(i));
+  stretch_begin.push_back(static_cast<std::int32_t>(n));
+  const std::size_t stretches = stretch_begin.size() - 1;
+
+  // 3. Per stretch and stencil line, the segments of points on the neighbouring grid line within
+  // the stretch's window (one binary search, then a walk); each row's diagonal, absolute row sum,
+  // neighbour count and interior flag, in column order; then the stretch cut into runs of rows
+  // alike (interior or not, at most kMaxRun), each with its own segments. Blocks of stretches in
+  // parallel, joined in block order: the runs do not depend on the thread count.
+  constexpr std::size_t kBlock = 64;
+  const std::size_t blocks = (stretches + kBlock - 1) / kBlock;
+  struct BlockResult {
+    std::vector<Run> runs;
+    std::vector<std::int32_t> count;  // segments per (run, line)
+    std::vector<Segment> segments;
+    std::int64_t neighbours = 0, interior = 0;
+    double bound = 0.0;
+  };
+  std::vector<BlockResult> results(blocks);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks), [&](const auto& range) {
-    std::vector<std::int32_t> table;
+    std::vector<std::size_t> start(lines);
+    std::vector<std::int32_t> window, reach;
+    std::vector<std::uint8_t> interior;
     for (std::size_t block = range.begin(); block != range.end(); ++block) {
-      const std::size_t begin = block * kBlock, end = std::min(n, begin + kBlock), rows = end - begin;
-      table.assign(rows * m, -1);
-      for (std::size_t o = 0; o < m; ++o) {
-        const auto& off = stencil_.offsets[o].offset;
-        auto it = std::lower_bound(nodes.begin(), nodes.end(), nodes[begin] + delta[o]);
-        for (std::size_t r = 0; r < rows; ++r) {
-          const std::int64_t target = nodes[begin + r] + delta[o];
-          while (it != nodes.end() && *it < target) ++it;
-          if (it == nodes.end()) break;
-          if (*it != target) continue;
-          const Coord c = g.coord(nodes[begin + r]);  // reject matches that wrap around a grid edge
-          if (!g.contains({c[0] + off[0], c[1] + off[1], c[2] + off[2]})) continue;
-          table[r * m + o] = static_cast<std::int32_t>(it - nodes.begin());
+      BlockResult& out = results[block];
+      for (std::size_t st = block * kBlock; st < std::min(stretches, (block + 1) * kBlock); ++st) {
+        const std::int32_t first = stretch_begin[st], length = stretch_begin[st + 1] - first;
+        const Coord c = g.coord(nodes[static_cast<std::size_t>(first)]);
+        const std::size_t size = window_starts(length, start.data());
+        window.assign(size, -1);
+        for (std::size_t l = 0; l < lines; ++l) {
+          const Line& line = lines_[l];
+          const int y = c[1] + line.oy, z = c[2] + line.oz;
+          const int wx0 = c[0] + line.lo, wx1 = c[0] + length - 1 + line.hi;
+          const int cx0 = std::max(wx0, 0), cx1 = std::min(wx1, g.dims[0] - 1);  // never wrap around an x edge
+          if (y < 0 || y >= g.dims[1] || z < 0 || z >= g.dims[2] || cx0 > cx1) continue;
+          const std::int64_t lin0 = g.linear_index({cx0, y, z}), lin1 = g.linear_index({cx1, y, z});
+          const std::size_t e0 = start[l] + static_cast<std::size_t>(cx0 - wx0);
+          for (auto q = static_cast<std::size_t>(std::lower_bound(nodes.begin(), nodes.end(), lin0) - nodes.begin());
+               q < n && nodes[q] <= lin1; ++q)
+            window[e0 + static_cast<std::size_t>(nodes[q] - lin0)] = static_cast<std::int32_t>(q);
         }
-      }
-      auto& nb = block_neighbours[block];
-      auto& ob = block_offsets[block];
-      nb.clear();
-      ob.clear();
-      for (std::size_t r = 0; r < rows; ++r) {
-        for (std::size_t o = 0; o < m; ++o) {
-          if (table[r * m + o] < 0) continue;
-          nb.push_back(table[r * m + o]);
-          ob.push_back(static_cast<std::int16_t>(o));
-          ++count[begin + r];
+        // reach[e]: how many window entries from e on are points of full volume; a row is
+        // interior when every line's whole range is.
+        reach.assign(size, 0);
+        for (std::size_t l = 0; l < lines; ++l) {
+          const std::size_t end = l + 1 < lines ? start[l + 1] : size;
+          for (std::size_t e = end; e-- > start[l];) {
+            const bool full = window[e] >= 0 && (volume_factor_.empty() || volume_factor_[static_cast<std::size_t>(window[e])] == 1.0);
+            reach[e] = full ? 1 + (e + 1 < end ? reach[e + 1] : 0) : 0;
+          }
+        }
+        interior.assign(static_cast<std::size_t>(length), 0);
+        for (std::int32_t k = 0; k < length; ++k) {
+          const auto i = static_cast<std::size_t>(first + k);
+          bool full = true;
+          for (std::size_t l = 0; l < lines && full; ++l) full = reach[start[l] + static_cast<std::size_t>(k)] > lines_[l].hi - lines_[l].lo;
+          interior[static_cast<std::size_t>(k)] = full ? 1 : 0;
+          if (full && kappa_.empty()) {
+            diagonal_[i] = full_diagonal;
+            out.bound = std::max(out.bound, std::abs(full_diagonal) + full_abs);
+            out.neighbours += static_cast<std::int64_t>(columns);
+            ++out.interior;
+            continue;
+          }
+          double d = 0.0, abs_sum = 0.0;
+          for (std::size_t t = 0; t < columns; ++t) {
+            const std::int32_t j = window[start[static_cast<std::size_t>(column_line_[t])] + static_cast<std::size_t>(k + column_shift_[t])];
+            if (j < 0) continue;
+            const double a = coefficient(i, static_cast<std::size_t>(j), static_cast<std::size_t>(column_offset_[t]));
+            d -= a;
+            abs_sum += std::abs(a);
+            ++out.neighbours;
+          }
+          diagonal_[i] = d;
+          out.bound = std::max(out.bound, std::abs(d) + abs_sum);
+          out.interior += full ? 1 : 0;
+        }
+        // Runs, and the segments of each run's window (its rows k0 .. k1 − 1 see stretch window
+        // entries k0 .. k1 − 1 + hi − lo of every line).
+        for (std::int32_t k0 = 0; k0 < length;) {
+          std::int32_t k1 = k0 + 1;
+          while (k1 < length && k1 - k0 < kMaxRun && interior[static_cast<std::size_t>(k1)] == interior[static_cast<std::size_t>(k0)]) ++k1;
+          out.runs.push_back({first + k0, k1 - k0, interior[static_cast<std::size_t>(k0)]});
+          for (std::size_t l = 0; l < lines; ++l) {
+            std::int32_t segments = 0;
+            const std::size_t e0 = start[l] + static_cast<std::size_t>(k0), e1 = start[l] + static_cast<std::size_t>(k1 + lines_[l].hi - lines_[l].lo);
+            for (std::size_t e = e0; e < e1;) {
+              if (window[e] < 0) {
+                ++e;
+                continue;
+              }
+              Segment seg{static_cast<std::int32_t>(e - e0), 1, window[e]};
+              for (++e; e < e1 && window[e] == window[e - 1] + 1; ++e) ++seg.length;
+              out.segments.push_back(seg);
+              ++segments;
+            }
+            out.count.push_back(segments);
+          }
+          k0 = k1;
         }
       }
     }
   });
-  row_begin_.assign(n + 1, 0);
-  for (std::size_t i = 0; i < n; ++i) {
-    row_begin_[i + 1] = row_begin_[i] + count[i];
-    interior_rows_ += count[i] == static_cast<std::int64_t>(m) ? 1 : 0;
+  std::size_t run_total = 0, segment_total = 0;
+  for (const BlockResult& b : results) {
+    run_total += b.runs.size();
+    segment_total += b.segments.size();
   }
-  neighbour_.resize(static_cast<std::size_t>(row_begin_[n]));
-  offset_index_.resize(neighbour_.size());
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks), [&](const auto& range) {
-    for (std::size_t block = range.begin(); block != range.end(); ++block) {
-      const auto first = static_cast<std::size_t>(row_begin_[block * kBlock]);
-      std::copy(block_neighbours[block].begin(), block_neighbours[block].end(), neighbour_.begin() + static_cast<std::ptrdiff_t>(first));
-      std::copy(block_offsets[block].begin(), block_offsets[block].end(), offset_index_.begin() + static_cast<std::ptrdiff_t>(first));
+  runs_.reserve(run_total);
+  segments_.reserve(segment_total);
+  segment_begin_.assign(run_total * lines + 1, 0);
+  std::size_t at = 0;
+  for (BlockResult& b : results) {
+    runs_.insert(runs_.end(), b.runs.begin(), b.runs.end());
+    for (std::int32_t count : b.count) {
+      segment_begin_[at + 1] = segment_begin_[at] + count;
+      ++at;
+    }
+    segments_.insert(segments_.end(), b.segments.begin(), b.segments.end());
+    neighbour_count_ += b.neighbours;
+    interior_rows_ += b.interior;
+    row_sum_bound_ = std::max(row_sum_bound_, b.bound);
+    b = BlockResult{};
+  }
+}
+
+template <bool Variable, bool Volumes>
+void StencilOperator::apply_runs(const std::vector<double>& u, std::vector<double>& out) const {
+  const std::size_t lines = lines_.size(), columns = column_offset_.size();
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, runs_.size(), 8), [&](const auto& range) {
+    // Other runs work in local buffers: the gathered neighbour lines (stencil line l's window at
+    // l × stride_), and the rows' own u, d, κ and results, padded to whole blocks of 4 rows.
+    std::vector<double> g1(lines * stride_), g2(Variable ? lines * stride_ : 0);
+    std::vector<double> own_u(kMaxRun), own_diagonal(kMaxRun), own_kappa(Variable ? kMaxRun : 0), own_out(kMaxRun);
+    std::vector<std::int32_t> offset(columns), line_first(lines);
+    for (std::size_t r = range.begin(); r != range.end(); ++r) {
+      const Run& run = runs_[r];
+      const auto first = static_cast<std::size_t>(run.first), length = static_cast<std::size_t>(run.length);
+      const std::int32_t* begin = &segment_begin_[r * lines];
+      if (run.interior) {
+        // One segment per line covers its window: read u (and κ) in place.
+        for (std::size_t l = 0; l < lines; ++l) line_first[l] = segments_[static_cast<std::size_t>(begin[l])].first;
+        for (std::size_t t = 0; t < columns; ++t) offset[t] = line_first[static_cast<std::size_t>(column_line_[t])] + column_shift_[t];
+        const RunRows x{u.data(), kappa_.data(), offset.data(), column_weight_.data(), columns, u.data(), kappa_.data(), diagonal_.data(), out.data()};
+        run_rows<Variable>(x, first, length);
+        continue;
+      }
+      // Gather the neighbour lines, 0 where the node is not a point (runs here are short: a few
+      // rows near Γ). The padding rows read zeros and their results are dropped.
+      const std::size_t padded = (length + 3) / 4 * 4;
+      for (std::size_t l = 0; l < lines; ++l) {
+        double* line = g1.data() + l * stride_;
+        double* line_kappa = Variable ? g2.data() + l * stride_ : nullptr;
+        const auto used = static_cast<std::int32_t>(padded) + lines_[l].hi - lines_[l].lo;
+        std::int32_t e = 0;
+        for (auto s = static_cast<std::size_t>(begin[l]); s < static_cast<std::size_t>(begin[l + 1]); ++s) {
+          const Segment& seg = segments_[s];
+          for (; e < seg.offset; ++e) {
+            line[e] = 0.0;
+            if constexpr (Variable) line_kappa[e] = 0.0;
+          }
+          for (std::int32_t k = 0; k < seg.length; ++k, ++e) {
+            const auto j = static_cast<std::size_t>(seg.first + k);
+            line[e] = Volumes ? u[j] * volume_factor_[j] : u[j];
+            if constexpr (Variable) line_kappa[e] = kappa_[j];
+          }
+        }
+        for (; e < used; ++e) {
+          line[e] = 0.0;
+          if constexpr (Variable) line_kappa[e] = 0.0;
+        }
+      }
+      for (std::size_t k = 0; k < padded; ++k) {
+        own_u[k] = k < length ? u[first + k] : 0.0;
+        own_diagonal[k] = k < length ? diagonal_[first + k] : 0.0;
+        if constexpr (Variable) own_kappa[k] = k < length ? kappa_[first + k] : 0.0;
+      }
+      const RunRows x{g1.data(), g2.data(), gather_offset_.data(), column_weight_.data(), columns, own_u.data(), own_kappa.data(),
+                      own_diagonal.data(), own_out.data()};
+      run_rows<Variable>(x, 0, padded);
+      std::copy(own_out.begin(), own_out.begin() + static_cast<std::ptrdiff_t>(length), out.begin() + static_cast<std::ptrdiff_t>(first));
     }
   });
 }
@@ -111,54 +512,76 @@ StencilOperator::StencilOperator(const PointSet& points, const Stencil& stencil,
 void StencilOperator::apply(const std::vector<double>& u, std::vector<double>& out) const {
   const std::size_t n = points_.size();
   if (u.size() != n) throw ParameterError("operator applied to " + std::to_string(u.size()) + " values for " + std::to_string(n) + " points");
+  if (&u == &out) throw ParameterError("operator applied in place (out is u); pass a separate output vector");
   out.resize(n);
-  const bool variable = !kappa_.empty();
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 2048), [&](const auto& range) {
-    for (std::size_t i = range.begin(); i != range.end(); ++i) {
-      double sum = 0.0;
-      const double ki = variable ? kappa_[i] : 1.0;
-      for (auto k = static_cast<std::size_t>(row_begin_[i]); k < static_cast<std::size_t>(row_begin_[i + 1]); ++k) {
-        const auto j = static_cast<std::size_t>(neighbour_[k]);
-        const double psi = variable ? ki + kappa_[j] : 2.0;
-        sum += psi * stencil_.offsets[static_cast<std::size_t>(offset_index_[k])].weight * (u[j] - u[i]);
+  if (kappa_.empty())
+    volume_factor_.empty() ? apply_runs<false, false>(u, out) : apply_runs<false, true>(u, out);
+  else
+    volume_factor_.empty() ? apply_runs<true, false>(u, out) : apply_runs<true, true>(u, out);
+}
+
+void StencilOperator::assemble(SparseRowMatrix& a) const {
+  const std::size_t n = points_.size(), lines = lines_.size(), columns = column_offset_.size();
+  a.resize(static_cast<std::int64_t>(n), static_cast<std::int64_t>(n));  // keeps a's storage
+  const auto nnz = static_cast<std::size_t>(neighbour_count_) + n;
+  a.resizeNonZeros(static_cast<std::int64_t>(nnz));
+  std::int64_t* outer = a.outerIndexPtr();
+  std::int64_t* inner = a.innerIndexPtr();
+  double* value = a.valuePtr();
+  advise_huge_pages(inner, nnz * sizeof(std::int64_t));
+  advise_huge_pages(value, nnz * sizeof(double));
+  // Two passes over the runs: row lengths (then their prefix sum), then the rows in column order
+  // with the diagonal in place.
+  auto for_each_run = [&](auto&& body) {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, runs_.size(), 16), [&](const auto& range) {
+      std::vector<std::size_t> start(lines);
+      std::vector<std::int32_t> window;
+      for (std::size_t r = range.begin(); r != range.end(); ++r) {
+        const std::size_t size = window_starts(runs_[r].length, start.data());
+        window.resize(size);
+        window_indices(r, start.data(), size, window.data());
+        body(runs_[r], start.data(), window.data());
       }
-      out[i] = sum;
+    });
+  };
+  outer[0] = 0;
+  for_each_run([&](const Run& run, const std::size_t* start, const std::int32_t* window) {
+    for (std::int32_t k = 0; k < run.length; ++k) {
+      std::int64_t count = 1;
+      for (std::size_t t = 0; t < columns; ++t)
+        count += window[start[static_cast<std::size_t>(column_line_[t])] + static_cast<std::size_t>(k + column_shift_[t])] >= 0 ? 1 : 0;
+      outer[run.first + k + 1] = count;
+    }
+  });
+  for (std::size_t i = 0; i < n; ++i) outer[i + 1] += outer[i];
+  const bool simple = kappa_.empty() && volume_factor_.empty();
+  for_each_run([&](const Run& run, const std::size_t* start, const std::int32_t* window) {
+    for (std::int32_t k = 0; k < run.length; ++k) {
+      const auto i = static_cast<std::size_t>(run.first + k);
+      auto at = static_cast<std::size_t>(outer[i]);
+      bool placed = false;
+      for (std::size_t t = 0; t < columns; ++t) {
+        const std::int32_t j = window[start[static_cast<std::size_t>(column_line_[t])] + static_cast<std::size_t>(k + column_shift_[t])];
+        if (j < 0) continue;
+        if (!placed && static_cast<std::size_t>(j) > i) {  // columns ascend: the diagonal goes before the first j > i
+          inner[at] = static_cast<std::int64_t>(i);
+          value[at++] = diagonal_[i];
+          placed = true;
+        }
+        inner[at] = j;
+        value[at++] = simple ? column_weight_[t] : coefficient(i, static_cast<std::size_t>(j), static_cast<std::size_t>(column_offset_[t]));
+      }
+      if (!placed) {
+        inner[at] = static_cast<std::int64_t>(i);
+        value[at] = diagonal_[i];
+      }
     }
   });
 }
 
-Eigen::SparseMatrix<double, Eigen::RowMajor, std::int64_t> StencilOperator::assemble() const {
-  const std::size_t n = points_.size();
-  Eigen::SparseMatrix<double, Eigen::RowMajor, std::int64_t> a(static_cast<std::int64_t>(n), static_cast<std::int64_t>(n));
-  a.resizeNonZeros(static_cast<std::int64_t>(neighbour_.size() + n));
-  std::int64_t* outer = a.outerIndexPtr();
-  std::int64_t* inner = a.innerIndexPtr();
-  double* value = a.valuePtr();
-  for (std::size_t i = 0; i <= n; ++i) outer[i] = row_begin_[i] + static_cast<std::int64_t>(i);  // + one diagonal per row
-  const bool variable = !kappa_.empty();
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
-    for (std::size_t i = range.begin(); i != range.end(); ++i) {
-      auto out = static_cast<std::size_t>(outer[i]);
-      const double ki = variable ? kappa_[i] : 1.0;
-      double diagonal = 0.0;
-      std::size_t diagonal_at = 0;
-      bool placed = false;
-      for (auto k = static_cast<std::size_t>(row_begin_[i]); k < static_cast<std::size_t>(row_begin_[i + 1]); ++k) {
-        const auto j = static_cast<std::size_t>(neighbour_[k]);
-        if (!placed && j > i) {  // neighbours come in ascending index order: the diagonal goes here
-          diagonal_at = out++;
-          placed = true;
-        }
-        const double w = (variable ? ki + kappa_[j] : 2.0) * stencil_.offsets[static_cast<std::size_t>(offset_index_[k])].weight;
-        inner[out] = static_cast<std::int64_t>(j);
-        value[out++] = w;
-        diagonal -= w;
-      }
-      if (!placed) diagonal_at = out++;
-      inner[diagonal_at] = static_cast<std::int64_t>(i);
-      value[diagonal_at] = diagonal;
-    }
-  });
+SparseRowMatrix StencilOperator::assemble() const {
+  SparseRowMatrix a;
+  assemble(a);
   return a;
 }
 
@@ -168,6 +591,14 @@ double StencilOperator::mass_of_apply(const std::vector<double>& u) const {
   double mass = 0.0;
   for (std::size_t i = 0; i < lu.size(); ++i) mass += points_.volume[i] * lu[i];
   return mass;
+}
+
+std::size_t StencilOperator::storage_bytes() const {
+  return sizeof(*this) + points_.nodes.nodes.size() * sizeof(std::int64_t) + points_.volume.size() * sizeof(double) +
+         stencil_.offsets.size() * sizeof(StencilOffset) + kappa_.size() * sizeof(double) + volume_factor_.size() * sizeof(double) +
+         diagonal_.size() * sizeof(double) + lines_.size() * sizeof(Line) +
+         column_offset_.size() * (4 * sizeof(std::int32_t) + sizeof(double)) + runs_.size() * sizeof(Run) +
+         segment_begin_.size() * sizeof(std::int32_t) + segments_.size() * sizeof(Segment);
 }
 
 }  // namespace nlgeo

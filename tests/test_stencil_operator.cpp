@@ -1,9 +1,13 @@
 // The matrix-free nonlocal operator on a ball's grid points: exact mass conservation, symmetry,
-// sign, and exactness on quadratics (with variable κ: on ∇·(κ∇u) for linear κ) in the interior.
+// sign, and exactness on quadratics (with variable κ: on ∇·(κ∇u) for linear κ) in the interior;
+// matrix-free = assembled = brute force (every stencil offset looked up), with variable κ and
+// reduced (cut-cell) volumes, on balls, discs, intervals and random point sets with holes;
+// determinism across thread counts; storage per point; diagonal and Gershgorin bound.
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
 #include <cmath>
+#include <map>
 #include <random>
 
 #include "geometry/errors.hpp"
@@ -44,6 +48,81 @@ double volume_dot(const PointSet& p, const std::vector<double>& a, const std::ve
   double s = 0.0;
   for (std::size_t i = 0; i < p.size(); ++i) s += p.volume[i] * a[i] * b[i];
   return s;
+}
+
+/// Cut-cell-like volumes: V_i = h^d (0.3 + 0.7 frac) with a random frac for the points within 2h of
+/// the sphere |x| = 0.5, h^d elsewhere.
+void reduce_volumes_near_boundary(PointSet& p, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  const double h = p.nodes.grid.spacing, cell = p.nodes.grid.cell_volume();
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (norm(p.nodes.position(i)) > 0.5 - 2.0 * h) p.volume[i] = cell * (0.3 + 0.7 * u01(rng));
+}
+
+std::vector<double> random_values(std::size_t n, double lo, double hi, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> dist(lo, hi);
+  std::vector<double> v(n);
+  for (double& x : v) x = dist(rng);
+  return v;
+}
+
+/// Points: a random 70% of the nodes of a small box grid (holes, partial lines, points on every
+/// grid edge), with some reduced volumes.
+PointSet random_points(int dimension, std::uint64_t seed) {
+  UniformGrid g;
+  g.dimension = dimension;
+  g.spacing = 0.1;
+  g.dims = {dimension == 1 ? 90 : 13, dimension >= 2 ? 12 : 1, dimension >= 3 ? 11 : 1};
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  PointSet p;
+  p.nodes.grid = g;
+  for (std::int64_t i = 0; i < g.node_count(); ++i)
+    if (u01(rng) < 0.7) p.nodes.nodes.push_back(i);
+  p.volume.assign(p.size(), g.cell_volume());
+  for (double& v : p.volume)
+    if (u01(rng) < 0.2) v *= 0.3 + 0.7 * u01(rng);
+  return p;
+}
+
+/// The operator's rows by brute force: every stencil offset of every point looked up with
+/// ActiveSet::find; a_ij = ψ_ij w_o V_j/h^d, the diagonal −Σ_j a_ij in stencil (= column) order.
+std::vector<std::map<std::int64_t, double>> brute_force_rows(const PointSet& p, const Stencil& stencil, const std::vector<double>& kappa) {
+  const double cell = p.nodes.grid.cell_volume();
+  std::vector<std::map<std::int64_t, double>> rows(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const Coord c = p.nodes.coord(i);
+    double diagonal = 0.0;
+    for (const StencilOffset& o : stencil.offsets) {
+      const std::int64_t j = p.nodes.find({c[0] + o.offset[0], c[1] + o.offset[1], c[2] + o.offset[2]});
+      if (j < 0) continue;
+      const auto uj = static_cast<std::size_t>(j);
+      double a = (kappa.empty() ? 2.0 : kappa[i] + kappa[uj]) * o.weight;
+      if (p.volume[uj] != cell) a *= p.volume[uj] / cell;
+      rows[i][j] = a;
+      diagonal -= a;
+    }
+    rows[i][static_cast<std::int64_t>(i)] = diagonal;
+  }
+  return rows;
+}
+
+Stencil quintic_stencil(int dimension, double h) {
+  const Kernel quintic = make_kernel("quintic", dimension);
+  return build_stencil({.dimension = dimension, .spacing = h, .horizon = 3.0 * h, .moment_correction = true},
+                       [&quintic](double r) { return quintic.value(r); });
+}
+
+/// max_i |x_i − y_i| / max_i |y_i|.
+double relative_difference(const std::vector<double>& x, const Eigen::VectorXd& y) {
+  double worst = 0.0, scale = 0.0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    worst = std::max(worst, std::abs(x[i] - y[static_cast<Eigen::Index>(i)]));
+    scale = std::max(scale, std::abs(y[static_cast<Eigen::Index>(i)]));
+  }
+  return worst / scale;
 }
 
 TEST(StencilOperator, ConservesMassToRoundOff) {
@@ -177,16 +256,205 @@ TEST(StencilOperator, NeighboursNeverWrapAroundTheGridEdges) {
 }
 
 TEST(StencilOperator, OneAndTwoThreadsGiveIdenticalResults) {
-  const Ball b = make_ball(1.0 / 24.0, 3);
-  std::vector<double> u = sample(b.points, [](const Vec3& x) { return std::sin(3.0 * x[0]) * std::cos(2.0 * x[1]) + x[2]; });
-  auto run = [&](int threads) {
-    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
-    const StencilOperator op(b.points, b.stencil);
-    std::vector<double> lu;
-    op.apply(u, lu);
-    return lu;
-  };
-  EXPECT_EQ(run(1), run(2));
+  Ball b = make_ball(1.0 / 24.0, 3);
+  const std::vector<double> u = sample(b.points, [](const Vec3& x) { return std::sin(3.0 * x[0]) * std::cos(2.0 * x[1]) + x[2]; });
+  const std::vector<double> kappa = random_values(b.points.size(), 0.5, 2.0, 61);
+  for (const bool reduced : {false, true}) {
+    if (reduced) reduce_volumes_near_boundary(b.points, 67);
+    for (const bool variable : {false, true}) {
+      struct Result {
+        std::vector<double> lu, diagonal, values;
+        double bound;
+      };
+      auto run = [&](int threads) {
+        tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
+        const StencilOperator op(b.points, b.stencil, variable ? kappa : std::vector<double>{});
+        Result r;
+        op.apply(u, r.lu);
+        r.diagonal = op.diagonal();
+        const SparseRowMatrix a = op.assemble();
+        r.values.assign(a.valuePtr(), a.valuePtr() + a.nonZeros());
+        r.bound = op.row_sum_bound();
+        return r;
+      };
+      const Result one = run(1), two = run(2);
+      EXPECT_EQ(one.lu, two.lu) << (variable ? "variable kappa" : "kappa = 1") << (reduced ? ", reduced volumes" : "");
+      EXPECT_EQ(one.diagonal, two.diagonal);
+      EXPECT_EQ(one.values, two.values);
+      EXPECT_EQ(one.bound, two.bound);
+    }
+  }
+}
+
+TEST(StencilOperator, MatrixFreeAndAssembledAgreeWithBruteForceOnRandomPointSets) {
+  // Holes and grid edges give rows with several segments per stencil line and short runs: the
+  // run tables must find exactly the neighbours a lookup of every offset finds.
+  for (int d = 1; d <= 3; ++d)
+    for (const bool variable : {false, true}) {
+      const PointSet p = random_points(d, 40 + static_cast<std::uint64_t>(d));
+      const Stencil stencil = quintic_stencil(d, p.nodes.grid.spacing);
+      const std::vector<double> kappa = variable ? random_values(p.size(), 0.5, 2.0, 7) : std::vector<double>{};
+      const StencilOperator op(p, stencil, kappa);
+      const auto rows = brute_force_rows(p, stencil, kappa);
+      const SparseRowMatrix a = op.assemble();
+      std::int64_t entries = 0;
+      for (const auto& row : rows) entries += static_cast<std::int64_t>(row.size());
+      ASSERT_EQ(a.nonZeros(), entries) << "d = " << d;
+      EXPECT_EQ(op.neighbour_count(), entries - static_cast<std::int64_t>(p.size()));
+      std::int64_t mismatches = 0;
+      for (std::int64_t i = 0; i < a.outerSize(); ++i)
+        for (SparseRowMatrix::InnerIterator it(a, i); it; ++it) {
+          const auto found = rows[static_cast<std::size_t>(i)].find(it.col());
+          if (found == rows[static_cast<std::size_t>(i)].end() || found->second != it.value()) ++mismatches;  // bit for bit
+        }
+      EXPECT_EQ(mismatches, 0) << "d = " << d << (variable ? ", variable kappa" : "");
+      const std::vector<double> u = random_values(p.size(), -1.0, 1.0, 11);
+      std::vector<double> lu;
+      op.apply(u, lu);
+      const Eigen::VectorXd au = a * Eigen::Map<const Eigen::VectorXd>(u.data(), static_cast<Eigen::Index>(u.size()));
+      EXPECT_LT(relative_difference(lu, au), 1e-13) << "d = " << d << (variable ? ", variable kappa" : "");
+    }
+}
+
+TEST(StencilOperator, MatrixFreeEqualsAssembledWithVariableKappaAndReducedVolumes) {
+  for (int d = 1; d <= 3; ++d) {
+    Ball b = make_ball(d == 3 ? 1.0 / 20.0 : 1.0 / 64.0, d);
+    reduce_volumes_near_boundary(b.points, 5);
+    const std::vector<double> kappa = random_values(b.points.size(), 0.5, 2.0, 13);
+    const std::vector<double> u = random_values(b.points.size(), -1.0, 1.0, 17);
+    const Eigen::Map<const Eigen::VectorXd> uv(u.data(), static_cast<Eigen::Index>(u.size()));
+    for (const bool variable : {false, true}) {
+      const StencilOperator op(b.points, b.stencil, variable ? kappa : std::vector<double>{});
+      std::vector<double> lu;
+      op.apply(u, lu);
+      const SparseRowMatrix a = op.assemble();
+      EXPECT_LT(relative_difference(lu, a * uv), 1e-12) << "d = " << d << (variable ? ", variable kappa" : "");
+      EXPECT_GT(op.interior_rows(), 0);
+      EXPECT_LT(op.interior_rows(), static_cast<std::int64_t>(b.points.size()));
+      SparseRowMatrix again = a;  // assembling into existing storage gives the same matrix
+      op.assemble(again);
+      EXPECT_EQ((again - a).norm(), 0.0);
+    }
+  }
+}
+
+TEST(StencilOperator, ConservesMassToRoundOffWithReducedVolumes) {
+  // Σ_i V_i (L u)_i = 0 for any volumes: V_i a_ij = ψ_ij w V_i V_j / h^d is symmetric.
+  for (int d = 1; d <= 3; ++d) {
+    Ball b = make_ball(d == 3 ? 1.0 / 24.0 : 1.0 / 64.0, d);
+    reduce_volumes_near_boundary(b.points, 23);
+    const std::vector<double> u = random_values(b.points.size(), -1.0, 1.0, 29);
+    const std::vector<double> kappa = random_values(b.points.size(), 0.5, 2.5, 31);
+    for (const bool variable : {false, true}) {
+      const StencilOperator op(b.points, b.stencil, variable ? kappa : std::vector<double>{});
+      std::vector<double> lu;
+      op.apply(u, lu);
+      double scale = 0.0;
+      for (std::size_t i = 0; i < lu.size(); ++i) scale += b.points.volume[i] * std::abs(lu[i]);
+      EXPECT_LT(std::abs(op.mass_of_apply(u)), 1e-13 * scale) << "d = " << d << (variable ? ", variable kappa" : "");
+      // diag(V) A is symmetric (A itself is not once volumes differ).
+      const SparseRowMatrix a = op.assemble();
+      const SparseRowMatrix va = Eigen::Map<const Eigen::VectorXd>(b.points.volume.data(), static_cast<Eigen::Index>(b.points.size()))
+                                     .asDiagonal() * a;
+      const SparseRowMatrix vat = va.transpose();
+      EXPECT_LT((va - vat).norm(), 1e-14 * va.norm()) << "d = " << d;
+    }
+  }
+}
+
+TEST(StencilOperator, AcceptsZeroKappaOnlyWhenAllowed) {
+  // The diffuse-domain coefficient ψ = φ_i + φ_j with φ = 0 outside Ω.
+  const Ball b = make_ball(1.0 / 16.0, 3);
+  std::vector<double> phi(b.points.size());
+  for (std::size_t i = 0; i < phi.size(); ++i) phi[i] = std::clamp((0.2 - norm(b.points.nodes.position(i))) / 0.1, 0.0, 1.0);
+  EXPECT_THROW(StencilOperator(b.points, b.stencil, phi), ParameterError);
+  const StencilOperator op(b.points, b.stencil, {.kappa = phi, .allow_zero_kappa = true});
+  const std::vector<double> u = random_values(b.points.size(), -1.0, 1.0, 37);
+  std::vector<double> lu;
+  op.apply(u, lu);
+  const SparseRowMatrix a = op.assemble();
+  EXPECT_LT(relative_difference(lu, a * Eigen::Map<const Eigen::VectorXd>(u.data(), static_cast<Eigen::Index>(u.size()))), 1e-12);
+  double scale = 0.0;
+  for (std::size_t i = 0; i < lu.size(); ++i) scale += b.points.volume[i] * std::abs(lu[i]);
+  EXPECT_LT(std::abs(op.mass_of_apply(u)), 1e-13 * scale);
+  const std::vector<double> d = op.diagonal();
+  EXPECT_EQ(*std::max_element(d.begin(), d.end()), 0.0);  // rows whose neighbourhood has φ = 0
+  std::vector<double> negative = phi;
+  negative[3] = -0.1;
+  EXPECT_THROW(StencilOperator(b.points, b.stencil, {.kappa = negative, .allow_zero_kappa = true}), ParameterError);
+  EXPECT_THROW(StencilOperator(b.points, b.stencil, {.kappa = std::vector<double>(b.points.size(), 0.0), .allow_zero_kappa = true}),
+               ParameterError);
+}
+
+TEST(StencilOperator, DiagonalEqualsTheAssembledDiagonal) {
+  Ball b = make_ball(1.0 / 20.0, 3);
+  reduce_volumes_near_boundary(b.points, 41);
+  for (const bool variable : {false, true}) {
+    const StencilOperator op(b.points, b.stencil, variable ? random_values(b.points.size(), 0.5, 2.0, 43) : std::vector<double>{});
+    const SparseRowMatrix a = op.assemble();
+    const std::vector<double> d = op.diagonal();
+    ASSERT_EQ(d.size(), b.points.size());
+    std::int64_t mismatches = 0;
+    for (std::size_t i = 0; i < d.size(); ++i) mismatches += a.coeff(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(i)) == d[i] ? 0 : 1;
+    EXPECT_EQ(mismatches, 0) << (variable ? "variable kappa" : "kappa = 1");
+    EXPECT_LT(*std::max_element(d.begin(), d.end()), 0.0);
+  }
+}
+
+TEST(StencilOperator, RowSumBoundBoundsTheSpectrum) {
+  // −L is self-adjoint and positive semi-definite in the volume inner product ⟨u, v⟩_V, so power
+  // iterations in the V-norm climb to its largest eigenvalue from below; Gershgorin bounds it.
+  Ball b = make_ball(1.0 / 16.0, 3);
+  reduce_volumes_near_boundary(b.points, 47);
+  for (const bool variable : {false, true}) {
+    const StencilOperator op(b.points, b.stencil, variable ? random_values(b.points.size(), 0.5, 2.0, 53) : std::vector<double>{});
+    const double bound = op.row_sum_bound();
+    const std::vector<double> d = op.diagonal();
+    double twice_diagonal = 0.0;
+    for (double x : d) twice_diagonal = std::max(twice_diagonal, 2.0 * std::abs(x));
+    EXPECT_DOUBLE_EQ(bound, twice_diagonal);  // non-negative kernel: the radius equals |d_i|
+    std::vector<double> v = random_values(b.points.size(), -1.0, 1.0, 59), lv;
+    double estimate = 0.0;
+    for (int k = 0; k < 60; ++k) {
+      op.apply(v, lv);
+      const double ratio = std::sqrt(volume_dot(b.points, lv, lv) / volume_dot(b.points, v, v));
+      EXPECT_LE(ratio, bound * (1.0 + 1e-12)) << "iteration " << k;
+      estimate = std::max(estimate, ratio);
+      v = lv;
+      const double scale = 1.0 / std::sqrt(volume_dot(b.points, v, v));
+      for (double& x : v) x *= scale;
+    }
+    EXPECT_GT(estimate, 0.3 * bound) << "the bound should not be vacuous";
+    RecordProperty(variable ? "power_estimate_over_bound_variable" : "power_estimate_over_bound", std::to_string(estimate / bound));
+  }
+}
+
+TEST(StencilOperator, StoresAtMost100BytesPerPointOnABall) {
+  // About 10^5 points, δ = 3h, quintic kernel: interior rows store no neighbour indices.
+  const double h = std::cbrt(4.0 / 3.0 * 3.141592653589793 * 0.125 / 1e5);
+  const Ball b = make_ball(h, 3);
+  const StencilOperator op(b.points, b.stencil);
+  const double n = static_cast<double>(b.points.size());
+  EXPECT_GT(n, 0.9e5);
+  EXPECT_LT(n, 1.1e5);
+  const double bytes_per_point = static_cast<double>(op.storage_bytes()) / n;
+  EXPECT_LE(bytes_per_point, 100.0);
+  EXPECT_GT(static_cast<double>(op.interior_rows()), 0.6 * n);  // interior rows dominate
+  RecordProperty("bytes_per_point", std::to_string(bytes_per_point));
+  RecordProperty("interior_fraction", std::to_string(static_cast<double>(op.interior_rows()) / n));
+  RecordProperty("csr_bytes_per_point", std::to_string((static_cast<double>(op.neighbour_count()) + n) * 16.0 / n + 8.0));
+}
+
+TEST(StencilOperator, RefusesBadVolumes) {
+  Ball b = make_ball(1.0 / 16.0, 3);
+  PointSet wrong = b.points;
+  wrong.volume.pop_back();
+  EXPECT_THROW(StencilOperator(wrong, b.stencil), ParameterError);
+  wrong = b.points;
+  wrong.volume[5] = 0.0;
+  EXPECT_THROW(StencilOperator(wrong, b.stencil), ParameterError);
+  wrong.volume[5] = -1.0;
+  EXPECT_THROW(StencilOperator(wrong, b.stencil), ParameterError);
 }
 
 TEST(StencilOperator, RefusesMismatchedStencilsAndBadKappa) {
