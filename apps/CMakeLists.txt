@@ -3,6 +3,8 @@ add_executable(nlgeo
   cmd_check.cpp
   cmd_sdf.cpp
   cmd_bench.cpp
+  bench_solve.cpp
+  cmd_verify.cpp
   json_report.cpp
   sdf_job.cpp
 )

@@ -13,5 +13,6 @@ using Command = std::function<int()>;
 Command register_check(CLI::App& app);
 Command register_sdf(CLI::App& app);
 Command register_bench(CLI::App& app);
+Command register_verify(CLI::App& app);
 
 }  // namespace nlgeo::app

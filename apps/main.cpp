@@ -3,6 +3,7 @@
 //   nlgeo check MESH [--repair OUT]     mesh diagnostics as JSON; non-zero exit if unusable
 //   nlgeo sdf MESH --voxel H [...]      signed distance, normals, boundary layer, phase field
 //   nlgeo bench sdf                      run time against OpenVDB's bare meshToVolume
+//   nlgeo verify [example|all]          refinement studies against exact solutions
 #include <CLI/CLI.hpp>
 
 #include <iostream>
@@ -19,6 +20,7 @@ int main(int argc, char** argv) {
   const nlgeo::app::Command check = nlgeo::app::register_check(app);
   const nlgeo::app::Command sdf = nlgeo::app::register_sdf(app);
   const nlgeo::app::Command bench = nlgeo::app::register_bench(app);
+  const nlgeo::app::Command verify = nlgeo::app::register_verify(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -28,6 +30,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("check")) return check();
     if (app.got_subcommand("sdf")) return sdf();
     if (app.got_subcommand("bench")) return bench();
+    if (app.got_subcommand("verify")) return verify();
   } catch (const nlgeo::Error& e) {
     std::cerr << "nlgeo: error: " << e.what() << '\n';
     return 1;

@@ -30,15 +30,17 @@ double step_kernel(double r, double sigma) {
 LayerKernel parse_layer_kernel(const std::string& name) {
   if (name == "constant") return LayerKernel::constant;
   if (name == "smooth") return LayerKernel::smooth;
+  if (name == "linear") return LayerKernel::linear;
   if (name == "ddm-clamp") return LayerKernel::ddm_clamp;
   if (name == "ddm-tanh") return LayerKernel::ddm_tanh;
-  throw ParameterError("unknown boundary-layer kernel '" + name + "'; use constant, smooth, ddm-clamp or ddm-tanh");
+  throw ParameterError("unknown boundary-layer kernel '" + name + "'; use constant, smooth, linear, ddm-clamp or ddm-tanh");
 }
 
 std::string to_string(LayerKernel kernel) {
   switch (kernel) {
     case LayerKernel::constant: return "constant";
     case LayerKernel::smooth: return "smooth";
+    case LayerKernel::linear: return "linear";
     case LayerKernel::ddm_clamp: return "ddm-clamp";
     case LayerKernel::ddm_tanh: return "ddm-tanh";
   }
@@ -57,6 +59,7 @@ double layer_support(const BoundaryLayerOptions& options) {
   switch (options.kernel) {
     case LayerKernel::constant: return options.sigma;
     case LayerKernel::smooth: return 1.0;
+    case LayerKernel::linear: return 1.0;
     case LayerKernel::ddm_clamp: return 1.0;
     case LayerKernel::ddm_tanh: return 3.0;
   }
@@ -73,6 +76,8 @@ double boundary_layer(const BoundaryLayerOptions& options, double s) {
       return step_kernel(r, options.sigma) / (options.sigma * eps);
     case LayerKernel::smooth:
       return (r > 0.0 && r < 1.0) ? (1.0 - std::cos(2.0 * std::numbers::pi * r)) / eps : 0.0;
+    case LayerKernel::linear:
+      return (r >= 0.0 && r < 1.0) ? 2.0 * (1.0 - r) / eps * (r == 0.0 ? 0.5 : 1.0) : 0.0;
     case LayerKernel::ddm_clamp:
       return step_kernel(r, 1.0) / eps;
     case LayerKernel::ddm_tanh: {

@@ -17,6 +17,8 @@ enum class LayerKernel {
   /// ζ^b = 1 − cos(2π r) = 2 sin²(π r) on (0, 1): smooth, compactly supported, zero with zero
   /// slope at both ends (on Γ too), so grid sums of it converge fast; ∫ = 1, mean depth 1/2.
   smooth,
+  /// ζ^b = 2(1 − r) on (0, 1): Example 2's layer (2/ε²)(ε − d)₊, largest on Γ.
+  linear,
   /// |∇φ_ε| of φ_ε = clamp(−s/ε, 0, 1): 1/ε on (0, ε) inside Ω (equals `constant` with σ = 1).
   ddm_clamp,
   /// |∇φ_ε| of φ_ε = ½(1 − tanh(3s/ε)): (3/2ε) sech²(3s/ε), on both sides of Γ.
@@ -31,7 +33,7 @@ enum class PhaseField {
   tanh,
 };
 
-/// Parses "constant" | "smooth" | "ddm-clamp" | "ddm-tanh". @throw ParameterError otherwise.
+/// Parses "constant" | "smooth" | "linear" | "ddm-clamp" | "ddm-tanh". @throw ParameterError otherwise.
 LayerKernel parse_layer_kernel(const std::string& name);
 std::string to_string(LayerKernel kernel);
 /// Parses "clamp" | "tanh". @throw ParameterError otherwise.

@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
@@ -420,6 +421,40 @@ TEST(Cli, HelpExitsZeroAndMentionsVoxel) {
   EXPECT_NE(sdf.out.find("--voxel"), std::string::npos) << sdf.out;
   EXPECT_NE(sdf.out.find("--out"), std::string::npos) << sdf.out;
   EXPECT_NE(sdf.out.find("--fields"), std::string::npos) << sdf.out;
+}
+
+// ---- nlgeo verify --------------------------------------------------------------------------------
+
+TEST(Cli, VerifyPrintsATableAndWritesTheSameNumbersAsJson) {
+  Workspace ws;
+  const RunResult r = ws.run({"verify", "example1", "--quick", "--json", ws.out("verify.json").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("Example 1"), std::string::npos) << r.out;
+  const nlohmann::json j = parse_json(read_bytes(ws.out("verify.json")));
+  ASSERT_TRUE(j.is_array());
+  ASSERT_GE(j.size(), 6U);
+  for (const auto& rec : j) {
+    for (const char* key : {"example", "formulation", "dimension", "eps", "delta", "h", "dx_over_eps", "moment_correction", "l1", "l2",
+                            "linf", "order_l1", "order_l2", "order_linf"})
+      EXPECT_TRUE(rec.contains(key)) << key;
+  }
+  // the vc-local L1 error against u is ε²/3 and its observed order 2 (the table shows the same)
+  bool found = false;
+  for (const auto& rec : j)
+    if (rec["formulation"] == "vc-local" && rec["reference"] == "u" && std::abs(rec["eps"].get<double>() - 0.05) < 1e-12) {
+      EXPECT_NEAR(rec["l1"].get<double>(), 0.05 * 0.05 / 3.0, 0.02 * 0.05 * 0.05 / 3.0);
+      EXPECT_NEAR(rec["order_l1"].get<double>(), 2.0, 0.05);
+      found = true;
+    }
+  EXPECT_TRUE(found);
+}
+
+TEST(Cli, VerifyRefusesAnUnknownStudy) {
+  Workspace ws;
+  const RunResult r = ws.run({"verify", "example9"});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("unknown verification 'example9'"), std::string::npos) << r.err;
+  EXPECT_TRUE(fs::is_empty(ws.out_dir()));
 }
 
 }  // namespace

@@ -1,0 +1,110 @@
+// nlgeo verify [example1|example2|example3|ball|torus|all] [--json FILE] [--quick]: the refinement
+// studies of nonlocal/verification as readable tables and the same numbers as JSON.
+#include <cstdio>
+#include <iostream>
+
+#include "apps/commands.hpp"
+#include "apps/json_report.hpp"
+#include "geometry/errors.hpp"
+#include "nonlocal/verification.hpp"
+
+namespace nlgeo::app {
+namespace {
+
+struct VerifyArgs {
+  std::string which = "all";
+  std::string json;
+  bool quick = false;
+};
+
+nlohmann::json to_json(const VerifyRecord& r) {
+  nlohmann::json j{{"example", r.example},
+                   {"formulation", r.formulation},
+                   {"reference", r.reference},
+                   {"variant", r.variant},
+                   {"dimension", r.dimension},
+                   {"eps", r.epsilon},
+                   {"delta", r.delta},
+                   {"h", r.h},
+                   {"dx_over_eps", r.h / r.epsilon},
+                   {"moment_correction", r.moment_correction},
+                   {"points", r.points},
+                   {"l1", r.l1},
+                   {"l2", r.l2},
+                   {"linf", r.linf},
+                   {"order_l1", r.order_l1},
+                   {"order_l2", r.order_l2},
+                   {"order_linf", r.order_linf},
+                   {"iterations", r.iterations},
+                   {"steps", r.steps},
+                   {"neumann_c", r.neumann_c},
+                   {"seconds", r.seconds}};
+  if (r.l2_interior >= 0.0) j["l2_interior"] = r.l2_interior;
+  if (r.linf_boundary >= 0.0) j["linf_boundary"] = r.linf_boundary;
+  return j;
+}
+
+void print_table(const std::string& title, const std::vector<VerifyRecord>& records) {
+  std::printf("\n%s\n", title.c_str());
+  std::printf("%-12s %-10s %-7s %-20s %4s %9s %9s %9s %8s %10s %10s %10s %6s %6s %6s %10s %10s %7s\n", "example", "formul.", "ref",
+              "variant", "mc", "eps", "delta", "h", "points", "L1", "L2", "Linf", "p(L1)", "p(L2)", "p(Linf)", "L2 inner",
+              "Linf on G", "sec");
+  for (const VerifyRecord& r : records) {
+    char inner[32] = "", surface[32] = "";
+    if (r.l2_interior >= 0.0) std::snprintf(inner, sizeof inner, "%10.3e", r.l2_interior);
+    if (r.linf_boundary >= 0.0) std::snprintf(surface, sizeof surface, "%10.3e", r.linf_boundary);
+    std::printf("%-12s %-10s %-7s %-20s %4s %9.4g %9.4g %9.4g %8zu %10.3e %10.3e %10.3e %6.2f %6.2f %6.2f %10s %10s %7.2f\n", r.example.c_str(),
+                r.formulation.c_str(), r.reference.c_str(), r.variant.c_str(), r.moment_correction ? "on" : "off", r.epsilon, r.delta, r.h,
+                r.points, r.l1, r.l2, r.linf, r.order_l1, r.order_l2, r.order_linf, inner, surface, r.seconds);
+  }
+  std::fflush(stdout);
+}
+
+int run_verify(const VerifyArgs& args) {
+  const std::string w = args.which;
+  if (w != "all" && w != "example1" && w != "example2" && w != "example3" && w != "ball" && w != "torus")
+    throw ParameterError("unknown verification '" + w + "'; use example1, example2, example3, ball, torus or all");
+  std::vector<VerifyRecord> all;
+  auto add = [&](const std::string& title, std::vector<VerifyRecord> records) {
+    print_table(title, records);
+    all.insert(all.end(), records.begin(), records.end());
+  };
+  const bool q = args.quick;
+  if (w == "all" || w == "example1")
+    add("Example 1 (1D, -u'' = 2, Neumann): layer errors against u and against the formulation's u^eps",
+        verify_example1(q ? std::vector<double>{0.1, 0.05} : std::vector<double>{0.1, 0.05, 0.025, 0.0125}));
+  if (w == "all" || w == "example2")
+    add("Example 2 (2D unit disc, Robin, kernel 12/pi r(1-r)): error against u* = e^x cos y",
+        verify_example2(q ? std::vector<double>{0.2, 0.1} : std::vector<double>{0.2, 0.1, 0.05, 0.025}));
+  if (w == "all" || w == "example3")
+    add("Example 3 (1D transient to steady state, quintic, delta = eps): L1 error against u~ + c",
+        verify_example3(q ? std::vector<double>{0.2, 0.1, 0.05} : std::vector<double>{0.2, 0.1, 0.05, 0.025, 0.0125},
+                        q ? std::vector<double>{0.25} : std::vector<double>{0.25, 0.125}));
+  const std::vector<double> hs = q ? std::vector<double>{1.0 / 16, 1.0 / 24} : std::vector<double>{1.0 / 16, 1.0 / 24, 1.0 / 32, 1.0 / 48};
+  for (const std::string shape : {"ball", "torus"}) {
+    if (w != "all" && w != shape) continue;
+    for (const std::string data : {"robin", "neumann"})
+      for (const std::string variant : {"consistent", "consistent-only", "consistent-cut", "constant", "constant-cell", "smooth-cell-jacobian"})
+        add("3D " + shape + ", " + data + " data, u* = sin 2x + z cos 3y + xy, delta = eps = 3h, variant " + variant,
+            verify_3d(shape, data, variant, hs));
+  }
+  if (!args.json.empty()) {
+    nlohmann::json j = nlohmann::json::array();
+    for (const VerifyRecord& r : all) j.push_back(to_json(r));
+    write_json_file(args.json, j);
+  }
+  return 0;
+}
+
+}  // namespace
+
+Command register_verify(CLI::App& app) {
+  auto args = std::make_shared<VerifyArgs>();
+  CLI::App* sub = app.add_subcommand("verify", "refinement studies against the paper's examples and exact 3D solutions");
+  sub->add_option("which", args->which, "example1 | example2 | example3 | ball | torus | all")->capture_default_str();
+  sub->add_option("--json", args->json, "also write the records as JSON to FILE");
+  sub->add_flag("--quick", args->quick, "only the coarse end of each study (what the tests run)");
+  return [args]() { return run_verify(*args); };
+}
+
+}  // namespace nlgeo::app

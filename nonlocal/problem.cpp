@@ -1,0 +1,590 @@
+#include "nonlocal/problem.hpp"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "geometry/errors.hpp"
+
+namespace nlgeo {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+template <class E>
+E parse_named(const std::string& name, std::initializer_list<std::pair<const char*, E>> names, const char* what) {
+  std::string valid;
+  for (const auto& [n, e] : names) {
+    if (name == n) return e;
+    valid += valid.empty() ? "" : ", ";
+    valid += n;
+  }
+  throw ParameterError("unknown " + std::string(what) + " '" + name + "'; valid: " + valid);
+}
+
+std::string format(double v) {
+  std::ostringstream o;
+  o.precision(6);
+  o << v;
+  return o.str();
+}
+
+// Gauss–Legendre nodes and weights on (0, 1), 16 points.
+const std::array<std::pair<double, double>, 16>& gauss16() {
+  static const std::array<std::pair<double, double>, 16> table = [] {
+    std::array<std::pair<double, double>, 16> t{};
+    const int n = 16;
+    for (int i = 0; i < n; ++i) {
+      double x = std::cos(kPi * (i + 0.75) / (n + 0.5));
+      for (int it = 0; it < 100; ++it) {
+        double p0 = 1.0, p1 = x;
+        for (int k = 2; k <= n; ++k) {
+          const double p2 = ((2.0 * k - 1.0) * x * p1 - (k - 1.0) * p0) / k;
+          p0 = p1;
+          p1 = p2;
+        }
+        const double dp = n * (x * p1 - p0) / (x * x - 1.0);
+        const double dx = p1 / dp;
+        x -= dx;
+        if (std::abs(dx) < 1e-16) break;
+      }
+      double p0 = 1.0, p1 = x;
+      for (int k = 2; k <= n; ++k) {
+        const double p2 = ((2.0 * k - 1.0) * x * p1 - (k - 1.0) * p0) / k;
+        p0 = p1;
+        p1 = p2;
+      }
+      const double dp = n * (x * p1 - p0) / (x * x - 1.0);
+      t[static_cast<std::size_t>(i)] = {0.5 * (1.0 - x), 1.0 / ((1.0 - x * x) * dp * dp)};
+    }
+    return t;
+  }();
+  return table;
+}
+
+// ∫_a^b f by 16-point Gauss–Legendre on `panels` equal panels.
+template <class F>
+double integrate(F&& f, double a, double b, int panels) {
+  double sum = 0.0;
+  const double w = (b - a) / panels;
+  for (int p = 0; p < panels; ++p)
+    for (const auto& [x, wt] : gauss16()) sum += wt * w * f(a + w * (p + x));
+  return sum;
+}
+
+// CDF of a sum of independent uniforms on [−a_k, a_k] (the distribution of n·ξ for ξ uniform in a
+// cell, a_k = h |n_k| / 2), evaluated at t. Axes with a_k ≈ 0 are dropped.
+double uniform_sum_cdf(std::array<double, 3> a, int dimension, double t, double h) {
+  std::array<double, 3> kept{};
+  int m = 0;
+  for (int k = 0; k < dimension; ++k)
+    if (a[static_cast<std::size_t>(k)] > 1e-4 * h) kept[static_cast<std::size_t>(m++)] = a[static_cast<std::size_t>(k)];
+  if (m == 0) return t >= 0.0 ? 1.0 : 0.0;
+  double total = 0.0, span = 0.0, denominator = 1.0, factorial = 1.0;
+  for (int k = 0; k < m; ++k) {
+    span += kept[static_cast<std::size_t>(k)];
+    denominator *= 2.0 * kept[static_cast<std::size_t>(k)];
+    factorial *= (k + 1);
+  }
+  if (t <= -span) return 0.0;
+  if (t >= span) return 1.0;
+  for (int mask = 0; mask < (1 << m); ++mask) {
+    double shift = t, sign = 1.0;
+    for (int k = 0; k < m; ++k) {
+      const bool plus = (mask >> k) & 1;
+      shift += plus ? kept[static_cast<std::size_t>(k)] : -kept[static_cast<std::size_t>(k)];
+      sign *= plus ? 1.0 : -1.0;
+    }
+    if (shift > 0.0) total += sign * std::pow(shift, m);
+  }
+  return std::clamp(total / (denominator * factorial), 0.0, 1.0);
+}
+
+}  // namespace
+
+Formulation parse_formulation(const std::string& name) {
+  return parse_named<Formulation>(name,
+                                  {{"vc-local", Formulation::vc_local},
+                                   {"vc-nonlocal", Formulation::vc_nonlocal},
+                                   {"ddm", Formulation::ddm},
+                                   {"csr-sph", Formulation::csr_sph},
+                                   {"sph", Formulation::sph}},
+                                  "formulation");
+}
+
+std::string to_string(Formulation formulation) {
+  switch (formulation) {
+    case Formulation::vc_local: return "vc-local";
+    case Formulation::vc_nonlocal: return "vc-nonlocal";
+    case Formulation::ddm: return "ddm";
+    case Formulation::csr_sph: return "csr-sph";
+    case Formulation::sph: return "sph";
+  }
+  return "?";
+}
+
+LayerChoice parse_layer_choice(const std::string& name) {
+  return parse_named<LayerChoice>(name, {{"kernel", LayerChoice::kernel}, {"consistent", LayerChoice::consistent}}, "layer");
+}
+
+std::string to_string(LayerChoice choice) { return choice == LayerChoice::kernel ? "kernel" : "consistent"; }
+
+const BoundaryCondition& System::condition(int r) const {
+  const auto& b = spec.boundary;
+  return b[std::min(static_cast<std::size_t>(std::max(r, 0)), b.size() - 1)];
+}
+
+double sph_marginal(const Kernel& kernel, double t) {
+  t = std::abs(t);
+  if (t >= 1.0) return 0.0;
+  const int d = kernel.dimension();
+  if (d == 1) return kernel.sph(t);
+  // Over |y| = ρ in R^{d−1}: W̄ = |S^{d−2}| ∫_0^{√(1−t²)} W(√(t² + ρ²)) ρ^{d−2} dρ. For d = 3 substitute
+  // r² = t² + ρ²: 2π ∫_t^1 W(r) r dr. For d = 2 substitute ρ = √(1 − t²) sin θ to remove nothing
+  // singular (the integrand is smooth in ρ): 2 ∫_0^{√(1−t²)} W(√(t² + ρ²)) dρ. Panels split at
+  // the kernel's breakpoints keep Gauss exact on the polynomial pieces.
+  std::vector<double> cuts{t};
+  for (double b : kernel.breakpoints())
+    if (b > t) cuts.push_back(b);
+  cuts.push_back(1.0);
+  double sum = 0.0;
+  for (std::size_t k = 0; k + 1 < cuts.size(); ++k) {
+    const double r0 = cuts[k], r1 = cuts[k + 1];
+    if (d == 3) {
+      sum += 2.0 * kPi * integrate([&](double r) { return kernel.sph(r) * r; }, r0, r1, 2);
+    } else {
+      // ρ from √(r0² − t²) to √(r1² − t²).
+      const double p0 = std::sqrt(std::max(0.0, r0 * r0 - t * t)), p1 = std::sqrt(std::max(0.0, r1 * r1 - t * t));
+      sum += 2.0 * integrate([&](double rho) { return kernel.sph(std::min(1.0, std::sqrt(t * t + rho * rho))); }, p0, p1, 4);
+    }
+  }
+  return sum;
+}
+
+namespace {
+
+// Uniform grid of cell centres aligned with bounds.min, covering bounds grown by `margin`.
+UniformGrid covering_grid(const BoundingBox& bounds, int dimension, double h, double margin) {
+  UniformGrid g;
+  g.dimension = dimension;
+  g.spacing = h;
+  const int pad = static_cast<int>(std::ceil(margin / h)) + 1;
+  for (int k = 0; k < 3; ++k) {
+    const auto a = static_cast<std::size_t>(k);
+    if (k >= dimension) {
+      g.origin[a] = 0.0;
+      g.dims[a] = 1;
+      continue;
+    }
+    const double extent = bounds.max[a] - bounds.min[a];
+    const auto cells = static_cast<std::int64_t>(std::ceil(extent / h - 1e-9));
+    g.origin[a] = bounds.min[a] + (0.5 - pad) * h;
+    const std::int64_t dims = cells + 2 * pad;
+    if (dims > 1 << 20) throw ParameterError("the grid would have " + std::to_string(dims) + " nodes along an axis; h = " + format(h) + " is too small for the part");
+    g.dims[a] = static_cast<int>(dims);
+  }
+  if (g.node_count() > 2'000'000'000LL)
+    throw ParameterError("the grid covering the part would have " + std::to_string(g.node_count()) + " nodes; use a larger h");
+  return g;
+}
+
+double jacobian_from_curvatures(const std::array<double, 2>& k, int dimension, double s) {
+  double j = 1.0;
+  for (int c = 0; c < std::min(dimension - 1, 2); ++c) j *= 1.0 + s * k[static_cast<std::size_t>(c)];
+  return j;
+}
+
+}  // namespace
+
+System build_system(const Domain& domain, const ProblemSpec& spec) {
+  if (domain.field == nullptr) throw ParameterError("the domain has no distance field");
+  const int d = domain.dimension;
+  if (d < 1 || d > 3) throw ParameterError("dimension must be 1, 2 or 3, got " + std::to_string(d));
+  const double h = spec.spacing, delta = spec.horizon;
+  if (!(h > 0.0) || !std::isfinite(h)) throw ParameterError("grid spacing h must be positive, got " + format(h));
+  if (!(delta >= h * (1.0 - 1e-12)) || !std::isfinite(delta))
+    throw ParameterError("horizon delta = " + format(delta) + " is smaller than the grid spacing h = " + format(h) +
+                         ": no point has a neighbour; use delta >= h (typically 3h)");
+  if (spec.boundary.empty()) throw ParameterError("no boundary condition given; give at least one (a zero flux for insulated walls)");
+  for (const BoundaryCondition& bc : spec.boundary) {
+    switch (bc.kind) {
+      case BoundaryKind::flux:
+        if (!bc.flux) throw ParameterError("a flux boundary condition has no flux function g");
+        break;
+      case BoundaryKind::robin:
+        if (!(bc.alpha > 0.0) || !std::isfinite(bc.alpha))
+          throw ParameterError("Robin coefficient alpha must be positive, got " + format(bc.alpha) + " (use a flux condition for alpha = 0)");
+        if (!bc.ambient) throw ParameterError("a Robin boundary condition has no ambient value u_inf");
+        break;
+      case BoundaryKind::value:
+        if (!bc.value) throw ParameterError("a value boundary condition has no value function");
+        if (spec.formulation == Formulation::ddm || spec.formulation == Formulation::sph)
+          throw ParameterError("fixed values are volume constraints on a collar outside Γ, which the " + to_string(spec.formulation) +
+                               " formulation's extended domain covers; use vc-local, vc-nonlocal or csr-sph");
+        break;
+      case BoundaryKind::nonlinear:
+        if (!bc.nonlinear || !bc.nonlinear_derivative) throw ParameterError("a nonlinear boundary condition needs g(u) and dg/du");
+        break;
+    }
+  }
+
+  System sys;
+  sys.spec = spec;
+  sys.dimension = d;
+  sys.epsilon = spec.epsilon > 0.0 ? spec.epsilon : delta;
+  const double eps = sys.epsilon;
+  if (!std::isfinite(eps)) throw ParameterError("epsilon must be finite");
+  sys.kernel = make_kernel(spec.kernel, d, spec.kernel_options);
+  const bool needs_sph = spec.formulation == Formulation::csr_sph || spec.formulation == Formulation::sph;
+  if (needs_sph && !sys.kernel.has_sph())
+    throw ParameterError("the " + to_string(spec.formulation) + " formulation needs an SPH kernel W (gaussian, quintic or linear), not '" + spec.kernel + "'");
+
+  bool has_value = false;
+  for (const BoundaryCondition& bc : spec.boundary) has_value = has_value || bc.kind == BoundaryKind::value;
+
+  // Which points: Ω, plus value collars, or the formulation's extended domain.
+  double keep_below = 0.0;  // points with s < keep_below (value collars handled per region)
+  if (spec.formulation == Formulation::sph) keep_below = eps;
+  if (spec.formulation == Formulation::ddm && spec.phase == PhaseField::tanh) keep_below = 3.0 * eps;
+  const double collar = has_value ? delta : 0.0;
+  const double margin = std::max(keep_below, collar) + h;
+  sys.points.nodes.grid = covering_grid(domain.bounds, d, h, margin);
+  const UniformGrid& grid = sys.points.nodes.grid;
+
+  auto clock = std::chrono::steady_clock::now();
+  auto stage = [&](const char* name) {
+    const auto now = std::chrono::steady_clock::now();
+    sys.stage_seconds.emplace_back(name, std::chrono::duration<double>(now - clock).count());
+    clock = now;
+  };
+  // Cut cells: the fraction of node a's cell inside Ω with Γ planar across the cell.
+  const bool cut = spec.cut_cells && (spec.formulation == Formulation::vc_local || spec.formulation == Formulation::vc_nonlocal);
+  constexpr double kMinFraction = 1e-6;  // smaller slivers are dropped (their volume is below round-off of a sum)
+  auto cut_fraction = [&](const SurfacePoint& q) {
+    const std::array<double, 3> half{0.5 * h * std::abs(q.normal[0]), 0.5 * h * std::abs(q.normal[1]), 0.5 * h * std::abs(q.normal[2])};
+    return uniform_sum_cdf(half, d, -q.s, h);
+  };
+
+  // Sample s on every grid node (parallel), keep the points.
+  const std::int64_t nodes = grid.node_count();
+  std::vector<SurfacePoint> sample(static_cast<std::size_t>(nodes));
+  std::vector<char> keep(static_cast<std::size_t>(nodes), 0);
+  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nodes, 4096), [&](const auto& range) {
+    for (std::int64_t i = range.begin(); i != range.end(); ++i) {
+      const SurfacePoint q = domain.field->query(grid.position(grid.coord(i)));
+      const auto a = static_cast<std::size_t>(i);
+      sample[a] = q;
+      bool k = q.s < keep_below;
+      if (!k && cut && q.s < 0.5 * h * (std::abs(q.normal[0]) + std::abs(q.normal[1]) + std::abs(q.normal[2]))) {
+        const BoundaryCondition& bc = spec.boundary[std::min(static_cast<std::size_t>(std::max(q.region, 0)), spec.boundary.size() - 1)];
+        k = bc.kind != BoundaryKind::value && cut_fraction(q) > kMinFraction;
+      }
+      if (!k && q.s < collar) {
+        const BoundaryCondition& bc = spec.boundary[std::min(static_cast<std::size_t>(std::max(q.region, 0)), spec.boundary.size() - 1)];
+        k = bc.kind == BoundaryKind::value;
+      }
+      keep[a] = k ? 1 : 0;
+    }
+  });
+  for (std::int64_t i = 0; i < nodes; ++i)
+    if (keep[static_cast<std::size_t>(i)]) sys.points.nodes.nodes.push_back(i);
+  const std::size_t n = sys.points.nodes.size();
+  if (n == 0)
+    throw ParameterError("no grid node (spacing h = " + format(h) + ") lies inside the domain: h is larger than the part; use a smaller h");
+  sys.points.volume.assign(n, grid.cell_volume());
+  sys.s.resize(n);
+  sys.normal.resize(n);
+  sys.closest.resize(n);
+  sys.region.resize(n);
+  sys.fixed.assign(n, 0);
+  sys.inside.assign(n, 0);
+  for (std::size_t a = 0; a < n; ++a) {
+    const SurfacePoint& q = sample[static_cast<std::size_t>(sys.points.nodes.nodes[a])];
+    sys.s[a] = q.s;
+    sys.normal[a] = q.normal;
+    sys.closest[a] = q.closest;
+    sys.region[a] = q.region;
+    sys.inside[a] = q.s < 0.0 ? 1 : 0;
+    if (cut && sys.condition(q.region).kind != BoundaryKind::value) {
+      const double fraction = cut_fraction(q);
+      if (fraction < 1.0) sys.points.volume[a] = grid.cell_volume() * fraction;
+      sys.inside[a] = fraction > kMinFraction ? 1 : 0;
+    }
+    sys.max_depth = std::max(sys.max_depth, -q.s);
+    if (q.s >= 0.0 && sys.condition(q.region).kind == BoundaryKind::value && spec.formulation != Formulation::sph &&
+        spec.formulation != Formulation::ddm) {
+      sys.fixed[a] = 1;
+      ++sys.fixed_count;
+    }
+  }
+  sys.closest_points_computed = true;
+
+  stage("sample geometry");
+  // Sizes against the part.
+  if (!(sys.max_depth > 0.0))
+    throw ParameterError("no grid node (spacing h = " + format(h) + ") lies inside the domain: h is larger than the part; use a smaller h");
+  if (!(delta < sys.max_depth))
+    throw ParameterError("horizon delta = " + format(delta) + " is not smaller than the part's inradius on this grid (" + format(sys.max_depth) +
+                         "): the nonlocal interaction would span the whole part; use a smaller delta (and h)");
+  const double layer_width = spec.layer == LayerChoice::kernel ? eps * spec.sigma : eps;
+  if (!(layer_width < sys.max_depth))
+    throw ParameterError("the boundary layer width epsilon*sigma = " + format(layer_width) + " is not smaller than the part's inradius on this grid (" +
+                         format(sys.max_depth) + "); use a smaller epsilon");
+
+  // κ and ψ coefficient.
+  sys.kappa.assign(n, 1.0);
+  if (spec.kappa) {
+    for (std::size_t a = 0; a < n; ++a) {
+      const double k = spec.kappa(sys.points.nodes.position(a));
+      if (!(k > 0.0) || !std::isfinite(k))
+        throw ParameterError("the diffusion coefficient kappa must be positive, got " + format(k) + " at (" + format(sys.points.nodes.position(a)[0]) +
+                             ", " + format(sys.points.nodes.position(a)[1]) + ", " + format(sys.points.nodes.position(a)[2]) + ")");
+      sys.kappa[a] = k;
+    }
+  }
+  std::vector<double> psi_coefficient = sys.kappa;
+  std::vector<double> phase;
+  if (spec.formulation == Formulation::ddm) {
+    phase.resize(n);
+    for (std::size_t a = 0; a < n; ++a) {
+      phase[a] = phase_field(spec.phase, eps, sys.s[a]);
+      psi_coefficient[a] *= phase[a];
+    }
+  }
+
+  StencilOptions so;
+  so.dimension = d;
+  so.spacing = h;
+  so.horizon = delta;
+  so.moment_correction = spec.moment_correction;
+  const Kernel kernel = sys.kernel;
+  sys.stencil = build_stencil(so, [&](double r) { return kernel.value(r); });
+  const bool uniform = !spec.kappa && spec.formulation != Formulation::ddm;
+  sys.op = std::make_unique<StencilOperator>(sys.points, sys.stencil, uniform ? std::vector<double>{} : psi_coefficient);
+
+  stage("operator");
+  // Tangential moment correction (consistent layer, d ≥ 2): rows the volume constraint truncates
+  // see only part of the ball, so their tangential second moment m_T < 1 and the layer diffuses
+  // less along Γ than the interior: an O(δ) error of the effective boundary condition (∂ₙu = g −
+  // O(δ) Δ_Γ u). Scaling the row's coefficient, ψ_ij = c_i κ_i + c_j κ_j with c_i ≈ 1 / m_T,i,
+  // restores it and keeps the operator symmetric. m_T,i comes from the operator itself:
+  // M2_i = L(x_a x_b) − x_a L(x_b) − x_b L(x_a) = Σ_j W_ij (x_j − x_i)_a (x_j − x_i)_b.
+  sys.layer_scale.assign(n, 1.0);
+  if ((spec.formulation == Formulation::vc_local || spec.formulation == Formulation::vc_nonlocal) && spec.layer == LayerChoice::consistent &&
+      spec.tangential_correction && d >= 2) {
+    const Vec3 centre{0.5 * (domain.bounds.min[0] + domain.bounds.max[0]), 0.5 * (domain.bounds.min[1] + domain.bounds.max[1]),
+                      0.5 * (domain.bounds.min[2] + domain.bounds.max[2])};
+    std::array<std::vector<double>, 3> coord;
+    for (int k = 0; k < d; ++k) {
+      coord[static_cast<std::size_t>(k)].resize(n);
+      for (std::size_t a = 0; a < n; ++a) coord[static_cast<std::size_t>(k)][a] = sys.points.nodes.position(a)[static_cast<std::size_t>(k)] - centre[static_cast<std::size_t>(k)];
+    }
+    std::vector<double> coefficient = sys.kappa;
+    for (int pass = 0; pass < 3; ++pass) {
+      std::array<std::vector<double>, 3> lx;
+      for (int k = 0; k < d; ++k) sys.op->apply(coord[static_cast<std::size_t>(k)], lx[static_cast<std::size_t>(k)]);
+      std::array<std::array<std::vector<double>, 3>, 3> m2;
+      std::vector<double> product(n), lp;
+      for (int a = 0; a < d; ++a)
+        for (int b = a; b < d; ++b) {
+          const auto& xa = coord[static_cast<std::size_t>(a)];
+          const auto& xb = coord[static_cast<std::size_t>(b)];
+          for (std::size_t i = 0; i < n; ++i) product[i] = xa[i] * xb[i];
+          sys.op->apply(product, lp);
+          auto& m = m2[static_cast<std::size_t>(a)][static_cast<std::size_t>(b)];
+          m.resize(n);
+          for (std::size_t i = 0; i < n; ++i)
+            m[i] = lp[i] - xa[i] * lx[static_cast<std::size_t>(b)][i] - xb[i] * lx[static_cast<std::size_t>(a)][i];
+        }
+      bool changed = false;
+      for (std::size_t i = 0; i < n; ++i) {
+        if (sys.fixed[i] || -sys.s[i] > delta * (1.0 + 1e-12)) continue;
+        double trace = 0.0, normal = 0.0;
+        for (int a = 0; a < d; ++a) {
+          trace += m2[static_cast<std::size_t>(a)][static_cast<std::size_t>(a)][i];
+          for (int b = 0; b < d; ++b) {
+            const auto& m = m2[static_cast<std::size_t>(std::min(a, b))][static_cast<std::size_t>(std::max(a, b))];
+            normal += sys.normal[i][static_cast<std::size_t>(a)] * m[i] * sys.normal[i][static_cast<std::size_t>(b)];
+          }
+        }
+        // Interior rows: M2 = 2κ I (ψ = 2κ, exact second moment), so m_T = tangential part / 2κ.
+        const double m_t = (trace - normal) / (2.0 * (d - 1) * sys.kappa[i]);
+        const double update = std::clamp(1.0 / std::max(m_t, 1e-3), 0.25, 4.0);
+        const double next = std::clamp(sys.layer_scale[i] * update, 1.0, 4.0);
+        changed = changed || std::abs(next - sys.layer_scale[i]) > 1e-3;
+        sys.layer_scale[i] = next;
+      }
+      for (std::size_t i = 0; i < n; ++i) coefficient[i] = sys.kappa[i] * sys.layer_scale[i];
+      sys.op = std::make_unique<StencilOperator>(sys.points, sys.stencil, coefficient);
+      if (!changed) break;
+    }
+    stage("tangential correction");
+  }
+
+  // Boundary layer and source weight.
+  sys.layer.assign(n, 0.0);
+  sys.source_weight.assign(n, 1.0);
+  sys.reconstruction_depth.assign(n, 0.0);
+  auto curvatures_at = [&](std::size_t a) -> std::array<double, 2> {
+    if (domain.principal_curvatures) return domain.principal_curvatures(sys.points.nodes.position(a));
+    return {0.0, 0.0};
+  };
+  switch (spec.formulation) {
+    case Formulation::vc_local:
+    case Formulation::vc_nonlocal: {
+      if (spec.layer == LayerChoice::consistent) {
+        // ζ^b_i = (L^full s − L s)_i / κ_i: L^full is the operator on the full grid (every stencil
+        // neighbour present with its whole cell, ψ = κ_i + κ(x_j), no tangential scaling), an
+        // approximation of ∇·κ∇s; L is the truncated, scaled operator the solve uses. The
+        // difference is the flux of s the truncated row loses. For smooth Γ it is Δs − L s; at
+        // edges and corners it includes the kinks of s the way the operator itself sees them.
+        std::vector<double> ls;
+        sys.op->apply(sys.s, ls);
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
+          for (std::size_t a = range.begin(); a != range.end(); ++a) {
+            if (sys.fixed[a] || -sys.s[a] > delta * (1.0 + 1e-12)) continue;
+            const Coord c = sys.points.nodes.coord(a);
+            double full = 0.0;
+            for (const StencilOffset& o : sys.stencil.offsets) {
+              const Coord cj{c[0] + o.offset[0], c[1] + o.offset[1], c[2] + o.offset[2]};
+              const std::int64_t j = sys.points.nodes.find(cj);
+              double sj = 0.0, kj = sys.kappa[a];
+              if (j >= 0) {
+                sj = sys.s[static_cast<std::size_t>(j)];
+                kj = sys.kappa[static_cast<std::size_t>(j)];
+              } else {
+                const Vec3 xj = grid.position(cj);
+                sj = grid.contains(cj) ? sample[static_cast<std::size_t>(grid.linear_index(cj))].s : domain.field->query(xj).s;
+                if (spec.kappa) kj = spec.kappa(xj);
+              }
+              full += (sys.kappa[a] + kj) * o.weight * (sj - sys.s[a]);
+            }
+            sys.layer[a] = (full - ls[a]) / sys.kappa[a];
+          }
+        });
+      } else {
+        BoundaryLayerOptions lo;
+        lo.kernel = spec.layer_kernel;
+        lo.epsilon = eps;
+        lo.sigma = spec.sigma;
+        const double support = layer_support(lo) * eps;
+        for (std::size_t a = 0; a < n; ++a) {
+          if (sys.fixed[a] || -sys.s[a] > support + h || sys.s[a] >= 0.0) continue;
+          double value = 0.0;
+          if (spec.cell_average) {
+            const Vec3& nn = sys.normal[a];
+            if (lo.kernel == LayerKernel::constant || lo.kernel == LayerKernel::ddm_clamp) {
+              const std::array<double, 3> half{0.5 * h * std::abs(nn[0]), 0.5 * h * std::abs(nn[1]), 0.5 * h * std::abs(nn[2])};
+              const double top = 0.0, bottom = -support;  // layer on bottom < s < top
+              const double fraction = uniform_sum_cdf(half, d, top - sys.s[a], h) - uniform_sum_cdf(half, d, bottom - sys.s[a], h);
+              value = fraction / support;
+            } else {  // smooth kernels: tensor Gauss over the cell with s linear across it
+              const std::array<double, 4> gx{-0.861136311594053, -0.339981043584856, 0.339981043584856, 0.861136311594053};
+              const std::array<double, 4> gw{0.347854845137454, 0.652145154862546, 0.652145154862546, 0.347854845137454};
+              const int nz = d >= 3 ? 4 : 1, ny = d >= 2 ? 4 : 1;
+              for (int k = 0; k < nz; ++k)
+                for (int j = 0; j < ny; ++j)
+                  for (int i = 0; i < 4; ++i) {
+                    const double wz = d >= 3 ? gw[static_cast<std::size_t>(k)] / 2 : 1.0, wy = d >= 2 ? gw[static_cast<std::size_t>(j)] / 2 : 1.0;
+                    const double w = gw[static_cast<std::size_t>(i)] / 2 * wy * wz;
+                    const double off = 0.5 * h *
+                                       (gx[static_cast<std::size_t>(i)] * nn[0] + (d >= 2 ? gx[static_cast<std::size_t>(j)] * nn[1] : 0.0) +
+                                        (d >= 3 ? gx[static_cast<std::size_t>(k)] * nn[2] : 0.0));
+                    value += w * boundary_layer(lo, sys.s[a] + off);
+                  }
+            }
+          } else {
+            value = boundary_layer(lo, sys.s[a]);
+          }
+          if (spec.jacobian && value != 0.0) value /= std::max(0.05, jacobian_from_curvatures(curvatures_at(a), d, sys.s[a]));
+          sys.layer[a] = value;
+        }
+      }
+      break;
+    }
+    case Formulation::ddm: {
+      BoundaryLayerOptions lo;
+      lo.kernel = spec.phase == PhaseField::clamp ? LayerKernel::ddm_clamp : LayerKernel::ddm_tanh;
+      lo.epsilon = eps;
+      for (std::size_t a = 0; a < n; ++a) {
+        sys.layer[a] = boundary_layer(lo, sys.s[a]);
+        sys.source_weight[a] = spec.source_weight_phase ? phase[a] : (sys.inside[a] ? 1.0 : 0.0);
+      }
+      break;
+    }
+    case Formulation::csr_sph:
+      for (std::size_t a = 0; a < n; ++a)
+        if (!sys.fixed[a] && sys.s[a] < 0.0) sys.layer[a] = 2.0 * sph_marginal(sys.kernel, -sys.s[a] / eps) / eps;
+      break;
+    case Formulation::sph:
+      for (std::size_t a = 0; a < n; ++a) {
+        sys.layer[a] = sph_marginal(sys.kernel, std::abs(sys.s[a]) / eps) / eps;
+        sys.source_weight[a] = sys.inside[a] ? 1.0 : 0.0;
+      }
+      break;
+  }
+
+  sample.clear();
+  sample.shrink_to_fit();
+
+  // Value regions take no flux; fixed points take no source. Data kinds present.
+  for (std::size_t a = 0; a < n; ++a) {
+    const BoundaryCondition& bc = sys.condition(sys.region[a]);
+    if (sys.fixed[a]) {
+      sys.layer[a] = 0.0;
+      sys.source_weight[a] = 0.0;
+      continue;
+    }
+    if (bc.kind == BoundaryKind::value) sys.layer[a] = 0.0;
+    if (sys.layer[a] == 0.0) continue;
+    sys.layer_sum += sys.points.volume[a] * sys.layer[a];
+    if (bc.kind == BoundaryKind::robin) sys.has_robin = true;
+    if (bc.kind == BoundaryKind::nonlinear) sys.has_nonlinear = true;
+    if ((bc.kind == BoundaryKind::robin || bc.kind == BoundaryKind::nonlinear) && spec.reconstruct_boundary_value &&
+        (spec.formulation == Formulation::vc_local || spec.formulation == Formulation::vc_nonlocal))
+      sys.reconstruction_depth[a] = -sys.s[a];
+  }
+  sys.has_value = sys.fixed_count > 0;
+  sys.pure_neumann = !sys.has_robin && !sys.has_nonlinear && !sys.has_value;
+
+  stage("boundary layer");
+  // vc-nonlocal: m_μ K_μ V_j weights of each layer point's average over Ω ∩ B_μ.
+  if (spec.formulation == Formulation::vc_nonlocal) {
+    const double mu = spec.mu > 0.0 ? spec.mu : delta;
+    const Kernel avg = make_kernel(spec.averaging_kernel, d);
+    if (!avg.has_sph()) throw ParameterError("the averaging kernel K must be an SPH kernel (gaussian, quintic or linear), not '" + spec.averaging_kernel + "'");
+    const int reach = static_cast<int>(std::floor(mu / h + 1e-9));
+    const int rz = d >= 3 ? reach : 0, ry = d >= 2 ? reach : 0;
+    sys.average_begin.assign(n + 1, 0);
+    for (std::size_t a = 0; a < n; ++a) {
+      sys.average_begin[a + 1] = sys.average_begin[a];
+      if (sys.layer[a] == 0.0) continue;
+      const Coord c = sys.points.nodes.coord(a);
+      double mass = 0.0;
+      const auto first = sys.average_index.size();
+      for (int k = -rz; k <= rz; ++k)
+        for (int j = -ry; j <= ry; ++j)
+          for (int i = -reach; i <= reach; ++i) {
+            const double r = h * std::sqrt(static_cast<double>(i * i + j * j + k * k));
+            if (r >= mu) continue;
+            const std::int64_t b = sys.points.nodes.find({c[0] + i, c[1] + j, c[2] + k});
+            if (b < 0 || !sys.inside[static_cast<std::size_t>(b)]) continue;
+            const double w = avg.sph(r / mu) * sys.points.volume[static_cast<std::size_t>(b)];
+            if (w <= 0.0) continue;
+            sys.average_index.push_back(static_cast<std::int32_t>(b));
+            sys.average_weight.push_back(w);
+            mass += w;
+          }
+      for (auto k = first; k < sys.average_weight.size(); ++k) sys.average_weight[k] /= mass;
+      sys.average_begin[a + 1] = static_cast<std::int64_t>(sys.average_index.size());
+    }
+    stage("nonlocal averaging");
+  }
+  return sys;
+}
+
+}  // namespace nlgeo

@@ -1,0 +1,215 @@
+// A volume-constrained nonlocal diffusion problem on a domain Ω given by a signed distance field,
+// discretised on a uniform grid (paper sections 3.3–3.7, DESIGN.md sections 2 and 6):
+//
+//   u_t − L_δ u = ζ^b(x) g̃(x, u) + w(x) f(x, t)   at the free points,   u = h(x, t) in value collars,
+//
+// with L_δ the operator of nonlocal/stencil_operator (ψ = κ_i + κ_j, or κ_i φ_i + κ_j φ_j for DDM)
+// and ζ^b a boundary layer that turns boundary data into a volumetric source. `build_system`
+// samples the geometry at the grid points and builds everything a solver needs; `nonlocal/solver`
+// solves it.
+#pragma once
+
+#include <array>
+#include <functional>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "geometry/boundary_layer.hpp"
+#include "geometry/surface_query.hpp"
+#include "geometry/triangle_mesh.hpp"
+#include "nonlocal/kernels.hpp"
+#include "nonlocal/stencil_operator.hpp"
+
+namespace nlgeo {
+
+/// How boundary data enter the equation.
+enum class Formulation {
+  /// Eq. (11): −L_δ u = ζ^b_ε(d_Γ) g̃ + f on Ω, g̃(x) = g(p(x)).
+  vc_local,
+  /// Eq. (14b): the flux source ζ^b_ε(d_Γ) m_μ(x) ∫_Ω K_μ(|x − y|) g̃(y) dy, a local average of g̃.
+  vc_nonlocal,
+  /// Eq. (18)–(20): ψ = φ_ε(x) + φ_ε(y), ζ^b_ε = |∇φ_ε|, source weight φ_ε or 1.
+  ddm,
+  /// Eq. (16b): ζ^b = n·∇φ with φ = χ_Ω smoothed by the SPH kernel W_ε (one-sided: 2 W̄_ε(d), W̄ the
+  /// kernel's 1D marginal), g̃(x) = g at x itself (no closest point).
+  csr_sph,
+  /// Cleary–Monaghan SPH (eq. 8a): the plain quadrature of L_δ on points filling Ω extended by ε
+  /// beyond Γ (Example 3's (−ε, 1 + ε)), flux source W̄_ε(s) g two-sided, volume source on Ω only.
+  sph,
+};
+
+/// Parses "vc-local" | "vc-nonlocal" | "ddm" | "csr-sph" | "sph". @throw ParameterError otherwise.
+Formulation parse_formulation(const std::string& name);
+std::string to_string(Formulation formulation);
+
+/// Boundary layer ζ^b of the vc-local and vc-nonlocal formulations.
+enum class LayerChoice {
+  /// ζ^b_ε(d) from a geometry LayerKernel (constant on (0, σε), smooth 1 − cos 2πr), point-sampled
+  /// or cell-averaged.
+  kernel,
+  /// ζ^b_i = (∇·κ∇s)_i − (L_δ s)_i over the rows the volume constraint truncates, divided by κ at
+  /// the point: the flux the discrete operator itself loses across Γ, per unit volume. It sums to
+  /// ∫_Γ 1 exactly up to the quadrature of ∫ Δs (the area identity holds with the curvature built
+  /// in) and cancels the operator's boundary error layer by layer, so data enter where the
+  /// operator expects them: the solution converges at second order in h with δ ∝ h.
+  consistent,
+};
+
+LayerChoice parse_layer_choice(const std::string& name);
+std::string to_string(LayerChoice choice);
+
+/// Kind of boundary condition on a region of Γ (paper eq. 3, DESIGN.md section 2: κ ∂u/∂n = g).
+enum class BoundaryKind {
+  /// κ ∂u/∂n = g(p, n, t).
+  flux,
+  /// κ ∂u/∂n = −α (u − u∞(p, t)), α > 0: implicit (a positive diagonal), keeps the system definite.
+  robin,
+  /// u = h(x, t): a volume constraint on the collar of grid points outside Ω within δ of Γ.
+  value,
+  /// κ ∂u/∂n = g(p, n, u) with its derivative dg/du (Newton).
+  nonlinear,
+};
+
+/// Boundary data on one region (index = region id of the DistanceField's SurfacePoint).
+struct BoundaryCondition {
+  BoundaryKind kind = BoundaryKind::flux;
+  /// flux: g(p, n, t).
+  std::function<double(const Vec3& p, const Vec3& n, double t)> flux;
+  /// flux: g does not vary along Γ (nor in time): closest points are then not needed for it.
+  bool flux_is_constant = false;
+  /// robin: α > 0 and u∞(p, t).
+  double alpha = 0.0;
+  std::function<double(const Vec3& p, double t)> ambient;
+  /// value: h(x, t) at the collar point x.
+  std::function<double(const Vec3& x, double t)> value;
+  /// nonlinear: g(p, n, u) and ∂g/∂u.
+  std::function<double(const Vec3& p, const Vec3& n, double u)> nonlinear;
+  std::function<double(const Vec3& p, const Vec3& n, double u)> nonlinear_derivative;
+};
+
+/// Everything that defines the continuous model and its discretisation.
+struct ProblemSpec {
+  Formulation formulation = Formulation::vc_local;
+  /// Grid spacing h and horizon δ, world units (δ ≥ h).
+  double spacing = 0.0;
+  double horizon = 0.0;
+  /// Interaction kernel ζ (nonlocal/kernels names) and its options.
+  std::string kernel = "quintic";
+  KernelOptions kernel_options{};
+  /// Rescale the interior stencil so its discrete second moment is exact (asymptotic compatibility).
+  bool moment_correction = true;
+
+  /// Layer of vc-local / vc-nonlocal.
+  LayerChoice layer = LayerChoice::consistent;
+  /// ζ^b kernel, width ε and support σ (units of ε) when layer == kernel; ε is also the DDM, CSR and
+  /// SPH interface width. ε ≤ 0 means ε = δ.
+  LayerKernel layer_kernel = LayerKernel::constant;
+  double epsilon = 0.0;
+  double sigma = 1.0;
+  /// Average ζ^b_ε(s) over each grid cell (s linear across the cell) instead of sampling it at the
+  /// node: with ε ∝ h a point sample's quadrature error does not shrink.
+  bool cell_average = false;
+  /// Cut-cell volumes V_i = |cell_i ∩ Ω| (from s and n, Γ planar across the cell) for vc-local,
+  /// vc-nonlocal and csr-sph, so the points' cells tile Ω instead of a staircase: cells whose centre
+  /// lies just outside but overlap Ω become points too. Value regions keep full cells.
+  bool cut_cells = true;
+  /// Divide the layer by the curvature Jacobian |J(p, −d)| (section 3.3, last paragraph).
+  bool jacobian = false;
+  /// Consistent layer: scale the coefficient of truncated rows so their tangential second moment
+  /// is exact (ψ_ij = c_i κ_i + c_j κ_j), removing the layer's O(δ) deficit of diffusion along Γ.
+  bool tangential_correction = true;
+  /// Evaluate u-dependent data (Robin, nonlinear) at the boundary value reconstructed from the
+  /// point's value along the normal, u(p) ≈ u + d g/κ, instead of at the point itself: removes the
+  /// O(ε) error of g(u(x)) ≠ g(u(p)).
+  bool reconstruct_boundary_value = true;
+
+  /// DDM: phase field and source weight (φ_ε when true, 1 when false).
+  PhaseField phase = PhaseField::clamp;
+  bool source_weight_phase = true;
+
+  /// vc-nonlocal: averaging kernel K (an SPH kernel name) and its support μ (≤ 0: μ = δ).
+  std::string averaging_kernel = "quintic";
+  double mu = 0.0;
+
+  /// κ(x) > 0; empty: κ ≡ 1.
+  std::function<double(const Vec3&)> kappa;
+  /// Volumetric source f(x, t); empty: 0.
+  std::function<double(const Vec3&, double t)> source;
+  /// Boundary data per region id; region ids at or beyond the end use the last entry.
+  std::vector<BoundaryCondition> boundary;
+  /// Pure Neumann problems: subtract c ζ^b (eq. 22b) so the discrete source sums to zero.
+  bool neumann_correction = true;
+};
+
+/// The domain: a signed distance field and what the grid needs to cover it.
+struct Domain {
+  const DistanceField* field = nullptr;
+  int dimension = 3;
+  BoundingBox bounds;
+  /// Principal curvatures at the closest point (for the Jacobian and Δs); empty: estimated from s
+  /// by central differences.
+  std::function<std::array<double, 2>(const Vec3&)> principal_curvatures;
+};
+
+/// The discrete problem: points, geometry samples, operator, layer, data.
+struct System {
+  ProblemSpec spec;
+  int dimension = 3;
+  double epsilon = 0.0;
+  Kernel kernel{KernelKind::quintic, 3};
+  Stencil stencil;
+  PointSet points;
+  /// Per point: signed distance, outward normal, closest point, region (closest only when needed).
+  std::vector<double> s;
+  std::vector<Vec3> normal;
+  std::vector<Vec3> closest;
+  std::vector<int> region;
+  /// Fixed points (value collars) and their values at the current time.
+  std::vector<char> fixed;
+  std::size_t fixed_count = 0;
+  /// Points inside Ω (s < 0): where errors, mass and the volume source count.
+  std::vector<char> inside;
+  /// κ per point (1 when unset); ψ coefficient per point (κ, or κ φ for DDM).
+  std::vector<double> kappa;
+  std::unique_ptr<StencilOperator> op;
+  /// Tangential moment correction c_i of each row (1 away from Γ or when off).
+  std::vector<double> layer_scale;
+  /// ζ^b per point (0 away from Γ) and the source weight w per point.
+  std::vector<double> layer;
+  std::vector<double> source_weight;
+  /// Distance d_i used to reconstruct u(p) from u_i (0 when reconstruction is off).
+  std::vector<double> reconstruction_depth;
+  /// Region of each layer point's boundary condition kind, for quick dispatch.
+  bool has_robin = false, has_nonlinear = false, has_value = false, pure_neumann = true;
+  bool closest_points_computed = false;
+  /// vc-nonlocal averaging: for each layer point, neighbours (point index) and weights m_μ K_μ V_j.
+  std::vector<std::int64_t> average_begin;
+  std::vector<std::int32_t> average_index;
+  std::vector<double> average_weight;
+  /// Σ_i V_i ζ^b_i over the free points (≈ |Γ| of the Neumann/Robin part).
+  double layer_sum = 0.0;
+  /// Depth of the deepest point (the part's inradius on the grid).
+  double max_depth = 0.0;
+
+  /// Wall time of each stage of build_system, in order.
+  std::vector<std::pair<std::string, double>> stage_seconds;
+
+  std::size_t size() const { return points.size(); }
+  /// The boundary condition of region r.
+  const BoundaryCondition& condition(int r) const;
+};
+
+/// Builds the discrete problem. The grid has nodes at cell centres aligned with bounds.min and
+/// covers the points the formulation needs (Ω, Ω's value collars, or {φ_ε > 0}, or Ω + ε).
+/// @throw ParameterError for h ≤ 0, δ < h, ε or δ not smaller than the part's inradius, h larger
+///        than the part, non-positive κ, a formulation/boundary combination that is not supported,
+///        or missing data functions.
+System build_system(const Domain& domain, const ProblemSpec& spec);
+
+/// W̄(t) = ∫_{R^{d−1}} W(√(t² + |y|²)) dy, the 1D marginal of an SPH kernel on the unit ball (so
+/// ∫_R W̄ = 1): the profile of n·∇(χ * W) across a flat boundary. t ≥ 0, units of the support.
+double sph_marginal(const Kernel& kernel, double t);
+
+}  // namespace nlgeo

@@ -1,0 +1,535 @@
+#include "nonlocal/solver.hpp"
+
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+namespace nlgeo {
+
+namespace {
+
+using Vector = std::vector<double>;
+constexpr std::size_t kGrain = 4096;
+
+std::string format(double v) {
+  std::ostringstream o;
+  o.precision(6);
+  o << v;
+  return o.str();
+}
+
+// Deterministic parallel sum of f(i) over [0, n): the split tree depends on n and the grain only,
+// not on the number of threads, so results are bitwise identical with 1 and 2 threads.
+template <class F>
+double sum(std::size_t n, F&& f) {
+  return tbb::parallel_deterministic_reduce(
+      tbb::blocked_range<std::size_t>(0, n, kGrain), 0.0,
+      [&](const tbb::blocked_range<std::size_t>& r, double acc) {
+        for (std::size_t i = r.begin(); i != r.end(); ++i) acc += f(i);
+        return acc;
+      },
+      [](double a, double b) { return a + b; });
+}
+
+template <class F>
+double max_of(std::size_t n, F&& f) {
+  return tbb::parallel_deterministic_reduce(
+      tbb::blocked_range<std::size_t>(0, n, kGrain), 0.0,
+      [&](const tbb::blocked_range<std::size_t>& r, double acc) {
+        for (std::size_t i = r.begin(); i != r.end(); ++i) acc = std::max(acc, f(i));
+        return acc;
+      },
+      [](double a, double b) { return std::max(a, b); });
+}
+
+template <class F>
+void for_each(std::size_t n, F&& f) {
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, kGrain), [&](const auto& r) {
+    for (std::size_t i = r.begin(); i != r.end(); ++i) f(i);
+  });
+}
+
+struct Flux {
+  double g = 0.0;
+  double dg = 0.0;  // ∂g̃/∂u at the point
+};
+
+// g̃ at point a for point value u, with the boundary value reconstructed over `depth`.
+Flux flux_at(const System& sys, std::size_t a, double u, double t, double depth) {
+  const BoundaryCondition& bc = sys.condition(sys.region[a]);
+  const bool at_point = sys.spec.formulation == Formulation::csr_sph;  // eq. (16b): g at x itself
+  const Vec3 p = at_point ? sys.points.nodes.position(a) : sys.closest[a];
+  const Vec3& n = sys.normal[a];
+  const double k = sys.kappa[a];
+  switch (bc.kind) {
+    case BoundaryKind::flux: return {bc.flux(p, n, t), 0.0};
+    case BoundaryKind::robin: {
+      // u(p) = u + depth g/κ with g = −α (u(p) − u∞): g = −α (u − u∞) / (1 + α depth / κ).
+      const double ae = bc.alpha / (1.0 + bc.alpha * depth / k);
+      return {-ae * (u - bc.ambient(p, t)), -ae};
+    }
+    case BoundaryKind::nonlinear: {
+      double up = u;
+      for (int it = 0; it < 50 && depth != 0.0; ++it) {  // up − u − depth g(up)/κ = 0
+        const double r = up - u - depth * bc.nonlinear(p, n, up) / k;
+        const double dr = 1.0 - depth * bc.nonlinear_derivative(p, n, up) / k;
+        const double step = r / dr;
+        up -= step;
+        if (std::abs(step) <= 1e-14 * (1.0 + std::abs(up))) break;
+      }
+      const double g = bc.nonlinear(p, n, up), gp = bc.nonlinear_derivative(p, n, up);
+      return {g, gp / (1.0 - depth * gp / k)};
+    }
+    case BoundaryKind::value: return {0.0, 0.0};
+  }
+  return {};
+}
+
+// The boundary term ζ^b g̃(u) linearised at u: term_i ≈ q_i − D_i u_i.
+struct Linearisation {
+  Vector q, diag;
+  bool exact = true;  // the linearisation is the problem itself (linear, local data)
+};
+
+Linearisation linearise(const System& sys, const Vector& u, double t) {
+  const std::size_t n = sys.size();
+  Linearisation lin;
+  lin.q.assign(n, 0.0);
+  lin.diag.assign(n, 0.0);
+  const bool nonlocal = sys.spec.formulation == Formulation::vc_nonlocal;
+  lin.exact = !sys.has_nonlinear && !(nonlocal && sys.has_robin);
+  std::vector<double> g_all;
+  if (nonlocal) {  // g̃ at every point of Ω the averages read
+    g_all.assign(n, 0.0);
+    for_each(n, [&](std::size_t a) {
+      if (sys.inside[a] && !sys.fixed[a]) {
+        const double depth = sys.spec.reconstruct_boundary_value ? -sys.s[a] : 0.0;
+        g_all[a] = flux_at(sys, a, u[a], t, depth).g;
+      }
+    });
+  }
+  for_each(n, [&](std::size_t a) {
+    const double z = sys.layer[a];
+    if (z == 0.0) return;
+    const Flux f = flux_at(sys, a, u[a], t, sys.reconstruction_depth[a]);
+    const double d = -z * f.dg;
+    lin.diag[a] = d;
+    if (nonlocal) {
+      double avg = 0.0;
+      for (auto k = static_cast<std::size_t>(sys.average_begin[a]); k < static_cast<std::size_t>(sys.average_begin[a + 1]); ++k)
+        avg += sys.average_weight[k] * g_all[static_cast<std::size_t>(sys.average_index[k])];
+      lin.q[a] = z * avg + d * u[a];
+    } else {
+      lin.q[a] = z * f.g + d * u[a];
+    }
+  });
+  return lin;
+}
+
+// b_i = w_i f(x_i, t) at the free points.
+Vector volume_source(const System& sys, double t) {
+  Vector b(sys.size(), 0.0);
+  if (!sys.spec.source) return b;
+  for_each(sys.size(), [&](std::size_t a) {
+    if (sys.source_weight[a] != 0.0) b[a] = sys.source_weight[a] * sys.spec.source(sys.points.nodes.position(a), t);
+  });
+  return b;
+}
+
+// u at the fixed points (value collars) at time t, 0 elsewhere.
+Vector fixed_values(const System& sys, double t) {
+  Vector v(sys.size(), 0.0);
+  if (!sys.has_value) return v;
+  for_each(sys.size(), [&](std::size_t a) {
+    if (sys.fixed[a]) v[a] = sys.condition(sys.region[a]).value(sys.points.nodes.position(a), t);
+  });
+  return v;
+}
+
+// Makes Σ V b = 0 for a pure Neumann problem: returns c with b ← b − c ζ^b (eq. 22b).
+double apply_neumann_correction(const System& sys, Vector& b) {
+  if (!sys.pure_neumann) return 0.0;
+  const auto& v = sys.points.volume;
+  const double total = sum(sys.size(), [&](std::size_t a) { return v[a] * b[a]; });
+  if (!sys.spec.neumann_correction) return 0.0;
+  if (!(sys.layer_sum > 0.0))
+    throw ParameterError("the pure Neumann problem has no boundary layer to carry the correction c (the layer sum is 0); check epsilon and h");
+  const double c = total / sys.layer_sum;
+  for_each(sys.size(), [&](std::size_t a) { b[a] -= c * sys.layer[a]; });
+  return c;
+}
+
+struct CgResult {
+  int iterations = 0;
+  double residual = 0.0;
+  bool converged = false;
+};
+
+// Solves V (σ x + τ (−L x + D x)) = V b on the free points by Jacobi-preconditioned CG, starting
+// from x (fixed entries of x are ignored and returned as 0). `project` removes the constant mode
+// (pure Neumann, σ = 0).
+CgResult conjugate_gradients(const System& sys, double sigma, double tau, const Vector& diag, const Vector& b, Vector& x,
+                             const SolverOptions& options, bool project) {
+  const std::size_t n = sys.size();
+  const auto& v = sys.points.volume;
+  const Vector ldiag = sys.op->diagonal();
+  Vector inv(n, 0.0);
+  for_each(n, [&](std::size_t a) {
+    if (!sys.fixed[a]) inv[a] = 1.0 / (v[a] * (sigma + tau * (-ldiag[a] + diag[a])));
+  });
+  Vector lx;
+  auto apply_m = [&](const Vector& in, Vector& out) {
+    sys.op->apply(in, lx);
+    out.resize(n);
+    for_each(n, [&](std::size_t a) { out[a] = sys.fixed[a] ? 0.0 : v[a] * (sigma * in[a] + tau * (-lx[a] + diag[a] * in[a])); });
+  };
+  const double count_free = static_cast<double>(n - sys.fixed_count);
+  auto remove_mean = [&](Vector& r) {  // Euclidean: the range of M is ⊥ to the constants
+    if (!project) return;
+    const double m = sum(n, [&](std::size_t a) { return sys.fixed[a] ? 0.0 : r[a]; }) / count_free;
+    for_each(n, [&](std::size_t a) {
+      if (!sys.fixed[a]) r[a] -= m;
+    });
+  };
+  for_each(n, [&](std::size_t a) {
+    if (sys.fixed[a]) x[a] = 0.0;
+  });
+  Vector rhs(n);
+  for_each(n, [&](std::size_t a) { rhs[a] = sys.fixed[a] ? 0.0 : v[a] * b[a]; });
+  remove_mean(rhs);
+  const double norm_b = std::sqrt(sum(n, [&](std::size_t a) { return rhs[a] * rhs[a]; }));
+  CgResult result;
+  if (norm_b == 0.0) {
+    std::fill(x.begin(), x.end(), 0.0);
+    result.converged = true;
+    return result;
+  }
+  const int max_it = options.max_iterations > 0 ? options.max_iterations : 20000;
+  Vector r(n), z(n), p(n), q(n);
+  apply_m(x, q);
+  for_each(n, [&](std::size_t a) { r[a] = rhs[a] - q[a]; });
+  remove_mean(r);
+  for_each(n, [&](std::size_t a) { z[a] = inv[a] * r[a]; });
+  p = z;
+  double rz = sum(n, [&](std::size_t a) { return r[a] * z[a]; });
+  double rnorm = std::sqrt(sum(n, [&](std::size_t a) { return r[a] * r[a]; }));
+  int it = 0;
+  while (rnorm > options.tolerance * norm_b && it < max_it) {
+    apply_m(p, q);
+    const double pq = sum(n, [&](std::size_t a) { return p[a] * q[a]; });
+    if (!(pq > 0.0)) break;  // breakdown: M not positive on p (reported as non-convergence)
+    const double alpha = rz / pq;
+    for_each(n, [&](std::size_t a) {
+      x[a] += alpha * p[a];
+      r[a] -= alpha * q[a];
+    });
+    remove_mean(r);
+    for_each(n, [&](std::size_t a) { z[a] = inv[a] * r[a]; });
+    const double rz_new = sum(n, [&](std::size_t a) { return r[a] * z[a]; });
+    const double beta = rz_new / rz;
+    rz = rz_new;
+    for_each(n, [&](std::size_t a) { p[a] = z[a] + beta * p[a]; });
+    rnorm = std::sqrt(sum(n, [&](std::size_t a) { return r[a] * r[a]; }));
+    ++it;
+  }
+  result.iterations = it;
+  result.residual = rnorm / norm_b;
+  result.converged = rnorm <= options.tolerance * norm_b;
+  return result;
+}
+
+double inside_volume(const System& sys) {
+  return sum(sys.size(), [&](std::size_t a) { return sys.inside[a] ? sys.points.volume[a] : 0.0; });
+}
+
+void fix_constant(const System& sys, Vector& u, const SolverOptions& options) {
+  const auto& v = sys.points.volume;
+  const double vol = inside_volume(sys);
+  const double mass = sum(sys.size(), [&](std::size_t a) { return sys.inside[a] ? v[a] * u[a] : 0.0; });
+  const double target = options.nullspace == NullspaceChoice::mean ? options.nullspace_value * vol : options.nullspace_value;
+  const double shift = (target - mass) / vol;
+  for_each(sys.size(), [&](std::size_t a) { u[a] += shift; });
+}
+
+// b_free += (L u_c)_free for the fixed values u_c (they are known: move them to the right side).
+void add_fixed_contribution(const System& sys, const Vector& uc, Vector& b) {
+  if (!sys.has_value) return;
+  Vector lu;
+  sys.op->apply(uc, lu);
+  for_each(sys.size(), [&](std::size_t a) {
+    if (!sys.fixed[a]) b[a] += lu[a];
+  });
+}
+
+}  // namespace
+
+TimeScheme parse_time_scheme(const std::string& name) {
+  if (name == "explicit" || name == "explicit-euler") return TimeScheme::explicit_euler;
+  if (name == "implicit" || name == "implicit-euler") return TimeScheme::implicit_euler;
+  if (name == "crank-nicolson" || name == "cn") return TimeScheme::crank_nicolson;
+  throw ParameterError("unknown time scheme '" + name + "'; valid: explicit, implicit, crank-nicolson");
+}
+
+std::string to_string(TimeScheme scheme) {
+  switch (scheme) {
+    case TimeScheme::explicit_euler: return "explicit";
+    case TimeScheme::implicit_euler: return "implicit";
+    case TimeScheme::crank_nicolson: return "crank-nicolson";
+  }
+  return "?";
+}
+
+Solution solve_steady(const System& sys, const SolverOptions& options, double t) {
+  const std::size_t n = sys.size();
+  Solution sol;
+  sol.u.assign(n, 0.0);
+  const Vector uc = fixed_values(sys, t);
+  const Vector f = volume_source(sys, t);
+  const int max_outer = std::max(1, options.max_outer_iterations);
+  Vector x(n, 0.0);
+  for (int outer = 1; outer <= max_outer; ++outer) {
+    Vector current(n);
+    for_each(n, [&](std::size_t a) { current[a] = sys.fixed[a] ? uc[a] : x[a]; });
+    const Linearisation lin = linearise(sys, current, t);
+    Vector b(n);
+    for_each(n, [&](std::size_t a) { b[a] = sys.fixed[a] ? 0.0 : lin.q[a] + f[a]; });
+    if (sys.pure_neumann) {
+      const auto& v = sys.points.volume;
+      const double total = sum(n, [&](std::size_t a) { return v[a] * b[a]; });
+      const double scale = sum(n, [&](std::size_t a) { return v[a] * std::abs(b[a]); });
+      if (!sys.spec.neumann_correction && std::abs(total) > 1e-10 * scale)
+        throw ParameterError("the pure Neumann problem is singular and its discrete data are incompatible: the sources and fluxes sum to " +
+                             format(total) + " (of " + format(scale) +
+                             " in absolute value) instead of 0; turn the Neumann correction c on (eq. 22b) or make the data balance");
+      sol.report.neumann_c = apply_neumann_correction(sys, b);
+    }
+    add_fixed_contribution(sys, uc, b);
+    Vector previous = x;
+    const CgResult cg = conjugate_gradients(sys, 0.0, 1.0, lin.diag, b, x, options, sys.pure_neumann);
+    sol.report.iterations = cg.iterations;
+    sol.report.total_iterations += cg.iterations;
+    sol.report.residual = cg.residual;
+    sol.report.outer_iterations = outer;
+    if (!cg.converged) {
+      throw ConvergenceError("conjugate gradients did not converge: relative residual " + format(cg.residual) + " after " +
+                             std::to_string(cg.iterations) + " iterations (tolerance " + format(options.tolerance) +
+                             "); raise the iteration limit, loosen the tolerance, or check that the problem is well posed (a Robin or "
+                             "value condition, or compatible Neumann data)");
+    }
+    if (lin.exact) {
+      sol.report.converged = true;
+      break;
+    }
+    const double change = max_of(n, [&](std::size_t a) { return std::abs(x[a] - previous[a]); });
+    const double scale = max_of(n, [&](std::size_t a) { return std::abs(x[a]); });
+    if (change <= options.outer_tolerance * (1.0 + scale)) {
+      sol.report.converged = true;
+      break;
+    }
+    if (outer == max_outer)
+      throw ConvergenceError("the nonlinear/nonlocal boundary iteration did not converge in " + std::to_string(max_outer) +
+                             " iterations (last change " + format(change) + "); raise the limit or check that g is decreasing in u");
+  }
+  sol.report.method = sys.has_nonlinear ? "newton + pcg-jacobi" : (sys.spec.formulation == Formulation::vc_nonlocal && sys.has_robin ? "picard + pcg-jacobi" : "pcg-jacobi");
+  for_each(n, [&](std::size_t a) { sol.u[a] = sys.fixed[a] ? uc[a] : x[a]; });
+  if (sys.pure_neumann) fix_constant(sys, sol.u, options);
+  return sol;
+}
+
+double explicit_dt_limit(const System& sys) {
+  const Vector u(sys.size(), 0.0);
+  const Linearisation lin = linearise(sys, u, 0.0);
+  const double dmax = max_of(sys.size(), [&](std::size_t a) { return lin.diag[a]; });
+  return 2.0 / (sys.op->row_sum_bound() + dmax);
+}
+
+TransientReport solve_transient(const System& sys, Vector& u, const TransientOptions& options) {
+  const std::size_t n = sys.size();
+  if (u.size() != n) throw ParameterError("initial state has " + std::to_string(u.size()) + " values for " + std::to_string(n) + " points");
+  if (!(options.t_end > options.t_start)) throw ParameterError("t_end must be after t_start");
+  TransientReport rep;
+  const auto& v = sys.points.volume;
+  {
+    const Linearisation lin = linearise(sys, u, options.t_start);
+    const double dmax = max_of(n, [&](std::size_t a) { return lin.diag[a]; });
+    rep.dt_limit = 2.0 / (sys.op->row_sum_bound() + dmax);
+  }
+  double dt = options.dt;
+  if (options.scheme == TimeScheme::explicit_euler) {
+    if (dt <= 0.0) dt = 0.9 * rep.dt_limit;
+    if (dt > rep.dt_limit * (1.0 + 1e-12) && !options.force)
+      throw ParameterError("explicit time step dt = " + format(dt) + " is above the stability limit " + format(rep.dt_limit) +
+                           " (2 / Gershgorin bound of the spectrum); use dt <= " + format(rep.dt_limit) +
+                           ", dt = auto, an implicit scheme, or force it");
+  } else if (!(dt > 0.0)) {
+    throw ParameterError("the implicit schemes need a time step dt > 0 (auto is only for explicit Euler)");
+  }
+  const long steps = static_cast<long>(std::ceil((options.t_end - options.t_start) / dt - 1e-9));
+  dt = (options.t_end - options.t_start) / static_cast<double>(steps);
+  rep.dt = dt;
+  auto mass = [&](const Vector& w) { return sum(n, [&](std::size_t a) { return sys.inside[a] ? v[a] * w[a] : 0.0; }); };
+  {
+    const Vector uc = fixed_values(sys, options.t_start);
+    for_each(n, [&](std::size_t a) {
+      if (sys.fixed[a]) u[a] = uc[a];
+    });
+  }
+  rep.mass_initial = mass(u);
+  const double scale0 = std::max(1.0, max_of(n, [&](std::size_t a) { return std::abs(u[a]); }));
+  const double blowup = 1e10 * scale0;
+  if (options.observer) options.observer(0, options.t_start, u);
+
+  // b(t, u) = q − D u + w f − c ζ^b + (L u_c) on free points: the part of the right side that is
+  // not −(−L u) for the free values.
+  auto rhs = [&](double t, const Vector& state, Linearisation& lin, Vector& uc) {
+    lin = linearise(sys, state, t);
+    const Vector f = volume_source(sys, t);
+    Vector b(n);
+    for_each(n, [&](std::size_t a) { b[a] = sys.fixed[a] ? 0.0 : lin.q[a] + f[a]; });
+    if (sys.pure_neumann && sys.spec.neumann_correction) rep.neumann_c = apply_neumann_correction(sys, b);
+    uc = fixed_values(sys, t);
+    return b;
+  };
+
+  Vector lu, next(n), x(n);
+  double t = options.t_start;
+  for (long step = 1; step <= steps; ++step) {
+    const double t_next = options.t_start + dt * static_cast<double>(step);
+    Linearisation lin;
+    Vector uc;
+    double change = 0.0;
+    if (options.scheme == TimeScheme::explicit_euler) {
+      const Vector b = rhs(t, u, lin, uc);
+      sys.op->apply(u, lu);
+      const Vector uc_next = fixed_values(sys, t_next);
+      for_each(n, [&](std::size_t a) {
+        next[a] = sys.fixed[a] ? uc_next[a] : u[a] + dt * (lu[a] + b[a] - lin.diag[a] * u[a]);
+      });
+    } else {
+      // θ-scheme: (I + θ dt A) u^{n+1} = u^n − (1 − θ) dt A u^n + dt [θ b^{n+1} + (1 − θ) b^n],
+      // A u = −L u + D u on the free points, D and q linearised at u^n.
+      const double theta = options.scheme == TimeScheme::implicit_euler ? 1.0 : 0.5;
+      Linearisation lin_next;
+      Vector uc_next;
+      const Vector b_next = rhs(t_next, u, lin_next, uc_next);
+      Vector state = u;
+      for_each(n, [&](std::size_t a) {
+        if (sys.fixed[a]) state[a] = 0.0;
+      });
+      Vector b(n);
+      if (theta < 1.0) {
+        const Vector b_now = rhs(t, u, lin, uc);
+        sys.op->apply(state, lu);
+        for_each(n, [&](std::size_t a) {
+          b[a] = sys.fixed[a] ? 0.0
+                              : u[a] / dt - (1.0 - theta) * (-lu[a] + lin_next.diag[a] * u[a]) + theta * b_next[a] + (1.0 - theta) * b_now[a];
+        });
+        // fixed values at both times enter through L u_c
+        Vector mix(n);
+        for_each(n, [&](std::size_t a) { mix[a] = sys.fixed[a] ? theta * uc_next[a] + (1.0 - theta) * uc[a] : 0.0; });
+        add_fixed_contribution(sys, mix, b);
+      } else {
+        for_each(n, [&](std::size_t a) { b[a] = sys.fixed[a] ? 0.0 : u[a] / dt + b_next[a]; });
+        add_fixed_contribution(sys, uc_next, b);
+      }
+      x = u;
+      const CgResult cg = conjugate_gradients(sys, 1.0 / dt, theta, lin_next.diag, b, x, options.linear, false);
+      rep.linear_iterations += cg.iterations;
+      if (!cg.converged)
+        throw ConvergenceError("the linear solve of time step " + std::to_string(step) + " (t = " + format(t_next) +
+                               ") did not converge: relative residual " + format(cg.residual) + " after " + std::to_string(cg.iterations) +
+                               " iterations");
+      for_each(n, [&](std::size_t a) { next[a] = sys.fixed[a] ? uc_next[a] : x[a]; });
+    }
+    change = max_of(n, [&](std::size_t a) { return std::abs(next[a] - u[a]); });
+    const double size = max_of(n, [&](std::size_t a) { return std::isfinite(next[a]) ? std::abs(next[a]) : HUGE_VAL; });
+    if (!std::isfinite(size) || !std::isfinite(change) || size > blowup) {
+      std::ostringstream msg;
+      msg << "the solution blew up at step " << step << " (t = " << format(t_next) << "): "
+          << (std::isfinite(size) ? "max |u| = " + format(size) + " exceeds 1e10 times the initial scale" : std::string("non-finite values"))
+          << "; dt = " << format(dt) << ", stability limit " << format(rep.dt_limit) << " — use a smaller dt or an implicit scheme";
+      throw ConvergenceError(msg.str());
+    }
+    u.swap(next);
+    t = t_next;
+    rep.steps = step;
+    const bool steady = options.steady_tolerance > 0.0 && change / dt < options.steady_tolerance;
+    if (options.observer && ((options.output_every > 0 && step % options.output_every == 0) || step == steps || steady))
+      options.observer(step, t, u);
+    if (steady) {
+      rep.reached_steady = true;
+      break;
+    }
+  }
+  rep.t = t;
+  rep.mass_final = mass(u);
+  return rep;
+}
+
+Diagnostics diagnose(const System& sys, const Vector& u, double t, double neumann_c) {
+  const std::size_t n = sys.size();
+  const auto& v = sys.points.volume;
+  Diagnostics dg;
+  dg.mass = sum(n, [&](std::size_t a) { return sys.inside[a] ? v[a] * u[a] : 0.0; });
+  const Linearisation lin = linearise(sys, u, t);
+  int regions = 1;
+  for (std::size_t a = 0; a < n; ++a) regions = std::max(regions, sys.region[a] + 1);
+  dg.region_flux.assign(static_cast<std::size_t>(regions), 0.0);
+  for (std::size_t a = 0; a < n; ++a) {
+    if (sys.layer[a] == 0.0) continue;
+    dg.region_flux[static_cast<std::size_t>(std::max(0, sys.region[a]))] += v[a] * (lin.q[a] - lin.diag[a] * u[a]);
+  }
+  const Vector f = volume_source(sys, t);
+  dg.source_total = sum(n, [&](std::size_t a) { return v[a] * f[a]; });
+  dg.layer_sum = sys.layer_sum;
+  dg.correction_total = -neumann_c * sys.layer_sum;
+  dg.balance = dg.source_total + dg.correction_total;
+  for (double r : dg.region_flux) dg.balance += r;
+  return dg;
+}
+
+ErrorNorms error_norms(const System& sys, const Vector& u, const std::function<double(const Vec3&)>& exact, double shift, double min_depth) {
+  const std::size_t n = sys.size();
+  const auto& v = sys.points.volume;
+  std::vector<double> e(n, 0.0);
+  std::vector<char> use(n, 0);
+  for_each(n, [&](std::size_t a) {
+    if (!sys.inside[a] || -sys.s[a] < min_depth) return;
+    use[a] = 1;
+    e[a] = u[a] - exact(sys.points.nodes.position(a)) - shift;
+  });
+  ErrorNorms out;
+  out.shift = shift;
+  out.l1 = sum(n, [&](std::size_t a) { return use[a] ? v[a] * std::abs(e[a]) : 0.0; });
+  out.l2 = std::sqrt(sum(n, [&](std::size_t a) { return use[a] ? v[a] * e[a] * e[a] : 0.0; }));
+  out.linf = max_of(n, [&](std::size_t a) { return use[a] ? std::abs(e[a]) : 0.0; });
+  for (std::size_t a = 0; a < n; ++a) out.points += use[a];
+  return out;
+}
+
+double mean_difference(const System& sys, const Vector& u, const std::function<double(const Vec3&)>& exact, double min_depth) {
+  const std::size_t n = sys.size();
+  const auto& v = sys.points.volume;
+  auto use = [&](std::size_t a) { return sys.inside[a] && -sys.s[a] >= min_depth; };
+  const double vol = sum(n, [&](std::size_t a) { return use(a) ? v[a] : 0.0; });
+  if (!(vol > 0.0)) throw ParameterError("no point of the domain is deeper than " + format(min_depth));
+  return sum(n, [&](std::size_t a) { return use(a) ? v[a] * (u[a] - exact(sys.points.nodes.position(a))) : 0.0; }) / vol;
+}
+
+std::vector<double> boundary_values(const System& sys, const Vector& u, double t) {
+  Vector out = u;
+  for_each(sys.size(), [&](std::size_t a) {
+    if (sys.layer[a] == 0.0 || sys.fixed[a]) return;
+    const double depth = -sys.s[a];
+    const BoundaryCondition& bc = sys.condition(sys.region[a]);
+    if (bc.kind == BoundaryKind::value) return;
+    const Flux f = flux_at(sys, a, u[a], t, depth);
+    out[a] = u[a] + depth * f.g / sys.kappa[a];
+  });
+  return out;
+}
+
+}  // namespace nlgeo

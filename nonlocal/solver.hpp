@@ -1,0 +1,154 @@
+// Steady and transient solvers for a System (nonlocal/problem.hpp) and the diagnostics a user reads:
+// mass, flux per boundary region, source total, errors against an exact solution.
+//
+// Every linear solve is preconditioned conjugate gradients on the symmetric form
+//   M u = V (−L u + D u) = V b,
+// V the point volumes, D ≥ 0 the implicit Robin/Newton diagonal: V_i L_ij is symmetric, so M is
+// symmetric positive (semi-)definite. Pure Neumann problems are solved on the mean-zero subspace
+// after the constant c of eq. (22b) makes the data compatible.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "geometry/errors.hpp"
+#include "nonlocal/problem.hpp"
+
+namespace nlgeo {
+
+/// A solver did not reach its tolerance (or a run blew up): the message says what was reached.
+class ConvergenceError : public Error {
+ public:
+  using Error::Error;
+};
+
+/// How the free constant of a pure Neumann solution is fixed.
+enum class NullspaceChoice {
+  /// Volume-weighted mean over Ω equals `nullspace_value`.
+  mean,
+  /// Total mass Σ V_i u_i over Ω equals `nullspace_value`.
+  mass,
+};
+
+struct SolverOptions {
+  /// Relative residual ‖r‖ / ‖V b‖ to reach.
+  double tolerance = 1e-10;
+  /// CG iteration limit (0: 20 000).
+  int max_iterations = 0;
+  NullspaceChoice nullspace = NullspaceChoice::mean;
+  double nullspace_value = 0.0;
+  /// Outer (Newton/Picard) iterations for u-dependent or nonlocal data, and their tolerance on
+  /// max |Δu| / (1 + max |u|).
+  int max_outer_iterations = 50;
+  double outer_tolerance = 1e-10;
+};
+
+struct SolveReport {
+  /// CG iterations of the last linear solve and their total over the outer iterations.
+  int iterations = 0;
+  int total_iterations = 0;
+  /// Relative residual reached by the last linear solve.
+  double residual = 0.0;
+  bool converged = false;
+  /// Newton/Picard iterations (1 for a linear local problem).
+  int outer_iterations = 0;
+  /// The solvability constant c of eq. (22b) subtracted from g̃ (0 unless pure Neumann).
+  double neumann_c = 0.0;
+  std::string method = "pcg-jacobi";
+};
+
+struct Solution {
+  std::vector<double> u;
+  SolveReport report;
+};
+
+/// Solves the steady problem at time t.
+/// @throw ConvergenceError when CG or the outer iteration does not converge (message has the
+///        iterations and residual reached); ParameterError for an incompatible pure Neumann
+///        problem with the correction off (the source total, and the fix).
+Solution solve_steady(const System& system, const SolverOptions& options = {}, double t = 0.0);
+
+enum class TimeScheme { explicit_euler, implicit_euler, crank_nicolson };
+TimeScheme parse_time_scheme(const std::string& name);
+std::string to_string(TimeScheme scheme);
+
+struct TransientOptions {
+  TimeScheme scheme = TimeScheme::explicit_euler;
+  /// Time step; ≤ 0: "auto" (0.9 of the explicit stability limit for explicit Euler; required > 0
+  /// for the implicit schemes).
+  double dt = 0.0;
+  double t_start = 0.0;
+  double t_end = 1.0;
+  /// Allow an explicit dt above the stability limit (blow-up is then still detected).
+  bool force = false;
+  /// Stop early once max |u^{n+1} − u^n| / dt falls below this (0: never).
+  double steady_tolerance = 0.0;
+  /// Call `observer` every this many steps (and at the first and last); 0: never.
+  int output_every = 0;
+  std::function<void(long step, double t, const std::vector<double>& u)> observer;
+  /// Linear solves of the implicit schemes.
+  SolverOptions linear{};
+};
+
+struct TransientReport {
+  long steps = 0;
+  double t = 0.0;
+  double dt = 0.0;
+  /// 2 / (Gershgorin bound of the spectrum of −L + D): explicit Euler is stable below it.
+  double dt_limit = 0.0;
+  double mass_initial = 0.0;
+  double mass_final = 0.0;
+  long linear_iterations = 0;
+  bool reached_steady = false;
+  /// c of eq. (22b) at the last step (pure Neumann with the correction on).
+  double neumann_c = 0.0;
+};
+
+/// The explicit Euler stability limit 2 / λ̄, λ̄ ≥ λ_max(−L + D) from Gershgorin's theorem.
+double explicit_dt_limit(const System& system);
+
+/// Advances u (one value per point; fixed points are overwritten by their values) from t_start to
+/// t_end. @throw ParameterError for an explicit dt above the limit (unless forced) or a
+/// non-positive implicit dt; ConvergenceError on blow-up (non-finite values or growth beyond
+/// 1e10 × the initial scale) with the step number, or when a linear solve fails.
+TransientReport solve_transient(const System& system, std::vector<double>& u, const TransientOptions& options);
+
+/// Mass, flux per region and the source total for u at time t (after any c correction).
+struct Diagnostics {
+  /// Σ_{Ω} V_i u_i.
+  double mass = 0.0;
+  /// Σ_i V_i ζ^b_i g̃_i(u) per region id, the boundary flux into Ω (negative: leaving).
+  std::vector<double> region_flux;
+  /// Σ_i V_i w_i f_i.
+  double source_total = 0.0;
+  /// −c Σ V ζ^b, the correction's contribution (0 unless pure Neumann with the correction on).
+  double correction_total = 0.0;
+  /// source_total + Σ region_flux + correction_total: the net rate of change of mass.
+  double balance = 0.0;
+  /// Σ V ζ^b over the flux-carrying layer (≈ |Γ|).
+  double layer_sum = 0.0;
+};
+Diagnostics diagnose(const System& system, const std::vector<double>& u, double t, double neumann_c = 0.0);
+
+/// Volume-weighted error norms over the points inside Ω: ∫|e|, (∫e²)^½, max|e| of
+/// e = u − u* − shift.
+struct ErrorNorms {
+  double l1 = 0.0, l2 = 0.0, linf = 0.0;
+  double shift = 0.0;
+  std::size_t points = 0;
+};
+/// @param min_depth only points deeper than this (≥ 0) count, e.g. to measure away from the layer.
+ErrorNorms error_norms(const System& system, const std::vector<double>& u, const std::function<double(const Vec3&)>& exact,
+                       double shift = 0.0, double min_depth = 0.0);
+
+/// Volume-weighted mean of u − u* over the points of Ω deeper than min_depth: the constant a
+/// solution known up to a constant is compared modulo.
+double mean_difference(const System& system, const std::vector<double>& u, const std::function<double(const Vec3&)>& exact,
+                       double min_depth = 0.0);
+
+/// u(p) reconstructed at each point's closest boundary point from the point value and the
+/// boundary data (u + d g/κ along the inward normal); points without a layer keep u.
+std::vector<double> boundary_values(const System& system, const std::vector<double>& u, double t);
+
+}  // namespace nlgeo

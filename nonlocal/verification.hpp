@@ -1,0 +1,71 @@
+// Verification studies of the paper's examples and of 3D problems with exact solutions
+// (DESIGN.md section 7). Each study runs a refinement sequence and returns one record per run with
+// its errors and the observed orders against the previous run; `nlgeo verify` prints them and the
+// tests assert the orders on the coarse end.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "nonlocal/problem.hpp"
+
+namespace nlgeo {
+
+struct VerifyRecord {
+  std::string example;
+  std::string formulation;
+  /// What the error is measured against ("u": the local solution; "u_eps": the formulation's
+  /// δ → 0 limit; "u_exact": a manufactured solution).
+  std::string reference = "u";
+  /// A short label of the variant (layer kind, options) to tell runs of one example apart.
+  std::string variant;
+  int dimension = 1;
+  double epsilon = 0.0, delta = 0.0, h = 0.0;
+  bool moment_correction = true;
+  std::size_t points = 0;
+  double l1 = 0.0, l2 = 0.0, linf = 0.0;
+  /// L2 error over points deeper than max(ε, δ) (away from the layer), and on Γ (reconstructed
+  /// boundary values against u*(p), L∞), when measured.
+  double l2_interior = -1.0, linf_boundary = -1.0;
+  /// Observed orders log(e_prev/e)/log(h_prev/h) against the previous run of the same series (0 for
+  /// the first).
+  double order_l1 = 0.0, order_l2 = 0.0, order_linf = 0.0;
+  int iterations = 0;
+  long steps = 0;
+  double neumann_c = 0.0;
+  double seconds = 0.0;
+};
+
+/// Example 1 (1D, −u'' = 2 on (0, 1), u'(0) = 1, u'(1) = −1, u = x − x²): for each ε, δ = ε ·
+/// delta_over_eps and h = δ · h_over_delta. Formulations vc-local (constant layer on (0, ε)),
+/// csr-sph (Gaussian W, one-sided) and ddm (φ = min(x/ε, (1 − x)/ε, 1), source weight 1). Errors
+/// modulo the constant fixed on the interior (x ∈ (ε + δ, 1 − ε − δ)), against u and against the
+/// formulation's δ → 0 solution u^ε where it is known in closed form.
+std::vector<VerifyRecord> verify_example1(const std::vector<double>& epsilons, double delta_over_eps = 0.25, double h_over_delta = 0.25);
+
+/// Example 2 (2D unit disc, Robin g = −α(u − u∞) with α = 1, kernel 12/π r(1 − r) (the paper's 6/π
+/// renormalised to eq. 1), layer 2(1 − r) on (0, ε)) with the manufactured harmonic u* = eˣ cos y
+/// (u∞ = u* + ∂ₙu*): δ = ε, h = δ / 4, for each δ.
+std::vector<VerifyRecord> verify_example2(const std::vector<double>& deltas);
+
+/// Example 3 (1D transient u_t = u_xx + r, r = 2g = 0.8, ∂u/∂x = g at 0 and −g at 1, u(0) = ũ(0.5),
+/// run to steady state by explicit Euler with dt = auto): quintic kernel, δ = ε, h = α ε, DDM
+/// (φ clamp, ψ = φ(x) + φ(y)) and SPH (Cleary–Monaghan on (−ε, 1 + ε)), each with the moment
+/// correction on and off. L1 error against ũ + c, c matching the masses.
+std::vector<VerifyRecord> verify_example3(const std::vector<double>& epsilons, const std::vector<double>& alphas);
+
+/// 3D: ball of radius 0.5 (or a torus R = 0.35, r = 0.15) with u* = sin(2x) + z cos(3y) + x y, Robin
+/// α = 1 or pure Neumann data, δ = ε = 3h, for each h. `variant` selects the boundary treatment:
+/// "consistent" (the default formulation), "constant" (point-sampled constant layer on (0, ε) over
+/// full cells at the nodes inside Ω: the paper's eq. 11 as is), "constant-cell" (cell-averaged),
+/// "smooth-cell-jacobian" (1 − cos 2πr layer, cell-averaged, divided by the curvature Jacobian),
+/// and ablations of the default: "consistent-only" (no cut cells, no tangential correction),
+/// "consistent-cut" (cut cells, no tangential correction).
+std::vector<VerifyRecord> verify_3d(const std::string& shape, const std::string& data, const std::string& variant,
+                                    const std::vector<double>& spacings, bool moment_correction = true);
+
+/// Fills order_* of each record from the previous record with the same example, formulation,
+/// reference, variant and moment correction.
+void fill_orders(std::vector<VerifyRecord>& records);
+
+}  // namespace nlgeo

@@ -1,0 +1,498 @@
+// The discrete problem and its solvers: every formulation and boundary kind against exact
+// solutions, the asymptotic-compatibility headline (moment correction), exact mass conservation of
+// transient runs, time-scheme orders, thread independence, and every bad input of issue 3.
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+#include <cmath>
+#include <map>
+
+#include "geometry/analytic_shapes.hpp"
+#include "geometry/errors.hpp"
+#include "nonlocal/problem.hpp"
+#include "nonlocal/solver.hpp"
+
+namespace nlgeo {
+namespace {
+
+Domain domain_of(const AnalyticShape& shape) {
+  Domain dom;
+  dom.field = &shape;
+  dom.dimension = shape.dimension();
+  dom.bounds = shape.bounds();
+  dom.principal_curvatures = [&shape](const Vec3& x) { return shape.principal_curvatures(x); };
+  return dom;
+}
+
+// u* = sin(2x) + z cos(3y) + x y and its derivatives (the manufactured solution of the 3D studies).
+double u_star(const Vec3& x) { return std::sin(2.0 * x[0]) + x[2] * std::cos(3.0 * x[1]) + x[0] * x[1]; }
+Vec3 grad_u_star(const Vec3& x) {
+  return {2.0 * std::cos(2.0 * x[0]) + x[1], -3.0 * x[2] * std::sin(3.0 * x[1]) + x[0], std::cos(3.0 * x[1])};
+}
+double minus_laplacian_u_star(const Vec3& x, double) { return 4.0 * std::sin(2.0 * x[0]) + 9.0 * x[2] * std::cos(3.0 * x[1]); }
+
+BoundaryCondition robin_for_u_star(const AnalyticShape& shape, double alpha) {
+  BoundaryCondition bc;
+  bc.kind = BoundaryKind::robin;
+  bc.alpha = alpha;
+  bc.ambient = [&shape, alpha](const Vec3& p, double) { return u_star(p) + dot(grad_u_star(p), shape.query(p).normal) / alpha; };
+  return bc;
+}
+
+BoundaryCondition flux_for_u_star(const AnalyticShape& shape) {
+  BoundaryCondition bc;
+  bc.kind = BoundaryKind::flux;
+  bc.flux = [&shape](const Vec3& p, const Vec3&, double) { return dot(grad_u_star(p), shape.query(p).normal); };
+  return bc;
+}
+
+ProblemSpec disc_spec(double h) {
+  ProblemSpec spec;
+  spec.spacing = h;
+  spec.horizon = 3.0 * h;
+  spec.source = minus_laplacian_u_star;
+  return spec;
+}
+
+double l2_error(const System& sys, const std::vector<double>& u, bool modulo_constant = false) {
+  const double shift = modulo_constant ? mean_difference(sys, u, u_star) : 0.0;
+  return error_norms(sys, u, u_star, shift).l2;
+}
+
+TEST(Problem, FormulationNamesRoundTrip) {
+  for (const std::string name : {"vc-local", "vc-nonlocal", "ddm", "csr-sph", "sph"}) EXPECT_EQ(to_string(parse_formulation(name)), name);
+  EXPECT_THROW(parse_formulation("fem"), ParameterError);
+  EXPECT_EQ(to_string(parse_time_scheme("crank-nicolson")), "crank-nicolson");
+  EXPECT_THROW(parse_time_scheme("rk4"), ParameterError);
+}
+
+TEST(Problem, SphMarginalHasUnitMass) {
+  // W̄ = ∫_{R^{d−1}} W: ∫_R W̄ = ∫_{R^d} W = 1 in every dimension (the CSR and SPH layers' mass).
+  for (int d = 1; d <= 3; ++d) {
+    for (const std::string name : {"quintic", "gaussian", "linear"}) {
+      const Kernel k = make_kernel(name, d);
+      double sum = 0.0;
+      const int m = 4000;
+      for (int i = 0; i < m; ++i) sum += 2.0 * sph_marginal(k, (i + 0.5) / m) / m;
+      EXPECT_NEAR(sum, 1.0, 2e-6) << name << " d=" << d;
+    }
+  }
+}
+
+TEST(Problem, ConsistentLayerSumsToTheSurfaceArea) {
+  // Σ V ζ^b = ∫_Γ 1 with cut cells (the disc's perimeter π, the ball's area π): second order.
+  const auto disc = make_disc({0, 0, 0}, 0.5);
+  double previous = 0.0;
+  for (double h : {1.0 / 16, 1.0 / 32, 1.0 / 64}) {
+    ProblemSpec spec = disc_spec(h);
+    spec.boundary = {robin_for_u_star(*disc, 1.0)};
+    const System sys = build_system(domain_of(*disc), spec);
+    const double error = std::abs(sys.layer_sum - M_PI) / M_PI;
+    EXPECT_LT(error, 0.3 * h) << "h = " << h;
+    if (previous > 0.0) {
+      EXPECT_LT(error, previous);
+    }
+    previous = error;
+  }
+}
+
+TEST(Problem, MomentCorrectionFixesTheDiffusionCoefficient) {
+  // The headline of asymptotic compatibility: at fixed δ/h = 3 the plain quadrature converges to
+  // κ_eff = m (the stencil's discrete second moment), not 1. −Δu = 4 on the disc with u = R² − r²
+  // imposed on a collar (a value volume constraint): the computed u is u*/κ_eff, so
+  // κ_eff = u*(0)/u(0). Constant kernel, 2D: m = 0.849 at δ = 3h.
+  const auto disc = make_disc({0, 0, 0}, 0.5);
+  auto exact = [](const Vec3& x) { return 0.25 - x[0] * x[0] - x[1] * x[1]; };
+  for (const bool correction : {false, true}) {
+    double previous_error = 1.0;
+    for (double h : {1.0 / 24, 1.0 / 48}) {
+      ProblemSpec spec;
+      spec.spacing = h;
+      spec.horizon = 3.0 * h;
+      spec.kernel = "constant";
+      spec.moment_correction = correction;
+      spec.source = [](const Vec3&, double) { return 4.0; };
+      BoundaryCondition bc;
+      bc.kind = BoundaryKind::value;
+      bc.value = [exact](const Vec3& x, double) { return exact(x); };
+      spec.boundary = {bc};
+      const System sys = build_system(domain_of(*disc), spec);
+      ASSERT_GT(sys.fixed_count, 0U);
+      const Solution sol = solve_steady(sys);
+      // the point nearest the centre
+      std::size_t centre = 0;
+      for (std::size_t a = 0; a < sys.size(); ++a)
+        if (norm(sys.points.nodes.position(a)) < norm(sys.points.nodes.position(centre))) centre = a;
+      const double kappa_eff = exact(sys.points.nodes.position(centre)) / sol.u[centre];
+      if (!correction) {
+        // converges to m (at first order in h: the collar's boundary effect), not to 1
+        EXPECT_NEAR(kappa_eff, sys.stencil.second_moment, 1.4 * h) << "h = " << h;
+        EXPECT_LT(kappa_eff, 0.91);
+        EXPECT_NEAR(sys.stencil.second_moment, 0.849, 0.001);
+      } else {
+        const double error = error_norms(sys, sol.u, exact).l2;
+        EXPECT_NEAR(kappa_eff, 1.0, 1e-3) << "h = " << h;
+        EXPECT_LT(error, previous_error);
+        previous_error = error;
+      }
+    }
+  }
+}
+
+TEST(Solver, BallRobinConvergesAtSecondOrder) {
+  // Default formulation (vc-local, consistent layer, cut cells, tangential correction, boundary
+  // value reconstruction) against u*; measured 1.47e-3 and 7.0e-4 (order 1.8): assert ≥ 1.5 and
+  // the level that is 20x below the plain formulation's 2.0e-2 / 4.5e-2.
+  const auto ball = make_ball({0, 0, 0}, 0.5);
+  std::vector<double> errors;
+  for (double h : {1.0 / 16, 1.0 / 24}) {
+    ProblemSpec spec = disc_spec(h);
+    spec.boundary = {robin_for_u_star(*ball, 1.0)};
+    const System sys = build_system(domain_of(*ball), spec);
+    const Solution sol = solve_steady(sys);
+    EXPECT_TRUE(sol.report.converged);
+    EXPECT_LT(sol.report.residual, 1e-10);
+    errors.push_back(l2_error(sys, sol.u));
+  }
+  EXPECT_LT(errors[0], 2.2e-3);
+  EXPECT_GT(std::log(errors[0] / errors[1]) / std::log(1.5), 1.5) << errors[0] << " " << errors[1];
+}
+
+TEST(Solver, EveryFormulationSolvesTheDiscRobinProblem) {
+  // 2D disc, Robin α = 1, u*: each formulation converges (error falls from h = 1/16 to 1/32) and
+  // vc-local's consistent layer is the most accurate.
+  const auto disc = make_disc({0, 0, 0}, 0.5);
+  std::map<std::string, std::vector<double>> errors;
+  for (const std::string name : {"vc-local", "vc-nonlocal", "ddm", "csr-sph", "sph"}) {
+    for (double h : {1.0 / 16, 1.0 / 32}) {
+      ProblemSpec spec = disc_spec(h);
+      spec.formulation = parse_formulation(name);
+      spec.boundary = {robin_for_u_star(*disc, 1.0)};
+      const System sys = build_system(domain_of(*disc), spec);
+      const Solution sol = solve_steady(sys);
+      EXPECT_TRUE(sol.report.converged) << name;
+      if (name == "vc-nonlocal") {
+        EXPECT_GT(sol.report.outer_iterations, 1) << "Robin data averaged by K_mu need a Picard iteration";
+      }
+      errors[name].push_back(l2_error(sys, sol.u));
+    }
+    EXPECT_LT(errors[name][1], errors[name][0]) << name;
+  }
+  for (const auto& [name, e] : errors) {
+    if (name != "vc-local") {
+      EXPECT_LT(errors["vc-local"][1], e[1]) << name;
+    }
+  }
+}
+
+TEST(Solver, PureNeumannReportsTheSolvabilityConstant) {
+  // Pure Neumann data of u*: compatible in the continuum, so c is small and falls with h; the
+  // solution is fixed by its mean (and, asked for, by its mass).
+  // off-centre, so the data are not compatible by symmetry alone
+  const auto ball = make_ball({0.1, 0.2, 0.05}, 0.5);
+  double previous_c = 1.0;
+  for (double h : {1.0 / 16, 1.0 / 24}) {
+    ProblemSpec spec = disc_spec(h);
+    spec.boundary = {flux_for_u_star(*ball)};
+    const System sys = build_system(domain_of(*ball), spec);
+    EXPECT_TRUE(sys.pure_neumann);
+    const Solution sol = solve_steady(sys);
+    EXPECT_LT(std::abs(sol.report.neumann_c), previous_c);
+    previous_c = std::abs(sol.report.neumann_c);
+    EXPECT_LT(l2_error(sys, sol.u, true), 3e-3);
+    const Diagnostics dg = diagnose(sys, sol.u, 0.0, sol.report.neumann_c);
+    EXPECT_NEAR(dg.mass, 0.0, 1e-12);  // mean 0
+    EXPECT_GT(std::abs(sol.report.neumann_c), 1e-8);  // a real correction, not round-off
+    EXPECT_NEAR(dg.balance, 0.0, 1e-12);  // sources + fluxes − c Σ ζ^b = 0 (each term is O(1))
+    SolverOptions mass;
+    mass.nullspace = NullspaceChoice::mass;
+    mass.nullspace_value = 2.5;
+    EXPECT_NEAR(diagnose(sys, solve_steady(sys, mass).u, 0.0).mass, 2.5, 1e-12);
+  }
+}
+
+TEST(Solver, FluxPerRegionBalancesTheSource) {
+  // Steady Robin: the boundary flux (negative: leaving) balances the source to the solver tolerance.
+  const auto ball = make_ball({0.1, 0.2, 0.05}, 0.5);
+  ProblemSpec spec = disc_spec(1.0 / 16);
+  spec.boundary = {robin_for_u_star(*ball, 1.0)};
+  const System sys = build_system(domain_of(*ball), spec);
+  const Solution sol = solve_steady(sys);
+  const Diagnostics dg = diagnose(sys, sol.u, 0.0);
+  ASSERT_EQ(dg.region_flux.size(), 1U);
+  EXPECT_GT(std::abs(dg.region_flux[0]), 0.1);
+  EXPECT_NEAR(dg.region_flux[0] + dg.source_total, 0.0, 1e-8 * std::abs(dg.region_flux[0]));
+  // and the flux approximates ∫_Γ ∂u*/∂n = ∫_Ω Δu* (= −source_total exactly in the continuum)
+  EXPECT_NEAR(dg.layer_sum, M_PI, 0.02);
+}
+
+TEST(Solver, ValueConditionOnOneRegionFluxOnTheOther) {
+  // A ball whose cap x > 0.25 is a value region (u = u* on a collar outside it) and whose rest
+  // carries the flux of u*; the region comes from a wrapped field, as a mesh group would.
+  struct TwoRegionBall : DistanceField {
+    std::unique_ptr<AnalyticShape> ball = make_ball({0, 0, 0}, 0.5);
+    SurfacePoint query(const Vec3& x) const override {
+      SurfacePoint q = ball->query(x);
+      q.region = q.closest[0] > 0.25 ? 1 : 0;
+      return q;
+    }
+  } field;
+  Domain dom;
+  dom.field = &field;
+  dom.dimension = 3;
+  dom.bounds = field.ball->bounds();
+  std::vector<double> errors;
+  for (double h : {1.0 / 16, 1.0 / 24}) {
+    ProblemSpec spec = disc_spec(h);
+    BoundaryCondition value;
+    value.kind = BoundaryKind::value;
+    value.value = [](const Vec3& x, double) { return u_star(x); };
+    spec.boundary = {flux_for_u_star(*field.ball), value};
+    const System sys = build_system(dom, spec);
+    EXPECT_GT(sys.fixed_count, 0U);
+    EXPECT_FALSE(sys.pure_neumann);
+    const Solution sol = solve_steady(sys);
+    errors.push_back(l2_error(sys, sol.u));
+    const Diagnostics dg = diagnose(sys, sol.u, 0.0);
+    ASSERT_EQ(dg.region_flux.size(), 2U);
+    EXPECT_EQ(dg.region_flux[1], 0.0);  // the value region carries no layer flux
+    EXPECT_GT(std::abs(dg.region_flux[0]), 0.01);
+  }
+  EXPECT_LT(errors[1], errors[0]);
+  EXPECT_LT(errors[1], 8e-3) << errors[0] << " " << errors[1];
+}
+
+TEST(Solver, NonlinearBoundaryConditionByNewton) {
+  // g(u) = ∂u*/∂n − γ (u³ − u*³) at p: u* solves it; Newton converges in a few iterations.
+  const auto disc = make_disc({0, 0, 0}, 0.5);
+  BoundaryCondition bc;
+  bc.kind = BoundaryKind::nonlinear;
+  const double gamma = 2.0;
+  const AnalyticShape* shape = disc.get();
+  bc.nonlinear = [shape, gamma](const Vec3& p, const Vec3&, double u) {
+    const double us = u_star(p);
+    return dot(grad_u_star(p), shape->query(p).normal) - gamma * (u * u * u - us * us * us);
+  };
+  bc.nonlinear_derivative = [gamma](const Vec3&, const Vec3&, double u) { return -3.0 * gamma * u * u; };
+  std::vector<double> errors;
+  for (double h : {1.0 / 16, 1.0 / 32}) {
+    ProblemSpec spec = disc_spec(h);
+    spec.boundary = {bc};
+    const System sys = build_system(domain_of(*disc), spec);
+    const Solution sol = solve_steady(sys);
+    EXPECT_GT(sol.report.outer_iterations, 2);
+    EXPECT_LT(sol.report.outer_iterations, 15);
+    errors.push_back(l2_error(sys, sol.u));
+  }
+  EXPECT_LT(errors[1], 0.5 * errors[0]);
+}
+
+TEST(Transient, ExplicitPureNeumannConservesMassOver10000Steps) {
+  // Compatible data (zero flux, no source): the mass drifts only by round-off.
+  const auto disc = make_disc({0, 0, 0}, 0.5);
+  ProblemSpec spec;
+  spec.spacing = 1.0 / 16;
+  spec.horizon = 3.0 / 16;
+  BoundaryCondition bc;
+  bc.kind = BoundaryKind::flux;
+  bc.flux = [](const Vec3&, const Vec3&, double) { return 0.0; };
+  spec.boundary = {bc};
+  const System sys = build_system(domain_of(*disc), spec);
+  std::vector<double> u(sys.size());
+  for (std::size_t a = 0; a < u.size(); ++a) u[a] = u_star(sys.points.nodes.position(a));
+  TransientOptions to;
+  to.t_end = 10000 * 0.9 * explicit_dt_limit(sys);
+  const TransientReport rep = solve_transient(sys, u, to);
+  EXPECT_EQ(rep.steps, 10000);
+  double scale = 0.0;  // Σ V |u0|: the mass of u* itself is ≈ 0 by symmetry
+  for (std::size_t a = 0; a < u.size(); ++a) scale += sys.points.volume[a] * std::abs(u_star(sys.points.nodes.position(a)));
+  EXPECT_LE(std::abs(rep.mass_final - rep.mass_initial), 1e-12 * scale);
+}
+
+TEST(Transient, WithoutTheCorrectionTheDriftIsTheSourceIntegral) {
+  // Incompatible data with c off: the mass changes by exactly t · Σ V (ζ^b g + f).
+  const auto disc = make_disc({0, 0, 0}, 0.5);
+  ProblemSpec spec;
+  spec.spacing = 1.0 / 16;
+  spec.horizon = 3.0 / 16;
+  spec.neumann_correction = false;
+  spec.source = [](const Vec3& x, double) { return 1.0 + x[0]; };
+  BoundaryCondition bc;
+  bc.kind = BoundaryKind::flux;
+  bc.flux = [](const Vec3& p, const Vec3&, double) { return 0.3 + p[1]; };
+  spec.boundary = {bc};
+  const System sys = build_system(domain_of(*disc), spec);
+  std::vector<double> u(sys.size(), 0.0);
+  const Diagnostics dg = diagnose(sys, u, 0.0);
+  const double rate = dg.source_total + dg.region_flux[0];
+  TransientOptions to;
+  to.t_end = 2000 * explicit_dt_limit(sys) * 0.9;
+  const TransientReport rep = solve_transient(sys, u, to);
+  EXPECT_NEAR(rep.mass_final - rep.mass_initial, rate * to.t_end, 1e-11 * std::abs(rate * to.t_end));
+  // the steady problem is singular: refused with the numbers and the fix
+  try {
+    (void)solve_steady(sys);
+    FAIL() << "expected a singular-system error";
+  } catch (const ParameterError& e) {
+    EXPECT_NE(std::string(e.what()).find("correction"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Transient, ImplicitSchemesReachTheSteadyStateAndHaveTheirOrders) {
+  // Robin disc with data modulated in time, (1 + ½ sin 2t) × (steady data), from the t = 0 steady
+  // state (so no stiff transient): implicit Euler is first order in dt, Crank–Nicolson second;
+  // with constant data both reach the steady solution.
+  const auto disc = make_disc({0, 0, 0}, 0.5);
+  ProblemSpec spec = disc_spec(1.0 / 16);
+  const BoundaryCondition steady_bc = robin_for_u_star(*disc, 1.0);
+  BoundaryCondition bc = steady_bc;
+  bc.ambient = [steady_bc](const Vec3& p, double t) { return (1.0 + 0.5 * std::sin(2.0 * t)) * steady_bc.ambient(p, 0.0); };
+  spec.boundary = {bc};
+  spec.source = [](const Vec3& x, double t) { return (1.0 + 0.5 * std::sin(2.0 * t)) * minus_laplacian_u_star(x, 0.0); };
+  const System sys = build_system(domain_of(*disc), spec);
+  const Solution start = solve_steady(sys, {}, 0.0);
+  auto run = [&](TimeScheme scheme, double dt, double t_end) {
+    std::vector<double> u = start.u;
+    TransientOptions to;
+    to.scheme = scheme;
+    to.dt = dt;
+    to.t_end = t_end;
+    (void)solve_transient(sys, u, to);
+    return u;
+  };
+  auto distance = [&](const std::vector<double>& a, const std::vector<double>& b) {
+    double m = 0.0;
+    for (std::size_t i = 0; i < a.size(); ++i) m = std::max(m, std::abs(a[i] - b[i]));
+    return m;
+  };
+  const std::vector<double> reference = run(TimeScheme::crank_nicolson, 0.0005, 0.4);
+  const double ie1 = distance(run(TimeScheme::implicit_euler, 0.02, 0.4), reference);
+  const double ie2 = distance(run(TimeScheme::implicit_euler, 0.01, 0.4), reference);
+  const double cn1 = distance(run(TimeScheme::crank_nicolson, 0.02, 0.4), reference);
+  const double cn2 = distance(run(TimeScheme::crank_nicolson, 0.01, 0.4), reference);
+  EXPECT_NEAR(std::log2(ie1 / ie2), 1.0, 0.2) << ie1 << " " << ie2;
+  EXPECT_NEAR(std::log2(cn1 / cn2), 2.0, 0.3) << cn1 << " " << cn2;
+  EXPECT_LT(cn2, ie2);
+
+  ProblemSpec constant = disc_spec(1.0 / 16);
+  constant.boundary = {steady_bc};
+  const System still = build_system(domain_of(*disc), constant);
+  const Solution steady = solve_steady(still);
+  std::vector<double> u(still.size(), 0.0);
+  TransientOptions to;
+  to.scheme = TimeScheme::implicit_euler;
+  to.dt = 0.05;
+  to.t_end = 20.0;
+  (void)solve_transient(still, u, to);
+  EXPECT_LT(distance(u, steady.u), 1e-8);
+}
+
+TEST(Transient, UnstableExplicitStepIsRefusedAndBlowUpDetected) {
+  const auto disc = make_disc({0, 0, 0}, 0.5);
+  ProblemSpec spec = disc_spec(1.0 / 16);
+  spec.boundary = {robin_for_u_star(*disc, 1.0)};
+  const System sys = build_system(domain_of(*disc), spec);
+  const double limit = explicit_dt_limit(sys);
+  std::vector<double> u(sys.size(), 1.0);
+  TransientOptions to;
+  to.dt = 1.5 * limit;
+  to.t_end = 1000 * to.dt;
+  try {
+    (void)solve_transient(sys, u, to);
+    FAIL() << "expected the step to be refused";
+  } catch (const ParameterError& e) {
+    EXPECT_NE(std::string(e.what()).find("stability limit"), std::string::npos) << e.what();
+  }
+  // forced: with dt above 2 / λ_max (λ_max by power iteration) the run must blow up and say so
+  std::vector<double> v(sys.size()), lv;
+  for (std::size_t a = 0; a < v.size(); ++a) v[a] = (a % 7) - 3.0;
+  double lambda = 0.0;
+  for (int it = 0; it < 200; ++it) {
+    sys.op->apply(v, lv);
+    double nv = 0.0;
+    for (double x : lv) nv += x * x;
+    nv = std::sqrt(nv);
+    double n0 = 0.0;
+    for (double x : v) n0 += x * x;
+    lambda = nv / std::sqrt(n0);
+    for (std::size_t a = 0; a < v.size(); ++a) v[a] = lv[a] / nv;
+  }
+  EXPECT_LE(lambda, 2.0 / limit);  // Gershgorin bounds the spectrum
+  to.dt = 1.2 * 2.0 / lambda;
+  to.t_end = 3000 * to.dt;
+  for (std::size_t a = 0; a < u.size(); ++a) u[a] = 1.0 + 1e-3 * v[a];
+  to.force = true;
+  try {
+    (void)solve_transient(sys, u, to);
+    FAIL() << "expected blow-up";
+  } catch (const ConvergenceError& e) {
+    EXPECT_NE(std::string(e.what()).find("blew up at step"), std::string::npos) << e.what();
+  }
+  // the limit is a real bound: just below it the run stays bounded
+  std::vector<double> w(sys.size(), 1.0);
+  to.force = false;
+  to.dt = 0.99 * limit;
+  to.t_end = 2000 * to.dt;
+  EXPECT_NO_THROW((void)solve_transient(sys, w, to));
+}
+
+TEST(Solver, ResultsDoNotDependOnTheThreadCount) {
+  const auto ball = make_ball({0, 0, 0}, 0.5);
+  ProblemSpec spec = disc_spec(1.0 / 16);
+  spec.boundary = {robin_for_u_star(*ball, 1.0)};
+  std::vector<std::vector<double>> results;
+  for (int threads : {1, 2}) {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
+    const System sys = build_system(domain_of(*ball), spec);
+    results.push_back(solve_steady(sys).u);
+  }
+  ASSERT_EQ(results[0].size(), results[1].size());
+  for (std::size_t i = 0; i < results[0].size(); ++i) ASSERT_EQ(results[0][i], results[1][i]) << i;
+}
+
+TEST(BadInput, EachCaseNamesTheProblemAndTheFix) {
+  const auto disc = make_disc({0, 0, 0}, 0.5);
+  auto expect_error = [&](ProblemSpec spec, const std::string& needle) {
+    if (spec.boundary.empty()) spec.boundary = {robin_for_u_star(*disc, 1.0)};
+    try {
+      const System sys = build_system(domain_of(*disc), spec);
+      (void)solve_steady(sys);
+      ADD_FAILURE() << "expected an error mentioning '" << needle << "'";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    }
+  };
+  ProblemSpec s = disc_spec(1.0 / 16);
+  s.horizon = 0.5 / 16;
+  expect_error(s, "smaller than the grid spacing");  // δ < h
+  s = disc_spec(1.0 / 16);
+  s.horizon = 0.6;
+  expect_error(s, "inradius");  // δ larger than the part
+  s = disc_spec(1.0 / 64);
+  s.layer = LayerChoice::kernel;
+  s.epsilon = 0.7;
+  expect_error(s, "layer width");  // ε larger than the part
+  s = disc_spec(2.0);
+  s.horizon = 6.0;
+  expect_error(s, "larger than the part");  // h larger than the part
+  s = disc_spec(1.0 / 16);
+  s.kappa = [](const Vec3& x) { return x[0]; };
+  expect_error(s, "kappa must be positive");
+  s = disc_spec(1.0 / 16);
+  BoundaryCondition bad;
+  bad.kind = BoundaryKind::robin;
+  bad.alpha = -1.0;
+  bad.ambient = [](const Vec3&, double) { return 0.0; };
+  s.boundary = {bad};
+  expect_error(s, "alpha must be positive");
+  // non-convergence is an error, never a silent return
+  s = disc_spec(1.0 / 16);
+  s.boundary = {robin_for_u_star(*disc, 1.0)};
+  const System sys = build_system(domain_of(*disc), s);
+  SolverOptions few;
+  few.max_iterations = 3;
+  EXPECT_THROW((void)solve_steady(sys, few), ConvergenceError);
+}
+
+}  // namespace
+}  // namespace nlgeo
