@@ -321,7 +321,6 @@ System build_system(const Domain& domain, const ProblemSpec& spec) {
       ++sys.fixed_count;
     }
   }
-  sys.closest_points_computed = true;
 
   stage("sample geometry");
   // Sizes against the part.

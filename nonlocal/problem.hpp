@@ -49,11 +49,11 @@ enum class LayerChoice {
   /// ζ^b_ε(d) from a geometry LayerKernel (constant on (0, σε), smooth 1 − cos 2πr), point-sampled
   /// or cell-averaged.
   kernel,
-  /// ζ^b_i = (∇·κ∇s)_i − (L_δ s)_i over the rows the volume constraint truncates, divided by κ at
-  /// the point: the flux the discrete operator itself loses across Γ, per unit volume. It sums to
-  /// ∫_Γ 1 exactly up to the quadrature of ∫ Δs (the area identity holds with the curvature built
-  /// in) and cancels the operator's boundary error layer by layer, so data enter where the
-  /// operator expects them: the solution converges at second order in h with δ ∝ h.
+  /// ζ^b_i = (L^full s − L_δ s)_i / κ_i over the rows the volume constraint truncates: the flux of
+  /// the signed distance the row loses (what its missing neighbours, and the missing parts of cut
+  /// cells, would contribute on the full grid). It sums to ∫_Γ 1 with the curvature built in and
+  /// puts the data where the operator lost its flux; with cut cells, the tangential correction and
+  /// the boundary-value reconstruction it makes the 3D error second order (README, measured).
   consistent,
 };
 
@@ -148,8 +148,8 @@ struct Domain {
   const DistanceField* field = nullptr;
   int dimension = 3;
   BoundingBox bounds;
-  /// Principal curvatures at the closest point (for the Jacobian and Δs); empty: estimated from s
-  /// by central differences.
+  /// Principal curvatures at the closest point, used by the `jacobian` option only (empty: the
+  /// Jacobian is 1).
   std::function<std::array<double, 2>(const Vec3&)> principal_curvatures;
 };
 
@@ -161,7 +161,7 @@ struct System {
   Kernel kernel{KernelKind::quintic, 3};
   Stencil stencil;
   PointSet points;
-  /// Per point: signed distance, outward normal, closest point, region (closest only when needed).
+  /// Per point: signed distance, outward normal, closest point, region (from one query each).
   std::vector<double> s;
   std::vector<Vec3> normal;
   std::vector<Vec3> closest;
@@ -183,7 +183,6 @@ struct System {
   std::vector<double> reconstruction_depth;
   /// Region of each layer point's boundary condition kind, for quick dispatch.
   bool has_robin = false, has_nonlinear = false, has_value = false, pure_neumann = true;
-  bool closest_points_computed = false;
   /// vc-nonlocal averaging: for each layer point, neighbours (point index) and weights m_μ K_μ V_j.
   std::vector<std::int64_t> average_begin;
   std::vector<std::int32_t> average_index;
