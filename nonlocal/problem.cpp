@@ -383,7 +383,11 @@ System build_system(const Domain& domain, const ProblemSpec& spec) {
       for (std::size_t a = 0; a < n; ++a) coord[static_cast<std::size_t>(k)][a] = sys.points.nodes.position(a)[static_cast<std::size_t>(k)] - centre[static_cast<std::size_t>(k)];
     }
     std::vector<double> coefficient = sys.kappa;
-    for (int pass = 0; pass < 3; ++pass) {
+    // c_i ← c_i / m_T,i(c) to a fixed point (measured: 12–16 passes to 1e-6; stopping at 3 left
+    // the 3D errors 1.5–1.7× higher); at most 4 so the rows that see least of the ball stay sane.
+    constexpr double kMaxScale = 4.0;
+    constexpr int kPasses = 30;
+    for (int pass = 0; pass < kPasses; ++pass) {
       std::array<std::vector<double>, 3> lx;
       for (int k = 0; k < d; ++k) sys.op->apply(coord[static_cast<std::size_t>(k)], lx[static_cast<std::size_t>(k)]);
       std::array<std::array<std::vector<double>, 3>, 3> m2;
@@ -412,9 +416,9 @@ System build_system(const Domain& domain, const ProblemSpec& spec) {
         }
         // Interior rows: M2 = 2κ I (ψ = 2κ, exact second moment), so m_T = tangential part / 2κ.
         const double m_t = (trace - normal) / (2.0 * (d - 1) * sys.kappa[i]);
-        const double update = std::clamp(1.0 / std::max(m_t, 1e-3), 0.25, 4.0);
-        const double next = std::clamp(sys.layer_scale[i] * update, 1.0, 4.0);
-        changed = changed || std::abs(next - sys.layer_scale[i]) > 1e-3;
+        const double update = std::clamp(1.0 / std::max(m_t, 1e-3), 1.0 / kMaxScale, kMaxScale);
+        const double next = std::clamp(sys.layer_scale[i] * update, 1.0, kMaxScale);
+        changed = changed || std::abs(next - sys.layer_scale[i]) > 1e-6;
         sys.layer_scale[i] = next;
       }
       for (std::size_t i = 0; i < n; ++i) coefficient[i] = sys.kappa[i] * sys.layer_scale[i];
@@ -441,11 +445,17 @@ System build_system(const Domain& domain, const ProblemSpec& spec) {
         // approximation of ∇·κ∇s; L is the truncated, scaled operator the solve uses. The
         // difference is the flux of s the truncated row loses. For smooth Γ it is Δs − L s; at
         // edges and corners it includes the kinks of s the way the operator itself sees them.
+        // With the tangential correction the rows within δ of a scaled row (depth up to 2δ) differ
+        // from L^full too, by the scaling of their neighbours: they are kept, so that Σ V ζ^b stays
+        // the flux of s through Γ (without them it was 0.6% off with the linear kernel).
         std::vector<double> ls;
         sys.op->apply(sys.s, ls);
+        bool scaled = false;
+        for (double c : sys.layer_scale) scaled = scaled || c != 1.0;
+        const double reach = (scaled ? 2.0 : 1.0) * delta * (1.0 + 1e-12);
         tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
           for (std::size_t a = range.begin(); a != range.end(); ++a) {
-            if (sys.fixed[a] || -sys.s[a] > delta * (1.0 + 1e-12)) continue;
+            if (sys.fixed[a] || -sys.s[a] > reach) continue;
             const Coord c = sys.points.nodes.coord(a);
             double full = 0.0;
             for (const StencilOffset& o : sys.stencil.offsets) {

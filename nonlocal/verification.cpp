@@ -60,10 +60,11 @@ void fill_orders(std::vector<VerifyRecord>& records) {
     for (std::size_t j = i; j-- > 0;) {
       const VerifyRecord& p = records[j];
       if (p.example != r.example || p.formulation != r.formulation || p.reference != r.reference || p.variant != r.variant ||
-          p.moment_correction != r.moment_correction || p.h == r.h)
+          p.moment_correction != r.moment_correction || p.delta == r.delta)
         continue;
-      // Example 3 refines ε at fixed Δx/ε; the others refine h with δ, ε ∝ h: both scale with h.
-      const double ratio = std::log(p.h / r.h);
+      // Orders in the model parameter δ (= ε, or ∝ ε): h ∝ δ in every series except Example 2's
+      // "-refined" ones, where h ∝ δ².
+      const double ratio = std::log(p.delta / r.delta);
       auto order = [&](double a, double b) { return (a > 0.0 && b > 0.0) ? std::log(a / b) / ratio : 0.0; };
       r.order_l1 = order(p.l1, r.l1);
       r.order_l2 = order(p.l2, r.l2);
@@ -136,16 +137,21 @@ std::vector<VerifyRecord> verify_example2(const std::vector<double>& deltas) {
   const auto shape = make_disc({0.0, 0.0, 0.0}, 1.0);
   const Domain dom = domain_of(*shape);
   auto exact = [](const Vec3& x) { return std::exp(x[0]) * std::cos(x[1]); };
-  for (const std::string variant : {"paper", "consistent"}) {
-    for (double delta : deltas) {
+  for (const std::string variant : {"paper", "consistent", "paper-refined", "consistent-refined"}) {
+    const bool refined = variant.find("refined") != std::string::npos;
+    for (std::size_t level = 0; level < deltas.size(); ++level) {
+      // "-refined": h = δ²/(4 δ₀), so δ/h grows as δ shrinks (the paper's two limits taken in turn);
+      // three levels at most (the fourth would need 5·10⁶ points).
+      if (refined && level >= 3) break;
+      const double delta = deltas[level];
       const auto t0 = std::chrono::steady_clock::now();
       ProblemSpec spec;
       spec.formulation = Formulation::vc_local;
       spec.kernel = "linear";
       spec.horizon = delta;
-      spec.spacing = delta / 4.0;
+      spec.spacing = refined ? delta * delta / (4.0 * deltas[0]) : delta / 4.0;
       spec.epsilon = delta;
-      if (variant == std::string("paper")) {
+      if (variant.rfind("paper", 0) == 0) {
         spec.layer = LayerChoice::kernel;
         spec.layer_kernel = LayerKernel::linear;
         spec.reconstruct_boundary_value = false;

@@ -27,8 +27,8 @@ struct VerifyRecord {
   /// L2 error over points deeper than max(ε, δ) (away from the layer), and on Γ (reconstructed
   /// boundary values against u*(p), L∞), when measured.
   double l2_interior = -1.0, linf_boundary = -1.0;
-  /// Observed orders log(e_prev/e)/log(h_prev/h) against the previous run of the same series (0 for
-  /// the first).
+  /// Observed orders log(e_prev/e)/log(δ_prev/δ) against the previous run of the same series (0
+  /// for the first).
   double order_l1 = 0.0, order_l2 = 0.0, order_linf = 0.0;
   int iterations = 0;
   long steps = 0;
@@ -45,7 +45,8 @@ std::vector<VerifyRecord> verify_example1(const std::vector<double>& epsilons, d
 
 /// Example 2 (2D unit disc, Robin g = −α(u − u∞) with α = 1, kernel 12/π r(1 − r) (the paper's 6/π
 /// renormalised to eq. 1), layer 2(1 − r) on (0, ε)) with the manufactured harmonic u* = eˣ cos y
-/// (u∞ = u* + ∂ₙu*): δ = ε, h = δ / 4, for each δ.
+/// (u∞ = u* + ∂ₙu*): δ = ε, h = δ / 4, for each δ; the "-refined" series take h = δ²/(4 δ₀) (δ/h
+/// growing) on the first three δ.
 std::vector<VerifyRecord> verify_example2(const std::vector<double>& deltas);
 
 /// Example 3 (1D transient u_t = u_xx + r, r = 2g = 0.8, ∂u/∂x = g at 0 and −g at 1, u(0) = ũ(0.5),
