@@ -141,8 +141,8 @@ TEST(Problem, MomentCorrectionFixesTheDiffusionCoefficient) {
 
 TEST(Solver, BallRobinConvergesAtSecondOrder) {
   // Default formulation (vc-local, consistent layer, cut cells, tangential correction, boundary
-  // value reconstruction) against u*; measured 1.47e-3 and 7.0e-4 (order 1.8): assert ≥ 1.5 and
-  // the level that is 20x below the plain formulation's 2.0e-2 / 4.5e-2.
+  // value reconstruction) against u*; measured 1.07e-3 and 4.8e-4 (order 1.96): assert ≥ 1.5 and
+  // a level 20x below the plain formulation's 4.5e-2.
   const auto ball = make_ball({0, 0, 0}, 0.5);
   std::vector<double> errors;
   for (double h : {1.0 / 16, 1.0 / 24}) {

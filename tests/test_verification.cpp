@@ -64,13 +64,13 @@ TEST(Example3, SphConvergesAtSecondOrderWithTheMomentCorrection) {
 }
 
 TEST(ThreeD, TorusRobinWithTheDefaultFormulation) {
-  // δ = ε = 3h on a torus (R = 0.6, r = 0.3), Robin α = 1: measured 2.24e-3 and 1.21e-3 at
-  // h = 1/16, 1/24 (order 1.5; the plain constant layer gives 4e-2). Against the plain layer, and
+  // δ = ε = 3h on a torus (R = 0.6, r = 0.3), Robin α = 1: measured 1.84e-3 and 9.2e-4 at
+  // h = 1/16, 1/24 (order 1.69; the plain constant layer gives 3.1e-2 at 1/24). Against the plain layer, and
   // the surface values reconstructed from the interior.
   const auto consistent = verify_3d("torus", "robin", "consistent", {1.0 / 16, 1.0 / 24});
   const auto plain = verify_3d("torus", "robin", "constant", {1.0 / 24});
-  EXPECT_LT(consistent[1].l2, 1.5e-3);
-  EXPECT_GT(consistent[1].order_l2, 1.3);
+  EXPECT_LT(consistent[1].l2, 1.2e-3);
+  EXPECT_GT(consistent[1].order_l2, 1.5);
   EXPECT_LT(consistent[1].l2, 0.1 * plain[0].l2);
   EXPECT_LT(consistent[1].linf_boundary, 0.1 * plain[0].linf_boundary);
 }
