@@ -14,16 +14,12 @@
 #include "geometry/errors.hpp"
 #include "nonlocal/problem.hpp"
 #include "nonlocal/solver.hpp"
+#include "nonlocal/verification.hpp"
 
 namespace nlgeo::app {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-double u_star(const Vec3& x) { return std::sin(2.0 * x[0]) + x[2] * std::cos(3.0 * x[1]) + x[0] * x[1]; }
-Vec3 grad_u_star(const Vec3& x) {
-  return {2.0 * std::cos(2.0 * x[0]) + x[1], -3.0 * x[2] * std::sin(3.0 * x[1]) + x[0], std::cos(3.0 * x[1])};
-}
 
 struct Run {
   std::size_t points = 0;
@@ -34,20 +30,16 @@ struct Run {
 
 Run robin_ball(double h, double delta) {
   const auto ball = make_ball({0, 0, 0}, 0.5);
-  Domain dom;
-  dom.field = ball.get();
-  dom.dimension = 3;
-  dom.bounds = ball->bounds();
+  const Domain dom = analytic_domain(*ball);
   const AnalyticShape* shape = ball.get();
-  dom.principal_curvatures = [shape](const Vec3& x) { return shape->principal_curvatures(x); };
   ProblemSpec spec;
   spec.spacing = h;
   spec.horizon = delta;
-  spec.source = [](const Vec3& x, double) { return 4.0 * std::sin(2.0 * x[0]) + 9.0 * x[2] * std::cos(3.0 * x[1]); };
+  spec.source = [](const Vec3& x, double) { return -manufactured_laplacian(x); };
   BoundaryCondition bc;
   bc.kind = BoundaryKind::robin;
   bc.alpha = 1.0;
-  bc.ambient = [shape](const Vec3& p, double) { return u_star(p) + dot(grad_u_star(p), shape->query(p).normal); };
+  bc.ambient = [shape](const Vec3& p, double) { return manufactured_u(p) + dot(manufactured_gradient(p), shape->query(p).normal); };
   spec.boundary = {bc};
   Run run;
   const auto t0 = Clock::now();
@@ -59,7 +51,7 @@ Run robin_ball(double h, double delta) {
   run.iterations = sol.report.iterations;
   run.build = std::chrono::duration<double>(t1 - t0).count();
   run.solve = std::chrono::duration<double>(t2 - t1).count();
-  run.l2 = error_norms(sys, sol.u, u_star).l2;
+  run.l2 = error_norms(sys, sol.u, manufactured_u).l2;
   run.stages = sys.stage_seconds;
   return run;
 }

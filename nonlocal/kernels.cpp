@@ -350,4 +350,35 @@ double fourier_symbol(const Kernel& kernel, double wavenumber) {
   return unit_sphere_area(d) * integral;
 }
 
+double sph_marginal(const Kernel& kernel, double t) {
+  t = std::abs(t);
+  if (t >= 1.0) return 0.0;
+  const int d = kernel.dimension();
+  if (d == 1) return kernel.sph(t);
+  // Over |y| = ρ in R^{d−1}: W̄ = |S^{d−2}| ∫_0^{√(1−t²)} W(√(t² + ρ²)) ρ^{d−2} dρ; for d = 3 with
+  // r² = t² + ρ²: 2π ∫_t^1 W(r) r dr; for d = 2: 2 ∫ W(√(t² + ρ²)) dρ (smooth in ρ). Pieces split
+  // at the kernel's breakpoints keep Gauss exact on the polynomial pieces.
+  const GaussLegendre<20> rule;
+  auto integrate = [&rule](auto&& f, double a, double b) {
+    double piece = 0.0;
+    for (std::size_t i = 0; i < rule.nodes.size(); ++i) piece += rule.weights[i] * f(a + 0.5 * (b - a) * (rule.nodes[i] + 1.0));
+    return 0.5 * (b - a) * piece;
+  };
+  std::vector<double> cuts{t};
+  for (double b : kernel.breakpoints())
+    if (b > t) cuts.push_back(b);
+  cuts.push_back(1.0);
+  double sum = 0.0;
+  for (std::size_t k = 0; k + 1 < cuts.size(); ++k) {
+    const double r0 = cuts[k], r1 = cuts[k + 1];
+    if (d == 3) {
+      sum += 2.0 * pi * integrate([&](double r) { return kernel.sph(r) * r; }, r0, r1);
+    } else {
+      const double p0 = std::sqrt(std::max(0.0, r0 * r0 - t * t)), p1 = std::sqrt(std::max(0.0, r1 * r1 - t * t));
+      sum += 2.0 * integrate([&](double rho) { return kernel.sph(std::min(1.0, std::sqrt(t * t + rho * rho))); }, p0, p1);
+    }
+  }
+  return sum;
+}
+
 }  // namespace nlgeo

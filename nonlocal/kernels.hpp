@@ -156,4 +156,9 @@ double second_moment(const Kernel& kernel);
 /// @throw ParameterError when k is negative or not finite.
 double fourier_symbol(const Kernel& kernel, double wavenumber);
 
+/// W̄(t) = ∫_{R^{d−1}} W(√(t² + |y|²)) dy, the 1D marginal of the SPH kernel on the unit ball (so
+/// ∫_R W̄ = 1): the profile of n·∇(χ * W) across a flat boundary, the CSR and SPH layers' shape.
+/// t in units of the support (|t| ≥ 1 gives 0). @throw ParameterError when !kernel.has_sph().
+double sph_marginal(const Kernel& kernel, double t);
+
 }  // namespace nlgeo

@@ -7,13 +7,12 @@
 #include <cmath>
 #include <sstream>
 
+#include "geometry/analytic_shapes.hpp"
 #include "geometry/errors.hpp"
 
 namespace nlgeo {
 
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 template <class E>
 E parse_named(const std::string& name, std::initializer_list<std::pair<const char*, E>> names, const char* what) {
@@ -31,49 +30,6 @@ std::string format(double v) {
   o.precision(6);
   o << v;
   return o.str();
-}
-
-// Gauss–Legendre nodes and weights on (0, 1), 16 points.
-const std::array<std::pair<double, double>, 16>& gauss16() {
-  static const std::array<std::pair<double, double>, 16> table = [] {
-    std::array<std::pair<double, double>, 16> t{};
-    const int n = 16;
-    for (int i = 0; i < n; ++i) {
-      double x = std::cos(kPi * (i + 0.75) / (n + 0.5));
-      for (int it = 0; it < 100; ++it) {
-        double p0 = 1.0, p1 = x;
-        for (int k = 2; k <= n; ++k) {
-          const double p2 = ((2.0 * k - 1.0) * x * p1 - (k - 1.0) * p0) / k;
-          p0 = p1;
-          p1 = p2;
-        }
-        const double dp = n * (x * p1 - p0) / (x * x - 1.0);
-        const double dx = p1 / dp;
-        x -= dx;
-        if (std::abs(dx) < 1e-16) break;
-      }
-      double p0 = 1.0, p1 = x;
-      for (int k = 2; k <= n; ++k) {
-        const double p2 = ((2.0 * k - 1.0) * x * p1 - (k - 1.0) * p0) / k;
-        p0 = p1;
-        p1 = p2;
-      }
-      const double dp = n * (x * p1 - p0) / (x * x - 1.0);
-      t[static_cast<std::size_t>(i)] = {0.5 * (1.0 - x), 1.0 / ((1.0 - x * x) * dp * dp)};
-    }
-    return t;
-  }();
-  return table;
-}
-
-// ∫_a^b f by 16-point Gauss–Legendre on `panels` equal panels.
-template <class F>
-double integrate(F&& f, double a, double b, int panels) {
-  double sum = 0.0;
-  const double w = (b - a) / panels;
-  for (int p = 0; p < panels; ++p)
-    for (const auto& [x, wt] : gauss16()) sum += wt * w * f(a + w * (p + x));
-  return sum;
 }
 
 // CDF of a sum of independent uniforms on [−a_k, a_k] (the distribution of n·ξ for ξ uniform in a
@@ -133,36 +89,18 @@ LayerChoice parse_layer_choice(const std::string& name) {
 
 std::string to_string(LayerChoice choice) { return choice == LayerChoice::kernel ? "kernel" : "consistent"; }
 
+Domain analytic_domain(const AnalyticShape& shape) {
+  Domain dom;
+  dom.field = &shape;
+  dom.dimension = shape.dimension();
+  dom.bounds = shape.bounds();
+  dom.principal_curvatures = [&shape](const Vec3& x) { return shape.principal_curvatures(x); };
+  return dom;
+}
+
 const BoundaryCondition& System::condition(int r) const {
   const auto& b = spec.boundary;
   return b[std::min(static_cast<std::size_t>(std::max(r, 0)), b.size() - 1)];
-}
-
-double sph_marginal(const Kernel& kernel, double t) {
-  t = std::abs(t);
-  if (t >= 1.0) return 0.0;
-  const int d = kernel.dimension();
-  if (d == 1) return kernel.sph(t);
-  // Over |y| = ρ in R^{d−1}: W̄ = |S^{d−2}| ∫_0^{√(1−t²)} W(√(t² + ρ²)) ρ^{d−2} dρ. For d = 3 substitute
-  // r² = t² + ρ²: 2π ∫_t^1 W(r) r dr. For d = 2 substitute ρ = √(1 − t²) sin θ to remove nothing
-  // singular (the integrand is smooth in ρ): 2 ∫_0^{√(1−t²)} W(√(t² + ρ²)) dρ. Panels split at
-  // the kernel's breakpoints keep Gauss exact on the polynomial pieces.
-  std::vector<double> cuts{t};
-  for (double b : kernel.breakpoints())
-    if (b > t) cuts.push_back(b);
-  cuts.push_back(1.0);
-  double sum = 0.0;
-  for (std::size_t k = 0; k + 1 < cuts.size(); ++k) {
-    const double r0 = cuts[k], r1 = cuts[k + 1];
-    if (d == 3) {
-      sum += 2.0 * kPi * integrate([&](double r) { return kernel.sph(r) * r; }, r0, r1, 2);
-    } else {
-      // ρ from √(r0² − t²) to √(r1² − t²).
-      const double p0 = std::sqrt(std::max(0.0, r0 * r0 - t * t)), p1 = std::sqrt(std::max(0.0, r1 * r1 - t * t));
-      sum += 2.0 * integrate([&](double rho) { return kernel.sph(std::min(1.0, std::sqrt(t * t + rho * rho))); }, p0, p1, 4);
-    }
-  }
-  return sum;
 }
 
 namespace {

@@ -24,6 +24,8 @@
 
 namespace nlgeo {
 
+class AnalyticShape;
+
 /// How boundary data enter the equation.
 enum class Formulation {
   /// Eq. (11): −L_δ u = ζ^b_ε(d_Γ) g̃ + f on Ω, g̃(x) = g(p(x)).
@@ -207,8 +209,7 @@ struct System {
 ///        or missing data functions.
 System build_system(const Domain& domain, const ProblemSpec& spec);
 
-/// W̄(t) = ∫_{R^{d−1}} W(√(t² + |y|²)) dy, the 1D marginal of an SPH kernel on the unit ball (so
-/// ∫_R W̄ = 1): the profile of n·∇(χ * W) across a flat boundary. t ≥ 0, units of the support.
-double sph_marginal(const Kernel& kernel, double t);
+/// The domain of an analytic shape, with its exact principal curvatures (the shape must outlive it).
+Domain analytic_domain(const AnalyticShape& shape);
 
 }  // namespace nlgeo

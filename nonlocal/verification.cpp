@@ -15,15 +15,6 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-Domain domain_of(const AnalyticShape& shape) {
-  Domain dom;
-  dom.field = &shape;
-  dom.dimension = shape.dimension();
-  dom.bounds = shape.bounds();
-  dom.principal_curvatures = [&shape](const Vec3& x) { return shape.principal_curvatures(x); };
-  return dom;
-}
-
 VerifyRecord base_record(const std::string& example, const System& sys, const std::string& reference, const std::string& variant) {
   VerifyRecord r;
   r.example = example;
@@ -45,14 +36,15 @@ void set_norms(VerifyRecord& r, const ErrorNorms& e) {
   r.linf = e.linf;
 }
 
-// The 3D manufactured solution u* = sin(2x) + z cos(3y) + x y.
-double u_star(const Vec3& x) { return std::sin(2.0 * x[0]) + x[2] * std::cos(3.0 * x[1]) + x[0] * x[1]; }
-Vec3 grad_u_star(const Vec3& x) {
+}  // namespace
+
+double manufactured_u(const Vec3& x) { return std::sin(2.0 * x[0]) + x[2] * std::cos(3.0 * x[1]) + x[0] * x[1]; }
+
+Vec3 manufactured_gradient(const Vec3& x) {
   return {2.0 * std::cos(2.0 * x[0]) + x[1], -3.0 * x[2] * std::sin(3.0 * x[1]) + x[0], std::cos(3.0 * x[1])};
 }
-double laplacian_u_star(const Vec3& x) { return -4.0 * std::sin(2.0 * x[0]) - 9.0 * x[2] * std::cos(3.0 * x[1]); }
 
-}  // namespace
+double manufactured_laplacian(const Vec3& x) { return -4.0 * std::sin(2.0 * x[0]) - 9.0 * x[2] * std::cos(3.0 * x[1]); }
 
 void fill_orders(std::vector<VerifyRecord>& records) {
   for (std::size_t i = 0; i < records.size(); ++i) {
@@ -77,7 +69,7 @@ void fill_orders(std::vector<VerifyRecord>& records) {
 std::vector<VerifyRecord> verify_example1(const std::vector<double>& epsilons, double delta_over_eps, double h_over_delta) {
   std::vector<VerifyRecord> out;
   const auto shape = make_interval(0.0, 1.0);
-  const Domain dom = domain_of(*shape);
+  const Domain dom = analytic_domain(*shape);
   for (const std::string name : {"vc-local", "ddm", "csr-sph"}) {
     for (double eps : epsilons) {
       const auto t0 = std::chrono::steady_clock::now();
@@ -135,7 +127,7 @@ std::vector<VerifyRecord> verify_example1(const std::vector<double>& epsilons, d
 std::vector<VerifyRecord> verify_example2(const std::vector<double>& deltas) {
   std::vector<VerifyRecord> out;
   const auto shape = make_disc({0.0, 0.0, 0.0}, 1.0);
-  const Domain dom = domain_of(*shape);
+  const Domain dom = analytic_domain(*shape);
   auto exact = [](const Vec3& x) { return std::exp(x[0]) * std::cos(x[1]); };
   for (const std::string variant : {"paper", "consistent", "paper-refined", "consistent-refined"}) {
     const bool refined = variant.find("refined") != std::string::npos;
@@ -184,7 +176,7 @@ std::vector<VerifyRecord> verify_example2(const std::vector<double>& deltas) {
 std::vector<VerifyRecord> verify_example3(const std::vector<double>& epsilons, const std::vector<double>& alphas) {
   std::vector<VerifyRecord> out;
   const auto shape = make_interval(0.0, 1.0);
-  const Domain dom = domain_of(*shape);
+  const Domain dom = analytic_domain(*shape);
   const double g = 0.4, rate = 0.8;
   auto u_tilde = [g, rate](const Vec3& x) { return g * x[0] - 0.5 * rate * x[0] * x[0]; };
   for (const std::string name : {"ddm", "sph"}) {
@@ -235,7 +227,7 @@ std::vector<VerifyRecord> verify_3d(const std::string& shape_name, const std::st
   else if (shape_name == "torus") shape = make_torus({0.0, 0.0, 0.0}, {0.0, 0.0, 1.0}, 0.6, 0.3);
   else throw ParameterError("unknown verification shape '" + shape_name + "'; use ball or torus");
   if (data != "robin" && data != "neumann") throw ParameterError("unknown verification data '" + data + "'; use robin or neumann");
-  const Domain dom = domain_of(*shape);
+  const Domain dom = analytic_domain(*shape);
   std::vector<VerifyRecord> out;
   for (double h : spacings) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -268,29 +260,29 @@ std::vector<VerifyRecord> verify_3d(const std::string& shape_name, const std::st
       throw ParameterError("unknown verification variant '" + variant +
                            "'; use consistent, consistent-only, consistent-cut, constant, constant-cell or smooth-cell-jacobian");
     }
-    spec.source = [](const Vec3& x, double) { return -laplacian_u_star(x); };
+    spec.source = [](const Vec3& x, double) { return -manufactured_laplacian(x); };
     BoundaryCondition bc;
     if (data == "robin") {
       bc.kind = BoundaryKind::robin;
       bc.alpha = 1.0;
       const AnalyticShape* sh = shape.get();
-      bc.ambient = [sh](const Vec3& p, double) { return u_star(p) + dot(grad_u_star(p), sh->query(p).normal); };
+      bc.ambient = [sh](const Vec3& p, double) { return manufactured_u(p) + dot(manufactured_gradient(p), sh->query(p).normal); };
     } else {
       bc.kind = BoundaryKind::flux;
       const AnalyticShape* sh = shape.get();
-      bc.flux = [sh](const Vec3& p, const Vec3&, double) { return dot(grad_u_star(p), sh->query(p).normal); };
+      bc.flux = [sh](const Vec3& p, const Vec3&, double) { return dot(manufactured_gradient(p), sh->query(p).normal); };
     }
     spec.boundary = {bc};
     const System sys = build_system(dom, spec);
     const Solution sol = solve_steady(sys);
-    const double shift = data == "neumann" ? mean_difference(sys, sol.u, u_star) : 0.0;
+    const double shift = data == "neumann" ? mean_difference(sys, sol.u, manufactured_u) : 0.0;
     VerifyRecord r = base_record(shape_name + "-" + data, sys, "u_exact", variant);
-    set_norms(r, error_norms(sys, sol.u, u_star, shift));
-    r.l2_interior = error_norms(sys, sol.u, u_star, shift, 3.0 * h).l2;
+    set_norms(r, error_norms(sys, sol.u, manufactured_u, shift));
+    r.l2_interior = error_norms(sys, sol.u, manufactured_u, shift, 3.0 * h).l2;
     const std::vector<double> ub = boundary_values(sys, sol.u, 0.0);
     double worst = 0.0;
     for (std::size_t a = 0; a < sys.size(); ++a)
-      if (sys.layer[a] != 0.0 && sys.inside[a] && -sys.s[a] < h) worst = std::max(worst, std::abs(ub[a] - shift - u_star(sys.closest[a])));
+      if (sys.layer[a] != 0.0 && sys.inside[a] && -sys.s[a] < h) worst = std::max(worst, std::abs(ub[a] - shift - manufactured_u(sys.closest[a])));
     r.linf_boundary = worst;
     r.iterations = sol.report.iterations;
     r.neumann_c = sol.report.neumann_c;

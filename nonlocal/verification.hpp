@@ -65,6 +65,11 @@ std::vector<VerifyRecord> verify_example3(const std::vector<double>& epsilons, c
 std::vector<VerifyRecord> verify_3d(const std::string& shape, const std::string& data, const std::string& variant,
                                     const std::vector<double>& spacings, bool moment_correction = true);
 
+/// The 3D studies' manufactured solution u* = sin(2x) + z cos(3y) + x y, its gradient and Laplacian.
+double manufactured_u(const Vec3& x);
+Vec3 manufactured_gradient(const Vec3& x);
+double manufactured_laplacian(const Vec3& x);
+
 /// Fills order_* of each record from the previous record with the same example, formulation,
 /// reference, variant and moment correction.
 void fill_orders(std::vector<VerifyRecord>& records);

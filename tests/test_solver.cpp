@@ -11,25 +11,15 @@
 #include "geometry/errors.hpp"
 #include "nonlocal/problem.hpp"
 #include "nonlocal/solver.hpp"
+#include "nonlocal/verification.hpp"
 
 namespace nlgeo {
 namespace {
 
-Domain domain_of(const AnalyticShape& shape) {
-  Domain dom;
-  dom.field = &shape;
-  dom.dimension = shape.dimension();
-  dom.bounds = shape.bounds();
-  dom.principal_curvatures = [&shape](const Vec3& x) { return shape.principal_curvatures(x); };
-  return dom;
-}
-
-// u* = sin(2x) + z cos(3y) + x y and its derivatives (the manufactured solution of the 3D studies).
-double u_star(const Vec3& x) { return std::sin(2.0 * x[0]) + x[2] * std::cos(3.0 * x[1]) + x[0] * x[1]; }
-Vec3 grad_u_star(const Vec3& x) {
-  return {2.0 * std::cos(2.0 * x[0]) + x[1], -3.0 * x[2] * std::sin(3.0 * x[1]) + x[0], std::cos(3.0 * x[1])};
-}
-double minus_laplacian_u_star(const Vec3& x, double) { return 4.0 * std::sin(2.0 * x[0]) + 9.0 * x[2] * std::cos(3.0 * x[1]); }
+// The 3D studies' manufactured solution (nonlocal/verification).
+double u_star(const Vec3& x) { return manufactured_u(x); }
+Vec3 grad_u_star(const Vec3& x) { return manufactured_gradient(x); }
+double minus_laplacian_u_star(const Vec3& x, double) { return -manufactured_laplacian(x); }
 
 BoundaryCondition robin_for_u_star(const AnalyticShape& shape, double alpha) {
   BoundaryCondition bc;
@@ -86,7 +76,7 @@ TEST(Problem, ConsistentLayerSumsToTheSurfaceArea) {
   for (double h : {1.0 / 16, 1.0 / 32, 1.0 / 64}) {
     ProblemSpec spec = disc_spec(h);
     spec.boundary = {robin_for_u_star(*disc, 1.0)};
-    const System sys = build_system(domain_of(*disc), spec);
+    const System sys = build_system(analytic_domain(*disc), spec);
     const double error = std::abs(sys.layer_sum - M_PI) / M_PI;
     EXPECT_LT(error, 0.3 * h) << "h = " << h;
     if (previous > 0.0) {
@@ -116,7 +106,7 @@ TEST(Problem, MomentCorrectionFixesTheDiffusionCoefficient) {
       bc.kind = BoundaryKind::value;
       bc.value = [exact](const Vec3& x, double) { return exact(x); };
       spec.boundary = {bc};
-      const System sys = build_system(domain_of(*disc), spec);
+      const System sys = build_system(analytic_domain(*disc), spec);
       ASSERT_GT(sys.fixed_count, 0U);
       const Solution sol = solve_steady(sys);
       // the point nearest the centre
@@ -148,7 +138,7 @@ TEST(Solver, BallRobinConvergesAtSecondOrder) {
   for (double h : {1.0 / 16, 1.0 / 24}) {
     ProblemSpec spec = disc_spec(h);
     spec.boundary = {robin_for_u_star(*ball, 1.0)};
-    const System sys = build_system(domain_of(*ball), spec);
+    const System sys = build_system(analytic_domain(*ball), spec);
     const Solution sol = solve_steady(sys);
     EXPECT_TRUE(sol.report.converged);
     EXPECT_LT(sol.report.residual, 1e-10);
@@ -168,7 +158,7 @@ TEST(Solver, EveryFormulationSolvesTheDiscRobinProblem) {
       ProblemSpec spec = disc_spec(h);
       spec.formulation = parse_formulation(name);
       spec.boundary = {robin_for_u_star(*disc, 1.0)};
-      const System sys = build_system(domain_of(*disc), spec);
+      const System sys = build_system(analytic_domain(*disc), spec);
       const Solution sol = solve_steady(sys);
       EXPECT_TRUE(sol.report.converged) << name;
       if (name == "vc-nonlocal") {
@@ -194,7 +184,7 @@ TEST(Solver, PureNeumannReportsTheSolvabilityConstant) {
   for (double h : {1.0 / 16, 1.0 / 24}) {
     ProblemSpec spec = disc_spec(h);
     spec.boundary = {flux_for_u_star(*ball)};
-    const System sys = build_system(domain_of(*ball), spec);
+    const System sys = build_system(analytic_domain(*ball), spec);
     EXPECT_TRUE(sys.pure_neumann);
     const Solution sol = solve_steady(sys);
     EXPECT_LT(std::abs(sol.report.neumann_c), previous_c);
@@ -216,7 +206,7 @@ TEST(Solver, FluxPerRegionBalancesTheSource) {
   const auto ball = make_ball({0.1, 0.2, 0.05}, 0.5);
   ProblemSpec spec = disc_spec(1.0 / 16);
   spec.boundary = {robin_for_u_star(*ball, 1.0)};
-  const System sys = build_system(domain_of(*ball), spec);
+  const System sys = build_system(analytic_domain(*ball), spec);
   const Solution sol = solve_steady(sys);
   const Diagnostics dg = diagnose(sys, sol.u, 0.0);
   ASSERT_EQ(dg.region_flux.size(), 1U);
@@ -278,7 +268,7 @@ TEST(Solver, NonlinearBoundaryConditionByNewton) {
   for (double h : {1.0 / 16, 1.0 / 32}) {
     ProblemSpec spec = disc_spec(h);
     spec.boundary = {bc};
-    const System sys = build_system(domain_of(*disc), spec);
+    const System sys = build_system(analytic_domain(*disc), spec);
     const Solution sol = solve_steady(sys);
     EXPECT_GT(sol.report.outer_iterations, 2);
     EXPECT_LT(sol.report.outer_iterations, 15);
@@ -297,7 +287,7 @@ TEST(Transient, ExplicitPureNeumannConservesMassOver10000Steps) {
   bc.kind = BoundaryKind::flux;
   bc.flux = [](const Vec3&, const Vec3&, double) { return 0.0; };
   spec.boundary = {bc};
-  const System sys = build_system(domain_of(*disc), spec);
+  const System sys = build_system(analytic_domain(*disc), spec);
   std::vector<double> u(sys.size());
   for (std::size_t a = 0; a < u.size(); ++a) u[a] = u_star(sys.points.nodes.position(a));
   TransientOptions to;
@@ -321,7 +311,7 @@ TEST(Transient, WithoutTheCorrectionTheDriftIsTheSourceIntegral) {
   bc.kind = BoundaryKind::flux;
   bc.flux = [](const Vec3& p, const Vec3&, double) { return 0.3 + p[1]; };
   spec.boundary = {bc};
-  const System sys = build_system(domain_of(*disc), spec);
+  const System sys = build_system(analytic_domain(*disc), spec);
   std::vector<double> u(sys.size(), 0.0);
   const Diagnostics dg = diagnose(sys, u, 0.0);
   const double rate = dg.source_total + dg.region_flux[0];
@@ -349,7 +339,7 @@ TEST(Transient, ImplicitSchemesReachTheSteadyStateAndHaveTheirOrders) {
   bc.ambient = [steady_bc](const Vec3& p, double t) { return (1.0 + 0.5 * std::sin(2.0 * t)) * steady_bc.ambient(p, 0.0); };
   spec.boundary = {bc};
   spec.source = [](const Vec3& x, double t) { return (1.0 + 0.5 * std::sin(2.0 * t)) * minus_laplacian_u_star(x, 0.0); };
-  const System sys = build_system(domain_of(*disc), spec);
+  const System sys = build_system(analytic_domain(*disc), spec);
   const Solution start = solve_steady(sys, {}, 0.0);
   auto run = [&](TimeScheme scheme, double dt, double t_end) {
     std::vector<double> u = start.u;
@@ -376,7 +366,7 @@ TEST(Transient, ImplicitSchemesReachTheSteadyStateAndHaveTheirOrders) {
 
   ProblemSpec constant = disc_spec(1.0 / 16);
   constant.boundary = {steady_bc};
-  const System still = build_system(domain_of(*disc), constant);
+  const System still = build_system(analytic_domain(*disc), constant);
   const Solution steady = solve_steady(still);
   std::vector<double> u(still.size(), 0.0);
   TransientOptions to;
@@ -391,7 +381,7 @@ TEST(Transient, UnstableExplicitStepIsRefusedAndBlowUpDetected) {
   const auto disc = make_disc({0, 0, 0}, 0.5);
   ProblemSpec spec = disc_spec(1.0 / 16);
   spec.boundary = {robin_for_u_star(*disc, 1.0)};
-  const System sys = build_system(domain_of(*disc), spec);
+  const System sys = build_system(analytic_domain(*disc), spec);
   const double limit = explicit_dt_limit(sys);
   std::vector<double> u(sys.size(), 1.0);
   TransientOptions to;
@@ -443,7 +433,7 @@ TEST(Solver, ResultsDoNotDependOnTheThreadCount) {
   std::vector<std::vector<double>> results;
   for (int threads : {1, 2}) {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
-    const System sys = build_system(domain_of(*ball), spec);
+    const System sys = build_system(analytic_domain(*ball), spec);
     results.push_back(solve_steady(sys).u);
   }
   ASSERT_EQ(results[0].size(), results[1].size());
@@ -455,7 +445,7 @@ TEST(BadInput, EachCaseNamesTheProblemAndTheFix) {
   auto expect_error = [&](ProblemSpec spec, const std::string& needle) {
     if (spec.boundary.empty()) spec.boundary = {robin_for_u_star(*disc, 1.0)};
     try {
-      const System sys = build_system(domain_of(*disc), spec);
+      const System sys = build_system(analytic_domain(*disc), spec);
       (void)solve_steady(sys);
       ADD_FAILURE() << "expected an error mentioning '" << needle << "'";
     } catch (const Error& e) {
@@ -488,7 +478,7 @@ TEST(BadInput, EachCaseNamesTheProblemAndTheFix) {
   // non-convergence is an error, never a silent return
   s = disc_spec(1.0 / 16);
   s.boundary = {robin_for_u_star(*disc, 1.0)};
-  const System sys = build_system(domain_of(*disc), s);
+  const System sys = build_system(analytic_domain(*disc), s);
   SolverOptions few;
   few.max_iterations = 3;
   EXPECT_THROW((void)solve_steady(sys, few), ConvergenceError);
