@@ -26,6 +26,7 @@ struct Run {
   int iterations = 0;
   double build = 0.0, solve = 0.0, l2 = 0.0;
   std::vector<std::pair<std::string, double>> stages;
+  int tangential_passes = 0;
 };
 
 Run robin_ball(double h, double delta) {
@@ -53,6 +54,7 @@ Run robin_ball(double h, double delta) {
   run.solve = std::chrono::duration<double>(t2 - t1).count();
   run.l2 = error_norms(sys, sol.u, manufactured_u).l2;
   run.stages = sys.stage_seconds;
+  run.tangential_passes = sys.tangential_passes;
   return run;
 }
 
@@ -82,7 +84,9 @@ int bench_solve(double target_points, const std::string& csv) {
   const double h = std::cbrt(4.0 / 3.0 * M_PI * 0.125 / target_points);
   std::printf("\nSteady Robin solve on the ball, delta = 3h, h = %.5f (default formulation: consistent layer, cut cells)\n", h);
   const Run big = robin_ball(h, 3.0 * h);
-  for (const auto& [name, seconds] : big.stages) std::printf("  %-24s %8.2f s\n", name.c_str(), seconds);
+  for (const auto& [name, seconds] : big.stages)
+    std::printf("  %-24s %8.2f s%s\n", name.c_str(), seconds,
+                name == "tangential correction" ? ("  (" + std::to_string(big.tangential_passes) + " fixed-point passes)").c_str() : "");
   std::printf("  %-24s %8.2f s  (%d CG iterations)\n", "solve", big.solve, big.iterations);
   std::printf("  points %zu, total %.2f s, peak memory %.2f GiB, L2 error %.3e\n", big.points, big.build + big.solve, peak_rss_gib(), big.l2);
   char line[256];

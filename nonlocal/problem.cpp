@@ -320,36 +320,62 @@ System build_system(const Domain& domain, const ProblemSpec& spec) {
       coord[static_cast<std::size_t>(k)].resize(n);
       for (std::size_t a = 0; a < n; ++a) coord[static_cast<std::size_t>(k)][a] = sys.points.nodes.position(a)[static_cast<std::size_t>(k)] - centre[static_cast<std::size_t>(k)];
     }
-    std::vector<double> coefficient = sys.kappa;
+    // M2_i(a) = Σ_j (a_i + a_j) W_ij dx dx^T (a = c κ, W_ij = w_o V_j/h^d, dx = x_j − x_i) is linear
+    // in a: M2 = a_i S_i + T_i(a), with S_i = Σ_j W_ij dx dx^T and T_i = Σ_j a_j W_ij dx dx^T both
+    // from one geometric operator L₁ (ψ = 2): P v = Σ_j W_ij v_j = ½ L₁ v + v Σ_j W_ij, and
+    // T = P(a x_a x_b) − x_a P(a x_b) − x_b P(a x_a) + x_a x_b P(a). So a pass costs applies of
+    // L₁, not a rebuild of the operator.
+    const StencilOperator geometric(sys.points, sys.stencil);
+    const std::vector<double> geometric_diagonal = geometric.diagonal();  // −2 Σ_j W_ij
+    std::vector<double> lp;
+    auto weighted_sum = [&](const std::vector<double>& v, std::vector<double>& out) {  // P v
+      geometric.apply(v, lp);
+      out.resize(n);
+      for (std::size_t i = 0; i < n; ++i) out[i] = 0.5 * lp[i] - 0.5 * geometric_diagonal[i] * v[i];
+    };
+    auto moment_tensor = [&](const std::vector<double>& a, std::array<std::array<std::vector<double>, 3>, 3>& m) {
+      // T(a): Σ_j a_j W_ij dx_a dx_b
+      std::vector<double> pa, tmp(n);
+      weighted_sum(a, pa);
+      std::array<std::vector<double>, 3> pax;
+      for (int k = 0; k < d; ++k) {
+        const auto& xk = coord[static_cast<std::size_t>(k)];
+        for (std::size_t i = 0; i < n; ++i) tmp[i] = a[i] * xk[i];
+        weighted_sum(tmp, pax[static_cast<std::size_t>(k)]);
+      }
+      std::vector<double> paxx;
+      for (int p = 0; p < d; ++p)
+        for (int q = p; q < d; ++q) {
+          const auto& xp = coord[static_cast<std::size_t>(p)];
+          const auto& xq = coord[static_cast<std::size_t>(q)];
+          for (std::size_t i = 0; i < n; ++i) tmp[i] = a[i] * xp[i] * xq[i];
+          weighted_sum(tmp, paxx);
+          auto& out = m[static_cast<std::size_t>(p)][static_cast<std::size_t>(q)];
+          out.resize(n);
+          for (std::size_t i = 0; i < n; ++i)
+            out[i] = paxx[i] - xp[i] * pax[static_cast<std::size_t>(q)][i] - xq[i] * pax[static_cast<std::size_t>(p)][i] + xp[i] * xq[i] * pa[i];
+        }
+    };
+    std::array<std::array<std::vector<double>, 3>, 3> geometry_moment, weighted_moment;  // S and T(a)
+    moment_tensor(std::vector<double>(n, 1.0), geometry_moment);
     // c_i ← c_i / m_T,i(c) to a fixed point (measured: 12–16 passes to 1e-6; stopping at 3 left
     // the 3D errors 1.5–1.7× higher); at most 4 so the rows that see least of the ball stay sane.
     constexpr double kMaxScale = 4.0;
-    constexpr int kPasses = 30;
+    constexpr int kPasses = 40;
+    std::vector<double> coefficient(n);
     for (int pass = 0; pass < kPasses; ++pass) {
-      std::array<std::vector<double>, 3> lx;
-      for (int k = 0; k < d; ++k) sys.op->apply(coord[static_cast<std::size_t>(k)], lx[static_cast<std::size_t>(k)]);
-      std::array<std::array<std::vector<double>, 3>, 3> m2;
-      std::vector<double> product(n), lp;
-      for (int a = 0; a < d; ++a)
-        for (int b = a; b < d; ++b) {
-          const auto& xa = coord[static_cast<std::size_t>(a)];
-          const auto& xb = coord[static_cast<std::size_t>(b)];
-          for (std::size_t i = 0; i < n; ++i) product[i] = xa[i] * xb[i];
-          sys.op->apply(product, lp);
-          auto& m = m2[static_cast<std::size_t>(a)][static_cast<std::size_t>(b)];
-          m.resize(n);
-          for (std::size_t i = 0; i < n; ++i)
-            m[i] = lp[i] - xa[i] * lx[static_cast<std::size_t>(b)][i] - xb[i] * lx[static_cast<std::size_t>(a)][i];
-        }
+      for (std::size_t i = 0; i < n; ++i) coefficient[i] = sys.kappa[i] * sys.layer_scale[i];
+      moment_tensor(coefficient, weighted_moment);
       bool changed = false;
       for (std::size_t i = 0; i < n; ++i) {
         if (sys.fixed[i] || -sys.s[i] > delta * (1.0 + 1e-12)) continue;
         double trace = 0.0, normal = 0.0;
         for (int a = 0; a < d; ++a) {
-          trace += m2[static_cast<std::size_t>(a)][static_cast<std::size_t>(a)][i];
           for (int b = 0; b < d; ++b) {
-            const auto& m = m2[static_cast<std::size_t>(std::min(a, b))][static_cast<std::size_t>(std::max(a, b))];
-            normal += sys.normal[i][static_cast<std::size_t>(a)] * m[i] * sys.normal[i][static_cast<std::size_t>(b)];
+            const auto p = static_cast<std::size_t>(std::min(a, b)), q = static_cast<std::size_t>(std::max(a, b));
+            const double m = coefficient[i] * geometry_moment[p][q][i] + weighted_moment[p][q][i];
+            if (a == b) trace += m;
+            normal += sys.normal[i][static_cast<std::size_t>(a)] * m * sys.normal[i][static_cast<std::size_t>(b)];
           }
         }
         // Interior rows: M2 = 2κ I (ψ = 2κ, exact second moment), so m_T = tangential part / 2κ.
@@ -359,10 +385,11 @@ System build_system(const Domain& domain, const ProblemSpec& spec) {
         changed = changed || std::abs(next - sys.layer_scale[i]) > 1e-6;
         sys.layer_scale[i] = next;
       }
-      for (std::size_t i = 0; i < n; ++i) coefficient[i] = sys.kappa[i] * sys.layer_scale[i];
-      sys.op = std::make_unique<StencilOperator>(sys.points, sys.stencil, coefficient);
+      sys.tangential_passes = pass + 1;
       if (!changed) break;
     }
+    for (std::size_t i = 0; i < n; ++i) coefficient[i] = sys.kappa[i] * sys.layer_scale[i];
+    sys.op = std::make_unique<StencilOperator>(sys.points, sys.stencil, coefficient);
     stage("tangential correction");
   }
 

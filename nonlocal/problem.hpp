@@ -176,8 +176,10 @@ struct System {
   /// κ per point (1 when unset); ψ coefficient per point (κ, or κ φ for DDM).
   std::vector<double> kappa;
   std::unique_ptr<StencilOperator> op;
-  /// Tangential moment correction c_i of each row (1 away from Γ or when off).
+  /// Tangential moment correction c_i of each row (1 away from Γ or when off), and the fixed-point
+  /// passes it took.
   std::vector<double> layer_scale;
+  int tangential_passes = 0;
   /// ζ^b per point (0 away from Γ) and the source weight w per point.
   std::vector<double> layer;
   std::vector<double> source_weight;
