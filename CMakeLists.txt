@@ -24,6 +24,7 @@ find_package(OpenVDB REQUIRED)
 find_package(assimp REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
+find_package(muparser CONFIG REQUIRED)
 
 include(cmake/warnings.cmake)
 
