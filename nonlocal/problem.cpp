@@ -326,7 +326,7 @@ System build_system(const Domain& domain, const ProblemSpec& spec) {
     // T = P(a x_a x_b) − x_a P(a x_b) − x_b P(a x_a) + x_a x_b P(a). So a pass costs applies of
     // L₁, not a rebuild of the operator.
     const StencilOperator geometric(sys.points, sys.stencil);
-    const std::vector<double> geometric_diagonal = geometric.diagonal();  // −2 Σ_j W_ij
+    const std::vector<double>& geometric_diagonal = geometric.diagonal();  // −2 Σ_j W_ij
     std::vector<double> lp;
     auto weighted_sum = [&](const std::vector<double>& v, std::vector<double>& out) {  // P v
       geometric.apply(v, lp);

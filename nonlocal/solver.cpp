@@ -175,7 +175,7 @@ CgResult conjugate_gradients(const System& sys, double sigma, double tau, const 
                              const SolverOptions& options, bool project) {
   const std::size_t n = sys.size();
   const auto& v = sys.points.volume;
-  const Vector ldiag = sys.op->diagonal();
+  const Vector& ldiag = sys.op->diagonal();
   Vector inv(n, 0.0);
   for_each(n, [&](std::size_t a) {
     if (!sys.fixed[a]) inv[a] = 1.0 / (v[a] * (sigma + tau * (-ldiag[a] + diag[a])));
@@ -339,12 +339,18 @@ Solution solve_steady(const System& sys, const SolverOptions& options, double t)
   return sol;
 }
 
-double explicit_dt_limit(const System& sys) {
-  const Vector u(sys.size(), 0.0);
-  const Linearisation lin = linearise(sys, u, 0.0);
+namespace {
+
+// 2 / (Gershgorin bound of −L + D), D linearised at state u and time t.
+double dt_limit_at(const System& sys, const Vector& u, double t) {
+  const Linearisation lin = linearise(sys, u, t);
   const double dmax = max_of(sys.size(), [&](std::size_t a) { return lin.diag[a]; });
   return 2.0 / (sys.op->row_sum_bound() + dmax);
 }
+
+}  // namespace
+
+double explicit_dt_limit(const System& sys) { return dt_limit_at(sys, Vector(sys.size(), 0.0), 0.0); }
 
 TransientReport solve_transient(const System& sys, Vector& u, const TransientOptions& options) {
   const std::size_t n = sys.size();
@@ -352,11 +358,7 @@ TransientReport solve_transient(const System& sys, Vector& u, const TransientOpt
   if (!(options.t_end > options.t_start)) throw ParameterError("t_end must be after t_start");
   TransientReport rep;
   const auto& v = sys.points.volume;
-  {
-    const Linearisation lin = linearise(sys, u, options.t_start);
-    const double dmax = max_of(n, [&](std::size_t a) { return lin.diag[a]; });
-    rep.dt_limit = 2.0 / (sys.op->row_sum_bound() + dmax);
-  }
+  rep.dt_limit = dt_limit_at(sys, u, options.t_start);
   double dt = options.dt;
   if (options.scheme == TimeScheme::explicit_euler) {
     if (dt <= 0.0) dt = 0.9 * rep.dt_limit;
@@ -384,13 +386,13 @@ TransientReport solve_transient(const System& sys, Vector& u, const TransientOpt
 
   // b(t, u) = q − D u + w f − c ζ^b + (L u_c) on free points: the part of the right side that is
   // not −(−L u) for the free values.
-  auto rhs = [&](double t, const Vector& state, Linearisation& lin, Vector& uc) {
+  // The fixed values enter separately, at the times each scheme needs them.
+  auto rhs = [&](double t, const Vector& state, Linearisation& lin) {
     lin = linearise(sys, state, t);
     const Vector f = volume_source(sys, t);
     Vector b(n);
     for_each(n, [&](std::size_t a) { b[a] = sys.fixed[a] ? 0.0 : lin.q[a] + f[a]; });
     if (sys.pure_neumann && sys.spec.neumann_correction) rep.neumann_c = apply_neumann_correction(sys, b);
-    uc = fixed_values(sys, t);
     return b;
   };
 
@@ -399,10 +401,9 @@ TransientReport solve_transient(const System& sys, Vector& u, const TransientOpt
   for (long step = 1; step <= steps; ++step) {
     const double t_next = options.t_start + dt * static_cast<double>(step);
     Linearisation lin;
-    Vector uc;
     double change = 0.0;
     if (options.scheme == TimeScheme::explicit_euler) {
-      const Vector b = rhs(t, u, lin, uc);
+      const Vector b = rhs(t, u, lin);
       sys.op->apply(u, lu);
       const Vector uc_next = fixed_values(sys, t_next);
       for_each(n, [&](std::size_t a) {
@@ -413,15 +414,16 @@ TransientReport solve_transient(const System& sys, Vector& u, const TransientOpt
       // A u = −L u + D u on the free points, D and q linearised at u^n.
       const double theta = options.scheme == TimeScheme::implicit_euler ? 1.0 : 0.5;
       Linearisation lin_next;
-      Vector uc_next;
-      const Vector b_next = rhs(t_next, u, lin_next, uc_next);
+      const Vector uc_next = fixed_values(sys, t_next);
+      const Vector b_next = rhs(t_next, u, lin_next);
       Vector state = u;
       for_each(n, [&](std::size_t a) {
         if (sys.fixed[a]) state[a] = 0.0;
       });
       Vector b(n);
       if (theta < 1.0) {
-        const Vector b_now = rhs(t, u, lin, uc);
+        const Vector b_now = rhs(t, u, lin);
+        const Vector uc = fixed_values(sys, t);
         sys.op->apply(state, lu);
         for_each(n, [&](std::size_t a) {
           b[a] = sys.fixed[a] ? 0.0

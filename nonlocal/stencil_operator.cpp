@@ -49,6 +49,22 @@ using Vec4 = double __attribute__((vector_size(32)));
 //   variable: (L u)_i = κ_i Σ_t w_t f_j u_j + Σ_t w_t κ_j f_j u_j + d_i u_i
 // so results depend neither on the thread count nor on how rows are grouped into blocks.
 
+/// Calls term(t, t mod 4) for t = 0 .. count − 1 in column order: the one summation order every
+/// code path shares (the vector blocks and the single rows).
+template <typename Term>
+[[gnu::always_inline]] inline void in_summation_order(std::size_t count, Term&& term) {
+  std::size_t t = 0;
+  for (; t + 4 <= count; t += 4) {
+    term(t, 0);
+    term(t + 1, 1);
+    term(t + 2, 2);
+    term(t + 3, 3);
+  }
+  if (t < count) term(t++, 0);
+  if (t < count) term(t++, 1);
+  if (t < count) term(t++, 2);
+}
+
 /// Rows i0 + r .. i0 + r + Vectors × lanes(V) − 1, side by side in registers.
 template <typename V, int Vectors, bool Variable>
 [[gnu::always_inline]] inline void block_rows(const RunRows& x, std::size_t i0, std::size_t r) {
@@ -71,16 +87,7 @@ template <typename V, int Vectors, bool Variable>
       }
     }
   };
-  std::size_t t = 0;
-  for (; t + 4 <= x.count; t += 4) {
-    term(t, 0);
-    term(t + 1, 1);
-    term(t + 2, 2);
-    term(t + 3, 3);
-  }
-  if (t < x.count) term(t++, 0);
-  if (t < x.count) term(t++, 1);
-  if (t < x.count) term(t++, 2);
+  in_summation_order(x.count, term);
   for (int v = 0; v < Vectors; ++v) {
     const std::size_t i = i0 + r + static_cast<std::size_t>(kLanes * v);
     V sum = (a[0][v] + a[1][v]) + (a[2][v] + a[3][v]), d, ui;
@@ -106,16 +113,7 @@ template <bool Variable>
     a[lane] += x.weight[t] * value;
     if constexpr (Variable) b[lane] += x.weight[t] * (x.kappa_of[e] * value);
   };
-  std::size_t t = 0;
-  for (; t + 4 <= x.count; t += 4) {
-    term(t, 0);
-    term(t + 1, 1);
-    term(t + 2, 2);
-    term(t + 3, 3);
-  }
-  if (t < x.count) term(t++, 0);
-  if (t < x.count) term(t++, 1);
-  if (t < x.count) term(t++, 2);
+  in_summation_order(x.count, term);
   const std::size_t i = i0 + r;
   double sum = (a[0] + a[1]) + (a[2] + a[3]);
   if constexpr (Variable) sum = x.kappa[i] * sum + ((b[0] + b[1]) + (b[2] + b[3]));

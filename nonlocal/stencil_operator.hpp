@@ -102,7 +102,7 @@ class StencilOperator {
 
   /// The diagonal of L, d_i = −Σ_j ψ_ij w_{j−i} V_j/h^d (≤ 0 for non-negative kernels), one per
   /// point: a Jacobi preconditioner. Equals the diagonal of assemble() bit for bit.
-  std::vector<double> diagonal() const { return diagonal_; }
+  const std::vector<double>& diagonal() const { return diagonal_; }
 
   /// max_i (|d_i| + Σ_{j≠i} |a_ij|), a Gershgorin bound of the spectrum of −L (= max_i 2|d_i| for
   /// non-negative kernels), units 1/length² × κ: explicit Euler is stable for dt ≤ 2 / bound.
