@@ -25,6 +25,7 @@ find_package(assimp REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(muparser CONFIG REQUIRED)
+find_package(tomlplusplus CONFIG REQUIRED)
 
 include(cmake/warnings.cmake)
 

@@ -1,9 +1,15 @@
-# Pieces of the command that tests use directly (scene expressions); the nlgeo executable links them.
+# The command's pieces that tests use directly (expressions, scenes, the planner, the solve job);
+# the nlgeo executable links them.
 add_library(nlgeo_app STATIC
   expression.cpp
+  scene.cpp
+  planner.cpp
+  progress.cpp
+  solve_job.cpp
+  json_report.cpp
 )
 target_include_directories(nlgeo_app PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(nlgeo_app PUBLIC nlgeo_geometry nlgeo_warnings PRIVATE muparser::muparser TBB::tbb)
+target_link_libraries(nlgeo_app PUBLIC nlgeo_geometry nlgeo_nonlocal nlgeo_warnings nlohmann_json::nlohmann_json PRIVATE muparser::muparser tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json TBB::tbb)
 
 add_executable(nlgeo
   main.cpp
@@ -12,8 +18,8 @@ add_executable(nlgeo
   cmd_bench.cpp
   bench_solve.cpp
   cmd_verify.cpp
-  json_report.cpp
   sdf_job.cpp
+  cmd_solve.cpp
 )
 target_link_libraries(nlgeo PRIVATE nlgeo_app nlgeo_geometry nlgeo_nonlocal nlgeo_warnings CLI11::CLI11
                                     nlohmann_json::nlohmann_json TBB::tbb)

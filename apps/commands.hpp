@@ -14,5 +14,6 @@ Command register_check(CLI::App& app);
 Command register_sdf(CLI::App& app);
 Command register_bench(CLI::App& app);
 Command register_verify(CLI::App& app);
+Command register_solve(CLI::App& app);
 
 }  // namespace nlgeo::app

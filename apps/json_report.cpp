@@ -28,6 +28,7 @@ nlohmann::json to_json(const MeshReport& r) {
       {"degenerate_faces", r.degenerate_faces},
       {"self_intersections", r.self_intersections},
       {"self_intersections_capped", r.self_intersections_capped},
+      {"defect_triangles", r.defect_triangles.size()},
       {"regions", regions},
       {"usable_for_signed_distance", r.usable_for_signed_distance},
       {"unusable_reason", r.unusable_reason},

@@ -2,6 +2,7 @@
 //
 //   nlgeo check MESH [--repair OUT]     mesh diagnostics as JSON; non-zero exit if unusable
 //   nlgeo sdf MESH --voxel H [...]      signed distance, normals, boundary layer, phase field
+//   nlgeo solve SCENE [--set k=v]...    a scene file to VTK fields and report.json
 //   nlgeo bench sdf                      run time against OpenVDB's bare meshToVolume
 //   nlgeo verify [example|all]          refinement studies against exact solutions
 #include <CLI/CLI.hpp>
@@ -9,6 +10,7 @@
 #include <iostream>
 
 #include "apps/commands.hpp"
+#include "apps/progress.hpp"
 #include "geometry/errors.hpp"
 
 int main(int argc, char** argv) {
@@ -21,6 +23,7 @@ int main(int argc, char** argv) {
   const nlgeo::app::Command sdf = nlgeo::app::register_sdf(app);
   const nlgeo::app::Command bench = nlgeo::app::register_bench(app);
   const nlgeo::app::Command verify = nlgeo::app::register_verify(app);
+  const nlgeo::app::Command solve = nlgeo::app::register_solve(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -31,6 +34,10 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("sdf")) return sdf();
     if (app.got_subcommand("bench")) return bench();
     if (app.got_subcommand("verify")) return verify();
+    if (app.got_subcommand("solve")) return solve();
+  } catch (const nlgeo::app::Interrupted& e) {
+    std::cerr << "nlgeo: error: " << e.what() << '\n';
+    return 130;
   } catch (const nlgeo::Error& e) {
     std::cerr << "nlgeo: error: " << e.what() << '\n';
     return 1;

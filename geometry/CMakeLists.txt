@@ -6,6 +6,7 @@ add_library(nlgeo_geometry
   boundary_layer.cpp
   curvature.cpp
   distance_band.cpp
+  band_field.cpp
   exact_distance.cpp
   mesh_check.cpp
   mesh_io.cpp

@@ -56,7 +56,7 @@ std::unordered_map<EdgeKey, std::vector<EdgeUse>> edge_uses(const TriangleMesh& 
   return uses;
 }
 
-std::int64_t count_self_intersections(const TriangleMesh& mesh, std::int64_t cap, bool* capped) {
+std::int64_t count_self_intersections(const TriangleMesh& mesh, std::int64_t cap, bool* capped, std::vector<int>* involved) {
   std::vector<Point> points;
   points.reserve(mesh.vertices.size());
   for (const Vec3& v : mesh.vertices) points.emplace_back(v[0], v[1], v[2]);
@@ -90,6 +90,8 @@ std::int64_t count_self_intersections(const TriangleMesh& mesh, std::int64_t cap
       const auto& b = mesh.triangles[source[static_cast<std::size_t>(g.idx())]];
       const bool share = std::any_of(a.begin(), a.end(), [&](int v) { return std::find(b.begin(), b.end(), v) != b.end(); });
       if (share) continue;
+      involved->push_back(static_cast<int>(source[static_cast<std::size_t>(f.idx())]));
+      involved->push_back(static_cast<int>(source[static_cast<std::size_t>(g.idx())]));
     }
     if (++count >= cap) break;
   }
@@ -192,13 +194,20 @@ MeshReport check_mesh(const TriangleMesh& mesh, const MeshCheckOptions& options)
   r.bounds = bounding_box(mesh);
   r.area = surface_area(mesh);
   r.signed_volume = signed_volume(mesh);
-  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) r.degenerate_faces += is_degenerate(mesh, t) ? 1 : 0;
+  std::vector<int> defects;
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+    if (!is_degenerate(mesh, t)) continue;
+    ++r.degenerate_faces;
+    defects.push_back(static_cast<int>(t));
+  }
 
   const auto uses = edge_uses(mesh);
   for (const auto& [key, list] : uses) {
     if (list.size() == 1) ++r.boundary_edges;
     else if (list.size() > 2) ++r.non_manifold_edges;
     else if (list[0].forward == list[1].forward) ++r.orientation_conflicts;
+    if (list.size() != 2 || list[0].forward == list[1].forward)
+      for (const EdgeUse& use : list) defects.push_back(use.triangle);
   }
   const OrientationResult orientation = consistent_orientation(mesh);
   r.components = orientation.components;
@@ -213,11 +222,15 @@ MeshReport check_mesh(const TriangleMesh& mesh, const MeshCheckOptions& options)
 
   if (options.self_intersections && r.triangles > r.degenerate_faces) {
     try {
-      r.self_intersections = count_self_intersections(mesh, options.self_intersection_cap, &r.self_intersections_capped);
+      r.self_intersections = count_self_intersections(mesh, options.self_intersection_cap, &r.self_intersections_capped, &defects);
     } catch (const std::exception& e) {
       r.warnings.push_back(std::string("self-intersection test failed: ") + e.what());
     }
   }
+
+  std::sort(defects.begin(), defects.end());
+  defects.erase(std::unique(defects.begin(), defects.end()), defects.end());
+  r.defect_triangles = std::move(defects);
 
   // Usability for a signed distance.
   if (r.triangles == r.degenerate_faces) {

@@ -52,6 +52,10 @@ struct MeshReport {
   bool usable_for_signed_distance = false;
   /// Why the mesh is not usable, or empty.
   std::string unusable_reason;
+  /// Triangles with a defect, sorted: on a boundary or non-manifold edge or a winding conflict,
+  /// of zero area, or in a counted self-intersecting pair. Lets a solve say how much of the
+  /// domain's boundary layer the defects touch.
+  std::vector<int> defect_triangles;
   /// Human-readable notes (defects that do not block a signed distance).
   std::vector<std::string> warnings;
 };

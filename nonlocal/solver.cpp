@@ -234,6 +234,7 @@ CgResult conjugate_gradients(const System& sys, double sigma, double tau, const 
     for_each(n, [&](std::size_t a) { p[a] = z[a] + beta * p[a]; });
     rnorm = std::sqrt(sum(n, [&](std::size_t a) { return r[a] * r[a]; }));
     ++it;
+    if (options.progress) options.progress(it, rnorm / norm_b);
   }
   result.iterations = it;
   result.residual = rnorm / norm_b;
@@ -458,6 +459,7 @@ TransientReport solve_transient(const System& sys, Vector& u, const TransientOpt
     u.swap(next);
     t = t_next;
     rep.steps = step;
+    if (options.progress) options.progress(step, t, steps);
     const bool steady = options.steady_tolerance > 0.0 && change / dt < options.steady_tolerance;
     if (options.observer && ((options.output_every > 0 && step % options.output_every == 0) || step == steps || steady))
       options.observer(step, t, u);

@@ -42,6 +42,9 @@ struct SolverOptions {
   /// max |Δu| / (1 + max |u|).
   int max_outer_iterations = 50;
   double outer_tolerance = 1e-10;
+  /// Called after every CG iteration with the iteration and the relative residual (progress
+  /// display, interruption: an exception thrown from it propagates out of the solve). Optional.
+  std::function<void(int iteration, double relative_residual)> progress;
 };
 
 struct SolveReport {
@@ -87,6 +90,9 @@ struct TransientOptions {
   /// Call `observer` every this many steps (and at the first and last); 0: never.
   int output_every = 0;
   std::function<void(long step, double t, const std::vector<double>& u)> observer;
+  /// Called after every step with the step, the time and the step count planned (progress
+  /// display, interruption: an exception thrown from it propagates). Optional.
+  std::function<void(long step, double t, long steps)> progress;
   /// Linear solves of the implicit schemes.
   SolverOptions linear{};
 };

@@ -27,40 +27,12 @@ namespace fs = std::filesystem;
 using nlgeo_test::bundled;
 using nlgeo_test::read_bytes;
 using nlgeo_test::write_bytes;
-
-/// Single-quoted for /bin/sh.
-std::string shell_quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-std::vector<std::string> lines_of(const std::string& text) {
-  std::vector<std::string> lines;
-  std::istringstream in(text);
-  std::string line;
-  while (std::getline(in, line)) lines.push_back(line);
-  return lines;
-}
-
-/// Names of every entry in `dir` (hidden temporaries included).
-std::vector<std::string> listing(const fs::path& dir) {
-  std::vector<std::string> names;
-  for (const auto& entry : fs::directory_iterator(dir)) names.push_back(entry.path().filename().string());
-  return names;
-}
-
-std::string joined(const std::vector<std::string>& names) {
-  std::string s;
-  for (const std::string& n : names) s += "'" + n + "' ";
-  return s;
-}
-
-struct RunResult {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
+using nlgeo_test::joined;
+using nlgeo_test::lines_of;
+using nlgeo_test::listing;
+using nlgeo_test::run_nlgeo;
+using nlgeo_test::RunResult;
+using nlgeo_test::shell_quote;
 
 /// A scratch area per test: `inputs/` for generated meshes, `out/` as the (initially empty)
 /// output directory whose listing proves nothing was left behind. Removed at scope exit.
@@ -76,22 +48,7 @@ class Workspace {
   fs::path out(const std::string& name) const { return out_dir() / name; }
 
   /// Runs nlgeo with `args` (each shell-quoted) from the workspace root, capturing both streams.
-  RunResult run(const std::vector<std::string>& args) const {
-    std::string command = shell_quote(NLGEO_BINARY);
-    for (const std::string& a : args) command += " " + shell_quote(a);
-    const fs::path out_file = root_ / "stdout.txt";
-    const fs::path err_file = root_ / "stderr.txt";
-    command = "cd " + shell_quote(root_.string()) + " && " + command + " >" + shell_quote(out_file.string()) + " 2>" +
-              shell_quote(err_file.string());
-    const int status = std::system(command.c_str());
-    RunResult r;
-    r.exit_code = status != -1 && WIFEXITED(status) ? WEXITSTATUS(status) : 1000;  // 1000: killed by a signal
-    r.out = read_bytes(out_file);
-    r.err = read_bytes(err_file);
-    fs::remove(out_file);
-    fs::remove(err_file);
-    return r;
-  }
+  RunResult run(const std::vector<std::string>& args) const { return run_nlgeo(root_, args); }
 
  private:
   nlgeo_test::TempDir dir_;  // removed, with everything in it, at scope exit

@@ -3,13 +3,16 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 namespace nlgeo_test {
 
@@ -33,6 +36,64 @@ inline void write_bytes(const std::filesystem::path& path, const std::string& by
   out.close();
   ASSERT_TRUE(out.good()) << "could not write test file " << path;
 }
+
+/// Single-quoted for /bin/sh.
+inline std::string shell_quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+inline std::vector<std::string> lines_of(const std::string& text) {
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) lines.push_back(line);
+  return lines;
+}
+
+/// Names of every entry in `dir` (hidden temporaries included); empty when dir does not exist.
+inline std::vector<std::string> listing(const std::filesystem::path& dir) {
+  std::vector<std::string> names;
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) names.push_back(entry.path().filename().string());
+  return names;
+}
+
+inline std::string joined(const std::vector<std::string>& names) {
+  std::string s;
+  for (const std::string& n : names) s += "'" + n + "' ";
+  return s;
+}
+
+/// Exit code and both streams of one nlgeo run.
+struct RunResult {
+  int exit_code = -1;
+  std::string out;
+  std::string err;
+};
+
+#ifdef NLGEO_BINARY
+/// Runs the nlgeo executable with `args` (each shell-quoted) from directory `cwd`, capturing both
+/// streams. Exit code 1000 means killed by a signal.
+inline RunResult run_nlgeo(const std::filesystem::path& cwd, const std::vector<std::string>& args) {
+  std::string command = shell_quote(NLGEO_BINARY);
+  for (const std::string& a : args) command += " " + shell_quote(a);
+  static std::atomic<int> counter{0};
+  const std::string tag = std::to_string(::getpid()) + "-" + std::to_string(counter.fetch_add(1));
+  const std::filesystem::path out_file = std::filesystem::temp_directory_path() / ("nlgeo-stdout-" + tag);
+  const std::filesystem::path err_file = std::filesystem::temp_directory_path() / ("nlgeo-stderr-" + tag);
+  command = "cd " + shell_quote(cwd.string()) + " && " + command + " >" + shell_quote(out_file.string()) + " 2>" + shell_quote(err_file.string());
+  const int status = std::system(command.c_str());
+  RunResult r;
+  r.exit_code = status != -1 && WIFEXITED(status) ? WEXITSTATUS(status) : 1000;
+  r.out = read_bytes(out_file);
+  r.err = read_bytes(err_file);
+  std::filesystem::remove(out_file);
+  std::filesystem::remove(err_file);
+  return r;
+}
+#endif
 
 /// A fresh directory under the system temp dir ("nlgeo-test-<tag>-<pid>-<n>"), removed with
 /// everything in it at scope exit.

@@ -1,0 +1,178 @@
+#include "apps/planner.hpp"
+
+#include <algorithm>
+#include <stdexcept>
+
+#include "apps/expression.hpp"
+#include "geometry/boundary_layer.hpp"
+#include "geometry/mesh_check.hpp"
+
+namespace nlgeo::app {
+namespace {
+
+bool wants(const Scene& scene, const std::string& field) {
+  const auto& f = scene.output.fields;
+  return std::find(f.begin(), f.end(), field) != f.end();
+}
+
+/// Whether an expression varies along Γ: reads a coordinate of the closest point or the normal.
+bool varies_along_boundary(const SceneExpression& e) {
+  if (!e.given()) return false;
+  const Expression compiled(e.text, boundary_variables());
+  for (const char* v : {"x", "y", "z", "nx", "ny", "nz"})
+    if (compiled.uses(v)) return true;
+  return false;
+}
+
+bool vc(const std::string& formulation) { return formulation == "vc-local" || formulation == "vc-nonlocal"; }
+
+}  // namespace
+
+const std::vector<std::string>& stage_names() {
+  static const std::vector<std::string> names{
+      "mesh-load", "mesh-check",  "region-rules",  "signed-distance", "closest-points", "curvature",   "feature-size",
+      "points",    "operator",    "boundary-layer", "nonlocal-average", "steady-solve",  "time-stepping", "time-series",
+      "diagnostics", "errors",    "output"};
+  return names;
+}
+
+const PlannedStage& Plan::stage(const std::string& name) const {
+  for (const PlannedStage& s : stages)
+    if (s.name == name) return s;
+  throw std::out_of_range("no stage named '" + name + "'");
+}
+
+Plan make_plan(const Scene& scene, const MeshReport* mesh) {
+  Plan plan;
+  const SceneDiscretization& disc = scene.discretization;
+  const SceneProblem& problem = scene.problem;
+  plan.mesh = !scene.geometry.mesh.empty();
+  plan.solve = scene.has_problem;
+  plan.transient = plan.solve && scene.time.mode == "transient";
+  plan.time_series = plan.transient;
+  plan.errors = plan.solve && problem.exact.given();
+  plan.nonlocal_average = plan.solve && problem.formulation == "vc-nonlocal";
+  const bool kernel_layer = plan.solve && vc(problem.formulation) && disc.layer == "kernel";
+  plan.curvature = kernel_layer && disc.jacobian;
+
+  // Closest points: data that vary along Γ, data that differ by region, outputs that show them.
+  std::string why;
+  bool data_vary = false;
+  if (plan.solve && problem.formulation != "csr-sph") {  // CSR-SPH evaluates g at x itself
+    for (const SceneBoundary& b : problem.boundary) {
+      if (varies_along_boundary(b.g) || varies_along_boundary(b.dg_du) || varies_along_boundary(b.u_inf)) {
+        data_vary = true;
+        why = "boundary data of region '" + b.region + "' vary along the boundary";
+        break;
+      }
+    }
+  }
+  plan.regions = plan.solve && problem.boundary.size() > 1;
+  if (data_vary) {
+    plan.closest_points = true;
+  } else if (plan.regions) {
+    plan.closest_points = true;
+    why = "boundary data differ by region: each node needs its closest triangle's region";
+  } else if (wants(scene, "closest") || wants(scene, "region")) {
+    plan.closest_points = true;
+    why = "output.fields asks for them";
+  } else if (plan.curvature) {
+    plan.closest_points = true;
+    why = "the Jacobian correction reads curvature at the closest point";
+  } else if (mesh != nullptr && plan.solve && !mesh->defect_triangles.empty()) {
+    plan.closest_points = true;
+    why = "the mesh has defects: closest triangles tell which points they touch";
+  }
+  if (!plan.closest_points) {
+    why = plan.solve ? "boundary data are the same everywhere on the boundary: normals from the distance field suffice"
+                     : "no output needs them";
+  }
+
+  // The band: as far from Γ as anything reads s exactly, plus two voxels.
+  //   - the operator: δ (inside and, for value collars, outside); the consistent layer: δ, or 2δ
+  //     with the tangential correction;
+  //   - a kernel layer: its support εσ; DDM: ε (clamp) or 3ε (tanh, both sides); SPH: ε outside;
+  //   - vc-nonlocal averages g̃ over B_μ around layer points: layer depth + μ.
+  const double h = disc.h, delta = disc.delta, eps = disc.epsilon;
+  double layer = 0.0;
+  std::string layer_what;
+  if (plan.solve) {
+    const std::string& f = problem.formulation;
+    if (vc(f)) {
+      if (disc.layer == "kernel") {
+        BoundaryLayerOptions lo;
+        lo.kernel = parse_layer_kernel(disc.layer_kernel);
+        lo.epsilon = eps;
+        lo.sigma = disc.sigma;
+        layer = eps * layer_support(lo);
+        layer_what = "layer support eps*sigma";
+      } else if (disc.tangential_correction) {
+        // ζ^b_i = (L^full s − L s)_i / κ_i: a truncated row (depth < δ) with its coefficient
+        // scaled reads s exactly at neighbours up to 2δ deep (deeper rows cancel exactly).
+        layer = 2.0 * delta;
+        layer_what = "consistent layer with the tangential correction (2 delta)";
+      } else {
+        layer = delta;
+        layer_what = "consistent layer (delta)";
+      }
+    } else if (f == "ddm") {
+      layer = disc.phase == "tanh" ? 3.0 * eps : eps;
+      layer_what = disc.phase == "tanh" ? "tanh phase field (3 eps)" : "phase field (eps)";
+    } else {
+      layer = eps;
+      layer_what = "SPH kernel support (eps)";
+    }
+  } else {
+    BoundaryLayerOptions lo;
+    lo.kernel = parse_layer_kernel(disc.layer_kernel);
+    lo.epsilon = eps;
+    lo.sigma = disc.sigma;
+    layer = eps * layer_support(lo);
+    layer_what = "layer support eps*sigma";
+  }
+  plan.band_reach = std::max(layer, delta);
+  plan.band_reason = layer >= delta ? layer_what : "horizon delta";
+  if (plan.nonlocal_average) {
+    const double mu = disc.mu > 0.0 ? disc.mu : delta;
+    if (layer + mu > plan.band_reach) {
+      plan.band_reach = layer + mu;
+      plan.band_reason = "layer depth + averaging support mu";
+    }
+  }
+  plan.band_half_width = plan.band_reach + 2.0 * h;
+
+  const std::string no_problem = "no [problem]: a geometry-only scene";
+  auto add = [&](const std::string& name, bool run, std::string reason) { plan.stages.push_back({name, run, std::move(reason)}); };
+  const bool defects_known = mesh != nullptr;
+  add("mesh-load", plan.mesh, plan.mesh ? "geometry.mesh" : "analytic shape '" + scene.geometry.shape + "'");
+  add("mesh-check", plan.mesh, plan.mesh ? "defects decide the sign method and are reported" : "analytic shape: exact by construction");
+  add("region-rules", !scene.geometry.regions.empty(),
+      scene.geometry.regions.empty() ? "no [[geometry.region]] rules" : std::to_string(scene.geometry.regions.size()) + " rules");
+  add("signed-distance", plan.mesh,
+      plan.mesh ? "narrow band of half width " + std::to_string(plan.band_half_width) + " (" + plan.band_reason + " + 2h)"
+                : "analytic shape: exact s, n, p at each query");
+  add("closest-points", plan.mesh && plan.closest_points, plan.mesh ? why : "analytic shape: part of each query");
+  add("curvature", plan.mesh && plan.curvature,
+      plan.curvature ? (plan.mesh ? "Jacobian correction on" : "analytic shape: exact curvatures")
+                     : (kernel_layer ? "discretization.jacobian is off" : "only the kernel layer's Jacobian correction reads curvature"));
+  add("feature-size", plan.mesh && plan.solve,
+      !plan.solve ? no_problem : plan.mesh ? "checks delta and epsilon against the thinnest wall" : "analytic shape: the inradius is checked");
+  (void)defects_known;
+  add("points", plan.solve, plan.solve ? "grid points of the domain" : no_problem);
+  add("operator", plan.solve, plan.solve ? "matrix-free nonlocal operator" : no_problem);
+  add("boundary-layer", plan.solve, plan.solve ? "formulation " + problem.formulation : no_problem);
+  add("nonlocal-average", plan.nonlocal_average, plan.nonlocal_average ? "vc-nonlocal" : "only vc-nonlocal averages the data");
+  add("steady-solve", plan.solve && !plan.transient, !plan.solve ? no_problem : plan.transient ? "time.mode = transient" : "time.mode = steady");
+  add("time-stepping", plan.transient, !plan.solve ? no_problem : plan.transient ? "scheme " + scene.time.scheme : "steady scene");
+  add("time-series", plan.time_series, plan.time_series ? "frames of the transient run (.pvd)" : "steady scene: no time series allocated");
+  add("diagnostics", plan.solve, plan.solve ? "mass, flux per region, balance" : no_problem);
+  add("errors", plan.errors, plan.errors ? "problem.exact given" : "no problem.exact");
+  add("output", true, "fields " + [&] {
+    std::string s;
+    for (const std::string& f : scene.output.fields) s += (s.empty() ? "" : ", ") + f;
+    return s;
+  }());
+  return plan;
+}
+
+}  // namespace nlgeo::app

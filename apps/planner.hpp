@@ -1,0 +1,62 @@
+// The planner (DESIGN.md section 3): from a scene's outputs, formulation and data, the stages a run
+// needs, which it skips and why, and how wide the narrow band must be.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "apps/scene.hpp"
+
+namespace nlgeo {
+struct MeshReport;
+}
+
+namespace nlgeo::app {
+
+/// One stage of the pipeline, in pipeline order.
+struct PlannedStage {
+  std::string name;
+  bool run = false;
+  /// Why it runs or is skipped, in the user's words ("g is constant along the boundary").
+  std::string reason;
+};
+
+struct Plan {
+  /// Geometry from a mesh (load, check, narrow band) or an analytic shape (exact queries).
+  bool mesh = false;
+  /// A [problem]: points, operator, boundary layer, solve, diagnostics.
+  bool solve = false;
+  bool transient = false;
+  /// Transient frames are written (a .pvd time series is allocated).
+  bool time_series = false;
+  /// Closest points (and closest triangles, hence regions) stored in the band.
+  bool closest_points = false;
+  /// Boundary data differ between regions, so each node needs its region.
+  bool regions = false;
+  /// Mesh curvature at the closest points (the kernel layer's Jacobian correction).
+  bool curvature = false;
+  /// vc-nonlocal's averaging of g̃ over B_μ.
+  bool nonlocal_average = false;
+  /// Errors against problem.exact.
+  bool errors = false;
+  /// Half width of the narrow band, world units: every node with |s| below it gets an exact
+  /// distance. The widest reader of s plus two voxels (see make_plan).
+  double band_half_width = 0.0;
+  /// How far from Γ the discretisation reads s, before the margin, and what sets it.
+  double band_reach = 0.0;
+  std::string band_reason;
+  std::vector<PlannedStage> stages;
+
+  /// The stage called `name`. @throw std::out_of_range when there is none.
+  const PlannedStage& stage(const std::string& name) const;
+};
+
+/// Stage names in pipeline order, as they appear in report.json.
+const std::vector<std::string>& stage_names();
+
+/// Plans a run. `mesh` (optional) refines it once the mesh is checked: a mesh with defects keeps
+/// its closest triangles so the report can say which points the defects touch.
+/// Pure: builds no geometry, only compiles the boundary expressions to see what they read.
+Plan make_plan(const Scene& scene, const MeshReport* mesh = nullptr);
+
+}  // namespace nlgeo::app

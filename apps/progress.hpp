@@ -1,0 +1,67 @@
+// Progress on stderr for long stages, and Ctrl-C handling: what the user sees while a run works.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <ostream>
+#include <string>
+
+#include "geometry/errors.hpp"
+
+namespace nlgeo::app {
+
+/// How progress is shown: a live bar (terminal), sparse plain lines (log files, CI), or nothing.
+enum class ProgressMode { live, plain, quiet };
+
+/// live when stderr is a terminal, plain otherwise; quiet when asked.
+ProgressMode progress_mode(bool quiet);
+
+/// Stage lines and a throttled progress bar with rate and time left.
+///
+/// live: one line redrawn in place at most 10 times a second; plain: for stages that last more
+/// than 2 s, a line at every 10% (or every 30 s); quiet: nothing at all.
+class Progress {
+ public:
+  Progress(ProgressMode mode, std::ostream& out);
+  /// A stage starts ("signed distance"): printed at once in live and plain modes.
+  void begin(const std::string& stage);
+  /// The running stage made progress: `fraction` of it is done (in [0, 1]; negative: unknown,
+  /// shown without a bar or time left), `status` says where it is ("step 120 of 1000, t = 0.24").
+  /// The time left is extrapolated from the fraction and the time spent.
+  void update(double fraction, const std::string& status);
+  /// The stage finished, with a one-line summary.
+  void end(const std::string& summary);
+  /// A line that is not progress (echo, warnings); clears a live bar first.
+  void line(const std::string& text);
+  ProgressMode mode() const { return mode_; }
+
+ private:
+  void clear_bar();
+  ProgressMode mode_;
+  std::ostream& out_;
+  std::string stage_;
+  std::chrono::steady_clock::time_point stage_start_{}, last_draw_{};
+  double last_fraction_ = -1.0;
+  bool bar_shown_ = false;
+};
+
+/// The run was interrupted (SIGINT/SIGTERM). apps/ exit with 130.
+class Interrupted : public Error {
+ public:
+  using Error::Error;
+};
+
+/// While alive, SIGINT and SIGTERM set a flag instead of killing the process (a second signal
+/// kills it as usual); `check` throws Interrupted once the flag is set. One at a time.
+class InterruptGuard {
+ public:
+  InterruptGuard();
+  ~InterruptGuard();
+  InterruptGuard(const InterruptGuard&) = delete;
+  InterruptGuard& operator=(const InterruptGuard&) = delete;
+  /// @throw Interrupted naming `where` when a signal arrived.
+  static void check(const std::string& where);
+  static bool requested();
+};
+
+}  // namespace nlgeo::app

@@ -1,0 +1,882 @@
+#include "apps/solve_job.hpp"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <optional>
+#include <sstream>
+
+#include "apps/expression.hpp"
+#include "apps/json_report.hpp"
+#include "apps/planner.hpp"
+#include "geometry/analytic_shapes.hpp"
+#include "geometry/band_field.hpp"
+#include "geometry/boundary_layer.hpp"
+#include "geometry/curvature.hpp"
+#include "geometry/distance_band.hpp"
+#include "geometry/exact_distance.hpp"
+#include "geometry/mesh_check.hpp"
+#include "geometry/mesh_io.hpp"
+#include "geometry/vdb_band.hpp"
+#include "geometry/vtk_writer.hpp"
+#include "nonlocal/problem.hpp"
+#include "nonlocal/solver.hpp"
+
+namespace nlgeo::app {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+using nlohmann::json;
+
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+std::string number(double v) {
+  std::ostringstream s;
+  s.precision(4);
+  s << v;
+  return s.str();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Output staging: every file goes into DIR/.nlgeo-partial-<pid>/ and is moved into DIR only when
+// the run is complete; the destructor removes the staging directory of a failed run.
+class OutputStaging {
+ public:
+  explicit OutputStaging(fs::path dir) : dir_(std::move(dir)) {
+    std::error_code ec;
+    if (dir_.empty()) throw OutputError("the output directory is empty; pass --out DIR or set output.dir");
+    fs::create_directories(dir_, ec);
+    if (ec || !fs::is_directory(dir_))
+      throw OutputError("cannot create the output directory '" + dir_.string() + "'" + (ec ? ": " + ec.message() : std::string()) +
+                        "; choose a writable directory with --out DIR");
+    staging_ = dir_ / (".nlgeo-partial-" + std::to_string(::getpid()));
+    fs::remove_all(staging_, ec);
+    fs::create_directory(staging_, ec);
+    if (ec) throw OutputError("cannot write into the output directory '" + dir_.string() + "': " + ec.message() + "; choose a writable directory with --out DIR");
+    // Directories can be listable but not writable: prove a file can be created.
+    const fs::path probe = staging_ / "probe";
+    { std::ofstream out(probe); if (!out) throw OutputError("cannot write files in '" + dir_.string() + "'; choose a writable directory with --out DIR"); }
+    fs::remove(probe, ec);
+  }
+  ~OutputStaging() {
+    std::error_code ec;
+    fs::remove_all(staging_, ec);  // empty after a commit
+  }
+  OutputStaging(const OutputStaging&) = delete;
+  OutputStaging& operator=(const OutputStaging&) = delete;
+
+  /// Where to write `name` now.
+  fs::path path(const std::string& name) {
+    names_.push_back(name);
+    return staging_ / name;
+  }
+  /// Moves every staged file into the output directory, report last; removes files of an earlier
+  /// run with the same naming scheme that this run did not write (stale time-series frames).
+  void commit(const std::string& report_name) {
+    std::error_code ec;
+    for (const auto& entry : fs::directory_iterator(dir_, ec)) {
+      const std::string name = entry.path().filename().string();
+      const bool ours = name == "report.json" || name == "solution.vti" || name == "solution.pvd" || name == "geometry.vti" ||
+                        (name.rfind("solution_", 0) == 0 && entry.path().extension() == ".vti");
+      if (ours && std::find(names_.begin(), names_.end(), name) == names_.end()) fs::remove(entry.path(), ec);
+    }
+    std::vector<std::string> order = names_;
+    std::stable_partition(order.begin(), order.end(), [&](const std::string& n) { return n != report_name; });
+    for (const std::string& name : order) {
+      fs::rename(staging_ / name, dir_ / name, ec);
+      if (ec) throw OutputError("cannot move '" + name + "' into '" + dir_.string() + "': " + ec.message());
+    }
+  }
+  const std::vector<std::string>& names() const { return names_; }
+
+ private:
+  fs::path dir_, staging_;
+  std::vector<std::string> names_;
+};
+
+// ---------------------------------------------------------------------------------------------
+// Stage bookkeeping for report.json: planned stages, filled in as they run.
+class StageLog {
+ public:
+  explicit StageLog(const Plan& plan) { reset(plan); }
+  void reset(const Plan& plan) {
+    for (const PlannedStage& s : plan.stages) {
+      json& e = entry(s.name);
+      if (e.contains("seconds") && e["status"] == "run") continue;  // already ran (before the plan was refined)
+      e = {{"stage", s.name}, {"status", s.run ? "run" : "skipped"}, {"reason", s.reason}, {"seconds", 0.0}};
+    }
+  }
+  json& entry(const std::string& name) {
+    for (auto& [n, e] : entries_)
+      if (n == name) return e;
+    entries_.emplace_back(name, json::object());
+    return entries_.back().second;
+  }
+  void ran(const std::string& name, double seconds, const json& counts = json::object()) {
+    json& e = entry(name);
+    e["status"] = "run";
+    e["seconds"] = e.value("seconds", 0.0) + seconds;
+    for (auto it = counts.begin(); it != counts.end(); ++it) e[it.key()] = it.value();
+  }
+  json to_json() const {
+    json a = json::array();
+    for (const std::string& name : stage_names())
+      for (const auto& [n, e] : entries_)
+        if (n == name) a.push_back(e);
+    return a;
+  }
+
+ private:
+  std::vector<std::pair<std::string, json>> entries_;
+};
+
+// ---------------------------------------------------------------------------------------------
+// Geometry: a mesh with its band, or an analytic shape; regions from groups and rules.
+
+/// A shape whose region comes from the scene's rules, evaluated at the closest point and normal.
+class RegionRuleField final : public DistanceField {
+ public:
+  RegionRuleField(const DistanceField& base, const std::vector<std::pair<int, const Expression*>>& rules) : base_(base), rules_(rules) {}
+  SurfacePoint query(const Vec3& x) const override {
+    SurfacePoint q = base_.query(x);
+    for (const auto& [id, rule] : rules_) {
+      if ((*rule)({q.closest[0], q.closest[1], q.closest[2], q.normal[0], q.normal[1], q.normal[2]}) != 0.0) q.region = id;
+    }
+    return q;
+  }
+
+ private:
+  const DistanceField& base_;
+  std::vector<std::pair<int, const Expression*>> rules_;
+};
+
+std::unique_ptr<AnalyticShape> make_shape(const SceneGeometry& g) {
+  if (g.shape == "interval") return make_interval(g.min[0], g.max[0]);
+  if (g.shape == "disc") return make_disc(g.center, g.radius);
+  if (g.shape == "ball") return make_ball(g.center, g.radius);
+  if (g.shape == "box") return make_box(g.min, g.max);
+  if (g.shape == "cylinder") return make_cylinder(g.center, g.axis, g.radius, g.half_length);
+  if (g.shape == "torus") return make_torus(g.center, g.axis, g.major_radius, g.minor_radius);
+  throw SceneError("geometry.shape: unknown shape '" + g.shape + "'");
+}
+
+std::string names_list(const std::vector<std::string>& names) {
+  std::string s;
+  for (const std::string& n : names) s += (s.empty() ? "'" : ", '") + n + "'";
+  return s.empty() ? "(none)" : s;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Boundary data from scene expressions.
+
+struct CompiledData {
+  std::vector<std::shared_ptr<Expression>> keep;  // owned by the std::functions below
+  std::shared_ptr<Expression> add(const SceneExpression& e, const std::vector<std::string>& vars) {
+    try {
+      auto p = std::make_shared<Expression>(e.text, vars);
+      keep.push_back(p);
+      return p;
+    } catch (const ParameterError& err) {
+      throw SceneError(e.where + ": " + e.key + ": " + err.what());
+    }
+  }
+};
+
+BoundaryCondition make_condition(const SceneBoundary& b, CompiledData& data) {
+  BoundaryCondition bc;
+  if (b.type == "flux") {
+    auto g = data.add(b.g, boundary_variables());
+    if (g->uses("u")) {
+      if (g->uses("t"))
+        throw SceneError(b.g.where + ": " + b.g.key + ": a flux that depends on u cannot also depend on t (the Newton iteration is for steady data); drop t or u");
+      bc.kind = BoundaryKind::nonlinear;
+      bc.nonlinear = [g](const Vec3& p, const Vec3& n, double u) { return (*g)({p[0], p[1], p[2], n[0], n[1], n[2], 0.0, u}); };
+      if (b.dg_du.given()) {
+        auto d = data.add(b.dg_du, boundary_variables());
+        bc.nonlinear_derivative = [d](const Vec3& p, const Vec3& n, double u) { return (*d)({p[0], p[1], p[2], n[0], n[1], n[2], 0.0, u}); };
+      } else {
+        bc.nonlinear_derivative = [g](const Vec3& p, const Vec3& n, double u) {
+          const double e = 1e-6 * (1.0 + std::abs(u));
+          return ((*g)({p[0], p[1], p[2], n[0], n[1], n[2], 0.0, u + e}) - (*g)({p[0], p[1], p[2], n[0], n[1], n[2], 0.0, u - e})) / (2.0 * e);
+        };
+      }
+    } else {
+      bc.kind = BoundaryKind::flux;
+      bc.flux_is_constant = g->is_constant();
+      bc.flux = [g](const Vec3& p, const Vec3& n, double t) { return (*g)({p[0], p[1], p[2], n[0], n[1], n[2], t, 0.0}); };
+    }
+  } else if (b.type == "robin") {
+    bc.kind = BoundaryKind::robin;
+    bc.alpha = b.alpha;
+    if (b.u_inf.given()) {
+      auto a = data.add(b.u_inf, volume_variables());
+      bc.ambient = [a](const Vec3& p, double t) { return (*a)({p[0], p[1], p[2], t}); };
+    } else {
+      bc.ambient = [](const Vec3&, double) { return 0.0; };
+    }
+  } else {
+    bc.kind = BoundaryKind::value;
+    auto v = data.add(b.value, volume_variables());
+    bc.value = [v](const Vec3& x, double t) { return (*v)({x[0], x[1], x[2], t}); };
+  }
+  return bc;
+}
+
+/// Matches [[problem.boundary]] entries to region ids: a named entry to its region, "*" to the
+/// rest. Regions that hold no triangle (`used` false) need no entry.
+/// @throw SceneError for a name no group or rule defines, or a used region without an entry.
+std::vector<const SceneBoundary*> match_boundary_entries(const Scene& scene, const std::vector<std::string>& region_names,
+                                                         const std::vector<bool>& used) {
+  const SceneProblem& problem = scene.problem;
+  const SceneBoundary* star = nullptr;
+  std::vector<const SceneBoundary*> entry_of(region_names.size(), nullptr);
+  for (std::size_t i = 0; i < problem.boundary.size(); ++i) {
+    const SceneBoundary& b = problem.boundary[i];
+    if (b.region == "*") {
+      star = &b;
+      continue;
+    }
+    auto it = std::find(region_names.begin(), region_names.end(), b.region);
+    if (it == region_names.end())
+      throw SceneError(b.where + ": problem.boundary[" + std::to_string(i) + "].region: no mesh group or [[geometry.region]] rule is named '" +
+                       b.region + "' (regions: " + names_list(region_names) + "); use one of them, \"*\", or add a rule");
+    entry_of[static_cast<std::size_t>(it - region_names.begin())] = &b;
+  }
+  for (std::size_t r = 0; r < region_names.size(); ++r) {
+    if (entry_of[r] == nullptr) entry_of[r] = star;
+    if (entry_of[r] == nullptr && used[r])
+      throw SceneError(scene.file.string() + ": problem.boundary: region '" + region_names[r] +
+                       "' has no boundary condition; add a [[problem.boundary]] with region = \"" + region_names[r] +
+                       "\" or region = \"*\" (e.g. an insulated wall: type = \"flux\", g = 0)");
+    if (entry_of[r] == nullptr) entry_of[r] = &problem.boundary.front();  // no node maps to it
+  }
+  return entry_of;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Fields on the output grid.
+
+DenseArray dense(const std::string& name, int components, std::vector<double> values, DenseArray::Kind kind = DenseArray::Kind::Float64) {
+  DenseArray a;
+  a.name = name;
+  a.components = components;
+  a.values = std::move(values);
+  a.kind = kind;
+  return a;
+}
+
+bool wants(const Scene& scene, const std::string& field) {
+  const auto& f = scene.output.fields;
+  return std::find(f.begin(), f.end(), field) != f.end();
+}
+
+/// Geometry fields (sdf, normal, closest, region, phase, layer of a geometry-only scene) at every
+/// node of `grid`, from one query each.
+std::vector<DenseArray> geometry_arrays(const Scene& scene, const DistanceField& field, const UniformGrid& grid, bool with_layer) {
+  const std::int64_t nodes = grid.node_count();
+  const auto count = static_cast<std::size_t>(nodes);
+  const bool sdf = wants(scene, "sdf"), normal = wants(scene, "normal"), closest = wants(scene, "closest"), region = wants(scene, "region"),
+             phase = wants(scene, "phase"), layer = with_layer && wants(scene, "layer");
+  if (!(sdf || normal || closest || region || phase || layer)) return {};
+  std::vector<double> s(sdf || phase || layer ? count : 0), n(normal ? 3 * count : 0), p(closest ? 3 * count : 0), r(region ? count : 0);
+  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nodes, 4096), [&](const auto& range) {
+    for (std::int64_t i = range.begin(); i != range.end(); ++i) {
+      const SurfacePoint q = field.query(grid.position(grid.coord(i)));
+      const auto a = static_cast<std::size_t>(i);
+      if (!s.empty()) s[a] = q.s;
+      for (std::size_t k = 0; k < 3; ++k) {
+        if (normal) n[3 * a + k] = q.normal[k];
+        if (closest) p[3 * a + k] = q.closest[k];
+      }
+      if (region) r[a] = q.region;
+    }
+  });
+  const SceneDiscretization& d = scene.discretization;
+  std::vector<DenseArray> out;
+  if (layer) {
+    BoundaryLayerOptions lo;
+    lo.kernel = parse_layer_kernel(d.layer_kernel);
+    lo.epsilon = d.epsilon;
+    lo.sigma = d.sigma;
+    std::vector<double> z(count);
+    for (std::size_t a = 0; a < count; ++a) z[a] = boundary_layer(lo, s[a]);
+    out.push_back(dense("layer", 1, std::move(z), DenseArray::Kind::Float32));
+  }
+  if (phase) {
+    const PhaseField pf = parse_phase_field(d.phase);
+    std::vector<double> v(count);
+    for (std::size_t a = 0; a < count; ++a) v[a] = phase_field(pf, d.epsilon, s[a]);
+    out.push_back(dense("phase", 1, std::move(v), DenseArray::Kind::Float32));
+  }
+  if (normal) out.push_back(dense("normal", 3, std::move(n), DenseArray::Kind::Float32));
+  if (closest) out.push_back(dense("closest_point", 3, std::move(p)));
+  if (region) out.push_back(dense("region", 1, std::move(r), DenseArray::Kind::Int32));
+  if (sdf) out.push_back(dense("sdf", 1, std::move(s)));
+  return out;
+}
+
+/// A per-point field scattered onto the grid, NaN at nodes that are not points.
+std::vector<double> scatter(const System& sys, const std::vector<double>& values, const std::vector<char>* only = nullptr) {
+  std::vector<double> out(static_cast<std::size_t>(sys.points.nodes.grid.node_count()), std::numeric_limits<double>::quiet_NaN());
+  for (std::size_t a = 0; a < sys.size(); ++a)
+    if (only == nullptr || (*only)[a]) out[static_cast<std::size_t>(sys.points.nodes.nodes[a])] = values[a];
+  return out;
+}
+
+/// Σ_i V_i (L(χu) − u L(χ))_i over the free points: the flux from the value collar χ into Ω.
+double collar_flux(const System& sys, const std::vector<double>& u, const std::vector<char>& chi) {
+  const std::size_t n = sys.size();
+  std::vector<double> cu(n), c(n), lcu, lc;
+  for (std::size_t a = 0; a < n; ++a) {
+    c[a] = chi[a] ? 1.0 : 0.0;
+    cu[a] = chi[a] ? u[a] : 0.0;
+  }
+  sys.op->apply(cu, lcu);
+  sys.op->apply(c, lc);
+  double flux = 0.0;
+  for (std::size_t a = 0; a < n; ++a)
+    if (!sys.fixed[a]) flux += sys.points.volume[a] * (lcu[a] - u[a] * lc[a]);
+  return flux;
+}
+
+}  // namespace
+
+SolveResult run_solve(const Scene& scene, const fs::path& out_dir, Progress& progress) {
+  const auto run_start = Clock::now();
+  OutputStaging staging(out_dir);
+  Plan plan = make_plan(scene);
+  StageLog log(plan);
+  json report;
+  report["nlgeo"] = "0.1.0";
+  report["scene"] = scene.file.string();
+  report["parameters"] = json::parse(scene.resolved_json);
+  json warnings = json::array();
+  auto warn = [&](const std::string& text) {
+    warnings.push_back(text);
+    progress.line("nlgeo: warning: " + text);
+  };
+  const SceneGeometry& geo = scene.geometry;
+  const SceneDiscretization& disc = scene.discretization;
+  const double h = disc.h;
+
+  // Echo the resolved options.
+  {
+    std::ostringstream echo;
+    echo << "nlgeo solve " << scene.file.string() << ": " << (plan.mesh ? "mesh " + geo.mesh.filename().string() : "shape " + geo.shape) << ", h = " << number(h)
+         << ", delta = " << number(disc.delta) << ", epsilon = " << number(disc.epsilon) << ", kernel " << disc.kernel;
+    if (plan.solve)
+      echo << ", " << scene.problem.formulation << ", " << scene.time.mode << (plan.transient ? " (" + scene.time.scheme + ", t_end = " + number(scene.time.t_end) + ")" : "");
+    echo << " -> " << out_dir.string();
+    progress.line(echo.str());
+    std::string skipped;
+    for (const PlannedStage& s : plan.stages)
+      if (!s.run) skipped += (skipped.empty() ? "" : ", ") + s.name;
+    progress.line("  skipping: " + (skipped.empty() ? std::string("nothing") : skipped));
+  }
+
+  // --- Geometry -------------------------------------------------------------------------------
+  TriangleMesh mesh;
+  MeshReport mesh_report;
+  std::unique_ptr<AnalyticShape> shape;
+  std::vector<std::string> region_names;
+  std::vector<std::unique_ptr<Expression>> rules;
+  for (const SceneRegionRule& r : geo.regions) {
+    try {
+      rules.push_back(std::make_unique<Expression>(r.where.text, region_variables()));
+    } catch (const ParameterError& e) {
+      throw SceneError(r.where.where + ": " + r.where.key + ": " + e.what());
+    }
+  }
+  std::vector<std::pair<int, const Expression*>> rule_ids;
+  auto region_id = [&](const std::string& name) {
+    auto it = std::find(region_names.begin(), region_names.end(), name);
+    if (it != region_names.end()) return static_cast<int>(it - region_names.begin());
+    region_names.push_back(name);
+    return static_cast<int>(region_names.size() - 1);
+  };
+
+  std::vector<const SceneBoundary*> entry_of;  // boundary entry of each region id (solve only)
+  DistanceBand band;
+  std::unique_ptr<ExactDistance> exact;
+  std::unique_ptr<BandField> band_field;
+  std::unique_ptr<RegionRuleField> shape_rules;
+  const DistanceField* field = nullptr;
+  Domain domain;
+  VertexCurvature vertex_curvature;
+  if (plan.mesh) {
+    progress.begin("mesh");
+    auto t0 = Clock::now();
+    mesh = load_mesh(geo.mesh, MeshLoadOptions{.scale = geo.scale, .translate = geo.translate, .weld = true});
+    log.ran("mesh-load", seconds_since(t0), {{"triangles", mesh.triangles.size()}, {"vertices", mesh.vertices.size()}});
+    InterruptGuard::check("the mesh check");
+    t0 = Clock::now();
+    json repairs;
+    if (geo.repair) {
+      MeshRepairLog rl;
+      mesh = repair_mesh(mesh, MeshRepairOptions{}, &rl);
+      repairs = {{"removed_degenerate_faces", rl.removed_degenerate}, {"stitched_vertices", rl.merged_vertices}, {"flipped_triangles", rl.flipped_triangles}};
+    }
+    mesh_report = check_mesh(mesh);
+    log.ran("mesh-check", seconds_since(t0), {{"defect_triangles", mesh_report.defect_triangles.size()}});
+    report["mesh"] = to_json(mesh_report);
+    if (!repairs.is_null()) report["mesh"]["repairs"] = repairs;
+    if (!mesh_report.usable_for_signed_distance)
+      throw InputError("the mesh '" + geo.mesh.string() + "' cannot define a domain: " + mesh_report.unusable_reason +
+                       "; a solve needs a surface that encloses a volume (an open or self-intersecting one is fine)");
+    progress.end(std::to_string(mesh.triangles.size()) + " triangles" + (mesh_report.closed ? ", closed" : ", open"));
+    plan = make_plan(scene, &mesh_report);
+    log.reset(plan);
+    region_names = mesh.region_names;
+    if (!rules.empty()) {
+      t0 = Clock::now();
+      for (std::size_t k = 0; k < rules.size(); ++k) rule_ids.emplace_back(region_id(geo.regions[k].name), rules[k].get());
+      std::vector<std::int64_t> count(region_names.size(), 0);
+      for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+        const auto& tri = mesh.triangles[t];
+        const Vec3 c = (1.0 / 3.0) * (mesh.vertices[static_cast<std::size_t>(tri[0])] + mesh.vertices[static_cast<std::size_t>(tri[1])] +
+                                      mesh.vertices[static_cast<std::size_t>(tri[2])]);
+        const Vec3 an = triangle_area_normal(mesh, static_cast<int>(t));
+        const Vec3 nn = norm(an) > 0.0 ? (1.0 / norm(an)) * an : Vec3{0.0, 0.0, 0.0};
+        for (const auto& [id, rule] : rule_ids)
+          if ((*rule)({c[0], c[1], c[2], nn[0], nn[1], nn[2]}) != 0.0) mesh.triangle_region[t] = id;
+      }
+      mesh.region_names = region_names;
+      for (int r : mesh.triangle_region) ++count[static_cast<std::size_t>(r)];
+      json counts = json::object();
+      for (std::size_t r = 0; r < region_names.size(); ++r) counts[region_names[r]] = count[r];
+      log.ran("region-rules", seconds_since(t0), {{"triangles_per_region", counts}});
+    }
+
+    if (plan.solve) {
+      std::vector<bool> used(region_names.size(), false);
+      for (int r : mesh.triangle_region) used[static_cast<std::size_t>(r)] = true;
+      entry_of = match_boundary_entries(scene, region_names, used);
+    }
+
+    progress.begin("signed distance");
+    t0 = Clock::now();
+    exact = std::make_unique<ExactDistance>(mesh);
+    const SignSource sign = geo.sign == "vdb" ? SignSource::vdb : geo.sign == "winding" ? SignSource::winding : SignSource::automatic;
+    band = build_distance_band(mesh,
+                               DistanceBandOptions{.voxel = h, .half_width = plan.band_half_width,
+                                                   .backend = geo.backend == "vdb" ? DistanceBackend::vdb : DistanceBackend::exact, .sign = sign,
+                                                   .closest_points = plan.closest_points},
+                               exact.get());
+    const double band_seconds = seconds_since(t0);
+    json counts = {{"band_nodes", band.active.size()}, {"half_width", plan.band_half_width}, {"sign_method", band.sign_method},
+                   {"substages", to_json(band.stages)}};
+    if (band.sign_method == "winding-number") counts["ambiguous_sign_nodes"] = band.ambiguous_sign_nodes;
+    log.ran("signed-distance", band_seconds, counts);
+    if (plan.closest_points) log.ran("closest-points", 0.0, {{"note", "computed with the distances (same tree query); seconds included in signed-distance"}});
+    progress.end(std::to_string(band.active.size()) + " band nodes, sign by " + band.sign_method);
+    InterruptGuard::check("the signed distance");
+    band_field = std::make_unique<BandField>(band, exact.get());
+    static std::vector<Vec3> fn;
+    fn.clear();
+    for (std::size_t t = 0; t < mesh.triangles.size(); ++t) { Vec3 an = triangle_area_normal(mesh, static_cast<int>(t)); double l = norm(an); fn.push_back(l > 0 ? (1.0/l)*an : an); }
+    band_field->face_normal_ = &fn;
+    field = band_field.get();
+    domain.bounds = band_field->aligned_bounds(mesh_report.bounds);
+    domain.dimension = 3;
+    if (plan.curvature) {
+      t0 = Clock::now();
+      vertex_curvature = vertex_curvatures(mesh);
+      domain.principal_curvatures = [&](const Vec3& x) -> std::array<double, 2> {
+        const SurfacePoint q = field->query(x);
+        if (q.triangle < 0) return {0.0, 0.0};
+        const CurvatureAt c = curvature_at(mesh, vertex_curvature, q.triangle, q.closest);
+        const double root = std::sqrt(std::max(0.0, c.mean * c.mean - c.gaussian));
+        return {c.mean + root, c.mean - root};
+      };
+      log.ran("curvature", seconds_since(t0), {{"vertices", mesh.vertices.size()}});
+    }
+    if (plan.solve) {
+      t0 = Clock::now();
+      const double widest = std::max(disc.delta, disc.epsilon);
+      const ThinFeature thin = thinnest_feature(band, std::min(widest, plan.band_reach));
+      json thin_json = {{"ridge_nodes_below_width", thin.nodes}, {"inside_band_nodes", thin.inside_nodes}};
+      if (thin.nodes > 0) {
+        thin_json["half_thickness"] = thin.half_thickness;
+        thin_json["where"] = {thin.where[0], thin.where[1], thin.where[2]};
+      }
+      // Walls, not tips: the ridge of a thin wall is a sheet of nodes; a patch 2 max(δ, ε) across
+      // has (2 max(δ, ε)/h)² of them. The tip of a horn or cone has a handful: reported, not warned.
+      const double patch = std::pow(2.0 * widest / h, 2);
+      thin_json["warn_above_nodes"] = patch;
+      if (thin.nodes > 0 && static_cast<double>(thin.nodes) >= patch) {
+        warn("the part has walls thinner than 2 x max(delta, epsilon) = " + number(2.0 * widest) + ": the thinnest is about " +
+             number(2.0 * thin.half_thickness) + " thick near (" + number(thin.where[0]) + ", " + number(thin.where[1]) + ", " +
+             number(thin.where[2]) + "), " + std::to_string(thin.nodes) +
+             " nodes; the nonlocal interaction reaches across it there. Use delta and epsilon below " + number(thin.half_thickness) +
+             " (with h below a third of that) to resolve it");
+      }
+      log.ran("feature-size", seconds_since(t0), thin_json);
+    }
+  } else {
+    shape = make_shape(geo);
+    region_names = {"surface"};
+    for (std::size_t k = 0; k < rules.size(); ++k) rule_ids.emplace_back(region_id(geo.regions[k].name), rules[k].get());
+    if (!rule_ids.empty()) {
+      shape_rules = std::make_unique<RegionRuleField>(*shape, rule_ids);
+      field = shape_rules.get();
+      log.ran("region-rules", 0.0, {{"regions", region_names}});
+    } else {
+      field = shape.get();
+    }
+    domain = analytic_domain(*shape);
+    if (plan.solve) entry_of = match_boundary_entries(scene, region_names, std::vector<bool>(region_names.size(), true));
+    report["shape"] = {{"name", shape->name()}, {"dimension", shape->dimension()}, {"boundary_measure", shape->boundary_measure()}, {"volume", shape->volume()}};
+  }
+  domain.field = field;
+  report["regions"] = region_names;
+
+  // --- Geometry-only scenes: fields on the band's box (mesh) or the shape's box, and done. -----
+  if (!plan.solve) {
+    InterruptGuard::check("the output");
+    const auto t0 = Clock::now();
+    UniformGrid grid;
+    if (plan.mesh) {
+      grid = band.active.grid;
+    } else {
+      // Cell centres covering the shape's box grown by the layer width, aligned like the solver's.
+      const BoundingBox b = domain.bounds;
+      grid.dimension = shape->dimension();
+      grid.spacing = h;
+      const int pad = static_cast<int>(std::ceil(plan.band_half_width / h));
+      for (std::size_t k = 0; k < 3; ++k) {
+        if (static_cast<int>(k) >= grid.dimension) continue;
+        grid.origin[k] = b.min[k] + (0.5 - pad) * h;
+        grid.dims[k] = static_cast<int>(std::ceil((b.max[k] - b.min[k]) / h - 1e-9)) + 2 * pad;
+      }
+    }
+    if (grid.node_count() > 400'000'000)
+      throw ParameterError("the output grid would have " + std::to_string(grid.node_count()) + " nodes; use a larger h");
+    std::vector<DenseArray> arrays = geometry_arrays(scene, *field, grid, true);
+    write_vti(staging.path("geometry.vti"), grid, arrays);
+    json out = {{"files", {"geometry.vti"}}, {"grid_nodes", grid.node_count()}};
+    report["outputs"] = out;
+    log.ran("output", seconds_since(t0), out);
+    report["stages"] = log.to_json();
+    report["warnings"] = warnings;
+    report["seconds"] = seconds_since(run_start);
+    write_json_file(staging.path("report.json"), report);
+    InterruptGuard::check("the output");
+    staging.commit("report.json");
+    return {report, staging.names()};
+  }
+
+  // --- The problem ----------------------------------------------------------------------------
+  const SceneProblem& problem = scene.problem;
+  CompiledData data;
+  ProblemSpec spec;
+  spec.formulation = parse_formulation(problem.formulation);
+  spec.spacing = h;
+  spec.horizon = disc.delta;
+  spec.kernel = disc.kernel;
+  spec.moment_correction = disc.moment_correction;
+  spec.layer = parse_layer_choice(disc.layer);
+  spec.layer_kernel = parse_layer_kernel(disc.layer_kernel);
+  spec.epsilon = disc.epsilon;
+  spec.sigma = disc.sigma;
+  spec.cell_average = disc.cell_average;
+  spec.cut_cells = disc.cut_cells;
+  spec.jacobian = disc.jacobian;
+  spec.tangential_correction = disc.tangential_correction;
+  spec.reconstruct_boundary_value = disc.reconstruct_boundary_value;
+  spec.phase = parse_phase_field(disc.phase);
+  spec.source_weight_phase = disc.source_weight_phase;
+  spec.averaging_kernel = disc.averaging_kernel;
+  spec.mu = disc.mu;
+  spec.neumann_correction = problem.neumann_correction;
+  if (problem.kappa.given()) {
+    auto k = data.add(problem.kappa, volume_variables());
+    if (!k->is_constant() || (*k)({0.0, 0.0, 0.0, 0.0}) != 1.0) spec.kappa = [k](const Vec3& x) { return (*k)({x[0], x[1], x[2], 0.0}); };
+  }
+  if (problem.source.given()) {
+    auto f = data.add(problem.source, volume_variables());
+    spec.source = [f](const Vec3& x, double t) { return (*f)({x[0], x[1], x[2], t}); };
+  }
+  // One condition per region id (entries were matched to regions before the band was built).
+  if (plan.regions) {
+    for (std::size_t r = 0; r < region_names.size(); ++r) spec.boundary.push_back(make_condition(*entry_of[r], data));
+  } else {
+    spec.boundary.push_back(make_condition(problem.boundary.front(), data));
+  }
+
+  progress.begin("points, operator and boundary layer");
+  auto t0 = Clock::now();
+  System sys = build_system(domain, spec);
+  const double build_seconds = seconds_since(t0);
+  {
+    std::map<std::string, double> s;
+    for (const auto& [name, sec] : sys.stage_seconds) s[name] += sec;
+    std::size_t fixed = sys.fixed_count, inside = 0;
+    for (char c : sys.inside) inside += c ? 1 : 0;
+    log.ran("points", s["sample geometry"], {{"points", sys.size()}, {"inside", inside}, {"fixed", fixed}, {"grid_nodes", sys.points.nodes.grid.node_count()}});
+    log.ran("operator", s["operator"] + s["tangential correction"],
+            {{"nonzeros", sys.op->neighbour_count() + static_cast<std::int64_t>(sys.size())}, {"stencil_offsets", sys.stencil.offsets.size()},
+             {"interior_rows", sys.op->interior_rows()}, {"storage_bytes", sys.op->storage_bytes()}, {"tangential_passes", sys.tangential_passes}});
+    std::size_t layer_points = 0;
+    for (double z : sys.layer) layer_points += z != 0.0 ? 1 : 0;
+    const double area = plan.mesh ? mesh_report.area : shape->boundary_measure();
+    log.ran("boundary-layer", s["boundary layer"], {{"layer_points", layer_points}, {"layer_sum", sys.layer_sum}, {"boundary_measure", area},
+                                                    {"layer_sum_relative_error", area > 0.0 ? (sys.layer_sum - area) / area : 0.0}});
+    if (plan.nonlocal_average) log.ran("nonlocal-average", s["nonlocal averaging"], {{"weights", sys.average_weight.size()}});
+    progress.end(std::to_string(sys.size()) + " points, " + number(static_cast<double>(sys.op->neighbour_count())) + " neighbour pairs");
+    (void)build_seconds;
+  }
+  InterruptGuard::check("the operator assembly");
+
+  // Dirty meshes: how much of the layer the defects touch.
+  if (plan.mesh && !mesh_report.defect_triangles.empty()) {
+    double touched_weight = 0.0, total_weight = 0.0;
+    std::size_t touched = 0, layer_points = 0;
+    std::vector<char> defect(mesh.triangles.size(), 0);
+    for (int t : mesh_report.defect_triangles) defect[static_cast<std::size_t>(t)] = 1;
+    for (std::size_t a = 0; a < sys.size(); ++a) {
+      if (sys.layer[a] == 0.0) continue;
+      ++layer_points;
+      const double w = sys.points.volume[a] * std::abs(sys.layer[a]);
+      total_weight += w;
+      const SurfacePoint q = field->query(sys.points.nodes.position(a));
+      if (q.triangle >= 0 && defect[static_cast<std::size_t>(q.triangle)]) {
+        ++touched;
+        touched_weight += w;
+      }
+    }
+    json d = {{"defect_triangles", mesh_report.defect_triangles.size()},
+              {"boundary_edges", mesh_report.boundary_edges},
+              {"self_intersections", mesh_report.self_intersections},
+              {"degenerate_faces", mesh_report.degenerate_faces},
+              {"orientation_conflicts", mesh_report.orientation_conflicts},
+              {"sign_method", band.sign_method},
+              {"layer_points_near_defects", touched},
+              {"layer_points", layer_points},
+              {"boundary_weight_near_defects", total_weight > 0.0 ? touched_weight / total_weight : 0.0}};
+    if (band.sign_method == "winding-number") d["ambiguous_sign_nodes"] = band.ambiguous_sign_nodes;
+    report["defects"] = d;
+    warn("the mesh has defects (" + std::to_string(mesh_report.boundary_edges) + " boundary edges, " + std::to_string(mesh_report.self_intersections) +
+         " self-intersecting pairs, " + std::to_string(mesh_report.degenerate_faces) + " zero-area faces); the domain is defined by the " +
+         band.sign_method + " sign. They touch " + std::to_string(touched) + " of " + std::to_string(layer_points) + " boundary-layer points (" +
+         number(100.0 * (total_weight > 0.0 ? touched_weight / total_weight : 0.0)) + "% of the boundary weight)");
+  }
+
+  // --- Solve ------------------------------------------------------------------------------------
+  std::vector<double> u;
+  double t_final = 0.0, neumann_c = 0.0;
+  json solver;
+  std::vector<std::pair<double, std::string>> frames;
+  std::vector<DenseArray> static_arrays;
+  std::function<double(const Vec3&)> exact_at;
+  std::shared_ptr<Expression> exact_expr;
+  if (problem.exact.given()) exact_expr = data.add(problem.exact, volume_variables());
+  const bool want_solution = wants(scene, "solution"), want_error = wants(scene, "error") && exact_expr != nullptr;
+  auto build_static_arrays = [&]() {
+    static_arrays = geometry_arrays(scene, *field, sys.points.nodes.grid, false);
+    if (wants(scene, "layer")) static_arrays.push_back(dense("layer", 1, scatter(sys, sys.layer), DenseArray::Kind::Float32));
+    if (wants(scene, "kappa")) static_arrays.push_back(dense("kappa", 1, scatter(sys, sys.kappa)));
+  };
+  // Frames: static arrays plus the solution (and error) at time t.
+  auto frame_arrays = [&](const std::vector<double>& state, double t, double shift) {
+    std::vector<DenseArray> arrays;
+    for (const DenseArray& a : static_arrays) arrays.push_back(a);
+    if (want_solution) arrays.push_back(dense("solution", 1, scatter(sys, state)));
+    if (want_error) {
+      std::vector<double> e(sys.size());
+      for (std::size_t a = 0; a < sys.size(); ++a) {
+        const Vec3 x = sys.points.nodes.position(a);
+        e[a] = state[a] - (*exact_expr)({x[0], x[1], x[2], t}) - shift;
+      }
+      arrays.push_back(dense("error", 1, scatter(sys, e, &sys.inside)));
+    }
+    return arrays;
+  };
+  if (!plan.transient) {
+    progress.begin("steady solve");
+    SolverOptions so;
+    so.tolerance = problem.tolerance;
+    so.max_iterations = problem.max_iterations;
+    so.nullspace = problem.nullspace == "mass" ? NullspaceChoice::mass : NullspaceChoice::mean;
+    so.nullspace_value = problem.nullspace_value;
+    const double target = std::log(problem.tolerance);
+    so.progress = [&](int it, double residual) {
+      InterruptGuard::check("the steady solve (CG iteration " + std::to_string(it) + ")");
+      // Progress in decades of the residual: CG's are roughly evenly spaced.
+      const double fraction = residual > 0.0 ? std::clamp(std::log(residual) / target, 0.0, 1.0) : 1.0;
+      progress.update(fraction, "iteration " + std::to_string(it) + ", residual " + number(residual) + " (target " + number(problem.tolerance) + ")");
+    };
+    t0 = Clock::now();
+    Solution sol = solve_steady(sys, so, 0.0);
+    u = std::move(sol.u);
+    neumann_c = sol.report.neumann_c;
+    solver = {{"method", sol.report.method}, {"iterations", sol.report.iterations}, {"total_iterations", sol.report.total_iterations},
+              {"residual", sol.report.residual}, {"converged", sol.report.converged}, {"outer_iterations", sol.report.outer_iterations},
+              {"tolerance", problem.tolerance}};
+    log.ran("steady-solve", seconds_since(t0), {{"iterations", sol.report.total_iterations}, {"residual", sol.report.residual}});
+    progress.end(std::to_string(sol.report.total_iterations) + " CG iterations, residual " + number(sol.report.residual));
+  } else {
+    const SceneTime& time = scene.time;
+    TransientOptions to;
+    to.scheme = parse_time_scheme(time.scheme);
+    to.dt = time.dt;
+    to.t_end = time.t_end;
+    to.force = time.force;
+    to.steady_tolerance = time.steady_tolerance;
+    to.output_every = time.output_every > 0 ? time.output_every : std::numeric_limits<int>::max();
+    to.linear.tolerance = problem.tolerance;
+    to.linear.max_iterations = problem.max_iterations;
+    u.assign(sys.size(), 0.0);
+    if (time.initial.given()) {
+      auto init = data.add(time.initial, volume_variables());
+      for (std::size_t a = 0; a < sys.size(); ++a) {
+        const Vec3 x = sys.points.nodes.position(a);
+        u[a] = (*init)({x[0], x[1], x[2], 0.0});
+      }
+    }
+    t0 = Clock::now();
+    build_static_arrays();
+    int frame = 0;
+    auto frames_start = Clock::now();
+    double frame_seconds = 0.0;
+    to.observer = [&](long step, double t, const std::vector<double>& state) {
+      const auto f0 = Clock::now();
+      char name[64];
+      std::snprintf(name, sizeof name, "solution_%06d.vti", frame++);
+      write_vti(staging.path(name), sys.points.nodes.grid, frame_arrays(state, t, 0.0));
+      frames.emplace_back(t, name);
+      frame_seconds += seconds_since(f0);
+      (void)step;
+    };
+    (void)frames_start;
+    to.progress = [&](long step, double t, long steps) {
+      InterruptGuard::check("time step " + std::to_string(step));
+      progress.update(static_cast<double>(step) / static_cast<double>(std::max(1L, steps)),
+                      "step " + std::to_string(step) + " of " + std::to_string(steps) + ", t = " + number(t));
+    };
+    progress.begin("time stepping");
+    const TransientReport tr = solve_transient(sys, u, to);
+    t_final = tr.t;
+    neumann_c = tr.neumann_c;
+    solver = {{"scheme", time.scheme}, {"steps", tr.steps}, {"t", tr.t}, {"dt", tr.dt}, {"dt_limit", tr.dt_limit},
+              {"linear_iterations", tr.linear_iterations}, {"reached_steady", tr.reached_steady}};
+    report["mass"] = {{"initial", tr.mass_initial}, {"final", tr.mass_final}, {"change", tr.mass_final - tr.mass_initial}};
+    log.ran("time-stepping", seconds_since(t0) - frame_seconds, {{"steps", tr.steps}, {"dt", tr.dt}, {"dt_limit", tr.dt_limit}});
+    write_pvd(staging.path("solution.pvd"), frames);
+    log.ran("time-series", frame_seconds, {{"frames", frames.size()}, {"file", "solution.pvd"}});
+    progress.end(std::to_string(tr.steps) + " steps of dt = " + number(tr.dt) + " to t = " + number(tr.t) + ", " + std::to_string(frames.size()) + " frames");
+  }
+  InterruptGuard::check("the diagnostics");
+  report["solver"] = solver;
+
+  // --- Diagnostics: mass, flux per boundary entry, balance ------------------------------------
+  t0 = Clock::now();
+  const Diagnostics dg = diagnose(sys, u, t_final, neumann_c);
+  json flux = json::object();
+  auto entry_name = [&](const SceneBoundary* b) { return b == nullptr ? std::string("*") : b->region; };
+  std::map<std::string, double> per_entry;
+  for (const SceneBoundary& b : problem.boundary) per_entry[b.region] = 0.0;
+  for (std::size_t r = 0; r < dg.region_flux.size(); ++r) {
+    const SceneBoundary* b = r < entry_of.size() ? entry_of[r] : entry_of.back();
+    per_entry[entry_name(b)] += dg.region_flux[r];
+  }
+  double collar_total = 0.0;
+  if (sys.has_value) {
+    for (std::size_t r = 0; r < region_names.size(); ++r) {
+      if (entry_of[r] == nullptr || entry_of[r]->type != "value") continue;
+      std::vector<char> chi(sys.size(), 0);
+      bool any = false;
+      for (std::size_t a = 0; a < sys.size(); ++a) {
+        chi[a] = sys.fixed[a] && (static_cast<std::size_t>(std::max(0, sys.region[a])) == r || !plan.regions) ? 1 : 0;
+        any = any || chi[a];
+      }
+      if (!any) continue;
+      const double q = collar_flux(sys, u, chi);
+      per_entry[entry_name(entry_of[r])] += q;
+      collar_total += q;
+      if (!plan.regions) break;
+    }
+  }
+  double magnitude = std::abs(dg.source_total);
+  for (const auto& [name, q] : per_entry) {
+    flux[name] = q;
+    magnitude += std::abs(q);
+  }
+  const double balance = dg.balance + collar_total;
+  json balance_json = {{"sources", dg.source_total}, {"boundary_fluxes", dg.balance - dg.source_total - dg.correction_total + collar_total},
+                       {"correction", dg.correction_total}, {"net", balance}, {"relative", magnitude > 0.0 ? balance / magnitude : 0.0}};
+  if (sys.pure_neumann && !plan.transient) {
+    balance_json["note"] = "pure Neumann: sources + fluxes = c * sum(V zeta) = " + number(neumann_c * sys.layer_sum) +
+                           "; the correction of eq. (22b) removes it, so the net balance is zero up to c";
+  } else if (!plan.transient) {
+    balance_json["note"] = "steady: sources + boundary fluxes = 0 up to the solver tolerance";
+  } else {
+    balance_json["note"] = "transient: net = d(mass)/dt at the final time";
+  }
+  report["flux"] = flux;
+  report["balance"] = balance_json;
+  report["neumann_c"] = neumann_c;
+  report["layer_sum"] = sys.layer_sum;
+  if (!report.contains("mass")) report["mass"] = {{"final", dg.mass}};
+  report["points"] = sys.size();
+  log.ran("diagnostics", seconds_since(t0), {{"regions", per_entry.size()}});
+
+  double shift = 0.0;
+  if (exact_expr != nullptr) {
+    t0 = Clock::now();
+    exact_at = [&](const Vec3& x) { return (*exact_expr)({x[0], x[1], x[2], t_final}); };
+    // Pure Neumann data fix u only up to a constant (for a transient run, the one its initial mass
+    // sets): compare modulo the constant that makes the means agree (DESIGN.md section 2, item 3).
+    if (sys.pure_neumann) shift = mean_difference(sys, u, exact_at);
+    const ErrorNorms e = error_norms(sys, u, exact_at, shift);
+    report["errors"] = {{"l1", e.l1}, {"l2", e.l2}, {"linf", e.linf}, {"shift", shift}, {"points", e.points},
+                        {"note", "volume-weighted over the points inside the domain" + std::string(sys.pure_neumann ? "; pure Neumann data fix u up to a constant: errors are modulo the shift that makes the means agree" : "")}};
+    log.ran("errors", seconds_since(t0), {{"l2", e.l2}});
+    progress.line("  error against problem.exact: L1 " + number(e.l1) + ", L2 " + number(e.l2) + ", Linf " + number(e.linf));
+  }
+  {
+    std::ostringstream s;
+    s << "  flux into the domain:";
+    for (const auto& [name, q] : per_entry) s << " " << name << " " << number(q) << ";";
+    s << " sources " << number(dg.source_total) << "; balance " << number(balance);
+    progress.line(s.str());
+  }
+
+  // --- Outputs ----------------------------------------------------------------------------------
+  InterruptGuard::check("the output");
+  t0 = Clock::now();
+  json files = json::array();
+  if (plan.transient) {
+    for (const auto& [t, name] : frames) files.push_back(name);
+    files.push_back("solution.pvd");
+  } else {
+    build_static_arrays();
+    const std::vector<DenseArray> arrays = frame_arrays(u, t_final, shift);
+    if (!arrays.empty()) {
+      write_vti(staging.path("solution.vti"), sys.points.nodes.grid, arrays);
+      files.push_back("solution.vti");
+    }
+  }
+  files.push_back("report.json");
+  const UniformGrid& g = sys.points.nodes.grid;
+  report["outputs"] = {{"files", files}, {"grid", {{"origin", {g.origin[0], g.origin[1], g.origin[2]}}, {"spacing", g.spacing}, {"dims", {g.dims[0], g.dims[1], g.dims[2]}}}},
+                       {"note", "point arrays on the grid; nodes that are not points of the discretisation hold NaN"}};
+  log.ran("output", seconds_since(t0), {{"files", files.size()}});
+  report["stages"] = log.to_json();
+  report["warnings"] = warnings;
+  report["seconds"] = seconds_since(run_start);
+  write_json_file(staging.path("report.json"), report);
+  InterruptGuard::check("the output");
+  staging.commit("report.json");
+  progress.line("wrote " + std::to_string(files.size()) + " files to " + out_dir.string() + " (" + number(seconds_since(run_start)) + " s)");
+  return {report, staging.names()};
+}
+
+}  // namespace nlgeo::app

@@ -1,0 +1,35 @@
+// The `solve` job: a scene through the planned stages (DESIGN.md section 3) to VTK files and
+// report.json, written atomically into the output directory.
+#pragma once
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "apps/progress.hpp"
+#include "apps/scene.hpp"
+
+namespace nlgeo::app {
+
+/// What a finished run produced.
+struct SolveResult {
+  /// The report (also written as DIR/report.json).
+  nlohmann::json report;
+  /// Files written into the output directory, report.json last.
+  std::vector<std::string> files;
+};
+
+/// Runs the scene and writes its outputs into `out_dir` (created when missing).
+///
+/// Everything is first written into a hidden staging directory inside `out_dir` and moved into
+/// place only when the whole run succeeded; on any error or interruption the staging directory is
+/// removed, so a failed run leaves nothing that looks like a result (files of an earlier run stay).
+/// Progress and warnings go to `progress`; Ctrl-C is polled between stages, every CG iteration
+/// and every time step.
+/// @throw SceneError (a region name no group or rule defines, data that no stage can evaluate),
+///        ParameterError / InputError from the stages, OutputError when `out_dir` cannot be
+///        written, ConvergenceError from the solver, Interrupted on Ctrl-C.
+SolveResult run_solve(const Scene& scene, const std::filesystem::path& out_dir, Progress& progress);
+
+}  // namespace nlgeo::app

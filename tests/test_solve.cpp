@@ -1,0 +1,394 @@
+// End-to-end `nlgeo solve`: every example scene of data/scenes/ at the coarse end of its study, the
+// planner's skipping as report.json records it, per-region fluxes and balances against exact
+// identities, VTK output read back by VTK itself, dirty meshes, and the bad-input contract (one
+// "nlgeo: error:" line naming file, line and key; exit 1; nothing left in the output directory),
+// including an interrupted run.
+#include <gtest/gtest.h>
+
+#include "tests/test_support.hpp"
+
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "apps/planner.hpp"
+#include "apps/scene.hpp"
+#include "geometry/mesh_io.hpp"
+
+extern char** environ;
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using nlgeo_test::bundled;
+using nlgeo_test::joined;
+using nlgeo_test::lines_of;
+using nlgeo_test::listing;
+using nlgeo_test::read_bytes;
+using nlgeo_test::run_nlgeo;
+using nlgeo_test::RunResult;
+using nlgeo_test::TempDir;
+
+fs::path scene_file(const std::string& name) { return fs::path(NLGEO_SOURCE_DIR) / "data" / "scenes" / name; }
+
+/// Runs `nlgeo solve SCENE --out DIR --quiet ARGS...`.
+RunResult solve(const TempDir& dir, const fs::path& scene, const std::vector<std::string>& extra) {
+  std::vector<std::string> args{"solve", scene.string(), "--out", (dir.path() / "out").string(), "--quiet"};
+  args.insert(args.end(), extra.begin(), extra.end());
+  return run_nlgeo(dir.path(), args);
+}
+
+json report_of(const TempDir& dir) { return json::parse(read_bytes(dir.path() / "out" / "report.json")); }
+
+const json& stage(const json& report, const std::string& name) {
+  for (const json& s : report["stages"])
+    if (s["stage"] == name) return s;
+  throw std::runtime_error("no stage " + name);
+}
+
+/// VTK's own reader on a file nlgeo wrote (tests/read_vtk.py under Debian's Python).
+json read_vtk(const fs::path& file, const std::string& array) {
+  const fs::path out = file.parent_path().parent_path() / "vtk.json";
+  const std::string command = "/usr/bin/python3 " + nlgeo_test::shell_quote(std::string(NLGEO_SOURCE_DIR) + "/tests/read_vtk.py") + " " +
+                              nlgeo_test::shell_quote(file.string()) + " " + array + " >" + nlgeo_test::shell_quote(out.string());
+  const int status = std::system(command.c_str());
+  if (status != 0) throw std::runtime_error("read_vtk.py failed on " + file.string());
+  std::string text = read_bytes(out);
+  for (std::size_t p = text.find("NaN"); p != std::string::npos; p = text.find("NaN", p)) text.replace(p, 3, "null");
+  return json::parse(text);
+}
+
+/// The refusal contract: exit 1, one error line (last) containing each keyword, output dir empty.
+void expect_refusal(const TempDir& dir, const RunResult& r, const std::vector<std::string>& keywords) {
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  const std::vector<std::string> lines = lines_of(r.err);
+  ASSERT_EQ(lines.size(), 1U) << r.err;
+  EXPECT_EQ(lines.back().rfind("nlgeo: error: ", 0), 0U) << r.err;
+  for (const std::string& k : keywords) EXPECT_NE(lines.back().find(k), std::string::npos) << "missing '" << k << "' in: " << r.err;
+  EXPECT_TRUE(listing(dir.path() / "out").empty()) << "left behind: " << joined(listing(dir.path() / "out"));
+}
+
+// ---- the example scenes --------------------------------------------------------------------------
+
+TEST(SolveScenes, DefaultSceneBalancesHeatAndWritesReadableFields) {
+  const TempDir dir("solve-default");
+  const RunResult r = solve(dir, scene_file("spot_cooling.toml"), {"--set", "discretization.h=0.04"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(r.err.empty()) << "--quiet printed: " << r.err;
+  const std::vector<std::string> files = listing(dir.path() / "out");
+  EXPECT_EQ(files.size(), 2U) << joined(files);  // solution.vti, report.json; no staging directory
+  const json rep = report_of(dir);
+  // Steady state: all the heat made inside leaves through the Robin surface (an exact identity of
+  // the discrete system up to the CG tolerance), and the source total is 10 |Ω| to the cut cells.
+  const double sources = rep["balance"]["sources"], out = rep["flux"]["*"];
+  EXPECT_NEAR(out, -sources, 1e-8 * sources);
+  EXPECT_NEAR(sources, 10.0 * rep["mesh"]["enclosed_volume"].get<double>(), 0.01 * sources);
+  EXPECT_TRUE(rep["solver"]["converged"].get<bool>());
+  EXPECT_EQ(rep["parameters"]["discretization"]["delta"].get<double>(), 0.12);  // "3h" at h = 0.04
+  const json vti = read_vtk(dir.path() / "out" / "solution.vti", "solution");
+  // Heated inside, cooled to 0 outside: 0 < u by the maximum principle; NaN off the points.
+  EXPECT_GT(vti["array"]["min"].get<double>(), 0.0);
+  EXPECT_GT(vti["array"]["nan_count"].get<long>(), 0);
+  EXPECT_EQ(vti["array"]["count"].get<long>() - vti["array"]["nan_count"].get<long>(), rep["points"].get<long>());
+  read_vtk(dir.path() / "out" / "solution.vti", "layer");
+  read_vtk(dir.path() / "out" / "solution.vti", "sdf");
+}
+
+TEST(SolveScenes, ManufacturedSolutionOnAMeshConvergesUnderRefinement) {
+  // Coarse end of `bash scripts/refine.sh data/scenes/manufactured_torus.toml ...` (README table:
+  // L2 2.0e-2, 9.7e-3 at h = 0.05, 0.04, order 3.2; the error depends on how the grid meets the
+  // mesh, so the band asked for is only "at least first order").
+  std::vector<double> l2;
+  for (const char* h : {"0.05", "0.04"}) {
+    const TempDir dir("solve-mms");
+    const RunResult r = solve(dir, scene_file("manufactured_torus.toml"), {"--set", std::string("discretization.h=") + h});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const json rep = report_of(dir);
+    l2.push_back(rep["errors"]["l2"].get<double>());
+    EXPECT_EQ(stage(rep, "closest-points")["status"], "run");  // g = ∇u*·n varies along Γ
+    EXPECT_LE(rep["solver"]["outer_iterations"].get<int>(), 3);  // g is linear in u: Newton is exact
+  }
+  const double order = std::log(l2[0] / l2[1]) / std::log(0.05 / 0.04);
+  EXPECT_GT(order, 1.0) << "L2 " << l2[0] << " -> " << l2[1];
+  EXPECT_LT(l2[1], 2e-2);
+}
+
+TEST(SolveScenes, TwoRegionPartReportsBalancedFluxPerRegion) {
+  const TempDir dir("solve-plate");
+  const RunResult r = solve(dir, scene_file("plate_two_regions.toml"), {"--set", "discretization.h=2", "--set", "discretization.delta=2.5h"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json rep = report_of(dir);
+  const double holes = rep["flux"]["holes"], outside = rep["flux"]["outside"];
+  EXPECT_GT(holes, 0.0);  // the bolts feed the heat the outer faces lose
+  EXPECT_NEAR(holes + outside, 0.0, 1e-6 * holes);
+  // The flux region's total is g times its area (the layer sums to the area).
+  nlgeo::TriangleMesh mesh = nlgeo::load_mesh(bundled("plate_holes.STL"));
+  double area_outside = 0.0;
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+    const nlgeo::Vec3 n = nlgeo::triangle_area_normal(mesh, static_cast<int>(t));
+    const auto& tri = mesh.triangles[t];
+    using nlgeo::operator+;
+    using nlgeo::operator*;
+    const nlgeo::Vec3 c = (1.0 / 3.0) * (mesh.vertices[static_cast<std::size_t>(tri[0])] + mesh.vertices[static_cast<std::size_t>(tri[1])] +
+                                         mesh.vertices[static_cast<std::size_t>(tri[2])]);
+    const bool hole = std::abs(n[2]) < 0.5 * nlgeo::norm(n) && c[0] > 1 && c[0] < 202.2 && c[1] > 1 && c[1] < 303.8;
+    if (!hole) area_outside += nlgeo::triangle_area(mesh, static_cast<int>(t));
+  }
+  EXPECT_NEAR(outside, -0.01 * area_outside, 0.05 * 0.01 * area_outside);
+  EXPECT_EQ(stage(rep, "closest-points")["status"], "run");  // data differ by region
+  EXPECT_GT(stage(rep, "points")["fixed"].get<long>(), 0);    // the collar inside the holes
+  EXPECT_EQ(read_vtk(dir.path() / "out" / "solution.vti", "region")["array"]["data_type"], "int");
+}
+
+TEST(SolveScenes, PaperExample3SceneReachesTheSteadyStateToSecondOrder) {
+  const TempDir dir("solve-ex3");
+  const RunResult r = solve(dir, scene_file("paper_example3.toml"), {});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json rep = report_of(dir);
+  EXPECT_TRUE(rep["solver"]["reached_steady"].get<bool>());
+  // SPH with the moment correction is O(ε²) in L1 (Fig. 1); ε = 0.05 measures 2.3e-5 = 0.009 ε².
+  EXPECT_LT(rep["errors"]["l1"].get<double>(), 0.05 * 0.05 * 0.05);
+  EXPECT_NEAR(rep["balance"]["net"].get<double>(), 0.0, 1e-12);
+  const json pvd = read_vtk(dir.path() / "out" / "solution.pvd", "solution");
+  EXPECT_EQ(pvd["datasets"].size(), 2U);  // output_every = 0: first and last
+}
+
+TEST(SolveScenes, OpenMeshIsSolvedWithItsDefectsReported) {
+  const TempDir dir("solve-dirty");
+  const RunResult r = solve(dir, scene_file("dirty_sphere_with_hole.toml"), {"--set", "discretization.h=0.1"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json rep = report_of(dir);
+  const json& d = rep["defects"];
+  EXPECT_EQ(d["boundary_edges"].get<long>(), 9);
+  EXPECT_EQ(d["sign_method"], "winding-number");
+  EXPECT_GT(d["layer_points_near_defects"].get<long>(), 0);
+  EXPECT_GT(d["boundary_weight_near_defects"].get<double>(), 0.0);
+  EXPECT_LT(d["boundary_weight_near_defects"].get<double>(), 0.2);
+  ASSERT_FALSE(rep["warnings"].empty());
+  EXPECT_NE(rep["warnings"][0].get<std::string>().find("defects"), std::string::npos);
+  EXPECT_EQ(stage(rep, "closest-points")["status"], "run");  // to say which points the defects touch
+  EXPECT_NEAR(rep["flux"]["*"].get<double>(), -rep["balance"]["sources"].get<double>(), 1e-8 * rep["balance"]["sources"].get<double>());
+}
+
+TEST(SolveScenes, SurfaceThatEnclosesNothingIsRefused) {
+  const TempDir dir("solve-moebius");
+  const fs::path scene = dir.write("moebius.toml", "[geometry]\nmesh = \"" + bundled("moebius.obj").string() +
+                                                       "\"\n[discretization]\nh = 0.05\n[problem]\n[[problem.boundary]]\ng = 0\n");
+  expect_refusal(dir, solve(dir, scene, {}), {"cannot define a domain", "non-orientable"});
+}
+
+TEST(SolveScenes, TransientRunWritesATimeSeries) {
+  const TempDir dir("solve-transient");
+  const RunResult r = solve(dir, scene_file("transient_torus.toml"), {"--set", "discretization.h=0.06", "--set", "discretization.delta=2.5h"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json rep = report_of(dir);
+  EXPECT_EQ(stage(rep, "time-series")["status"], "run");
+  EXPECT_EQ(stage(rep, "time-series")["frames"].get<int>(), 11);  // steps 0, 2, ..., 20
+  EXPECT_EQ(stage(rep, "steady-solve")["status"], "skipped");
+  const json pvd = read_vtk(dir.path() / "out" / "solution.pvd", "solution");
+  ASSERT_EQ(pvd["datasets"].size(), 11U);
+  EXPECT_DOUBLE_EQ(pvd["datasets"][10]["timestep"].get<double>(), 0.4);
+  // Warming towards u_inf = 1 from 0: implicit Euler keeps the maximum principle (−L is an
+  // M-matrix for a positive kernel), so the maximum grows and stays below 1.
+  double previous = -1.0;
+  for (const json& frame : pvd["datasets"]) {
+    const double max = frame["array"]["max"];
+    EXPECT_GE(max, previous);
+    EXPECT_LT(max, 1.0);
+    previous = max;
+  }
+  EXPECT_GT(rep["mass"]["final"].get<double>(), rep["mass"]["initial"].get<double>());
+}
+
+// ---- the planner -----------------------------------------------------------------------------
+
+nlgeo::app::Scene scene_text(const std::string& text, const std::vector<std::string>& overrides = {}) {
+  return nlgeo::app::parse_scene(text, "scene.toml", fs::path(NLGEO_SOURCE_DIR) / "data" / "scenes", overrides);
+}
+
+const std::string kBall = "[geometry]\nshape = \"ball\"\nradius = 0.5\n[discretization]\nh = 0.05\n";
+
+TEST(Planner, DistanceOnlySceneBuildsNoOperator) {
+  const auto plan = nlgeo::app::make_plan(scene_text(kBall + "[output]\nfields = [\"sdf\", \"layer\"]\n"));
+  for (const char* s : {"points", "operator", "boundary-layer", "steady-solve", "time-stepping", "time-series", "diagnostics"}) {
+    EXPECT_FALSE(plan.stage(s).run) << s;
+  }
+  EXPECT_TRUE(plan.stage("output").run);
+}
+
+TEST(Planner, ConstantFluxComputesNoClosestPoints) {
+  const std::string problem = "[problem]\n[[problem.boundary]]\ntype = \"flux\"\ng = ";
+  const auto mesh = "[geometry]\nmesh = \"../meshes/bob_small.ply\"\n[discretization]\nh = 0.05\n";
+  EXPECT_FALSE(nlgeo::app::make_plan(scene_text(mesh + problem + "-1.5\n")).closest_points);
+  EXPECT_TRUE(nlgeo::app::make_plan(scene_text(mesh + problem + "\"nx\"\n")).closest_points);
+  EXPECT_TRUE(nlgeo::app::make_plan(scene_text(mesh + problem + "\"x*u\"\n")).closest_points);
+  EXPECT_FALSE(nlgeo::app::make_plan(scene_text(mesh + problem + "\"-u^3\"\n")).closest_points);  // g(u) only
+}
+
+TEST(Planner, SteadySceneAllocatesNoTimeSeriesAndTransientDoes) {
+  const std::string problem = "[problem]\n[[problem.boundary]]\ng = 0\n";
+  const auto steady = nlgeo::app::make_plan(scene_text(kBall + problem));
+  EXPECT_FALSE(steady.time_series);
+  EXPECT_FALSE(steady.stage("time-series").run);
+  EXPECT_TRUE(steady.stage("steady-solve").run);
+  const auto transient = nlgeo::app::make_plan(scene_text(kBall + problem + "[time]\nmode = \"transient\"\n"));
+  EXPECT_TRUE(transient.stage("time-series").run);
+  EXPECT_FALSE(transient.stage("steady-solve").run);
+}
+
+TEST(Planner, CurvatureOnlyWithTheJacobianCorrection) {
+  const std::string mesh = "[geometry]\nmesh = \"../meshes/bob_small.ply\"\n[discretization]\nh = 0.05\nlayer = \"kernel\"\n";
+  const std::string problem = "[problem]\n[[problem.boundary]]\ng = 0\n";
+  EXPECT_FALSE(nlgeo::app::make_plan(scene_text(mesh + problem)).stage("curvature").run);
+  EXPECT_TRUE(nlgeo::app::make_plan(scene_text(mesh + "jacobian = true\n" + problem)).stage("curvature").run);
+}
+
+TEST(Planner, BandIsAsWideAsItsWidestReaderPlusTwoVoxels) {
+  const std::string problem = "[problem]\n[[problem.boundary]]\ng = 0\n";
+  // Consistent layer with the tangential correction: 2δ = 6h; without it δ = 3h.
+  EXPECT_NEAR(nlgeo::app::make_plan(scene_text(kBall + problem)).band_half_width, 8 * 0.05, 1e-12);
+  EXPECT_NEAR(nlgeo::app::make_plan(scene_text(kBall + "tangential_correction = false\n" + problem)).band_half_width, 5 * 0.05, 1e-12);
+  // A kernel layer of support εσ = 2 · 0.25 beyond δ.
+  EXPECT_NEAR(nlgeo::app::make_plan(scene_text(kBall + "layer = \"kernel\"\nepsilon = 0.25\nsigma = 2\n" + problem)).band_half_width, 0.5 + 0.1, 1e-12);
+  // vc-nonlocal: layer depth plus μ = δ.
+  EXPECT_NEAR(nlgeo::app::make_plan(scene_text(kBall + "tangential_correction = false\n" + problem, {"problem.formulation=vc-nonlocal"})).band_half_width,
+              0.3 + 0.1, 1e-12);
+}
+
+TEST(SolveReport, RecordsEveryStageAsRunOrSkippedWithSeconds) {
+  const TempDir dir("solve-stages");
+  const fs::path scene = dir.write("ball.toml", kBall + "[problem]\nsource = 1\n[[problem.boundary]]\ntype = \"robin\"\nalpha = 1\n");
+  const RunResult r = solve(dir, scene, {});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json rep = report_of(dir);
+  ASSERT_EQ(rep["stages"].size(), nlgeo::app::stage_names().size());
+  for (const json& s : rep["stages"]) {
+    EXPECT_TRUE(s["status"] == "run" || s["status"] == "skipped") << s.dump();
+    EXPECT_GE(s["seconds"].get<double>(), 0.0);
+    EXPECT_FALSE(s["reason"].get<std::string>().empty());
+  }
+  EXPECT_EQ(stage(rep, "signed-distance")["status"], "skipped");  // analytic shape
+  EXPECT_EQ(stage(rep, "time-series")["status"], "skipped");
+  EXPECT_GT(stage(rep, "operator")["nonzeros"].get<long>(), 0);
+  // Ball of radius 1/2, f = 1, Robin α = 1, u∞ = 0: u = (R² − r²)/6 + R/3 ≥ 1/6.
+  EXPECT_NEAR(rep["flux"]["*"].get<double>(), -rep["balance"]["sources"].get<double>(), 1e-8);
+}
+
+TEST(SolveReport, GeometryOnlySceneWritesTheDistanceFieldAndNoSolution) {
+  const TempDir dir("solve-sdf");
+  const fs::path scene = dir.write("sdf.toml", "[geometry]\nmesh = \"" + bundled("bob_small.ply").string() +
+                                                   "\"\n[discretization]\nh = 0.05\n[output]\nfields = [\"sdf\", \"phase\"]\n");
+  const RunResult r = solve(dir, scene, {});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json rep = report_of(dir);
+  EXPECT_EQ(stage(rep, "operator")["status"], "skipped");
+  EXPECT_EQ(stage(rep, "points")["status"], "skipped");
+  EXPECT_FALSE(rep.contains("solver"));
+  EXPECT_FALSE(fs::exists(dir.path() / "out" / "solution.vti"));
+  const json vti = read_vtk(dir.path() / "out" / "geometry.vti", "sdf");
+  EXPECT_LT(vti["array"]["min"].get<double>(), 0.0);
+  EXPECT_GT(vti["array"]["max"].get<double>(), 0.0);
+}
+
+// ---- bad input -----------------------------------------------------------------------------
+
+TEST(SolveBadInput, SceneErrorsNameFileLineAndKeyAndWriteNothing) {
+  const TempDir dir("solve-bad");
+  struct Case {
+    std::string text;
+    std::vector<std::string> keywords;
+  };
+  const std::vector<Case> cases{
+      {kBall + "detla = 0.1\n", {"scene.toml:6", "discretization.detla", "unknown key", "delta"}},
+      {kBall + "delta = true\n", {"scene.toml:6", "discretization.delta"}},
+      {"[geometry]\nshape = \"ball\"\nradius = 0.5\n[discretization]\ndelta = \"3h\"\n", {"discretization.h", "missing"}},
+      {kBall + "[problem]\nsource = \"sin(x\"\n[[problem.boundary]]\ng = 0\n", {"scene.toml:7", "problem.source", "parse"}},
+      {kBall + "delta = \"3k\"\n", {"scene.toml:6", "discretization.delta", "3h"}},
+      {kBall + "[problem]\n[[problem.boundary]]\nregion = \"lid\"\ng = 0\n", {"problem.boundary[0].region", "lid", "surface"}},
+  };
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    const fs::path scene = dir.write("scene.toml", cases[i].text);
+    SCOPED_TRACE("case " + std::to_string(i) + ":\n" + cases[i].text);
+    expect_refusal(dir, solve(dir, scene, {}), cases[i].keywords);
+  }
+  const fs::path scene = dir.write("scene.toml", kBall);
+  expect_refusal(dir, solve(dir, scene, {"--set", "discretization.hh=1"}), {"--set", "discretization.hh", "unknown key"});
+}
+
+TEST(SolveBadInput, UnwritableOutputDirectoryIsRefusedBeforeAnyWork) {
+  const TempDir dir("solve-unwritable");
+  const fs::path blocker = dir.write("file", "not a directory");
+  const fs::path scene = dir.write("ball.toml", kBall + "[problem]\n[[problem.boundary]]\ntype = \"robin\"\nalpha = 1\n");
+  const RunResult r = run_nlgeo(dir.path(), {"solve", scene.string(), "--out", (blocker / "out").string(), "--quiet"});
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("cannot create the output directory"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--out"), std::string::npos) << r.err;
+}
+
+TEST(SolveBadInput, WallThinnerThanTheHorizonIsWarnedWithTheNumbers) {
+  // A unit cube and a plate 0.1 thick: at h = 0.02, δ = 0.06 reaches across the plate.
+  const TempDir dir("solve-thin");
+  std::string obj;
+  auto box = [&](double x0, double y0, double z0, double x1, double y1, double z1, int base) {
+    for (int k = 0; k < 8; ++k)
+      obj += "v " + std::to_string(k & 1 ? x1 : x0) + " " + std::to_string(k & 2 ? y1 : y0) + " " + std::to_string(k & 4 ? z1 : z0) + "\n";
+    const int f[12][3] = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4}, {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
+    for (const auto& t : f) obj += "f " + std::to_string(base + t[0] + 1) + " " + std::to_string(base + t[1] + 1) + " " + std::to_string(base + t[2] + 1) + "\n";
+  };
+  box(0, 0, 0, 1, 1, 1, 0);
+  box(1.2, 0.2, 0.45, 2.0, 0.8, 0.55, 8);  // a separate fin, 0.1 thick
+  const fs::path mesh = dir.write("fin.obj", obj);
+  const fs::path scene = dir.write("fin.toml", "[geometry]\nmesh = \"" + mesh.string() +
+                                                   "\"\n[discretization]\nh = 0.02\n[problem]\nsource = 1\n[[problem.boundary]]\ntype = \"robin\"\nalpha = 1\n");
+  const RunResult r = solve(dir, scene, {});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json rep = report_of(dir);
+  std::string warning;
+  for (const json& w : rep["warnings"])
+    if (w.get<std::string>().find("thinner") != std::string::npos) warning = w;
+  ASSERT_FALSE(warning.empty()) << rep["warnings"].dump();
+  EXPECT_NE(warning.find("0.12"), std::string::npos) << warning;  // 2 max(δ, ε)
+  EXPECT_NE(warning.find("0.1 thick"), std::string::npos) << warning;
+  EXPECT_NEAR(stage(rep, "feature-size")["half_thickness"].get<double>(), 0.05, 0.011);
+}
+
+TEST(SolveBadInput, InterruptedRunExitsNonZeroAndLeavesNothing) {
+  const TempDir dir("solve-interrupt");
+  const fs::path out = dir.path() / "out";
+  const fs::path err = dir.path() / "stderr.txt";
+  // Example 3 without a steady stop and with t_end far away: it steps until interrupted.
+  const std::string command = nlgeo_test::shell_quote(NLGEO_BINARY) + " solve " + nlgeo_test::shell_quote(scene_file("paper_example3.toml").string()) +
+                              " --out " + nlgeo_test::shell_quote(out.string()) +
+                              " --set time.t_end=1e9 --set time.steady_tolerance=0 --set time.output_every=1000 2>" + nlgeo_test::shell_quote(err.string());
+  const char* argv[] = {"/bin/sh", "-c", command.c_str(), nullptr};
+  // exec so the signal reaches nlgeo itself, not only the shell
+  const std::string exec_command = "exec " + command;
+  argv[2] = exec_command.c_str();
+  pid_t pid = 0;
+  ASSERT_EQ(posix_spawn(&pid, "/bin/sh", nullptr, nullptr, const_cast<char* const*>(argv), environ), 0);
+  const auto start = std::chrono::steady_clock::now();
+  while (read_bytes(err).find("time stepping") == std::string::npos && std::chrono::steady_clock::now() - start < std::chrono::seconds(60))
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // a few frames are staged by now
+  ASSERT_EQ(::kill(pid, SIGINT), 0);
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status)) << "killed instead of exiting cleanly";
+  EXPECT_EQ(WEXITSTATUS(status), 130);
+  const std::string text = read_bytes(err);
+  EXPECT_NE(text.find("nlgeo: error: interrupted by Ctrl-C"), std::string::npos) << text;
+  EXPECT_NE(text.find("no results were written"), std::string::npos) << text;
+  EXPECT_TRUE(listing(out).empty()) << "left behind: " << joined(listing(out));
+}
+
+}  // namespace
