@@ -26,6 +26,7 @@
 #include "geometry/mesh_io.hpp"
 #include "geometry/vdb_band.hpp"
 #include "geometry/vtk_writer.hpp"
+#include "geometry/winding_number.hpp"
 #include "nonlocal/problem.hpp"
 #include "nonlocal/solver.hpp"
 
@@ -431,7 +432,39 @@ SolveResult run_solve(const Scene& scene, const fs::path& out_dir, Progress& pro
     if (!mesh_report.usable_for_signed_distance)
       throw InputError("the mesh '" + geo.mesh.string() + "' cannot define a domain: " + mesh_report.unusable_reason +
                        "; a solve needs a surface that encloses a volume (an open or self-intersecting one is fine)");
-    progress.end(std::to_string(mesh.triangles.size()) + " triangles" + (mesh_report.closed ? ", closed" : ", open"));
+    // Overlapping parts: the faces of each inside the other bound nothing, and a distance to them
+    // would put boundary layers and thin walls deep inside the part. Remove them.
+    if (mesh_report.self_intersections > 0) {
+      t0 = Clock::now();
+      const std::vector<int> buried = buried_triangles(mesh, WindingNumber(mesh));
+      if (!buried.empty()) {
+        std::vector<int> new_index(mesh.triangles.size(), -1);
+        TriangleMesh kept;
+        kept.vertices = mesh.vertices;
+        kept.region_names = mesh.region_names;
+        std::size_t b = 0;
+        for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+          if (b < buried.size() && buried[b] == static_cast<int>(t)) {
+            ++b;
+            continue;
+          }
+          new_index[t] = static_cast<int>(kept.triangles.size());
+          kept.triangles.push_back(mesh.triangles[t]);
+          kept.triangle_region.push_back(mesh.triangle_region[t]);
+        }
+        std::vector<int> defects;
+        for (int t : mesh_report.defect_triangles)
+          if (new_index[static_cast<std::size_t>(t)] >= 0) defects.push_back(new_index[static_cast<std::size_t>(t)]);
+        mesh_report.defect_triangles = std::move(defects);
+        mesh = std::move(kept);
+        report["mesh"]["buried_triangles_removed"] = buried.size();
+        log.ran("mesh-check", seconds_since(t0), {{"buried_triangles_removed", buried.size()}});
+      }
+    }
+    progress.end(std::to_string(mesh.triangles.size()) + " triangles" + (mesh_report.closed ? ", closed" : ", open") +
+                 (report["mesh"].contains("buried_triangles_removed")
+                      ? ", " + std::to_string(report["mesh"]["buried_triangles_removed"].get<std::size_t>()) + " buried in overlaps removed"
+                      : std::string()));
     plan = make_plan(scene, &mesh_report);
     log.reset(plan);
     region_names = mesh.region_names;
@@ -811,7 +844,8 @@ SolveResult run_solve(const Scene& scene, const fs::path& out_dir, Progress& pro
   }
   const double balance = dg.balance + collar_total;
   json balance_json = {{"sources", dg.source_total}, {"boundary_fluxes", dg.balance - dg.source_total - dg.correction_total + collar_total},
-                       {"correction", dg.correction_total}, {"net", balance}, {"relative", magnitude > 0.0 ? balance / magnitude : 0.0}};
+                       {"correction", dg.correction_total}, {"net", balance}};
+  if (!plan.transient) balance_json["relative"] = magnitude > 0.0 ? balance / magnitude : 0.0;
   if (sys.pure_neumann && !plan.transient) {
     balance_json["note"] = "pure Neumann: sources + fluxes = c * sum(V zeta) = " + number(neumann_c * sys.layer_sum) +
                            "; the correction of eq. (22b) removes it, so the net balance is zero up to c";

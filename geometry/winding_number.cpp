@@ -1,5 +1,8 @@
 #include "geometry/winding_number.hpp"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -279,6 +282,36 @@ double winding_number_brute_force(const TriangleMesh& mesh, const Vec3& q) {
     omega += solid_angle(a, b, c, n, q);
   }
   return omega * kInverseFourPi;
+}
+
+
+std::vector<int> buried_triangles(const TriangleMesh& mesh, const WindingNumber& winding) {
+  // The step off the face: small against the part, large against round-off of w near the face
+  // (w jumps by 1 across the face itself, which the step must clear).
+  const double step = 1e-5 * bounding_box(mesh).diagonal();
+  std::vector<char> buried(mesh.triangles.size(), 0);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, mesh.triangles.size(), 256), [&](const auto& range) {
+    for (std::size_t t = range.begin(); t != range.end(); ++t) {
+      const Vec3 an = triangle_area_normal(mesh, static_cast<int>(t));
+      const double len = norm(an);
+      if (!(len > 0.0)) continue;
+      const Vec3 n = (1.0 / len) * an;
+      const auto& tri = mesh.triangles[t];
+      const Vec3 c = (1.0 / 3.0) * (mesh.vertices[static_cast<std::size_t>(tri[0])] + mesh.vertices[static_cast<std::size_t>(tri[1])] +
+                                    mesh.vertices[static_cast<std::size_t>(tri[2])]);
+      // The centroid and the corners pulled 5% towards it, on both sides: all inside.
+      bool all = winding(c + step * n) > 0.5 && winding(c - step * n) > 0.5;
+      for (int k = 0; k < 3 && all; ++k) {
+        const Vec3 q = c + 0.95 * (mesh.vertices[static_cast<std::size_t>(tri[static_cast<std::size_t>(k)])] - c);
+        all = winding(q + step * n) > 0.5 && winding(q - step * n) > 0.5;
+      }
+      buried[t] = all ? 1 : 0;
+    }
+  });
+  std::vector<int> out;
+  for (std::size_t t = 0; t < buried.size(); ++t)
+    if (buried[t]) out.push_back(static_cast<int>(t));
+  return out;
 }
 
 }  // namespace nlgeo

@@ -11,7 +11,7 @@ cd "$root"
 
 packages=(cmake g++ make libcgal-dev libgmp-dev libmpfr-dev libopenvdb-dev libboost-iostreams-dev libtbb-dev
           libeigen3-dev libassimp-dev libgtest-dev libgmock-dev libmuparser-dev libtomlplusplus-dev libcli11-dev
-          nlohmann-json3-dev python3-vtk9 python3-numpy)
+          nlohmann-json3-dev python3-vtk9 python3-numpy python3-matplotlib)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -29,9 +29,9 @@ case "$mode" in
   run)
     cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DNLGEO_BUILD_TESTS=OFF >/dev/null
     cmake --build build --target nlgeo -j "$jobs"
-    mkdir -p out
-    ./build/apps/nlgeo sdf data/meshes/spot.obj --voxel 0.015 --out out/spot_sdf.vti --report out/spot_report.json
-    echo "setup: wrote out/spot_sdf.vti (open in ParaView: fields sdf, normal, layer, phase, region) and out/spot_report.json"
+    ./build/apps/nlgeo solve data/scenes/spot_cooling.toml --out out/spot_cooling
+    echo "setup: open out/spot_cooling/solution.vti in ParaView (arrays solution, layer, sdf; Slice it, or Contour sdf = 0 for the surface);"
+    echo "       out/spot_cooling/report.json has the stages, the solver report and the heat balance"
     ;;
   test)
     cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DNLGEO_WERROR=ON -DNLGEO_BUILD_TESTS=ON >/dev/null

@@ -16,11 +16,13 @@
 #include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "apps/planner.hpp"
+#include "apps/progress.hpp"
 #include "apps/scene.hpp"
 #include "geometry/mesh_io.hpp"
 
@@ -180,6 +182,20 @@ TEST(SolveScenes, OpenMeshIsSolvedWithItsDefectsReported) {
   EXPECT_NEAR(rep["flux"]["*"].get<double>(), -rep["balance"]["sources"].get<double>(), 1e-8 * rep["balance"]["sources"].get<double>());
 }
 
+TEST(SolveScenes, SelfIntersectingMeshLosesItsBuriedFacesAndIsSolved) {
+  // assimp's spider: 18 overlapping parts, 317 self-intersecting pairs, holes, zero-area faces.
+  const TempDir dir("solve-spider");
+  const fs::path scene = dir.write("spider.toml", "[geometry]\nmesh = \"" + bundled("Spider_binary.stl").string() +
+                                                      "\"\n[discretization]\nh = 0.08\n[problem]\nsource = 1\n[[problem.boundary]]\n"
+                                                      "type = \"robin\"\nalpha = 1\n");
+  const RunResult r = solve(dir, scene, {});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json rep = report_of(dir);
+  EXPECT_GT(rep["mesh"]["buried_triangles_removed"].get<long>(), 0);
+  EXPECT_EQ(rep["defects"]["self_intersections"].get<long>(), 317);
+  EXPECT_NEAR(rep["flux"]["*"].get<double>(), -rep["balance"]["sources"].get<double>(), 1e-8 * rep["balance"]["sources"].get<double>());
+}
+
 TEST(SolveScenes, SurfaceThatEnclosesNothingIsRefused) {
   const TempDir dir("solve-moebius");
   const fs::path scene = dir.write("moebius.toml", "[geometry]\nmesh = \"" + bundled("moebius.obj").string() +
@@ -298,6 +314,30 @@ TEST(SolveReport, GeometryOnlySceneWritesTheDistanceFieldAndNoSolution) {
   const json vti = read_vtk(dir.path() / "out" / "geometry.vti", "sdf");
   EXPECT_LT(vti["array"]["min"].get<double>(), 0.0);
   EXPECT_GT(vti["array"]["max"].get<double>(), 0.0);
+}
+
+// ---- progress ------------------------------------------------------------------------------
+
+TEST(Progress, QuietPrintsNothingLiveRedrawsOneLinePlainPrintsLines) {
+  using nlgeo::app::Progress;
+  using nlgeo::app::ProgressMode;
+  std::ostringstream quiet_out, live_out, plain_out;
+  Progress quiet(ProgressMode::quiet, quiet_out), live(ProgressMode::live, live_out), plain(ProgressMode::plain, plain_out);
+  for (Progress* p : {&quiet, &live, &plain}) {
+    p->begin("time stepping");
+    for (int i = 1; i <= 5; ++i) {
+      p->update(i / 5.0, "step " + std::to_string(i) + " of 5");
+      std::this_thread::sleep_for(std::chrono::milliseconds(120));
+    }
+    p->end("5 steps");
+  }
+  EXPECT_TRUE(quiet_out.str().empty());
+  // live: the bar is redrawn in place (carriage return + erase line), then the summary line.
+  EXPECT_NE(live_out.str().find("\r\033[K  time stepping [####"), std::string::npos) << live_out.str();
+  EXPECT_NE(live_out.str().find("  time stepping: 5 steps, "), std::string::npos);
+  // plain (logs): no carriage returns, no bar for a stage shorter than 2 s, one line per event.
+  EXPECT_EQ(plain_out.str().find('\r'), std::string::npos);
+  EXPECT_EQ(lines_of(plain_out.str()).size(), 2U) << plain_out.str();
 }
 
 // ---- bad input -----------------------------------------------------------------------------

@@ -23,6 +23,7 @@
 #include <utility>
 #include <vector>
 
+#include "geometry/analytic_shapes.hpp"
 #include "geometry/errors.hpp"
 #include "geometry/triangle_mesh.hpp"
 #include "geometry/winding_number.hpp"
@@ -441,6 +442,27 @@ TEST(WindingNumber, ReportsQueryRateAndAgreesWithBruteForceNearA20kTriangleSpher
   std::cout << "[ info     ] max |fast - exact| on the band sample = " << worst << "\n";
   EXPECT_LT(worst, 1e-2);
   EXPECT_TRUE(std::isfinite(checksum));
+}
+
+TEST(BuriedTriangles, AreTheFacesOfOnePartInsideAnotherAndNoCrossingFace) {
+  // Cube A = [0, 1]^3 and a bar B = [0.5, 1.5] x [0.25, 0.75]^2 overlapping it: B's face x = 0.5
+  // lies inside A (2 triangles, buried); A's face x = 1 crosses B (corners outside B: kept); every
+  // other face of either part is on the union's boundary.
+  TriangleMesh a = tessellate_box({0.0, 0.0, 0.0}, {1.0, 1.0, 1.0});
+  const TriangleMesh b = tessellate_box({0.5, 0.25, 0.25}, {1.5, 0.75, 0.75});
+  const int offset = static_cast<int>(a.vertices.size());
+  for (const Vec3& v : b.vertices) a.vertices.push_back(v);
+  for (const auto& t : b.triangles) {
+    a.triangles.push_back({t[0] + offset, t[1] + offset, t[2] + offset});
+    a.triangle_region.push_back(0);
+  }
+  const std::vector<int> buried = buried_triangles(a, WindingNumber(a));
+  ASSERT_EQ(buried.size(), 2U);
+  for (int t : buried) {
+    EXPECT_GE(t, 12);  // a triangle of B
+    for (int k = 0; k < 3; ++k) EXPECT_DOUBLE_EQ(a.vertices[static_cast<std::size_t>(a.triangles[static_cast<std::size_t>(t)][static_cast<std::size_t>(k)])][0], 0.5);
+  }
+  EXPECT_TRUE(buried_triangles(b, WindingNumber(b)).empty());  // a closed part alone buries nothing
 }
 
 }  // namespace
