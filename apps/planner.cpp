@@ -96,16 +96,19 @@ Plan make_plan(const Scene& scene, const MeshReport* mesh) {
   const double h = disc.h, delta = disc.delta, eps = disc.epsilon;
   double layer = 0.0;
   std::string layer_what;
+  auto kernel_layer_width = [&] {
+    BoundaryLayerOptions lo;
+    lo.kernel = parse_layer_kernel(disc.layer_kernel);
+    lo.epsilon = eps;
+    lo.sigma = disc.sigma;
+    layer = eps * layer_support(lo);
+    layer_what = "layer support eps*sigma";
+  };
   if (plan.solve) {
     const std::string& f = problem.formulation;
     if (vc(f)) {
       if (disc.layer == "kernel") {
-        BoundaryLayerOptions lo;
-        lo.kernel = parse_layer_kernel(disc.layer_kernel);
-        lo.epsilon = eps;
-        lo.sigma = disc.sigma;
-        layer = eps * layer_support(lo);
-        layer_what = "layer support eps*sigma";
+        kernel_layer_width();
       } else if (disc.tangential_correction) {
         // ζ^b_i = (L^full s − L s)_i / κ_i: a truncated row (depth < δ) with its coefficient
         // scaled reads s exactly at neighbours up to 2δ deep (deeper rows cancel exactly).
@@ -123,12 +126,7 @@ Plan make_plan(const Scene& scene, const MeshReport* mesh) {
       layer_what = "SPH kernel support (eps)";
     }
   } else {
-    BoundaryLayerOptions lo;
-    lo.kernel = parse_layer_kernel(disc.layer_kernel);
-    lo.epsilon = eps;
-    lo.sigma = disc.sigma;
-    layer = eps * layer_support(lo);
-    layer_what = "layer support eps*sigma";
+    kernel_layer_width();  // a geometry-only scene's `layer` field
   }
   plan.band_reach = std::max(layer, delta);
   plan.band_reason = layer >= delta ? layer_what : "horizon delta";

@@ -60,7 +60,16 @@ void Progress::begin(const std::string& stage) {
   }
 }
 
-void Progress::update(double fraction, const std::string& status) {
+bool Progress::due(double fraction) const {
+  if (mode_ == ProgressMode::quiet) return false;
+  const auto now = Clock::now();
+  if (mode_ == ProgressMode::live) return std::chrono::duration<double>(now - last_draw_).count() >= 0.1;
+  if (std::chrono::duration<double>(now - stage_start_).count() < 2.0) return false;
+  return (fraction >= 0.0 && std::floor(10.0 * std::min(1.0, fraction)) > std::floor(10.0 * last_fraction_)) ||
+         std::chrono::duration<double>(now - last_draw_).count() >= 30.0;
+}
+
+void Progress::update(double fraction, const std::string& status, double count, const std::string& unit) {
   if (mode_ == ProgressMode::quiet) return;
   const auto now = Clock::now();
   const double elapsed = std::chrono::duration<double>(now - stage_start_).count();
@@ -74,18 +83,15 @@ void Progress::update(double fraction, const std::string& status) {
          << std::setw(3) << static_cast<int>(100.0 * fraction) << "%, ";
   }
   text << status;
+  if (count > 0.0 && elapsed > 0.0) text << ", " << std::setprecision(3) << count / elapsed << ' ' << unit << "/s";
   if (fraction > 0.0 && fraction < 1.0 && elapsed > 0.5) text << ", " << duration_text(elapsed * (1.0 - fraction) / fraction) << " left";
+  if (!due(fraction)) return;
   if (mode_ == ProgressMode::live) {
-    if (std::chrono::duration<double>(now - last_draw_).count() < 0.1) return;
     last_draw_ = now;
     out_ << "\r\033[K" << text.str() << std::flush;
     bar_shown_ = true;
   } else {
-    // Plain (logs): quiet for short stages, then a line per 10% or per 30 s.
-    if (elapsed < 2.0) return;
-    const bool tenth = fraction >= 0.0 && std::floor(10.0 * fraction) > std::floor(10.0 * last_fraction_);
-    const bool late = std::chrono::duration<double>(now - last_draw_).count() >= 30.0;
-    if (!tenth && !late) return;
+    // Plain (logs): quiet for short stages, then a line per 10% or per 30 s (see due()).
     last_draw_ = now;
     last_fraction_ = fraction;
     out_ << text.str() << '\n' << std::flush;

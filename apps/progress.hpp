@@ -27,8 +27,12 @@ class Progress {
   void begin(const std::string& stage);
   /// The running stage made progress: `fraction` of it is done (in [0, 1]; negative: unknown,
   /// shown without a bar or time left), `status` says where it is ("step 120 of 1000, t = 0.24").
-  /// The time left is extrapolated from the fraction and the time spent.
-  void update(double fraction, const std::string& status);
+  /// The time left is extrapolated from the fraction and the time spent; with `count` ≥ 0 units
+  /// done so far (`unit`: "steps", "iterations"), the rate is shown too.
+  void update(double fraction, const std::string& status, double count = -1.0, const std::string& unit = {});
+  /// Whether update(fraction, ...) would draw now: lets a caller called every step skip building
+  /// its status text (a clock read and a comparison).
+  bool due(double fraction) const;
   /// The stage finished, with a one-line summary.
   void end(const std::string& summary);
   /// A line that is not progress (echo, warnings); clears a live bar first.

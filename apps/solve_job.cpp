@@ -367,6 +367,17 @@ SolveResult run_solve(const Scene& scene, const fs::path& out_dir, Progress& pro
   const SceneGeometry& geo = scene.geometry;
   const SceneDiscretization& disc = scene.discretization;
   const double h = disc.h;
+  // The end of every run: stages and warnings into the report, the report written last, the
+  // staged files moved into place.
+  auto finish = [&]() -> SolveResult {
+    report["stages"] = log.to_json();
+    report["warnings"] = warnings;
+    report["seconds"] = seconds_since(run_start);
+    write_json_file(staging.path("report.json"), report);
+    InterruptGuard::check("the output");
+    staging.commit("report.json");
+    return {report, staging.names()};
+  };
 
   // Echo the resolved options.
   {
@@ -597,13 +608,7 @@ SolveResult run_solve(const Scene& scene, const fs::path& out_dir, Progress& pro
     json out = {{"files", {"geometry.vti"}}, {"grid_nodes", grid.node_count()}};
     report["outputs"] = out;
     log.ran("output", seconds_since(t0), out);
-    report["stages"] = log.to_json();
-    report["warnings"] = warnings;
-    report["seconds"] = seconds_since(run_start);
-    write_json_file(staging.path("report.json"), report);
-    InterruptGuard::check("the output");
-    staging.commit("report.json");
-    return {report, staging.names()};
+    return finish();
   }
 
   // --- The problem ----------------------------------------------------------------------------
@@ -741,10 +746,12 @@ SolveResult run_solve(const Scene& scene, const fs::path& out_dir, Progress& pro
     so.nullspace_value = problem.nullspace_value;
     const double target = std::log(problem.tolerance);
     so.progress = [&](int it, double residual) {
-      InterruptGuard::check("the steady solve (CG iteration " + std::to_string(it) + ")");
+      if (InterruptGuard::requested()) InterruptGuard::check("the steady solve (CG iteration " + std::to_string(it) + ")");
       // Progress in decades of the residual: CG's are roughly evenly spaced.
       const double fraction = residual > 0.0 ? std::clamp(std::log(residual) / target, 0.0, 1.0) : 1.0;
-      progress.update(fraction, "iteration " + std::to_string(it) + ", residual " + number(residual) + " (target " + number(problem.tolerance) + ")");
+      if (progress.due(fraction))
+        progress.update(fraction, "iteration " + std::to_string(it) + ", residual " + number(residual) + " (target " + number(problem.tolerance) + ")",
+                      it, "iterations");
     };
     t0 = Clock::now();
     Solution sol = solve_steady(sys, so, 0.0);
@@ -790,9 +797,10 @@ SolveResult run_solve(const Scene& scene, const fs::path& out_dir, Progress& pro
     };
     (void)frames_start;
     to.progress = [&](long step, double t, long steps) {
-      InterruptGuard::check("time step " + std::to_string(step));
-      progress.update(static_cast<double>(step) / static_cast<double>(std::max(1L, steps)),
-                      "step " + std::to_string(step) + " of " + std::to_string(steps) + ", t = " + number(t));
+      if (InterruptGuard::requested()) InterruptGuard::check("time step " + std::to_string(step));
+      if (progress.due(static_cast<double>(step) / static_cast<double>(std::max(1L, steps))))
+        progress.update(static_cast<double>(step) / static_cast<double>(std::max(1L, steps)),
+                      "step " + std::to_string(step) + " of " + std::to_string(steps) + ", t = " + number(t), static_cast<double>(step), "steps");
     };
     progress.begin("time stepping");
     const TransientReport tr = solve_transient(sys, u, to);
@@ -903,14 +911,9 @@ SolveResult run_solve(const Scene& scene, const fs::path& out_dir, Progress& pro
   report["outputs"] = {{"files", files}, {"grid", {{"origin", {g.origin[0], g.origin[1], g.origin[2]}}, {"spacing", g.spacing}, {"dims", {g.dims[0], g.dims[1], g.dims[2]}}}},
                        {"note", "point arrays on the grid; nodes that are not points of the discretisation hold NaN"}};
   log.ran("output", seconds_since(t0), {{"files", files.size()}});
-  report["stages"] = log.to_json();
-  report["warnings"] = warnings;
-  report["seconds"] = seconds_since(run_start);
-  write_json_file(staging.path("report.json"), report);
-  InterruptGuard::check("the output");
-  staging.commit("report.json");
+  SolveResult result = finish();
   progress.line("wrote " + std::to_string(files.size()) + " files to " + out_dir.string() + " (" + number(seconds_since(run_start)) + " s)");
-  return {report, staging.names()};
+  return result;
 }
 
 }  // namespace nlgeo::app

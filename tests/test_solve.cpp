@@ -316,6 +316,32 @@ TEST(SolveReport, GeometryOnlySceneWritesTheDistanceFieldAndNoSolution) {
   EXPECT_GT(vti["array"]["max"].get<double>(), 0.0);
 }
 
+TEST(SolveReport, PureNeumannBalanceIsZeroUpToTheSolvabilityConstant) {
+  // Flux g = 1 into a ball with no source: incompatible data, fixed by c of eq. (22b).
+  const TempDir dir("solve-neumann");
+  const fs::path scene = dir.write("ball.toml", kBall + "[problem]\n[[problem.boundary]]\ng = 1\n");
+  const RunResult r = solve(dir, scene, {});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json rep = report_of(dir);
+  const double c = rep["neumann_c"], layer_sum = rep["layer_sum"];
+  EXPECT_NEAR(c * layer_sum, rep["flux"]["*"].get<double>(), 1e-12 * layer_sum);  // c = Σζg / Σζ
+  EXPECT_NEAR(c, 1.0, 1e-12);                                                       // g ≡ 1
+  EXPECT_NEAR(rep["balance"]["net"].get<double>(), 0.0, 1e-12);
+  EXPECT_NE(rep["balance"]["note"].get<std::string>().find("pure Neumann"), std::string::npos);
+}
+
+TEST(SolveReport, ResultsDoNotDependOnTheThreadCount) {
+  std::string vti[2];
+  for (int threads : {1, 2}) {
+    const TempDir dir("solve-threads");
+    const RunResult r = solve(dir, scene_file("spot_cooling.toml"), {"--set", "discretization.h=0.05", "--threads", std::to_string(threads)});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    vti[threads - 1] = read_bytes(dir.path() / "out" / "solution.vti");
+  }
+  EXPECT_FALSE(vti[0].empty());
+  EXPECT_TRUE(vti[0] == vti[1]) << "solution.vti differs between 1 and 2 threads";
+}
+
 // ---- progress ------------------------------------------------------------------------------
 
 TEST(Progress, QuietPrintsNothingLiveRedrawsOneLinePlainPrintsLines) {
