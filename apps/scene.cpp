@@ -49,11 +49,11 @@ namespace {
 using Names = std::vector<std::string>;
 
 const Names kTables{"geometry", "discretization", "problem", "time", "output"};
-const Names kMeshKeys{"scale", "translate", "repair", "sign", "backend"};
+const Names kMeshKeys{"scale", "translate", "repair", "sign", "backend", "normals", "crease_angle"};
 const Names kShapeKeys{"center", "radius", "min", "max", "axis", "half_length", "major_radius", "minor_radius"};
 const Names kGeometryKeys{"mesh",      "shape",  "region",      "center",       "radius",       "min",
                           "max",       "axis",   "half_length", "major_radius", "minor_radius", "scale",
-                          "translate", "repair", "sign",        "backend"};
+                          "translate", "repair", "sign",        "backend",      "normals",      "crease_angle"};
 const Names kRegionKeys{"name", "where"};
 const Names kDiscretizationKeys{"h",
                                 "delta",
@@ -496,6 +496,9 @@ SceneGeometry read_geometry(const Context& ctx, const toml::table& root) {
     g.repair = s.boolean("repair", false);
     g.sign = s.choice("sign", "auto", {"auto", "vdb", "winding"}, "sign method");
     g.backend = s.choice("backend", "exact", {"exact", "vdb"}, "distance backend");
+    g.normals = s.choice("normals", "smooth", {"smooth", "face"}, "normal kind");
+    g.crease_angle = s.number("crease_angle", 30.0, Bound::positive);
+    if (g.crease_angle > 180.0) s.fail("crease_angle", "must be at most 180 degrees, got " + std::to_string(g.crease_angle));
   } else {
     static const std::map<std::string, Names> parameters{{"interval", {"min", "max"}},
                                                          {"disc", {"center", "radius"}},
@@ -766,6 +769,8 @@ std::string render(const Scene& s, const LengthTexts& texts) {
                    {"repair", g.repair},
                    {"sign", g.sign},
                    {"backend", g.backend},
+                   {"normals", g.normals},
+                   {"crease_angle", g.crease_angle},
                    {"region", regions}};
   const SceneDiscretization& d = s.discretization;
   j["discretization"] = {{"h", d.h},

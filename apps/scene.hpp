@@ -67,6 +67,13 @@ struct SceneGeometry {
   bool repair = false;
   std::string sign = "auto";
   std::string backend = "exact";
+  /// Mesh only: the normal boundary data read at the closest point: "smooth" (per-corner normals
+  /// interpolated across each triangle; edges sharper than `crease_angle` degrees stay sharp) or
+  /// "face" (∇s: the facet's own normal wherever the closest point lies inside a facet, which
+  /// makes a manufactured solution exact for the polyhedron but carries the facets' jumps into
+  /// the data).
+  std::string normals = "smooth";
+  double crease_angle = 30.0;
   /// [[geometry.region]] tables, in file order.
   std::vector<SceneRegionRule> regions;
 };

@@ -24,6 +24,7 @@
 #include "geometry/exact_distance.hpp"
 #include "geometry/mesh_check.hpp"
 #include "geometry/mesh_io.hpp"
+#include "geometry/smooth_normals.hpp"
 #include "geometry/vdb_band.hpp"
 #include "geometry/vtk_writer.hpp"
 #include "geometry/winding_number.hpp"
@@ -423,6 +424,7 @@ SolveResult run_solve(const Scene& scene, const fs::path& out_dir, Progress& pro
   const DistanceField* field = nullptr;
   Domain domain;
   VertexCurvature vertex_curvature;
+  std::vector<std::array<Vec3, 3>> smooth_corners;
   if (plan.mesh) {
     progress.begin("mesh");
     auto t0 = Clock::now();
@@ -522,7 +524,14 @@ SolveResult run_solve(const Scene& scene, const fs::path& out_dir, Progress& pro
     if (plan.closest_points) log.ran("closest-points", 0.0, {{"note", "computed with the distances (same tree query); seconds included in signed-distance"}});
     progress.end(std::to_string(band.active.size()) + " band nodes, sign by " + band.sign_method);
     InterruptGuard::check("the signed distance");
-    band_field = std::make_unique<BandField>(band, exact.get());
+    // Boundary data read the normal at the closest point: interpolated corner normals (creases
+    // above the crease angle stay sharp) instead of the facets' jumping face normals.
+    if (plan.closest_points && geo.normals == "smooth") {
+      smooth_corners = corner_normals(mesh, geo.crease_angle);
+      band_field = std::make_unique<BandField>(band, exact.get(), [&](int t, const Vec3& p) { return interpolated_normal(mesh, smooth_corners, t, p); });
+    } else {
+      band_field = std::make_unique<BandField>(band, exact.get());
+    }
     static std::vector<Vec3> fn;
     fn.clear();
     for (std::size_t t = 0; t < mesh.triangles.size(); ++t) { Vec3 an = triangle_area_normal(mesh, static_cast<int>(t)); double l = norm(an); fn.push_back(l > 0 ? (1.0/l)*an : an); }

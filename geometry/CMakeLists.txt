@@ -7,6 +7,7 @@ add_library(nlgeo_geometry
   curvature.cpp
   distance_band.cpp
   band_field.cpp
+  smooth_normals.cpp
   exact_distance.cpp
   mesh_check.cpp
   mesh_io.cpp

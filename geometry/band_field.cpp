@@ -49,7 +49,8 @@ Vec3 band_gradient(const DistanceBand& band, std::size_t a) {
 
 }  // namespace
 
-BandField::BandField(const DistanceBand& band, const DistanceField* fallback) : band_(&band), fallback_(fallback) {
+BandField::BandField(const DistanceBand& band, const DistanceField* fallback, std::function<Vec3(int, const Vec3&)> surface_normal)
+    : band_(&band), fallback_(fallback), surface_normal_(std::move(surface_normal)) {
   if (band.vdb == nullptr) throw ParameterError("BandField needs a band built by build_distance_band (no inside/outside information)");
   if (band.s.size() != band.active.size()) throw ParameterError("BandField: the band's values do not match its nodes");
   far_ = band.vdb->half_width();
@@ -85,6 +86,10 @@ SurfacePoint BandField::query(const Vec3& x) const {
   q.normal = band_->normal.empty() ? normal_[a] : band_->normal[a];
   q.closest = band_->closest.empty() ? x - q.s * q.normal : band_->closest[a];
   if (!band_->triangle.empty()) q.triangle = band_->triangle[a];
+  if (surface_normal_ && q.triangle >= 0) {
+    const Vec3 n = surface_normal_(q.triangle, q.closest);
+    if (norm(n) > 0.0) q.normal = dot(n, q.normal) < 0.0 ? -1.0 * n : n;
+  }
   if (std::getenv("NLGEO_FACE_NORMAL") && face_normal_ && q.triangle >= 0) q.normal = (*face_normal_)[static_cast<std::size_t>(q.triangle)];
   if (!band_->region.empty()) q.region = band_->region[a];
   return q;

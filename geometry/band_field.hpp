@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <vector>
 
@@ -17,14 +18,18 @@ namespace nlgeo {
 /// a zero normal and region 0 (what OpenVDB's background tiles say: "far inside" or "far outside").
 ///
 /// When the band was built without closest points, normals are central differences of s over
-/// the band (one-sided at its rim) and closest points p = x − s n; regions are then all 0.
+/// the band (one-sided at its rim) and closest points p = x − s n; regions are then all 0. With
+/// closest triangles and a `surface_normal`, the normal is that surface's at the closest point
+/// (e.g. interpolated corner normals, geometry/smooth_normals), turned to agree with ∇s.
 /// Immutable after construction; thread-safe. The band (and fallback) must outlive it.
 class BandField final : public DistanceField {
  public:
   /// @param band      a band from build_distance_band (its `vdb` member gives inside/outside).
   /// @param fallback  field for off-lattice queries (e.g. the exact backend), or null: such a
   ///                  query then throws ParameterError.
-  BandField(const DistanceBand& band, const DistanceField* fallback);
+  /// @param surface_normal  n(triangle, p) at closest point p of triangle, or empty: ∇s.
+  BandField(const DistanceBand& band, const DistanceField* fallback,
+            std::function<Vec3(int triangle, const Vec3& p)> surface_normal = {});
 
   SurfacePoint query(const Vec3& x) const override;
 
@@ -37,6 +42,7 @@ class BandField final : public DistanceField {
  private:
   const DistanceBand* band_;
   const DistanceField* fallback_;
+  std::function<Vec3(int, const Vec3&)> surface_normal_;
   std::vector<Vec3> normal_;  // derived normals when the band has none
   double far_ = 0.0;          // |s| reported outside the band
  public:

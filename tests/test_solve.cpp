@@ -12,6 +12,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -24,6 +25,7 @@
 #include "apps/planner.hpp"
 #include "apps/progress.hpp"
 #include "apps/scene.hpp"
+#include "geometry/analytic_shapes.hpp"
 #include "geometry/mesh_io.hpp"
 
 extern char** environ;
@@ -194,6 +196,33 @@ TEST(SolveScenes, SelfIntersectingMeshLosesItsBuriedFacesAndIsSolved) {
   EXPECT_GT(rep["mesh"]["buried_triangles_removed"].get<long>(), 0);
   EXPECT_EQ(rep["defects"]["self_intersections"].get<long>(), 317);
   EXPECT_NEAR(rep["flux"]["*"].get<double>(), -rep["balance"]["sources"].get<double>(), 1e-8 * rep["balance"]["sources"].get<double>());
+}
+
+TEST(SolveScenes, SmoothNormalsMakeMeshDataInsensitiveToHowTheGridMeetsTheFacets) {
+  // Pure Neumann manufactured solution on an 18 432-triangle torus at h = 0.04, the mesh moved by
+  // fractions of a voxel. With the facets' own normals in g the error depends on the shift (the
+  // facet-to-facet jumps are sampled differently; measured 3.4e-2 … 4.2e-2); with interpolated
+  // corner normals it does not (3.02e-2 … 3.17e-2).
+  const TempDir dir("solve-normals");
+  const fs::path mesh = dir.path() / "torus.obj";
+  nlgeo::save_mesh(mesh, nlgeo::tessellate_torus({0.0, 0.0, 0.0}, {0.0, 1.0, 0.0}, 1.0, 0.25, 192, 48));
+  const fs::path scene = dir.write("torus.toml", "[geometry]\nmesh = \"" + mesh.string() +
+                                                     "\"\n[discretization]\nh = 0.04\n[problem]\n"
+                                                     "source = \"4*sin(2*x) + 9*z*cos(3*y)\"\nexact = \"sin(2*x) + z*cos(3*y) + x*y\"\n"
+                                                     "[[problem.boundary]]\ng = \"(2*cos(2*x) + y)*nx + (-3*z*sin(3*y) + x)*ny + cos(3*y)*nz\"\n");
+  std::vector<double> smooth, face;
+  for (const char* shift : {"[0, 0, 0]", "[0.01, 0.01, 0.01]", "[0.02, 0, 0.02]"}) {
+    for (const char* normals : {"smooth", "face"}) {
+      const TempDir run("solve-normals-run");
+      const RunResult r = solve(run, scene, {"--set", std::string("geometry.translate=") + shift, "--set", std::string("geometry.normals=") + normals});
+      ASSERT_EQ(r.exit_code, 0) << r.err;
+      (std::string(normals) == "smooth" ? smooth : face).push_back(report_of(run)["errors"]["l2"].get<double>());
+    }
+  }
+  const auto [smin, smax] = std::minmax_element(smooth.begin(), smooth.end());
+  const auto [fmin, fmax] = std::minmax_element(face.begin(), face.end());
+  EXPECT_LT(*smax / *smin, 1.1) << "smooth normals: " << *smin << " … " << *smax;
+  EXPECT_LT(*smax, *fmax) << "face normals: " << *fmin << " … " << *fmax;
 }
 
 TEST(SolveScenes, SurfaceThatEnclosesNothingIsRefused) {
