@@ -673,9 +673,17 @@ SolveResult run_solve(const Scene& scene, const fs::path& out_dir, Progress& pro
              {"interior_rows", sys.op->interior_rows()}, {"storage_bytes", sys.op->storage_bytes()}, {"tangential_passes", sys.tangential_passes}});
     std::size_t layer_points = 0;
     for (double z : sys.layer) layer_points += z != 0.0 ? 1 : 0;
-    const double area = plan.mesh ? mesh_report.area : shape->boundary_measure();
+    const double area = plan.mesh ? surface_area(mesh) : shape->boundary_measure();  // after buried faces went
     log.ran("boundary-layer", s["boundary layer"], {{"layer_points", layer_points}, {"layer_sum", sys.layer_sum}, {"boundary_measure", area},
                                                     {"layer_sum_relative_error", area > 0.0 ? (sys.layer_sum - area) / area : 0.0}});
+    // The layer carries the boundary data into the volume: if it does not sum to the surface's
+    // area (a wide kernel layer on a curved part without the Jacobian), every flux is off by it.
+    const double layer_error = area > 0.0 ? (sys.layer_sum - area) / area : 0.0;
+    if (std::abs(layer_error) > 0.05 && !sys.has_value)
+      warn("the boundary layer sums to " + number(sys.layer_sum) + " but the surface area is " + number(area) + " (" +
+           number(100.0 * layer_error) + "%): every boundary flux enters with that error. " +
+           (disc.layer == "kernel" ? std::string("Use the default layer (discretization.layer = \"consistent\"), or jacobian = true, or a smaller epsilon")
+                                   : std::string("Use a smaller h and delta")));
     if (plan.nonlocal_average) log.ran("nonlocal-average", s["nonlocal averaging"], {{"weights", sys.average_weight.size()}});
     progress.end(std::to_string(sys.size()) + " points, " + number(static_cast<double>(sys.op->neighbour_count())) + " neighbour pairs");
     (void)build_seconds;

@@ -457,6 +457,31 @@ TEST(SolveBadInput, WallThinnerThanTheHorizonIsWarnedWithTheNumbers) {
   EXPECT_NEAR(stage(rep, "feature-size")["half_thickness"].get<double>(), 0.05, 0.011);
 }
 
+TEST(SolveBadInput, LayerThatMissesTheSurfaceAreaIsWarnedWithTheNumbers) {
+  // The paper's kernel layer of width ε = 3h on a tube of radius 0.25 without the Jacobian: its
+  // mean depth ε/2 shrinks the area it carries by ~ε/(2r).
+  const TempDir dir("solve-layer");
+  const fs::path scene = dir.write("torus.toml", "[geometry]\nshape = \"torus\"\nmajor_radius = 1\nminor_radius = 0.25\n"
+                                                     "[discretization]\nh = 0.04\nlayer = \"kernel\"\nlayer_kernel = \"smooth\"\n"
+                                                     "[problem]\nsource = 1\n[[problem.boundary]]\ntype = \"robin\"\nalpha = 1\n");
+  const RunResult r = solve(dir, scene, {});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json rep = report_of(dir);
+  ASSERT_EQ(rep["warnings"].size(), 1U) << rep["warnings"].dump();
+  const std::string w = rep["warnings"][0];
+  EXPECT_NE(w.find("boundary layer sums to"), std::string::npos) << w;
+  EXPECT_NE(w.find("jacobian = true"), std::string::npos) << w;
+  const double rel = stage(rep, "boundary-layer")["layer_sum_relative_error"];
+  EXPECT_LT(rel, -0.05);
+  // The default layer carries the area to within a few percent: no warning.
+  const TempDir quiet("solve-layer-default");
+  const fs::path plain = quiet.write("torus.toml", "[geometry]\nshape = \"torus\"\nmajor_radius = 1\nminor_radius = 0.25\n"
+                                                       "[discretization]\nh = 0.04\n[problem]\nsource = 1\n[[problem.boundary]]\n"
+                                                       "type = \"robin\"\nalpha = 1\n");
+  ASSERT_EQ(solve(quiet, plain, {}).exit_code, 0);
+  EXPECT_TRUE(report_of(quiet)["warnings"].empty()) << report_of(quiet)["warnings"].dump();
+}
+
 TEST(SolveBadInput, InterruptedRunExitsNonZeroAndLeavesNothing) {
   const TempDir dir("solve-interrupt");
   const fs::path out = dir.path() / "out";
