@@ -55,7 +55,7 @@ class OutputStaging {
   explicit OutputStaging(fs::path dir) : dir_(std::move(dir)) {
     std::error_code ec;
     if (dir_.empty()) throw OutputError("the output directory is empty; pass --out DIR or set output.dir");
-    fs::create_directories(dir_, ec);
+    created_ = fs::create_directories(dir_, ec);
     if (ec || !fs::is_directory(dir_))
       throw OutputError("cannot create the output directory '" + dir_.string() + "'" + (ec ? ": " + ec.message() : std::string()) +
                         "; choose a writable directory with --out DIR");
@@ -71,6 +71,8 @@ class OutputStaging {
   ~OutputStaging() {
     std::error_code ec;
     fs::remove_all(staging_, ec);  // empty after a commit
+    // A failed run that created the output directory leaves no empty directory behind either.
+    if (created_ && !committed_ && fs::is_empty(dir_, ec)) fs::remove(dir_, ec);
   }
   OutputStaging(const OutputStaging&) = delete;
   OutputStaging& operator=(const OutputStaging&) = delete;
@@ -96,12 +98,14 @@ class OutputStaging {
       fs::rename(staging_ / name, dir_ / name, ec);
       if (ec) throw OutputError("cannot move '" + name + "' into '" + dir_.string() + "': " + ec.message());
     }
+    committed_ = true;
   }
   const std::vector<std::string>& names() const { return names_; }
 
  private:
   fs::path dir_, staging_;
   std::vector<std::string> names_;
+  bool created_ = false, committed_ = false;
 };
 
 // ---------------------------------------------------------------------------------------------

@@ -418,6 +418,13 @@ TEST(SolveBadInput, SceneErrorsNameFileLineAndKeyAndWriteNothing) {
   }
   const fs::path scene = dir.write("scene.toml", kBall);
   expect_refusal(dir, solve(dir, scene, {"--set", "discretization.hh=1"}), {"--set", "discretization.hh", "unknown key"});
+  // An error found after the output directory was made (the region names need the geometry)
+  // removes the directory it created.
+  const fs::path lid = dir.write("lid.toml", kBall + "[problem]\n[[problem.boundary]]\nregion = \"lid\"\ng = 0\n");
+  const fs::path fresh = dir.path() / "fresh" / "out";
+  const RunResult r = run_nlgeo(dir.path(), {"solve", lid.string(), "--out", fresh.string(), "--quiet"});
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_FALSE(fs::exists(fresh)) << "left an empty output directory";
 }
 
 TEST(SolveBadInput, UnwritableOutputDirectoryIsRefusedBeforeAnyWork) {
