@@ -536,10 +536,6 @@ SolveResult run_solve(const Scene& scene, const fs::path& out_dir, Progress& pro
     } else {
       band_field = std::make_unique<BandField>(band, exact.get());
     }
-    static std::vector<Vec3> fn;
-    fn.clear();
-    for (std::size_t t = 0; t < mesh.triangles.size(); ++t) { Vec3 an = triangle_area_normal(mesh, static_cast<int>(t)); double l = norm(an); fn.push_back(l > 0 ? (1.0/l)*an : an); }
-    band_field->face_normal_ = &fn;
     field = band_field.get();
     domain.bounds = band_field->aligned_bounds(mesh_report.bounds);
     domain.dimension = 3;

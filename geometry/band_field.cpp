@@ -5,7 +5,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 
 #include "geometry/errors.hpp"
 #include "geometry/vdb_band.hpp"
@@ -90,7 +89,6 @@ SurfacePoint BandField::query(const Vec3& x) const {
     const Vec3 n = surface_normal_(q.triangle, q.closest);
     if (norm(n) > 0.0) q.normal = dot(n, q.normal) < 0.0 ? -1.0 * n : n;
   }
-  if (std::getenv("NLGEO_FACE_NORMAL") && face_normal_ && q.triangle >= 0) q.normal = (*face_normal_)[static_cast<std::size_t>(q.triangle)];
   if (!band_->region.empty()) q.region = band_->region[a];
   return q;
 }

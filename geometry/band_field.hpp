@@ -45,8 +45,6 @@ class BandField final : public DistanceField {
   std::function<Vec3(int, const Vec3&)> surface_normal_;
   std::vector<Vec3> normal_;  // derived normals when the band has none
   double far_ = 0.0;          // |s| reported outside the band
- public:
-  const std::vector<Vec3>* face_normal_ = nullptr;
 };
 
 /// A feature of Ω thinner than a given width: where the medial axis (ridge of the depth −s, with
