@@ -60,6 +60,11 @@ void Progress::begin(const std::string& stage) {
   }
 }
 
+void Progress::restart() {
+  stage_start_ = Clock::now();
+  last_fraction_ = 0.0;
+}
+
 bool Progress::due(double fraction) const {
   if (mode_ == ProgressMode::quiet) return false;
   const auto now = Clock::now();

@@ -30,6 +30,9 @@ class Progress {
   /// The time left is extrapolated from the fraction and the time spent; with `count` ≥ 0 units
   /// done so far (`unit`: "steps", "iterations"), the rate is shown too.
   void update(double fraction, const std::string& status, double count = -1.0, const std::string& unit = {});
+  /// A new part of the running stage starts (its fractions restart at 0): the time left is then
+  /// extrapolated from this part alone. Prints nothing.
+  void restart();
   /// Whether update(fraction, ...) would draw now: lets a caller called every step skip building
   /// its status text (a clock read and a comparison).
   bool due(double fraction) const;

@@ -10,6 +10,7 @@
 #include <fstream>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <sstream>
 
@@ -353,6 +354,29 @@ double collar_flux(const System& sys, const std::vector<double>& u, const std::v
   return flux;
 }
 
+/// Progress from worker threads (the band's and build_system's parallel loops): Ctrl-C throws
+/// there (TBB cancels the loop and rethrows in the caller); drawing is serialised with a try-lock
+/// so a busy bar never blocks a worker.
+class WorkerProgress {
+ public:
+  explicit WorkerProgress(Progress& progress) : progress_(progress) {}
+  void operator()(const std::string& where, double fraction) {
+    if (InterruptGuard::requested()) InterruptGuard::check(where);
+    std::unique_lock<std::mutex> lock(mutex_, std::try_to_lock);
+    if (!lock.owns_lock()) return;
+    if (where != part_) {  // a new part of the stage: its own time left
+      part_ = where;
+      progress_.restart();
+    }
+    if (progress_.due(fraction)) progress_.update(fraction, where);
+  }
+
+ private:
+  Progress& progress_;
+  std::mutex mutex_;
+  std::string part_;
+};
+
 }  // namespace
 
 SolveResult run_solve(const Scene& scene, const fs::path& out_dir, Progress& progress) {
@@ -372,6 +396,7 @@ SolveResult run_solve(const Scene& scene, const fs::path& out_dir, Progress& pro
   const SceneGeometry& geo = scene.geometry;
   const SceneDiscretization& disc = scene.discretization;
   const double h = disc.h;
+  WorkerProgress worker_progress(progress);
   // The end of every run: stages and warnings into the report, the report written last, the
   // staged files moved into place.
   auto finish = [&]() -> SolveResult {
@@ -519,7 +544,7 @@ SolveResult run_solve(const Scene& scene, const fs::path& out_dir, Progress& pro
                                DistanceBandOptions{.voxel = h, .half_width = plan.band_half_width,
                                                    .backend = geo.backend == "vdb" ? DistanceBackend::vdb : DistanceBackend::exact, .sign = sign,
                                                    .closest_points = plan.closest_points},
-                               exact.get());
+                               exact.get(), [&](double f) { worker_progress("exact distances", f); });
     const double band_seconds = seconds_since(t0);
     json counts = {{"band_nodes", band.active.size()}, {"half_width", plan.band_half_width}, {"sign_method", band.sign_method},
                    {"substages", to_json(band.stages)}};
@@ -660,7 +685,7 @@ SolveResult run_solve(const Scene& scene, const fs::path& out_dir, Progress& pro
 
   progress.begin("points, operator and boundary layer");
   auto t0 = Clock::now();
-  System sys = build_system(domain, spec);
+  System sys = build_system(domain, spec, [&](const char* stage, double f) { worker_progress(stage, f); });
   const double build_seconds = seconds_since(t0);
   {
     std::map<std::string, double> s;

@@ -2,6 +2,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <sstream>
@@ -40,7 +41,8 @@ bool is_closed_and_oriented(const TriangleMesh& mesh) {
   return true;
 }
 
-DistanceBand build_distance_band(const TriangleMesh& mesh, const DistanceBandOptions& options, const ExactDistance* exact) {
+DistanceBand build_distance_band(const TriangleMesh& mesh, const DistanceBandOptions& options, const ExactDistance* exact,
+                                 const std::function<void(double)>& progress) {
   if (!(options.half_width > 0.0) || !std::isfinite(options.half_width)) {
     std::ostringstream msg;
     msg << "band half-width must be a positive number, got " << options.half_width << "; pass e.g. --band 0.05 (world units)";
@@ -104,8 +106,10 @@ DistanceBand build_distance_band(const TriangleMesh& mesh, const DistanceBandOpt
     }
     const std::size_t chunks = (n + kChunk - 1) / kChunk;
     std::vector<std::int64_t> sign_disagreements(chunks, 0), arbitrated(chunks, 0);
+    std::atomic<std::size_t> chunks_done{0};
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks), [&](const auto& range) {
       for (std::size_t chunk = range.begin(); chunk != range.end(); ++chunk) {
+        if (progress) progress(static_cast<double>(chunks_done.fetch_add(1) + 1) / static_cast<double>(chunks));
         const std::size_t begin = chunk * kChunk, end = std::min(n, begin + kChunk);
         Vec3 hint{};
         int hint_triangle = -1;

@@ -2,6 +2,7 @@
 // closest triangle and region at each node, and inside/outside known everywhere.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <utility>
@@ -92,8 +93,10 @@ struct DistanceBand {
 /// @param exact an exact backend built on the same mesh, or null (one is built when needed).
 /// @throw ParameterError for a non-positive voxel or band, or a voxel larger than the mesh.
 /// @throw InputError when OpenVDB returns an empty band.
+/// @param progress called with the fraction of the exact distances done, from worker threads
+///        (serialise what it does); an exception thrown from it cancels the build and propagates.
 DistanceBand build_distance_band(const TriangleMesh& mesh, const DistanceBandOptions& options,
-                                 const ExactDistance* exact = nullptr);
+                                 const ExactDistance* exact = nullptr, const std::function<void(double fraction)>& progress = {});
 
 /// True when every edge is used by exactly two triangles traversing it in opposite directions.
 bool is_closed_and_oriented(const TriangleMesh& mesh);

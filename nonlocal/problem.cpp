@@ -3,6 +3,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <sstream>
@@ -138,7 +139,7 @@ double jacobian_from_curvatures(const std::array<double, 2>& k, int dimension, d
 
 }  // namespace
 
-System build_system(const Domain& domain, const ProblemSpec& spec) {
+System build_system(const Domain& domain, const ProblemSpec& spec, const BuildProgress& progress) {
   if (domain.field == nullptr) throw ParameterError("the domain has no distance field");
   const int d = domain.dimension;
   if (d < 1 || d > 3) throw ParameterError("dimension must be 1, 2 or 3, got " + std::to_string(d));
@@ -211,7 +212,9 @@ System build_system(const Domain& domain, const ProblemSpec& spec) {
   const std::int64_t nodes = grid.node_count();
   std::vector<SurfacePoint> sample(static_cast<std::size_t>(nodes));
   std::vector<char> keep(static_cast<std::size_t>(nodes), 0);
+  std::atomic<std::int64_t> sampled{0};
   tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nodes, 4096), [&](const auto& range) {
+    if (progress) progress("sampling the geometry", static_cast<double>(sampled.fetch_add(range.size()) + range.size()) / static_cast<double>(nodes));
     for (std::int64_t i = range.begin(); i != range.end(); ++i) {
       const SurfacePoint q = domain.field->query(grid.position(grid.coord(i)));
       const auto a = static_cast<std::size_t>(i);
@@ -364,6 +367,7 @@ System build_system(const Domain& domain, const ProblemSpec& spec) {
     constexpr int kPasses = 40;
     std::vector<double> coefficient(n);
     for (int pass = 0; pass < kPasses; ++pass) {
+      if (progress) progress("tangential correction", static_cast<double>(pass) / 20.0);  // typically 12–40 passes
       for (std::size_t i = 0; i < n; ++i) coefficient[i] = sys.kappa[i] * sys.layer_scale[i];
       moment_tensor(coefficient, weighted_moment);
       bool changed = false;
@@ -418,7 +422,9 @@ System build_system(const Domain& domain, const ProblemSpec& spec) {
         bool scaled = false;
         for (double c : sys.layer_scale) scaled = scaled || c != 1.0;
         const double reach = (scaled ? 2.0 : 1.0) * delta * (1.0 + 1e-12);
+        std::atomic<std::size_t> layered{0};
         tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
+          if (progress) progress("boundary layer", static_cast<double>(layered.fetch_add(range.size()) + range.size()) / static_cast<double>(n));
           for (std::size_t a = range.begin(); a != range.end(); ++a) {
             if (sys.fixed[a] || -sys.s[a] > reach) continue;
             const Coord c = sys.points.nodes.coord(a);

@@ -209,7 +209,12 @@ struct System {
 /// @throw ParameterError for h ≤ 0, δ < h, ε or δ not smaller than the part's inradius, h larger
 ///        than the part, non-positive κ, a formulation/boundary combination that is not supported,
 ///        or missing data functions.
-System build_system(const Domain& domain, const ProblemSpec& spec);
+/// Progress of build_system's long loops: the stage ("sampling the geometry", "tangential
+/// correction", "boundary layer") and the fraction of it done. May be called from worker threads
+/// (serialise what it does); an exception thrown from it cancels the build and propagates.
+using BuildProgress = std::function<void(const char* stage, double fraction)>;
+
+System build_system(const Domain& domain, const ProblemSpec& spec, const BuildProgress& progress = {});
 
 /// The domain of an analytic shape, with its exact principal curvatures (the shape must outlive it).
 Domain analytic_domain(const AnalyticShape& shape);
