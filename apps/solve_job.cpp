@@ -515,9 +515,7 @@ SolveResult run_solve(const Scene& scene, const fs::path& out_dir, Progress& pro
       for (std::size_t k = 0; k < rules.size(); ++k) rule_ids.emplace_back(region_id(geo.regions[k].name), rules[k].get());
       std::vector<std::int64_t> count(region_names.size(), 0);
       for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
-        const auto& tri = mesh.triangles[t];
-        const Vec3 c = (1.0 / 3.0) * (mesh.vertices[static_cast<std::size_t>(tri[0])] + mesh.vertices[static_cast<std::size_t>(tri[1])] +
-                                      mesh.vertices[static_cast<std::size_t>(tri[2])]);
+        const Vec3 c = triangle_centroid(mesh, static_cast<int>(t));
         const Vec3 an = triangle_area_normal(mesh, static_cast<int>(t));
         const Vec3 nn = norm(an) > 0.0 ? (1.0 / norm(an)) * an : Vec3{0.0, 0.0, 0.0};
         for (const auto& [id, rule] : rule_ids)
@@ -624,16 +622,8 @@ SolveResult run_solve(const Scene& scene, const fs::path& out_dir, Progress& pro
     if (plan.mesh) {
       grid = band.active.grid;
     } else {
-      // Cell centres covering the shape's box grown by the layer width, aligned like the solver's.
-      const BoundingBox b = domain.bounds;
-      grid.dimension = shape->dimension();
-      grid.spacing = h;
-      const int pad = static_cast<int>(std::ceil(plan.band_half_width / h));
-      for (std::size_t k = 0; k < 3; ++k) {
-        if (static_cast<int>(k) >= grid.dimension) continue;
-        grid.origin[k] = b.min[k] + (0.5 - pad) * h;
-        grid.dims[k] = static_cast<int>(std::ceil((b.max[k] - b.min[k]) / h - 1e-9)) + 2 * pad;
-      }
+      // The solver's grid, covering the shape's box grown by the layer width.
+      grid = covering_grid(domain.bounds, shape->dimension(), h, plan.band_half_width);
     }
     if (grid.node_count() > 400'000'000)
       throw ParameterError("the output grid would have " + std::to_string(grid.node_count()) + " nodes; use a larger h");

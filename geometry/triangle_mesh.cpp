@@ -37,6 +37,12 @@ Vec3 triangle_area_normal(const TriangleMesh& mesh, int t) {
   return cross(b - a, c - a);
 }
 
+Vec3 triangle_centroid(const TriangleMesh& mesh, int t) {
+  const auto& tri = mesh.triangles[static_cast<std::size_t>(t)];
+  return (1.0 / 3.0) * (mesh.vertices[static_cast<std::size_t>(tri[0])] + mesh.vertices[static_cast<std::size_t>(tri[1])] +
+                        mesh.vertices[static_cast<std::size_t>(tri[2])]);
+}
+
 double triangle_area(const TriangleMesh& mesh, int t) { return 0.5 * norm(triangle_area_normal(mesh, t)); }
 
 double surface_area(const TriangleMesh& mesh) {

@@ -41,6 +41,9 @@ double triangle_area(const TriangleMesh& mesh, int t);
 /// Unnormalised normal (b - a) x (c - a) of triangle t; its length is twice the area.
 Vec3 triangle_area_normal(const TriangleMesh& mesh, int t);
 
+/// Centroid (a + b + c)/3 of triangle t, world space.
+Vec3 triangle_centroid(const TriangleMesh& mesh, int t);
+
 /// Total surface area, sum of triangle areas (world units squared).
 double surface_area(const TriangleMesh& mesh);
 

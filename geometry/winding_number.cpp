@@ -297,8 +297,7 @@ std::vector<int> buried_triangles(const TriangleMesh& mesh, const WindingNumber&
       if (!(len > 0.0)) continue;
       const Vec3 n = (1.0 / len) * an;
       const auto& tri = mesh.triangles[t];
-      const Vec3 c = (1.0 / 3.0) * (mesh.vertices[static_cast<std::size_t>(tri[0])] + mesh.vertices[static_cast<std::size_t>(tri[1])] +
-                                    mesh.vertices[static_cast<std::size_t>(tri[2])]);
+      const Vec3 c = triangle_centroid(mesh, static_cast<int>(t));
       // The centroid and the corners pulled 5% towards it, on both sides: all inside.
       bool all = winding(c + step * n) > 0.5 && winding(c - step * n) > 0.5;
       for (int k = 0; k < 3 && all; ++k) {

@@ -106,7 +106,14 @@ const BoundaryCondition& System::condition(int r) const {
 
 namespace {
 
-// Uniform grid of cell centres aligned with bounds.min, covering bounds grown by `margin`.
+double jacobian_from_curvatures(const std::array<double, 2>& k, int dimension, double s) {
+  double j = 1.0;
+  for (int c = 0; c < std::min(dimension - 1, 2); ++c) j *= 1.0 + s * k[static_cast<std::size_t>(c)];
+  return j;
+}
+
+}  // namespace
+
 UniformGrid covering_grid(const BoundingBox& bounds, int dimension, double h, double margin) {
   UniformGrid g;
   g.dimension = dimension;
@@ -130,14 +137,6 @@ UniformGrid covering_grid(const BoundingBox& bounds, int dimension, double h, do
     throw ParameterError("the grid covering the part would have " + std::to_string(g.node_count()) + " nodes; use a larger h");
   return g;
 }
-
-double jacobian_from_curvatures(const std::array<double, 2>& k, int dimension, double s) {
-  double j = 1.0;
-  for (int c = 0; c < std::min(dimension - 1, 2); ++c) j *= 1.0 + s * k[static_cast<std::size_t>(c)];
-  return j;
-}
-
-}  // namespace
 
 System build_system(const Domain& domain, const ProblemSpec& spec, const BuildProgress& progress) {
   if (domain.field == nullptr) throw ParameterError("the domain has no distance field");

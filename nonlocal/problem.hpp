@@ -209,6 +209,11 @@ struct System {
 /// @throw ParameterError for h ≤ 0, δ < h, ε or δ not smaller than the part's inradius, h larger
 ///        than the part, non-positive κ, a formulation/boundary combination that is not supported,
 ///        or missing data functions.
+/// The grid build_system puts its points on: cell centres aligned with bounds.min (nodes at
+/// bounds.min + (i + ½)h), covering `bounds` grown by `margin` plus one cell, unused axes of extent 1.
+/// @throw ParameterError when the grid would be too large (per axis or in total) for h.
+UniformGrid covering_grid(const BoundingBox& bounds, int dimension, double h, double margin);
+
 /// Progress of build_system's long loops: the stage ("sampling the geometry", "tangential
 /// correction", "boundary layer") and the fraction of it done. May be called from worker threads
 /// (serialise what it does); an exception thrown from it cancels the build and propagates.

@@ -140,11 +140,7 @@ TEST(SolveScenes, TwoRegionPartReportsBalancedFluxPerRegion) {
   double area_outside = 0.0;
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
     const nlgeo::Vec3 n = nlgeo::triangle_area_normal(mesh, static_cast<int>(t));
-    const auto& tri = mesh.triangles[t];
-    using nlgeo::operator+;
-    using nlgeo::operator*;
-    const nlgeo::Vec3 c = (1.0 / 3.0) * (mesh.vertices[static_cast<std::size_t>(tri[0])] + mesh.vertices[static_cast<std::size_t>(tri[1])] +
-                                         mesh.vertices[static_cast<std::size_t>(tri[2])]);
+    const nlgeo::Vec3 c = nlgeo::triangle_centroid(mesh, static_cast<int>(t));
     const bool hole = std::abs(n[2]) < 0.5 * nlgeo::norm(n) && c[0] > 1 && c[0] < 202.2 && c[1] > 1 && c[1] < 303.8;
     if (!hole) area_outside += nlgeo::triangle_area(mesh, static_cast<int>(t));
   }
