@@ -10,6 +10,7 @@ add_library(nlgeo_geometry
   smooth_normals.cpp
   exact_distance.cpp
   mesh_check.cpp
+  mesh_file_check.cpp
   mesh_io.cpp
   triangle_mesh.cpp
   uniform_grid.cpp

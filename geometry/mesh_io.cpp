@@ -14,6 +14,7 @@
 
 #include "geometry/atomic_file.hpp"
 #include "geometry/errors.hpp"
+#include "geometry/mesh_file_check.hpp"
 
 namespace nlgeo {
 namespace {
@@ -34,110 +35,10 @@ std::string read_whole_file(const std::filesystem::path& path) {
   return buffer.str();
 }
 
-bool starts_with_solid(const std::string& bytes) {
-  std::size_t i = 0;
-  while (i < bytes.size() && std::isspace(static_cast<unsigned char>(bytes[i]))) ++i;
-  return bytes.compare(i, 5, "solid") == 0;
-}
-
-/// Decides how an STL must be read, and rejects the broken cases assimp would mis-read.
-/// Returns the bytes assimp should see (BOM stripped).
-std::string validated_stl(const std::filesystem::path& path, std::string bytes) {
-  if (bytes.size() >= 3 && static_cast<unsigned char>(bytes[0]) == 0xEF &&
-      static_cast<unsigned char>(bytes[1]) == 0xBB && static_cast<unsigned char>(bytes[2]) == 0xBF) {
-    bytes.erase(0, 3);  // UTF-8 BOM: assimp 5.2 has over-read on it
-  }
-  if (bytes.size() >= 84) {
-    std::uint32_t count = 0;
-    std::memcpy(&count, bytes.data() + 80, sizeof(count));
-    const std::uint64_t expected = 84ull + 50ull * count;
-    if (expected == bytes.size()) return bytes;  // binary, whatever the header says
-    // Not an exact binary size: either ASCII, or a truncated/padded binary file.
-    const bool looks_ascii = starts_with_solid(bytes) &&
-                             bytes.find("facet") != std::string::npos &&
-                             std::none_of(bytes.begin(), bytes.begin() + std::min<std::size_t>(bytes.size(), 4096),
-                                          [](char c) { return c == '\0'; });
-    if (looks_ascii) return bytes;
-    if (count == 0)
-      throw InputError("binary STL " + quoted(path) + " declares 0 triangles: the file holds no mesh; re-export it");
-    std::ostringstream msg;
-    msg << "binary STL " << quoted(path) << " is truncated or corrupt: its header declares " << count
-        << " triangles (" << expected << " bytes) but the file holds " << bytes.size()
-        << " bytes; re-export or re-download the file";
-    throw InputError(msg.str());
-  }
-  if (starts_with_solid(bytes)) return bytes;
-  throw InputError("STL file " + quoted(path) + " is too short (" + std::to_string(bytes.size()) +
-                   " bytes) to be a binary STL and is not ASCII STL; it is not a mesh");
-}
-
-/// assimp parses "nan"/"inf" in ASCII files inconsistently (sometimes as 0), so scan ASCII files
-/// for such tokens ourselves and refuse them with a clear message.
-void reject_non_finite_tokens(const std::filesystem::path& path, const std::string& bytes) {
-  const std::size_t probe = std::min<std::size_t>(bytes.size(), 8192);
-  if (std::count(bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(probe), '\0') > 0) return;  // binary
-  std::size_t line = 1;
-  for (std::size_t i = 0; i < bytes.size(); ++i) {
-    const char c = bytes[i];
-    if (c == '\n') { ++line; continue; }
-    if (c != 'n' && c != 'N' && c != 'i' && c != 'I') continue;
-    const bool token_start = i == 0 || std::isspace(static_cast<unsigned char>(bytes[i - 1])) || bytes[i - 1] == '-' || bytes[i - 1] == '+';
-    if (!token_start) continue;
-    auto word_at = [&](const char* w) {
-      const std::size_t n = std::strlen(w);
-      if (i + n > bytes.size()) return false;
-      for (std::size_t k = 0; k < n; ++k)
-        if (std::tolower(static_cast<unsigned char>(bytes[i + k])) != w[k]) return false;
-      return i + n == bytes.size() || !std::isalnum(static_cast<unsigned char>(bytes[i + n])) ||
-             (std::strcmp(w, "inf") == 0 && bytes.compare(i, 8, "infinity") == 0);
-    };
-    if (word_at("nan") || word_at("inf")) {
-      throw InputError("mesh file " + quoted(path) + " has a non-finite coordinate (NaN or infinity) on line " +
-                       std::to_string(line) + "; fix or remove that vertex in the source model");
-    }
-  }
-}
-
-/// assimp 5.2's OFF reader clamps an out-of-range face index to the last vertex without an error,
-/// so check the indices of a plain "OFF" file (header, counts, vertex lines, face lines) ourselves.
-void reject_bad_off_indices(const std::filesystem::path& path, const std::string& bytes) {
-  std::istringstream in(bytes);
-  std::string line;
-  auto next_line = [&]() {  // next non-empty line without its comment
-    while (std::getline(in, line)) {
-      line = line.substr(0, line.find('#'));
-      if (line.find_first_not_of(" \t\r") != std::string::npos) return true;
-    }
-    return false;
-  };
-  if (!next_line()) return;
-  std::istringstream header(line);
-  std::string magic;
-  header >> magic;
-  if (magic != "OFF") return;  // variants (COFF, NOFF, 4OFF, ...) are left to assimp
-  long vertices = -1, faces = -1;
-  if (header >> vertices) {
-    header >> faces;
-  } else {
-    if (!next_line()) return;
-    std::istringstream(line) >> vertices >> faces;
-  }
-  if (vertices < 0 || faces < 0) return;  // assimp reports a malformed header itself
-  for (long v = 0; v < vertices; ++v)
-    if (!next_line()) return;
-  for (long f = 0; f < faces && next_line(); ++f) {
-    std::istringstream face(line);
-    long n = 0;
-    face >> n;
-    for (long k = 0; k < n; ++k) {
-      long idx = 0;
-      if (!(face >> idx)) break;
-      if (idx < 0 || idx >= vertices)
-        throw InputError("mesh file " + quoted(path) + " has a face index " + std::to_string(idx) + " (face " +
-                         std::to_string(f) + ") outside its " + std::to_string(vertices) +
-                         " vertices; the file is corrupt, re-export it");
-    }
-  }
+void check_load_options(const MeshLoadOptions& options) {
+  if (!(options.scale > 0.0) || !std::isfinite(options.scale))
+    throw ParameterError("mesh scale must be a positive finite number, got " + std::to_string(options.scale));
+  if (!all_finite(options.translate)) throw ParameterError("mesh translation must be finite");
 }
 
 void append_node(const std::filesystem::path& path, const aiScene& scene, const aiNode& node, const aiMatrix4x4& parent,
@@ -183,22 +84,26 @@ void append_node(const std::filesystem::path& path, const aiScene& scene, const 
 }  // namespace
 
 TriangleMesh load_mesh(const std::filesystem::path& path, const MeshLoadOptions& options) {
-  if (!(options.scale > 0.0) || !std::isfinite(options.scale))
-    throw ParameterError("mesh scale must be a positive finite number, got " + std::to_string(options.scale));
-  if (!all_finite(options.translate)) throw ParameterError("mesh translation must be finite");
-
+  check_load_options(options);
   std::error_code ec;
   if (!std::filesystem::exists(path, ec))
     throw InputError("mesh file " + quoted(path) + " does not exist; check the path");
   if (std::filesystem::is_directory(path, ec))
     throw InputError(quoted(path) + " is a directory, not a mesh file; give the path of an STL, OBJ, PLY or OFF file");
-  std::string bytes = read_whole_file(path);
+  return load_mesh_from_memory(read_whole_file(path), lower_extension(path), path.string(), options);
+}
+
+TriangleMesh load_mesh_from_memory(std::string bytes, const std::string& format, const std::string& name,
+                                   const MeshLoadOptions& options) {
+  check_load_options(options);
+  const std::filesystem::path path(name);
   if (bytes.empty()) throw InputError("mesh file " + quoted(path) + " is empty (0 bytes); re-export the mesh");
 
-  const std::string ext = lower_extension(path);
-  if (ext == "stl") bytes = validated_stl(path, std::move(bytes));
-  reject_non_finite_tokens(path, bytes);
-  if (ext == "off") reject_bad_off_indices(path, bytes);
+  const std::string ext = format;
+  if (ext != "stl" && ext != "obj" && ext != "ply" && ext != "off")
+    throw InputError("cannot read " + quoted(path) + ": '" + (ext.empty() ? std::string("(no extension)") : "." + ext) +
+                     "' is not a mesh format nlgeo reads; supported formats are STL (ASCII or binary), OBJ, PLY and OFF: convert it to one of them");
+  bytes = checked_mesh_bytes(std::move(bytes), ext, name);
 
   Assimp::Importer importer;
   // Deliberately no FindInvalidData / FindDegenerates / JoinIdenticalVertices (DESIGN.md 9):
@@ -223,7 +128,7 @@ TriangleMesh load_mesh(const std::filesystem::path& path, const MeshLoadOptions&
 
   for (std::size_t v = 0; v < mesh.vertices.size(); ++v) {
     if (!all_finite(mesh.vertices[v]))
-      throw InputError("mesh file " + quoted(path) + " has a non-finite coordinate (NaN or infinity) at vertex " +
+      throw InputError("mesh file " + quoted(path) + " has a non-finite coordinate (NaN or infinity, or beyond single precision) at vertex " +
                        std::to_string(v) + "; fix or remove that vertex in the source model");
     mesh.vertices[v] = options.scale * mesh.vertices[v] + options.translate;
   }

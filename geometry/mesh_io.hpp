@@ -35,6 +35,14 @@ struct MeshLoadOptions {
 /// @throw ParameterError when options.scale is not a positive finite number.
 TriangleMesh load_mesh(const std::filesystem::path& path, const MeshLoadOptions& options = {});
 
+/// As load_mesh, from the file's bytes in memory (the entry the fuzz tests drive).
+/// @param bytes  the whole file.
+/// @param format its extension without the dot, lower case: "stl", "obj", "ply" or "off".
+/// @param name   stands for the file in messages.
+/// @throw as load_mesh.
+TriangleMesh load_mesh_from_memory(std::string bytes, const std::string& format, const std::string& name,
+                                   const MeshLoadOptions& options = {});
+
 /// Writes a mesh through assimp's exporters, by extension: .obj (one group per region), .stl
 /// (binary) or .ply (binary). Written to a temporary sibling and renamed when complete.
 /// @throw ParameterError for another extension; OutputError when the file cannot be written.

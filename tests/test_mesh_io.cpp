@@ -24,7 +24,9 @@
 #include <tuple>
 #include <vector>
 
+#include <sys/resource.h>
 #include <unistd.h>
+#include <chrono>
 
 #include "geometry/errors.hpp"
 #include "geometry/mesh_io.hpp"
@@ -498,8 +500,9 @@ TEST(MeshIo, InfiniteCoordinatesThrowInputError) {
   expect_input_error(dir.write("inf.stl", ascii_solid("s", {{"0 0 0", "inf 0 0", "0 1 0"}})), "non-finite", "fix or remove");
   expect_input_error(dir.write("inf.obj", "v 0 0 0\nv 1 0 0\nv 0 -inf 0\nf 1 2 3\n"), "non-finite", "fix or remove");
   expect_input_error(dir.write("infinity.obj", "v 0 0 0\nv 1 0 0\nv 0 Infinity 0\nf 1 2 3\n"), "non-finite", "fix or remove");
-  // Overflows float: assimp parses it as infinity, so the post-load check must catch it.
-  expect_input_error(dir.write("overflow.obj", "v 0 0 0\nv 1 0 0\nv 0 1e999 0\nf 1 2 3\n"), "non-finite", "fix or remove");
+  // Overflows float (assimp would read infinity): said as what it is, with its line.
+  expect_input_error(dir.write("overflow.obj", "v 0 0 0\nv 1 0 0\nv 0 1e999 0\nf 1 2 3\n"), "line 3", "beyond single precision");
+  expect_input_error(dir.write("overflow308.obj", "v 0 0 0\nv 1e308 0 0\nv 0 1 0\nf 1 2 3\n"), "line 2", "beyond single precision");
   const float inf = std::numeric_limits<float>::infinity();
   expect_input_error(dir.write("inf_binary.stl", binary_stl("binary with inf", {{{{0, 0, 0}, {-inf, 0, 0}, {0, 1, 0}}}})),
                      "non-finite", "fix or remove");
@@ -562,7 +565,89 @@ TEST(MeshIo, FaceIndexOutOfRangeThrowsInputError) {
       "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n";
   expect_input_error(dir.write("bad_index.ply", ply_header + "3 0 1 5\n"), "face index 5", "re-export");
   const fs::path obj = dir.write("bad_index.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 99\n");
-  expect_error<InputError>(obj, {obj.string(), "index out of range"});
+  expect_error<InputError>(obj, {obj.string(), "line 5", "refers to vertex 99", "defines 3 vertices"});
+  const fs::path back = dir.write("bad_relative.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf -1 -2 -4\n");
+  expect_error<InputError>(back, {back.string(), "line 4", "refers to vertex -4"});
+}
+
+/// Peak resident memory of this process so far, bytes.
+long peak_rss_bytes() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_maxrss * 1024L;
+}
+
+/// A header that lies about its size is refused before anything is allocated for it: in well
+/// under a second, the peak memory of the process unchanged (assimp 5.2 reserved the declared
+/// counts: 4.8 GB for a 30-byte OFF), and the message names the declared and the possible counts.
+void expect_refused_without_allocating(const fs::path& path, const std::vector<std::string>& keywords) {
+  const long before = peak_rss_bytes();
+  const auto start = std::chrono::steady_clock::now();
+  expect_error<InputError>(path, keywords);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_LT(seconds, 0.5) << path;
+  EXPECT_LT(peak_rss_bytes() - before, 64L << 20) << path << ": the loader allocated for the declared counts";
+}
+
+TEST(MeshIo, HeadersThatLieAboutTheirSizeAreRefusedBeforeAllocating) {
+  TempDir dir;
+  expect_refused_without_allocating(dir.write("lie.off", "OFF\n1000000000 1000000000 0\n"),
+                                    {"declares 1000000000 vertices and 1000000000 faces", "at most 0 vertices"});
+  // Enough room for the vertices, not for the faces.
+  expect_refused_without_allocating(dir.write("lie_faces.off", "OFF\n3 100000000 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"),
+                                    {"declares 3 vertices and 100000000 faces", "at most", "faces after 3 vertices"});
+  const std::string ply_props = "property float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n";
+  expect_refused_without_allocating(dir.write("lie_ascii.ply", "ply\nformat ascii 1.0\nelement vertex 1000000000\n" + ply_props + "0 0 0\n"),
+                                    {"declares 1000000000 vertex elements", "at most 1 vertex elements"});
+  std::string binary = "ply\nformat binary_little_endian 1.0\nelement vertex 1000000000\n" + ply_props;
+  binary.append(36, '\0');  // three vertices of 12 bytes
+  expect_refused_without_allocating(dir.write("lie_binary.ply", binary), {"declares 1000000000 vertex elements", "at most 3 vertex elements"});
+  std::string stl = binary_stl("lying", {{{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}}});
+  const std::uint32_t claimed = 1000000000;
+  std::memcpy(stl.data() + 80, &claimed, 4);
+  expect_refused_without_allocating(dir.write("lie.stl", stl), {"declares 1000000000 triangles", "at most 1 triangles"});
+}
+
+TEST(MeshIo, TruncatedTextAndBinaryPlyAndOffSayWhereTheyEnd) {
+  TempDir dir;
+  expect_input_error(dir.write("short.off", "OFF\n4 1 0\n0.0 0.0 0.0\n1.0 0.0 0.0\n0.0 1.0 0.0\n0.0 0.0 1.0\n"), "declares 1 faces but holds only 0 face lines", "re-export");
+  const std::string header = "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+                             "element face 1\nproperty list uchar int vertex_indices\nend_header\n";
+  std::string ply = header;
+  ply.append(36, '\0');
+  ply.push_back('\3');  // a triangle whose three indices are missing
+  expect_input_error(dir.write("cut.ply", ply), "ends inside face 0", "truncated");
+}
+
+TEST(MeshIo, NonNumericCoordinatesAreNamedWithTheirLine) {
+  // assimp read 'v a b c' as nothing and then said "vertex index out of range".
+  TempDir dir;
+  expect_input_error(dir.write("letters.obj", "v 0 0 0\nv a b c\nv 1 0 0\nv 0 1 0\nf 1 3 4\n"), "line 2: vertex coordinate 'a' is not a number",
+                     "fix that line");
+  expect_input_error(dir.write("comma.off", "OFF\n3 1 0\n0 0 0\n1,5 0 0\n0 1 0\n3 0 1 2\n"), "line 4: vertex coordinate '1,5'", "fix that line");
+  expect_input_error(dir.write("letters.stl", ascii_solid("s", {{"0 0 0", "1 zero 0", "0 1 0"}})), "line 5: vertex coordinate 'zero'",
+                     "fix that line");
+  const std::string ply = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+                          "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 x 0\n3 0 1 2\n";
+  expect_input_error(dir.write("letters.ply", ply), "line 12: vertex coordinate 'x'", "fix that line");
+  // A group name that merely starts with "nan" or "inf" is no coordinate.
+  const TriangleMesh ok = load_mesh(dir.write("names.obj", "g nan_part\nv 0 0 0\nv 1 0 0\nv 0 1 0\ng inflow\nf 1 2 3\n"));
+  EXPECT_EQ(ok.triangles.size(), 1U);
+}
+
+TEST(MeshIo, Utf16TextIsRefusedAsUtf16) {
+  // It used to load as "no triangles".
+  TempDir dir;
+  const std::string obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+  std::string le = "\xFF\xFE", be = "\xFE\xFF", bare;
+  for (char c : obj) {
+    le += c, le += '\0';
+    be += '\0', be += c;
+    bare += c, bare += '\0';
+  }
+  for (const auto& [name, bytes] : {std::pair{"le.obj", le}, {"be.obj", be}, {"bare.obj", bare}, {"le.stl", "\xFF\xFE" + bare}})
+    expect_input_error(dir.write(name, bytes), "UTF-16", "save it as UTF-8");
+  expect_input_error(dir.write("garbage.obj", std::string("v 0 0 0\n\x01\x02\x03 binary", 18)), "not a text file", "wrong extension");
 }
 
 TEST(MeshIo, AsciiStlCutMidFacetThrowsInputError) {
