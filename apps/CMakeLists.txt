@@ -7,6 +7,7 @@ add_library(nlgeo_app STATIC
   progress.cpp
   solve_job.cpp
   json_report.cpp
+  geometry_warnings.cpp
 )
 target_include_directories(nlgeo_app PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(nlgeo_app PUBLIC nlgeo_geometry nlgeo_nonlocal nlgeo_warnings nlohmann_json::nlohmann_json PRIVATE muparser::muparser tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json TBB::tbb)

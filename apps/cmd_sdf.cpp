@@ -33,7 +33,7 @@ struct SdfArgs {
   std::string sign = "auto";
   std::string kernel = "constant";
   std::string phase = "clamp";
-  std::vector<std::string> fields{"sdf", "normal", "layer", "phase", "region"};
+  std::vector<std::string> fields;  // empty: the backend's default
   std::string out;
   std::string report;
   int threads = 0;
@@ -145,9 +145,10 @@ Command register_sdf(CLI::App& app) {
   cmd->add_option("--sigma", args->sigma, "support of the constant layer kernel, in units of epsilon")->capture_default_str();
   cmd->add_option("--phase", args->phase, "phase field: clamp = clamp(-s/eps,0,1) | tanh = (1 - tanh(3s/eps))/2")
       ->capture_default_str();
-  cmd->add_option("--fields", args->fields, "fields to write: sdf normal closest layer phase region curvature")
-      ->delimiter(',')
-      ->capture_default_str();
+  cmd->add_option("--fields", args->fields,
+                  "fields to write, comma-separated: sdf normal closest layer phase region curvature "
+                  "(default: sdf,normal,layer,phase, and region with --backend exact)")
+      ->delimiter(',');
   cmd->add_option("--out", args->out, "output file: .vti (ParaView image of the box), .vtp (ParaView points of the band only) or .vdb (OpenVDB sparse grids)");
   cmd->add_option("--report", args->report, "write the JSON report here (default: print it to stdout)");
   cmd->add_option("--threads", args->threads, "worker threads (default: all cores); results do not depend on it");
@@ -170,10 +171,6 @@ Command register_sdf(CLI::App& app) {
     if (!args->report.empty()) ensure_writable_target(args->report);
     const auto start = Clock::now();
     TriangleMesh mesh = load_mesh(args->mesh.path, args->mesh.load_options());
-    MeshRepairLog repairs;
-    // The winding-number sign of an open mesh assumes consistent orientation: repairing first
-    // fixes flipped faces of dirty meshes instead of letting them dent the sign.
-    if (args->repair) mesh = repair_mesh(mesh, MeshRepairOptions{}, &repairs);
     const double load_seconds = std::chrono::duration<double>(Clock::now() - start).count();
 
     SdfSettings settings;
@@ -186,16 +183,18 @@ Command register_sdf(CLI::App& app) {
     settings.phase = parse_phase_field(args->phase);
     settings.fields = args->fields;
     settings.curvature = !args->no_curvature;
-    settings.self_intersections = !args->no_self_intersections;
+    // The winding-number sign of an open mesh assumes consistent orientation: the preparation
+    // orients every mesh; --repair also removes degenerate faces and stitches cracks.
+    settings.preparation = {.repair = args->repair, .self_intersections = !args->no_self_intersections};
+    settings.name = args->mesh.path;
     if (!args->quiet)
       std::cerr << "nlgeo sdf: " << args->mesh.path << ", " << mesh.triangles.size() << " triangles, voxel " << args->voxel
                 << ", backend " << args->backend << '\n';
-    SdfResult result = run_sdf(mesh, settings);
+    SdfResult result = run_sdf(std::move(mesh), settings);
     result.report["file"] = args->mesh.path;
-    if (args->repair)
-      result.report["repairs"] = {{"removed_degenerate_faces", repairs.removed_degenerate},
-                                  {"stitched_vertices", repairs.merged_vertices},
-                                  {"flipped_triangles", repairs.flipped_triangles}};
+    if (args->repair) result.report["repairs"] = to_json(result.prepared.log);
+    if (!args->quiet)
+      for (const std::string& w : result.warnings) std::cerr << "nlgeo: warning: " << w << '\n';
     result.report["stages"].insert(result.report["stages"].begin(),
                                    nlohmann::json::object({{"stage", "mesh-load"}, {"status", "run"}, {"seconds", load_seconds}}));
     auto t0 = Clock::now();

@@ -30,10 +30,24 @@ nlohmann::json to_json(const MeshReport& r) {
       {"self_intersections_capped", r.self_intersections_capped},
       {"defect_triangles", r.defect_triangles.size()},
       {"regions", regions},
+      {"orientation", {{"reversed_triangles", r.orientation.flipped.size()},
+                       {"rewound_triangles", r.orientation.rewound_triangles},
+                       {"reversed_closed_components", r.orientation.reversed_closed_components},
+                       {"cavities", r.orientation.cavities},
+                       {"reversed_open_components", r.orientation.reversed_open_components},
+                       {"note", "applied automatically by sdf and solve before the signed distance"}}},
       {"usable_for_signed_distance", r.usable_for_signed_distance},
       {"unusable_reason", r.unusable_reason},
       {"warnings", r.warnings},
   };
+}
+
+nlohmann::json to_json(const MeshPreparationLog& log) {
+  return {{"removed_degenerate_faces", log.repairs.removed_degenerate},
+          {"stitched_vertices", log.repairs.merged_vertices},
+          {"flipped_triangles", log.repairs.flipped_triangles + log.reversed_triangles},
+          {"oriented_triangles", log.reversed_triangles},
+          {"buried_triangles_removed", log.buried_triangles_removed}};
 }
 
 nlohmann::json to_json(const AreaIdentity& a) {

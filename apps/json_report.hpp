@@ -7,12 +7,14 @@
 #include "geometry/boundary_layer.hpp"
 #include "geometry/distance_band.hpp"
 #include "geometry/mesh_check.hpp"
+#include "geometry/mesh_preparation.hpp"
 
 namespace nlgeo::app {
 
 nlohmann::json to_json(const BoundingBox& box);
 nlohmann::json to_json(const MeshReport& report);
 nlohmann::json to_json(const AreaIdentity& identity);
+nlohmann::json to_json(const MeshPreparationLog& log);
 nlohmann::json to_json(const std::vector<StageTime>& stages);
 
 /// Writes `value` (indented) to a temporary sibling and renames it onto `path`.

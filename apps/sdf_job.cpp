@@ -7,11 +7,11 @@
 #include <cmath>
 #include <sstream>
 
+#include "apps/geometry_warnings.hpp"
 #include "apps/json_report.hpp"
+#include "geometry/band_field.hpp"
 #include "geometry/curvature.hpp"
 #include "geometry/errors.hpp"
-#include "geometry/exact_distance.hpp"
-#include "geometry/vdb_band.hpp"
 
 namespace nlgeo::app {
 namespace {
@@ -23,127 +23,118 @@ bool wants(const SdfSettings& s, const std::string& field) {
   return std::find(s.fields.begin(), s.fields.end(), field) != s.fields.end();
 }
 
-}  // namespace
+/// What reads the distance farthest from Γ: the layer's support or the horizon.
+double reach(const SdfSettings& s) { return std::max(s.layer.epsilon * layer_support(s.layer), s.horizon); }
 
-const std::vector<std::string>& sdf_field_names() {
-  static const std::vector<std::string> names{"sdf", "normal", "closest", "layer", "phase", "region", "curvature"};
-  return names;
-}
-
-SdfResult run_sdf(const TriangleMesh& mesh, SdfSettings settings) {
-  for (const std::string& f : settings.fields)
+/// Fills the defaults and refuses what cannot work, before any work is done.
+void resolve(SdfSettings& s) {
+  if (s.fields.empty()) s.fields = default_sdf_fields(s.backend);
+  for (const std::string& f : s.fields)
     if (std::find(sdf_field_names().begin(), sdf_field_names().end(), f) == sdf_field_names().end())
       throw ParameterError("unknown field '" + f + "'; choose from sdf, normal, closest, layer, phase, region, curvature");
-  if (!(settings.voxel > 0.0) || !std::isfinite(settings.voxel)) {
+  if (!(s.voxel > 0.0) || !std::isfinite(s.voxel)) {
     std::ostringstream msg;
-    msg << "voxel size must be a positive number, got " << settings.voxel << "; pass e.g. --voxel 0.01 (world units)";
+    msg << "voxel size must be a positive number, got " << s.voxel << "; pass e.g. --voxel 0.01 (world units)";
     throw ParameterError(msg.str());
   }
-  if (settings.layer.epsilon <= 0.0) settings.layer.epsilon = 3.0 * settings.voxel;
-  if (settings.horizon < 0.0 || !std::isfinite(settings.horizon))
-    throw ParameterError("horizon delta must be a non-negative number, got " + std::to_string(settings.horizon));
-  // The band is as wide as the widest thing that reads the distance: the layer or the horizon.
-  const double needed = std::max(settings.layer.epsilon * layer_support(settings.layer), settings.horizon);
-  if (settings.band <= 0.0) {
-    settings.band = needed + 2.0 * settings.voxel;
-  } else if (settings.band < needed) {
+  if (s.layer.epsilon <= 0.0) s.layer.epsilon = 3.0 * s.voxel;
+  if (!std::isfinite(s.layer.epsilon)) throw ParameterError("--epsilon must be a finite positive number, got " + std::to_string(s.layer.epsilon));
+  if (s.horizon < 0.0 || !std::isfinite(s.horizon))
+    throw ParameterError("horizon delta must be a non-negative number, got " + std::to_string(s.horizon));
+  const double needed = reach(s);
+  if (s.band <= 0.0) {
+    s.band = needed + 2.0 * s.voxel;
+  } else if (s.band < needed || !std::isfinite(s.band)) {
     std::ostringstream msg;
-    msg << "band half-width " << settings.band << " is narrower than what reads the distance (max of epsilon x layer support and "
-        << "horizon = " << needed << "); use --band " << needed + 2.0 * settings.voxel << " or more";
+    msg << "band half-width " << s.band << " is narrower than what reads the distance (max of epsilon x layer support and "
+        << "horizon = " << needed << "); use --band " << needed + 2.0 * s.voxel << " or more";
     throw ParameterError(msg.str());
   }
-  // Region ids and the curvature Jacobian need closest triangles: only the exact backend has them.
-  const bool exact = settings.backend == DistanceBackend::exact;
-  const bool need_closest = wants(settings, "normal") || wants(settings, "closest") || wants(settings, "region") ||
-                            wants(settings, "curvature") || (settings.curvature && exact);
-  if (!exact && wants(settings, "region"))
-    throw ParameterError("the region field needs closest triangles, which only --backend exact provides");
+  // Region ids and curvature need each node's closest triangle: only the exact backend has it.
+  if (s.backend != DistanceBackend::exact)
+    for (const char* f : {"region", "curvature"})
+      if (wants(s, f))
+        throw ParameterError(std::string("the ") + f + " field needs each node's closest triangle, which only --backend exact provides; "
+                             "drop it from --fields or use --backend exact");
+}
 
-  SdfResult result;
-  nlohmann::json stages = nlohmann::json::array();
-  auto t0 = Clock::now();
-  MeshCheckOptions check_options;
-  check_options.self_intersections = settings.self_intersections;
-  result.mesh_report = check_mesh(mesh, check_options);
-  stages.push_back({{"stage", "mesh-check"}, {"status", "run"}, {"seconds", seconds_since(t0)}});
-  if (!result.mesh_report.usable_for_signed_distance)
-    throw InputError("the mesh is not usable for a signed distance: " + result.mesh_report.unusable_reason);
-
-  t0 = Clock::now();
-  DistanceBandOptions band_options{.voxel = settings.voxel, .half_width = settings.band, .backend = settings.backend,
-                                   .sign = settings.sign, .closest_points = need_closest};
-  result.band = build_distance_band(mesh, band_options);
-  const double band_seconds = seconds_since(t0);
-  stages.push_back({{"stage", "signed-distance"}, {"status", "run"}, {"seconds", band_seconds},
-                    {"substages", to_json(result.band.stages)}, {"active_voxels", result.band.active.size()}});
-  const DistanceBand& band = result.band;
+/// Mean curvature and the Jacobian |J| = 1 + 2Hs + Ks² at each band node's closest point.
+void curvature_at_nodes(const TriangleMesh& mesh, const DistanceBand& band, std::vector<double>& mean, std::vector<double>& jacobian) {
+  const VertexCurvature vc = vertex_curvatures(mesh);
   const std::size_t n = band.active.size();
+  mean.resize(n);
+  jacobian.resize(n);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
+    for (std::size_t a = range.begin(); a != range.end(); ++a) {
+      const CurvatureAt c = curvature_at(mesh, vc, band.triangle[a], band.closest[a]);
+      mean[a] = c.mean;
+      jacobian[a] = layer_jacobian(c.mean, c.gaussian, band.s[a]);
+    }
+  });
+}
 
-  // Curvature at the closest points, for the Jacobian |J| = 1 + 2Hs + Ks².
-  std::vector<double> mean_curvature, jacobian;
-  const bool curvature = exact && (settings.curvature || wants(settings, "curvature"));
-  t0 = Clock::now();
-  if (curvature) {
-    const VertexCurvature vc = vertex_curvatures(mesh);
-    mean_curvature.resize(n);
-    jacobian.resize(n);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
-      for (std::size_t a = range.begin(); a != range.end(); ++a) {
-        const CurvatureAt c = curvature_at(mesh, vc, band.triangle[a], band.closest[a]);
-        mean_curvature[a] = c.mean;
-        jacobian[a] = layer_jacobian(c.mean, c.gaussian, band.s[a]);
-      }
-    });
-  }
-  stages.push_back({{"stage", "curvature"}, {"status", curvature ? "run" : "skipped"}, {"seconds", curvature ? seconds_since(t0) : 0.0}});
-
-  t0 = Clock::now();
-  const bool layer_or_phase = wants(settings, "layer") || wants(settings, "phase");
-  auto add_scalar = [&](const std::string& name, auto&& value, bool single = false) {
-    GridField f{.name = name, .components = 1, .values = std::vector<double>(n), .single_precision = single};
+/// The requested per-node fields, in a fixed order.
+std::vector<GridField> node_fields(const SdfSettings& s, const DistanceBand& band, const std::vector<double>& mean_curvature) {
+  const std::size_t n = band.active.size();
+  std::vector<GridField> fields;
+  auto scalar = [&](const std::string& name, auto&& value) {
+    GridField f{.name = name, .components = 1, .values = std::vector<double>(n), .single_precision = false};
     for (std::size_t a = 0; a < n; ++a) f.values[a] = value(a);
-    result.fields.push_back(std::move(f));
+    fields.push_back(std::move(f));
   };
-  auto add_vector = [&](const std::string& name, const std::vector<Vec3>& v) {
+  auto vector = [&](const std::string& name, const std::vector<Vec3>& v) {
     GridField f{.name = name, .components = 3, .values = std::vector<double>(3 * n), .single_precision = false};
     for (std::size_t a = 0; a < n; ++a)
       for (std::size_t k = 0; k < 3; ++k) f.values[3 * a + k] = v[a][k];
-    result.fields.push_back(std::move(f));
+    fields.push_back(std::move(f));
   };
-  if (wants(settings, "sdf")) add_scalar("sdf", [&](std::size_t a) { return band.s[a]; });
-  if (wants(settings, "normal")) add_vector("normal", band.normal);
-  if (wants(settings, "closest")) add_vector("closest_point", band.closest);
-  if (wants(settings, "layer")) add_scalar("layer", [&](std::size_t a) { return boundary_layer(settings.layer, band.s[a]); });
-  if (wants(settings, "phase"))
-    add_scalar("phase", [&](std::size_t a) { return phase_field(settings.phase, settings.layer.epsilon, band.s[a]); });
-  if (wants(settings, "region")) add_scalar("region", [&](std::size_t a) { return static_cast<double>(band.region[a]); });
-  if (wants(settings, "curvature")) add_scalar("mean_curvature", [&](std::size_t a) { return mean_curvature[a]; });
-  stages.push_back({{"stage", "boundary-layer+phase-field"}, {"status", layer_or_phase ? "run" : "skipped"}, {"seconds", seconds_since(t0)}});
+  if (wants(s, "sdf")) scalar("sdf", [&](std::size_t a) { return band.s[a]; });
+  if (wants(s, "normal")) vector("normal", band.normal);
+  if (wants(s, "closest")) vector("closest_point", band.closest);
+  if (wants(s, "layer")) scalar("layer", [&](std::size_t a) { return boundary_layer(s.layer, band.s[a]); });
+  if (wants(s, "phase")) scalar("phase", [&](std::size_t a) { return phase_field(s.phase, s.layer.epsilon, band.s[a]); });
+  if (wants(s, "region")) scalar("region", [&](std::size_t a) { return static_cast<double>(band.region[a]); });
+  if (wants(s, "curvature")) scalar("mean_curvature", [&](std::size_t a) { return mean_curvature[a]; });
+  return fields;
+}
 
-  result.area = area_identity(band.s, band.active.grid.cell_volume(), settings.layer, result.mesh_report.area, jacobian);
+/// The warnings `solve` gives too: the mesh's defects and what preparation changed, walls thinner
+/// than the layer or horizon, and a layer that misses the surface area.
+std::vector<std::string> geometry_warnings(const SdfSettings& s, const SdfResult& r) {
+  std::vector<std::string> w = r.prepared.check.warnings;
+  w.insert(w.end(), r.prepared.changes.begin(), r.prepared.changes.end());
+  const double width = reach(s);
+  const ThinFeature thin = thinnest_feature(r.band, width);
+  if (auto t = thin_wall_warning(thin, width, s.voxel,
+                                 "the boundary layer of each face is cut short by the opposite face there, so the layer misses area",
+                                 {"--epsilon (and --horizon)", "--voxel"}))
+    w.push_back(*t);
+  const AreaIdentity& a = r.area;
+  const double sum = a.corrected ? a.layer_sum_corrected : a.layer_sum;
+  const std::string hint = a.corrected ? "The sum is curvature-corrected: the rest is the layer's resolution; use a smaller --epsilon and --voxel"
+                                       : "Part of a plain sum's miss is the curvature term (about -2 H epsilon): --backend exact adds the "
+                                         "curvature-corrected sum; a smaller --epsilon shrinks both";
+  if (auto l = layer_area_warning(sum, a.exact_area, hint)) w.push_back(*l);
+  return w;
+}
 
-  nlohmann::json& r = result.report;
-  r["mesh"] = to_json(result.mesh_report);
-  r["parameters"] = {{"voxel", settings.voxel},
-                     {"band_half_width", settings.band},
-                     {"band_half_width_voxels", settings.band / settings.voxel},
-                     {"horizon", settings.horizon},
-                     {"openvdb_half_width_voxels", band.vdb_half_width_voxels},
-                     {"backend", exact ? "exact" : "vdb"},
-                     {"sign", band.sign_method},
-                     {"layer_kernel", to_string(settings.layer.kernel)},
-                     {"epsilon", settings.layer.epsilon},
-                     {"layer_support", layer_support(settings.layer)},
-                     {"phase_field", to_string(settings.phase)},
-                     {"fields", settings.fields}};
-  const UniformGrid& g = band.active.grid;
-  r["grid"] = {{"origin", {g.origin[0], g.origin[1], g.origin[2]}},
-               {"spacing", g.spacing},
-               {"dims", {g.dims[0], g.dims[1], g.dims[2]}},
-               {"nodes_in_box", g.node_count()},
-               {"active_nodes", n},
-               {"active_fraction", static_cast<double>(n) / static_cast<double>(g.node_count())}};
-  r["area_identity"] = to_json(result.area);
+nlohmann::json parameters_json(const SdfSettings& s, const DistanceBand& band) {
+  return {{"voxel", s.voxel},
+          {"band_half_width", s.band},
+          {"band_half_width_voxels", s.band / s.voxel},
+          {"horizon", s.horizon},
+          {"openvdb_half_width_voxels", band.vdb_half_width_voxels},
+          {"backend", s.backend == DistanceBackend::exact ? "exact" : "vdb"},
+          {"sign", band.sign_method},
+          {"layer_kernel", to_string(s.layer.kernel)},
+          {"epsilon", s.layer.epsilon},
+          {"layer_support", layer_support(s.layer)},
+          {"phase_field", to_string(s.phase)},
+          {"fields", s.fields}};
+}
+
+nlohmann::json quality_json(const DistanceBand& band, bool exact) {
+  const auto n = static_cast<double>(band.active.size());
   nlohmann::json quality = {{"sign_method", band.sign_method}};
   if (exact) {
     quality["openvdb_value_error_mean_voxels"] = band.vdb_error_mean_voxels;
@@ -155,9 +146,73 @@ SdfResult run_sdf(const TriangleMesh& mesh, SdfSettings settings) {
   }
   if (band.sign_method == "winding-number") {
     quality["ambiguous_sign_nodes"] = band.ambiguous_sign_nodes;
-    quality["ambiguous_sign_fraction"] = n > 0 ? static_cast<double>(band.ambiguous_sign_nodes) / static_cast<double>(n) : 0.0;
+    quality["ambiguous_sign_fraction"] = n > 0 ? static_cast<double>(band.ambiguous_sign_nodes) / n : 0.0;
   }
-  r["field_quality"] = quality;
+  return quality;
+}
+
+}  // namespace
+
+const std::vector<std::string>& sdf_field_names() {
+  static const std::vector<std::string> names{"sdf", "normal", "closest", "layer", "phase", "region", "curvature"};
+  return names;
+}
+
+std::vector<std::string> default_sdf_fields(DistanceBackend backend) {
+  if (backend == DistanceBackend::exact) return {"sdf", "normal", "layer", "phase", "region"};
+  return {"sdf", "normal", "layer", "phase"};
+}
+
+SdfResult run_sdf(TriangleMesh mesh, SdfSettings settings) {
+  resolve(settings);
+  const bool exact = settings.backend == DistanceBackend::exact;
+  SdfResult result;
+  nlohmann::json stages = nlohmann::json::array();
+
+  auto t0 = Clock::now();
+  result.prepared = prepare_mesh(std::move(mesh), settings.name, settings.preparation);
+  const TriangleMesh& prepared = result.prepared.mesh;
+  stages.push_back({{"stage", "mesh-check"}, {"status", "run"}, {"seconds", seconds_since(t0)}, {"preparation", to_json(result.prepared.log)}});
+
+  t0 = Clock::now();
+  const bool need_closest = wants(settings, "normal") || wants(settings, "closest") || wants(settings, "region") ||
+                            wants(settings, "curvature") || (settings.curvature && exact);
+  const DistanceBandOptions band_options{.voxel = settings.voxel, .half_width = settings.band, .backend = settings.backend,
+                                         .sign = settings.sign, .closest_points = need_closest};
+  result.band = build_distance_band(prepared, band_options);
+  const double band_seconds = seconds_since(t0);
+  stages.push_back({{"stage", "signed-distance"}, {"status", "run"}, {"seconds", band_seconds},
+                    {"substages", to_json(result.band.stages)}, {"active_voxels", result.band.active.size()}});
+
+  std::vector<double> mean_curvature, jacobian;
+  const bool curvature = exact && (settings.curvature || wants(settings, "curvature"));
+  t0 = Clock::now();
+  if (curvature) curvature_at_nodes(prepared, result.band, mean_curvature, jacobian);
+  stages.push_back({{"stage", "curvature"}, {"status", curvature ? "run" : "skipped"}, {"seconds", curvature ? seconds_since(t0) : 0.0}});
+
+  t0 = Clock::now();
+  result.fields = node_fields(settings, result.band, mean_curvature);
+  const bool layer_or_phase = wants(settings, "layer") || wants(settings, "phase");
+  stages.push_back({{"stage", "boundary-layer+phase-field"}, {"status", layer_or_phase ? "run" : "skipped"}, {"seconds", seconds_since(t0)}});
+
+  result.area = area_identity(result.band.s, result.band.active.grid.cell_volume(), settings.layer, surface_area(prepared), jacobian);
+  result.warnings = geometry_warnings(settings, result);
+
+  nlohmann::json& r = result.report;
+  r["mesh"] = to_json(result.prepared.check);
+  r["preparation"] = to_json(result.prepared.log);
+  r["parameters"] = parameters_json(settings, result.band);
+  const UniformGrid& g = result.band.active.grid;
+  const std::size_t n = result.band.active.size();
+  r["grid"] = {{"origin", {g.origin[0], g.origin[1], g.origin[2]}},
+               {"spacing", g.spacing},
+               {"dims", {g.dims[0], g.dims[1], g.dims[2]}},
+               {"nodes_in_box", g.node_count()},
+               {"active_nodes", n},
+               {"active_fraction", static_cast<double>(n) / static_cast<double>(g.node_count())}};
+  r["area_identity"] = to_json(result.area);
+  r["field_quality"] = quality_json(result.band, exact);
+  r["warnings"] = result.warnings;
   r["stages"] = stages;
   r["sdf_stage_seconds"] = band_seconds;
   return result;

@@ -1,5 +1,5 @@
-// The `sdf` job: mesh → check → band → boundary layer, phase field, curvature → area identity.
-// Shared by `nlgeo sdf` (which writes the outputs) and `nlgeo bench sdf` (which times it).
+// The `sdf` job: mesh → preparation (check, orientation, buried faces) → band → curvature →
+// boundary layer and phase field → area identity and warnings. `nlgeo sdf` writes its outputs.
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -8,7 +8,7 @@
 
 #include "geometry/boundary_layer.hpp"
 #include "geometry/distance_band.hpp"
-#include "geometry/mesh_check.hpp"
+#include "geometry/mesh_preparation.hpp"
 #include "geometry/triangle_mesh.hpp"
 
 namespace nlgeo::app {
@@ -24,27 +24,37 @@ struct SdfSettings {
   SignSource sign = SignSource::automatic;
   BoundaryLayerOptions layer{};
   PhaseField phase = PhaseField::clamp;
-  /// Fields to compute: sdf, normal, closest, layer, phase, region, curvature.
-  std::vector<std::string> fields{"sdf", "normal", "layer", "phase", "region"};
+  /// Fields to compute: sdf, normal, closest, layer, phase, region, curvature. Empty: the
+  /// default of the backend (default_sdf_fields).
+  std::vector<std::string> fields;
   /// Curvature Jacobian for the corrected area identity (needs closest points).
   bool curvature = true;
-  bool self_intersections = true;
+  /// Mesh preparation: repair (as check --repair) and the self-intersection test.
+  MeshPreparationOptions preparation{};
+  /// The mesh as messages name it.
+  std::string name = "mesh";
 };
 
 /// The job's products.
 struct SdfResult {
-  MeshReport mesh_report;
+  PreparedMesh prepared;
   DistanceBand band;
   /// Per-node fields over band.active, by name (normal/closest have 3 components).
   std::vector<GridField> fields;
   AreaIdentity area;
+  /// The same warnings `nlgeo solve` gives: mesh defects and changes, thin walls, layer area.
+  std::vector<std::string> warnings;
   nlohmann::json report;
 };
 
 /// Valid field names, for help text and validation.
 const std::vector<std::string>& sdf_field_names();
 
+/// The fields written when none are asked for: sdf, normal, layer, phase, and region with the
+/// exact backend (only it knows each node's closest triangle).
+std::vector<std::string> default_sdf_fields(DistanceBackend backend);
+
 /// Runs the job on a loaded mesh. @throw ParameterError / InputError with actionable messages.
-SdfResult run_sdf(const TriangleMesh& mesh, SdfSettings settings);
+SdfResult run_sdf(TriangleMesh mesh, SdfSettings settings);
 
 }  // namespace nlgeo::app

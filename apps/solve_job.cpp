@@ -15,6 +15,7 @@
 #include <sstream>
 
 #include "apps/expression.hpp"
+#include "apps/geometry_warnings.hpp"
 #include "apps/json_report.hpp"
 #include "apps/planner.hpp"
 #include "geometry/analytic_shapes.hpp"
@@ -25,6 +26,7 @@
 #include "geometry/exact_distance.hpp"
 #include "geometry/mesh_check.hpp"
 #include "geometry/mesh_io.hpp"
+#include "geometry/mesh_preparation.hpp"
 #include "geometry/smooth_normals.hpp"
 #include "geometry/vdb_band.hpp"
 #include "geometry/vtk_writer.hpp"
@@ -461,51 +463,18 @@ SolveResult run_solve(const Scene& scene, const fs::path& out_dir, Progress& pro
     log.ran("mesh-load", seconds_since(t0), {{"triangles", mesh.triangles.size()}, {"vertices", mesh.vertices.size()}});
     InterruptGuard::check("the mesh check");
     t0 = Clock::now();
-    json repairs;
-    if (geo.repair) {
-      MeshRepairLog rl;
-      mesh = repair_mesh(mesh, MeshRepairOptions{}, &rl);
-      repairs = {{"removed_degenerate_faces", rl.removed_degenerate}, {"stitched_vertices", rl.merged_vertices}, {"flipped_triangles", rl.flipped_triangles}};
-    }
-    mesh_report = check_mesh(mesh);
-    log.ran("mesh-check", seconds_since(t0), {{"defect_triangles", mesh_report.defect_triangles.size()}});
+    PreparedMesh prepared = prepare_mesh(std::move(mesh), geo.mesh.string(), MeshPreparationOptions{.repair = geo.repair});
+    mesh = std::move(prepared.mesh);
+    mesh_report = std::move(prepared.check);
+    log.ran("mesh-check", seconds_since(t0), {{"defect_triangles", mesh_report.defect_triangles.size()}, {"preparation", to_json(prepared.log)}});
     report["mesh"] = to_json(mesh_report);
-    if (!repairs.is_null()) report["mesh"]["repairs"] = repairs;
-    if (!mesh_report.usable_for_signed_distance)
-      throw InputError("the mesh '" + geo.mesh.string() + "' cannot define a domain: " + mesh_report.unusable_reason +
-                       "; a solve needs a surface that encloses a volume (an open or self-intersecting one is fine)");
-    // Overlapping parts: the faces of each inside the other bound nothing, and a distance to them
-    // would put boundary layers and thin walls deep inside the part. Remove them.
-    if (mesh_report.self_intersections > 0) {
-      t0 = Clock::now();
-      const std::vector<int> buried = buried_triangles(mesh, WindingNumber(mesh));
-      if (!buried.empty()) {
-        std::vector<int> new_index(mesh.triangles.size(), -1);
-        TriangleMesh kept;
-        kept.vertices = mesh.vertices;
-        kept.region_names = mesh.region_names;
-        std::size_t b = 0;
-        for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
-          if (b < buried.size() && buried[b] == static_cast<int>(t)) {
-            ++b;
-            continue;
-          }
-          new_index[t] = static_cast<int>(kept.triangles.size());
-          kept.triangles.push_back(mesh.triangles[t]);
-          kept.triangle_region.push_back(mesh.triangle_region[t]);
-        }
-        std::vector<int> defects;
-        for (int t : mesh_report.defect_triangles)
-          if (new_index[static_cast<std::size_t>(t)] >= 0) defects.push_back(new_index[static_cast<std::size_t>(t)]);
-        mesh_report.defect_triangles = std::move(defects);
-        mesh = std::move(kept);
-        report["mesh"]["buried_triangles_removed"] = buried.size();
-        log.ran("mesh-check", seconds_since(t0), {{"buried_triangles_removed", buried.size()}});
-      }
-    }
+    report["mesh"]["preparation"] = to_json(prepared.log);
+    if (geo.repair) report["mesh"]["repairs"] = to_json(prepared.log);
+    if (prepared.log.buried_triangles_removed > 0) report["mesh"]["buried_triangles_removed"] = prepared.log.buried_triangles_removed;
+    for (const std::string& change : prepared.changes) warn(change);
     progress.end(std::to_string(mesh.triangles.size()) + " triangles" + (mesh_report.closed ? ", closed" : ", open") +
-                 (report["mesh"].contains("buried_triangles_removed")
-                      ? ", " + std::to_string(report["mesh"]["buried_triangles_removed"].get<std::size_t>()) + " buried in overlaps removed"
+                 (prepared.log.buried_triangles_removed > 0
+                      ? ", " + std::to_string(prepared.log.buried_triangles_removed) + " buried in overlaps removed"
                       : std::string()));
     plan = make_plan(scene, &mesh_report);
     log.reset(plan);
@@ -585,15 +554,8 @@ SolveResult run_solve(const Scene& scene, const fs::path& out_dir, Progress& pro
       }
       // Walls, not tips: the ridge of a thin wall is a sheet of nodes; a patch 2 max(δ, ε) across
       // has (2 max(δ, ε)/h)² of them. The tip of a horn or cone has a handful: reported, not warned.
-      const double patch = std::pow(2.0 * widest / h, 2);
-      thin_json["warn_above_nodes"] = patch;
-      if (thin.nodes > 0 && static_cast<double>(thin.nodes) >= patch) {
-        warn("the part has walls thinner than 2 x max(delta, epsilon) = " + number(2.0 * widest) + ": the thinnest is about " +
-             number(2.0 * thin.half_thickness) + " thick near (" + number(thin.where[0]) + ", " + number(thin.where[1]) + ", " +
-             number(thin.where[2]) + "), " + std::to_string(thin.nodes) +
-             " nodes; the nonlocal interaction reaches across it there. Use delta and epsilon below " + number(thin.half_thickness) +
-             " (with h below a third of that) to resolve it");
-      }
+      thin_json["warn_above_nodes"] = thin_wall_sheet_nodes(widest, h);
+      if (auto w = thin_wall_warning(thin, widest, h, "the nonlocal interaction reaches across it there", {"delta and epsilon", "h"})) warn(*w);
       log.ran("feature-size", seconds_since(t0), thin_json);
     }
   } else {
@@ -693,12 +655,11 @@ SolveResult run_solve(const Scene& scene, const fs::path& out_dir, Progress& pro
                                                     {"layer_sum_relative_error", area > 0.0 ? (sys.layer_sum - area) / area : 0.0}});
     // The layer carries the boundary data into the volume: if it does not sum to the surface's
     // area (a wide kernel layer on a curved part without the Jacobian), every flux is off by it.
-    const double layer_error = area > 0.0 ? (sys.layer_sum - area) / area : 0.0;
-    if (std::abs(layer_error) > 0.05 && !sys.has_value)
-      warn("the boundary layer sums to " + number(sys.layer_sum) + " but the surface area is " + number(area) + " (" +
-           number(100.0 * layer_error) + "%): every boundary flux enters with that error. " +
-           (disc.layer == "kernel" ? std::string("Use the default layer (discretization.layer = \"consistent\"), or jacobian = true, or a smaller epsilon")
-                                   : std::string("Use a smaller h and delta")));
+    if (!sys.has_value)
+      if (auto w = layer_area_warning(sys.layer_sum, area,
+                                      disc.layer == "kernel" ? "Use the default layer (discretization.layer = \"consistent\"), or jacobian = true, or a smaller epsilon"
+                                                             : "Use a smaller h and delta"))
+        warn(*w);
     if (plan.nonlocal_average) log.ran("nonlocal-average", s["nonlocal averaging"], {{"weights", sys.average_weight.size()}});
     progress.end(std::to_string(sys.size()) + " points, " + number(static_cast<double>(sys.op->neighbour_count())) + " neighbour pairs");
     (void)build_seconds;

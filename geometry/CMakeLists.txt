@@ -12,6 +12,8 @@ add_library(nlgeo_geometry
   mesh_check.cpp
   mesh_file_check.cpp
   mesh_io.cpp
+  mesh_orientation.cpp
+  mesh_preparation.cpp
   triangle_mesh.cpp
   uniform_grid.cpp
   vdb_band.cpp

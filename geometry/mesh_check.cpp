@@ -13,6 +13,7 @@
 #include <map>
 #include <unordered_map>
 
+#include "geometry/mesh_orientation.hpp"
 #include "geometry/winding_number.hpp"
 
 namespace nlgeo {
@@ -99,6 +100,36 @@ std::int64_t count_self_intersections(const TriangleMesh& mesh, std::int64_t cap
   return count;
 }
 
+/// Whether the (oriented) surface encloses a volume: its winding number exceeds 1/2 somewhere off
+/// the surface. Probed on a 12³ lattice of the bounding box, grown by 1% and shifted by an
+/// irrational fraction of a cell so that no probe lies on a face of an axis-aligned part, and
+/// just behind up to 2048 faces (a step of 1e-4 of the face's size against its normal), which
+/// finds the inside of a thin plate the lattice misses. A single face, a flat sheet or two
+/// copies of a face with opposite winding give at most 1/2 there; a closed body gives ~1.
+bool encloses_volume(const TriangleMesh& mesh, const BoundingBox& bounds) {
+  const WindingNumber winding(mesh);
+  constexpr double threshold = 0.5 + 1e-3;
+  const double pad = 0.01 * bounds.diagonal();
+  constexpr int n = 12;
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) {
+        const std::array<double, 3> f{(i + 0.5 + 0.1180339887) / n, (j + 0.5 + 0.2360679775) / n, (k + 0.5 + 0.0901699437) / n};
+        Vec3 q{};
+        for (std::size_t a = 0; a < 3; ++a) q[a] = bounds.min[a] - pad + f[a] * (bounds.max[a] - bounds.min[a] + 2.0 * pad);
+        if (winding(q) > threshold) return true;
+      }
+  const std::size_t faces = mesh.triangles.size(), step = std::max<std::size_t>(1, faces / 2048);
+  for (std::size_t t = 0; t < faces; t += step) {
+    const Vec3 an = triangle_area_normal(mesh, static_cast<int>(t));
+    const double twice_area = norm(an);
+    if (!(twice_area > 0.0)) continue;
+    const Vec3 behind = triangle_centroid(mesh, static_cast<int>(t)) - (1e-4 * std::sqrt(twice_area) / twice_area) * an;
+    if (winding(behind) > threshold) return true;
+  }
+  return false;
+}
+
 }  // namespace
 
 OrientationResult consistent_orientation(const TriangleMesh& mesh) {
@@ -169,6 +200,7 @@ OrientationResult consistent_orientation(const TriangleMesh& mesh) {
       }
     }
     if (!orientable) ++result.non_orientable_components;
+    result.orientable.push_back(orientable);
   }
   // A zero-area triangle has no edges of its own: it joins the component of a surface triangle
   // sharing one of its corners, or else a component of zero-area triangles.
@@ -180,10 +212,21 @@ OrientationResult consistent_orientation(const TriangleMesh& mesh) {
     if (result.component[t] >= 0) continue;
     for (int v : mesh.triangles[t])
       if (result.component[t] < 0) result.component[t] = vertex_component[static_cast<std::size_t>(v)];
-    if (result.component[t] < 0) result.component[t] = static_cast<int>(result.components++);
+    if (result.component[t] < 0) {
+      result.component[t] = static_cast<int>(result.components++);
+      result.orientable.push_back(true);
+    }
     for (int v : mesh.triangles[t])
       if (vertex_component[static_cast<std::size_t>(v)] < 0) vertex_component[static_cast<std::size_t>(v)] = result.component[t];
   }
+  // Closed: no boundary or non-manifold edge, and some surface (a component of zero-area
+  // triangles only bounds nothing).
+  result.closed.assign(static_cast<std::size_t>(result.components), false);
+  for (std::size_t t = 0; t < n; ++t)
+    if (!is_degenerate(mesh, t)) result.closed[static_cast<std::size_t>(result.component[t])] = true;
+  for (const auto& [key, list] : uses)
+    if (list.size() != 2)
+      for (const EdgeUse& use : list) result.closed[static_cast<std::size_t>(result.component[static_cast<std::size_t>(use.triangle)])] = false;
   return result;
 }
 
@@ -232,43 +275,40 @@ MeshReport check_mesh(const TriangleMesh& mesh, const MeshCheckOptions& options)
   defects.erase(std::unique(defects.begin(), defects.end()), defects.end());
   r.defect_triangles = std::move(defects);
 
-  // Usability for a signed distance.
+  // Usability for a signed distance, judged on the mesh as sdf and solve orient it.
+  r.orientation = outward_orientation(mesh);
   if (r.triangles == r.degenerate_faces) {
     r.unusable_reason = "every triangle has zero area: the surface encloses nothing";
   } else if (r.non_orientable_components == r.components) {
     r.unusable_reason = "the surface is non-orientable (like a Moebius band): it has no inside, so no signed distance exists";
+  } else if (!encloses_volume(r.orientation.changes_anything() ? apply_orientation(mesh, r.orientation) : mesh, r.bounds)) {
+    r.unusable_reason =
+        "the surface encloses no volume: its generalised winding number stays below 1/2 everywhere off the surface (probed on a "
+        "lattice of its bounding box and just behind its faces), as for a flat sheet, an open patch or faces that cancel in pairs";
   } else {
-    // Does the robust sign find an inside? Probe a coarse lattice of the box with the
-    // generalised winding number.
-    const WindingNumber winding(mesh);
-    const BoundingBox& b = r.bounds;
-    constexpr int n = 12;
-    int inside = 0;
-    for (int k = 0; k < n; ++k)
-      for (int j = 0; j < n; ++j)
-        for (int i = 0; i < n; ++i) {
-          const Vec3 q{b.min[0] + (i + 0.5) / n * (b.max[0] - b.min[0]), b.min[1] + (j + 0.5) / n * (b.max[1] - b.min[1]),
-                       b.min[2] + (k + 0.5) / n * (b.max[2] - b.min[2])};
-          inside += winding.inside(q) ? 1 : 0;
-        }
-    if (inside == 0 && !(r.closed && r.consistently_oriented && std::abs(r.signed_volume) > 0.0)) {
-      r.unusable_reason = "the surface encloses no volume (generalised winding number below 1/2 everywhere sampled)";
-    } else {
-      r.usable_for_signed_distance = true;
-    }
+    r.usable_for_signed_distance = true;
   }
   if (r.boundary_edges > 0)
     r.warnings.push_back("open surface: " + std::to_string(r.boundary_edges) +
                          " boundary edges; the signed distance takes its sign from the generalised winding number");
   if (r.non_manifold_edges > 0) r.warnings.push_back(std::to_string(r.non_manifold_edges) + " non-manifold edges");
-  if (r.orientation_conflicts > 0)
-    r.warnings.push_back(std::to_string(r.orientation_conflicts) + " edges with inconsistent winding; --repair orients the mesh");
+  if (r.orientation.changes_anything()) {
+    const OrientationFix& o = r.orientation;
+    std::string why;
+    auto add = [&](std::int64_t n, const std::string& what) {
+      if (n > 0) why += (why.empty() ? "" : ", ") + std::to_string(n) + " " + what;
+    };
+    if (r.orientation_conflicts > 0) why = std::to_string(r.orientation_conflicts) + " edges with inconsistent winding";
+    add(o.rewound_triangles, "triangles wound against their neighbours");
+    add(o.reversed_closed_components, "closed shells facing the wrong way (a solid faces outward, a cavity inward)");
+    add(o.reversed_open_components, "open pieces facing inward");
+    r.warnings.push_back("inconsistent orientation (" + why + "): sdf and solve reverse " + std::to_string(o.flipped.size()) +
+                         " triangles automatically; --repair --save writes the oriented mesh");
+  }
   if (r.non_orientable_components > 0 && r.usable_for_signed_distance)
     r.warnings.push_back(std::to_string(r.non_orientable_components) + " non-orientable components");
   if (r.degenerate_faces > 0) r.warnings.push_back(std::to_string(r.degenerate_faces) + " zero-area triangles; --repair removes them");
   if (r.self_intersections > 0) r.warnings.push_back(std::to_string(r.self_intersections) + " self-intersecting triangle pairs");
-  if (r.closed && r.consistently_oriented && r.signed_volume < 0.0)
-    r.warnings.push_back("closed mesh oriented inward (negative volume); --repair flips it");
   return r;
 }
 
@@ -332,23 +372,9 @@ TriangleMesh repair_mesh(const TriangleMesh& mesh, const MeshRepairOptions& opti
     }
   }
   if (options.orient_outward) {
-    const OrientationResult o = consistent_orientation(out);
-    std::vector<double> volume(static_cast<std::size_t>(o.components), 0.0);
-    for (std::size_t t = 0; t < out.triangles.size(); ++t) {
-      if (o.flip[t]) std::swap(out.triangles[t][1], out.triangles[t][2]);
-      const auto& tri = out.triangles[t];
-      volume[static_cast<std::size_t>(o.component[t])] +=
-          dot(out.vertices[static_cast<std::size_t>(tri[0])],
-              cross(out.vertices[static_cast<std::size_t>(tri[1])], out.vertices[static_cast<std::size_t>(tri[2])]));
-    }
-    for (std::size_t t = 0; t < out.triangles.size(); ++t) {
-      bool flipped = o.flip[t];
-      if (volume[static_cast<std::size_t>(o.component[t])] < 0.0) {
-        std::swap(out.triangles[t][1], out.triangles[t][2]);
-        flipped = !flipped;
-      }
-      local.flipped_triangles += flipped ? 1 : 0;
-    }
+    const OrientationFix fix = outward_orientation(out);
+    out = apply_orientation(out, fix);
+    local.flipped_triangles = static_cast<std::int64_t>(fix.flipped.size());
   }
   if (log) *log = local;
   return out;

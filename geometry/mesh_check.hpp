@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "geometry/mesh_orientation.hpp"
 #include "geometry/triangle_mesh.hpp"
 
 namespace nlgeo {
@@ -47,8 +48,14 @@ struct MeshReport {
   /// Closed, consistently oriented and with positive signed volume.
   bool outward = false;
   std::vector<RegionCount> regions;
-  /// True when a signed distance can be defined: some component is orientable and the surface
-  /// encloses a volume. Open meshes are usable (the robust winding-number sign is used).
+  /// The orientation `sdf` and `solve` give the mesh before anything else (outward_orientation):
+  /// the triangles they reverse and why. Empty when the mesh is consistent and outward already.
+  OrientationFix orientation;
+  /// True when a signed distance can be defined: the surface, oriented as above, encloses a volume
+  /// (the one rule: its generalised winding number exceeds 1/2 somewhere off the surface, probed on
+  /// a lattice of its bounding box and just behind a sample of its faces). Open,
+  /// self-intersecting and inconsistently wound meshes are usable; a flat sheet, faces that cancel
+  /// in pairs and a non-orientable surface are not.
   bool usable_for_signed_distance = false;
   /// Why the mesh is not usable, or empty.
   std::string unusable_reason;
@@ -96,12 +103,17 @@ struct MeshRepairLog {
 TriangleMesh repair_mesh(const TriangleMesh& mesh, const MeshRepairOptions& options, MeshRepairLog* log);
 
 /// Per-triangle orientation that makes each orientable component consistent (flip[t] = true
-/// means reverse triangle t), and the number of non-orientable components.
+/// means reverse triangle t), relative to the component's first triangle.
 struct OrientationResult {
   std::vector<bool> flip;
+  /// Edge-connected component of each triangle (zero-area ones join a component at a corner).
   std::vector<int> component;
   std::int64_t components = 0;
   std::int64_t non_orientable_components = 0;
+  /// Per component: it admits a consistent orientation.
+  std::vector<bool> orientable;
+  /// Per component: every edge of its non-degenerate triangles is used by exactly two triangles.
+  std::vector<bool> closed;
 };
 OrientationResult consistent_orientation(const TriangleMesh& mesh);
 

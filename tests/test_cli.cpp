@@ -338,7 +338,7 @@ TEST(Cli, SdfWritesVtiAndAParsableReportAndNothingElse) {
   const RunResult r =
       ws.run({"sdf", bundled("bob_small.ply").string(), "--voxel", "0.05", "--out", vti.string(), "--report", report.string()});
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_EQ(r.err.find("error"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("nlgeo: error"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("wrote " + vti.string()), std::string::npos) << r.err;
   ASSERT_TRUE(fs::is_regular_file(vti));
   ASSERT_TRUE(fs::is_regular_file(report));
@@ -412,6 +412,89 @@ TEST(Cli, VerifyRefusesAnUnknownStudy) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("unknown verification 'example9'"), std::string::npos) << r.err;
   EXPECT_TRUE(fs::is_empty(ws.out_dir()));
+}
+
+}  // namespace
+
+namespace {
+
+// ---- Defaults that work together, and the warnings solve gives --------------------------------
+
+TEST(Cli, EveryBackendAndSignRunsWithTheDefaultFields) {
+  // `--backend vdb` with the default --fields used to fail: "the region field needs closest
+  // triangles". The default field set follows the backend.
+  Workspace ws;
+  for (const char* mesh : {"sphereWithHole.stl", "bob_small.ply"})
+    for (const char* backend : {"exact", "vdb"})
+      for (const char* sign : {"auto", "vdb", "winding"}) {
+        SCOPED_TRACE(std::string(mesh) + " " + backend + " " + sign);
+        const fs::path report = ws.out("r.json");
+        const RunResult r = ws.run({"sdf", bundled(mesh).string(), "--voxel", "0.1", "--backend", backend, "--sign", sign, "--quiet",
+                                    "--out", ws.out("f.vti").string(), "--report", report.string()});
+        ASSERT_EQ(r.exit_code, 0) << r.err;
+        const nlohmann::json j = nlohmann::json::parse(read_bytes(report));
+        const auto fields = j["parameters"]["fields"].get<std::vector<std::string>>();
+        EXPECT_EQ(std::count(fields.begin(), fields.end(), "region"), std::string(backend) == "exact" ? 1 : 0);
+      }
+  // Asked for explicitly, a field the backend cannot give is refused with the fix.
+  fs::remove(ws.out("f.vti"));
+  fs::remove(ws.out("r.json"));
+  expect_refusal(ws, {"sdf", bundled("bob_small.ply").string(), "--voxel", "0.1", "--backend", "vdb", "--fields", "curvature"},
+                 {"curvature field", "--backend exact"}, Echo::allowed);
+}
+
+TEST(Cli, SdfOrientsAnInwardWoundBoxAndSaysSo) {
+  Workspace ws;
+  std::string obj;
+  const auto box = [](std::string& text, double x0, int base, bool inward_first8) {
+    for (int k = 0; k < 8; ++k)
+      text += "v " + std::to_string(k & 1 ? x0 + 1 : x0) + " " + std::to_string(k & 2 ? 1 : 0) + " " + std::to_string(k & 4 ? 1 : 0) + "\n";
+    const int f[12][3] = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4}, {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
+    for (int t = 0; t < 12; ++t) {
+      const bool in = inward_first8 && t < 8;
+      text += "f " + std::to_string(base + f[t][0] + 1) + " " + std::to_string(base + f[t][in ? 2 : 1] + 1) + " " +
+             std::to_string(base + f[t][in ? 1 : 2] + 1) + "\n";
+    }
+  };
+  box(obj, 0.0, 0, false);
+  box(obj, 1.5, 8, true);
+  write_bytes(ws.input("boxes.obj"), obj);
+  std::string good;
+  box(good, 0.0, 0, false);
+  box(good, 1.5, 8, false);
+  write_bytes(ws.input("good.obj"), good);
+  const fs::path report = ws.out("r.json");
+  const RunResult r = ws.run({"sdf", ws.input("boxes.obj").string(), "--voxel", "0.05", "--report", report.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("nlgeo: warning: reversed 8 triangles"), std::string::npos) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(read_bytes(report));
+  EXPECT_EQ(j["preparation"]["oriented_triangles"], 8);
+  EXPECT_EQ(j["field_quality"]["sign_method"], "pseudo-normal");
+  // The field is the correctly wound file's: the same layer sum, both boxes' (one box gives half).
+  const fs::path good_report = ws.out("good.json");
+  ASSERT_EQ(ws.run({"sdf", ws.input("good.obj").string(), "--voxel", "0.05", "--report", good_report.string()}).exit_code, 0);
+  const nlohmann::json g = nlohmann::json::parse(read_bytes(good_report));
+  EXPECT_EQ(g["preparation"]["oriented_triangles"], 0);
+  EXPECT_DOUBLE_EQ(j["area_identity"]["layer_sum"].get<double>(), g["area_identity"]["layer_sum"].get<double>());
+  EXPECT_NEAR(j["area_identity"]["mesh_area"].get<double>(), 12.0, 1e-9);
+}
+
+TEST(Cli, SdfWarnsAboutWallsThinnerThanTheLayerAsSolveDoes) {
+  // The CAD plate (12.7 mm thick) at a voxel of 4 mm: ε = 12 reaches across it. sdf used to
+  // report an area identity off by -44% without a word.
+  Workspace ws;
+  const fs::path report = ws.out("r.json");
+  const RunResult r = ws.run({"sdf", bundled("plate_holes.STL").string(), "--voxel", "4", "--report", report.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("nlgeo: warning: the part has walls thinner than 2 x 12 = 24"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--voxel below"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("nlgeo: warning: the boundary layer sums to"), std::string::npos) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(read_bytes(report));
+  EXPECT_EQ(j["warnings"].size(), 2U) << j["warnings"].dump();
+  // With epsilon below the half thickness the plate is resolved: no warning.
+  const RunResult fine = ws.run({"sdf", bundled("plate_holes.STL").string(), "--voxel", "2", "--epsilon", "4", "--report", report.string()});
+  ASSERT_EQ(fine.exit_code, 0) << fine.err;
+  EXPECT_EQ(fine.err.find("nlgeo: warning"), std::string::npos) << fine.err;
 }
 
 }  // namespace

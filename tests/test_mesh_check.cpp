@@ -294,6 +294,8 @@ TEST(MeshCheck, SpiderHasPublishedDefectsAndIsUsable) {
   EXPECT_TRUE(r.unusable_reason.empty()) << r.unusable_reason;
   EXPECT_TRUE(any_warning_contains(r, "72 boundary edges"));
   EXPECT_TRUE(any_warning_contains(r, "10 edges with inconsistent winding"));
+  EXPECT_TRUE(any_warning_contains(r, "sdf and solve reverse 4 triangles automatically"));
+  EXPECT_EQ(r.orientation.rewound_triangles, 4);
   EXPECT_TRUE(any_warning_contains(r, "56 zero-area triangles"));
   EXPECT_FALSE(any_warning_contains(r, "non-manifold"));
   const OrientationResult o = consistent_orientation(mesh);

@@ -1,0 +1,35 @@
+// Warnings about the geometry that `nlgeo sdf` and `nlgeo solve` both give, in the same words:
+// walls thinner than what reads the distance, and a boundary layer that misses the surface area.
+#pragma once
+
+#include <optional>
+#include <string>
+
+#include "geometry/band_field.hpp"
+
+namespace nlgeo::app {
+
+/// How a command names its knobs in a hint ("delta and epsilon" and "h" for a scene, "--epsilon
+/// and --horizon" and "--voxel" on the command line).
+struct Knobs {
+  std::string widths;
+  std::string spacing;
+};
+
+/// A thin-wall warning when the ridge of the depth forms a sheet (a wall, not the tip of a horn):
+/// at least (2 width / h)² ridge nodes shallower than `width`.
+/// @param width what reads the distance from each side (max(δ, ε), or the layer support).
+/// @param effect what goes wrong there, in the user's words.
+std::optional<std::string> thin_wall_warning(const ThinFeature& thin, double width, double h, const std::string& effect, const Knobs& knobs);
+
+/// The ridge nodes above which thin_wall_warning warns: (2 width / h)².
+double thin_wall_sheet_nodes(double width, double h);
+
+/// A warning when a boundary layer's sum misses the surface area by more than 5%: every flux then
+/// enters with that error. `hint` says what to change.
+std::optional<std::string> layer_area_warning(double layer_sum, double area, const std::string& hint);
+
+/// Four significant digits, as the messages print numbers.
+std::string short_number(double v);
+
+}  // namespace nlgeo::app
