@@ -40,7 +40,7 @@ Run robin_ball(double h, double delta) {
   BoundaryCondition bc;
   bc.kind = BoundaryKind::robin;
   bc.alpha = 1.0;
-  bc.ambient = [shape](const Vec3& p, double) { return manufactured_u(p) + dot(manufactured_gradient(p), shape->query(p).normal); };
+  bc.ambient = [shape](const Vec3& p, const Vec3&, double) { return manufactured_u(p) + dot(manufactured_gradient(p), shape->query(p).normal); };
   spec.boundary = {bc};
   Run run;
   const auto t0 = Clock::now();

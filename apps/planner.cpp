@@ -47,18 +47,20 @@ Plan make_plan(const Scene& scene, const MeshReport* mesh) {
   const SceneDiscretization& disc = scene.discretization;
   const SceneProblem& problem = scene.problem;
   plan.mesh = !scene.geometry.mesh.empty();
-  plan.solve = scene.has_problem;
+  plan.problem = scene.has_problem;
+  plan.solve = plan.problem && (wants(scene, "solution") || wants(scene, "error"));
+  plan.system = plan.solve || (plan.problem && (wants(scene, "layer") || wants(scene, "kappa")));
   plan.transient = plan.solve && scene.time.mode == "transient";
   plan.time_series = plan.transient;
   plan.errors = plan.solve && problem.exact.given();
-  plan.nonlocal_average = plan.solve && problem.formulation == "vc-nonlocal";
-  const bool kernel_layer = plan.solve && vc(problem.formulation) && disc.layer == "kernel";
+  plan.nonlocal_average = plan.system && problem.formulation == "vc-nonlocal";
+  const bool kernel_layer = plan.system && vc(problem.formulation) && disc.layer == "kernel";
   plan.curvature = kernel_layer && disc.jacobian;
 
   // Closest points: data that vary along Γ, data that differ by region, outputs that show them.
   std::string why;
   bool data_vary = false;
-  if (plan.solve && problem.formulation != "csr-sph") {  // CSR-SPH evaluates g at x itself
+  if (plan.system && problem.formulation != "csr-sph") {  // CSR-SPH evaluates g at x itself
     for (const SceneBoundary& b : problem.boundary) {
       if (varies_along_boundary(b.g) || varies_along_boundary(b.dg_du) || varies_along_boundary(b.u_inf)) {
         data_vary = true;
@@ -67,7 +69,7 @@ Plan make_plan(const Scene& scene, const MeshReport* mesh) {
       }
     }
   }
-  plan.regions = plan.solve && problem.boundary.size() > 1;
+  plan.regions = plan.system && problem.boundary.size() > 1;
   if (data_vary) {
     plan.closest_points = true;
   } else if (plan.regions) {
@@ -79,13 +81,13 @@ Plan make_plan(const Scene& scene, const MeshReport* mesh) {
   } else if (plan.curvature) {
     plan.closest_points = true;
     why = "the Jacobian correction reads curvature at the closest point";
-  } else if (mesh != nullptr && plan.solve && !mesh->defect_triangles.empty()) {
+  } else if (mesh != nullptr && plan.system && !mesh->defect_triangles.empty()) {
     plan.closest_points = true;
     why = "the mesh has defects: closest triangles tell which points they touch";
   }
   if (!plan.closest_points) {
-    why = plan.solve ? "boundary data are the same everywhere on the boundary: normals from the distance field suffice"
-                     : "no output needs them";
+    why = plan.system ? "boundary data are the same everywhere on the boundary: normals from the distance field suffice"
+                      : "no output needs them";
   }
 
   // The band: as far from Γ as anything reads s exactly, plus two voxels.
@@ -104,7 +106,7 @@ Plan make_plan(const Scene& scene, const MeshReport* mesh) {
     layer = eps * layer_support(lo);
     layer_what = "layer support eps*sigma";
   };
-  if (plan.solve) {
+  if (plan.system) {
     const std::string& f = problem.formulation;
     if (vc(f)) {
       if (disc.layer == "kernel") {
@@ -139,7 +141,11 @@ Plan make_plan(const Scene& scene, const MeshReport* mesh) {
   }
   plan.band_half_width = plan.band_reach + 2.0 * h;
 
-  const std::string no_problem = "no [problem]: a geometry-only scene";
+  std::string fields;
+  for (const std::string& f : scene.output.fields) fields += (fields.empty() ? "" : ", ") + f;
+  const std::string no_system = !plan.problem ? "no [problem]: a geometry-only scene"
+                                              : "output.fields (" + fields + ") needs no solution, layer or kappa";
+  const std::string no_solution = !plan.problem ? no_system : "output.fields (" + fields + ") shows no solution or error";
   auto add = [&](const std::string& name, bool run, std::string reason) { plan.stages.push_back({name, run, std::move(reason)}); };
   const bool defects_known = mesh != nullptr;
   add("mesh-load", plan.mesh, plan.mesh ? "geometry.mesh" : "analytic shape '" + scene.geometry.shape + "'");
@@ -153,23 +159,19 @@ Plan make_plan(const Scene& scene, const MeshReport* mesh) {
   add("curvature", plan.mesh && plan.curvature,
       plan.curvature ? (plan.mesh ? "Jacobian correction on" : "analytic shape: exact curvatures")
                      : (kernel_layer ? "discretization.jacobian is off" : "only the kernel layer's Jacobian correction reads curvature"));
-  add("feature-size", plan.mesh && plan.solve,
-      !plan.solve ? no_problem : plan.mesh ? "checks delta and epsilon against the thinnest wall" : "analytic shape: the inradius is checked");
+  add("feature-size", plan.mesh && plan.system,
+      !plan.system ? no_system : plan.mesh ? "checks delta and epsilon against the thinnest wall" : "analytic shape: the inradius is checked");
   (void)defects_known;
-  add("points", plan.solve, plan.solve ? "grid points of the domain" : no_problem);
-  add("operator", plan.solve, plan.solve ? "matrix-free nonlocal operator" : no_problem);
-  add("boundary-layer", plan.solve, plan.solve ? "formulation " + problem.formulation : no_problem);
-  add("nonlocal-average", plan.nonlocal_average, plan.nonlocal_average ? "vc-nonlocal" : "only vc-nonlocal averages the data");
-  add("steady-solve", plan.solve && !plan.transient, !plan.solve ? no_problem : plan.transient ? "time.mode = transient" : "time.mode = steady");
-  add("time-stepping", plan.transient, !plan.solve ? no_problem : plan.transient ? "scheme " + scene.time.scheme : "steady scene");
-  add("time-series", plan.time_series, plan.time_series ? "frames of the transient run (.pvd)" : "steady scene: no time series allocated");
-  add("diagnostics", plan.solve, plan.solve ? "mass, flux per region, balance" : no_problem);
-  add("errors", plan.errors, plan.errors ? "problem.exact given" : "no problem.exact");
-  add("output", true, "fields " + [&] {
-    std::string s;
-    for (const std::string& f : scene.output.fields) s += (s.empty() ? "" : ", ") + f;
-    return s;
-  }());
+  add("points", plan.system, plan.system ? "grid points of the domain" : no_system);
+  add("operator", plan.system, plan.system ? "matrix-free nonlocal operator" : no_system);
+  add("boundary-layer", plan.system, plan.system ? "formulation " + problem.formulation : no_system);
+  add("nonlocal-average", plan.nonlocal_average, plan.nonlocal_average ? "vc-nonlocal" : !plan.system ? no_system : "only vc-nonlocal averages the data");
+  add("steady-solve", plan.solve && !plan.transient, !plan.solve ? no_solution : plan.transient ? "time.mode = transient" : "time.mode = steady");
+  add("time-stepping", plan.transient, !plan.solve ? no_solution : plan.transient ? "scheme " + scene.time.scheme : "steady scene");
+  add("time-series", plan.time_series, plan.time_series ? "frames of the transient run (.pvd)" : !plan.solve ? no_solution : "steady scene: no time series allocated");
+  add("diagnostics", plan.solve, plan.solve ? "mass, flux per region, balance" : no_solution);
+  add("errors", plan.errors, plan.errors ? "problem.exact given" : !plan.solve && plan.problem ? no_solution : "no problem.exact");
+  add("output", true, "fields " + fields);
   return plan;
 }
 

@@ -24,7 +24,13 @@ struct PlannedStage {
 struct Plan {
   /// Geometry from a mesh (load, check, narrow band) or an analytic shape (exact queries).
   bool mesh = false;
-  /// A [problem]: points, operator, boundary layer, solve, diagnostics.
+  /// The scene has a [problem].
+  bool problem = false;
+  /// Points, operator and boundary layer are built: a [problem] whose outputs need the solution,
+  /// the layer or κ.
+  bool system = false;
+  /// The solution is computed (steady solve or time stepping, diagnostics): a [problem] whose
+  /// output.fields show the solution or its error. Outputs decide, not the [problem] alone.
   bool solve = false;
   bool transient = false;
   /// Transient frames are written (a .pvd time series is allocated).

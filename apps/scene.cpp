@@ -39,6 +39,11 @@ const std::vector<std::string>& boundary_variables() {
   return names;
 }
 
+const std::vector<std::string>& surface_variables() {
+  static const std::vector<std::string> names{"x", "y", "z", "nx", "ny", "nz", "t"};
+  return names;
+}
+
 const std::vector<std::string>& region_variables() {
   static const std::vector<std::string> names{"x", "y", "z", "nx", "ny", "nz"};
   return names;
@@ -626,10 +631,10 @@ SceneBoundary read_boundary(const Context& ctx, const toml::table* table, std::s
       b.fail("dg_du", "dg_du is only used when g reads u (a nonlinear flux); remove it or make g depend on u");
   } else if (out.type == "robin") {
     out.alpha = b.required("alpha", "alpha = 1.0", Bound::positive);
-    out.u_inf = b.expression("u_inf", volume_variables());
+    out.u_inf = b.expression("u_inf", surface_variables());
   } else {
     if (b.find("value") == nullptr) b.missing("value", "value = 0");
-    out.value = b.expression("value", volume_variables());
+    out.value = b.expression("value", surface_variables());
   }
   return out;
 }

@@ -117,10 +117,12 @@ struct SceneBoundary {
   /// variables) optional — a central difference is used without it.
   SceneExpression g;
   SceneExpression dg_du;
-  /// robin: κ ∂u/∂n = −α (u − u_inf), α > 0 a number, u_inf over x, y, z, t (default "0").
+  /// robin: κ ∂u/∂n = −α (u − u_inf), α > 0 a number, u_inf over x, y, z, nx, ny, nz, t at the
+  /// closest boundary point and its outward normal (default "0").
   double alpha = 0.0;
   SceneExpression u_inf;
-  /// value: u = value over x, y, z, t on the collar outside this region.
+  /// value: u = value over x, y, z, nx, ny, nz, t on the collar outside this region (x the collar
+  /// point, n the normal of its closest boundary point).
   SceneExpression value;
   /// "scene.toml:23" of the table, for messages about the region name.
   std::string where;
@@ -212,7 +214,8 @@ Scene parse_scene(std::string_view text, const std::string& name, const std::fil
 
 /// Variables of each expression kind, in the order the solve job passes values.
 const std::vector<std::string>& volume_variables();    // x, y, z, t
-const std::vector<std::string>& boundary_variables();  // x, y, z, nx, ny, nz, t, u
+const std::vector<std::string>& boundary_variables();  // x, y, z, nx, ny, nz, t, u (flux g)
+const std::vector<std::string>& surface_variables();   // x, y, z, nx, ny, nz, t (u_inf, value)
 const std::vector<std::string>& region_variables();    // x, y, z, nx, ny, nz
 
 }  // namespace nlgeo::app

@@ -226,15 +226,15 @@ BoundaryCondition make_condition(const SceneBoundary& b, CompiledData& data) {
     bc.kind = BoundaryKind::robin;
     bc.alpha = b.alpha;
     if (b.u_inf.given()) {
-      auto a = data.add(b.u_inf, volume_variables());
-      bc.ambient = [a](const Vec3& p, double t) { return (*a)({p[0], p[1], p[2], t}); };
+      auto a = data.add(b.u_inf, surface_variables());
+      bc.ambient = [a](const Vec3& p, const Vec3& n, double t) { return (*a)({p[0], p[1], p[2], n[0], n[1], n[2], t}); };
     } else {
-      bc.ambient = [](const Vec3&, double) { return 0.0; };
+      bc.ambient = [](const Vec3&, const Vec3&, double) { return 0.0; };
     }
   } else {
     bc.kind = BoundaryKind::value;
-    auto v = data.add(b.value, volume_variables());
-    bc.value = [v](const Vec3& x, double t) { return (*v)({x[0], x[1], x[2], t}); };
+    auto v = data.add(b.value, surface_variables());
+    bc.value = [v](const Vec3& x, const Vec3& n, double t) { return (*v)({x[0], x[1], x[2], n[0], n[1], n[2], t}); };
   }
   return bc;
 }
@@ -416,7 +416,7 @@ SolveResult run_solve(const Scene& scene, const fs::path& out_dir, Progress& pro
     std::ostringstream echo;
     echo << "nlgeo solve " << scene.file.string() << ": " << (plan.mesh ? "mesh " + geo.mesh.filename().string() : "shape " + geo.shape) << ", h = " << number(h)
          << ", delta = " << number(disc.delta) << ", epsilon = " << number(disc.epsilon) << ", kernel " << disc.kernel;
-    if (plan.solve)
+    if (plan.system)
       echo << ", " << scene.problem.formulation << ", " << scene.time.mode << (plan.transient ? " (" + scene.time.scheme + ", t_end = " + number(scene.time.t_end) + ")" : "");
     echo << " -> " << out_dir.string();
     progress.line(echo.str());
@@ -497,7 +497,7 @@ SolveResult run_solve(const Scene& scene, const fs::path& out_dir, Progress& pro
       log.ran("region-rules", seconds_since(t0), {{"triangles_per_region", counts}});
     }
 
-    if (plan.solve) {
+    if (plan.system) {
       std::vector<bool> used(region_names.size(), false);
       for (int r : mesh.triangle_region) used[static_cast<std::size_t>(r)] = true;
       entry_of = match_boundary_entries(scene, region_names, used);
@@ -543,7 +543,7 @@ SolveResult run_solve(const Scene& scene, const fs::path& out_dir, Progress& pro
       };
       log.ran("curvature", seconds_since(t0), {{"vertices", mesh.vertices.size()}});
     }
-    if (plan.solve) {
+    if (plan.system) {
       t0 = Clock::now();
       const double widest = std::max(disc.delta, disc.epsilon);
       const ThinFeature thin = thinnest_feature(band, std::min(widest, plan.band_reach));
@@ -570,14 +570,14 @@ SolveResult run_solve(const Scene& scene, const fs::path& out_dir, Progress& pro
       field = shape.get();
     }
     domain = analytic_domain(*shape);
-    if (plan.solve) entry_of = match_boundary_entries(scene, region_names, std::vector<bool>(region_names.size(), true));
+    if (plan.system) entry_of = match_boundary_entries(scene, region_names, std::vector<bool>(region_names.size(), true));
     report["shape"] = {{"name", shape->name()}, {"dimension", shape->dimension()}, {"boundary_measure", shape->boundary_measure()}, {"volume", shape->volume()}};
   }
   domain.field = field;
   report["regions"] = region_names;
 
-  // --- Geometry-only scenes: fields on the band's box (mesh) or the shape's box, and done. -----
-  if (!plan.solve) {
+  // --- Geometry-only outputs: fields on the band's box (mesh) or the shape's box, and done. -----
+  if (!plan.system) {
     InterruptGuard::check("the output");
     const auto t0 = Clock::now();
     UniformGrid grid;
@@ -700,21 +700,35 @@ SolveResult run_solve(const Scene& scene, const fs::path& out_dir, Progress& pro
          number(100.0 * (total_weight > 0.0 ? touched_weight / total_weight : 0.0)) + "% of the boundary weight)");
   }
 
-  // --- Solve ------------------------------------------------------------------------------------
-  std::vector<double> u;
-  double t_final = 0.0, neumann_c = 0.0;
-  json solver;
-  std::vector<std::pair<double, std::string>> frames;
+  // --- Outputs of the system alone (layer, kappa): no solution asked for. ------------------------
   std::vector<DenseArray> static_arrays;
-  std::function<double(const Vec3&)> exact_at;
-  std::shared_ptr<Expression> exact_expr;
-  if (problem.exact.given()) exact_expr = data.add(problem.exact, volume_variables());
-  const bool want_solution = wants(scene, "solution"), want_error = wants(scene, "error") && exact_expr != nullptr;
   auto build_static_arrays = [&]() {
     static_arrays = geometry_arrays(scene, *field, sys.points.nodes.grid, false);
     if (wants(scene, "layer")) static_arrays.push_back(dense("layer", 1, scatter(sys, sys.layer), DenseArray::Kind::Float32));
     if (wants(scene, "kappa")) static_arrays.push_back(dense("kappa", 1, scatter(sys, sys.kappa)));
   };
+  if (!plan.solve) {
+    InterruptGuard::check("the output");
+    t0 = Clock::now();
+    build_static_arrays();
+    write_vti(staging.path("geometry.vti"), sys.points.nodes.grid, static_arrays);
+    json out = {{"files", {"geometry.vti"}}, {"grid_nodes", sys.points.nodes.grid.node_count()}, {"points", sys.size()}};
+    report["outputs"] = out;
+    report["points"] = sys.size();
+    report["layer_sum"] = sys.layer_sum;
+    log.ran("output", seconds_since(t0), out);
+    return finish();
+  }
+
+  // --- Solve ------------------------------------------------------------------------------------
+  std::vector<double> u;
+  double t_final = 0.0, neumann_c = 0.0;
+  json solver;
+  std::vector<std::pair<double, std::string>> frames;
+  std::function<double(const Vec3&)> exact_at;
+  std::shared_ptr<Expression> exact_expr;
+  if (problem.exact.given()) exact_expr = data.add(problem.exact, volume_variables());
+  const bool want_solution = wants(scene, "solution"), want_error = wants(scene, "error") && exact_expr != nullptr;
   // Frames: static arrays plus the solution (and error) at time t.
   auto frame_arrays = [&](const std::vector<double>& state, double t, double shift) {
     std::vector<DenseArray> arrays;

@@ -81,11 +81,12 @@ struct BoundaryCondition {
   std::function<double(const Vec3& p, const Vec3& n, double t)> flux;
   /// flux: g does not vary along Γ (nor in time): closest points are then not needed for it.
   bool flux_is_constant = false;
-  /// robin: α > 0 and u∞(p, t).
+  /// robin: α > 0 and u∞(p, n, t) at the closest boundary point p with its outward normal n
+  /// (a solar load or an ambient that depends on the facing).
   double alpha = 0.0;
-  std::function<double(const Vec3& p, double t)> ambient;
-  /// value: h(x, t) at the collar point x.
-  std::function<double(const Vec3& x, double t)> value;
+  std::function<double(const Vec3& p, const Vec3& n, double t)> ambient;
+  /// value: h(x, n, t) at the collar point x, n the outward normal of its closest boundary point.
+  std::function<double(const Vec3& x, const Vec3& n, double t)> value;
   /// nonlinear: g(p, n, u) and ∂g/∂u.
   std::function<double(const Vec3& p, const Vec3& n, double u)> nonlinear;
   std::function<double(const Vec3& p, const Vec3& n, double u)> nonlinear_derivative;

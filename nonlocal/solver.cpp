@@ -69,7 +69,7 @@ Flux flux_at(const System& sys, std::size_t a, double u, double t, double depth)
     case BoundaryKind::robin: {
       // u(p) = u + depth g/κ with g = −α (u(p) − u∞): g = −α (u − u∞) / (1 + α depth / κ).
       const double ae = bc.alpha / (1.0 + bc.alpha * depth / k);
-      return {-ae * (u - bc.ambient(p, t)), -ae};
+      return {-ae * (u - bc.ambient(p, n, t)), -ae};
     }
     case BoundaryKind::nonlinear: {
       double up = u;
@@ -144,7 +144,7 @@ Vector fixed_values(const System& sys, double t) {
   Vector v(sys.size(), 0.0);
   if (!sys.has_value) return v;
   for_each(sys.size(), [&](std::size_t a) {
-    if (sys.fixed[a]) v[a] = sys.condition(sys.region[a]).value(sys.points.nodes.position(a), t);
+    if (sys.fixed[a]) v[a] = sys.condition(sys.region[a]).value(sys.points.nodes.position(a), sys.normal[a], t);
   });
   return v;
 }

@@ -153,7 +153,7 @@ std::vector<VerifyRecord> verify_example2(const std::vector<double>& deltas) {
       bc.kind = BoundaryKind::robin;
       bc.alpha = 1.0;
       // κ ∂u/∂n = −(u − u∞) holds for u* with u∞ = u* + ∂u*/∂n; on the unit circle n = p.
-      bc.ambient = [exact](const Vec3& p, double) {
+      bc.ambient = [exact](const Vec3& p, const Vec3&, double) {
         const double e = std::exp(p[0]);
         const double dn = p[0] * e * std::cos(p[1]) - p[1] * e * std::sin(p[1]);
         return exact(p) + dn;
@@ -266,7 +266,7 @@ std::vector<VerifyRecord> verify_3d(const std::string& shape_name, const std::st
       bc.kind = BoundaryKind::robin;
       bc.alpha = 1.0;
       const AnalyticShape* sh = shape.get();
-      bc.ambient = [sh](const Vec3& p, double) { return manufactured_u(p) + dot(manufactured_gradient(p), sh->query(p).normal); };
+      bc.ambient = [sh](const Vec3& p, const Vec3&, double) { return manufactured_u(p) + dot(manufactured_gradient(p), sh->query(p).normal); };
     } else {
       bc.kind = BoundaryKind::flux;
       const AnalyticShape* sh = shape.get();

@@ -251,6 +251,33 @@ TEST(SolveScenes, TransientRunWritesATimeSeries) {
   EXPECT_GT(rep["mass"]["final"].get<double>(), rep["mass"]["initial"].get<double>());
 }
 
+TEST(SolveScenes, EveryBoundaryExpressionReadsTheNormal) {
+  // u_inf could read only x, y, z, t: a Robin condition whose ambient depends on the facing (a
+  // solar load, or a manufactured u∞ = u* + ∂u*/∂n) had to be written as a flux reading u. On
+  // the ball with the default treatment this is the 3D study of `nlgeo verify ball` (L2 1.07e-3
+  // at h = 1/16); dropping the normal term from u∞ makes the data wrong by ∂u*/∂n.
+  const TempDir dir("solve-normal");
+  const std::string ustar = "sin(2*x) + z*cos(3*y) + x*y";
+  const std::string dn = "(2*cos(2*x) + y)*nx + (-3*z*sin(3*y) + x)*ny + cos(3*y)*nz";
+  auto scene = [&](const std::string& u_inf) {
+    return "[geometry]\nshape = \"ball\"\nradius = 0.5\n[discretization]\nh = 0.0625\n[problem]\nsource = \"4*sin(2*x) + 9*z*cos(3*y)\"\n"
+           "exact = \"" + ustar + "\"\n[[problem.boundary]]\ntype = \"robin\"\nalpha = 1\nu_inf = \"" + u_inf + "\"\n";
+  };
+  ASSERT_EQ(solve(dir, dir.write("normal.toml", scene(ustar + " + " + dn)), {}).exit_code, 0);
+  const double l2 = report_of(dir)["errors"]["l2"];
+  EXPECT_LT(l2, 2.0e-3);
+  ASSERT_EQ(solve(dir, dir.write("no_normal.toml", scene(ustar)), {}).exit_code, 0);
+  EXPECT_GT(report_of(dir)["errors"]["l2"].get<double>(), 20.0 * l2);
+  // A fixed value may read the normal of its collar point's closest boundary point too.
+  const TempDir value_dir("solve-normal-value");
+  const std::string value_scene = "[geometry]\nshape = \"ball\"\nradius = 0.5\n[discretization]\nh = 0.0625\n[problem]\n"
+                                  "[[problem.boundary]]\ntype = \"value\"\nvalue = \"nz > 0 ? 1 : 0\"\n[output]\nfields = [\"solution\"]\n";
+  ASSERT_EQ(solve(value_dir, value_dir.write("value.toml", value_scene), {}).exit_code, 0);
+  const json sol = read_vtk(value_dir.path() / "out" / "solution.vti", "solution");
+  EXPECT_LT(sol["array"]["min"].get<double>(), 0.1);
+  EXPECT_GT(sol["array"]["max"].get<double>(), 0.9);
+}
+
 // ---- the planner -----------------------------------------------------------------------------
 
 nlgeo::app::Scene scene_text(const std::string& text, const std::vector<std::string>& overrides = {}) {
@@ -265,6 +292,57 @@ TEST(Planner, DistanceOnlySceneBuildsNoOperator) {
     EXPECT_FALSE(plan.stage(s).run) << s;
   }
   EXPECT_TRUE(plan.stage("output").run);
+}
+
+TEST(Planner, OutputsDecideWhatRunsNotTheProblemAlone) {
+  // A [problem] whose outputs need no solution used to build the operator and solve anyway.
+  const std::string problem = "[problem]\nsource = 1\n[[problem.boundary]]\ntype = \"robin\"\nalpha = 1\n";
+  const std::vector<std::string> system_stages{"points", "operator", "boundary-layer"};
+  const std::vector<std::string> solution_stages{"steady-solve", "diagnostics"};
+  const auto geometry = nlgeo::app::make_plan(scene_text(kBall + problem, {"output.fields=[\"sdf\", \"phase\"]"}));
+  for (const auto& s : system_stages) {
+    EXPECT_FALSE(geometry.stage(s).run) << s;
+    EXPECT_NE(geometry.stage(s).reason.find("output.fields (sdf, phase) needs no solution"), std::string::npos) << geometry.stage(s).reason;
+  }
+  for (const auto& s : solution_stages) EXPECT_FALSE(geometry.stage(s).run) << s;
+  // The band is then the geometry-only one: no 2δ for the consistent layer.
+  EXPECT_NEAR(geometry.band_half_width, nlgeo::app::make_plan(scene_text(kBall)).band_half_width, 1e-12);
+  const auto layer = nlgeo::app::make_plan(scene_text(kBall + problem, {"output.fields=[\"layer\"]"}));
+  for (const auto& s : system_stages) EXPECT_TRUE(layer.stage(s).run) << s;
+  for (const auto& s : solution_stages) {
+    EXPECT_FALSE(layer.stage(s).run) << s;
+    EXPECT_NE(layer.stage(s).reason.find("shows no solution or error"), std::string::npos) << layer.stage(s).reason;
+  }
+  const auto solution = nlgeo::app::make_plan(scene_text(kBall + problem));
+  for (const auto& s : system_stages) EXPECT_TRUE(solution.stage(s).run) << s;
+  for (const auto& s : solution_stages) EXPECT_TRUE(solution.stage(s).run) << s;
+  const auto transient = nlgeo::app::make_plan(scene_text(kBall + problem + "[time]\nmode = \"transient\"\n", {"output.fields=[\"kappa\"]"}));
+  EXPECT_FALSE(transient.stage("time-stepping").run);
+  EXPECT_FALSE(transient.stage("time-series").run);
+}
+
+TEST(SolveReport, ASceneAskedOnlyForTheDistanceRunsAsAGeometryOnlyScene) {
+  const TempDir dir("solve-outputs");
+  const std::string mesh = "[geometry]\nmesh = \"" + bundled("bob_small.ply").string() + "\"\n[discretization]\nh = 0.05\n";
+  const fs::path with_problem =
+      dir.write("p.toml", mesh + "[problem]\nsource = 1\n[[problem.boundary]]\ntype = \"robin\"\nalpha = 1\n[output]\nfields = [\"sdf\"]\n");
+  ASSERT_EQ(solve(dir, with_problem, {}).exit_code, 0);
+  const json a = report_of(dir);
+  const fs::path geometry_only = dir.write("g.toml", mesh + "[output]\nfields = [\"sdf\"]\n");
+  ASSERT_EQ(solve(dir, geometry_only, {}).exit_code, 0);
+  const json b = report_of(dir);
+  for (std::size_t i = 0; i < a["stages"].size(); ++i) EXPECT_EQ(a["stages"][i]["status"], b["stages"][i]["status"]) << a["stages"][i].dump();
+  EXPECT_EQ(stage(a, "signed-distance")["band_nodes"], stage(b, "signed-distance")["band_nodes"]);
+  EXPECT_FALSE(a.contains("solver"));
+  EXPECT_TRUE(fs::exists(dir.path() / "out" / "geometry.vti"));
+  // The layer alone: the system is built, nothing is solved.
+  ASSERT_EQ(solve(dir, with_problem, {"--set", "output.fields=[\"layer\"]"}).exit_code, 0);
+  const json c = report_of(dir);
+  EXPECT_EQ(stage(c, "boundary-layer")["status"], "run");
+  EXPECT_EQ(stage(c, "steady-solve")["status"], "skipped");
+  EXPECT_FALSE(c.contains("solver"));
+  const json vti = read_vtk(dir.path() / "out" / "geometry.vti", "layer");
+  EXPECT_GT(vti["array"]["max"].get<double>(), 0.0);
 }
 
 TEST(Planner, ConstantFluxComputesNoClosestPoints) {

@@ -25,7 +25,7 @@ BoundaryCondition robin_for_u_star(const AnalyticShape& shape, double alpha) {
   BoundaryCondition bc;
   bc.kind = BoundaryKind::robin;
   bc.alpha = alpha;
-  bc.ambient = [&shape, alpha](const Vec3& p, double) { return u_star(p) + dot(grad_u_star(p), shape.query(p).normal) / alpha; };
+  bc.ambient = [&shape, alpha](const Vec3& p, const Vec3&, double) { return u_star(p) + dot(grad_u_star(p), shape.query(p).normal) / alpha; };
   return bc;
 }
 
@@ -104,7 +104,7 @@ TEST(Problem, MomentCorrectionFixesTheDiffusionCoefficient) {
       spec.source = [](const Vec3&, double) { return 4.0; };
       BoundaryCondition bc;
       bc.kind = BoundaryKind::value;
-      bc.value = [exact](const Vec3& x, double) { return exact(x); };
+      bc.value = [exact](const Vec3& x, const Vec3&, double) { return exact(x); };
       spec.boundary = {bc};
       const System sys = build_system(analytic_domain(*disc), spec);
       ASSERT_GT(sys.fixed_count, 0U);
@@ -236,7 +236,7 @@ TEST(Solver, ValueConditionOnOneRegionFluxOnTheOther) {
     ProblemSpec spec = disc_spec(h);
     BoundaryCondition value;
     value.kind = BoundaryKind::value;
-    value.value = [](const Vec3& x, double) { return u_star(x); };
+    value.value = [](const Vec3& x, const Vec3&, double) { return u_star(x); };
     spec.boundary = {flux_for_u_star(*field.ball), value};
     const System sys = build_system(dom, spec);
     EXPECT_GT(sys.fixed_count, 0U);
@@ -336,7 +336,7 @@ TEST(Transient, ImplicitSchemesReachTheSteadyStateAndHaveTheirOrders) {
   ProblemSpec spec = disc_spec(1.0 / 16);
   const BoundaryCondition steady_bc = robin_for_u_star(*disc, 1.0);
   BoundaryCondition bc = steady_bc;
-  bc.ambient = [steady_bc](const Vec3& p, double t) { return (1.0 + 0.5 * std::sin(2.0 * t)) * steady_bc.ambient(p, 0.0); };
+  bc.ambient = [steady_bc](const Vec3& p, const Vec3& n, double t) { return (1.0 + 0.5 * std::sin(2.0 * t)) * steady_bc.ambient(p, n, 0.0); };
   spec.boundary = {bc};
   spec.source = [](const Vec3& x, double t) { return (1.0 + 0.5 * std::sin(2.0 * t)) * minus_laplacian_u_star(x, 0.0); };
   const System sys = build_system(analytic_domain(*disc), spec);
@@ -472,7 +472,7 @@ TEST(BadInput, EachCaseNamesTheProblemAndTheFix) {
   BoundaryCondition bad;
   bad.kind = BoundaryKind::robin;
   bad.alpha = -1.0;
-  bad.ambient = [](const Vec3&, double) { return 0.0; };
+  bad.ambient = [](const Vec3&, const Vec3&, double) { return 0.0; };
   s.boundary = {bad};
   expect_error(s, "alpha must be positive");
   // non-convergence is an error, never a silent return
