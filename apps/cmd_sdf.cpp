@@ -151,7 +151,7 @@ Command register_sdf(CLI::App& app) {
       ->delimiter(',');
   cmd->add_option("--out", args->out, "output file: .vti (ParaView image of the box), .vtp (ParaView points of the band only) or .vdb (OpenVDB sparse grids)");
   cmd->add_option("--report", args->report, "write the JSON report here (default: print it to stdout)");
-  cmd->add_option("--threads", args->threads, "worker threads (default: all cores); results do not depend on it");
+  cmd->add_option("--threads", args->threads, "worker threads (default: all cores); results do not depend on it")->check(CLI::Range(0, 4096));
   cmd->add_flag("--no-curvature", args->no_curvature, "skip the curvature Jacobian of the area identity");
   cmd->add_flag("--no-self-intersections", args->no_self_intersections, "skip the self-intersection test of the mesh check");
   cmd->add_flag("--repair", args->repair,

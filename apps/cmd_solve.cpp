@@ -32,7 +32,7 @@ Command register_solve(CLI::App& app) {
                   "override a scene key, e.g. --set discretization.h=0.02 --set 'problem.boundary[0].alpha=5'; repeatable")
       ->take_all();
   cmd->add_option("--out", args->out, "output directory (default: output.dir of the scene, else out/<scene name>)");
-  cmd->add_option("--threads", args->threads, "worker threads (0: all cores)")->capture_default_str();
+  cmd->add_option("--threads", args->threads, "worker threads (0: all cores)")->check(CLI::Range(0, 4096))->capture_default_str();
   cmd->add_flag("--quiet", args->quiet, "no progress or echo on stderr (errors are still printed)");
   cmd->footer("Example: nlgeo solve data/scenes/spot_cooling.toml --set discretization.h=0.03 --out out/spot\n"
               "Writes DIR/solution.vti (or solution.pvd + frames for transient runs), geometry.vti for geometry-only scenes, "

@@ -7,27 +7,57 @@
 //   nlgeo verify [example|all]          refinement studies against exact solutions
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <iostream>
 
 #include "apps/commands.hpp"
 #include "apps/progress.hpp"
 #include "geometry/errors.hpp"
 
+namespace {
+
+/// Exit codes, one per class of failure (README, "Bad input").
+enum Exit : int {
+  input_error = 1,      // a file (mesh, scene) that cannot be read or used
+  usage_error = 2,      // a wrong command line
+  parameter_error = 3,  // a value out of range, on the command line or in a scene
+  output_error = 4,     // an output that cannot be written
+  internal_error = 70,  // a bug: please report it
+};
+
+/// A command-line error as one line, like every other refusal.
+std::string usage_message(const CLI::App* app, const CLI::Error& e) {
+  std::string where = "nlgeo";
+  for (const CLI::App* sub : app->get_subcommands()) where += " " + sub->get_name();
+  return "nlgeo: error: " + std::string(e.what()) + "; run '" + where + " --help' for the options\n";
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   CLI::App app{"nlgeo: signed distance fields, boundary layers and nonlocal diffusion on meshes"};
   app.require_subcommand(1);
+  app.failure_message(usage_message);
   app.footer("Example: nlgeo sdf part.stl --voxel 0.01 --out part.vti --report part.json\n"
-             "Run 'nlgeo SUBCOMMAND --help' for the options of each subcommand.");
+             "Run 'nlgeo SUBCOMMAND --help' for the options of each subcommand.\n"
+             "Exit codes: 0 done, 1 an input file cannot be used, 2 a wrong command line, 3 a value out of range,\n"
+             "4 an output cannot be written, 130/143 interrupted by Ctrl-C/SIGTERM, 70 an internal error.");
   app.set_version_flag("--version", "nlgeo 0.1.0");
   const nlgeo::app::Command check = nlgeo::app::register_check(app);
   const nlgeo::app::Command sdf = nlgeo::app::register_sdf(app);
   const nlgeo::app::Command bench = nlgeo::app::register_bench(app);
   const nlgeo::app::Command verify = nlgeo::app::register_verify(app);
   const nlgeo::app::Command solve = nlgeo::app::register_solve(app);
+  const auto subcommands = app.get_subcommands([](const CLI::App*) { return true; });
+  const bool known = argc >= 2 && std::any_of(subcommands.begin(), subcommands.end(), [&](const CLI::App* sub) { return sub->get_name() == argv[1]; });
+  if (argc >= 2 && argv[1][0] != '-' && !known) {
+    std::cerr << "nlgeo: error: unknown subcommand '" << argv[1] << "'; choose check, sdf, solve, verify or bench (nlgeo --help)\n";
+    return usage_error;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    return e.get_exit_code() == 0 ? app.exit(e) : (app.exit(e), usage_error);
   }
   try {
     if (app.got_subcommand("check")) return check();
@@ -37,13 +67,22 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("solve")) return solve();
   } catch (const nlgeo::app::Interrupted& e) {
     std::cerr << "nlgeo: error: " << e.what() << '\n';
-    return 130;
+    return 128 + e.signal();
+  } catch (const nlgeo::InputError& e) {
+    std::cerr << "nlgeo: error: " << e.what() << '\n';
+    return input_error;
+  } catch (const nlgeo::ParameterError& e) {
+    std::cerr << "nlgeo: error: " << e.what() << '\n';
+    return parameter_error;
+  } catch (const nlgeo::OutputError& e) {
+    std::cerr << "nlgeo: error: " << e.what() << '\n';
+    return output_error;
   } catch (const nlgeo::Error& e) {
     std::cerr << "nlgeo: error: " << e.what() << '\n';
-    return 1;
+    return input_error;
   } catch (const std::exception& e) {
     std::cerr << "nlgeo: internal error: " << e.what() << " (please report this with the input that caused it)\n";
-    return 3;
+    return internal_error;
   }
-  return 2;
+  return usage_error;
 }

@@ -136,7 +136,8 @@ bool InterruptGuard::requested() { return g_signal != 0; }
 void InterruptGuard::check(const std::string& where) {
   if (g_signal != 0)
     throw Interrupted(std::string("interrupted by ") + (g_signal == SIGTERM ? "SIGTERM" : "Ctrl-C (SIGINT)") + " during " + where +
-                      "; no results were written");
+                          "; no results were written",
+                      static_cast<int>(g_signal));
 }
 
 }  // namespace nlgeo::app

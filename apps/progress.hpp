@@ -52,10 +52,15 @@ class Progress {
   bool bar_shown_ = false;
 };
 
-/// The run was interrupted (SIGINT/SIGTERM). apps/ exit with 130.
+/// The run was interrupted by a signal (SIGINT or SIGTERM). apps/ exit with 128 + the signal's
+/// number, as a shell reports a process the signal killed: 130 for Ctrl-C, 143 for SIGTERM.
 class Interrupted : public Error {
  public:
-  using Error::Error;
+  Interrupted(const std::string& what, int signal) : Error(what), signal_(signal) {}
+  int signal() const { return signal_; }
+
+ private:
+  int signal_;
 };
 
 /// While alive, SIGINT and SIGTERM set a flag instead of killing the process (a second signal

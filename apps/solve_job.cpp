@@ -2,7 +2,13 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 
 #include <algorithm>
 #include <chrono>
@@ -52,16 +58,86 @@ std::string number(double v) {
 
 // ---------------------------------------------------------------------------------------------
 // Output staging: every file goes into DIR/.nlgeo-partial-<pid>/ and is moved into DIR only when
-// the run is complete; the destructor removes the staging directory of a failed run.
+// the run is complete; the destructor removes the staging directory of a failed run. One run at a
+// time owns DIR: an exclusive lock on DIR/.nlgeo-lock, so a second run into the same directory
+// refuses at once instead of mixing its files with the first one's.
+
+/// An exclusive, non-blocking flock on `path`, released (and the file removed) on destruction.
+class DirectoryLock {
+ public:
+  explicit DirectoryLock(const fs::path& path) : path_(path) {
+    for (int attempt = 0; attempt < 8; ++attempt) {
+      fd_ = ::open(path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+      if (fd_ < 0) throw OutputError("cannot create the lock file '" + path_.string() + "': " + std::strerror(errno) + "; choose a writable directory with --out DIR");
+      if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+        std::string owner;
+        std::ifstream(path_) >> owner;
+        ::close(fd_);
+        fd_ = -1;
+        throw OutputError("another nlgeo run" + (owner.empty() ? std::string() : " (process " + owner + ")") + " is writing into '" +
+                          path_.parent_path().string() + "'; wait for it to finish or choose another directory with --out DIR");
+      }
+      // The holder before us may have removed the file after we opened it: lock the file that
+      // is there now, or two runs would each hold a lock on a different file.
+      struct stat held{}, now{};
+      if (::fstat(fd_, &held) == 0 && ::stat(path_.c_str(), &now) == 0 && held.st_ino == now.st_ino && held.st_dev == now.st_dev) {
+        const std::string pid = std::to_string(::getpid()) + "\n";
+        if (::ftruncate(fd_, 0) == 0) {
+          const ssize_t written = ::write(fd_, pid.data(), pid.size());  // the pid is only for the message
+          (void)written;
+        }
+        return;
+      }
+      ::close(fd_);
+      fd_ = -1;
+    }
+    throw OutputError("cannot lock '" + path_.parent_path().string() + "': other runs keep replacing its lock; choose another directory with --out DIR");
+  }
+  ~DirectoryLock() {
+    if (fd_ < 0) return;
+    ::unlink(path_.c_str());  // while still held: the next run creates a fresh one
+    ::close(fd_);
+  }
+  DirectoryLock(const DirectoryLock&) = delete;
+  DirectoryLock& operator=(const DirectoryLock&) = delete;
+
+ private:
+  fs::path path_;
+  int fd_ = -1;
+};
+
+/// Refuses an output directory that holds one of the run's inputs: the results would be mixed
+/// with them, and the clean-up of stale frames (solution_*.vti, report.json) could remove a
+/// file of the user's.
+void refuse_input_directory(const fs::path& dir, const std::vector<fs::path>& inputs) {
+  std::error_code ec;
+  for (const fs::path& input : inputs) {
+    if (input.empty() || !fs::exists(dir, ec)) continue;
+    const fs::path parent = fs::absolute(input, ec).parent_path();
+    if (fs::equivalent(parent, dir, ec))
+      throw OutputError("the output directory '" + dir.string() + "' is the directory of the run's input '" + input.filename().string() +
+                        "': the results would be mixed with the inputs, and stale results there removed; choose another directory with --out DIR");
+  }
+}
+
 class OutputStaging {
  public:
-  explicit OutputStaging(fs::path dir) : dir_(std::move(dir)) {
+  OutputStaging(fs::path dir, const std::vector<fs::path>& inputs) : dir_(std::move(dir)) {
     std::error_code ec;
     if (dir_.empty()) throw OutputError("the output directory is empty; pass --out DIR or set output.dir");
+    if (fs::exists(dir_, ec) && !fs::is_directory(dir_, ec))
+      throw OutputError("the output directory '" + dir_.string() + "' is an existing file, not a directory; choose another directory with --out DIR");
+    refuse_input_directory(dir_, inputs);
     created_ = fs::create_directories(dir_, ec);
     if (ec || !fs::is_directory(dir_))
       throw OutputError("cannot create the output directory '" + dir_.string() + "'" + (ec ? ": " + ec.message() : std::string()) +
                         "; choose a writable directory with --out DIR");
+    try {
+      lock_ = std::make_unique<DirectoryLock>(dir_ / ".nlgeo-lock");
+    } catch (...) {
+      if (created_) fs::remove(dir_, ec);
+      throw;
+    }
     staging_ = dir_ / (".nlgeo-partial-" + std::to_string(::getpid()));
     fs::remove_all(staging_, ec);
     fs::create_directory(staging_, ec);
@@ -74,6 +150,7 @@ class OutputStaging {
   ~OutputStaging() {
     std::error_code ec;
     fs::remove_all(staging_, ec);  // empty after a commit
+    lock_.reset();
     // A failed run that created the output directory leaves no empty directory behind either.
     if (created_ && !committed_ && fs::is_empty(dir_, ec)) fs::remove(dir_, ec);
   }
@@ -107,6 +184,7 @@ class OutputStaging {
 
  private:
   fs::path dir_, staging_;
+  std::unique_ptr<DirectoryLock> lock_;
   std::vector<std::string> names_;
   bool created_ = false, committed_ = false;
 };
@@ -383,7 +461,7 @@ class WorkerProgress {
 
 SolveResult run_solve(const Scene& scene, const fs::path& out_dir, Progress& progress) {
   const auto run_start = Clock::now();
-  OutputStaging staging(out_dir);
+  OutputStaging staging(out_dir, {scene.file, scene.geometry.mesh});
   Plan plan = make_plan(scene);
   StageLog log(plan);
   json report;

@@ -59,14 +59,17 @@ class Workspace {
 /// printed once the mesh is loaded (checks that need the mesh, or run after it, come later).
 enum class Echo { forbidden, allowed };
 
-/// The refusal contract: non-zero exit (1, not a crash or a CLI11 usage code), exactly one
+/// Exit codes of the classes of failure (README, "Bad input").
+constexpr int kInput = 1, kParameter = 3, kOutput = 4;
+
+/// The refusal contract: the exit code of its class (not a crash), exactly one
 /// "nlgeo: error:" line on stderr, last, containing every keyword; the only other stderr line
 /// allowed is the echo of the loaded mesh; and the output directory stays empty (no output, no
 /// report, no ".name.tmp.*" temporary).
 void expect_refusal(const Workspace& ws, const std::vector<std::string>& args, const std::vector<std::string>& keywords,
-                    Echo echo) {
+                    Echo echo, int code = kInput) {
   const RunResult r = ws.run(args);
-  EXPECT_EQ(r.exit_code, 1) << "stderr: " << r.err;
+  EXPECT_EQ(r.exit_code, code) << "stderr: " << r.err;
   const std::vector<std::string> lines = lines_of(r.err);
   ASSERT_FALSE(lines.empty()) << "nothing on stderr";
   if (echo == Echo::forbidden) {
@@ -99,10 +102,10 @@ void expect_mesh_refusal(const Workspace& ws, const fs::path& mesh, std::vector<
 
 /// Refusal of bob_small.ply with these extra options (voxel, fields, output), --report in out/.
 void expect_option_refusal(const Workspace& ws, const std::vector<std::string>& options,
-                           const std::vector<std::string>& keywords, Echo echo) {
+                           const std::vector<std::string>& keywords, Echo echo, int code = kParameter) {
   std::vector<std::string> args{"sdf", bundled("bob_small.ply").string(), "--report", ws.out("report.json").string()};
   args.insert(args.end(), options.begin(), options.end());
-  expect_refusal(ws, args, keywords, echo);
+  expect_refusal(ws, args, keywords, echo, code);
 }
 
 nlohmann::json parse_json(const std::string& text) {
@@ -320,13 +323,13 @@ TEST(Cli, SdfRefusesMissingOutputDirectory) {
   Workspace ws;
   const fs::path missing = ws.out("no_such_dir") / "field.vti";
   expect_option_refusal(ws, {"--voxel", "0.05", "--out", missing.string()}, {"does not exist", "mkdir -p", "no_such_dir"},
-                        Echo::forbidden);
+                        Echo::forbidden, kOutput);
   // A missing report directory is refused the same way, and the field is not written either.
   const fs::path missing_report = ws.out("no_such_dir") / "report.json";
   expect_refusal(ws,
                  {"sdf", bundled("bob_small.ply").string(), "--voxel", "0.05", "--out", ws.out("field.vti").string(),
                   "--report", missing_report.string()},
-                 {"does not exist", "no_such_dir"}, Echo::forbidden);
+                 {"does not exist", "no_such_dir"}, Echo::forbidden, kOutput);
 }
 
 // ---- nlgeo sdf: success, help ---------------------------------------------------------------------
@@ -409,7 +412,7 @@ TEST(Cli, VerifyPrintsATableAndWritesTheSameNumbersAsJson) {
 TEST(Cli, VerifyRefusesAnUnknownStudy) {
   Workspace ws;
   const RunResult r = ws.run({"verify", "example9"});
-  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.exit_code, kParameter);
   EXPECT_NE(r.err.find("unknown verification 'example9'"), std::string::npos) << r.err;
   EXPECT_TRUE(fs::is_empty(ws.out_dir()));
 }
@@ -440,7 +443,7 @@ TEST(Cli, EveryBackendAndSignRunsWithTheDefaultFields) {
   fs::remove(ws.out("f.vti"));
   fs::remove(ws.out("r.json"));
   expect_refusal(ws, {"sdf", bundled("bob_small.ply").string(), "--voxel", "0.1", "--backend", "vdb", "--fields", "curvature"},
-                 {"curvature field", "--backend exact"}, Echo::allowed);
+                 {"curvature field", "--backend exact"}, Echo::allowed, kParameter);
 }
 
 TEST(Cli, SdfOrientsAnInwardWoundBoxAndSaysSo) {

@@ -20,6 +20,7 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <tuple>
 #include <vector>
 
 #include "apps/planner.hpp"
@@ -72,9 +73,13 @@ json read_vtk(const fs::path& file, const std::string& array) {
   return json::parse(text);
 }
 
-/// The refusal contract: exit 1, one error line (last) containing each keyword, output dir empty.
-void expect_refusal(const TempDir& dir, const RunResult& r, const std::vector<std::string>& keywords) {
-  EXPECT_EQ(r.exit_code, 1) << r.err;
+/// Exit codes of the classes of failure (README, "Bad input").
+constexpr int kInput = 1, kParameter = 3, kOutput = 4;
+
+/// The refusal contract: the exit code of its class, one error line (last) containing each
+/// keyword, output dir empty.
+void expect_refusal(const TempDir& dir, const RunResult& r, const std::vector<std::string>& keywords, int code = kParameter) {
+  EXPECT_EQ(r.exit_code, code) << r.err;
   const std::vector<std::string> lines = lines_of(r.err);
   ASSERT_EQ(lines.size(), 1U) << r.err;
   EXPECT_EQ(lines.back().rfind("nlgeo: error: ", 0), 0U) << r.err;
@@ -225,7 +230,7 @@ TEST(SolveScenes, SurfaceThatEnclosesNothingIsRefused) {
   const TempDir dir("solve-moebius");
   const fs::path scene = dir.write("moebius.toml", "[geometry]\nmesh = \"" + bundled("moebius.obj").string() +
                                                        "\"\n[discretization]\nh = 0.05\n[problem]\n[[problem.boundary]]\ng = 0\n");
-  expect_refusal(dir, solve(dir, scene, {}), {"cannot define a domain", "non-orientable"});
+  expect_refusal(dir, solve(dir, scene, {}), {"cannot define a domain", "non-orientable"}, kInput);
 }
 
 TEST(SolveScenes, TransientRunWritesATimeSeries) {
@@ -497,7 +502,7 @@ TEST(SolveBadInput, SceneErrorsNameFileLineAndKeyAndWriteNothing) {
   const fs::path lid = dir.write("lid.toml", kBall + "[problem]\n[[problem.boundary]]\nregion = \"lid\"\ng = 0\n");
   const fs::path fresh = dir.path() / "fresh" / "out";
   const RunResult r = run_nlgeo(dir.path(), {"solve", lid.string(), "--out", fresh.string(), "--quiet"});
-  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_EQ(r.exit_code, kParameter) << r.err;
   EXPECT_FALSE(fs::exists(fresh)) << "left an empty output directory";
 }
 
@@ -506,7 +511,7 @@ TEST(SolveBadInput, UnwritableOutputDirectoryIsRefusedBeforeAnyWork) {
   const fs::path blocker = dir.write("file", "not a directory");
   const fs::path scene = dir.write("ball.toml", kBall + "[problem]\n[[problem.boundary]]\ntype = \"robin\"\nalpha = 1\n");
   const RunResult r = run_nlgeo(dir.path(), {"solve", scene.string(), "--out", (blocker / "out").string(), "--quiet"});
-  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_EQ(r.exit_code, kOutput) << r.err;
   EXPECT_NE(r.err.find("cannot create the output directory"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("--out"), std::string::npos) << r.err;
 }
@@ -563,33 +568,76 @@ TEST(SolveBadInput, LayerThatMissesTheSurfaceAreaIsWarnedWithTheNumbers) {
   EXPECT_TRUE(report_of(quiet)["warnings"].empty()) << report_of(quiet)["warnings"].dump();
 }
 
-TEST(SolveBadInput, InterruptedRunExitsNonZeroAndLeavesNothing) {
-  const TempDir dir("solve-interrupt");
-  const fs::path out = dir.path() / "out";
-  const fs::path err = dir.path() / "stderr.txt";
-  // Example 3 without a steady stop and with t_end far away: it steps until interrupted.
-  const std::string command = nlgeo_test::shell_quote(NLGEO_BINARY) + " solve " + nlgeo_test::shell_quote(scene_file("paper_example3.toml").string()) +
+/// A run of Example 3 that steps until it is stopped (no steady stop, t_end far away), its
+/// stderr going to `err`; returns once it is stepping and has staged a few frames.
+pid_t start_endless_run(const fs::path& out, const fs::path& err) {
+  const std::string command = "exec " + nlgeo_test::shell_quote(NLGEO_BINARY) + " solve " + nlgeo_test::shell_quote(scene_file("paper_example3.toml").string()) +
                               " --out " + nlgeo_test::shell_quote(out.string()) +
                               " --set time.t_end=1e9 --set time.steady_tolerance=0 --set time.output_every=1000 2>" + nlgeo_test::shell_quote(err.string());
+  // exec, so that the signal reaches nlgeo itself, not only the shell
   const char* argv[] = {"/bin/sh", "-c", command.c_str(), nullptr};
-  // exec so the signal reaches nlgeo itself, not only the shell
-  const std::string exec_command = "exec " + command;
-  argv[2] = exec_command.c_str();
   pid_t pid = 0;
-  ASSERT_EQ(posix_spawn(&pid, "/bin/sh", nullptr, nullptr, const_cast<char* const*>(argv), environ), 0);
+  if (posix_spawn(&pid, "/bin/sh", nullptr, nullptr, const_cast<char* const*>(argv), environ) != 0) return -1;
   const auto start = std::chrono::steady_clock::now();
   while (read_bytes(err).find("time stepping") == std::string::npos && std::chrono::steady_clock::now() - start < std::chrono::seconds(60))
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   std::this_thread::sleep_for(std::chrono::milliseconds(300));  // a few frames are staged by now
-  ASSERT_EQ(::kill(pid, SIGINT), 0);
+  return pid;
+}
+
+TEST(SolveBadInput, InterruptedRunExitsNonZeroAndLeavesNothing) {
+  // SIGTERM (a batch system's stop, `kill`) is handled like Ctrl-C; the exit code says which.
+  for (const auto& [signal, code, words] : {std::tuple{SIGINT, 130, "interrupted by Ctrl-C"}, std::tuple{SIGTERM, 143, "interrupted by SIGTERM"}}) {
+    SCOPED_TRACE(words);
+    const TempDir dir("solve-interrupt");
+    const fs::path out = dir.path() / "out", err = dir.path() / "stderr.txt";
+    const pid_t pid = start_endless_run(out, err);
+    ASSERT_GT(pid, 0);
+    ASSERT_EQ(::kill(pid, signal), 0);
+    int status = 0;
+    ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+    ASSERT_TRUE(WIFEXITED(status)) << "killed instead of exiting cleanly";
+    EXPECT_EQ(WEXITSTATUS(status), code);
+    const std::string text = read_bytes(err);
+    EXPECT_NE(text.find(std::string("nlgeo: error: ") + words), std::string::npos) << text;
+    EXPECT_NE(text.find("no results were written"), std::string::npos) << text;
+    EXPECT_FALSE(fs::exists(out)) << "left behind: " << joined(listing(out));
+  }
+}
+
+TEST(SolveBadInput, SecondRunIntoTheSameDirectoryRefusesAndLeavesTheFirstWhole) {
+  const TempDir dir("solve-collide");
+  const fs::path out = dir.path() / "out", err = dir.path() / "stderr.txt";
+  const pid_t first = start_endless_run(out, err);
+  ASSERT_GT(first, 0);
+  const std::vector<std::string> staged = listing(out);
+  const RunResult second = run_nlgeo(dir.path(), {"solve", scene_file("paper_example3.toml").string(), "--out", out.string(), "--quiet"});
+  EXPECT_EQ(second.exit_code, 4) << second.err;
+  EXPECT_NE(second.err.find("another nlgeo run (process " + std::to_string(first) + ") is writing into"), std::string::npos) << second.err;
+  EXPECT_EQ(lines_of(second.err).size(), 1U) << second.err;
+  EXPECT_EQ(listing(out), staged) << "the second run touched the first one's directory";
+  ASSERT_EQ(::kill(first, SIGTERM), 0);
   int status = 0;
-  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
-  ASSERT_TRUE(WIFEXITED(status)) << "killed instead of exiting cleanly";
-  EXPECT_EQ(WEXITSTATUS(status), 130);
-  const std::string text = read_bytes(err);
-  EXPECT_NE(text.find("nlgeo: error: interrupted by Ctrl-C"), std::string::npos) << text;
-  EXPECT_NE(text.find("no results were written"), std::string::npos) << text;
-  EXPECT_TRUE(listing(out).empty()) << "left behind: " << joined(listing(out));
+  ASSERT_EQ(::waitpid(first, &status, 0), first);
+  // The lock goes with the run: a third run into the same directory succeeds and is whole.
+  const RunResult third = run_nlgeo(dir.path(), {"solve", scene_file("paper_example3.toml").string(), "--out", out.string(), "--quiet"});
+  ASSERT_EQ(third.exit_code, 0) << third.err;
+  EXPECT_TRUE(fs::exists(out / "report.json"));
+  EXPECT_FALSE(fs::exists(out / ".nlgeo-lock"));
+}
+
+TEST(SolveBadInput, OutputDirectoryThatIsAFileOrHoldsTheInputIsRefused) {
+  const TempDir dir("solve-outdir");
+  const fs::path file = dir.write("taken", "a file");
+  const fs::path scene = dir.write("ball.toml", kBall + "[problem]\n[[problem.boundary]]\ntype = \"robin\"\nalpha = 1\n");
+  const RunResult r = run_nlgeo(dir.path(), {"solve", scene.string(), "--out", file.string(), "--quiet"});
+  EXPECT_EQ(r.exit_code, 4) << r.err;
+  EXPECT_NE(r.err.find("is an existing file, not a directory"), std::string::npos) << r.err;
+  const auto before = listing(dir.path());
+  const RunResult own = run_nlgeo(dir.path(), {"solve", scene.string(), "--out", dir.path().string(), "--quiet"});
+  EXPECT_EQ(own.exit_code, 4) << own.err;
+  EXPECT_NE(own.err.find("is the directory of the run's input 'ball.toml'"), std::string::npos) << own.err;
+  EXPECT_EQ(listing(dir.path()), before);
 }
 
 }  // namespace
