@@ -8,6 +8,7 @@ add_library(nlgeo_app STATIC
   solve_job.cpp
   json_report.cpp
   geometry_warnings.cpp
+  domain_checks.cpp
 )
 target_include_directories(nlgeo_app PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(nlgeo_app PUBLIC nlgeo_geometry nlgeo_nonlocal nlgeo_warnings nlohmann_json::nlohmann_json PRIVATE muparser::muparser tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json TBB::tbb)

@@ -91,7 +91,7 @@ std::vector<DenseArray> dense_arrays(const SdfResult& result) {
 }
 
 std::string bad_extension(const std::string& out) {
-  return "output '" + out + "' must end in .vti (ParaView ImageData of the box), .vtp (ParaView points of the band) or .vdb (OpenVDB)";
+  return "--out: output '" + out + "' must end in .vti (ParaView ImageData of the box), .vtp (ParaView points of the band) or .vdb (OpenVDB)";
 }
 
 void write_outputs(const SdfResult& result, const SdfArgs& args) {
@@ -163,12 +163,19 @@ Command register_sdf(CLI::App& app) {
       threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
                                                       static_cast<std::size_t>(args->threads));
     // Refuse unwritable outputs before doing any work.
+    auto writable = [](const std::string& flag, const std::string& path) {
+      try {
+        ensure_writable_target(path);
+      } catch (const OutputError& e) {
+        throw OutputError(flag + ": " + e.what());
+      }
+    };
     if (!args->out.empty()) {
       const std::string ext = std::filesystem::path(args->out).extension().string();
       if (ext != ".vti" && ext != ".vdb" && ext != ".vtp") throw ParameterError(bad_extension(args->out));
-      ensure_writable_target(args->out);
+      writable("--out", args->out);
     }
-    if (!args->report.empty()) ensure_writable_target(args->report);
+    if (!args->report.empty()) writable("--report", args->report);
     const auto start = Clock::now();
     TriangleMesh mesh = load_mesh(args->mesh.path, args->mesh.load_options());
     const double load_seconds = std::chrono::duration<double>(Clock::now() - start).count();

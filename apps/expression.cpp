@@ -53,6 +53,7 @@ struct Expression::Impl {
   std::string text;
   std::vector<std::string> names;
   std::vector<std::string> used;
+  std::string label;
   mutable tbb::enumerable_thread_specific<std::unique_ptr<Instance>> instances;
 };
 
@@ -83,13 +84,16 @@ double Expression::operator()(std::span<const double> values) const {
   }
   if (!std::isfinite(result)) {
     std::ostringstream msg;
-    msg << "expression '" << impl_->text << "' is not finite (" << result << ") at ";
-    for (std::size_t i = 0; i < values.size(); ++i) msg << (i ? ", " : "") << impl_->names[i] << " = " << values[i];
-    msg << "; check its domain (sqrt, log, division)";
+    if (!impl_->label.empty()) msg << impl_->label << ": ";
+    msg << "expression '" << impl_->text << "' is not finite (" << result << ") at (" << joined(impl_->names) << ") = (";
+    for (std::size_t i = 0; i < values.size(); ++i) msg << (i ? ", " : "") << values[i];
+    msg << "); check its domain (sqrt, log, division)";
     throw ParameterError(msg.str());
   }
   return result;
 }
+
+void Expression::set_label(std::string label) { impl_->label = std::move(label); }
 
 const std::string& Expression::text() const { return impl_->text; }
 const std::vector<std::string>& Expression::variables() const { return impl_->names; }

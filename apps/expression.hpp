@@ -30,6 +30,10 @@ class Expression {
   double operator()(std::span<const double> values) const;
   double operator()(std::initializer_list<double> values) const { return (*this)(std::span<const double>(values.begin(), values.size())); }
 
+  /// Where the expression comes from ("scene.toml:12: problem.source"): the start of the message
+  /// of a value that is not finite.
+  void set_label(std::string label);
+
   const std::string& text() const;
   const std::vector<std::string>& variables() const;
   /// Whether the expression reads `variable` (e.g. nx: data that vary along Γ need closest points;

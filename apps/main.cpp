@@ -57,7 +57,12 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return e.get_exit_code() == 0 ? app.exit(e) : (app.exit(e), usage_error);
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
+    app.exit(e);
+    // A value the option refuses (out of its range or set, not a number) is a value out of
+    // range like --voxel 0; an unknown flag, a missing value or argument is a wrong command line.
+    const bool value = dynamic_cast<const CLI::ValidationError*>(&e) != nullptr || dynamic_cast<const CLI::ConversionError*>(&e) != nullptr;
+    return value ? parameter_error : usage_error;
   }
   try {
     if (app.got_subcommand("check")) return check();

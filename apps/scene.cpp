@@ -457,10 +457,17 @@ struct LengthTexts {
 /// A length: a number (world units) or "k h"; `allow_zero` for mu (0 means δ).
 double read_length(const Section& s, const std::string& k, const std::string& fallback, double h, bool allow_zero,
                    std::string& text) {
+  // A multiple of h must be a length: finite (h = 1e308 makes "3h" infinite).
+  auto scaled = [&](const std::string& form, double factor) {
+    const double v = factor * h;
+    if (!std::isfinite(v)) s.fail(k, in_quotes(form) + " is not finite: " + number_text(factor) + " x h = " + number_text(factor) + " x " +
+                                     number_text(h) + " overflows; give h in the units of the part (e.g. h = 0.02)");
+    return v;
+  };
   const toml::node* n = s.find(k);
   if (n == nullptr) {
     text = fallback;
-    return fallback == "0" ? 0.0 : *h_multiple(fallback) * h;
+    return fallback == "0" ? 0.0 : scaled(fallback, *h_multiple(fallback));
   }
   if (n->is_integer() || n->is_floating_point()) {
     const double v = *s.number(k, allow_zero ? Bound::non_negative : Bound::positive);
@@ -471,7 +478,7 @@ double read_length(const Section& s, const std::string& k, const std::string& fa
   text = *s.string(k);
   const std::optional<double> factor = h_multiple(text);
   if (!factor) s.fail(k, in_quotes(text) + " is not a length; write a number (world units) or \"3h\" (3 times h)");
-  return *factor * h;
+  return scaled(text, *factor);
 }
 
 SceneGeometry read_geometry(const Context& ctx, const toml::table& root) {
@@ -492,10 +499,10 @@ SceneGeometry read_geometry(const Context& ctx, const toml::table& root) {
     const std::filesystem::path given = s.required_string("mesh", "mesh = \"mesh.obj\"");
     g.mesh = given.is_relative() && !ctx.base.empty() ? (ctx.base / given).lexically_normal() : given;
     std::error_code ec;
-    if (!std::filesystem::is_regular_file(g.mesh, ec))
-      s.fail("mesh", "mesh file " + in_quotes(g.mesh.string()) +
-                         " not found; check the path; it is relative to the scene file's directory (" +
-                         (ctx.base.empty() ? std::string(".") : ctx.base.string()) + ")");
+    if (!std::filesystem::is_regular_file(g.mesh, ec))  // a file the scene needs: an input error, not a value's
+      throw InputError(s.where("mesh") + ": " + s.key("mesh") + ": mesh file " + in_quotes(g.mesh.string()) +
+                       " not found; check the path; it is relative to the scene file's directory (" +
+                       (ctx.base.empty() ? std::string(".") : ctx.base.string()) + ")");
     g.scale = s.number("scale", 1.0, Bound::positive);
     g.translate = s.vector("translate", g.translate, 3, 3);
     g.repair = s.boolean("repair", false);
@@ -583,6 +590,9 @@ SceneDiscretization read_discretization(const Context& ctx, const toml::table& r
   SceneDiscretization d;
   d.h = s.required("h", "h = 0.02", Bound::positive);
   d.delta = read_length(s, "delta", "3h", d.h, false, texts.delta);
+  if (d.delta < d.h)
+    s.fail("delta", "the horizon delta = " + number_text(d.delta) + " is smaller than h = " + number_text(d.h) +
+                        ": no point would have a neighbour; use delta >= h (typically \"3h\")");
   if (s.find("epsilon") != nullptr) {
     d.epsilon = read_length(s, "epsilon", "", d.h, false, texts.epsilon);
   } else {
@@ -918,7 +928,7 @@ Scene parse_scene(std::string_view text, const std::string& name, const std::fil
     root = toml::parse(text, std::string_view(name));
   } catch (const toml::parse_error& e) {
     const std::uint32_t line = e.source().begin.line;
-    throw SceneError(name + (line > 0 ? ":" + std::to_string(line) : std::string()) +
+    throw InputError(name + (line > 0 ? ":" + std::to_string(line) : std::string()) +
                      ": TOML syntax error: " + std::string(e.description()) + " (column " +
                      std::to_string(e.source().begin.column) + "); fix the TOML syntax there");
   }
@@ -944,8 +954,9 @@ Scene load_scene(const std::filesystem::path& file, const std::vector<std::strin
   std::error_code ec;
   if (std::filesystem::is_directory(file, ec))
     throw InputError("scene file '" + file.string() + "' is a directory; give the .toml file");
+  if (!std::filesystem::exists(file, ec)) throw InputError("scene file '" + file.string() + "' does not exist; check the path");
   std::ifstream in(file, std::ios::binary);
-  if (!in) throw InputError("cannot read scene file '" + file.string() + "'; check the path");
+  if (!in) throw InputError("cannot read scene file '" + file.string() + "': permission denied or unreadable; check its permissions");
   std::ostringstream text;
   text << in.rdbuf();
   Scene scene = parse_scene(text.str(), file.string(), file.parent_path(), overrides);

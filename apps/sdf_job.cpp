@@ -31,7 +31,7 @@ void resolve(SdfSettings& s) {
   if (s.fields.empty()) s.fields = default_sdf_fields(s.backend);
   for (const std::string& f : s.fields)
     if (std::find(sdf_field_names().begin(), sdf_field_names().end(), f) == sdf_field_names().end())
-      throw ParameterError("unknown field '" + f + "'; choose from sdf, normal, closest, layer, phase, region, curvature");
+      throw ParameterError("--fields: unknown field '" + f + "'; choose from sdf, normal, closest, layer, phase, region, curvature");
   if (!(s.voxel > 0.0) || !std::isfinite(s.voxel)) {
     std::ostringstream msg;
     msg << "voxel size must be a positive number, got " << s.voxel << "; pass e.g. --voxel 0.01 (world units)";

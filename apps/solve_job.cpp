@@ -21,6 +21,7 @@
 #include <sstream>
 
 #include "apps/expression.hpp"
+#include "apps/domain_checks.hpp"
 #include "apps/geometry_warnings.hpp"
 #include "apps/json_report.hpp"
 #include "apps/planner.hpp"
@@ -68,14 +69,14 @@ class DirectoryLock {
   explicit DirectoryLock(const fs::path& path) : path_(path) {
     for (int attempt = 0; attempt < 8; ++attempt) {
       fd_ = ::open(path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-      if (fd_ < 0) throw OutputError("cannot create the lock file '" + path_.string() + "': " + std::strerror(errno) + "; choose a writable directory with --out DIR");
+      if (fd_ < 0) throw OutputError("cannot create the lock file '" + path_.string() + "': " + std::strerror(errno) + "; choose a writable directory with --out DIR (or output.dir)");
       if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
         std::string owner;
         std::ifstream(path_) >> owner;
         ::close(fd_);
         fd_ = -1;
         throw OutputError("another nlgeo run" + (owner.empty() ? std::string() : " (process " + owner + ")") + " is writing into '" +
-                          path_.parent_path().string() + "'; wait for it to finish or choose another directory with --out DIR");
+                          path_.parent_path().string() + "'; wait for it to finish or choose another directory with --out DIR (or output.dir)");
       }
       // The holder before us may have removed the file after we opened it: lock the file that
       // is there now, or two runs would each hold a lock on a different file.
@@ -91,7 +92,7 @@ class DirectoryLock {
       ::close(fd_);
       fd_ = -1;
     }
-    throw OutputError("cannot lock '" + path_.parent_path().string() + "': other runs keep replacing its lock; choose another directory with --out DIR");
+    throw OutputError("cannot lock '" + path_.parent_path().string() + "': other runs keep replacing its lock; choose another directory with --out DIR (or output.dir)");
   }
   ~DirectoryLock() {
     if (fd_ < 0) return;
@@ -116,7 +117,7 @@ void refuse_input_directory(const fs::path& dir, const std::vector<fs::path>& in
     const fs::path parent = fs::absolute(input, ec).parent_path();
     if (fs::equivalent(parent, dir, ec))
       throw OutputError("the output directory '" + dir.string() + "' is the directory of the run's input '" + input.filename().string() +
-                        "': the results would be mixed with the inputs, and stale results there removed; choose another directory with --out DIR");
+                        "': the results would be mixed with the inputs, and stale results there removed; choose another directory with --out DIR (or output.dir)");
   }
 }
 
@@ -125,34 +126,43 @@ class OutputStaging {
   OutputStaging(fs::path dir, const std::vector<fs::path>& inputs) : dir_(std::move(dir)) {
     std::error_code ec;
     if (dir_.empty()) throw OutputError("the output directory is empty; pass --out DIR or set output.dir");
-    if (fs::exists(dir_, ec) && !fs::is_directory(dir_, ec))
-      throw OutputError("the output directory '" + dir_.string() + "' is an existing file, not a directory; choose another directory with --out DIR");
+    // The highest directory this run creates (removed again, with what it made below it, when
+    // the run fails), and no existing file in the way.
+    for (fs::path p = dir_; !p.empty(); p = p.parent_path()) {
+      if (fs::exists(p, ec)) {
+        if (!fs::is_directory(p, ec))
+          throw OutputError("the output directory '" + dir_.string() + "' cannot be made: '" + p.string() +
+                            "' is an existing file, not a directory; choose another directory with --out DIR (or output.dir)");
+        break;
+      }
+      first_created_ = p;
+      if (p == p.parent_path()) break;
+    }
     refuse_input_directory(dir_, inputs);
     created_ = fs::create_directories(dir_, ec);
     if (ec || !fs::is_directory(dir_))
       throw OutputError("cannot create the output directory '" + dir_.string() + "'" + (ec ? ": " + ec.message() : std::string()) +
-                        "; choose a writable directory with --out DIR");
+                        "; choose a writable directory with --out DIR (or output.dir)");
     try {
       lock_ = std::make_unique<DirectoryLock>(dir_ / ".nlgeo-lock");
     } catch (...) {
-      if (created_) fs::remove(dir_, ec);
+      remove_created();
       throw;
     }
     staging_ = dir_ / (".nlgeo-partial-" + std::to_string(::getpid()));
     fs::remove_all(staging_, ec);
     fs::create_directory(staging_, ec);
-    if (ec) throw OutputError("cannot write into the output directory '" + dir_.string() + "': " + ec.message() + "; choose a writable directory with --out DIR");
+    if (ec) throw OutputError("cannot write into the output directory '" + dir_.string() + "': " + ec.message() + "; choose a writable directory with --out DIR (or output.dir)");
     // Directories can be listable but not writable: prove a file can be created.
     const fs::path probe = staging_ / "probe";
-    { std::ofstream out(probe); if (!out) throw OutputError("cannot write files in '" + dir_.string() + "'; choose a writable directory with --out DIR"); }
+    { std::ofstream out(probe); if (!out) throw OutputError("cannot write files in '" + dir_.string() + "'; choose a writable directory with --out DIR (or output.dir)"); }
     fs::remove(probe, ec);
   }
   ~OutputStaging() {
     std::error_code ec;
     fs::remove_all(staging_, ec);  // empty after a commit
     lock_.reset();
-    // A failed run that created the output directory leaves no empty directory behind either.
-    if (created_ && !committed_ && fs::is_empty(dir_, ec)) fs::remove(dir_, ec);
+    if (!committed_) remove_created();
   }
   OutputStaging(const OutputStaging&) = delete;
   OutputStaging& operator=(const OutputStaging&) = delete;
@@ -181,9 +191,25 @@ class OutputStaging {
     committed_ = true;
   }
   const std::vector<std::string>& names() const { return names_; }
+  /// Bytes free for this run on the output directory's file system.
+  std::uintmax_t available_bytes() const {
+    std::error_code ec;
+    const fs::space_info space = fs::space(dir_, ec);
+    return ec ? std::numeric_limits<std::uintmax_t>::max() : space.available;
+  }
 
  private:
-  fs::path dir_, staging_;
+  /// A failed run leaves none of the directories it created behind (only empty ones are removed).
+  void remove_created() {
+    if (!created_ || first_created_.empty()) return;
+    std::error_code ec;
+    for (fs::path p = dir_;; p = p.parent_path()) {
+      if (!fs::is_empty(p, ec) || !fs::remove(p, ec)) return;
+      if (p == first_created_ || p == p.parent_path()) return;
+    }
+  }
+
+  fs::path dir_, staging_, first_created_;
   std::unique_ptr<DirectoryLock> lock_;
   std::vector<std::string> names_;
   bool created_ = false, committed_ = false;
@@ -269,6 +295,7 @@ struct CompiledData {
   std::shared_ptr<Expression> add(const SceneExpression& e, const std::vector<std::string>& vars) {
     try {
       auto p = std::make_shared<Expression>(e.text, vars);
+      p->set_label(e.where + ": " + e.key);
       keep.push_back(p);
       return p;
     } catch (const ParameterError& err) {
@@ -432,6 +459,28 @@ double collar_flux(const System& sys, const std::vector<double>& u, const std::v
   for (std::size_t a = 0; a < n; ++a)
     if (!sys.fixed[a]) flux += sys.points.volume[a] * (lcu[a] - u[a] * lc[a]);
   return flux;
+}
+
+/// A transient run whose frames would not fit on the output's disk is refused before it steps
+/// (it would fail, or fill the disk, hours later): frames × (the arrays of a frame + header).
+void refuse_frames_beyond_disk(const System& sys, const SceneTime& time, const std::vector<DenseArray>& static_arrays, bool solution, bool error,
+                               std::uintmax_t available, const fs::path& dir) {
+  double dt = time.dt;
+  if (!(dt > 0.0)) dt = 0.9 * explicit_dt_limit(sys);
+  if (!(dt > 0.0)) return;
+  const double steps = std::ceil(time.t_end / dt);
+  const double frames = 2.0 + (time.output_every > 0 ? std::floor(steps / time.output_every) : 0.0);
+  const auto nodes = static_cast<double>(sys.points.nodes.grid.node_count());
+  double per_node = 8.0 * ((solution ? 1.0 : 0.0) + (error ? 1.0 : 0.0));
+  for (const DenseArray& a : static_arrays) per_node += a.components * (a.kind == DenseArray::Kind::Float64 ? 8.0 : 4.0);
+  const double bytes = frames * (nodes * per_node + 4096.0);
+  if (bytes <= 0.95 * static_cast<double>(available)) return;
+  const double fitting = std::max(1.0, 0.5 * static_cast<double>(available) / (nodes * per_node + 4096.0) - 2.0);
+  const double every = std::ceil(steps / fitting);
+  auto whole = [](double v) { return v < 1e15 ? std::to_string(static_cast<long long>(v)) : number(v); };
+  throw OutputError("the transient run would write " + whole(frames) + " frames of " + number((nodes * per_node + 4096.0) / 1e6) + " MB each (" +
+                    number(bytes / 1e9) + " GB), but the disk of '" + dir.string() + "' has " + number(static_cast<double>(available) / 1e9) +
+                    " GB free; write fewer frames (time.output_every = " + whole(every) + " or more fills at most half of it), or free space");
 }
 
 /// Progress from worker threads (the band's and build_system's parallel loops): Ctrl-C throws
@@ -698,13 +747,24 @@ SolveResult run_solve(const Scene& scene, const fs::path& out_dir, Progress& pro
   spec.averaging_kernel = disc.averaging_kernel;
   spec.mu = disc.mu;
   spec.neumann_correction = problem.neumann_correction;
+  std::vector<VolumeData> volume_data;
   if (problem.kappa.given()) {
     auto k = data.add(problem.kappa, volume_variables());
+    volume_data.push_back({&problem.kappa, k.get(), true});
     if (!k->is_constant() || (*k)({0.0, 0.0, 0.0, 0.0}) != 1.0) spec.kappa = [k](const Vec3& x) { return (*k)({x[0], x[1], x[2], 0.0}); };
   }
   if (problem.source.given()) {
     auto f = data.add(problem.source, volume_variables());
+    volume_data.push_back({&problem.source, f.get(), false});
     spec.source = [f](const Vec3& x, double t) { return (*f)({x[0], x[1], x[2], t}); };
+  }
+  std::shared_ptr<Expression> initial_expr, exact_expr;
+  if (scene.time.initial.given()) volume_data.push_back({&scene.time.initial, (initial_expr = data.add(scene.time.initial, volume_variables())).get(), false});
+  if (problem.exact.given()) volume_data.push_back({&problem.exact, (exact_expr = data.add(problem.exact, volume_variables())).get(), false});
+  {  // Bad data somewhere in the domain is found now, not after the operator is built.
+    const auto t0 = Clock::now();
+    check_on_domain(volume_data, *field, covering_grid(domain.bounds, domain.dimension, h, h), 0.0);
+    log.ran("points", seconds_since(t0), {{"data_checked", volume_data.size()}});
   }
   // One condition per region id (entries were matched to regions before the band was built).
   if (plan.regions) {
@@ -804,8 +864,6 @@ SolveResult run_solve(const Scene& scene, const fs::path& out_dir, Progress& pro
   json solver;
   std::vector<std::pair<double, std::string>> frames;
   std::function<double(const Vec3&)> exact_at;
-  std::shared_ptr<Expression> exact_expr;
-  if (problem.exact.given()) exact_expr = data.add(problem.exact, volume_variables());
   const bool want_solution = wants(scene, "solution"), want_error = wants(scene, "error") && exact_expr != nullptr;
   // Frames: static arrays plus the solution (and error) at time t.
   auto frame_arrays = [&](const std::vector<double>& state, double t, double shift) {
@@ -859,15 +917,15 @@ SolveResult run_solve(const Scene& scene, const fs::path& out_dir, Progress& pro
     to.linear.tolerance = problem.tolerance;
     to.linear.max_iterations = problem.max_iterations;
     u.assign(sys.size(), 0.0);
-    if (time.initial.given()) {
-      auto init = data.add(time.initial, volume_variables());
+    if (initial_expr) {
       for (std::size_t a = 0; a < sys.size(); ++a) {
         const Vec3 x = sys.points.nodes.position(a);
-        u[a] = (*init)({x[0], x[1], x[2], 0.0});
+        u[a] = (*initial_expr)({x[0], x[1], x[2], 0.0});
       }
     }
     t0 = Clock::now();
     build_static_arrays();
+    refuse_frames_beyond_disk(sys, time, static_arrays, want_solution, want_error, staging.available_bytes(), out_dir);
     int frame = 0;
     auto frames_start = Clock::now();
     double frame_seconds = 0.0;

@@ -22,6 +22,9 @@ using std::string_view;
 
 std::string at_line(std::size_t line) { return "line " + std::to_string(line) + ": "; }
 
+/// "1 triangle", "3 triangles"; "1 vertex", "3 vertices".
+std::string count_of(std::int64_t n, const std::string& one, const std::string& many) { return std::to_string(n) + " " + (n == 1 ? one : many); }
+
 // ---- Encodings ----------------------------------------------------------------------------------
 
 template <std::size_t N>
@@ -53,20 +56,25 @@ void reject_wide_text(const std::string& bytes, const std::string& name) {
     fail(name, std::string("is ") + encoding + " text, which mesh readers do not read; save it as UTF-8 (or ASCII) text and load it again");
 }
 
-void strip_utf8_bom(std::string& bytes) {
-  if (starts_with(bytes, kUtf8)) bytes.erase(0, 3);  // assimp 5.2 has over-read on it
+/// Removes a UTF-8 byte-order mark (assimp 5.2 has over-read on it); returns its length.
+std::size_t strip_utf8_bom(std::string& bytes) {
+  if (!starts_with(bytes, kUtf8)) return 0;
+  bytes.erase(0, 3);
+  return 3;
 }
 
 /// A text format must be text: a NUL or another control byte means a binary file (or a
 /// wrong extension). Checks bytes [begin, end).
-void reject_binary_bytes(const std::string& bytes, std::size_t begin, std::size_t end, const std::string& name, const char* format) {
+/// `shift` is added to offsets in the message (the bytes of a stripped byte-order mark).
+void reject_binary_bytes(const std::string& bytes, std::size_t begin, std::size_t end, const std::string& name, const char* format,
+                         std::size_t shift = 0) {
   for (std::size_t i = begin; i < std::min(end, bytes.size()); ++i) {
     const auto c = static_cast<unsigned char>(bytes[i]);
     // Control bytes other than blanks; 0x1A (an old DOS end-of-file mark) is tolerated.
     if (c < 0x20 && c != '\n' && c != '\r' && c != '\t' && c != '\f' && c != '\v' && c != 0x1A) {
       char hex[8];
       std::snprintf(hex, sizeof hex, "0x%02X", c);
-      fail(name, std::string("is not a text file (byte ") + hex + " at offset " + std::to_string(i) + "), but " + format +
+      fail(name, std::string("is not a text file (byte ") + hex + " at offset " + std::to_string(i + shift) + "), but " + format +
                      " files are text; is it a binary file with the wrong extension?");
     }
   }
@@ -190,7 +198,6 @@ void check_index(std::int64_t index, std::int64_t vertices, const std::string& n
 // ---- OFF ----------------------------------------------------------------------------------------
 
 void check_off(const std::string& bytes, const std::string& name) {
-  reject_binary_bytes(bytes, 0, bytes.size(), name, "OFF");
   Lines lines(bytes, 0);
   string_view line;
   std::vector<string_view> tok;
@@ -215,7 +222,7 @@ void check_off(const std::string& bytes, const std::string& name) {
   // Text: a vertex is at least three one-character numbers with separators ("0 0 0\n"), a face
   // at least a count and an index ("1 0\n"). One byte of slack for a missing final newline.
   const std::size_t left = lines.remaining() + 1;
-  const std::string declared = std::to_string(nv) + " vertices and " + std::to_string(nf) + " faces";
+  const std::string declared = count_of(nv, "vertex", "vertices") + " and " + count_of(nf, "face", "faces");
   if (nv > static_cast<std::int64_t>(left / 6)) fail_capacity(name, declared, left - 1, static_cast<std::int64_t>(left / 6), "vertices (a vertex takes at least 6 bytes)");
   if (nf > static_cast<std::int64_t>((left - 6 * static_cast<std::size_t>(nv)) / 4))
     fail_capacity(name, declared, left - 1, static_cast<std::int64_t>((left - 6 * static_cast<std::size_t>(nv)) / 4),
@@ -328,6 +335,13 @@ PlyHeader read_ply_header(const std::string& bytes, const std::string& name) {
     }
   }
   if (!format_seen) fail(name, "has no 'format' line in its PLY header; the header is corrupt, re-export it");
+  for (std::size_t a = 0; a < h.elements.size(); ++a) {
+    const PlyElement& e = h.elements[a];
+    if (e.count > 0 && e.properties.empty())
+      fail(name, "declares " + std::to_string(e.count) + " '" + e.name + "' elements with no properties; the header is corrupt, re-export it");
+    for (std::size_t b = 0; b < a; ++b)
+      if (h.elements[b].name == e.name) fail(name, "declares the element '" + e.name + "' twice in its PLY header; the header is corrupt, re-export it");
+  }
   if (h.body == 0) fail(name, "has no 'end_header' line: its header is cut off; re-export it");
   return h;
 }
@@ -343,7 +357,7 @@ std::size_t least_bytes(const PlyElement& e, bool ascii) {
 void check_ply_capacity(const PlyHeader& h, std::size_t left, const std::string& name) {
   const bool ascii = h.format == PlyHeader::Format::ascii;
   std::string declared;
-  for (const PlyElement& e : h.elements) declared += (declared.empty() ? "" : " and ") + std::to_string(e.count) + " " + e.name + " elements";
+  for (const PlyElement& e : h.elements) declared += (declared.empty() ? "" : " and ") + count_of(e.count, e.name + " element", e.name + " elements");
   std::size_t room = left + (ascii ? 1 : 0);
   for (const PlyElement& e : h.elements) {
     const std::size_t each = least_bytes(e, ascii);
@@ -351,8 +365,8 @@ void check_ply_capacity(const PlyHeader& h, std::size_t left, const std::string&
     const std::size_t fits = room / each;
     if (static_cast<std::uint64_t>(e.count) > fits)
       fail_capacity(name, declared, left, static_cast<std::int64_t>(fits),
-                    e.name + " elements" + (&e == &h.elements.front() ? std::string() : " after the elements before them") + " (each takes at least " +
-                        std::to_string(each) + " bytes)");
+                    e.name + (fits == 1 ? " element" : " elements") + (&e == &h.elements.front() ? std::string() : " after the elements before them") +
+                        " (each takes at least " + std::to_string(each) + " bytes)");
     room -= static_cast<std::size_t>(e.count) * each;
   }
 }
@@ -392,6 +406,7 @@ void check_ply_ascii(const std::string& bytes, const PlyHeader& h, const std::st
           continue;
         }
         const std::int64_t n = whole_or_fail(tok[k++], name, at, "the list count");
+        if (n == 0 && is_face_index(e, p)) fail(name, at_line(at) + "face " + std::to_string(i) + " lists no vertices; the file is corrupt, re-export it");
         if (n < 0 || static_cast<std::size_t>(n) > tok.size() - k)
           fail(name, at_line(at) + "a list declares " + std::to_string(n) + " items but the line holds " + std::to_string(tok.size() - k) + "; the file is corrupt");
         for (std::int64_t j = 0; j < n; ++j, ++k) {
@@ -447,6 +462,7 @@ void check_ply_binary(const std::string& bytes, const PlyHeader& h, const std::s
         const double n = read_scalar(bytes.data() + pos, p.count_size, p.count_kind, big);
         pos += static_cast<std::size_t>(p.count_size);
         if (n < 0) fail(name, e.name + " " + std::to_string(i) + " declares a negative list length; the file is corrupt, re-export it");
+        if (n == 0 && is_face_index(e, p)) fail(name, "face " + std::to_string(i) + " lists no vertices; the file is corrupt, re-export it");
         const auto items = static_cast<std::size_t>(n);
         need(items * static_cast<std::size_t>(p.size), e, i);
         if (is_face_index(e, p))
@@ -491,7 +507,6 @@ void check_obj_corner(string_view corner, std::int64_t defined, const std::strin
 }
 
 void check_obj(const std::string& bytes, const std::string& name) {
-  reject_binary_bytes(bytes, 0, bytes.size(), name, "OBJ");
   Lines lines(bytes, 0);
   string_view line;
   std::vector<string_view> tok;
@@ -547,14 +562,20 @@ bool is_binary_stl(const std::string& bytes, const std::string& name) {
                            std::none_of(bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(std::min<std::size_t>(bytes.size(), 4096)),
                                         [](char c) { return c == '\0'; });
   if (looks_ascii) return false;
+  const bool text = std::all_of(bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(std::min<std::size_t>(bytes.size(), 4096)), [](char c) {
+    const auto u = static_cast<unsigned char>(c);
+    return u >= 0x20 || u == '\n' || u == '\r' || u == '\t';
+  });
+  if (text && !starts_with_solid(bytes))
+    fail(name, "is text but not ASCII STL (which starts with 'solid' and lists 'facet' blocks), and its size is not that of a binary STL; "
+               "it is not a mesh, or not an STL: check the file");
   if (count == 0) fail(name, "is a binary STL that declares 0 triangles: the file holds no mesh; re-export it");
   fail(name, "is a binary STL that is truncated or corrupt: its header declares " + std::to_string(count) + " triangles (" +
                  std::to_string(expected) + " bytes) but the file holds " + std::to_string(bytes.size()) + " bytes, so at most " +
-                 std::to_string((bytes.size() - 84) / 50) + " triangles; re-export or re-download the file");
+                 count_of(static_cast<std::int64_t>((bytes.size() - 84) / 50), "triangle", "triangles") + "; re-export or re-download the file");
 }
 
 void check_ascii_stl(const std::string& bytes, const std::string& name) {
-  reject_binary_bytes(bytes, 0, bytes.size(), name, "ASCII STL");
   Lines lines(bytes, 0);
   string_view line;
   std::vector<string_view> tok;
@@ -571,11 +592,15 @@ void check_ascii_stl(const std::string& bytes, const std::string& name) {
 std::string checked_mesh_bytes(std::string bytes, const std::string& format, const std::string& name) {
   if (format == "stl" && has_binary_stl_size(bytes)) return bytes;
   reject_wide_text(bytes, name);
-  strip_utf8_bom(bytes);
+  const std::size_t bom = strip_utf8_bom(bytes);
   if (bytes.find_first_not_of(" \t\r\n\f\v") == std::string::npos)
-    fail(name, "holds only blank space (" + std::to_string(bytes.size()) + " bytes); it is not a mesh, re-export it");
+    fail(name, "holds only blank space (" + std::to_string(bytes.size() + bom) + " bytes); it is not a mesh, re-export it");
+  if (format == "obj" || format == "off") reject_binary_bytes(bytes, 0, bytes.size(), name, format == "obj" ? "OBJ" : "OFF", bom);
   if (format == "stl") {
-    if (!is_binary_stl(bytes, name)) check_ascii_stl(bytes, name);
+    if (!is_binary_stl(bytes, name)) {
+      reject_binary_bytes(bytes, 0, bytes.size(), name, "ASCII STL", bom);
+      check_ascii_stl(bytes, name);
+    }
   } else if (format == "off") {
     check_off(bytes, name);
   } else if (format == "ply") {

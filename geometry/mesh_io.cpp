@@ -35,6 +35,23 @@ std::string read_whole_file(const std::filesystem::path& path) {
   return buffer.str();
 }
 
+/// Every face of every mesh names at least one vertex, all of them in range.
+void check_faces(const std::filesystem::path& path, const aiScene& scene) {
+  for (unsigned m = 0; m < scene.mNumMeshes; ++m) {
+    const aiMesh& mesh = *scene.mMeshes[m];
+    for (unsigned f = 0; f < mesh.mNumFaces; ++f) {
+      const aiFace& face = mesh.mFaces[f];
+      if (face.mNumIndices == 0 || face.mIndices == nullptr)
+        throw InputError("mesh file " + quoted(path) + " has a face with no vertices (face " + std::to_string(f) +
+                         "); the file is corrupt, re-export it");
+      for (unsigned k = 0; k < face.mNumIndices; ++k)
+        if (face.mIndices[k] >= mesh.mNumVertices)
+          throw InputError("mesh file " + quoted(path) + " has a face index " + std::to_string(face.mIndices[k]) + " (face " + std::to_string(f) +
+                           ") beyond its " + std::to_string(mesh.mNumVertices) + " vertices; the file is corrupt, re-export it");
+    }
+  }
+}
+
 void check_load_options(const MeshLoadOptions& options) {
   if (!(options.scale > 0.0) || !std::isfinite(options.scale))
     throw ParameterError("mesh scale must be a positive finite number, got " + std::to_string(options.scale));
@@ -107,15 +124,19 @@ TriangleMesh load_mesh_from_memory(std::string bytes, const std::string& format,
 
   Assimp::Importer importer;
   // Deliberately no FindInvalidData / FindDegenerates / JoinIdenticalVertices (DESIGN.md 9):
-  // they drop whole meshes or depend on file units. We validate and weld ourselves.
-  const unsigned flags = aiProcess_Triangulate;
-  const aiScene* scene = importer.ReadFileFromMemory(bytes.data(), bytes.size(), flags, ext.c_str());
-  if (scene == nullptr || (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) != 0 || scene->mRootNode == nullptr) {
+  // they drop whole meshes or depend on file units. We validate and weld ourselves. The faces
+  // are checked before assimp triangulates them: its triangulation reads past the vertices for
+  // an index out of range and aborts on an empty face.
+  const aiScene* scene = importer.ReadFileFromMemory(bytes.data(), bytes.size(), 0, ext.c_str());
+  auto refuse_unreadable = [&] {
     std::string reason = importer.GetErrorString();
     if (reason.empty()) reason = "no mesh found";
-    throw InputError("cannot read " + quoted(path) + " as a mesh (" + reason +
-                     "); supported formats are STL (ASCII or binary), OBJ, PLY and OFF");
-  }
+    throw InputError("cannot read " + quoted(path) + " as a mesh (" + reason + "); supported formats are STL (ASCII or binary), OBJ, PLY and OFF");
+  };
+  if (scene == nullptr || (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) != 0 || scene->mRootNode == nullptr) refuse_unreadable();
+  check_faces(path, *scene);
+  scene = importer.ApplyPostProcessing(aiProcess_Triangulate);
+  if (scene == nullptr || scene->mRootNode == nullptr) refuse_unreadable();
 
   TriangleMesh mesh;
   std::map<std::string, int> region_index;

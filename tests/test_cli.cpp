@@ -236,7 +236,7 @@ TEST(Cli, SdfRefusesNonMeshFile) {
   write_bytes(ws.input("readme.obj"), text);
   expect_mesh_refusal(ws, ws.input("readme.obj"), {"no triangles"});
   write_bytes(ws.input("readme.stl"), text);
-  expect_mesh_refusal(ws, ws.input("readme.stl"), {"corrupt"});
+  expect_mesh_refusal(ws, ws.input("readme.stl"), {"is text but not ASCII STL", "solid"});
   std::string png("\x89PNG\r\n\x1a\n\0\0\0\rIHDR", 16);
   for (int i = 0; i < 400; ++i) png.push_back(static_cast<char>((i * 37 + 5) % 256));
   write_bytes(ws.input("picture.png"), png);

@@ -56,7 +56,7 @@ TEST(Expression, RefusesNonFiniteValuesAndWrongArity) {
     (void)e({-1, 0, 0, 0});
     FAIL() << "expected a non-finite error";
   } catch (const ParameterError& err) {
-    EXPECT_NE(std::string(err.what()).find("x = -1"), std::string::npos) << err.what();
+    EXPECT_NE(std::string(err.what()).find("at (x, y, z, t) = (-1, 0, 0, 0)"), std::string::npos) << err.what();
   }
   EXPECT_THROW((void)e({1, 2}), ParameterError);
 }

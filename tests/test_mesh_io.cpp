@@ -538,7 +538,7 @@ TEST(MeshIo, NonMeshFilesThrowInputError) {
   const fs::path text_obj = dir.write("notes.obj", text);
   expect_error<InputError>(text_obj, {text_obj.string(), "no triangles", "export the surface"});
   const fs::path text_stl = dir.write("notes.stl", text);
-  expect_error<InputError>(text_stl, {text_stl.string(), "corrupt"});
+  expect_error<InputError>(text_stl, {text_stl.string(), "is text but not ASCII STL", "solid"});
   const fs::path short_stl = dir.write("short.stl", "just words\n");
   expect_error<InputError>(short_stl, {short_stl.string(), "not a mesh"});
   const fs::path png_stl = dir.write("image.stl", png);
@@ -598,14 +598,14 @@ TEST(MeshIo, HeadersThatLieAboutTheirSizeAreRefusedBeforeAllocating) {
                                     {"declares 3 vertices and 100000000 faces", "at most", "faces after 3 vertices"});
   const std::string ply_props = "property float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n";
   expect_refused_without_allocating(dir.write("lie_ascii.ply", "ply\nformat ascii 1.0\nelement vertex 1000000000\n" + ply_props + "0 0 0\n"),
-                                    {"declares 1000000000 vertex elements", "at most 1 vertex elements"});
+                                    {"declares 1000000000 vertex elements", "at most 1 vertex element "});
   std::string binary = "ply\nformat binary_little_endian 1.0\nelement vertex 1000000000\n" + ply_props;
   binary.append(36, '\0');  // three vertices of 12 bytes
   expect_refused_without_allocating(dir.write("lie_binary.ply", binary), {"declares 1000000000 vertex elements", "at most 3 vertex elements"});
   std::string stl = binary_stl("lying", {{{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}}});
   const std::uint32_t claimed = 1000000000;
   std::memcpy(stl.data() + 80, &claimed, 4);
-  expect_refused_without_allocating(dir.write("lie.stl", stl), {"declares 1000000000 triangles", "at most 1 triangles"});
+  expect_refused_without_allocating(dir.write("lie.stl", stl), {"declares 1000000000 triangles", "at most 1 triangle;"});
 }
 
 TEST(MeshIo, TruncatedTextAndBinaryPlyAndOffSayWhereTheyEnd) {

@@ -53,6 +53,19 @@ std::string error_of(const std::string& text, const std::vector<std::string>& ov
   return {};
 }
 
+/// The scene file itself cannot be used (not TOML, or a file it names is missing): InputError.
+std::string input_error_of(const std::string& text) {
+  try {
+    (void)parse(text, {});
+  } catch (const SceneError& e) {
+    ADD_FAILURE() << "a value error, expected an input error: " << e.what();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "expected an InputError for:\n" << text;
+  return {};
+}
+
 bool has(const std::string& message, const std::string& part) { return message.find(part) != std::string::npos; }
 
 #define EXPECT_HAS(message, part) \
@@ -217,7 +230,7 @@ TEST(Scene, LengthFormsInUnitsOfH) {
   };
   EXPECT_DOUBLE_EQ(delta("\"h\""), 0.02);
   EXPECT_DOUBLE_EQ(delta("\"2.5h\""), 0.05);
-  EXPECT_DOUBLE_EQ(delta("\"0.5 h\""), 0.01);
+  EXPECT_DOUBLE_EQ(delta("\"1.5 h\""), 0.03);
   EXPECT_DOUBLE_EQ(delta("0.07"), 0.07);
   EXPECT_DOUBLE_EQ(delta("1"), 1.0);
 }
@@ -274,7 +287,7 @@ TEST(Scene, MeshPathIsRelativeToTheSceneDirectory) {
 }
 
 TEST(Scene, MissingMeshFileNamesTheResolvedPathAndTheKey) {
-  const std::string m = error_of("[geometry]\nmesh = \"nope.obj\"\n[discretization]\nh = 0.02\n");
+  const std::string m = input_error_of("[geometry]\nmesh = \"nope.obj\"\n[discretization]\nh = 0.02\n");
   EXPECT_HAS(m, "scene.toml:2: geometry.mesh: mesh file");
   EXPECT_HAS(m, (kMeshes / "nope.obj").string());
   EXPECT_HAS(m, "relative to the scene file's directory");
@@ -456,9 +469,9 @@ TEST(Scene, ExactlyOneOfMeshAndShape) {
 }
 
 TEST(Scene, TomlSyntaxErrorGivesItsLine) {
-  const std::string m = error_of(kBall + "\nkernel = \n");
+  const std::string m = input_error_of(kBall + "\nkernel = \n");
   EXPECT_HAS(m, "scene.toml:9: TOML syntax error: ");
-  EXPECT_HAS(error_of("[geometry\n"), "scene.toml:1: TOML syntax error");
+  EXPECT_HAS(input_error_of("[geometry\n"), "scene.toml:1: TOML syntax error");
 }
 
 TEST(Scene, OutputFieldsNeedWhatTheyShow) {
@@ -493,7 +506,10 @@ TEST(Scene, RangesOfSolverAndTimeValues) {
   EXPECT_HAS(error_of(kProblem + "[time]\noutput_every = 1.0\n"),
              "time.output_every: expected an integer, got float 1");
   EXPECT_EQ(parse(kProblem + "[time]\ndt = 0.001\n").time.dt, 0.001);
-  EXPECT_HAS(error_of(kBall + "h = 0\n"), "scene.toml:8: TOML syntax error");  // a duplicate key
+  EXPECT_HAS(input_error_of(kBall + "h = 0\n"), "scene.toml:8: TOML syntax error");  // a duplicate key
+  // A horizon below h gives no point a neighbour; one that overflows is no length.
+  EXPECT_HAS(error_of(kBall + "delta = \"0.5h\"\n"), "discretization.delta: the horizon delta = 0.01 is smaller than h = 0.02");
+  EXPECT_HAS(error_of("[geometry]\nshape = \"ball\"\nradius = 1\n[discretization]\nh = 1e308\n"), "discretization.delta: \"3h\" is not finite");
   EXPECT_HAS(error_of("[geometry]\nshape = \"ball\"\nradius = 1\n[discretization]\nh = -0.1\n"),
              "scene.toml:5: discretization.h: must be > 0, got -0.1");
   EXPECT_HAS(error_of("[geometry]\nshape = \"ball\"\nradius = 1\n[discretization]\nh = inf\n"),

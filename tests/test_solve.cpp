@@ -512,7 +512,7 @@ TEST(SolveBadInput, UnwritableOutputDirectoryIsRefusedBeforeAnyWork) {
   const fs::path scene = dir.write("ball.toml", kBall + "[problem]\n[[problem.boundary]]\ntype = \"robin\"\nalpha = 1\n");
   const RunResult r = run_nlgeo(dir.path(), {"solve", scene.string(), "--out", (blocker / "out").string(), "--quiet"});
   EXPECT_EQ(r.exit_code, kOutput) << r.err;
-  EXPECT_NE(r.err.find("cannot create the output directory"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("is an existing file, not a directory"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("--out"), std::string::npos) << r.err;
 }
 
@@ -573,7 +573,7 @@ TEST(SolveBadInput, LayerThatMissesTheSurfaceAreaIsWarnedWithTheNumbers) {
 pid_t start_endless_run(const fs::path& out, const fs::path& err) {
   const std::string command = "exec " + nlgeo_test::shell_quote(NLGEO_BINARY) + " solve " + nlgeo_test::shell_quote(scene_file("paper_example3.toml").string()) +
                               " --out " + nlgeo_test::shell_quote(out.string()) +
-                              " --set time.t_end=1e9 --set time.steady_tolerance=0 --set time.output_every=1000 2>" + nlgeo_test::shell_quote(err.string());
+                              " --set time.t_end=1e9 --set time.steady_tolerance=0 --set time.output_every=0 2>" + nlgeo_test::shell_quote(err.string());
   // exec, so that the signal reaches nlgeo itself, not only the shell
   const char* argv[] = {"/bin/sh", "-c", command.c_str(), nullptr};
   pid_t pid = 0;
@@ -581,7 +581,7 @@ pid_t start_endless_run(const fs::path& out, const fs::path& err) {
   const auto start = std::chrono::steady_clock::now();
   while (read_bytes(err).find("time stepping") == std::string::npos && std::chrono::steady_clock::now() - start < std::chrono::seconds(60))
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // a few frames are staged by now
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the first frame is staged by now
   return pid;
 }
 
