@@ -3,6 +3,8 @@
 #   scripts/setup.sh run        install what is missing, build (Release), run the default job
 #   scripts/setup.sh test       install what is missing, build (Release, -Werror), run all tests
 #   scripts/setup.sh sanitize   the same tests under AddressSanitizer + UBSan (Debug-ish, -O1)
+#   scripts/setup.sh fuzz       build the libFuzzer targets with clang-14 (ASan + UBSan) in build-fuzz/ and
+#                               run each for NLGEO_FUZZ_SECONDS (default 60); fails on any finding
 # Idempotent: packages already installed are not touched, builds are incremental.
 set -euo pipefail
 mode="${1:-run}"
@@ -12,6 +14,7 @@ cd "$root"
 packages=(cmake g++ make libcgal-dev libgmp-dev libmpfr-dev libopenvdb-dev libboost-iostreams-dev libtbb-dev
           libeigen3-dev libassimp-dev libgtest-dev libgmock-dev libmuparser-dev libtomlplusplus-dev libcli11-dev
           nlohmann-json3-dev python3-vtk9 python3-numpy python3-matplotlib)
+if [ "$mode" = fuzz ]; then packages+=(clang-14 libclang-rt-14-dev); fi
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -45,8 +48,15 @@ case "$mode" in
     ASAN_OPTIONS=detect_leaks=1 LSAN_OPTIONS="suppressions=$root/tests/lsan.supp" UBSAN_OPTIONS=print_stacktrace=1 \
       ctest --test-dir build-asan --output-on-failure -j "$jobs"
     ;;
+  fuzz)
+    # tests/fuzz/README.md: only the sources the targets reach are compiled, with libFuzzer + ASan + UBSan.
+    CC=clang-14 CXX=clang++-14 cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1" \
+      -DNLGEO_FUZZ=ON -DNLGEO_BUILD_TESTS=OFF >/dev/null
+    cmake --build build-fuzz --target fuzz_mesh fuzz_scene fuzz_expression -j "$jobs"
+    bash tests/fuzz/run.sh build-fuzz
+    ;;
   *)
-    echo "usage: scripts/setup.sh run|test|sanitize" >&2
+    echo "usage: scripts/setup.sh run|test|sanitize|fuzz" >&2
     exit 2
     ;;
 esac
