@@ -9,6 +9,7 @@
 #include "apps/commands.hpp"
 #include "apps/json_report.hpp"
 #include "apps/mesh_options.hpp"
+#include "apps/progress.hpp"
 #include "apps/sdf_job.hpp"
 #include "geometry/atomic_file.hpp"
 #include "geometry/errors.hpp"
@@ -194,6 +195,8 @@ Command register_sdf(CLI::App& app) {
     // orients every mesh; --repair also removes degenerate faces and stitches cracks.
     settings.preparation = {.repair = args->repair, .self_intersections = !args->no_self_intersections};
     settings.name = args->mesh.path;
+    InterruptGuard guard;  // Ctrl-C and SIGTERM stop the job cleanly: no output, exit 130 or 143
+    settings.interrupt_check = [](const std::string& where) { InterruptGuard::check(where); };
     if (!args->quiet)
       std::cerr << "nlgeo sdf: " << args->mesh.path << ", " << mesh.triangles.size() << " triangles, voxel " << args->voxel
                 << ", backend " << args->backend << '\n';
@@ -205,15 +208,26 @@ Command register_sdf(CLI::App& app) {
     result.report["stages"].insert(result.report["stages"].begin(),
                                    nlohmann::json::object({{"stage", "mesh-load"}, {"status", "run"}, {"seconds", load_seconds}}));
     auto t0 = Clock::now();
+    InterruptGuard::check("the output");
     if (!args->out.empty()) {
       write_outputs(result, *args);
       result.report["output"] = args->out;
     }
+    // A signal while the files were written: they are complete, but the run was stopped.
+    auto abandon_if_interrupted = [&](const std::vector<std::string>& written) {
+      if (!InterruptGuard::requested()) return;
+      std::error_code ec;
+      for (const std::string& f : written)
+        if (!f.empty()) std::filesystem::remove(f, ec);
+      InterruptGuard::check("the output");
+    };
+    abandon_if_interrupted({args->out});
     result.report["stages"].push_back({{"stage", "output"}, {"status", args->out.empty() ? "skipped" : "run"},
                                        {"seconds", std::chrono::duration<double>(Clock::now() - t0).count()}});
     result.report["total_seconds"] = std::chrono::duration<double>(Clock::now() - start).count();
     if (!args->report.empty()) {
       write_json_file(args->report, result.report);
+      abandon_if_interrupted({args->out, args->report});
     } else if (!args->quiet || args->out.empty()) {
       std::cout << result.report.dump(2) << '\n';
     }

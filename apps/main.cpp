@@ -25,6 +25,14 @@ enum Exit : int {
   internal_error = 70,  // a bug: please report it
 };
 
+/// The exit code of a refusal's class; a signal's is 128 + its number, as a shell reports it.
+int exit_code_of(const nlgeo::Error& e) {
+  if (const auto* stop = dynamic_cast<const nlgeo::app::Interrupted*>(&e)) return 128 + stop->signal();
+  if (dynamic_cast<const nlgeo::ParameterError*>(&e) != nullptr) return parameter_error;
+  if (dynamic_cast<const nlgeo::OutputError*>(&e) != nullptr) return output_error;
+  return input_error;
+}
+
 /// A command-line error as one line, like every other refusal.
 std::string usage_message(const CLI::App* app, const CLI::Error& e) {
   std::string where = "nlgeo";
@@ -70,21 +78,9 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("bench")) return bench();
     if (app.got_subcommand("verify")) return verify();
     if (app.got_subcommand("solve")) return solve();
-  } catch (const nlgeo::app::Interrupted& e) {
-    std::cerr << "nlgeo: error: " << e.what() << '\n';
-    return 128 + e.signal();
-  } catch (const nlgeo::InputError& e) {
-    std::cerr << "nlgeo: error: " << e.what() << '\n';
-    return input_error;
-  } catch (const nlgeo::ParameterError& e) {
-    std::cerr << "nlgeo: error: " << e.what() << '\n';
-    return parameter_error;
-  } catch (const nlgeo::OutputError& e) {
-    std::cerr << "nlgeo: error: " << e.what() << '\n';
-    return output_error;
   } catch (const nlgeo::Error& e) {
     std::cerr << "nlgeo: error: " << e.what() << '\n';
-    return input_error;
+    return exit_code_of(e);
   } catch (const std::exception& e) {
     std::cerr << "nlgeo: internal error: " << e.what() << " (please report this with the input that caused it)\n";
     return internal_error;

@@ -165,6 +165,9 @@ std::vector<std::string> default_sdf_fields(DistanceBackend backend) {
 
 SdfResult run_sdf(TriangleMesh mesh, SdfSettings settings) {
   resolve(settings);
+  const auto poll = [&](const std::string& where) {
+    if (settings.interrupt_check) settings.interrupt_check(where);
+  };
   const bool exact = settings.backend == DistanceBackend::exact;
   SdfResult result;
   nlohmann::json stages = nlohmann::json::array();
@@ -174,18 +177,20 @@ SdfResult run_sdf(TriangleMesh mesh, SdfSettings settings) {
   const TriangleMesh& prepared = result.prepared.mesh;
   stages.push_back({{"stage", "mesh-check"}, {"status", "run"}, {"seconds", seconds_since(t0)}, {"preparation", to_json(result.prepared.log)}});
 
+  poll("the signed distance");
   t0 = Clock::now();
   const bool need_closest = wants(settings, "normal") || wants(settings, "closest") || wants(settings, "region") ||
                             wants(settings, "curvature") || (settings.curvature && exact);
   const DistanceBandOptions band_options{.voxel = settings.voxel, .half_width = settings.band, .backend = settings.backend,
                                          .sign = settings.sign, .closest_points = need_closest};
-  result.band = build_distance_band(prepared, band_options);
+  result.band = build_distance_band(prepared, band_options, nullptr, [&](double) { poll("the exact distances"); });
   const double band_seconds = seconds_since(t0);
   stages.push_back({{"stage", "signed-distance"}, {"status", "run"}, {"seconds", band_seconds},
                     {"substages", to_json(result.band.stages)}, {"active_voxels", result.band.active.size()}});
 
   std::vector<double> mean_curvature, jacobian;
   const bool curvature = exact && (settings.curvature || wants(settings, "curvature"));
+  poll("the curvature");
   t0 = Clock::now();
   if (curvature) curvature_at_nodes(prepared, result.band, mean_curvature, jacobian);
   stages.push_back({{"stage", "curvature"}, {"status", curvature ? "run" : "skipped"}, {"seconds", curvature ? seconds_since(t0) : 0.0}});

@@ -2,6 +2,7 @@
 // boundary layer and phase field → area identity and warnings. `nlgeo sdf` writes its outputs.
 #pragma once
 
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -33,6 +34,9 @@ struct SdfSettings {
   MeshPreparationOptions preparation{};
   /// The mesh as messages name it.
   std::string name = "mesh";
+  /// Called between stages and from the exact distances' workers with where the job is; throws
+  /// to stop the job (Ctrl-C, SIGTERM). Empty: never stopped.
+  std::function<void(const std::string& where)> interrupt_check;
 };
 
 /// The job's products.

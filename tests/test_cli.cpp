@@ -5,6 +5,8 @@
 
 #include "tests/test_support.hpp"
 
+#include <signal.h>
+#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -13,12 +15,16 @@
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
+
+extern char** environ;
 
 namespace {
 
@@ -498,6 +504,28 @@ TEST(Cli, SdfWarnsAboutWallsThinnerThanTheLayerAsSolveDoes) {
   const RunResult fine = ws.run({"sdf", bundled("plate_holes.STL").string(), "--voxel", "2", "--epsilon", "4", "--report", report.string()});
   ASSERT_EQ(fine.exit_code, 0) << fine.err;
   EXPECT_EQ(fine.err.find("nlgeo: warning"), std::string::npos) << fine.err;
+}
+
+TEST(Cli, SdfStoppedBySigtermExits143AndWritesNothing) {
+  Workspace ws;
+  const fs::path vti = ws.out("plate.vti"), report = ws.out("plate.json"), err = ws.out("../stderr.txt");
+  const std::string command = "exec " + nlgeo_test::shell_quote(NLGEO_BINARY) + " sdf " + nlgeo_test::shell_quote(bundled("plate_holes.STL").string()) +
+                              " --voxel 0.6 --out " + nlgeo_test::shell_quote(vti.string()) + " --report " + nlgeo_test::shell_quote(report.string()) +
+                              " 2>" + nlgeo_test::shell_quote(err.string());
+  const char* argv[] = {"/bin/sh", "-c", command.c_str(), nullptr};
+  pid_t pid = 0;
+  ASSERT_EQ(posix_spawn(&pid, "/bin/sh", nullptr, nullptr, const_cast<char* const*>(argv), environ), 0);
+  const auto start = std::chrono::steady_clock::now();
+  while (read_bytes(err).find("triangles, voxel") == std::string::npos && std::chrono::steady_clock::now() - start < std::chrono::seconds(30))
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // in the band or the exact distances
+  ASSERT_EQ(::kill(pid, SIGTERM), 0);
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status)) << "killed instead of exiting cleanly: " << read_bytes(err);
+  EXPECT_EQ(WEXITSTATUS(status), 143) << read_bytes(err);
+  EXPECT_NE(read_bytes(err).find("nlgeo: error: interrupted by SIGTERM"), std::string::npos) << read_bytes(err);
+  EXPECT_TRUE(listing(ws.out_dir()).empty()) << "left in the output directory: " << joined(listing(ws.out_dir()));
 }
 
 }  // namespace

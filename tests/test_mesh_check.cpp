@@ -9,6 +9,8 @@
 // interpenetrating boxes, zero-area soups).
 #include <gtest/gtest.h>
 
+#include "tests/test_support.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -84,20 +86,7 @@ std::int64_t euler_characteristic(const TriangleMesh& m) {
          static_cast<std::int64_t>(m.triangles.size());
 }
 
-/// Concatenates meshes into one (one region "surface"), keeping each as its own component.
-TriangleMesh merge(const std::vector<TriangleMesh>& parts) {
-  TriangleMesh out;
-  out.region_names = {"surface"};
-  for (const TriangleMesh& p : parts) {
-    const int offset = static_cast<int>(out.vertices.size());
-    out.vertices.insert(out.vertices.end(), p.vertices.begin(), p.vertices.end());
-    for (const auto& tri : p.triangles) {
-      out.triangles.push_back({tri[0] + offset, tri[1] + offset, tri[2] + offset});
-      out.triangle_region.push_back(0);
-    }
-  }
-  return out;
-}
+using nlgeo_test::merge;
 
 TriangleMesh flipped(TriangleMesh m) {
   for (auto& tri : m.triangles) std::swap(tri[1], tri[2]);

@@ -5,6 +5,8 @@
 // (1 inside a body, 0 outside, 0 in a cavity) and the boxes' own inside test.
 #include <gtest/gtest.h>
 
+#include "tests/test_support.hpp"
+
 #include <algorithm>
 #include <string>
 #include <vector>
@@ -20,19 +22,7 @@
 namespace nlgeo {
 namespace {
 
-TriangleMesh merge(const std::vector<TriangleMesh>& parts) {
-  TriangleMesh out;
-  out.region_names = {"surface"};
-  for (const TriangleMesh& p : parts) {
-    const int offset = static_cast<int>(out.vertices.size());
-    out.vertices.insert(out.vertices.end(), p.vertices.begin(), p.vertices.end());
-    for (const auto& tri : p.triangles) {
-      out.triangles.push_back({tri[0] + offset, tri[1] + offset, tri[2] + offset});
-      out.triangle_region.push_back(0);
-    }
-  }
-  return out;
-}
+using nlgeo_test::merge;
 
 /// `m` with the triangles `which` reversed.
 TriangleMesh reversed(TriangleMesh m, const std::vector<int>& which) {

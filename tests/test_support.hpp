@@ -14,7 +14,24 @@
 #include <string>
 #include <vector>
 
+#include "geometry/triangle_mesh.hpp"
+
 namespace nlgeo_test {
+
+/// Concatenates meshes into one (one region "surface"), keeping each as its own component.
+inline nlgeo::TriangleMesh merge(const std::vector<nlgeo::TriangleMesh>& parts) {
+  nlgeo::TriangleMesh out;
+  out.region_names = {"surface"};
+  for (const nlgeo::TriangleMesh& p : parts) {
+    const int offset = static_cast<int>(out.vertices.size());
+    out.vertices.insert(out.vertices.end(), p.vertices.begin(), p.vertices.end());
+    for (const auto& tri : p.triangles) {
+      out.triangles.push_back({tri[0] + offset, tri[1] + offset, tri[2] + offset});
+      out.triangle_region.push_back(0);
+    }
+  }
+  return out;
+}
 
 /// A mesh of data/meshes/ (NLGEO_SOURCE_DIR is set by tests/CMakeLists.txt).
 inline std::filesystem::path bundled(const std::string& name) {

@@ -20,7 +20,8 @@ targets=("$@")
 seconds="${NLGEO_FUZZ_SECONDS:-60}"
 read -r -a extra <<<"${NLGEO_FUZZ_ARGS:-}"
 
-export ASAN_OPTIONS="detect_leaks=1:allocator_may_return_null=0:${ASAN_OPTIONS:-}"
+# A smaller quarantine than the default 256 MB keeps the fuzzers well below the 512 MB limit.
+export ASAN_OPTIONS="detect_leaks=1:allocator_may_return_null=0:quarantine_size_mb=64:${ASAN_OPTIONS:-}"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1:${UBSAN_OPTIONS:-}"
 if [ -f "$root/tests/fuzz/lsan.supp" ]; then
   export LSAN_OPTIONS="suppressions=$root/tests/fuzz/lsan.supp:print_suppressions=0:${LSAN_OPTIONS:-}"
