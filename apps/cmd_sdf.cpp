@@ -202,7 +202,7 @@ Command register_sdf(CLI::App& app) {
                 << ", backend " << args->backend << '\n';
     SdfResult result = run_sdf(std::move(mesh), settings);
     result.report["file"] = args->mesh.path;
-    if (args->repair) result.report["repairs"] = to_json(result.prepared.log);
+    result.report["repairs"] = to_json(result.prepared.log);  // orientation always, the rest with --repair
     if (!args->quiet)
       for (const std::string& w : result.warnings) std::cerr << "nlgeo: warning: " << w << '\n';
     result.report["stages"].insert(result.report["stages"].begin(),

@@ -22,6 +22,24 @@ struct VolumeData {
   bool positive = false;
 };
 
+/// One boundary expression of one [[problem.boundary]] entry (over x, y, z, nx, ny, nz, t).
+struct BoundaryData {
+  const SceneExpression* scene = nullptr;
+  const Expression* compiled = nullptr;
+  /// At the closest boundary point and its normal (g, u_inf), or at the collar point outside
+  /// within the horizon with its closest point's normal (value).
+  bool collar = false;
+  /// The entry: the data are checked only where a node's region maps to it.
+  const SceneBoundary* entry = nullptr;
+};
+
+/// As check_on_domain, for boundary data: evaluated at time `t` for every grid node within h of Γ
+/// (collar data: outside Γ within `delta`) whose region maps to its entry (`entry_of[region]`).
+/// A g that reads u is not checked (its value depends on the solution).
+/// @throw SceneError with the key, the value and the point, at the node of lowest index.
+void check_on_boundary(const std::vector<BoundaryData>& data, const DistanceField& field, const UniformGrid& grid, double delta,
+                       const std::vector<const SceneBoundary*>& entry_of, double t);
+
 /// Evaluates every expression at time `t` at each node of `grid` inside the domain (s ≤ 0, from
 /// `field`), in parallel. Constant expressions are evaluated once.
 /// @throw SceneError naming the scene's file, line and key, the value and the point: at the node

@@ -596,7 +596,7 @@ SolveResult run_solve(const Scene& scene, const fs::path& out_dir, Progress& pro
     log.ran("mesh-check", seconds_since(t0), {{"defect_triangles", mesh_report.defect_triangles.size()}, {"preparation", to_json(prepared.log)}});
     report["mesh"] = to_json(mesh_report);
     report["mesh"]["preparation"] = to_json(prepared.log);
-    if (geo.repair) report["mesh"]["repairs"] = to_json(prepared.log);
+    report["mesh"]["repairs"] = to_json(prepared.log);  // orientation always, the rest with geometry.repair
     if (prepared.log.buried_triangles_removed > 0) report["mesh"]["buried_triangles_removed"] = prepared.log.buried_triangles_removed;
     for (const std::string& change : prepared.changes) warn(change);
     progress.end(std::to_string(mesh.triangles.size()) + " triangles" + (mesh_report.closed ? ", closed" : ", open") +
@@ -763,7 +763,21 @@ SolveResult run_solve(const Scene& scene, const fs::path& out_dir, Progress& pro
   if (problem.exact.given()) volume_data.push_back({&problem.exact, (exact_expr = data.add(problem.exact, volume_variables())).get(), false});
   {  // Bad data somewhere in the domain is found now, not after the operator is built.
     const auto t0 = Clock::now();
-    check_on_domain(volume_data, *field, covering_grid(domain.bounds, domain.dimension, h, h), 0.0);
+    const UniformGrid grid = covering_grid(domain.bounds, domain.dimension, h, disc.delta + h);
+    check_on_domain(volume_data, *field, grid, 0.0);
+    std::vector<std::unique_ptr<Expression>> boundary_compiled;
+    std::vector<BoundaryData> boundary_data;
+    auto add = [&](const SceneExpression& e, const std::vector<std::string>& vars, bool collar, const SceneBoundary& b) {
+      if (!e.given()) return;
+      boundary_compiled.push_back(std::make_unique<Expression>(e.text, vars));
+      boundary_data.push_back({&e, boundary_compiled.back().get(), collar, &b});
+    };
+    for (const SceneBoundary& b : problem.boundary) {
+      add(b.g, boundary_variables(), false, b);
+      add(b.u_inf, surface_variables(), false, b);
+      add(b.value, surface_variables(), true, b);
+    }
+    check_on_boundary(boundary_data, *field, grid, disc.delta, plan.regions ? entry_of : std::vector<const SceneBoundary*>{}, 0.0);
     log.ran("points", seconds_since(t0), {{"data_checked", volume_data.size()}});
   }
   // One condition per region id (entries were matched to regions before the band was built).
