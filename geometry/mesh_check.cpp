@@ -292,19 +292,9 @@ MeshReport check_mesh(const TriangleMesh& mesh, const MeshCheckOptions& options)
     r.warnings.push_back("open surface: " + std::to_string(r.boundary_edges) +
                          " boundary edges; the signed distance takes its sign from the generalised winding number");
   if (r.non_manifold_edges > 0) r.warnings.push_back(std::to_string(r.non_manifold_edges) + " non-manifold edges");
-  if (r.orientation.changes_anything()) {
-    const OrientationFix& o = r.orientation;
-    std::string why;
-    auto add = [&](std::int64_t n, const std::string& what) {
-      if (n > 0) why += (why.empty() ? "" : ", ") + std::to_string(n) + " " + what;
-    };
-    if (r.orientation_conflicts > 0) why = std::to_string(r.orientation_conflicts) + " edges with inconsistent winding";
-    add(o.rewound_triangles, "triangles wound against their neighbours");
-    add(o.reversed_closed_components, "closed shells facing the wrong way (a solid faces outward, a cavity inward)");
-    add(o.reversed_open_components, "open pieces facing inward");
-    r.warnings.push_back("inconsistent orientation (" + why + "): sdf and solve reverse " + std::to_string(o.flipped.size()) +
-                         " triangles automatically; --repair --save writes the oriented mesh");
-  }
+  if (r.orientation.changes_anything())
+    r.warnings.push_back(std::string(kOrientationWarning) + describe(r.orientation, r.orientation_conflicts) + "): sdf and solve reverse " +
+                         std::to_string(r.orientation.flipped.size()) + " triangles automatically; --repair --save writes the oriented mesh");
   if (r.non_orientable_components > 0 && r.usable_for_signed_distance)
     r.warnings.push_back(std::to_string(r.non_orientable_components) + " non-orientable components");
   if (r.degenerate_faces > 0) r.warnings.push_back(std::to_string(r.degenerate_faces) + " zero-area triangles; --repair removes them");

@@ -76,6 +76,9 @@ struct MeshCheckOptions {
   bool self_intersections = true;
 };
 
+/// How the warning about a mesh's orientation starts (prepare_mesh replaces it by what it did).
+inline constexpr const char* kOrientationWarning = "inconsistent orientation (";
+
 /// Computes the diagnostics of a (welded) mesh. Never throws on a bad mesh: defects are reported.
 MeshReport check_mesh(const TriangleMesh& mesh, const MeshCheckOptions& options = {});
 

@@ -165,6 +165,19 @@ OrientationFix outward_orientation(const TriangleMesh& mesh) {
   return fix;
 }
 
+std::string describe(const OrientationFix& fix, std::int64_t conflicts) {
+  std::string why;
+  auto add = [&](std::int64_t n, const std::string& one, const std::string& many) {
+    if (n > 0) why += (why.empty() ? "" : ", ") + std::to_string(n) + " " + (n == 1 ? one : many);
+  };
+  add(conflicts, "edge with inconsistent winding", "edges with inconsistent winding");
+  add(fix.rewound_triangles, "triangle wound against its neighbours", "triangles wound against their neighbours");
+  add(fix.reversed_closed_components, "closed shell facing the wrong way (solids face out, cavities in)",
+      "closed shells facing the wrong way (solids face out, cavities in)");
+  add(fix.reversed_open_components, "open piece facing inward", "open pieces facing inward");
+  return why;
+}
+
 TriangleMesh apply_orientation(const TriangleMesh& mesh, const OrientationFix& fix) {
   TriangleMesh out = mesh;
   for (int t : fix.flipped) std::swap(out.triangles[static_cast<std::size_t>(t)][1], out.triangles[static_cast<std::size_t>(t)][2]);

@@ -17,6 +17,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "geometry/triangle_mesh.hpp"
@@ -44,6 +45,11 @@ struct OrientationFix {
 /// Deterministic; zero-area triangles are never flipped. O(n log n) plus one winding-number tree
 /// per closed component that could contain another.
 OrientationFix outward_orientation(const TriangleMesh& mesh);
+
+/// Why the triangles are reversed, in words: "10 edges with inconsistent winding, 4 triangles
+/// wound against their neighbours, 1 closed shell facing the wrong way, ...". `conflicts` is
+/// the mesh check's count of edges wound inconsistently.
+std::string describe(const OrientationFix& fix, std::int64_t conflicts);
 
 /// The mesh with the triangles of `fix.flipped` reversed (corners 1 and 2 swapped).
 TriangleMesh apply_orientation(const TriangleMesh& mesh, const OrientationFix& fix);

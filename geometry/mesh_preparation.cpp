@@ -1,5 +1,7 @@
 #include "geometry/mesh_preparation.hpp"
 
+#include <algorithm>
+
 #include "geometry/errors.hpp"
 #include "geometry/mesh_orientation.hpp"
 #include "geometry/winding_number.hpp"
@@ -42,11 +44,13 @@ PreparedMesh prepare_mesh(TriangleMesh mesh, const std::string& name, const Mesh
   const OrientationFix& fix = p.check.orientation;
   p.mesh = fix.changes_anything() ? apply_orientation(mesh, fix) : std::move(mesh);
   p.log.reversed_triangles = static_cast<std::int64_t>(fix.flipped.size());
-  if (fix.changes_anything())
+  if (fix.changes_anything()) {
+    // The check's warning says what would be done; the run says what it did, once.
+    auto& w = p.check.warnings;
+    w.erase(std::remove_if(w.begin(), w.end(), [](const std::string& s) { return s.rfind(kOrientationWarning, 0) == 0; }), w.end());
     p.changes.push_back("reversed " + std::to_string(fix.flipped.size()) + " triangles to orient every component consistently and outward (" +
-                        std::to_string(fix.rewound_triangles) + " wound against their neighbours, " +
-                        std::to_string(fix.reversed_closed_components) + " closed shells and " + std::to_string(fix.reversed_open_components) +
-                        " open pieces facing the wrong way); --repair --save in nlgeo check writes the oriented mesh");
+                        describe(fix, p.check.orientation_conflicts) + "); nlgeo check --repair --save writes the oriented mesh");
+  }
   // Overlapping parts: the faces of each inside the other bound nothing, and a distance to them
   // would put boundary layers and thin walls deep inside the part.
   if (p.check.self_intersections > 0) {

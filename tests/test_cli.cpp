@@ -528,4 +528,38 @@ TEST(Cli, SdfStoppedBySigtermExits143AndWritesNothing) {
   EXPECT_TRUE(listing(ws.out_dir()).empty()) << "left in the output directory: " << joined(listing(ws.out_dir()));
 }
 
+TEST(Cli, TwoSolidStlWithFacesWoundAgainstTheirNeighboursIsOrientedNotRefused) {
+  // A CAD export: two `solid` bodies in one ASCII STL, each closed, a few faces of each wound
+  // the wrong way (6 edges per flipped face pair). It was refused: "encloses no volume".
+  Workspace ws;
+  const int f[12][3] = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4}, {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
+  std::string stl;
+  for (int body = 0; body < 2; ++body) {
+    const double x0 = 1.5 * body;
+    auto corner = [&](int k) {
+      return std::to_string(k & 1 ? x0 + 1 : x0) + " " + std::to_string(k & 2 ? 1 : 0) + " " + std::to_string(k & 4 ? 1 : 0);
+    };
+    stl += "solid body" + std::to_string(body) + "\n";
+    for (int t = 0; t < 12; ++t) {
+      const bool wrong = t == 2 || t == 7;  // two faces of each body, not neighbours of each other
+      stl += "facet normal 0 0 0\nouter loop\nvertex " + corner(f[t][0]) + "\nvertex " + corner(f[t][wrong ? 2 : 1]) + "\nvertex " +
+             corner(f[t][wrong ? 1 : 2]) + "\nendloop\nendfacet\n";
+    }
+    stl += "endsolid body" + std::to_string(body) + "\n";
+  }
+  write_bytes(ws.input("two_solids.stl"), stl);
+  const RunResult check = ws.run({"check", ws.input("two_solids.stl").string()});
+  EXPECT_EQ(check.exit_code, 0) << check.err;
+  const nlohmann::json c = parse_json(check.out);
+  EXPECT_EQ(c["mesh"]["orientation"]["rewound_triangles"], 4);
+  EXPECT_EQ(c["mesh"]["regions"].size(), 2U);
+  const fs::path report = ws.out("r.json");
+  const RunResult sdf = ws.run({"sdf", ws.input("two_solids.stl").string(), "--voxel", "0.05", "--report", report.string()});
+  ASSERT_EQ(sdf.exit_code, 0) << sdf.err;
+  EXPECT_NE(sdf.err.find("nlgeo: warning: reversed 4 triangles"), std::string::npos) << sdf.err;
+  const nlohmann::json j = nlohmann::json::parse(read_bytes(report));
+  EXPECT_EQ(j["repairs"]["oriented_triangles"], 4);
+  EXPECT_EQ(j["field_quality"]["sign_method"], "pseudo-normal");
+}
+
 }  // namespace

@@ -422,7 +422,7 @@ TEST(MeshCheck, InwardBallIsNotOutwardAndWarns) {
   EXPECT_FALSE(r.outward);
   EXPECT_LT(r.signed_volume, 0.0);
   EXPECT_NEAR(r.signed_volume, -check_mesh(ball).signed_volume, 1e-12);
-  EXPECT_TRUE(any_warning_contains(r, "inward"));
+  EXPECT_TRUE(any_warning_contains(r, "1 closed shell facing the wrong way"));
   EXPECT_TRUE(r.usable_for_signed_distance);
 }
 
