@@ -1,4 +1,4 @@
-// The planner (DESIGN.md section 3): from a scene's outputs, formulation and data, the stages a run
+// The planner (docs/design.md section 3): from a scene's outputs, formulation and data, the stages a run
 // needs, which it skips and why, and how wide the narrow band must be.
 #pragma once
 

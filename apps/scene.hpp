@@ -1,4 +1,4 @@
-// Scene files (TOML, DESIGN.md section 5): what `nlgeo solve` reads, validated strictly.
+// Scene files (TOML, docs/design.md section 5): what `nlgeo solve` reads, validated strictly.
 //
 // A scene names the geometry (a mesh or an analytic shape, plus region rules), the discretisation,
 // the problem (formulation, κ, source, boundary data per region, exact solution), the time mode

@@ -1032,7 +1032,7 @@ SolveResult run_solve(const Scene& scene, const fs::path& out_dir, Progress& pro
     t0 = Clock::now();
     exact_at = [&](const Vec3& x) { return (*exact_expr)({x[0], x[1], x[2], t_final}); };
     // Pure Neumann data fix u only up to a constant (for a transient run, the one its initial mass
-    // sets): compare modulo the constant that makes the means agree (DESIGN.md section 2, item 3).
+    // sets): compare modulo the constant that makes the means agree (docs/design.md section 2, item 3).
     if (sys.pure_neumann) shift = mean_difference(sys, u, exact_at);
     const ErrorNorms e = error_norms(sys, u, exact_at, shift);
     report["errors"] = {{"l1", e.l1}, {"l2", e.l2}, {"linf", e.linf}, {"shift", shift}, {"points", e.points},

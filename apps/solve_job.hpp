@@ -1,4 +1,4 @@
-// The `solve` job: a scene through the planned stages (DESIGN.md section 3) to VTK files and
+// The `solve` job: a scene through the planned stages (docs/design.md section 3) to VTK files and
 // report.json, written atomically into the output directory.
 #pragma once
 

@@ -2,7 +2,7 @@
 // and tessellations of some of them. They are the oracles every mesh-based distance backend, the
 // boundary layer and the curvature (Jacobian) correction are tested against.
 //
-// Conventions (DESIGN.md section 2): s(x) is the signed distance to Γ, negative inside Ω;
+// Conventions (docs/design.md section 2): s(x) is the signed distance to Γ, negative inside Ω;
 // n(x) = ∇s(x) is the outward unit normal; p(x) = x − s(x) n(x) is the closest point on Γ.
 // Principal curvatures are positive where Γ is convex (a ball of radius R has κ1 = κ2 = +1/R)
 // and are returned sorted, κ1 >= κ2.

@@ -123,7 +123,7 @@ TriangleMesh load_mesh_from_memory(std::string bytes, const std::string& format,
   bytes = checked_mesh_bytes(std::move(bytes), ext, name);
 
   Assimp::Importer importer;
-  // Deliberately no FindInvalidData / FindDegenerates / JoinIdenticalVertices (DESIGN.md 9):
+  // Deliberately no FindInvalidData / FindDegenerates / JoinIdenticalVertices (docs/design.md section 9):
   // they drop whole meshes or depend on file units. We validate and weld ourselves. The faces
   // are checked before assimp triangulates them: its triangulation reads past the vertices for
   // an index out of range and aborts on an empty face.

@@ -23,7 +23,7 @@ struct MeshLoadOptions {
 /// STL solid or material as a named boundary region.
 ///
 /// The file is checked before and after assimp sees it, because assimp 5.2 accepts some broken
-/// files silently (DESIGN.md section 9): binary STL sizes must equal 84 + 50 n, a UTF-8 byte-order
+/// files silently (docs/design.md section 9): binary STL sizes must equal 84 + 50 n, a UTF-8 byte-order
 /// mark is stripped, every coordinate must be finite, every index in range, and at least one
 /// triangle must have non-zero area. Points and line primitives are ignored.
 ///

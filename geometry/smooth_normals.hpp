@@ -1,4 +1,4 @@
-// Smooth normals of a triangle mesh at surface points, for boundary data n(p) (DESIGN.md section
+// Smooth normals of a triangle mesh at surface points, for boundary data n(p) (docs/design.md section
 // 5: boundary expressions read the outward normal at the closest point).
 //
 // On a mesh that approximates a smooth surface, the face normal jumps from facet to facet; data

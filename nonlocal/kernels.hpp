@@ -6,7 +6,7 @@
 // An SPH kernel W with ∫_{R^d} W = 1 (eq. 7a) gives ζ(r) = −r W′(r) (eq. 7b), which integrates
 // to d by parts when W vanishes continuously at r = 1.
 //
-// Every kernel here is normalised exactly for the dimension in use (DESIGN.md section 2, items 2
+// Every kernel here is normalised exactly for the dimension in use (docs/design.md section 2, item 2
 // and 5: the paper's Example 3 prints a 3D constant for a 1D problem, and Example 2's 6/π
 // normalises to 1 rather than d in 2D).
 //
@@ -37,7 +37,7 @@ enum class KernelKind {
   /// (−rW′ = c_d gives W = −c_d ln r).
   constant,
   /// ζ = c_d r(1 − r), Example 2's kernel normalised to eq. (1): c_d = d(d + 1)(d + 2)/|S| =
-  /// 3, 12/π, 15/π (the paper's 6/π is half of the 2D value, DESIGN.md item 5). It comes from
+  /// 3, 12/π, 15/π (the paper's 6/π is half of the 2D value, docs/design.md section 2, item 5). It comes from
   /// the SPH kernel W = (c_d/2)(1 − r)², which has ∫W = 1 (eq. 7a) with the same c_d.
   linear,
   /// SPH kernel W = c_d (exp(−r²/σ²) − exp(−1/σ²)) on r < 1: a Gaussian of width σ cut at
@@ -49,7 +49,7 @@ enum class KernelKind {
   /// Example 3's quintic spline (support 3h, from [1]) written on the unit ball, q = 3r = r/h with
   /// δ = 3h: W = c_d [(3 − q)⁵₊ − 6(2 − q)⁵₊ + 15(1 − q)⁵₊], c_d = 3^d × (the constant for h = 1)
   /// = 3/120, 9·7/(478π), 27/(120π) = 1/40, 63/(478π), 9/(40π); ζ = −rW′ (eq. 7b). Breakpoints at
-  /// r = 1/3 and 2/3. The paper's 81/(359π) is ≈ the 3D value, not the 1D one (DESIGN.md item 2).
+  /// r = 1/3 and 2/3. The paper's 81/(359π) is ≈ the 3D value, not the 1D one (docs/design.md section 2, item 2).
   quintic,
   /// ζ = c_d (1 − α r²) on r < 1 (section 2.3 and ref [14], Mengesha–Du): positive near the
   /// origin and negative on 1/√α < r < 1 when α > 1; c_d = d²(d + 2) / (|S| (d + 2 − dα)), so

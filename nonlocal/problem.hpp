@@ -1,5 +1,5 @@
 // A volume-constrained nonlocal diffusion problem on a domain Ω given by a signed distance field,
-// discretised on a uniform grid (paper sections 3.3–3.7, DESIGN.md sections 2 and 6):
+// discretised on a uniform grid (paper sections 3.3–3.7, docs/design.md sections 2 and 6):
 //
 //   u_t − L_δ u = ζ^b(x) g̃(x, u) + w(x) f(x, t)   at the free points,   u = h(x, t) in value collars,
 //
@@ -62,7 +62,7 @@ enum class LayerChoice {
 LayerChoice parse_layer_choice(const std::string& name);
 std::string to_string(LayerChoice choice);
 
-/// Kind of boundary condition on a region of Γ (paper eq. 3, DESIGN.md section 2: κ ∂u/∂n = g).
+/// Kind of boundary condition on a region of Γ (paper eq. 3, docs/design.md section 2: κ ∂u/∂n = g).
 enum class BoundaryKind {
   /// κ ∂u/∂n = g(p, n, t).
   flux,

@@ -4,7 +4,7 @@
 // with the shared stencil weights w_o (nonlocal/stencil) and the point volumes V_j (h^d for full
 // cells, so the factor is 1 there). V_i (L u)_i = Σ_j ψ_ij w V_i V_j / h^d (u_j − u_i) is
 // antisymmetric in (i, j), so Σ_i V_i (L u)_i = 0 to round-off for any volumes: the discrete
-// nonlocal divergence theorem (DESIGN.md section 6, "Symmetric form").
+// nonlocal divergence theorem (docs/design.md section 6, "Symmetric form").
 //
 // Matrix-free storage. Points are sorted linear indices (x fastest), so the points of one grid
 // line in x are consecutive array entries. The stencil's offsets are grouped into lines (one per

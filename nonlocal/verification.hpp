@@ -1,5 +1,5 @@
 // Verification studies of the paper's examples and of 3D problems with exact solutions
-// (DESIGN.md section 7). Each study runs a refinement sequence and returns one record per run with
+// (docs/design.md section 7). Each study runs a refinement sequence and returns one record per run with
 // its errors and the observed orders against the previous run; `nlgeo verify` prints them and the
 // tests assert the orders on the coarse end.
 #pragma once

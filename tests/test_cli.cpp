@@ -1,5 +1,5 @@
 // End-to-end through the nlgeo executable: `nlgeo check` verdicts on the bundled meshes, the
-// bad-input contract of `nlgeo sdf` (DESIGN.md section 8: non-zero exit, one "nlgeo: error:" line
+// bad-input contract of `nlgeo sdf` (docs/design.md section 8: non-zero exit, one "nlgeo: error:" line
 // naming the problem, no output or temporary file left behind), a successful run and --help.
 #include <gtest/gtest.h>
 
@@ -199,7 +199,7 @@ TEST(Cli, SdfRefusesTruncatedBinaryStl) {
   const std::string spider = read_bytes(bundled("Spider_binary.stl"));
   write_bytes(ws.input("spider_cut.stl"), spider.substr(0, spider.size() / 3));
   expect_mesh_refusal(ws, ws.input("spider_cut.stl"), {"truncated"});
-  // Header starting with "solid": must not be mistaken for ASCII (DESIGN.md section 9).
+  // Header starting with "solid": must not be mistaken for ASCII (docs/design.md section 9).
   const std::string plate = read_bytes(bundled("plate_holes.STL"));
   write_bytes(ws.input("plate_cut.stl"), plate.substr(0, plate.size() - 7));
   expect_mesh_refusal(ws, ws.input("plate_cut.stl"), {"truncated"});

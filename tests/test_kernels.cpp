@@ -164,7 +164,7 @@ TEST(Kernels, GaussianNormalisationIsExactForEveryWidth) {
 }
 
 TEST(Kernels, QuinticHasTheExactSplineConstantsForSupportThreeH) {
-  // DESIGN.md item 2: for support 3h the exact constants are 1/(120h), 7/(478πh²), 1/(120πh³).
+  // docs/design.md section 2, item 2: for support 3h the exact constants are 1/(120h), 7/(478πh²), 1/(120πh³).
   // On the unit ball δ = 3h, so h = 1/3 and c_d = constant(h = 1/3) = 3^d × constant(h = 1).
   const std::array<double, 3> exact_h1{1.0 / 120.0, 7.0 / (478.0 * pi), 1.0 / (120.0 * pi)};
   for (int d = 1; d <= 3; ++d) {
@@ -184,7 +184,7 @@ TEST(Kernels, QuinticHasTheExactSplineConstantsForSupportThreeH) {
 }
 
 TEST(Kernels, PrintedExample3ConstantIsNotTheOneDimensionalConstant) {
-  // Example 3 prints W^ε = 81/(359πε) · g(3r/ε) for a 1D problem. DESIGN.md item 2: that is
+  // Example 3 prints W^ε = 81/(359πε) · g(3r/ε) for a 1D problem. docs/design.md section 2, item 2: that is
   // (Morris's approximation 3/(359πh³) of) the 3D constant, 27 × 1/(120π) = 9/(40π), with ε³
   // printed as ε. The exact 1D constant on the unit ball is 1/40.
   const double printed = 81.0 / (359.0 * pi);
@@ -199,7 +199,7 @@ TEST(Kernels, PrintedExample3ConstantIsNotTheOneDimensionalConstant) {
 }
 
 TEST(Kernels, LinearKernelIsExampleTwosNormalisedToTheDimension) {
-  // DESIGN.md item 5: Example 2's ζ = (6/π) r(1 − r) integrates to 1 over the unit disc; eq. (1)
+  // docs/design.md section 2, item 5: Example 2's ζ = (6/π) r(1 − r) integrates to 1 over the unit disc; eq. (1)
   // needs 2, so the 2D kernel is (12/π) r(1 − r).
   const Kernel k(KernelKind::linear, 2);
   EXPECT_NEAR(k.normalisation(), 12.0 / pi, 1e-15);

@@ -1,6 +1,6 @@
 // load_mesh on every bundled format, checked against the published properties in
 // data/meshes/README.md and against brute-force readers of the raw files; then the bad-input
-// contract of DESIGN.md section 8 (each broken file throws a typed error naming the file and a fix)
+// contract of docs/design.md section 8 (each broken file throws a typed error naming the file and a fix)
 // and the assimp traps of section 9 (binary STL with a "solid" header, truncated binaries, BOMs,
 // NaN/inf coordinates, zero-area faces).
 #include <gtest/gtest.h>

@@ -1,5 +1,5 @@
 // The interior stencil of the nonlocal operator: its offsets, its second moment, and exactness on
-// quadratics with the moment correction (asymptotic compatibility, DESIGN.md section 6).
+// quadratics with the moment correction (asymptotic compatibility, docs/design.md section 6).
 #include <gtest/gtest.h>
 
 #include <cmath>

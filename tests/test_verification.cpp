@@ -19,7 +19,7 @@ const VerifyRecord& find(const std::vector<VerifyRecord>& records, const std::st
 }
 
 TEST(Example1, LayerErrorsAreThePapersCorrected) {
-  // vc-local, constant layer on (0, ε): ‖u − u^ε‖∞ = ε/2 and ‖u − u^ε‖₁ = ε²/3 (DESIGN.md item 4:
+  // vc-local, constant layer on (0, ε): ‖u − u^ε‖∞ = ε/2 and ‖u − u^ε‖₁ = ε²/3 (docs/design.md section 2, item 4:
   // the paper prints ε³/3), with δ = ε/4 so the nonlocal error is well below the layer error; DDM
   // is O(ε²) in L∞, CSR O(ε).
   const auto records = verify_example1({0.1, 0.05});
