@@ -7,142 +7,95 @@
 #include <atomic>
 #include <cmath>
 #include <limits>
-#include <sstream>
+#include <optional>
+
+#include "apps/geometry_warnings.hpp"
 
 namespace nlgeo::app {
 namespace {
 
-/// Whether the expression's value at x is acceptable; never throws.
-bool acceptable(const VolumeData& d, const Vec3& x, double t) {
-  try {
-    const double v = (*d.compiled)({x[0], x[1], x[2], t});
-    return !d.positive || v > 0.0;
-  } catch (const Error&) {
-    return false;  // not finite
-  }
-}
+std::string point_text(const Vec3& x) { return "(" + short_number(x[0]) + ", " + short_number(x[1]) + ", " + short_number(x[2]) + ")"; }
 
-std::string text_of(double v) {
-  std::ostringstream s;
-  s.precision(6);
-  s << v;
-  return s.str();
-}
-
-/// The SceneError for expression `d` at x (a point inside the domain; `constant`: anywhere).
-[[noreturn]] void fail(const VolumeData& d, const Vec3& x, double t, bool constant = false) {
-  std::string value;
-  bool finite = true;
-  try {
-    value = "is " + text_of((*d.compiled)({x[0], x[1], x[2], t}));
-  } catch (const Error&) {
-    value = "is not finite (NaN or infinity)";
-    finite = false;
-  }
-  const std::string where = constant ? std::string(" (a constant)")
-                                     : " at (" + text_of(x[0]) + ", " + text_of(x[1]) + ", " + text_of(x[2]) + "), t = " + text_of(t) +
-                                           ", a point inside the domain";
-  const std::string need = !finite ? "it must be finite everywhere in the domain; check its sqrt, log and divisions there"
-                                   : "it must be positive everywhere in the domain; check its sign there";
-  throw SceneError(d.scene->where + ": " + d.scene->key + ": '" + d.scene->text + "' " + value + where + "; " + need);
-}
-
-/// The values of x, y, z, nx, ny, nz, t (and u = 0) in the order `e` takes them.
-std::vector<double> surface_values(const Expression& e, const Vec3& x, const Vec3& n, double t) {
-  std::vector<double> v{x[0], x[1], x[2], n[0], n[1], n[2], t};
+/// The value of `e` at x, n, t (and u = 0), or nothing when it is not finite.
+std::optional<double> value_at(const Expression& e, const Vec3& x, const Vec3& n, double t) {
+  std::vector<double> v = e.variables().size() == 4 ? std::vector<double>{x[0], x[1], x[2], t}
+                                                    : std::vector<double>{x[0], x[1], x[2], n[0], n[1], n[2], t};
   v.resize(e.variables().size(), 0.0);
-  return v;
-}
-
-bool acceptable_on_boundary(const BoundaryData& d, const Vec3& x, const Vec3& n, double t) {
   try {
-    (void)(*d.compiled)(surface_values(*d.compiled, x, n, t));
-    return true;
+    return e(v);
   } catch (const Error&) {
-    return false;
+    return std::nullopt;
   }
 }
 
-/// Where a boundary datum is evaluated at node x, or false when it is not evaluated there.
-bool evaluation_point(const BoundaryData& d, const SurfacePoint& q, const Vec3& x, double h, double delta,
-                      const std::vector<const SceneBoundary*>& entry_of, Vec3& at) {
-  const std::size_t region = static_cast<std::size_t>(std::max(0, q.region));
-  if (!entry_of.empty() && (region >= entry_of.size() || entry_of[region] != d.entry)) return false;
-  if (d.collar) {
-    at = x;
-    return q.s > 0.0 && q.s <= delta;
-  }
-  at = q.closest;
-  return std::abs(q.s) <= h;
+bool acceptable(const VolumeData& d, const Vec3& x, double t) {
+  const std::optional<double> v = value_at(*d.compiled, x, {0.0, 0.0, 0.0}, t);
+  return v && (!d.positive || *v > 0.0);
+}
+
+/// Where boundary datum `d` is evaluated for node x, or nothing when it is not used there.
+std::optional<Vec3> boundary_site(const BoundaryData& d, const SurfacePoint& q, const Vec3& x, const DataSites& sites) {
+  const auto region = static_cast<std::size_t>(std::max(0, q.region));
+  if (!sites.entry_of.empty() && (region >= sites.entry_of.size() || sites.entry_of[region] != d.entry)) return std::nullopt;
+  if (d.collar) return q.s > 0.0 && q.s <= sites.delta ? std::optional<Vec3>(x) : std::nullopt;
+  return std::abs(q.s) <= sites.grid->spacing ? std::optional<Vec3>(q.closest) : std::nullopt;
+}
+
+[[noreturn]] void fail_volume(const VolumeData& d, const Vec3& x, double t, bool constant) {
+  const std::optional<double> v = value_at(*d.compiled, x, {0.0, 0.0, 0.0}, t);
+  const std::string where = constant ? std::string(" (a constant)") : " at " + point_text(x) + ", t = " + short_number(t) + ", a point inside the domain";
+  const std::string need = !v ? "it must be finite everywhere in the domain; check its sqrt, log and divisions there"
+                              : "it must be positive everywhere in the domain; check its sign there";
+  throw SceneError(d.scene->where + ": " + d.scene->key + ": '" + d.scene->text + "' " + (v ? "is " + short_number(*v) : "is not finite (NaN or infinity)") +
+                   where + "; " + need);
+}
+
+[[noreturn]] void fail_boundary(const BoundaryData& d, const Vec3& at, const Vec3& n, double t) {
+  throw SceneError(d.scene->where + ": " + d.scene->key + ": '" + d.scene->text + "' is not finite (NaN or infinity) at " + point_text(at) +
+                   " with normal " + point_text(n) + ", t = " + short_number(t) + ", a point " + (d.collar ? "of the collar outside" : "on") +
+                   " the boundary; it must be finite everywhere it is used; check its sqrt, log and divisions there");
+}
+
+/// The first datum that fails at node x (throws it), or returns when all hold there.
+void check_node(const std::vector<const VolumeData*>& volume, const std::vector<const BoundaryData*>& boundary, const DataSites& sites,
+                const Vec3& x, double t) {
+  const SurfacePoint q = sites.field->query(x);
+  if (q.s <= 0.0)
+    for (const VolumeData* d : volume)
+      if (!acceptable(*d, x, t)) fail_volume(*d, x, t, false);
+  for (const BoundaryData* d : boundary)
+    if (const std::optional<Vec3> at = boundary_site(*d, q, x, sites); at && !value_at(*d->compiled, *at, q.normal, t)) fail_boundary(*d, *at, q.normal, t);
 }
 
 }  // namespace
 
-void check_on_boundary(const std::vector<BoundaryData>& data, const DistanceField& field, const UniformGrid& grid, double delta,
-                       const std::vector<const SceneBoundary*>& entry_of, double t) {
-  std::vector<const BoundaryData*> varying;
-  for (const BoundaryData& d : data)
-    if (d.compiled != nullptr && !d.compiled->uses("u") && !d.compiled->is_constant()) varying.push_back(&d);
-  if (varying.empty()) return;
-  constexpr std::int64_t none = std::numeric_limits<std::int64_t>::max();
-  std::atomic<std::int64_t> first{none};
-  const double h = grid.spacing;
-  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, grid.node_count(), 4096), [&](const auto& range) {
-    for (std::int64_t i = range.begin(); i != range.end() && i < first.load(std::memory_order_relaxed); ++i) {
-      const Vec3 x = grid.position(grid.coord(i));
-      const SurfacePoint q = field.query(x);
-      if (q.s < -h || q.s > delta) continue;
-      for (const BoundaryData* d : varying) {
-        Vec3 at{};
-        if (!evaluation_point(*d, q, x, h, delta, entry_of, at) || acceptable_on_boundary(*d, at, q.normal, t)) continue;
-        std::int64_t seen = first.load();
-        while (i < seen && !first.compare_exchange_weak(seen, i)) {}
-        break;
-      }
-    }
-  });
-  if (first.load() == none) return;
-  const Vec3 x = grid.position(grid.coord(first.load()));
-  const SurfacePoint q = field.query(x);
-  for (const BoundaryData* d : varying) {
-    Vec3 at{};
-    if (!evaluation_point(*d, q, x, h, delta, entry_of, at) || acceptable_on_boundary(*d, at, q.normal, t)) continue;
-    throw SceneError(d->scene->where + ": " + d->scene->key + ": '" + d->scene->text + "' is not finite (NaN or infinity) at (" + text_of(at[0]) + ", " +
-                     text_of(at[1]) + ", " + text_of(at[2]) + ") with normal (" + text_of(q.normal[0]) + ", " + text_of(q.normal[1]) + ", " +
-                     text_of(q.normal[2]) + "), t = " + text_of(t) + ", a point " + (d->collar ? "of the collar outside" : "on") +
-                     " the boundary; it must be finite everywhere it is used; check its sqrt, log and divisions there");
-  }
-}
-
-void check_on_domain(const std::vector<VolumeData>& data, const DistanceField& field, const UniformGrid& grid, double t) {
-  std::vector<const VolumeData*> varying;
-  for (const VolumeData& d : data) {
+void check_scene_data(const std::vector<VolumeData>& volume, const std::vector<BoundaryData>& boundary, const DataSites& sites, double t) {
+  std::vector<const VolumeData*> varying_volume;
+  for (const VolumeData& d : volume) {
     if (d.compiled == nullptr) continue;
-    if (!d.compiled->is_constant()) {
-      varying.push_back(&d);
-    } else if (!acceptable(d, {0.0, 0.0, 0.0}, t)) {
-      fail(d, {0.0, 0.0, 0.0}, t, true);
-    }
+    if (!d.compiled->is_constant()) varying_volume.push_back(&d);
+    else if (!acceptable(d, {0.0, 0.0, 0.0}, t)) fail_volume(d, {0.0, 0.0, 0.0}, t, true);
   }
-  if (varying.empty()) return;
+  std::vector<const BoundaryData*> varying_boundary;
+  for (const BoundaryData& d : boundary)
+    if (d.compiled != nullptr && !d.compiled->uses("u") && !d.compiled->is_constant()) varying_boundary.push_back(&d);
+  if (varying_volume.empty() && varying_boundary.empty()) return;
+  // One pass; the lowest failing node wins, so the message does not depend on the thread count.
   constexpr std::int64_t none = std::numeric_limits<std::int64_t>::max();
   std::atomic<std::int64_t> first{none};
+  const UniformGrid& grid = *sites.grid;
   tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, grid.node_count(), 4096), [&](const auto& range) {
     for (std::int64_t i = range.begin(); i != range.end() && i < first.load(std::memory_order_relaxed); ++i) {
-      const Vec3 x = grid.position(grid.coord(i));
-      if (field.query(x).s > 0.0) continue;
-      for (const VolumeData* d : varying) {
-        if (acceptable(*d, x, t)) continue;
+      try {
+        check_node(varying_volume, varying_boundary, sites, grid.position(grid.coord(i)), t);
+      } catch (const SceneError&) {
         std::int64_t seen = first.load();
         while (i < seen && !first.compare_exchange_weak(seen, i)) {}
-        break;
+        return;
       }
     }
   });
-  if (first.load() == none) return;
-  const Vec3 x = grid.position(grid.coord(first.load()));
-  for (const VolumeData* d : varying)
-    if (!acceptable(*d, x, t)) fail(*d, x, t);
+  if (first.load() != none) check_node(varying_volume, varying_boundary, sites, grid.position(grid.coord(first.load())), t);
 }
 
 }  // namespace nlgeo::app

@@ -1,10 +1,9 @@
-// Checks of a scene's data on the domain before any heavy work: a κ that is negative, or a source
-// that is infinite, somewhere inside the part is found in a fraction of a second, named with its
-// key and the point, instead of after the operator is built (or never: a NaN source solves to NaN).
+// Checks of a scene's data where they will be evaluated, before any heavy work: a κ that is
+// negative or a source that is infinite somewhere inside the part, or a u∞ that is NaN on part
+// of the boundary, is found in a fraction of a second and named with its key and the point,
+// instead of after the operator is built (or never: a NaN source solves to NaN).
 #pragma once
 
-#include <cstdint>
-#include <string>
 #include <vector>
 
 #include "apps/expression.hpp"
@@ -22,7 +21,8 @@ struct VolumeData {
   bool positive = false;
 };
 
-/// One boundary expression of one [[problem.boundary]] entry (over x, y, z, nx, ny, nz, t).
+/// One boundary expression of one [[problem.boundary]] entry (over x, y, z, nx, ny, nz, t, and u
+/// for a flux).
 struct BoundaryData {
   const SceneExpression* scene = nullptr;
   const Expression* compiled = nullptr;
@@ -33,17 +33,23 @@ struct BoundaryData {
   const SceneBoundary* entry = nullptr;
 };
 
-/// As check_on_domain, for boundary data: evaluated at time `t` for every grid node within h of Γ
-/// (collar data: outside Γ within `delta`) whose region maps to its entry (`entry_of[region]`).
-/// A g that reads u is not checked (its value depends on the solution).
-/// @throw SceneError with the key, the value and the point, at the node of lowest index.
-void check_on_boundary(const std::vector<BoundaryData>& data, const DistanceField& field, const UniformGrid& grid, double delta,
-                       const std::vector<const SceneBoundary*>& entry_of, double t);
+/// Where the data are evaluated: the nodes of `grid`, queried once each through `field`.
+struct DataSites {
+  const DistanceField* field = nullptr;
+  const UniformGrid* grid = nullptr;
+  /// How far outside Γ value collars reach (the horizon δ).
+  double delta = 0.0;
+  /// Boundary entry of each region id; empty when one entry holds everywhere.
+  std::vector<const SceneBoundary*> entry_of;
+};
 
-/// Evaluates every expression at time `t` at each node of `grid` inside the domain (s ≤ 0, from
-/// `field`), in parallel. Constant expressions are evaluated once.
+/// Evaluates every expression at time `t` where it will be used, in one parallel pass over the
+/// nodes: volume data at the nodes inside the domain (s ≤ 0), boundary data at the closest point
+/// of the nodes within h of Γ (value: at the collar nodes outside within δ) whose region maps to
+/// their entry. Constant expressions are evaluated once; a g that reads u is not checked (its
+/// value depends on the solution).
 /// @throw SceneError naming the scene's file, line and key, the value and the point: at the node
 ///        of lowest index where a value is not finite (or, for κ, not positive).
-void check_on_domain(const std::vector<VolumeData>& data, const DistanceField& field, const UniformGrid& grid, double t);
+void check_scene_data(const std::vector<VolumeData>& volume, const std::vector<BoundaryData>& boundary, const DataSites& sites, double t);
 
 }  // namespace nlgeo::app

@@ -50,12 +50,7 @@ using nlohmann::json;
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-std::string number(double v) {
-  std::ostringstream s;
-  s.precision(4);
-  s << v;
-  return s.str();
-}
+std::string number(double v) { return short_number(v); }
 
 // ---------------------------------------------------------------------------------------------
 // Output staging: every file goes into DIR/.nlgeo-partial-<pid>/ and is moved into DIR only when
@@ -290,13 +285,16 @@ std::string names_list(const std::vector<std::string>& names) {
 // ---------------------------------------------------------------------------------------------
 // Boundary data from scene expressions.
 
+/// The scene's expressions, each compiled once (the data checks and the boundary conditions share
+/// them) and labelled with its key, so a value that is not finite later names where it came from.
 struct CompiledData {
-  std::vector<std::shared_ptr<Expression>> keep;  // owned by the std::functions below
+  std::map<const SceneExpression*, std::shared_ptr<Expression>> keep;  // shared with the std::functions that read them
   std::shared_ptr<Expression> add(const SceneExpression& e, const std::vector<std::string>& vars) {
+    if (auto it = keep.find(&e); it != keep.end()) return it->second;
     try {
       auto p = std::make_shared<Expression>(e.text, vars);
       p->set_label(e.where + ": " + e.key);
-      keep.push_back(p);
+      keep.emplace(&e, p);
       return p;
     } catch (const ParameterError& err) {
       throw SceneError(e.where + ": " + e.key + ": " + err.what());
@@ -506,502 +504,573 @@ class WorkerProgress {
   std::string part_;
 };
 
-}  // namespace
-
-SolveResult run_solve(const Scene& scene, const fs::path& out_dir, Progress& progress) {
-  const auto run_start = Clock::now();
-  OutputStaging staging(out_dir, {scene.file, scene.geometry.mesh});
-  Plan plan = make_plan(scene);
-  StageLog log(plan);
-  json report;
-  report["nlgeo"] = "0.1.0";
-  report["scene"] = scene.file.string();
-  report["parameters"] = json::parse(scene.resolved_json);
-  json warnings = json::array();
-  auto warn = [&](const std::string& text) {
-    warnings.push_back(text);
-    progress.line("nlgeo: warning: " + text);
-  };
-  const SceneGeometry& geo = scene.geometry;
-  const SceneDiscretization& disc = scene.discretization;
-  const double h = disc.h;
-  WorkerProgress worker_progress(progress);
-  // The end of every run: stages and warnings into the report, the report written last, the
-  // staged files moved into place.
-  auto finish = [&]() -> SolveResult {
-    report["stages"] = log.to_json();
-    report["warnings"] = warnings;
-    report["seconds"] = seconds_since(run_start);
-    write_json_file(staging.path("report.json"), report);
-    InterruptGuard::check("the output");
-    staging.commit("report.json");
-    return {report, staging.names()};
-  };
-
-  // Echo the resolved options.
-  {
-    std::ostringstream echo;
-    echo << "nlgeo solve " << scene.file.string() << ": " << (plan.mesh ? "mesh " + geo.mesh.filename().string() : "shape " + geo.shape) << ", h = " << number(h)
-         << ", delta = " << number(disc.delta) << ", epsilon = " << number(disc.epsilon) << ", kernel " << disc.kernel;
-    if (plan.system)
-      echo << ", " << scene.problem.formulation << ", " << scene.time.mode << (plan.transient ? " (" + scene.time.scheme + ", t_end = " + number(scene.time.t_end) + ")" : "");
-    echo << " -> " << out_dir.string();
-    progress.line(echo.str());
-    std::string skipped;
-    for (const PlannedStage& s : plan.stages)
-      if (!s.run) skipped += (skipped.empty() ? "" : ", ") + s.name;
-    progress.line("  skipping: " + (skipped.empty() ? std::string("nothing") : skipped));
+// ---------------------------------------------------------------------------------------------
+// One run of a scene: the state today's stages share, and each stage as a member function, called
+// in pipeline order by run_solve.
+class SolveRun {
+ public:
+  SolveRun(const Scene& scene, const fs::path& out_dir, Progress& progress)
+      : scene_(scene), geo_(scene.geometry), disc_(scene.discretization), h_(disc_.h), out_dir_(out_dir), progress_(progress),
+        worker_progress_(progress), staging_(out_dir, {scene.file, scene.geometry.mesh}), plan_(make_plan(scene)), log_(plan_) {
+    report_["nlgeo"] = "0.1.0";
+    report_["scene"] = scene.file.string();
+    report_["parameters"] = json::parse(scene.resolved_json);
   }
 
-  // --- Geometry -------------------------------------------------------------------------------
-  TriangleMesh mesh;
-  MeshReport mesh_report;
-  std::unique_ptr<AnalyticShape> shape;
-  std::vector<std::string> region_names;
-  std::vector<std::unique_ptr<Expression>> rules;
-  for (const SceneRegionRule& r : geo.regions) {
+  const Plan& plan() const { return plan_; }
+  void echo_options();
+  void compile_region_rules();
+  void prepare_mesh_geometry();
+  void prepare_shape_geometry();
+  SolveResult write_geometry_fields();
+  void compile_problem();
+  void check_data();
+  void build_the_system();
+  void report_defects();
+  SolveResult write_system_fields();
+  void solve_steady_state();
+  void step_in_time();
+  void diagnose();
+  void measure_errors();
+  SolveResult write_solution();
+
+ private:
+  void warn(const std::string& text) {
+    warnings_.push_back(text);
+    progress_.line("nlgeo: warning: " + text);
+  }
+  int region_id(const std::string& name);
+  void load_and_prepare_mesh();
+  void apply_region_rules();
+  void build_band();
+  void build_band_field();
+  void check_feature_size();
+  void log_system(const System& sys);
+  void build_static_arrays();
+  std::vector<DenseArray> frame_arrays(const std::vector<double>& state, double t, double shift) const;
+  SolveResult finish();
+
+  // The scene and where the run writes.
+  const Scene& scene_;
+  const SceneGeometry& geo_;
+  const SceneDiscretization& disc_;
+  const double h_;
+  const fs::path out_dir_;
+  Progress& progress_;
+  WorkerProgress worker_progress_;
+  OutputStaging staging_;
+  const Clock::time_point start_ = Clock::now();
+  Plan plan_;
+  StageLog log_;
+  json report_, warnings_ = json::array();
+  // Geometry: a mesh with its band, or an analytic shape; regions from groups and rules.
+  TriangleMesh mesh_;
+  MeshReport mesh_report_;
+  std::unique_ptr<AnalyticShape> shape_;
+  std::vector<std::string> region_names_;
+  std::vector<std::unique_ptr<Expression>> rules_;
+  std::vector<std::pair<int, const Expression*>> rule_ids_;
+  std::vector<const SceneBoundary*> entry_of_;  // boundary entry of each region id (with a system)
+  DistanceBand band_;
+  std::unique_ptr<ExactDistance> exact_;
+  std::unique_ptr<BandField> band_field_;
+  std::unique_ptr<RegionRuleField> shape_rules_;
+  const DistanceField* field_ = nullptr;
+  Domain domain_;
+  VertexCurvature vertex_curvature_;
+  std::vector<std::array<Vec3, 3>> smooth_corners_;
+  // The problem, its system and its solution.
+  CompiledData data_;
+  ProblemSpec spec_;
+  std::vector<VolumeData> volume_data_;
+  std::shared_ptr<Expression> initial_, exact_solution_;
+  std::optional<System> sys_;
+  std::vector<DenseArray> static_arrays_;
+  std::vector<double> u_;
+  double t_final_ = 0.0, neumann_c_ = 0.0, shift_ = 0.0;
+  json solver_;
+  std::vector<std::pair<double, std::string>> frames_;
+  std::string flux_line_;  // printed after the errors
+};
+
+// The end of every run: stages and warnings into the report, the report written last, the staged
+// files moved into place.
+SolveResult SolveRun::finish() {
+  report_["stages"] = log_.to_json();
+  report_["warnings"] = warnings_;
+  report_["seconds"] = seconds_since(start_);
+  write_json_file(staging_.path("report.json"), report_);
+  InterruptGuard::check("the output");
+  staging_.commit("report.json");
+  return {report_, staging_.names()};
+}
+
+void SolveRun::echo_options() {
+  std::ostringstream echo;
+  echo << "nlgeo solve " << scene_.file.string() << ": " << (plan_.mesh ? "mesh " + geo_.mesh.filename().string() : "shape " + geo_.shape)
+       << ", h = " << number(h_) << ", delta = " << number(disc_.delta) << ", epsilon = " << number(disc_.epsilon) << ", kernel " << disc_.kernel;
+  if (plan_.system)
+    echo << ", " << scene_.problem.formulation << ", " << scene_.time.mode
+         << (plan_.transient ? " (" + scene_.time.scheme + ", t_end = " + number(scene_.time.t_end) + ")" : "");
+  echo << " -> " << out_dir_.string();
+  progress_.line(echo.str());
+  std::string skipped;
+  for (const PlannedStage& st : plan_.stages)
+    if (!st.run) skipped += (skipped.empty() ? "" : ", ") + st.name;
+  progress_.line("  skipping: " + (skipped.empty() ? std::string("nothing") : skipped));
+}
+
+void SolveRun::compile_region_rules() {
+  for (const SceneRegionRule& r : geo_.regions) {
     try {
-      rules.push_back(std::make_unique<Expression>(r.where.text, region_variables()));
+      rules_.push_back(std::make_unique<Expression>(r.where.text, region_variables()));
     } catch (const ParameterError& e) {
       throw SceneError(r.where.where + ": " + r.where.key + ": " + e.what());
     }
   }
-  std::vector<std::pair<int, const Expression*>> rule_ids;
-  auto region_id = [&](const std::string& name) {
-    auto it = std::find(region_names.begin(), region_names.end(), name);
-    if (it != region_names.end()) return static_cast<int>(it - region_names.begin());
-    region_names.push_back(name);
-    return static_cast<int>(region_names.size() - 1);
-  };
+}
 
-  std::vector<const SceneBoundary*> entry_of;  // boundary entry of each region id (solve only)
-  DistanceBand band;
-  std::unique_ptr<ExactDistance> exact;
-  std::unique_ptr<BandField> band_field;
-  std::unique_ptr<RegionRuleField> shape_rules;
-  const DistanceField* field = nullptr;
-  Domain domain;
-  VertexCurvature vertex_curvature;
-  std::vector<std::array<Vec3, 3>> smooth_corners;
-  if (plan.mesh) {
-    progress.begin("mesh");
-    auto t0 = Clock::now();
-    mesh = load_mesh(geo.mesh, MeshLoadOptions{.scale = geo.scale, .translate = geo.translate, .weld = true});
-    log.ran("mesh-load", seconds_since(t0), {{"triangles", mesh.triangles.size()}, {"vertices", mesh.vertices.size()}});
-    InterruptGuard::check("the mesh check");
-    t0 = Clock::now();
-    PreparedMesh prepared = prepare_mesh(std::move(mesh), geo.mesh.string(), MeshPreparationOptions{.repair = geo.repair});
-    mesh = std::move(prepared.mesh);
-    mesh_report = std::move(prepared.check);
-    log.ran("mesh-check", seconds_since(t0), {{"defect_triangles", mesh_report.defect_triangles.size()}, {"preparation", to_json(prepared.log)}});
-    report["mesh"] = to_json(mesh_report);
-    report["mesh"]["preparation"] = to_json(prepared.log);
-    report["mesh"]["repairs"] = to_json(prepared.log);  // orientation always, the rest with geometry.repair
-    if (prepared.log.buried_triangles_removed > 0) report["mesh"]["buried_triangles_removed"] = prepared.log.buried_triangles_removed;
-    for (const std::string& change : prepared.changes) warn(change);
-    progress.end(std::to_string(mesh.triangles.size()) + " triangles" + (mesh_report.closed ? ", closed" : ", open") +
-                 (prepared.log.buried_triangles_removed > 0
-                      ? ", " + std::to_string(prepared.log.buried_triangles_removed) + " buried in overlaps removed"
-                      : std::string()));
-    plan = make_plan(scene, &mesh_report);
-    log.reset(plan);
-    region_names = mesh.region_names;
-    if (!rules.empty()) {
-      t0 = Clock::now();
-      for (std::size_t k = 0; k < rules.size(); ++k) rule_ids.emplace_back(region_id(geo.regions[k].name), rules[k].get());
-      std::vector<std::int64_t> count(region_names.size(), 0);
-      for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
-        const Vec3 c = triangle_centroid(mesh, static_cast<int>(t));
-        const Vec3 an = triangle_area_normal(mesh, static_cast<int>(t));
-        const Vec3 nn = norm(an) > 0.0 ? (1.0 / norm(an)) * an : Vec3{0.0, 0.0, 0.0};
-        for (const auto& [id, rule] : rule_ids)
-          if ((*rule)({c[0], c[1], c[2], nn[0], nn[1], nn[2]}) != 0.0) mesh.triangle_region[t] = id;
-      }
-      mesh.region_names = region_names;
-      for (int r : mesh.triangle_region) ++count[static_cast<std::size_t>(r)];
-      json counts = json::object();
-      for (std::size_t r = 0; r < region_names.size(); ++r) counts[region_names[r]] = count[r];
-      log.ran("region-rules", seconds_since(t0), {{"triangles_per_region", counts}});
-    }
+int SolveRun::region_id(const std::string& name) {
+  auto it = std::find(region_names_.begin(), region_names_.end(), name);
+  if (it != region_names_.end()) return static_cast<int>(it - region_names_.begin());
+  region_names_.push_back(name);
+  return static_cast<int>(region_names_.size() - 1);
+}
 
-    if (plan.system) {
-      std::vector<bool> used(region_names.size(), false);
-      for (int r : mesh.triangle_region) used[static_cast<std::size_t>(r)] = true;
-      entry_of = match_boundary_entries(scene, region_names, used);
-    }
+// --- Geometry from a mesh: load, prepare, regions, band, the field the system reads. ------------
+void SolveRun::prepare_mesh_geometry() {
+  load_and_prepare_mesh();
+  apply_region_rules();
+  if (plan_.system) {
+    std::vector<bool> used(region_names_.size(), false);
+    for (int r : mesh_.triangle_region) used[static_cast<std::size_t>(r)] = true;
+    entry_of_ = match_boundary_entries(scene_, region_names_, used);
+  }
+  build_band();
+  build_band_field();
+  if (plan_.system) check_feature_size();
+  domain_.field = field_;
+  report_["regions"] = region_names_;
+}
 
-    progress.begin("signed distance");
-    t0 = Clock::now();
-    exact = std::make_unique<ExactDistance>(mesh);
-    const SignSource sign = geo.sign == "vdb" ? SignSource::vdb : geo.sign == "winding" ? SignSource::winding : SignSource::automatic;
-    band = build_distance_band(mesh,
-                               DistanceBandOptions{.voxel = h, .half_width = plan.band_half_width,
-                                                   .backend = geo.backend == "vdb" ? DistanceBackend::vdb : DistanceBackend::exact, .sign = sign,
-                                                   .closest_points = plan.closest_points},
-                               exact.get(), [&](double f) { worker_progress("exact distances", f); });
-    const double band_seconds = seconds_since(t0);
-    json counts = {{"band_nodes", band.active.size()}, {"half_width", plan.band_half_width}, {"sign_method", band.sign_method},
-                   {"substages", to_json(band.stages)}};
-    if (band.sign_method == "winding-number") counts["ambiguous_sign_nodes"] = band.ambiguous_sign_nodes;
-    log.ran("signed-distance", band_seconds, counts);
-    if (plan.closest_points) log.ran("closest-points", 0.0, {{"note", "computed with the distances (same tree query); seconds included in signed-distance"}});
-    progress.end(std::to_string(band.active.size()) + " band nodes, sign by " + band.sign_method);
-    InterruptGuard::check("the signed distance");
-    // Boundary data read the normal at the closest point: interpolated corner normals (creases
-    // above the crease angle stay sharp) instead of the facets' jumping face normals.
-    if (plan.closest_points && geo.normals == "smooth") {
-      smooth_corners = corner_normals(mesh, geo.crease_angle);
-      band_field = std::make_unique<BandField>(band, exact.get(), [&](int t, const Vec3& p) { return interpolated_normal(mesh, smooth_corners, t, p); });
-    } else {
-      band_field = std::make_unique<BandField>(band, exact.get());
-    }
-    field = band_field.get();
-    domain.bounds = band_field->aligned_bounds(mesh_report.bounds);
-    domain.dimension = 3;
-    if (plan.curvature) {
-      t0 = Clock::now();
-      vertex_curvature = vertex_curvatures(mesh);
-      domain.principal_curvatures = [&](const Vec3& x) -> std::array<double, 2> {
-        const SurfacePoint q = field->query(x);
-        if (q.triangle < 0) return {0.0, 0.0};
-        const CurvatureAt c = curvature_at(mesh, vertex_curvature, q.triangle, q.closest);
-        const double root = std::sqrt(std::max(0.0, c.mean * c.mean - c.gaussian));
-        return {c.mean + root, c.mean - root};
-      };
-      log.ran("curvature", seconds_since(t0), {{"vertices", mesh.vertices.size()}});
-    }
-    if (plan.system) {
-      t0 = Clock::now();
-      const double widest = std::max(disc.delta, disc.epsilon);
-      const ThinFeature thin = thinnest_feature(band, std::min(widest, plan.band_reach));
-      json thin_json = {{"ridge_nodes_below_width", thin.nodes}, {"inside_band_nodes", thin.inside_nodes}};
-      if (thin.nodes > 0) {
-        thin_json["half_thickness"] = thin.half_thickness;
-        thin_json["where"] = {thin.where[0], thin.where[1], thin.where[2]};
-      }
-      // Walls, not tips: the ridge of a thin wall is a sheet of nodes; a patch 2 max(δ, ε) across
-      // has (2 max(δ, ε)/h)² of them. The tip of a horn or cone has a handful: reported, not warned.
-      thin_json["warn_above_nodes"] = thin_wall_sheet_nodes(widest, h);
-      if (auto w = thin_wall_warning(thin, widest, h, "the nonlocal interaction reaches across it there", {"delta and epsilon", "h"})) warn(*w);
-      log.ran("feature-size", seconds_since(t0), thin_json);
-    }
+void SolveRun::load_and_prepare_mesh() {
+  progress_.begin("mesh");
+  auto t0 = Clock::now();
+  mesh_ = load_mesh(geo_.mesh, MeshLoadOptions{.scale = geo_.scale, .translate = geo_.translate, .weld = true});
+  log_.ran("mesh-load", seconds_since(t0), {{"triangles", mesh_.triangles.size()}, {"vertices", mesh_.vertices.size()}});
+  InterruptGuard::check("the mesh check");
+  t0 = Clock::now();
+  PreparedMesh prepared = prepare_mesh(std::move(mesh_), geo_.mesh.string(), MeshPreparationOptions{.repair = geo_.repair});
+  mesh_ = std::move(prepared.mesh);
+  mesh_report_ = std::move(prepared.check);
+  log_.ran("mesh-check", seconds_since(t0), {{"defect_triangles", mesh_report_.defect_triangles.size()}, {"preparation", to_json(prepared.log)}});
+  report_["mesh"] = to_json(mesh_report_);
+  report_["mesh"]["preparation"] = to_json(prepared.log);
+  report_["mesh"]["repairs"] = to_json(prepared.log);  // orientation always, the rest with geometry.repair
+  const std::int64_t buried = prepared.log.buried_triangles_removed;
+  if (buried > 0) report_["mesh"]["buried_triangles_removed"] = buried;
+  for (const std::string& change : prepared.changes) warn(change);
+  progress_.end(std::to_string(mesh_.triangles.size()) + " triangles" + (mesh_report_.closed ? ", closed" : ", open") +
+                (buried > 0 ? ", " + std::to_string(buried) + " buried in overlaps removed" : std::string()));
+  plan_ = make_plan(scene_, &mesh_report_);
+  log_.reset(plan_);
+  region_names_ = mesh_.region_names;
+}
+
+void SolveRun::apply_region_rules() {
+  if (rules_.empty()) return;
+  const auto t0 = Clock::now();
+  for (std::size_t k = 0; k < rules_.size(); ++k) rule_ids_.emplace_back(region_id(geo_.regions[k].name), rules_[k].get());
+  for (std::size_t t = 0; t < mesh_.triangles.size(); ++t) {
+    const Vec3 c = triangle_centroid(mesh_, static_cast<int>(t));
+    const Vec3 an = triangle_area_normal(mesh_, static_cast<int>(t));
+    const Vec3 nn = norm(an) > 0.0 ? (1.0 / norm(an)) * an : Vec3{0.0, 0.0, 0.0};
+    for (const auto& [id, rule] : rule_ids_)
+      if ((*rule)({c[0], c[1], c[2], nn[0], nn[1], nn[2]}) != 0.0) mesh_.triangle_region[t] = id;
+  }
+  mesh_.region_names = region_names_;
+  std::vector<std::int64_t> count(region_names_.size(), 0);
+  for (int r : mesh_.triangle_region) ++count[static_cast<std::size_t>(r)];
+  json counts = json::object();
+  for (std::size_t r = 0; r < region_names_.size(); ++r) counts[region_names_[r]] = count[r];
+  log_.ran("region-rules", seconds_since(t0), {{"triangles_per_region", counts}});
+}
+
+void SolveRun::build_band() {
+  progress_.begin("signed distance");
+  const auto t0 = Clock::now();
+  exact_ = std::make_unique<ExactDistance>(mesh_);
+  const SignSource sign = geo_.sign == "vdb" ? SignSource::vdb : geo_.sign == "winding" ? SignSource::winding : SignSource::automatic;
+  const DistanceBandOptions options{.voxel = h_, .half_width = plan_.band_half_width,
+                                    .backend = geo_.backend == "vdb" ? DistanceBackend::vdb : DistanceBackend::exact, .sign = sign,
+                                    .closest_points = plan_.closest_points};
+  band_ = build_distance_band(mesh_, options, exact_.get(), [&](double f) { worker_progress_("exact distances", f); });
+  json counts = {{"band_nodes", band_.active.size()}, {"half_width", plan_.band_half_width}, {"sign_method", band_.sign_method},
+                 {"substages", to_json(band_.stages)}};
+  if (band_.sign_method == "winding-number") counts["ambiguous_sign_nodes"] = band_.ambiguous_sign_nodes;
+  log_.ran("signed-distance", seconds_since(t0), counts);
+  if (plan_.closest_points)
+    log_.ran("closest-points", 0.0, {{"note", "computed with the distances (same tree query); seconds included in signed-distance"}});
+  progress_.end(std::to_string(band_.active.size()) + " band nodes, sign by " + band_.sign_method);
+  InterruptGuard::check("the signed distance");
+}
+
+void SolveRun::build_band_field() {
+  // Boundary data read the normal at the closest point: interpolated corner normals (creases
+  // above the crease angle stay sharp) instead of the facets' jumping face normals.
+  if (plan_.closest_points && geo_.normals == "smooth") {
+    smooth_corners_ = corner_normals(mesh_, geo_.crease_angle);
+    band_field_ = std::make_unique<BandField>(band_, exact_.get(),
+                                              [this](int t, const Vec3& p) { return interpolated_normal(mesh_, smooth_corners_, t, p); });
   } else {
-    shape = make_shape(geo);
-    region_names = {"surface"};
-    for (std::size_t k = 0; k < rules.size(); ++k) rule_ids.emplace_back(region_id(geo.regions[k].name), rules[k].get());
-    if (!rule_ids.empty()) {
-      shape_rules = std::make_unique<RegionRuleField>(*shape, rule_ids);
-      field = shape_rules.get();
-      log.ran("region-rules", 0.0, {{"regions", region_names}});
-    } else {
-      field = shape.get();
-    }
-    domain = analytic_domain(*shape);
-    if (plan.system) entry_of = match_boundary_entries(scene, region_names, std::vector<bool>(region_names.size(), true));
-    report["shape"] = {{"name", shape->name()}, {"dimension", shape->dimension()}, {"boundary_measure", shape->boundary_measure()}, {"volume", shape->volume()}};
+    band_field_ = std::make_unique<BandField>(band_, exact_.get());
   }
-  domain.field = field;
-  report["regions"] = region_names;
+  field_ = band_field_.get();
+  domain_.bounds = band_field_->aligned_bounds(mesh_report_.bounds);
+  domain_.dimension = 3;
+  if (!plan_.curvature) return;
+  const auto t0 = Clock::now();
+  vertex_curvature_ = vertex_curvatures(mesh_);
+  domain_.principal_curvatures = [this](const Vec3& x) -> std::array<double, 2> {
+    const SurfacePoint q = field_->query(x);
+    if (q.triangle < 0) return {0.0, 0.0};
+    const CurvatureAt c = curvature_at(mesh_, vertex_curvature_, q.triangle, q.closest);
+    const double root = std::sqrt(std::max(0.0, c.mean * c.mean - c.gaussian));
+    return {c.mean + root, c.mean - root};
+  };
+  log_.ran("curvature", seconds_since(t0), {{"vertices", mesh_.vertices.size()}});
+}
 
-  // --- Geometry-only outputs: fields on the band's box (mesh) or the shape's box, and done. -----
-  if (!plan.system) {
-    InterruptGuard::check("the output");
-    const auto t0 = Clock::now();
-    UniformGrid grid;
-    if (plan.mesh) {
-      grid = band.active.grid;
-    } else {
-      // The solver's grid, covering the shape's box grown by the layer width.
-      grid = covering_grid(domain.bounds, shape->dimension(), h, plan.band_half_width);
-    }
-    if (grid.node_count() > 400'000'000)
-      throw ParameterError("the output grid would have " + std::to_string(grid.node_count()) + " nodes; use a larger h");
-    std::vector<DenseArray> arrays = geometry_arrays(scene, *field, grid, true);
-    write_vti(staging.path("geometry.vti"), grid, arrays);
-    json out = {{"files", {"geometry.vti"}}, {"grid_nodes", grid.node_count()}};
-    report["outputs"] = out;
-    log.ran("output", seconds_since(t0), out);
-    return finish();
+void SolveRun::check_feature_size() {
+  const auto t0 = Clock::now();
+  const double widest = std::max(disc_.delta, disc_.epsilon);
+  const ThinFeature thin = thinnest_feature(band_, std::min(widest, plan_.band_reach));
+  json thin_json = {{"ridge_nodes_below_width", thin.nodes}, {"inside_band_nodes", thin.inside_nodes}};
+  if (thin.nodes > 0) {
+    thin_json["half_thickness"] = thin.half_thickness;
+    thin_json["where"] = {thin.where[0], thin.where[1], thin.where[2]};
   }
+  // Walls, not tips: the ridge of a thin wall is a sheet of nodes; a patch 2 max(δ, ε) across has
+  // (2 max(δ, ε)/h)² of them. The tip of a horn or cone has a handful: reported, not warned.
+  thin_json["warn_above_nodes"] = thin_wall_sheet_nodes(widest, h_);
+  if (auto w = thin_wall_warning(thin, widest, h_, "the nonlocal interaction reaches across it there", {"delta and epsilon", "h"})) warn(*w);
+  log_.ran("feature-size", seconds_since(t0), thin_json);
+}
 
-  // --- The problem ----------------------------------------------------------------------------
-  const SceneProblem& problem = scene.problem;
-  CompiledData data;
-  ProblemSpec spec;
-  spec.formulation = parse_formulation(problem.formulation);
-  spec.spacing = h;
-  spec.horizon = disc.delta;
-  spec.kernel = disc.kernel;
-  spec.moment_correction = disc.moment_correction;
-  spec.layer = parse_layer_choice(disc.layer);
-  spec.layer_kernel = parse_layer_kernel(disc.layer_kernel);
-  spec.epsilon = disc.epsilon;
-  spec.sigma = disc.sigma;
-  spec.cell_average = disc.cell_average;
-  spec.cut_cells = disc.cut_cells;
-  spec.jacobian = disc.jacobian;
-  spec.tangential_correction = disc.tangential_correction;
-  spec.reconstruct_boundary_value = disc.reconstruct_boundary_value;
-  spec.phase = parse_phase_field(disc.phase);
-  spec.source_weight_phase = disc.source_weight_phase;
-  spec.averaging_kernel = disc.averaging_kernel;
-  spec.mu = disc.mu;
-  spec.neumann_correction = problem.neumann_correction;
-  std::vector<VolumeData> volume_data;
+void SolveRun::prepare_shape_geometry() {
+  shape_ = make_shape(geo_);
+  region_names_ = {"surface"};
+  for (std::size_t k = 0; k < rules_.size(); ++k) rule_ids_.emplace_back(region_id(geo_.regions[k].name), rules_[k].get());
+  if (!rule_ids_.empty()) {
+    shape_rules_ = std::make_unique<RegionRuleField>(*shape_, rule_ids_);
+    field_ = shape_rules_.get();
+    log_.ran("region-rules", 0.0, {{"regions", region_names_}});
+  } else {
+    field_ = shape_.get();
+  }
+  domain_ = analytic_domain(*shape_);
+  if (plan_.system) entry_of_ = match_boundary_entries(scene_, region_names_, std::vector<bool>(region_names_.size(), true));
+  report_["shape"] = {{"name", shape_->name()}, {"dimension", shape_->dimension()}, {"boundary_measure", shape_->boundary_measure()},
+                      {"volume", shape_->volume()}};
+  domain_.field = field_;
+  report_["regions"] = region_names_;
+}
+
+// Geometry-only outputs: fields on the band's box (mesh) or the shape's box.
+SolveResult SolveRun::write_geometry_fields() {
+  InterruptGuard::check("the output");
+  const auto t0 = Clock::now();
+  // The solver's grid for a shape, covering its box grown by the layer width.
+  const UniformGrid grid = plan_.mesh ? band_.active.grid : covering_grid(domain_.bounds, shape_->dimension(), h_, plan_.band_half_width);
+  if (grid.node_count() > 400'000'000)
+    throw ParameterError("the output grid would have " + std::to_string(grid.node_count()) + " nodes; use a larger h");
+  write_vti(staging_.path("geometry.vti"), grid, geometry_arrays(scene_, *field_, grid, true));
+  const json out = {{"files", {"geometry.vti"}}, {"grid_nodes", grid.node_count()}};
+  report_["outputs"] = out;
+  log_.ran("output", seconds_since(t0), out);
+  return finish();
+}
+
+// --- The problem: options, data, boundary conditions. -----------------------------------------
+void SolveRun::compile_problem() {
+  const SceneProblem& problem = scene_.problem;
+  spec_.formulation = parse_formulation(problem.formulation);
+  spec_.spacing = h_;
+  spec_.horizon = disc_.delta;
+  spec_.kernel = disc_.kernel;
+  spec_.moment_correction = disc_.moment_correction;
+  spec_.layer = parse_layer_choice(disc_.layer);
+  spec_.layer_kernel = parse_layer_kernel(disc_.layer_kernel);
+  spec_.epsilon = disc_.epsilon;
+  spec_.sigma = disc_.sigma;
+  spec_.cell_average = disc_.cell_average;
+  spec_.cut_cells = disc_.cut_cells;
+  spec_.jacobian = disc_.jacobian;
+  spec_.tangential_correction = disc_.tangential_correction;
+  spec_.reconstruct_boundary_value = disc_.reconstruct_boundary_value;
+  spec_.phase = parse_phase_field(disc_.phase);
+  spec_.source_weight_phase = disc_.source_weight_phase;
+  spec_.averaging_kernel = disc_.averaging_kernel;
+  spec_.mu = disc_.mu;
+  spec_.neumann_correction = problem.neumann_correction;
   if (problem.kappa.given()) {
-    auto k = data.add(problem.kappa, volume_variables());
-    volume_data.push_back({&problem.kappa, k.get(), true});
-    if (!k->is_constant() || (*k)({0.0, 0.0, 0.0, 0.0}) != 1.0) spec.kappa = [k](const Vec3& x) { return (*k)({x[0], x[1], x[2], 0.0}); };
+    auto k = data_.add(problem.kappa, volume_variables());
+    volume_data_.push_back({&problem.kappa, k.get(), true});
+    if (!k->is_constant() || (*k)({0.0, 0.0, 0.0, 0.0}) != 1.0) spec_.kappa = [k](const Vec3& x) { return (*k)({x[0], x[1], x[2], 0.0}); };
   }
   if (problem.source.given()) {
-    auto f = data.add(problem.source, volume_variables());
-    volume_data.push_back({&problem.source, f.get(), false});
-    spec.source = [f](const Vec3& x, double t) { return (*f)({x[0], x[1], x[2], t}); };
+    auto f = data_.add(problem.source, volume_variables());
+    volume_data_.push_back({&problem.source, f.get(), false});
+    spec_.source = [f](const Vec3& x, double t) { return (*f)({x[0], x[1], x[2], t}); };
   }
-  std::shared_ptr<Expression> initial_expr, exact_expr;
-  if (scene.time.initial.given()) volume_data.push_back({&scene.time.initial, (initial_expr = data.add(scene.time.initial, volume_variables())).get(), false});
-  if (problem.exact.given()) volume_data.push_back({&problem.exact, (exact_expr = data.add(problem.exact, volume_variables())).get(), false});
-  {  // Bad data somewhere in the domain is found now, not after the operator is built.
-    const auto t0 = Clock::now();
-    const UniformGrid grid = covering_grid(domain.bounds, domain.dimension, h, disc.delta + h);
-    check_on_domain(volume_data, *field, grid, 0.0);
-    std::vector<std::unique_ptr<Expression>> boundary_compiled;
-    std::vector<BoundaryData> boundary_data;
-    auto add = [&](const SceneExpression& e, const std::vector<std::string>& vars, bool collar, const SceneBoundary& b) {
-      if (!e.given()) return;
-      boundary_compiled.push_back(std::make_unique<Expression>(e.text, vars));
-      boundary_data.push_back({&e, boundary_compiled.back().get(), collar, &b});
-    };
-    for (const SceneBoundary& b : problem.boundary) {
-      add(b.g, boundary_variables(), false, b);
-      add(b.u_inf, surface_variables(), false, b);
-      add(b.value, surface_variables(), true, b);
-    }
-    check_on_boundary(boundary_data, *field, grid, disc.delta, plan.regions ? entry_of : std::vector<const SceneBoundary*>{}, 0.0);
-    log.ran("points", seconds_since(t0), {{"data_checked", volume_data.size()}});
+  if (scene_.time.initial.given()) {
+    initial_ = data_.add(scene_.time.initial, volume_variables());
+    volume_data_.push_back({&scene_.time.initial, initial_.get(), false});
+  }
+  if (problem.exact.given()) {
+    exact_solution_ = data_.add(problem.exact, volume_variables());
+    volume_data_.push_back({&problem.exact, exact_solution_.get(), false});
   }
   // One condition per region id (entries were matched to regions before the band was built).
-  if (plan.regions) {
-    for (std::size_t r = 0; r < region_names.size(); ++r) spec.boundary.push_back(make_condition(*entry_of[r], data));
+  if (plan_.regions) {
+    for (std::size_t r = 0; r < region_names_.size(); ++r) spec_.boundary.push_back(make_condition(*entry_of_[r], data_));
   } else {
-    spec.boundary.push_back(make_condition(problem.boundary.front(), data));
+    spec_.boundary.push_back(make_condition(problem.boundary.front(), data_));
   }
+}
 
-  progress.begin("points, operator and boundary layer");
-  auto t0 = Clock::now();
-  System sys = build_system(domain, spec, [&](const char* stage, double f) { worker_progress(stage, f); });
-  const double build_seconds = seconds_since(t0);
-  {
-    std::map<std::string, double> s;
-    for (const auto& [name, sec] : sys.stage_seconds) s[name] += sec;
-    std::size_t fixed = sys.fixed_count, inside = 0;
-    for (char c : sys.inside) inside += c ? 1 : 0;
-    log.ran("points", s["sample geometry"], {{"points", sys.size()}, {"inside", inside}, {"fixed", fixed}, {"grid_nodes", sys.points.nodes.grid.node_count()}});
-    log.ran("operator", s["operator"] + s["tangential correction"],
-            {{"nonzeros", sys.op->neighbour_count() + static_cast<std::int64_t>(sys.size())}, {"stencil_offsets", sys.stencil.offsets.size()},
-             {"interior_rows", sys.op->interior_rows()}, {"storage_bytes", sys.op->storage_bytes()}, {"tangential_passes", sys.tangential_passes}});
-    std::size_t layer_points = 0;
-    for (double z : sys.layer) layer_points += z != 0.0 ? 1 : 0;
-    const double area = plan.mesh ? surface_area(mesh) : shape->boundary_measure();  // after buried faces went
-    log.ran("boundary-layer", s["boundary layer"], {{"layer_points", layer_points}, {"layer_sum", sys.layer_sum}, {"boundary_measure", area},
-                                                    {"layer_sum_relative_error", area > 0.0 ? (sys.layer_sum - area) / area : 0.0}});
-    // The layer carries the boundary data into the volume: if it does not sum to the surface's
-    // area (a wide kernel layer on a curved part without the Jacobian), every flux is off by it.
-    if (!sys.has_value)
-      if (auto w = layer_area_warning(sys.layer_sum, area,
-                                      disc.layer == "kernel" ? "Use the default layer (discretization.layer = \"consistent\"), or jacobian = true, or a smaller epsilon"
-                                                             : "Use a smaller h and delta"))
-        warn(*w);
-    if (plan.nonlocal_average) log.ran("nonlocal-average", s["nonlocal averaging"], {{"weights", sys.average_weight.size()}});
-    progress.end(std::to_string(sys.size()) + " points, " + number(static_cast<double>(sys.op->neighbour_count())) + " neighbour pairs");
-    (void)build_seconds;
+// Bad data somewhere in the domain or on the boundary are found now, not after the operator is
+// built; the expressions are the ones the conditions compiled.
+void SolveRun::check_data() {
+  const auto t0 = Clock::now();
+  std::vector<BoundaryData> boundary;
+  auto add = [&](const SceneExpression& e, const std::vector<std::string>& vars, bool collar, const SceneBoundary& b) {
+    if (e.given()) boundary.push_back({&e, data_.add(e, vars).get(), collar, &b});
+  };
+  for (const SceneBoundary& b : scene_.problem.boundary) {
+    add(b.g, boundary_variables(), false, b);
+    add(b.u_inf, surface_variables(), false, b);
+    add(b.value, surface_variables(), true, b);
   }
+  const UniformGrid grid = covering_grid(domain_.bounds, domain_.dimension, h_, disc_.delta + h_);
+  const DataSites sites{.field = field_, .grid = &grid, .delta = disc_.delta, .entry_of = plan_.regions ? entry_of_ : std::vector<const SceneBoundary*>{}};
+  check_scene_data(volume_data_, boundary, sites, 0.0);
+  log_.ran("points", seconds_since(t0), {{"data_checked", volume_data_.size() + boundary.size()}});
+}
+
+// --- Points, operator and boundary layer. --------------------------------------------------------
+void SolveRun::build_the_system() {
+  progress_.begin("points, operator and boundary layer");
+  sys_.emplace(build_system(domain_, spec_, [&](const char* stage, double f) { worker_progress_(stage, f); }));
+  log_system(*sys_);
+  progress_.end(std::to_string(sys_->size()) + " points, " + number(static_cast<double>(sys_->op->neighbour_count())) + " neighbour pairs");
   InterruptGuard::check("the operator assembly");
+}
 
-  // Dirty meshes: how much of the layer the defects touch.
-  if (plan.mesh && !mesh_report.defect_triangles.empty()) {
-    double touched_weight = 0.0, total_weight = 0.0;
-    std::size_t touched = 0, layer_points = 0;
-    std::vector<char> defect(mesh.triangles.size(), 0);
-    for (int t : mesh_report.defect_triangles) defect[static_cast<std::size_t>(t)] = 1;
+void SolveRun::log_system(const System& sys) {
+  std::map<std::string, double> sec;
+  for (const auto& [name, seconds] : sys.stage_seconds) sec[name] += seconds;
+  std::size_t inside = 0, layer_points = 0;
+  for (char c : sys.inside) inside += c ? 1 : 0;
+  for (double z : sys.layer) layer_points += z != 0.0 ? 1 : 0;
+  log_.ran("points", sec["sample geometry"], {{"points", sys.size()}, {"inside", inside}, {"fixed", sys.fixed_count}, {"grid_nodes", sys.points.nodes.grid.node_count()}});
+  log_.ran("operator", sec["operator"] + sec["tangential correction"],
+           {{"nonzeros", sys.op->neighbour_count() + static_cast<std::int64_t>(sys.size())}, {"stencil_offsets", sys.stencil.offsets.size()},
+            {"interior_rows", sys.op->interior_rows()}, {"storage_bytes", sys.op->storage_bytes()}, {"tangential_passes", sys.tangential_passes}});
+  const double area = plan_.mesh ? surface_area(mesh_) : shape_->boundary_measure();  // after buried faces went
+  log_.ran("boundary-layer", sec["boundary layer"], {{"layer_points", layer_points}, {"layer_sum", sys.layer_sum}, {"boundary_measure", area},
+                                                     {"layer_sum_relative_error", area > 0.0 ? (sys.layer_sum - area) / area : 0.0}});
+  // The layer carries the boundary data into the volume: if it does not sum to the surface's area
+  // (a wide kernel layer on a curved part without the Jacobian), every flux is off by it.
+  const std::string hint = disc_.layer == "kernel" ? "Use the default layer (discretization.layer = \"consistent\"), or jacobian = true, or a smaller epsilon"
+                                                   : "Use a smaller h and delta";
+  if (!sys.has_value)
+    if (auto w = layer_area_warning(sys.layer_sum, area, hint)) warn(*w);
+  if (plan_.nonlocal_average) log_.ran("nonlocal-average", sec["nonlocal averaging"], {{"weights", sys.average_weight.size()}});
+}
+
+// Dirty meshes: how much of the layer the defects touch.
+void SolveRun::report_defects() {
+  if (!plan_.mesh || mesh_report_.defect_triangles.empty()) return;
+  const System& sys = *sys_;
+  double touched_weight = 0.0, total_weight = 0.0;
+  std::size_t touched = 0, layer_points = 0;
+  std::vector<char> defect(mesh_.triangles.size(), 0);
+  for (int t : mesh_report_.defect_triangles) defect[static_cast<std::size_t>(t)] = 1;
+  for (std::size_t a = 0; a < sys.size(); ++a) {
+    if (sys.layer[a] == 0.0) continue;
+    ++layer_points;
+    const double w = sys.points.volume[a] * std::abs(sys.layer[a]);
+    total_weight += w;
+    const SurfacePoint q = field_->query(sys.points.nodes.position(a));
+    if (q.triangle >= 0 && defect[static_cast<std::size_t>(q.triangle)]) {
+      ++touched;
+      touched_weight += w;
+    }
+  }
+  const double share = total_weight > 0.0 ? touched_weight / total_weight : 0.0;
+  json d = {{"defect_triangles", mesh_report_.defect_triangles.size()}, {"boundary_edges", mesh_report_.boundary_edges},
+            {"self_intersections", mesh_report_.self_intersections},    {"degenerate_faces", mesh_report_.degenerate_faces},
+            {"orientation_conflicts", mesh_report_.orientation_conflicts}, {"sign_method", band_.sign_method},
+            {"layer_points_near_defects", touched},                      {"layer_points", layer_points},
+            {"boundary_weight_near_defects", share}};
+  if (band_.sign_method == "winding-number") d["ambiguous_sign_nodes"] = band_.ambiguous_sign_nodes;
+  report_["defects"] = d;
+  warn("the mesh has defects (" + std::to_string(mesh_report_.boundary_edges) + " boundary edges, " + std::to_string(mesh_report_.self_intersections) +
+       " self-intersecting pairs, " + std::to_string(mesh_report_.degenerate_faces) + " zero-area faces); the domain is defined by the " +
+       band_.sign_method + " sign. They touch " + std::to_string(touched) + " of " + std::to_string(layer_points) + " boundary-layer points (" +
+       number(100.0 * share) + "% of the boundary weight)");
+}
+
+// --- Output arrays. --------------------------------------------------------------------------
+void SolveRun::build_static_arrays() {
+  const System& sys = *sys_;
+  static_arrays_ = geometry_arrays(scene_, *field_, sys.points.nodes.grid, false);
+  if (wants(scene_, "layer")) static_arrays_.push_back(dense("layer", 1, scatter(sys, sys.layer), DenseArray::Kind::Float32));
+  if (wants(scene_, "kappa")) static_arrays_.push_back(dense("kappa", 1, scatter(sys, sys.kappa)));
+}
+
+// A frame: the static arrays plus the solution (and its error) at time t.
+std::vector<DenseArray> SolveRun::frame_arrays(const std::vector<double>& state, double t, double shift) const {
+  const System& sys = *sys_;
+  std::vector<DenseArray> arrays = static_arrays_;
+  if (wants(scene_, "solution")) arrays.push_back(dense("solution", 1, scatter(sys, state)));
+  if (wants(scene_, "error") && exact_solution_ != nullptr) {
+    std::vector<double> e(sys.size());
     for (std::size_t a = 0; a < sys.size(); ++a) {
-      if (sys.layer[a] == 0.0) continue;
-      ++layer_points;
-      const double w = sys.points.volume[a] * std::abs(sys.layer[a]);
-      total_weight += w;
-      const SurfacePoint q = field->query(sys.points.nodes.position(a));
-      if (q.triangle >= 0 && defect[static_cast<std::size_t>(q.triangle)]) {
-        ++touched;
-        touched_weight += w;
-      }
+      const Vec3 x = sys.points.nodes.position(a);
+      e[a] = state[a] - (*exact_solution_)({x[0], x[1], x[2], t}) - shift;
     }
-    json d = {{"defect_triangles", mesh_report.defect_triangles.size()},
-              {"boundary_edges", mesh_report.boundary_edges},
-              {"self_intersections", mesh_report.self_intersections},
-              {"degenerate_faces", mesh_report.degenerate_faces},
-              {"orientation_conflicts", mesh_report.orientation_conflicts},
-              {"sign_method", band.sign_method},
-              {"layer_points_near_defects", touched},
-              {"layer_points", layer_points},
-              {"boundary_weight_near_defects", total_weight > 0.0 ? touched_weight / total_weight : 0.0}};
-    if (band.sign_method == "winding-number") d["ambiguous_sign_nodes"] = band.ambiguous_sign_nodes;
-    report["defects"] = d;
-    warn("the mesh has defects (" + std::to_string(mesh_report.boundary_edges) + " boundary edges, " + std::to_string(mesh_report.self_intersections) +
-         " self-intersecting pairs, " + std::to_string(mesh_report.degenerate_faces) + " zero-area faces); the domain is defined by the " +
-         band.sign_method + " sign. They touch " + std::to_string(touched) + " of " + std::to_string(layer_points) + " boundary-layer points (" +
-         number(100.0 * (total_weight > 0.0 ? touched_weight / total_weight : 0.0)) + "% of the boundary weight)");
+    arrays.push_back(dense("error", 1, scatter(sys, e, &sys.inside)));
   }
+  return arrays;
+}
 
-  // --- Outputs of the system alone (layer, kappa): no solution asked for. ------------------------
-  std::vector<DenseArray> static_arrays;
-  auto build_static_arrays = [&]() {
-    static_arrays = geometry_arrays(scene, *field, sys.points.nodes.grid, false);
-    if (wants(scene, "layer")) static_arrays.push_back(dense("layer", 1, scatter(sys, sys.layer), DenseArray::Kind::Float32));
-    if (wants(scene, "kappa")) static_arrays.push_back(dense("kappa", 1, scatter(sys, sys.kappa)));
-  };
-  if (!plan.solve) {
-    InterruptGuard::check("the output");
-    t0 = Clock::now();
-    build_static_arrays();
-    write_vti(staging.path("geometry.vti"), sys.points.nodes.grid, static_arrays);
-    json out = {{"files", {"geometry.vti"}}, {"grid_nodes", sys.points.nodes.grid.node_count()}, {"points", sys.size()}};
-    report["outputs"] = out;
-    report["points"] = sys.size();
-    report["layer_sum"] = sys.layer_sum;
-    log.ran("output", seconds_since(t0), out);
-    return finish();
-  }
+// Outputs of the system alone (layer, kappa): no solution asked for.
+SolveResult SolveRun::write_system_fields() {
+  InterruptGuard::check("the output");
+  const auto t0 = Clock::now();
+  build_static_arrays();
+  const UniformGrid& grid = sys_->points.nodes.grid;
+  write_vti(staging_.path("geometry.vti"), grid, static_arrays_);
+  const json out = {{"files", {"geometry.vti"}}, {"grid_nodes", grid.node_count()}, {"points", sys_->size()}};
+  report_["outputs"] = out;
+  report_["points"] = sys_->size();
+  report_["layer_sum"] = sys_->layer_sum;
+  log_.ran("output", seconds_since(t0), out);
+  return finish();
+}
 
-  // --- Solve ------------------------------------------------------------------------------------
-  std::vector<double> u;
-  double t_final = 0.0, neumann_c = 0.0;
-  json solver;
-  std::vector<std::pair<double, std::string>> frames;
-  std::function<double(const Vec3&)> exact_at;
-  const bool want_solution = wants(scene, "solution"), want_error = wants(scene, "error") && exact_expr != nullptr;
-  // Frames: static arrays plus the solution (and error) at time t.
-  auto frame_arrays = [&](const std::vector<double>& state, double t, double shift) {
-    std::vector<DenseArray> arrays;
-    for (const DenseArray& a : static_arrays) arrays.push_back(a);
-    if (want_solution) arrays.push_back(dense("solution", 1, scatter(sys, state)));
-    if (want_error) {
-      std::vector<double> e(sys.size());
-      for (std::size_t a = 0; a < sys.size(); ++a) {
-        const Vec3 x = sys.points.nodes.position(a);
-        e[a] = state[a] - (*exact_expr)({x[0], x[1], x[2], t}) - shift;
-      }
-      arrays.push_back(dense("error", 1, scatter(sys, e, &sys.inside)));
-    }
-    return arrays;
+// --- Solve. ------------------------------------------------------------------------------------
+void SolveRun::solve_steady_state() {
+  const SceneProblem& problem = scene_.problem;
+  progress_.begin("steady solve");
+  SolverOptions so;
+  so.tolerance = problem.tolerance;
+  so.max_iterations = problem.max_iterations;
+  so.nullspace = problem.nullspace == "mass" ? NullspaceChoice::mass : NullspaceChoice::mean;
+  so.nullspace_value = problem.nullspace_value;
+  const double target = std::log(problem.tolerance);
+  so.progress = [&](int it, double residual) {
+    if (InterruptGuard::requested()) InterruptGuard::check("the steady solve (CG iteration " + std::to_string(it) + ")");
+    // Progress in decades of the residual: CG's are roughly evenly spaced.
+    const double fraction = residual > 0.0 ? std::clamp(std::log(residual) / target, 0.0, 1.0) : 1.0;
+    if (progress_.due(fraction))
+      progress_.update(fraction, "iteration " + std::to_string(it) + ", residual " + number(residual) + " (target " + number(problem.tolerance) + ")",
+                       it, "iterations");
   };
-  if (!plan.transient) {
-    progress.begin("steady solve");
-    SolverOptions so;
-    so.tolerance = problem.tolerance;
-    so.max_iterations = problem.max_iterations;
-    so.nullspace = problem.nullspace == "mass" ? NullspaceChoice::mass : NullspaceChoice::mean;
-    so.nullspace_value = problem.nullspace_value;
-    const double target = std::log(problem.tolerance);
-    so.progress = [&](int it, double residual) {
-      if (InterruptGuard::requested()) InterruptGuard::check("the steady solve (CG iteration " + std::to_string(it) + ")");
-      // Progress in decades of the residual: CG's are roughly evenly spaced.
-      const double fraction = residual > 0.0 ? std::clamp(std::log(residual) / target, 0.0, 1.0) : 1.0;
-      if (progress.due(fraction))
-        progress.update(fraction, "iteration " + std::to_string(it) + ", residual " + number(residual) + " (target " + number(problem.tolerance) + ")",
-                      it, "iterations");
-    };
-    t0 = Clock::now();
-    Solution sol = solve_steady(sys, so, 0.0);
-    u = std::move(sol.u);
-    neumann_c = sol.report.neumann_c;
-    solver = {{"method", sol.report.method}, {"iterations", sol.report.iterations}, {"total_iterations", sol.report.total_iterations},
-              {"residual", sol.report.residual}, {"converged", sol.report.converged}, {"outer_iterations", sol.report.outer_iterations},
-              {"tolerance", problem.tolerance}};
-    log.ran("steady-solve", seconds_since(t0), {{"iterations", sol.report.total_iterations}, {"residual", sol.report.residual}});
-    progress.end(std::to_string(sol.report.total_iterations) + " CG iterations, residual " + number(sol.report.residual));
-  } else {
-    const SceneTime& time = scene.time;
-    TransientOptions to;
-    to.scheme = parse_time_scheme(time.scheme);
-    to.dt = time.dt;
-    to.t_end = time.t_end;
-    to.force = time.force;
-    to.steady_tolerance = time.steady_tolerance;
-    to.output_every = time.output_every > 0 ? time.output_every : std::numeric_limits<int>::max();
-    to.linear.tolerance = problem.tolerance;
-    to.linear.max_iterations = problem.max_iterations;
-    u.assign(sys.size(), 0.0);
-    if (initial_expr) {
-      for (std::size_t a = 0; a < sys.size(); ++a) {
-        const Vec3 x = sys.points.nodes.position(a);
-        u[a] = (*initial_expr)({x[0], x[1], x[2], 0.0});
-      }
-    }
-    t0 = Clock::now();
-    build_static_arrays();
-    refuse_frames_beyond_disk(sys, time, static_arrays, want_solution, want_error, staging.available_bytes(), out_dir);
-    int frame = 0;
-    auto frames_start = Clock::now();
-    double frame_seconds = 0.0;
-    to.observer = [&](long step, double t, const std::vector<double>& state) {
-      const auto f0 = Clock::now();
-      char name[64];
-      std::snprintf(name, sizeof name, "solution_%06d.vti", frame++);
-      write_vti(staging.path(name), sys.points.nodes.grid, frame_arrays(state, t, 0.0));
-      frames.emplace_back(t, name);
-      frame_seconds += seconds_since(f0);
-      (void)step;
-    };
-    (void)frames_start;
-    to.progress = [&](long step, double t, long steps) {
-      if (InterruptGuard::requested()) InterruptGuard::check("time step " + std::to_string(step));
-      if (progress.due(static_cast<double>(step) / static_cast<double>(std::max(1L, steps))))
-        progress.update(static_cast<double>(step) / static_cast<double>(std::max(1L, steps)),
-                      "step " + std::to_string(step) + " of " + std::to_string(steps) + ", t = " + number(t), static_cast<double>(step), "steps");
-    };
-    progress.begin("time stepping");
-    const TransientReport tr = solve_transient(sys, u, to);
-    t_final = tr.t;
-    neumann_c = tr.neumann_c;
-    solver = {{"scheme", time.scheme}, {"steps", tr.steps}, {"t", tr.t}, {"dt", tr.dt}, {"dt_limit", tr.dt_limit},
-              {"linear_iterations", tr.linear_iterations}, {"reached_steady", tr.reached_steady}};
-    report["mass"] = {{"initial", tr.mass_initial}, {"final", tr.mass_final}, {"change", tr.mass_final - tr.mass_initial}};
-    log.ran("time-stepping", seconds_since(t0) - frame_seconds, {{"steps", tr.steps}, {"dt", tr.dt}, {"dt_limit", tr.dt_limit}});
-    write_pvd(staging.path("solution.pvd"), frames);
-    log.ran("time-series", frame_seconds, {{"frames", frames.size()}, {"file", "solution.pvd"}});
-    progress.end(std::to_string(tr.steps) + " steps of dt = " + number(tr.dt) + " to t = " + number(tr.t) + ", " + std::to_string(frames.size()) + " frames");
-  }
+  const auto t0 = Clock::now();
+  Solution sol = solve_steady(*sys_, so, 0.0);
+  u_ = std::move(sol.u);
+  neumann_c_ = sol.report.neumann_c;
+  solver_ = {{"method", sol.report.method}, {"iterations", sol.report.iterations}, {"total_iterations", sol.report.total_iterations},
+             {"residual", sol.report.residual}, {"converged", sol.report.converged}, {"outer_iterations", sol.report.outer_iterations},
+             {"tolerance", problem.tolerance}};
+  log_.ran("steady-solve", seconds_since(t0), {{"iterations", sol.report.total_iterations}, {"residual", sol.report.residual}});
+  progress_.end(std::to_string(sol.report.total_iterations) + " CG iterations, residual " + number(sol.report.residual));
   InterruptGuard::check("the diagnostics");
-  report["solver"] = solver;
+  report_["solver"] = solver_;
+}
 
-  // --- Diagnostics: mass, flux per boundary entry, balance ------------------------------------
-  t0 = Clock::now();
-  const Diagnostics dg = diagnose(sys, u, t_final, neumann_c);
-  json flux = json::object();
-  auto entry_name = [&](const SceneBoundary* b) { return b == nullptr ? std::string("*") : b->region; };
+void SolveRun::step_in_time() {
+  const System& sys = *sys_;
+  const SceneTime& time = scene_.time;
+  TransientOptions to;
+  to.scheme = parse_time_scheme(time.scheme);
+  to.dt = time.dt;
+  to.t_end = time.t_end;
+  to.force = time.force;
+  to.steady_tolerance = time.steady_tolerance;
+  to.output_every = time.output_every > 0 ? time.output_every : std::numeric_limits<int>::max();
+  to.linear.tolerance = scene_.problem.tolerance;
+  to.linear.max_iterations = scene_.problem.max_iterations;
+  u_.assign(sys.size(), 0.0);
+  if (initial_)
+    for (std::size_t a = 0; a < sys.size(); ++a) {
+      const Vec3 x = sys.points.nodes.position(a);
+      u_[a] = (*initial_)({x[0], x[1], x[2], 0.0});
+    }
+  const auto t0 = Clock::now();
+  build_static_arrays();
+  refuse_frames_beyond_disk(sys, time, static_arrays_, wants(scene_, "solution"), wants(scene_, "error") && exact_solution_ != nullptr,
+                            staging_.available_bytes(), out_dir_);
+  double frame_seconds = 0.0;
+  to.observer = [&](long, double t, const std::vector<double>& state) {
+    const auto f0 = Clock::now();
+    char name[64];
+    std::snprintf(name, sizeof name, "solution_%06d.vti", static_cast<int>(frames_.size()));
+    write_vti(staging_.path(name), sys.points.nodes.grid, frame_arrays(state, t, 0.0));
+    frames_.emplace_back(t, name);
+    frame_seconds += seconds_since(f0);
+  };
+  to.progress = [&](long step, double t, long steps) {
+    if (InterruptGuard::requested()) InterruptGuard::check("time step " + std::to_string(step));
+    const double fraction = static_cast<double>(step) / static_cast<double>(std::max(1L, steps));
+    if (progress_.due(fraction))
+      progress_.update(fraction, "step " + std::to_string(step) + " of " + std::to_string(steps) + ", t = " + number(t), static_cast<double>(step), "steps");
+  };
+  progress_.begin("time stepping");
+  const TransientReport tr = solve_transient(sys, u_, to);
+  t_final_ = tr.t;
+  neumann_c_ = tr.neumann_c;
+  solver_ = {{"scheme", time.scheme}, {"steps", tr.steps}, {"t", tr.t}, {"dt", tr.dt}, {"dt_limit", tr.dt_limit},
+             {"linear_iterations", tr.linear_iterations}, {"reached_steady", tr.reached_steady}};
+  report_["mass"] = {{"initial", tr.mass_initial}, {"final", tr.mass_final}, {"change", tr.mass_final - tr.mass_initial}};
+  log_.ran("time-stepping", seconds_since(t0) - frame_seconds, {{"steps", tr.steps}, {"dt", tr.dt}, {"dt_limit", tr.dt_limit}});
+  write_pvd(staging_.path("solution.pvd"), frames_);
+  log_.ran("time-series", frame_seconds, {{"frames", frames_.size()}, {"file", "solution.pvd"}});
+  progress_.end(std::to_string(tr.steps) + " steps of dt = " + number(tr.dt) + " to t = " + number(tr.t) + ", " + std::to_string(frames_.size()) + " frames");
+  InterruptGuard::check("the diagnostics");
+  report_["solver"] = solver_;
+}
+
+// --- Diagnostics: mass, flux per boundary entry, balance. ------------------------------------
+void SolveRun::diagnose() {
+  const System& sys = *sys_;
+  const auto t0 = Clock::now();
+  const Diagnostics dg = nlgeo::diagnose(sys, u_, t_final_, neumann_c_);
+  auto entry_name = [](const SceneBoundary* b) { return b == nullptr ? std::string("*") : b->region; };
   std::map<std::string, double> per_entry;
-  for (const SceneBoundary& b : problem.boundary) per_entry[b.region] = 0.0;
-  for (std::size_t r = 0; r < dg.region_flux.size(); ++r) {
-    const SceneBoundary* b = r < entry_of.size() ? entry_of[r] : entry_of.back();
-    per_entry[entry_name(b)] += dg.region_flux[r];
-  }
+  for (const SceneBoundary& b : scene_.problem.boundary) per_entry[b.region] = 0.0;
+  for (std::size_t r = 0; r < dg.region_flux.size(); ++r) per_entry[entry_name(r < entry_of_.size() ? entry_of_[r] : entry_of_.back())] += dg.region_flux[r];
   double collar_total = 0.0;
   if (sys.has_value) {
-    for (std::size_t r = 0; r < region_names.size(); ++r) {
-      if (entry_of[r] == nullptr || entry_of[r]->type != "value") continue;
+    for (std::size_t r = 0; r < region_names_.size(); ++r) {
+      if (entry_of_[r] == nullptr || entry_of_[r]->type != "value") continue;
       std::vector<char> chi(sys.size(), 0);
       bool any = false;
       for (std::size_t a = 0; a < sys.size(); ++a) {
-        chi[a] = sys.fixed[a] && (static_cast<std::size_t>(std::max(0, sys.region[a])) == r || !plan.regions) ? 1 : 0;
+        chi[a] = sys.fixed[a] && (static_cast<std::size_t>(std::max(0, sys.region[a])) == r || !plan_.regions) ? 1 : 0;
         any = any || chi[a];
       }
       if (!any) continue;
-      const double q = collar_flux(sys, u, chi);
-      per_entry[entry_name(entry_of[r])] += q;
+      const double q = collar_flux(sys, u_, chi);
+      per_entry[entry_name(entry_of_[r])] += q;
       collar_total += q;
-      if (!plan.regions) break;
+      if (!plan_.regions) break;
     }
   }
+  json flux = json::object();
   double magnitude = std::abs(dg.source_total);
   for (const auto& [name, q] : per_entry) {
     flux[name] = q;
@@ -1010,67 +1079,97 @@ SolveResult run_solve(const Scene& scene, const fs::path& out_dir, Progress& pro
   const double balance = dg.balance + collar_total;
   json balance_json = {{"sources", dg.source_total}, {"boundary_fluxes", dg.balance - dg.source_total - dg.correction_total + collar_total},
                        {"correction", dg.correction_total}, {"net", balance}};
-  if (!plan.transient) balance_json["relative"] = magnitude > 0.0 ? balance / magnitude : 0.0;
-  if (sys.pure_neumann && !plan.transient) {
-    balance_json["note"] = "pure Neumann: sources + fluxes = c * sum(V zeta) = " + number(neumann_c * sys.layer_sum) +
+  if (!plan_.transient) balance_json["relative"] = magnitude > 0.0 ? balance / magnitude : 0.0;
+  if (sys.pure_neumann && !plan_.transient) {
+    balance_json["note"] = "pure Neumann: sources + fluxes = c * sum(V zeta) = " + number(neumann_c_ * sys.layer_sum) +
                            "; the correction of eq. (22b) removes it, so the net balance is zero up to c";
-  } else if (!plan.transient) {
+  } else if (!plan_.transient) {
     balance_json["note"] = "steady: sources + boundary fluxes = 0 up to the solver tolerance";
   } else {
     balance_json["note"] = "transient: net = d(mass)/dt at the final time";
   }
-  report["flux"] = flux;
-  report["balance"] = balance_json;
-  report["neumann_c"] = neumann_c;
-  report["layer_sum"] = sys.layer_sum;
-  if (!report.contains("mass")) report["mass"] = {{"final", dg.mass}};
-  report["points"] = sys.size();
-  log.ran("diagnostics", seconds_since(t0), {{"regions", per_entry.size()}});
+  report_["flux"] = flux;
+  report_["balance"] = balance_json;
+  report_["neumann_c"] = neumann_c_;
+  report_["layer_sum"] = sys.layer_sum;
+  if (!report_.contains("mass")) report_["mass"] = {{"final", dg.mass}};
+  report_["points"] = sys.size();
+  log_.ran("diagnostics", seconds_since(t0), {{"regions", per_entry.size()}});
+  std::ostringstream line;
+  line << "  flux into the domain:";
+  for (const auto& [name, q] : per_entry) line << " " << name << " " << number(q) << ";";
+  line << " sources " << number(dg.source_total) << "; balance " << number(balance);
+  flux_line_ = line.str();
+}
 
-  double shift = 0.0;
-  if (exact_expr != nullptr) {
-    t0 = Clock::now();
-    exact_at = [&](const Vec3& x) { return (*exact_expr)({x[0], x[1], x[2], t_final}); };
+void SolveRun::measure_errors() {
+  if (exact_solution_ != nullptr) {
+    const auto t0 = Clock::now();
+    const auto exact_at = [this](const Vec3& x) { return (*exact_solution_)({x[0], x[1], x[2], t_final_}); };
     // Pure Neumann data fix u only up to a constant (for a transient run, the one its initial mass
     // sets): compare modulo the constant that makes the means agree (docs/design.md section 2, item 3).
-    if (sys.pure_neumann) shift = mean_difference(sys, u, exact_at);
-    const ErrorNorms e = error_norms(sys, u, exact_at, shift);
-    report["errors"] = {{"l1", e.l1}, {"l2", e.l2}, {"linf", e.linf}, {"shift", shift}, {"points", e.points},
-                        {"note", "volume-weighted over the points inside the domain" + std::string(sys.pure_neumann ? "; pure Neumann data fix u up to a constant: errors are modulo the shift that makes the means agree" : "")}};
-    log.ran("errors", seconds_since(t0), {{"l2", e.l2}});
-    progress.line("  error against problem.exact: L1 " + number(e.l1) + ", L2 " + number(e.l2) + ", Linf " + number(e.linf));
+    if (sys_->pure_neumann) shift_ = mean_difference(*sys_, u_, exact_at);
+    const ErrorNorms e = error_norms(*sys_, u_, exact_at, shift_);
+    const std::string note = "volume-weighted over the points inside the domain" +
+                             std::string(sys_->pure_neumann ? "; pure Neumann data fix u up to a constant: errors are modulo the shift that makes the means agree" : "");
+    report_["errors"] = {{"l1", e.l1}, {"l2", e.l2}, {"linf", e.linf}, {"shift", shift_}, {"points", e.points}, {"note", note}};
+    log_.ran("errors", seconds_since(t0), {{"l2", e.l2}});
+    progress_.line("  error against problem.exact: L1 " + number(e.l1) + ", L2 " + number(e.l2) + ", Linf " + number(e.linf));
   }
-  {
-    std::ostringstream s;
-    s << "  flux into the domain:";
-    for (const auto& [name, q] : per_entry) s << " " << name << " " << number(q) << ";";
-    s << " sources " << number(dg.source_total) << "; balance " << number(balance);
-    progress.line(s.str());
-  }
+  progress_.line(flux_line_);
+}
 
-  // --- Outputs ----------------------------------------------------------------------------------
+SolveResult SolveRun::write_solution() {
   InterruptGuard::check("the output");
-  t0 = Clock::now();
+  const auto t0 = Clock::now();
   json files = json::array();
-  if (plan.transient) {
-    for (const auto& [t, name] : frames) files.push_back(name);
+  if (plan_.transient) {
+    for (const auto& [t, name] : frames_) files.push_back(name);
     files.push_back("solution.pvd");
   } else {
     build_static_arrays();
-    const std::vector<DenseArray> arrays = frame_arrays(u, t_final, shift);
+    const std::vector<DenseArray> arrays = frame_arrays(u_, t_final_, shift_);
     if (!arrays.empty()) {
-      write_vti(staging.path("solution.vti"), sys.points.nodes.grid, arrays);
+      write_vti(staging_.path("solution.vti"), sys_->points.nodes.grid, arrays);
       files.push_back("solution.vti");
     }
   }
   files.push_back("report.json");
-  const UniformGrid& g = sys.points.nodes.grid;
-  report["outputs"] = {{"files", files}, {"grid", {{"origin", {g.origin[0], g.origin[1], g.origin[2]}}, {"spacing", g.spacing}, {"dims", {g.dims[0], g.dims[1], g.dims[2]}}}},
-                       {"note", "point arrays on the grid; nodes that are not points of the discretisation hold NaN"}};
-  log.ran("output", seconds_since(t0), {{"files", files.size()}});
+  const UniformGrid& g = sys_->points.nodes.grid;
+  report_["outputs"] = {{"files", files},
+                        {"grid", {{"origin", {g.origin[0], g.origin[1], g.origin[2]}}, {"spacing", g.spacing}, {"dims", {g.dims[0], g.dims[1], g.dims[2]}}}},
+                        {"note", "point arrays on the grid; nodes that are not points of the discretisation hold NaN"}};
+  log_.ran("output", seconds_since(t0), {{"files", files.size()}});
   SolveResult result = finish();
-  progress.line("wrote " + std::to_string(files.size()) + " files to " + out_dir.string() + " (" + number(seconds_since(run_start)) + " s)");
+  progress_.line("wrote " + std::to_string(files.size()) + " files to " + out_dir_.string() + " (" + number(seconds_since(start_)) + " s)");
   return result;
+}
+
+}  // namespace
+
+SolveResult run_solve(const Scene& scene, const fs::path& out_dir, Progress& progress) {
+  SolveRun run(scene, out_dir, progress);
+  run.echo_options();
+  run.compile_region_rules();
+  if (run.plan().mesh) {
+    run.prepare_mesh_geometry();
+  } else {
+    run.prepare_shape_geometry();
+  }
+  if (!run.plan().system) return run.write_geometry_fields();
+  run.compile_problem();
+  run.check_data();
+  run.build_the_system();
+  run.report_defects();
+  if (!run.plan().solve) return run.write_system_fields();
+  if (run.plan().transient) {
+    run.step_in_time();
+  } else {
+    run.solve_steady_state();
+  }
+  run.diagnose();
+  run.measure_errors();
+  return run.write_solution();
 }
 
 }  // namespace nlgeo::app
