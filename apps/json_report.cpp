@@ -38,7 +38,11 @@ nlohmann::json to_json(const MeshReport& r) {
                        {"note", "applied automatically by sdf and solve before the signed distance"}}},
       {"usable_for_signed_distance", r.usable_for_signed_distance},
       {"unusable_reason", r.unusable_reason},
-      {"warnings", r.warnings},
+      {"warnings", [&] {
+         std::vector<std::string> all = r.warnings;
+         if (!r.orientation_warning.empty()) all.insert(all.begin(), r.orientation_warning);
+         return all;
+       }()},
   };
 }
 

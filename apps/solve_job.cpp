@@ -50,7 +50,6 @@ using nlohmann::json;
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-std::string number(double v) { return short_number(v); }
 
 // ---------------------------------------------------------------------------------------------
 // Output staging: every file goes into DIR/.nlgeo-partial-<pid>/ and is moved into DIR only when
@@ -475,9 +474,9 @@ void refuse_frames_beyond_disk(const System& sys, const SceneTime& time, const s
   if (bytes <= 0.95 * static_cast<double>(available)) return;
   const double fitting = std::max(1.0, 0.5 * static_cast<double>(available) / (nodes * per_node + 4096.0) - 2.0);
   const double every = std::ceil(steps / fitting);
-  auto whole = [](double v) { return v < 1e15 ? std::to_string(static_cast<long long>(v)) : number(v); };
-  throw OutputError("the transient run would write " + whole(frames) + " frames of " + number((nodes * per_node + 4096.0) / 1e6) + " MB each (" +
-                    number(bytes / 1e9) + " GB), but the disk of '" + dir.string() + "' has " + number(static_cast<double>(available) / 1e9) +
+  auto whole = [](double v) { return v < 1e15 ? std::to_string(static_cast<long long>(v)) : short_number(v); };
+  throw OutputError("the transient run would write " + whole(frames) + " frames of " + short_number((nodes * per_node + 4096.0) / 1e6) + " MB each (" +
+                    short_number(bytes / 1e9) + " GB), but the disk of '" + dir.string() + "' has " + short_number(static_cast<double>(available) / 1e9) +
                     " GB free; write fewer frames (time.output_every = " + whole(every) + " or more fills at most half of it), or free space");
 }
 
@@ -608,10 +607,10 @@ SolveResult SolveRun::finish() {
 void SolveRun::echo_options() {
   std::ostringstream echo;
   echo << "nlgeo solve " << scene_.file.string() << ": " << (plan_.mesh ? "mesh " + geo_.mesh.filename().string() : "shape " + geo_.shape)
-       << ", h = " << number(h_) << ", delta = " << number(disc_.delta) << ", epsilon = " << number(disc_.epsilon) << ", kernel " << disc_.kernel;
+       << ", h = " << short_number(h_) << ", delta = " << short_number(disc_.delta) << ", epsilon = " << short_number(disc_.epsilon) << ", kernel " << disc_.kernel;
   if (plan_.system)
     echo << ", " << scene_.problem.formulation << ", " << scene_.time.mode
-         << (plan_.transient ? " (" + scene_.time.scheme + ", t_end = " + number(scene_.time.t_end) + ")" : "");
+         << (plan_.transient ? " (" + scene_.time.scheme + ", t_end = " + short_number(scene_.time.t_end) + ")" : "");
   echo << " -> " << out_dir_.string();
   progress_.line(echo.str());
   std::string skipped;
@@ -863,7 +862,7 @@ void SolveRun::build_the_system() {
   progress_.begin("points, operator and boundary layer");
   sys_.emplace(build_system(domain_, spec_, [&](const char* stage, double f) { worker_progress_(stage, f); }));
   log_system(*sys_);
-  progress_.end(std::to_string(sys_->size()) + " points, " + number(static_cast<double>(sys_->op->neighbour_count())) + " neighbour pairs");
+  progress_.end(std::to_string(sys_->size()) + " points, " + short_number(static_cast<double>(sys_->op->neighbour_count())) + " neighbour pairs");
   InterruptGuard::check("the operator assembly");
 }
 
@@ -919,7 +918,7 @@ void SolveRun::report_defects() {
   warn("the mesh has defects (" + std::to_string(mesh_report_.boundary_edges) + " boundary edges, " + std::to_string(mesh_report_.self_intersections) +
        " self-intersecting pairs, " + std::to_string(mesh_report_.degenerate_faces) + " zero-area faces); the domain is defined by the " +
        band_.sign_method + " sign. They touch " + std::to_string(touched) + " of " + std::to_string(layer_points) + " boundary-layer points (" +
-       number(100.0 * share) + "% of the boundary weight)");
+       short_number(100.0 * share) + "% of the boundary weight)");
 }
 
 // --- Output arrays. --------------------------------------------------------------------------
@@ -976,7 +975,7 @@ void SolveRun::solve_steady_state() {
     // Progress in decades of the residual: CG's are roughly evenly spaced.
     const double fraction = residual > 0.0 ? std::clamp(std::log(residual) / target, 0.0, 1.0) : 1.0;
     if (progress_.due(fraction))
-      progress_.update(fraction, "iteration " + std::to_string(it) + ", residual " + number(residual) + " (target " + number(problem.tolerance) + ")",
+      progress_.update(fraction, "iteration " + std::to_string(it) + ", residual " + short_number(residual) + " (target " + short_number(problem.tolerance) + ")",
                        it, "iterations");
   };
   const auto t0 = Clock::now();
@@ -987,7 +986,7 @@ void SolveRun::solve_steady_state() {
              {"residual", sol.report.residual}, {"converged", sol.report.converged}, {"outer_iterations", sol.report.outer_iterations},
              {"tolerance", problem.tolerance}};
   log_.ran("steady-solve", seconds_since(t0), {{"iterations", sol.report.total_iterations}, {"residual", sol.report.residual}});
-  progress_.end(std::to_string(sol.report.total_iterations) + " CG iterations, residual " + number(sol.report.residual));
+  progress_.end(std::to_string(sol.report.total_iterations) + " CG iterations, residual " + short_number(sol.report.residual));
   InterruptGuard::check("the diagnostics");
   report_["solver"] = solver_;
 }
@@ -1027,7 +1026,7 @@ void SolveRun::step_in_time() {
     if (InterruptGuard::requested()) InterruptGuard::check("time step " + std::to_string(step));
     const double fraction = static_cast<double>(step) / static_cast<double>(std::max(1L, steps));
     if (progress_.due(fraction))
-      progress_.update(fraction, "step " + std::to_string(step) + " of " + std::to_string(steps) + ", t = " + number(t), static_cast<double>(step), "steps");
+      progress_.update(fraction, "step " + std::to_string(step) + " of " + std::to_string(steps) + ", t = " + short_number(t), static_cast<double>(step), "steps");
   };
   progress_.begin("time stepping");
   const TransientReport tr = solve_transient(sys, u_, to);
@@ -1039,7 +1038,7 @@ void SolveRun::step_in_time() {
   log_.ran("time-stepping", seconds_since(t0) - frame_seconds, {{"steps", tr.steps}, {"dt", tr.dt}, {"dt_limit", tr.dt_limit}});
   write_pvd(staging_.path("solution.pvd"), frames_);
   log_.ran("time-series", frame_seconds, {{"frames", frames_.size()}, {"file", "solution.pvd"}});
-  progress_.end(std::to_string(tr.steps) + " steps of dt = " + number(tr.dt) + " to t = " + number(tr.t) + ", " + std::to_string(frames_.size()) + " frames");
+  progress_.end(std::to_string(tr.steps) + " steps of dt = " + short_number(tr.dt) + " to t = " + short_number(tr.t) + ", " + std::to_string(frames_.size()) + " frames");
   InterruptGuard::check("the diagnostics");
   report_["solver"] = solver_;
 }
@@ -1081,7 +1080,7 @@ void SolveRun::diagnose() {
                        {"correction", dg.correction_total}, {"net", balance}};
   if (!plan_.transient) balance_json["relative"] = magnitude > 0.0 ? balance / magnitude : 0.0;
   if (sys.pure_neumann && !plan_.transient) {
-    balance_json["note"] = "pure Neumann: sources + fluxes = c * sum(V zeta) = " + number(neumann_c_ * sys.layer_sum) +
+    balance_json["note"] = "pure Neumann: sources + fluxes = c * sum(V zeta) = " + short_number(neumann_c_ * sys.layer_sum) +
                            "; the correction of eq. (22b) removes it, so the net balance is zero up to c";
   } else if (!plan_.transient) {
     balance_json["note"] = "steady: sources + boundary fluxes = 0 up to the solver tolerance";
@@ -1097,8 +1096,8 @@ void SolveRun::diagnose() {
   log_.ran("diagnostics", seconds_since(t0), {{"regions", per_entry.size()}});
   std::ostringstream line;
   line << "  flux into the domain:";
-  for (const auto& [name, q] : per_entry) line << " " << name << " " << number(q) << ";";
-  line << " sources " << number(dg.source_total) << "; balance " << number(balance);
+  for (const auto& [name, q] : per_entry) line << " " << name << " " << short_number(q) << ";";
+  line << " sources " << short_number(dg.source_total) << "; balance " << short_number(balance);
   flux_line_ = line.str();
 }
 
@@ -1114,7 +1113,7 @@ void SolveRun::measure_errors() {
                              std::string(sys_->pure_neumann ? "; pure Neumann data fix u up to a constant: errors are modulo the shift that makes the means agree" : "");
     report_["errors"] = {{"l1", e.l1}, {"l2", e.l2}, {"linf", e.linf}, {"shift", shift_}, {"points", e.points}, {"note", note}};
     log_.ran("errors", seconds_since(t0), {{"l2", e.l2}});
-    progress_.line("  error against problem.exact: L1 " + number(e.l1) + ", L2 " + number(e.l2) + ", Linf " + number(e.linf));
+    progress_.line("  error against problem.exact: L1 " + short_number(e.l1) + ", L2 " + short_number(e.l2) + ", Linf " + short_number(e.linf));
   }
   progress_.line(flux_line_);
 }
@@ -1141,7 +1140,7 @@ SolveResult SolveRun::write_solution() {
                         {"note", "point arrays on the grid; nodes that are not points of the discretisation hold NaN"}};
   log_.ran("output", seconds_since(t0), {{"files", files.size()}});
   SolveResult result = finish();
-  progress_.line("wrote " + std::to_string(files.size()) + " files to " + out_dir_.string() + " (" + number(seconds_since(start_)) + " s)");
+  progress_.line("wrote " + std::to_string(files.size()) + " files to " + out_dir_.string() + " (" + short_number(seconds_since(start_)) + " s)");
   return result;
 }
 

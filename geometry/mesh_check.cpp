@@ -293,8 +293,8 @@ MeshReport check_mesh(const TriangleMesh& mesh, const MeshCheckOptions& options)
                          " boundary edges; the signed distance takes its sign from the generalised winding number");
   if (r.non_manifold_edges > 0) r.warnings.push_back(std::to_string(r.non_manifold_edges) + " non-manifold edges");
   if (r.orientation.changes_anything())
-    r.warnings.push_back(std::string(kOrientationWarning) + describe(r.orientation, r.orientation_conflicts) + "): sdf and solve reverse " +
-                         std::to_string(r.orientation.flipped.size()) + " triangles automatically; --repair --save writes the oriented mesh");
+    r.orientation_warning = "inconsistent orientation (" + describe(r.orientation, r.orientation_conflicts) + "): sdf and solve reverse " +
+                            std::to_string(r.orientation.flipped.size()) + " triangles automatically; --repair --save writes the oriented mesh";
   if (r.non_orientable_components > 0 && r.usable_for_signed_distance)
     r.warnings.push_back(std::to_string(r.non_orientable_components) + " non-orientable components");
   if (r.degenerate_faces > 0) r.warnings.push_back(std::to_string(r.degenerate_faces) + " zero-area triangles; --repair removes them");

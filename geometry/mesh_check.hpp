@@ -51,6 +51,10 @@ struct MeshReport {
   /// The orientation `sdf` and `solve` give the mesh before anything else (outward_orientation):
   /// the triangles they reverse and why. Empty when the mesh is consistent and outward already.
   OrientationFix orientation;
+  /// What `orientation` would reverse, and why, as a warning ("inconsistent orientation (...)");
+  /// empty when nothing. Kept apart from `warnings`: a run that orients the mesh says what it did
+  /// instead (PreparedMesh::changes), while `nlgeo check` lists it with the warnings.
+  std::string orientation_warning;
   /// True when a signed distance can be defined: the surface, oriented as above, encloses a volume
   /// (the one rule: its generalised winding number exceeds 1/2 somewhere off the surface, probed on
   /// a lattice of its bounding box and just behind a sample of its faces). Open,
@@ -75,9 +79,6 @@ struct MeshCheckOptions {
   /// Run the self-intersection test at all (it is the slowest check).
   bool self_intersections = true;
 };
-
-/// How the warning about a mesh's orientation starts (prepare_mesh replaces it by what it did).
-inline constexpr const char* kOrientationWarning = "inconsistent orientation (";
 
 /// Computes the diagnostics of a (welded) mesh. Never throws on a bad mesh: defects are reported.
 MeshReport check_mesh(const TriangleMesh& mesh, const MeshCheckOptions& options = {});

@@ -107,7 +107,6 @@ class Lines {
   /// Bytes from the end of the last line returned to the end of the text.
   std::size_t remaining() const { return pos_ >= text_.size() ? 0 : text_.size() - pos_; }
   std::size_t offset() const { return std::min(pos_, text_.size()); }
-  void skip_to(std::size_t offset) { pos_ = offset; }
 
  private:
   string_view text_;

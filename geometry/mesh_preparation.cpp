@@ -1,7 +1,5 @@
 #include "geometry/mesh_preparation.hpp"
 
-#include <algorithm>
-
 #include "geometry/errors.hpp"
 #include "geometry/mesh_orientation.hpp"
 #include "geometry/winding_number.hpp"
@@ -44,13 +42,9 @@ PreparedMesh prepare_mesh(TriangleMesh mesh, const std::string& name, const Mesh
   const OrientationFix& fix = p.check.orientation;
   p.mesh = fix.changes_anything() ? apply_orientation(mesh, fix) : std::move(mesh);
   p.log.reversed_triangles = static_cast<std::int64_t>(fix.flipped.size());
-  if (fix.changes_anything()) {
-    // The check's warning says what would be done; the run says what it did, once.
-    auto& w = p.check.warnings;
-    w.erase(std::remove_if(w.begin(), w.end(), [](const std::string& s) { return s.rfind(kOrientationWarning, 0) == 0; }), w.end());
+  if (fix.changes_anything())
     p.changes.push_back("reversed " + std::to_string(fix.flipped.size()) + " triangles to orient every component consistently and outward (" +
                         describe(fix, p.check.orientation_conflicts) + "); nlgeo check --repair --save writes the oriented mesh");
-  }
   // Overlapping parts: the faces of each inside the other bound nothing, and a distance to them
   // would put boundary layers and thin walls deep inside the part.
   if (p.check.self_intersections > 0) {

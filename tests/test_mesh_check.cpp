@@ -94,8 +94,8 @@ TriangleMesh flipped(TriangleMesh m) {
 }
 
 bool any_warning_contains(const MeshReport& r, const std::string& word) {
-  return std::any_of(r.warnings.begin(), r.warnings.end(),
-                     [&](const std::string& w) { return w.find(word) != std::string::npos; });
+  return r.orientation_warning.find(word) != std::string::npos ||
+         std::any_of(r.warnings.begin(), r.warnings.end(), [&](const std::string& w) { return w.find(word) != std::string::npos; });
 }
 
 /// Every field of the report, for the determinism test.
