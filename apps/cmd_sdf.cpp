@@ -125,6 +125,92 @@ void write_outputs(const SdfResult& result, const SdfArgs& args) {
   }
 }
 
+/// The command itself: refuse unwritable outputs, load, run the job, write, report.
+int run_sdf_command(const SdfArgs& args) {
+  std::unique_ptr<tbb::global_control> threads;
+  if (args.threads > 0)
+    threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                    static_cast<std::size_t>(args.threads));
+  // Refuse unwritable outputs before doing any work.
+  auto writable = [](const std::string& flag, const std::string& path) {
+    try {
+      ensure_writable_target(path);
+    } catch (const OutputError& e) {
+      throw OutputError(flag + ": " + e.what());
+    }
+  };
+  if (!args.out.empty()) {
+    const std::string ext = std::filesystem::path(args.out).extension().string();
+    if (ext != ".vti" && ext != ".vdb" && ext != ".vtp") throw ParameterError(bad_extension(args.out));
+    writable("--out", args.out);
+  }
+  if (!args.report.empty()) writable("--report", args.report);
+  const auto start = Clock::now();
+  TriangleMesh mesh = load_mesh(args.mesh.path, args.mesh.load_options());
+  const double load_seconds = std::chrono::duration<double>(Clock::now() - start).count();
+
+  SdfSettings settings;
+  settings.voxel = args.voxel;
+  settings.band = args.band;
+  settings.horizon = args.horizon;
+  settings.backend = args.backend == "vdb" ? DistanceBackend::vdb : DistanceBackend::exact;
+  settings.sign = args.sign == "vdb" ? SignSource::vdb : args.sign == "winding" ? SignSource::winding : SignSource::automatic;
+  settings.layer = {.kernel = parse_layer_kernel(args.kernel), .epsilon = args.epsilon, .sigma = args.sigma};
+  settings.phase = parse_phase_field(args.phase);
+  settings.fields = args.fields;
+  settings.curvature = !args.no_curvature;
+  // The winding-number sign of an open mesh assumes consistent orientation: the preparation
+  // orients every mesh; --repair also removes degenerate faces and stitches cracks.
+  settings.preparation = {.repair = args.repair, .self_intersections = !args.no_self_intersections};
+  settings.name = args.mesh.path;
+  InterruptGuard guard;  // Ctrl-C and SIGTERM stop the job cleanly: no output, exit 130 or 143
+  settings.interrupt_check = [](const std::string& where) { InterruptGuard::check(where); };
+  if (!args.quiet)
+    std::cerr << "nlgeo sdf: " << args.mesh.path << ", " << mesh.triangles.size() << " triangles, voxel " << args.voxel
+              << ", backend " << args.backend << '\n';
+  SdfResult result = run_sdf(std::move(mesh), settings);
+  result.report["file"] = args.mesh.path;
+  result.report["repairs"] = to_json(result.prepared.log);  // orientation always, the rest with --repair
+  if (!args.quiet)
+    for (const std::string& w : result.warnings) std::cerr << "nlgeo: warning: " << w << '\n';
+  result.report["stages"].insert(result.report["stages"].begin(),
+                                 nlohmann::json::object({{"stage", "mesh-load"}, {"status", "run"}, {"seconds", load_seconds}}));
+  auto t0 = Clock::now();
+  InterruptGuard::check("the output");
+  if (!args.out.empty()) {
+    write_outputs(result, args);
+    result.report["output"] = args.out;
+  }
+  // A signal while the files were written: they are complete, but the run was stopped.
+  auto abandon_if_interrupted = [&](const std::vector<std::string>& written) {
+    if (!InterruptGuard::requested()) return;
+    std::error_code ec;
+    for (const std::string& f : written)
+      if (!f.empty()) std::filesystem::remove(f, ec);
+    InterruptGuard::check("the output");
+  };
+  abandon_if_interrupted({args.out});
+  result.report["stages"].push_back({{"stage", "output"}, {"status", args.out.empty() ? "skipped" : "run"},
+                                     {"seconds", std::chrono::duration<double>(Clock::now() - t0).count()}});
+  result.report["total_seconds"] = std::chrono::duration<double>(Clock::now() - start).count();
+  if (!args.report.empty()) {
+    write_json_file(args.report, result.report);
+    abandon_if_interrupted({args.out, args.report});
+  } else if (!args.quiet || args.out.empty()) {
+    std::cout << result.report.dump(2) << '\n';
+  }
+  if (!args.quiet) {
+    const AreaIdentity& a = result.area;
+    std::cerr << "nlgeo sdf: " << result.band.active.size() << " active voxels; area identity " << a.layer_sum << " vs mesh area "
+              << a.exact_area << " (" << 100.0 * a.relative_error << "%";
+    if (a.corrected) std::cerr << ", curvature-corrected " << 100.0 * a.relative_error_corrected << "%";
+    std::cerr << ")";
+    if (!args.out.empty()) std::cerr << "; wrote " << args.out;
+    std::cerr << '\n';
+  }
+  return 0;
+}
+
 }  // namespace
 
 Command register_sdf(CLI::App& app) {
@@ -158,90 +244,7 @@ Command register_sdf(CLI::App& app) {
   cmd->add_flag("--repair", args->repair,
                 "repair the mesh first (remove degenerate faces, stitch, orient outward), as nlgeo check --repair");
   cmd->add_flag("--quiet", args->quiet, "print nothing but errors");
-  return [args] {
-    std::unique_ptr<tbb::global_control> threads;
-    if (args->threads > 0)
-      threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
-                                                      static_cast<std::size_t>(args->threads));
-    // Refuse unwritable outputs before doing any work.
-    auto writable = [](const std::string& flag, const std::string& path) {
-      try {
-        ensure_writable_target(path);
-      } catch (const OutputError& e) {
-        throw OutputError(flag + ": " + e.what());
-      }
-    };
-    if (!args->out.empty()) {
-      const std::string ext = std::filesystem::path(args->out).extension().string();
-      if (ext != ".vti" && ext != ".vdb" && ext != ".vtp") throw ParameterError(bad_extension(args->out));
-      writable("--out", args->out);
-    }
-    if (!args->report.empty()) writable("--report", args->report);
-    const auto start = Clock::now();
-    TriangleMesh mesh = load_mesh(args->mesh.path, args->mesh.load_options());
-    const double load_seconds = std::chrono::duration<double>(Clock::now() - start).count();
-
-    SdfSettings settings;
-    settings.voxel = args->voxel;
-    settings.band = args->band;
-    settings.horizon = args->horizon;
-    settings.backend = args->backend == "vdb" ? DistanceBackend::vdb : DistanceBackend::exact;
-    settings.sign = args->sign == "vdb" ? SignSource::vdb : args->sign == "winding" ? SignSource::winding : SignSource::automatic;
-    settings.layer = {.kernel = parse_layer_kernel(args->kernel), .epsilon = args->epsilon, .sigma = args->sigma};
-    settings.phase = parse_phase_field(args->phase);
-    settings.fields = args->fields;
-    settings.curvature = !args->no_curvature;
-    // The winding-number sign of an open mesh assumes consistent orientation: the preparation
-    // orients every mesh; --repair also removes degenerate faces and stitches cracks.
-    settings.preparation = {.repair = args->repair, .self_intersections = !args->no_self_intersections};
-    settings.name = args->mesh.path;
-    InterruptGuard guard;  // Ctrl-C and SIGTERM stop the job cleanly: no output, exit 130 or 143
-    settings.interrupt_check = [](const std::string& where) { InterruptGuard::check(where); };
-    if (!args->quiet)
-      std::cerr << "nlgeo sdf: " << args->mesh.path << ", " << mesh.triangles.size() << " triangles, voxel " << args->voxel
-                << ", backend " << args->backend << '\n';
-    SdfResult result = run_sdf(std::move(mesh), settings);
-    result.report["file"] = args->mesh.path;
-    result.report["repairs"] = to_json(result.prepared.log);  // orientation always, the rest with --repair
-    if (!args->quiet)
-      for (const std::string& w : result.warnings) std::cerr << "nlgeo: warning: " << w << '\n';
-    result.report["stages"].insert(result.report["stages"].begin(),
-                                   nlohmann::json::object({{"stage", "mesh-load"}, {"status", "run"}, {"seconds", load_seconds}}));
-    auto t0 = Clock::now();
-    InterruptGuard::check("the output");
-    if (!args->out.empty()) {
-      write_outputs(result, *args);
-      result.report["output"] = args->out;
-    }
-    // A signal while the files were written: they are complete, but the run was stopped.
-    auto abandon_if_interrupted = [&](const std::vector<std::string>& written) {
-      if (!InterruptGuard::requested()) return;
-      std::error_code ec;
-      for (const std::string& f : written)
-        if (!f.empty()) std::filesystem::remove(f, ec);
-      InterruptGuard::check("the output");
-    };
-    abandon_if_interrupted({args->out});
-    result.report["stages"].push_back({{"stage", "output"}, {"status", args->out.empty() ? "skipped" : "run"},
-                                       {"seconds", std::chrono::duration<double>(Clock::now() - t0).count()}});
-    result.report["total_seconds"] = std::chrono::duration<double>(Clock::now() - start).count();
-    if (!args->report.empty()) {
-      write_json_file(args->report, result.report);
-      abandon_if_interrupted({args->out, args->report});
-    } else if (!args->quiet || args->out.empty()) {
-      std::cout << result.report.dump(2) << '\n';
-    }
-    if (!args->quiet) {
-      const AreaIdentity& a = result.area;
-      std::cerr << "nlgeo sdf: " << result.band.active.size() << " active voxels; area identity " << a.layer_sum << " vs mesh area "
-                << a.exact_area << " (" << 100.0 * a.relative_error << "%";
-      if (a.corrected) std::cerr << ", curvature-corrected " << 100.0 * a.relative_error_corrected << "%";
-      std::cerr << ")";
-      if (!args->out.empty()) std::cerr << "; wrote " << args->out;
-      std::cerr << '\n';
-    }
-    return 0;
-  };
+  return [args] { return run_sdf_command(*args); };
 }
 
 }  // namespace nlgeo::app

@@ -276,7 +276,7 @@ MeshReport check_mesh(const TriangleMesh& mesh, const MeshCheckOptions& options)
   r.defect_triangles = std::move(defects);
 
   // Usability for a signed distance, judged on the mesh as sdf and solve orient it.
-  r.orientation = outward_orientation(mesh);
+  r.orientation = outward_orientation(mesh, orientation);
   if (r.triangles == r.degenerate_faces) {
     r.unusable_reason = "every triangle has zero area: the surface encloses nothing";
   } else if (r.non_orientable_components == r.components) {

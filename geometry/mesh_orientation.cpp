@@ -115,9 +115,10 @@ std::vector<int> nesting_depths(const TriangleMesh& mesh, const std::vector<Comp
 
 }  // namespace
 
-OrientationFix outward_orientation(const TriangleMesh& mesh) {
+OrientationFix outward_orientation(const TriangleMesh& mesh) { return outward_orientation(mesh, consistent_orientation(mesh)); }
+
+OrientationFix outward_orientation(const TriangleMesh& mesh, const OrientationResult& o) {
   OrientationFix fix;
-  OrientationResult o = consistent_orientation(mesh);
   std::vector<Component> comps = components_of(mesh, o);
   const std::vector<bool> parity = [&] {
     std::vector<bool> f = o.flip;

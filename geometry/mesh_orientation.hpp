@@ -46,6 +46,10 @@ struct OrientationFix {
 /// per closed component that could contain another.
 OrientationFix outward_orientation(const TriangleMesh& mesh);
 
+struct OrientationResult;
+/// The same, from the mesh's consistent_orientation (when the caller has it already).
+OrientationFix outward_orientation(const TriangleMesh& mesh, const OrientationResult& parity);
+
 /// Why the triangles are reversed, in words: "10 edges with inconsistent winding, 4 triangles
 /// wound against their neighbours, 1 closed shell facing the wrong way, ...". `conflicts` is
 /// the mesh check's count of edges wound inconsistently.

@@ -458,7 +458,7 @@ TEST(Cli, SdfOrientsAnInwardWoundBoxAndSaysSo) {
   const auto box = [](std::string& text, double x0, int base, bool inward_first8) {
     for (int k = 0; k < 8; ++k)
       text += "v " + std::to_string(k & 1 ? x0 + 1 : x0) + " " + std::to_string(k & 2 ? 1 : 0) + " " + std::to_string(k & 4 ? 1 : 0) + "\n";
-    const int f[12][3] = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4}, {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
+    const auto& f = nlgeo_test::kBoxTriangles;
     for (int t = 0; t < 12; ++t) {
       const bool in = inward_first8 && t < 8;
       text += "f " + std::to_string(base + f[t][0] + 1) + " " + std::to_string(base + f[t][in ? 2 : 1] + 1) + " " +
@@ -532,7 +532,7 @@ TEST(Cli, TwoSolidStlWithFacesWoundAgainstTheirNeighboursIsOrientedNotRefused) {
   // A CAD export: two `solid` bodies in one ASCII STL, each closed, a few faces of each wound
   // the wrong way (6 edges per flipped face pair). It was refused: "encloses no volume".
   Workspace ws;
-  const int f[12][3] = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4}, {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
+  const auto& f = nlgeo_test::kBoxTriangles;
   std::string stl;
   for (int body = 0; body < 2; ++body) {
     const double x0 = 1.5 * body;

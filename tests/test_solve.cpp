@@ -523,7 +523,7 @@ TEST(SolveBadInput, WallThinnerThanTheHorizonIsWarnedWithTheNumbers) {
   auto box = [&](double x0, double y0, double z0, double x1, double y1, double z1, int base) {
     for (int k = 0; k < 8; ++k)
       obj += "v " + std::to_string(k & 1 ? x1 : x0) + " " + std::to_string(k & 2 ? y1 : y0) + " " + std::to_string(k & 4 ? z1 : z0) + "\n";
-    const int f[12][3] = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4}, {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
+    const auto& f = nlgeo_test::kBoxTriangles;
     for (const auto& t : f) obj += "f " + std::to_string(base + t[0] + 1) + " " + std::to_string(base + t[1] + 1) + " " + std::to_string(base + t[2] + 1) + "\n";
   };
   box(0, 0, 0, 1, 1, 1, 0);

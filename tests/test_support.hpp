@@ -18,6 +18,9 @@
 
 namespace nlgeo_test {
 
+/// The 12 outward triangles of a box over its corners k = x + 2y + 4z (bit set: the max side).
+inline constexpr int kBoxTriangles[12][3] = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4}, {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
+
 /// Concatenates meshes into one (one region "surface"), keeping each as its own component.
 inline nlgeo::TriangleMesh merge(const std::vector<nlgeo::TriangleMesh>& parts) {
   nlgeo::TriangleMesh out;
