@@ -1,5 +1,6 @@
 // nlgeo verify [example1|example2|example3|ball|torus|all] [--json FILE] [--quick]: the refinement
 // studies of nonlocal/verification as readable tables and the same numbers as JSON.
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 
@@ -41,6 +42,15 @@ nlohmann::json to_json(const VerifyRecord& r) {
                    {"seconds", r.seconds}};
   if (r.l2_interior >= 0.0) j["l2_interior"] = r.l2_interior;
   if (r.linf_boundary >= 0.0) j["linf_boundary"] = r.linf_boundary;
+  if (r.by_location.points[0] + r.by_location.points[1] > 0) {
+    nlohmann::json where = nlohmann::json::object();
+    for (int c = 0; c < 4; ++c) {
+      const auto k = static_cast<std::size_t>(c);
+      if (r.by_location.points[k] == 0) continue;
+      where[location_name(c)] = {{"points", r.by_location.points[k]}, {"rms", r.by_location.rms[k]}, {"share_of_l2_squared", r.by_location.share[k]}};
+    }
+    j["error_by_location"] = where;
+  }
   return j;
 }
 
@@ -57,13 +67,26 @@ void print_table(const std::string& title, const std::vector<VerifyRecord>& reco
                 r.formulation.c_str(), r.reference.c_str(), r.variant.c_str(), r.moment_correction ? "on" : "off", r.epsilon, r.delta, r.h,
                 r.points, r.l1, r.l2, r.linf, r.order_l1, r.order_l2, r.order_linf, inner, surface, r.seconds);
   }
+  bool located = false;  // where the error lives, for the studies that measure it
+  for (const VerifyRecord& r : records) located = located || r.by_location.points[2] > 0;
+  if (located) std::printf("  RMS error by location (share of the squared L2 error):\n");
+  for (const VerifyRecord& r : records) {
+    if (!located) break;
+    std::printf("  h = %-9.4g", r.h);
+    for (int c = 0; c < 4; ++c)
+      if (r.by_location.points[static_cast<std::size_t>(c)] > 0)
+        std::printf("  %s %9.3e (%4.1f%%)", location_name(c), r.by_location.rms[static_cast<std::size_t>(c)], 100.0 * r.by_location.share[static_cast<std::size_t>(c)]);
+    std::printf("\n");
+  }
   std::fflush(stdout);
 }
 
 int run_verify(const VerifyArgs& args) {
   const std::string w = args.which;
-  if (w != "all" && w != "example1" && w != "example2" && w != "example3" && w != "ball" && w != "torus")
-    throw ParameterError("unknown verification '" + w + "'; use example1, example2, example3, ball, torus or all");
+  const std::vector<std::string> edged{"box", "cylinder", "box-turned", "cylinder-turned"};
+  if (w != "all" && w != "example1" && w != "example2" && w != "example3" && w != "ball" && w != "torus" &&
+      std::find(edged.begin(), edged.end(), w) == edged.end())
+    throw ParameterError("unknown verification '" + w + "'; use example1, example2, example3, ball, torus, box, cylinder, box-turned, cylinder-turned or all");
   std::vector<VerifyRecord> all;
   auto add = [&](const std::string& title, std::vector<VerifyRecord> records) {
     print_table(title, records);
@@ -87,6 +110,14 @@ int run_verify(const VerifyArgs& args) {
       for (const std::string variant : {"consistent", "consistent-only", "consistent-cut", "constant", "constant-cell", "smooth-cell-jacobian"})
         add("3D " + shape + ", " + data + " data, u* = sin 2x + z cos 3y + xy, delta = eps = 3h, variant " + variant,
             verify_3d(shape, data, variant, hs));
+  }
+  const std::vector<double> edged_hs = q ? std::vector<double>{1.0 / 16, 1.0 / 24} : std::vector<double>{1.0 / 16, 1.0 / 24, 1.0 / 32, 1.0 / 48, 1.0 / 64};
+  for (const std::string& shape : edged) {
+    if (w != "all" && w != shape) continue;
+    for (const std::string data : {"robin", "neumann"})
+      for (const std::string variant : {"consistent", "consistent-unsplit"})
+        add("3D " + shape + " (edges and corners), " + data + " data, u* = sin 2x + z cos 3y + xy, delta = eps = 3h, variant " + variant,
+            verify_3d(shape, data, variant, edged_hs));
   }
   if (!args.json.empty()) {
     nlohmann::json j = nlohmann::json::array();

@@ -1112,6 +1112,15 @@ void SolveRun::measure_errors() {
     const std::string note = "volume-weighted over the points inside the domain" +
                              std::string(sys_->pure_neumann ? "; pure Neumann data fix u up to a constant: errors are modulo the shift that makes the means agree" : "");
     report_["errors"] = {{"l1", e.l1}, {"l2", e.l2}, {"linf", e.linf}, {"shift", shift_}, {"points", e.points}, {"note", note}};
+    // Where the error lives: no Γ within δ, one face, an edge, a corner (faces are known for shapes).
+    const ErrorByLocation where = error_by_location(*sys_, u_, exact_at, shift_);
+    nlohmann::json by_location = nlohmann::json::object();
+    for (int c = 0; c < 4; ++c) {
+      const auto k = static_cast<std::size_t>(c);
+      if (where.points[k] > 0)
+        by_location[location_name(c)] = {{"points", where.points[k]}, {"rms", where.rms[k]}, {"share_of_l2_squared", where.share[k]}};
+    }
+    report_["errors"]["by_location"] = by_location;
     log_.ran("errors", seconds_since(t0), {{"l2", e.l2}});
     progress_.line("  error against problem.exact: L1 " + short_number(e.l1) + ", L2 " + short_number(e.l2) + ", Linf " + short_number(e.linf));
   }

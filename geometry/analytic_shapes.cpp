@@ -254,6 +254,26 @@ class Box final : public AnalyticShape {
   }
   BoundingBox bounds() const override { return {lo_, hi_}; }
   std::string name() const override { return "box"; }
+  /// Faces 2k (x_k = min_k) and 2k + 1 (x_k = max_k), each a plane extended beyond its rectangle.
+  int face_count() const override { return 6; }
+  FaceSample face_query(int face, const Vec3& x) const override {
+    check_query(name(), x);
+    const int k = face / 2;
+    const bool upper = face % 2 == 1;
+    FaceSample f;
+    f.s = upper ? x[k] - hi_[k] : lo_[k] - x[k];
+    f.normal[k] = upper ? 1.0 : -1.0;
+    f.closest = x;
+    f.closest[k] = upper ? hi_[k] : lo_[k];
+    double outside = 0.0;  // squared distance of the foot point from the rectangle
+    for (int j = 0; j < 3; ++j) {
+      if (j == k) continue;
+      const double o = std::max({lo_[j] - x[j], x[j] - hi_[j], 0.0});
+      outside += o * o;
+    }
+    f.distance = std::sqrt(f.s * f.s + outside);
+    return f;
+  }
 
  private:
   Vec3 lo_, hi_;
@@ -303,6 +323,26 @@ class Cylinder final : public AnalyticShape {
     return box;
   }
   std::string name() const override { return "cylinder"; }
+  /// Face 0 is the side (the infinite cylinder ρ = r), 1 the cap t = +h, 2 the cap t = −h.
+  int face_count() const override { return 3; }
+  FaceSample face_query(int face, const Vec3& x) const override {
+    check_query(name(), x);
+    const AxialCoords ac = axial_coords(x, frame_);
+    FaceSample f;
+    if (face == 0) {
+      f.s = ac.rho - r_;
+      f.normal = ac.e_rho;
+      f.closest = c_ + ac.t * a_ + r_ * ac.e_rho;
+      f.distance = std::hypot(f.s, std::max(std::abs(ac.t) - h_, 0.0));
+      return f;
+    }
+    const double sign = face == 1 ? 1.0 : -1.0;
+    f.s = sign * ac.t - h_;
+    f.normal = sign * a_;
+    f.closest = c_ + (sign * h_) * a_ + ac.rho * ac.e_rho;
+    f.distance = std::hypot(f.s, std::max(ac.rho - r_, 0.0));
+    return f;
+  }
 
  private:
   enum class Part { side, cap, rim };
@@ -437,6 +477,83 @@ TriangleMesh single_region_mesh() {
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
+
+namespace {
+
+/// A 3D shape turned rigidly about a point: every query is mapped into the shape's own frame and
+/// its vectors back.
+class Rotated final : public AnalyticShape {
+ public:
+  Rotated(std::unique_ptr<AnalyticShape> shape, const std::array<Vec3, 3>& rows, const Vec3& center)
+      : shape_(std::move(shape)), rows_(rows), c_(center) {}
+  int dimension() const override { return 3; }
+  SurfacePoint query(const Vec3& x) const override {
+    SurfacePoint sp = shape_->query(to_local(x));
+    sp.normal = to_world_vector(sp.normal);
+    sp.closest = to_world(sp.closest);
+    return sp;
+  }
+  std::array<double, 2> principal_curvatures(const Vec3& x) const override { return shape_->principal_curvatures(to_local(x)); }
+  double boundary_measure() const override { return shape_->boundary_measure(); }
+  double volume() const override { return shape_->volume(); }
+  /// The box around the turned corners of the shape's own box: tight for a box.
+  BoundingBox bounds() const override {
+    const BoundingBox b = shape_->bounds();
+    BoundingBox out{{1e300, 1e300, 1e300}, {-1e300, -1e300, -1e300}};
+    for (int corner = 0; corner < 8; ++corner) {
+      const Vec3 v{(corner & 1) ? b.max[0] : b.min[0], (corner & 2) ? b.max[1] : b.min[1], (corner & 4) ? b.max[2] : b.min[2]};
+      const Vec3 w = to_world(v);
+      for (int k = 0; k < 3; ++k) {
+        out.min[k] = std::min(out.min[k], w[k]);
+        out.max[k] = std::max(out.max[k], w[k]);
+      }
+    }
+    return out;
+  }
+  std::string name() const override { return shape_->name(); }
+  int face_count() const override { return shape_->face_count(); }
+  FaceSample face_query(int face, const Vec3& x) const override {
+    FaceSample f = shape_->face_query(face, to_local(x));
+    f.normal = to_world_vector(f.normal);
+    f.closest = to_world(f.closest);
+    return f;
+  }
+
+ private:
+  // World = c + Rᵀ (local − c); local = c + R (world − c), R given by its rows.
+  Vec3 to_local(const Vec3& x) const {
+    const Vec3 v = x - c_;
+    return c_ + Vec3{dot(rows_[0], v), dot(rows_[1], v), dot(rows_[2], v)};
+  }
+  Vec3 to_world_vector(const Vec3& v) const { return v[0] * rows_[0] + v[1] * rows_[1] + v[2] * rows_[2]; }
+  Vec3 to_world(const Vec3& x) const { return c_ + to_world_vector(x - c_); }
+
+  std::unique_ptr<AnalyticShape> shape_;
+  std::array<Vec3, 3> rows_;
+  Vec3 c_;
+};
+
+}  // namespace
+
+FaceSample DistanceField::face_query(int face, const Vec3&) const {
+  throw ParameterError("face " + std::to_string(face) + " asked of a distance field that has no faces (face_count() = 0)");
+}
+
+std::unique_ptr<AnalyticShape> make_rotated(std::unique_ptr<AnalyticShape> shape, Vec3 axis, double degrees, Vec3 center) {
+  if (!shape || shape->dimension() != 3) throw ParameterError("make_rotated: only 3D shapes can be rotated");
+  require_finite("make_rotated", "center", center);
+  require_finite("make_rotated", "degrees", degrees);
+  const Vec3 a = unit_axis("make_rotated", axis);
+  // Rodrigues: the world → local map turns by −angle, so its rows are those of R(angle)ᵀ.
+  const double th = degrees * pi / 180.0, c = std::cos(th), s = std::sin(th), v = 1.0 - c;
+  const std::array<Vec3, 3> world_rows{Vec3{c + a[0] * a[0] * v, a[0] * a[1] * v - a[2] * s, a[0] * a[2] * v + a[1] * s},
+                                       Vec3{a[1] * a[0] * v + a[2] * s, c + a[1] * a[1] * v, a[1] * a[2] * v - a[0] * s},
+                                       Vec3{a[2] * a[0] * v - a[1] * s, a[2] * a[1] * v + a[0] * s, c + a[2] * a[2] * v}};
+  std::array<Vec3, 3> local_rows{};
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) local_rows[static_cast<std::size_t>(i)][j] = world_rows[static_cast<std::size_t>(j)][i];
+  return std::make_unique<Rotated>(std::move(shape), local_rows, center);
+}
 
 std::unique_ptr<AnalyticShape> make_interval(double a, double b) {
   require_finite("make_interval", "a", a);

@@ -113,6 +113,12 @@ std::unique_ptr<AnalyticShape> make_cylinder(Vec3 center, Vec3 axis, double radi
 ///         spindle torus, whose distance is not |x − q| − r).
 std::unique_ptr<AnalyticShape> make_torus(Vec3 center, Vec3 axis, double major_radius, double minor_radius);
 
+/// `shape` turned by `degrees` about the line through `center` along `axis` (right-handed). Faces,
+/// curvatures, area and volume are the shape's; bounds() is the box around its turned bounding box
+/// (tight for a box).
+/// @throws ParameterError if shape is not 3D, a value is not finite or axis is zero.
+std::unique_ptr<AnalyticShape> make_rotated(std::unique_ptr<AnalyticShape> shape, Vec3 axis, double degrees, Vec3 center);
+
 /// Icosphere: the icosahedron with each face split `subdivisions` times into 4, every vertex
 /// projected onto the sphere (to rounding). Closed, outward-oriented, 20 · 4^subdivisions
 /// triangles, one region "surface". The longest edge is about 1.32 · radius / 2^subdivisions.

@@ -20,6 +20,21 @@ struct SurfacePoint {
   int region = 0;
 };
 
+/// One smooth face of a piecewise-smooth Γ seen from a point x (docs/design.md section 6, "Edges
+/// and corners"): the face's smooth extension (the whole plane of a box face, the infinite
+/// cylinder of a cylinder's side) gives s, n and p, so they stay smooth across the edges where the
+/// face ends; `distance` is the distance from x to the face itself.
+struct FaceSample {
+  /// Signed distance to the extension (negative on Ω's side), its gradient, the foot point.
+  double s = 0.0;
+  Vec3 normal{0.0, 0.0, 0.0};
+  Vec3 closest{0.0, 0.0, 0.0};
+  /// Distance from x to the bounded face (≥ |s|).
+  double distance = 0.0;
+  /// Boundary region of the face.
+  int region = 0;
+};
+
 /// A signed distance function with normals and closest points.
 ///
 /// Implementations are immutable after construction and safe to query from many threads.
@@ -28,6 +43,11 @@ class DistanceField {
   virtual ~DistanceField() = default;
   /// s, n, p (and the closest triangle) at world point x.
   virtual SurfacePoint query(const Vec3& x) const = 0;
+  /// Number of smooth faces Γ is made of where the backend knows them (a box: 6; a capped
+  /// cylinder: 3), 0 when Γ is one smooth surface or its pieces are unknown.
+  virtual int face_count() const { return 0; }
+  /// Face `face` (0 ≤ face < face_count()) seen from x. The default has no faces.
+  virtual FaceSample face_query(int face, const Vec3& x) const;
 };
 
 }  // namespace nlgeo

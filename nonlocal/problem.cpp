@@ -10,6 +10,7 @@
 
 #include "geometry/analytic_shapes.hpp"
 #include "geometry/errors.hpp"
+#include "nonlocal/consistent_layer.hpp"
 
 namespace nlgeo {
 
@@ -313,6 +314,13 @@ System build_system(const Domain& domain, const ProblemSpec& spec, const BuildPr
   // restores it and keeps the operator symmetric. m_T,i comes from the operator itself:
   // M2_i = L(x_a x_b) − x_a L(x_b) − x_b L(x_a) = Σ_j W_ij (x_j − x_i)_a (x_j − x_i)_b.
   sys.layer_scale.assign(n, 1.0);
+  // Faces of a piecewise-smooth Γ near each row (nonlocal/consistent_layer): the tangential correction
+  // acts along every face a row sees, and the layer is split by face.
+  const bool split_by_face = spec.face_split && spec.formulation == Formulation::vc_local && spec.layer == LayerChoice::consistent && d == 3 &&
+                             domain.field->face_count() > 0;
+  const double face_reach = (spec.tangential_correction ? 2.0 : 1.0) * delta * (1.0 + 1e-12);
+  const NearFaces faces = split_by_face ? near_faces(*domain.field, sys.points.nodes, sys.s, face_reach) : NearFaces{};
+  sys.location = point_locations(sys, faces, delta * (1.0 + 1e-12));
   if ((spec.formulation == Formulation::vc_local || spec.formulation == Formulation::vc_nonlocal) && spec.layer == LayerChoice::consistent &&
       spec.tangential_correction && d >= 2) {
     const Vec3 centre{0.5 * (domain.bounds.min[0] + domain.bounds.max[0]), 0.5 * (domain.bounds.min[1] + domain.bounds.max[1]),
@@ -322,7 +330,7 @@ System build_system(const Domain& domain, const ProblemSpec& spec, const BuildPr
       coord[static_cast<std::size_t>(k)].resize(n);
       for (std::size_t a = 0; a < n; ++a) coord[static_cast<std::size_t>(k)][a] = sys.points.nodes.position(a)[static_cast<std::size_t>(k)] - centre[static_cast<std::size_t>(k)];
     }
-    // M2_i(a) = Σ_j (a_i + a_j) W_ij dx dx^T (a = c κ, W_ij = w_o V_j/h^d, dx = x_j − x_i) is linear
+    // M2_i(a) = Σ_j (a_i + a_j) W_ij dx dx^T (a = c, W_ij = w_o V_j/h^d, dx = x_j − x_i) is linear
     // in a: M2 = a_i S_i + T_i(a), with S_i = Σ_j W_ij dx dx^T and T_i = Σ_j a_j W_ij dx dx^T both
     // from one geometric operator L₁ (ψ = 2): P v = Σ_j W_ij v_j = ½ L₁ v + v Σ_j W_ij, and
     // T = P(a x_a x_b) − x_a P(a x_b) − x_b P(a x_a) + x_a x_b P(a). So a pass costs applies of
@@ -367,22 +375,35 @@ System build_system(const Domain& domain, const ProblemSpec& spec, const BuildPr
     std::vector<double> coefficient(n);
     for (int pass = 0; pass < kPasses; ++pass) {
       if (progress) progress("tangential correction", static_cast<double>(pass) / 20.0);  // typically 12–40 passes
-      for (std::size_t i = 0; i < n; ++i) coefficient[i] = sys.kappa[i] * sys.layer_scale[i];
+      for (std::size_t i = 0; i < n; ++i) coefficient[i] = sys.layer_scale[i];  // geometric: c does not depend on κ
       moment_tensor(coefficient, weighted_moment);
       bool changed = false;
       for (std::size_t i = 0; i < n; ++i) {
         if (sys.fixed[i] || -sys.s[i] > delta * (1.0 + 1e-12)) continue;
-        double trace = 0.0, normal = 0.0;
-        for (int a = 0; a < d; ++a) {
-          for (int b = 0; b < d; ++b) {
-            const auto p = static_cast<std::size_t>(std::min(a, b)), q = static_cast<std::size_t>(std::max(a, b));
-            const double m = coefficient[i] * geometry_moment[p][q][i] + weighted_moment[p][q][i];
-            if (a == b) trace += m;
-            normal += sys.normal[i][static_cast<std::size_t>(a)] * m * sys.normal[i][static_cast<std::size_t>(b)];
-          }
+        auto moment = [&](int a, int b) {
+          const auto p = static_cast<std::size_t>(std::min(a, b)), q = static_cast<std::size_t>(std::max(a, b));
+          return coefficient[i] * geometry_moment[p][q][i] + weighted_moment[p][q][i];
+        };
+        // Interior rows: M2 = 2 I (ψ = 2, exact second moment), so m_T = tangential part / 2.
+        double m_t = 0.0;
+        if (faces.empty() || faces.count(i) == 0) {
+          double trace = 0.0, normal = 0.0;
+          for (int a = 0; a < d; ++a)
+            for (int b = 0; b < d; ++b) {
+              const double m = moment(a, b);
+              if (a == b) trace += m;
+              normal += sys.normal[i][static_cast<std::size_t>(a)] * m * sys.normal[i][static_cast<std::size_t>(b)];
+            }
+          m_t = (trace - normal) / (2.0 * (d - 1));
+        } else {  // along every face within δ: an edge's direction, nothing at a corner
+          Vec3 tangent[3];
+          const int dims = tangent_basis(faces, i, delta * (1.0 + 1e-12), sys.normal[i], d, tangent);
+          if (dims == 0) continue;
+          for (int k = 0; k < dims; ++k)
+            for (int a = 0; a < d; ++a)
+              for (int b = 0; b < d; ++b) m_t += tangent[k][static_cast<std::size_t>(a)] * moment(a, b) * tangent[k][static_cast<std::size_t>(b)];
+          m_t /= 2.0 * dims;
         }
-        // Interior rows: M2 = 2κ I (ψ = 2κ, exact second moment), so m_T = tangential part / 2κ.
-        const double m_t = (trace - normal) / (2.0 * (d - 1) * sys.kappa[i]);
         const double update = std::clamp(1.0 / std::max(m_t, 1e-3), 1.0 / kMaxScale, kMaxScale);
         const double next = std::clamp(sys.layer_scale[i] * update, 1.0, kMaxScale);
         changed = changed || std::abs(next - sys.layer_scale[i]) > 1e-6;
@@ -408,43 +429,25 @@ System build_system(const Domain& domain, const ProblemSpec& spec, const BuildPr
     case Formulation::vc_local:
     case Formulation::vc_nonlocal: {
       if (spec.layer == LayerChoice::consistent) {
-        // ζ^b_i = (L^full s − L s)_i / κ_i: L^full is the operator on the full grid (every stencil
-        // neighbour present with its whole cell, ψ = κ_i + κ(x_j), no tangential scaling), an
-        // approximation of ∇·κ∇s; L is the truncated, scaled operator the solve uses. The
-        // difference is the flux of s the truncated row loses. For smooth Γ it is Δs − L s; at
-        // edges and corners it includes the kinks of s the way the operator itself sees them.
-        // With the tangential correction the rows within δ of a scaled row (depth up to 2δ) differ
-        // from L^full too, by the scaling of their neighbours: they are kept, so that Σ V ζ^b stays
-        // the flux of s through Γ (without them it was 0.6% off with the linear kernel).
-        std::vector<double> ls;
-        sys.op->apply(sys.s, ls);
+        // ζ^b_i: the flux of s row i loses to the volume constraint (its missing neighbours and
+        // the missing parts of cut cells) and to the tangential scaling (nonlocal/consistent_layer).
+        // For smooth Γ it is Δs − L s; with the tangential correction the rows within δ of a scaled
+        // row (depth up to 2δ) differ from the full grid too, by the scaling of their neighbours:
+        // they are kept, so that Σ V ζ^b stays the flux of s through Γ (without them it was 0.6% off
+        // with the linear kernel).
         bool scaled = false;
         for (double c : sys.layer_scale) scaled = scaled || c != 1.0;
         const double reach = (scaled ? 2.0 : 1.0) * delta * (1.0 + 1e-12);
+        const auto outside = [&](const Coord& cj, const Vec3& xj) {
+          return grid.contains(cj) ? sample[static_cast<std::size_t>(grid.linear_index(cj))].s : domain.field->query(xj).s;
+        };
         std::atomic<std::size_t> layered{0};
         tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
           if (progress) progress("boundary layer", static_cast<double>(layered.fetch_add(range.size()) + range.size()) / static_cast<double>(n));
-          for (std::size_t a = range.begin(); a != range.end(); ++a) {
-            if (sys.fixed[a] || -sys.s[a] > reach) continue;
-            const Coord c = sys.points.nodes.coord(a);
-            double full = 0.0;
-            for (const StencilOffset& o : sys.stencil.offsets) {
-              const Coord cj{c[0] + o.offset[0], c[1] + o.offset[1], c[2] + o.offset[2]};
-              const std::int64_t j = sys.points.nodes.find(cj);
-              double sj = 0.0, kj = sys.kappa[a];
-              if (j >= 0) {
-                sj = sys.s[static_cast<std::size_t>(j)];
-                kj = sys.kappa[static_cast<std::size_t>(j)];
-              } else {
-                const Vec3 xj = grid.position(cj);
-                sj = grid.contains(cj) ? sample[static_cast<std::size_t>(grid.linear_index(cj))].s : domain.field->query(xj).s;
-                if (spec.kappa) kj = spec.kappa(xj);
-              }
-              full += (sys.kappa[a] + kj) * o.weight * (sj - sys.s[a]);
-            }
-            sys.layer[a] = (full - ls[a]) / sys.kappa[a];
-          }
+          for (std::size_t a = range.begin(); a != range.end(); ++a)
+            if (!sys.fixed[a] && -sys.s[a] <= reach) sys.layer[a] = lost_flux(sys, a, sys.s, outside);
         });
+        if (split_by_face) split_layer_by_face(sys, *domain.field, faces, face_reach);
       } else {
         BoundaryLayerOptions lo;
         lo.kernel = spec.layer_kernel;
@@ -526,6 +529,14 @@ System build_system(const Domain& domain, const ProblemSpec& spec, const BuildPr
     if ((bc.kind == BoundaryKind::robin || bc.kind == BoundaryKind::nonlinear) && spec.reconstruct_boundary_value &&
         (spec.formulation == Formulation::vc_local || spec.formulation == Formulation::vc_nonlocal))
       sys.reconstruction_depth[a] = -sys.s[a];
+  }
+  std::erase_if(sys.face_terms, [&](const FaceTerm& term) { return sys.fixed[term.point] || sys.condition(term.region).kind == BoundaryKind::value; });
+  for (FaceTerm& term : sys.face_terms) {
+    const BoundaryCondition& bc = sys.condition(term.region);
+    sys.layer_sum += sys.points.volume[term.point] * term.layer;
+    sys.has_robin = sys.has_robin || bc.kind == BoundaryKind::robin;
+    sys.has_nonlinear = sys.has_nonlinear || bc.kind == BoundaryKind::nonlinear;
+    if (!spec.reconstruct_boundary_value || (bc.kind != BoundaryKind::robin && bc.kind != BoundaryKind::nonlinear)) term.depth = 0.0;
   }
   sys.has_value = sys.fixed_count > 0;
   sys.pure_neumann = !sys.has_robin && !sys.has_nonlinear && !sys.has_value;

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <string>
@@ -123,6 +124,10 @@ struct ProblemSpec {
   /// Consistent layer: scale the coefficient of truncated rows so their tangential second moment
   /// is exact (ψ_ij = c_i κ_i + c_j κ_j), removing the layer's O(δ) deficit of diffusion along Γ.
   bool tangential_correction = true;
+  /// Consistent layer on a Γ with known faces (box, cylinder): split each row's layer by the faces
+  /// its horizon reaches, each carrying its own data (nonlocal/consistent_layer), and correct the
+  /// tangential moment only along every face a row sees. Off: one closest point per row.
+  bool face_split = true;
   /// Evaluate u-dependent data (Robin, nonlinear) at the boundary value reconstructed from the
   /// point's value along the normal, u(p) ≈ u + d g/κ, instead of at the point itself: removes the
   /// O(ε) error of g(u(x)) ≠ g(u(p)).
@@ -156,6 +161,18 @@ struct Domain {
   std::function<std::array<double, 2>(const Vec3&)> principal_curvatures;
 };
 
+/// A share of a point's boundary layer carried by a face other than its nearest one (near edges
+/// and corners, nonlocal/consistent_layer): ζ, and where and how that face's data are read.
+struct FaceTerm {
+  std::size_t point = 0;
+  double layer = 0.0;
+  Vec3 closest{0.0, 0.0, 0.0};
+  Vec3 normal{0.0, 0.0, 0.0};
+  int region = 0;
+  /// Distance to the face over which u(p) is reconstructed (0 when reconstruction is off).
+  double depth = 0.0;
+};
+
 /// The discrete problem: points, geometry samples, operator, layer, data.
 struct System {
   ProblemSpec spec;
@@ -172,6 +189,9 @@ struct System {
   /// Fixed points (value collars) and their values at the current time.
   std::vector<char> fixed;
   std::size_t fixed_count = 0;
+  /// Where each point is: 0 no part of Γ within δ, 1 one face within δ, 2 two (an edge), 3 three
+  /// or more (a corner). Without known faces (smooth shapes, meshes): 0 or 1 by the distance.
+  std::vector<std::uint8_t> location;
   /// Points inside Ω (s < 0): where errors, mass and the volume source count.
   std::vector<char> inside;
   /// κ per point (1 when unset); ψ coefficient per point (κ, or κ φ for DDM).
@@ -192,7 +212,9 @@ struct System {
   std::vector<std::int64_t> average_begin;
   std::vector<std::int32_t> average_index;
   std::vector<double> average_weight;
-  /// Σ_i V_i ζ^b_i over the free points (≈ |Γ| of the Neumann/Robin part).
+  /// The layer's shares on the other faces of points near edges and corners, in point order.
+  std::vector<FaceTerm> face_terms;
+  /// Σ_i V_i ζ^b_i over the free points, face terms included (≈ |Γ| of the Neumann/Robin part).
   double layer_sum = 0.0;
   /// Depth of the deepest point (the part's inradius on the grid).
   double max_depth = 0.0;

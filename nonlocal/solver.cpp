@@ -57,13 +57,9 @@ struct Flux {
   double dg = 0.0;  // ∂g̃/∂u at the point
 };
 
-// g̃ at point a for point value u, with the boundary value reconstructed over `depth`.
-Flux flux_at(const System& sys, std::size_t a, double u, double t, double depth) {
-  const BoundaryCondition& bc = sys.condition(sys.region[a]);
-  const bool at_point = sys.spec.formulation == Formulation::csr_sph;  // eq. (16b): g at x itself
-  const Vec3 p = at_point ? sys.points.nodes.position(a) : sys.closest[a];
-  const Vec3& n = sys.normal[a];
-  const double k = sys.kappa[a];
+// g̃ of condition bc at foot point p with normal n, for the value u of a point with coefficient
+// k, with the boundary value reconstructed over `depth`.
+Flux flux_of(const BoundaryCondition& bc, const Vec3& p, const Vec3& n, double k, double u, double t, double depth) {
   switch (bc.kind) {
     case BoundaryKind::flux: return {bc.flux(p, n, t), 0.0};
     case BoundaryKind::robin: {
@@ -86,6 +82,18 @@ Flux flux_at(const System& sys, std::size_t a, double u, double t, double depth)
     case BoundaryKind::value: return {0.0, 0.0};
   }
   return {};
+}
+
+// g̃ at point a for point value u, with the boundary value reconstructed over `depth`.
+Flux flux_at(const System& sys, std::size_t a, double u, double t, double depth) {
+  const bool at_point = sys.spec.formulation == Formulation::csr_sph;  // eq. (16b): g at x itself
+  const Vec3 p = at_point ? sys.points.nodes.position(a) : sys.closest[a];
+  return flux_of(sys.condition(sys.region[a]), p, sys.normal[a], sys.kappa[a], u, t, depth);
+}
+
+// g̃ of a face term (another face's share of a point's layer near an edge or corner).
+Flux flux_at(const System& sys, const FaceTerm& term, double u, double t) {
+  return flux_of(sys.condition(term.region), term.closest, term.normal, sys.kappa[term.point], u, t, term.depth);
 }
 
 // The boundary term ζ^b g̃(u) linearised at u: term_i ≈ q_i − D_i u_i.
@@ -126,6 +134,13 @@ Linearisation linearise(const System& sys, const Vector& u, double t) {
       lin.q[a] = z * f.g + d * u[a];
     }
   });
+  for (const FaceTerm& term : sys.face_terms) {  // in point order: the same sums for any thread count
+    const std::size_t a = term.point;
+    const Flux f = flux_at(sys, term, u[a], t);
+    const double d = -term.layer * f.dg;
+    lin.diag[a] += d;
+    lin.q[a] += term.layer * f.g + d * u[a];
+  }
   return lin;
 }
 
@@ -159,6 +174,7 @@ double apply_neumann_correction(const System& sys, Vector& b) {
     throw ParameterError("the pure Neumann problem has no boundary layer to carry the correction c (the layer sum is 0); check epsilon and h");
   const double c = total / sys.layer_sum;
   for_each(sys.size(), [&](std::size_t a) { b[a] -= c * sys.layer[a]; });
+  for (const FaceTerm& term : sys.face_terms) b[term.point] -= c * term.layer;
   return c;
 }
 
@@ -483,8 +499,14 @@ Diagnostics diagnose(const System& sys, const Vector& u, double t, double neuman
   for (std::size_t a = 0; a < n; ++a) regions = std::max(regions, sys.region[a] + 1);
   dg.region_flux.assign(static_cast<std::size_t>(regions), 0.0);
   for (std::size_t a = 0; a < n; ++a) {
-    if (sys.layer[a] == 0.0) continue;
+    if (lin.q[a] == 0.0 && lin.diag[a] == 0.0) continue;
     dg.region_flux[static_cast<std::size_t>(std::max(0, sys.region[a]))] += v[a] * (lin.q[a] - lin.diag[a] * u[a]);
+  }
+  for (const FaceTerm& term : sys.face_terms) {  // a face term's flux belongs to its own face's region
+    const double flux = v[term.point] * term.layer * flux_at(sys, term, u[term.point], t).g;
+    if (term.region + 1 > static_cast<int>(dg.region_flux.size())) dg.region_flux.resize(static_cast<std::size_t>(term.region + 1), 0.0);
+    dg.region_flux[static_cast<std::size_t>(std::max(0, term.region))] += flux;
+    dg.region_flux[static_cast<std::size_t>(std::max(0, sys.region[term.point]))] -= flux;
   }
   const Vector f = volume_source(sys, t);
   dg.source_total = sum(n, [&](std::size_t a) { return v[a] * f[a]; });
@@ -512,6 +534,32 @@ ErrorNorms error_norms(const System& sys, const Vector& u, const std::function<d
   out.linf = max_of(n, [&](std::size_t a) { return use[a] ? std::abs(e[a]) : 0.0; });
   for (std::size_t a = 0; a < n; ++a) out.points += use[a];
   return out;
+}
+
+ErrorByLocation error_by_location(const System& sys, const Vector& u, const std::function<double(const Vec3&)>& exact, double shift) {
+  std::array<double, 4> squared{}, volume{};
+  ErrorByLocation out;
+  double total = 0.0;
+  for (std::size_t a = 0; a < sys.size(); ++a) {  // serial: a fixed order of the sums
+    if (!sys.inside[a]) continue;
+    const std::size_t c = sys.location.empty() ? 0 : std::min<std::size_t>(sys.location[a], 3);
+    const double e = u[a] - exact(sys.points.nodes.position(a)) - shift;
+    squared[c] += sys.points.volume[a] * e * e;
+    volume[c] += sys.points.volume[a];
+    total += sys.points.volume[a] * e * e;
+    ++out.points[c];
+  }
+  for (std::size_t c = 0; c < 4; ++c) {
+    if (out.points[c] == 0) continue;
+    out.rms[c] = std::sqrt(squared[c] / volume[c]);
+    out.share[c] = total > 0.0 ? squared[c] / total : 0.0;
+  }
+  return out;
+}
+
+const char* location_name(int location) {
+  static const char* names[] = {"interior", "face", "edge", "corner"};
+  return names[std::clamp(location, 0, 3)];
 }
 
 double mean_difference(const System& sys, const Vector& u, const std::function<double(const Vec3&)>& exact, double min_depth) {

@@ -8,6 +8,8 @@
 // after the constant c of eq. (22b) makes the data compatible.
 #pragma once
 
+#include <array>
+
 #include <functional>
 #include <string>
 #include <vector>
@@ -147,6 +149,19 @@ struct ErrorNorms {
 /// @param min_depth only points deeper than this (≥ 0) count, e.g. to measure away from the layer.
 ErrorNorms error_norms(const System& system, const std::vector<double>& u, const std::function<double(const Vec3&)>& exact,
                        double shift = 0.0, double min_depth = 0.0);
+
+/// The error where it lives: RMS of u − u* − shift over the points of Ω by System::location
+/// (interior, face, edge, corner), and each class's share of the squared L2 error (−1 for a class
+/// with no points).
+struct ErrorByLocation {
+  std::array<double, 4> rms{-1.0, -1.0, -1.0, -1.0};
+  std::array<double, 4> share{-1.0, -1.0, -1.0, -1.0};
+  std::array<std::size_t, 4> points{0, 0, 0, 0};
+};
+ErrorByLocation error_by_location(const System& system, const std::vector<double>& u, const std::function<double(const Vec3&)>& exact,
+                                  double shift = 0.0);
+/// "interior", "face", "edge", "corner".
+const char* location_name(int location);
 
 /// Volume-weighted mean of u − u* over the points of Ω deeper than min_depth: the constant a
 /// solution known up to a constant is compared modulo.

@@ -220,12 +220,21 @@ std::vector<VerifyRecord> verify_example3(const std::vector<double>& epsilons, c
   return out;
 }
 
+std::unique_ptr<AnalyticShape> verification_shape(const std::string& name) {
+  if (name == "ball") return make_ball({0.0, 0.0, 0.0}, 0.5);
+  if (name == "torus") return make_torus({0.0, 0.0, 0.0}, {0.0, 0.0, 1.0}, 0.6, 0.3);
+  if (name == "box") return make_box({-0.5, -0.4, -0.35}, {0.5, 0.4, 0.35});
+  if (name == "cylinder") return make_cylinder({0.0, 0.0, 0.0}, {0.0, 0.0, 1.0}, 0.4, 0.4);
+  // Off the grid axes: no face or edge lines up with the grid.
+  if (name == "box-turned") return make_rotated(make_box({-0.5, -0.4, -0.35}, {0.5, 0.4, 0.35}), {1.0, 2.0, 3.0}, 35.0, {0.0, 0.0, 0.0});
+  if (name == "cylinder-turned") return make_cylinder({0.0, 0.0, 0.0}, {1.0, 2.0, 3.0}, 0.4, 0.4);
+  throw ParameterError("unknown verification shape '" + name + "'; use ball, torus, box, cylinder, box-turned or cylinder-turned");
+}
+
 std::vector<VerifyRecord> verify_3d(const std::string& shape_name, const std::string& data, const std::string& variant,
                                     const std::vector<double>& spacings, bool moment_correction) {
   std::unique_ptr<AnalyticShape> shape;
-  if (shape_name == "ball") shape = make_ball({0.0, 0.0, 0.0}, 0.5);
-  else if (shape_name == "torus") shape = make_torus({0.0, 0.0, 0.0}, {0.0, 0.0, 1.0}, 0.6, 0.3);
-  else throw ParameterError("unknown verification shape '" + shape_name + "'; use ball or torus");
+  shape = verification_shape(shape_name);
   if (data != "robin" && data != "neumann") throw ParameterError("unknown verification data '" + data + "'; use robin or neumann");
   const Domain dom = analytic_domain(*shape);
   std::vector<VerifyRecord> out;
@@ -238,8 +247,9 @@ std::vector<VerifyRecord> verify_3d(const std::string& shape_name, const std::st
     spec.horizon = 3.0 * h;
     spec.epsilon = 3.0 * h;
     spec.moment_correction = moment_correction;
-    if (variant == "consistent") {
+    if (variant == "consistent" || variant == "consistent-unsplit") {
       spec.layer = LayerChoice::consistent;
+      spec.face_split = variant == "consistent";
     } else if (variant == "consistent-only" || variant == "consistent-cut") {  // ablations of the default
       spec.layer = LayerChoice::consistent;
       spec.tangential_correction = false;
@@ -265,12 +275,10 @@ std::vector<VerifyRecord> verify_3d(const std::string& shape_name, const std::st
     if (data == "robin") {
       bc.kind = BoundaryKind::robin;
       bc.alpha = 1.0;
-      const AnalyticShape* sh = shape.get();
-      bc.ambient = [sh](const Vec3& p, const Vec3&, double) { return manufactured_u(p) + dot(manufactured_gradient(p), sh->query(p).normal); };
+      bc.ambient = [](const Vec3& p, const Vec3& n, double) { return manufactured_u(p) + dot(manufactured_gradient(p), n); };
     } else {
       bc.kind = BoundaryKind::flux;
-      const AnalyticShape* sh = shape.get();
-      bc.flux = [sh](const Vec3& p, const Vec3&, double) { return dot(manufactured_gradient(p), sh->query(p).normal); };
+      bc.flux = [](const Vec3& p, const Vec3& n, double) { return dot(manufactured_gradient(p), n); };
     }
     spec.boundary = {bc};
     const System sys = build_system(dom, spec);
@@ -279,6 +287,7 @@ std::vector<VerifyRecord> verify_3d(const std::string& shape_name, const std::st
     VerifyRecord r = base_record(shape_name + "-" + data, sys, "u_exact", variant);
     set_norms(r, error_norms(sys, sol.u, manufactured_u, shift));
     r.l2_interior = error_norms(sys, sol.u, manufactured_u, shift, 3.0 * h).l2;
+    r.by_location = error_by_location(sys, sol.u, manufactured_u, shift);
     const std::vector<double> ub = boundary_values(sys, sol.u, 0.0);
     double worst = 0.0;
     for (std::size_t a = 0; a < sys.size(); ++a)

@@ -4,10 +4,13 @@
 // tests assert the orders on the coarse end.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "geometry/analytic_shapes.hpp"
 #include "nonlocal/problem.hpp"
+#include "nonlocal/solver.hpp"
 
 namespace nlgeo {
 
@@ -30,6 +33,8 @@ struct VerifyRecord {
   /// Observed orders log(e_prev/e)/log(δ_prev/δ) against the previous run of the same series (0
   /// for the first).
   double order_l1 = 0.0, order_l2 = 0.0, order_linf = 0.0;
+  /// 3D studies: the error by where the point is (interior, face, edge, corner).
+  ErrorByLocation by_location;
   int iterations = 0;
   long steps = 0;
   double neumann_c = 0.0;
@@ -64,6 +69,11 @@ std::vector<VerifyRecord> verify_example3(const std::vector<double>& epsilons, c
 /// "consistent-cut" (cut cells, no tangential correction).
 std::vector<VerifyRecord> verify_3d(const std::string& shape, const std::string& data, const std::string& variant,
                                     const std::vector<double>& spacings, bool moment_correction = true);
+
+/// The shapes of verify_3d: "ball" (radius 0.5), "torus" (R = 0.6, r = 0.3), "box" (1 × 0.8 × 0.7),
+/// "cylinder" (radius 0.4, height 0.8), and "box-turned", "cylinder-turned": the same turned off
+/// the grid axes. @throw ParameterError for another name.
+std::unique_ptr<AnalyticShape> verification_shape(const std::string& name);
 
 /// The 3D studies' manufactured solution u* = sin(2x) + z cos(3y) + x y, its gradient and Laplacian.
 double manufactured_u(const Vec3& x);
