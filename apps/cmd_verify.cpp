@@ -1,4 +1,4 @@
-// nlgeo verify [example1|example2|example3|ball|torus|all] [--json FILE] [--quick]: the refinement
+// nlgeo verify [example1|example2|example3|ball|torus|box|cylinder|box-turned|cylinder-turned|all] [--json FILE] [--quick]: the refinement
 // studies of nonlocal/verification as readable tables and the same numbers as JSON.
 #include <algorithm>
 #include <cstdio>
@@ -132,7 +132,7 @@ int run_verify(const VerifyArgs& args) {
 Command register_verify(CLI::App& app) {
   auto args = std::make_shared<VerifyArgs>();
   CLI::App* sub = app.add_subcommand("verify", "refinement studies against the paper's examples and exact 3D solutions");
-  sub->add_option("which", args->which, "example1 | example2 | example3 | ball | torus | all")->capture_default_str();
+  sub->add_option("which", args->which, "example1 | example2 | example3 | ball | torus | box | cylinder | box-turned | cylinder-turned | all")->capture_default_str();
   sub->add_option("--json", args->json, "also write the records as JSON to FILE");
   sub->add_flag("--quick", args->quick, "only the coarse end of each study (what the tests run)");
   return [args]() { return run_verify(*args); };
