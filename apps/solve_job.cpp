@@ -254,13 +254,24 @@ class RegionRuleField final : public DistanceField {
   RegionRuleField(const DistanceField& base, const std::vector<std::pair<int, const Expression*>>& rules) : base_(base), rules_(rules) {}
   SurfacePoint query(const Vec3& x) const override {
     SurfacePoint q = base_.query(x);
-    for (const auto& [id, rule] : rules_) {
-      if ((*rule)({q.closest[0], q.closest[1], q.closest[2], q.normal[0], q.normal[1], q.normal[2]}) != 0.0) q.region = id;
-    }
+    q.region = region_at(q.closest, q.normal, q.region);
     return q;
+  }
+  /// The shape's faces, each foot point with the region the rules give it.
+  int face_count() const override { return base_.face_count(); }
+  FaceSample face_query(int face, const Vec3& x) const override {
+    FaceSample f = base_.face_query(face, x);
+    f.region = region_at(f.closest, f.normal, f.region);
+    return f;
   }
 
  private:
+  int region_at(const Vec3& p, const Vec3& n, int region) const {
+    for (const auto& [id, rule] : rules_)
+      if ((*rule)({p[0], p[1], p[2], n[0], n[1], n[2]}) != 0.0) region = id;
+    return region;
+  }
+
   const DistanceField& base_;
   std::vector<std::pair<int, const Expression*>> rules_;
 };
