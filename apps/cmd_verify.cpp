@@ -1,4 +1,4 @@
-// nlgeo verify [example1|example2|example3|ball|torus|box|cylinder|box-turned|cylinder-turned|all] [--json FILE] [--quick]: the refinement
+// nlgeo verify [example1|example2|example3|ball|torus|box|cylinder|box-turned|cylinder-turned|mesh|all] [--json FILE] [--quick]: the refinement
 // studies of nonlocal/verification as readable tables and the same numbers as JSON.
 #include <algorithm>
 #include <cstdio>
@@ -9,6 +9,10 @@
 #include "geometry/errors.hpp"
 #include "nonlocal/verification.hpp"
 
+#ifndef NLGEO_DATA_DIR
+#define NLGEO_DATA_DIR "data"
+#endif
+
 namespace nlgeo::app {
 namespace {
 
@@ -16,6 +20,7 @@ struct VerifyArgs {
   std::string which = "all";
   std::string json;
   bool quick = false;
+  std::string data = NLGEO_DATA_DIR;
 };
 
 nlohmann::json to_json(const VerifyRecord& r) {
@@ -84,9 +89,9 @@ void print_table(const std::string& title, const std::vector<VerifyRecord>& reco
 int run_verify(const VerifyArgs& args) {
   const std::string w = args.which;
   const std::vector<std::string> edged{"box", "cylinder", "box-turned", "cylinder-turned"};
-  if (w != "all" && w != "example1" && w != "example2" && w != "example3" && w != "ball" && w != "torus" &&
+  if (w != "all" && w != "example1" && w != "example2" && w != "example3" && w != "ball" && w != "torus" && w != "mesh" &&
       std::find(edged.begin(), edged.end(), w) == edged.end())
-    throw ParameterError("unknown verification '" + w + "'; use example1, example2, example3, ball, torus, box, cylinder, box-turned, cylinder-turned or all");
+    throw ParameterError("unknown verification '" + w + "'; use example1, example2, example3, ball, torus, box, cylinder, box-turned, cylinder-turned, mesh or all");
   std::vector<VerifyRecord> all;
   auto add = [&](const std::string& title, std::vector<VerifyRecord> records) {
     print_table(title, records);
@@ -119,6 +124,18 @@ int run_verify(const VerifyArgs& args) {
         add("3D " + shape + " (edges and corners), " + data + " data, u* = sin 2x + z cos 3y + xy, delta = eps = 3h, variant " + variant,
             verify_3d(shape, data, variant, edged_hs));
   }
+  if (w == "all" || w == "mesh") {
+    // The bundled CAD-like part (convex and concave edges, turned off the axes) and the cow.
+    const std::string meshes = args.data + "/meshes/";
+    const std::vector<double> bracket_hs = q ? std::vector<double>{1.0 / 16, 1.0 / 24} : std::vector<double>{1.0 / 16, 1.0 / 24, 1.0 / 32, 1.0 / 48, 1.0 / 64, 1.0 / 96};
+    for (const std::string variant : {"consistent", "consistent-unsplit"})
+      add("3D mesh l_bracket.obj, face normals (u* is the polyhedron's solution), Robin, delta = eps = 3h, variant " + variant,
+          verify_mesh(meshes + "l_bracket.obj", "face", variant, bracket_hs));
+    const std::vector<double> spot_hs = q ? std::vector<double>{1.0 / 16, 1.0 / 24} : std::vector<double>{1.0 / 16, 1.0 / 24, 1.0 / 32, 1.0 / 48, 1.0 / 64, 1.0 / 96};
+    for (const std::string normals : {"face", "smooth"})
+      add("3D mesh spot.obj, " + normals + " normals, Robin, delta = eps = 3h, variant consistent",
+          verify_mesh(meshes + "spot.obj", normals, "consistent", spot_hs));
+  }
   if (!args.json.empty()) {
     nlohmann::json j = nlohmann::json::array();
     for (const VerifyRecord& r : all) j.push_back(to_json(r));
@@ -132,9 +149,10 @@ int run_verify(const VerifyArgs& args) {
 Command register_verify(CLI::App& app) {
   auto args = std::make_shared<VerifyArgs>();
   CLI::App* sub = app.add_subcommand("verify", "refinement studies against the paper's examples and exact 3D solutions");
-  sub->add_option("which", args->which, "example1 | example2 | example3 | ball | torus | box | cylinder | box-turned | cylinder-turned | all")->capture_default_str();
+  sub->add_option("which", args->which, "example1 | example2 | example3 | ball | torus | box | cylinder | box-turned | cylinder-turned | mesh | all")->capture_default_str();
   sub->add_option("--json", args->json, "also write the records as JSON to FILE");
   sub->add_flag("--quick", args->quick, "only the coarse end of each study (what the tests run)");
+  sub->add_option("--data", args->data, "the data folder holding meshes/ (the mesh study)")->capture_default_str();
   return [args]() { return run_verify(*args); };
 }
 

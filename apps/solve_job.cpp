@@ -27,6 +27,7 @@
 #include "apps/planner.hpp"
 #include "geometry/analytic_shapes.hpp"
 #include "geometry/band_field.hpp"
+#include "geometry/mesh_faces.hpp"
 #include "geometry/boundary_layer.hpp"
 #include "geometry/curvature.hpp"
 #include "geometry/distance_band.hpp"
@@ -584,6 +585,7 @@ class SolveRun {
   DistanceBand band_;
   std::unique_ptr<ExactDistance> exact_;
   std::unique_ptr<BandField> band_field_;
+  std::unique_ptr<MeshFaces> mesh_faces_;
   std::unique_ptr<RegionRuleField> shape_rules_;
   const DistanceField* field_ = nullptr;
   Domain domain_;
@@ -736,6 +738,12 @@ void SolveRun::build_band_field() {
     band_field_ = std::make_unique<BandField>(band_, exact_.get());
   }
   field_ = band_field_.get();
+  if (plan_.system) {  // the crease patches, for the layer near sharp edges (nonlocal/consistent_layer)
+    std::function<Vec3(int, const Vec3&)> normal;
+    if (!smooth_corners_.empty()) normal = [this](int t, const Vec3& p) { return interpolated_normal(mesh_, smooth_corners_, t, p); };
+    mesh_faces_ = std::make_unique<MeshFaces>(mesh_, *exact_, *band_field_, geo_.crease_angle, std::move(normal));
+    field_ = mesh_faces_.get();
+  }
   domain_.bounds = band_field_->aligned_bounds(mesh_report_.bounds);
   domain_.dimension = 3;
   if (!plan_.curvature) return;

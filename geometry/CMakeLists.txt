@@ -10,6 +10,7 @@ add_library(nlgeo_geometry
   smooth_normals.cpp
   exact_distance.cpp
   mesh_check.cpp
+  mesh_faces.cpp
   mesh_file_check.cpp
   mesh_io.cpp
   mesh_orientation.cpp

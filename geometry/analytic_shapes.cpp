@@ -539,6 +539,13 @@ FaceSample DistanceField::face_query(int face, const Vec3&) const {
   throw ParameterError("face " + std::to_string(face) + " asked of a distance field that has no faces (face_count() = 0)");
 }
 
+void DistanceField::faces_near(const Vec3& x, double reach, std::vector<std::pair<int, FaceSample>>& out) const {
+  for (int f = 0; f < face_count(); ++f) {
+    const FaceSample q = face_query(f, x);
+    if (q.distance <= reach) out.emplace_back(f, q);
+  }
+}
+
 std::unique_ptr<AnalyticShape> make_rotated(std::unique_ptr<AnalyticShape> shape, Vec3 axis, double degrees, Vec3 center) {
   if (!shape || shape->dimension() != 3) throw ParameterError("make_rotated: only 3D shapes can be rotated");
   require_finite("make_rotated", "center", center);

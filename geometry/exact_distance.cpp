@@ -110,6 +110,13 @@ double ExactDistance::unsigned_distance(const Vec3& x, Vec3* closest, int* trian
   return norm(x - p);
 }
 
+void ExactDistance::triangles_near(const Vec3& x, double radius, std::vector<int>& out) const {
+  const CGAL::Bbox_3 box(x[0] - radius, x[1] - radius, x[2] - radius, x[0] + radius, x[1] + radius, x[2] + radius);
+  std::vector<Tree::Primitive_id> hits;
+  impl_->tree.all_intersected_primitives(box, std::back_inserter(hits));
+  for (const auto& id : hits) out.push_back(impl_->triangle_index[static_cast<std::size_t>(id - impl_->triangles.begin())]);
+}
+
 double ExactDistance::unsigned_distance_with_hint(const Vec3& x, const Vec3& hint, int hint_triangle, Vec3* closest,
                                                   int* triangle) const {
   const int hint_primitive = impl_->primitive_of.at(static_cast<std::size_t>(hint_triangle));

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <memory>
+#include <vector>
 
 #include "geometry/surface_query.hpp"
 #include "geometry/triangle_mesh.hpp"
@@ -43,6 +44,9 @@ class ExactDistance final : public DistanceField {
   /// queries such as neighbouring voxels: `hint` must be a point ON mesh triangle
   /// `hint_triangle` (e.g. the previous query's answer), or the result names the wrong triangle.
   double unsigned_distance_with_hint(const Vec3& x, const Vec3& hint, int hint_triangle, Vec3* closest, int* triangle) const;
+  /// Appends to `out` every mesh triangle whose bounding box meets the cube of half side `radius`
+  /// around x (a superset of the triangles within `radius`; zero-area ones are never listed).
+  void triangles_near(const Vec3& x, double radius, std::vector<int>& out) const;
   /// Robust inside test (generalised winding number > 1/2).
   bool inside(const Vec3& x) const;
   /// The generalised winding number w(x) itself (1 inside and 0 outside a closed mesh).

@@ -2,6 +2,9 @@
 // backend (CGAL AABB tree + robust sign) and the OpenVDB narrow band.
 #pragma once
 
+#include <utility>
+#include <vector>
+
 #include "geometry/vec3.hpp"
 
 namespace nlgeo {
@@ -48,6 +51,13 @@ class DistanceField {
   virtual int face_count() const { return 0; }
   /// Face `face` (0 ≤ face < face_count()) seen from x. The default has no faces.
   virtual FaceSample face_query(int face, const Vec3& x) const;
+  /// Appends the faces within `reach` of x (FaceSample::distance ≤ reach) with what x sees of
+  /// them. The default asks face_query of every face.
+  virtual void faces_near(const Vec3& x, double reach, std::vector<std::pair<int, FaceSample>>& out) const;
+  /// True when face_query's s is a smooth extension of the face beyond its edges (analytic
+  /// shapes); false when it is only the distance to the face itself (mesh patches), so that only
+  /// the face's tangent plane at the foot point extends it.
+  virtual bool face_extensions() const { return true; }
 };
 
 }  // namespace nlgeo

@@ -4,6 +4,7 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "nonlocal/problem.hpp"
@@ -15,9 +16,13 @@ namespace {
 // Two faces whose normals are closer than this (|n_e · n_f| above it) cannot be told apart by
 // an affine u: nearly parallel faces, or the opposite walls of a part thinner than the horizon.
 constexpr double kParallel = 0.9;
+// A face joins a row's affine model only when its normal is at least this far (the sine of the
+// angle) out of the span of the faces already in it: sin 25.8°, the same angle as kParallel.
+constexpr double kIndependent = 0.4359;
 
-// The faces of point a's list that the affine model keeps, nearest first; false when two of them
-// face opposite ways (a wall thinner than the horizon), where no affine u has both faces' data.
+// The faces of point a's list that the affine model keeps, nearest first, each well out of the
+// span of the nearer ones (at most three); false when two face opposite ways (a wall thinner
+// than the horizon), where no affine u has both faces' data.
 bool independent_faces(const NearFaces& faces, std::size_t a, std::vector<std::size_t>& kept) {
   kept.clear();
   std::vector<std::size_t> order;
@@ -25,14 +30,18 @@ bool independent_faces(const NearFaces& faces, std::size_t a, std::vector<std::s
   std::sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) {
     return faces.sample[x].distance < faces.sample[y].distance || (faces.sample[x].distance == faces.sample[y].distance && x < y);
   });
+  std::array<Vec3, 3> basis{};  // orthonormal basis of the kept normals' span
   for (std::size_t e : order) {
-    bool separate = true;
-    for (std::size_t k : kept) {
-      const double c = dot(faces.sample[e].normal, faces.sample[k].normal);
-      if (c < -kParallel) return false;
-      separate = separate && c <= kParallel;
-    }
-    if (separate) kept.push_back(e);
+    const Vec3& n = faces.sample[e].normal;
+    for (std::size_t k : kept)
+      if (dot(n, faces.sample[k].normal) < -kParallel) return false;
+    if (kept.size() == 3) continue;
+    Vec3 r = n;  // what of n the kept normals do not span: |r| = sin of its angle to their span
+    for (std::size_t k = 0; k < kept.size(); ++k) r = r - dot(r, basis[k]) * basis[k];
+    const double len = norm(r);
+    if (len < kIndependent) continue;
+    basis[kept.size()] = (1.0 / len) * r;
+    kept.push_back(e);
   }
   return true;
 }
@@ -49,11 +58,7 @@ NearFaces near_faces(const DistanceField& field, const ActiveSet& nodes, const s
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
     for (std::size_t a = range.begin(); a != range.end(); ++a) {
       if (std::abs(s[a]) > reach) continue;
-      const Vec3 x = nodes.position(a);
-      for (int f = 0; f < count; ++f) {
-        const FaceSample q = field.face_query(f, x);
-        if (q.distance <= reach) found[a].emplace_back(f, q);
-      }
+      field.faces_near(nodes.position(a), reach, found[a]);
     }
   });
   for (std::size_t a = 0; a < n; ++a) {
@@ -128,20 +133,19 @@ std::vector<std::uint8_t> point_locations(const System& sys, const NearFaces& fa
   return out;
 }
 
-void split_layer_by_face(System& sys, const DistanceField& field, const NearFaces& faces, double reach) {
-  if (faces.empty()) return;
+namespace {
+
+// λ per list entry for faces with smooth extensions: the flux of s_f the row loses.
+std::vector<double> lost_of_extensions(const System& sys, const DistanceField& field, const NearFaces& faces, double reach) {
   const std::size_t n = sys.size();
-  const UniformGrid& grid = sys.points.nodes.grid;
-  // λ per list entry: the flux of s_f the row loses.
+  const double near = reach + sys.spec.horizon + sys.points.nodes.grid.spacing;
   std::vector<double> lambda(faces.face.size(), 0.0);
   std::vector<double> sf(n);
   for (int f = 0; f < field.face_count(); ++f) {
-    bool used = false;
-    for (int g : faces.face) used = used || g == f;
-    if (!used) continue;
+    if (std::find(faces.face.begin(), faces.face.end(), f) == faces.face.end()) continue;
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
       for (std::size_t a = range.begin(); a != range.end(); ++a)
-        sf[a] = std::abs(sys.s[a]) <= reach + sys.spec.horizon + grid.spacing ? field.face_query(f, sys.points.nodes.position(a)).s : 0.0;
+        sf[a] = std::abs(sys.s[a]) <= near ? field.face_query(f, sys.points.nodes.position(a)).s : 0.0;
     });
     const auto outside = [&](const Coord&, const Vec3& x) { return field.face_query(f, x).s; };
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
@@ -150,11 +154,47 @@ void split_layer_by_face(System& sys, const DistanceField& field, const NearFace
           if (faces.face[e] == f && !sys.fixed[a]) lambda[e] = lost_flux(sys, a, sf, outside);
     });
   }
+  return lambda;
+}
+
+// λ per list entry for mesh patches, which have no extension beyond their creases: the flux of
+// the tangent plane at the foot point, n_f · m_i with m_i the lost flux of the coordinates. Only
+// rows near two or more independent patches need it; the others keep the layer of s.
+std::vector<double> lost_of_tangent_planes(const System& sys, const NearFaces& faces) {
+  const std::size_t n = sys.size();
+  std::array<std::vector<double>, 3> coordinate;
+  for (std::size_t k = 0; k < 3; ++k) {
+    coordinate[k].resize(n);
+    for (std::size_t a = 0; a < n; ++a) coordinate[k][a] = sys.points.nodes.position(a)[k];
+  }
+  std::vector<double> lambda(faces.face.size(), 0.0);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
+    std::vector<std::size_t> kept;
+    for (std::size_t a = range.begin(); a != range.end(); ++a) {
+      if (faces.count(a) < 2 || sys.fixed[a] || !independent_faces(faces, a, kept) || kept.size() < 2) continue;
+      Vec3 m{0.0, 0.0, 0.0};
+      for (std::size_t k = 0; k < 3; ++k)
+        m[k] = lost_flux(sys, a, coordinate[k], [k](const Coord&, const Vec3& x) { return x[k]; });
+      for (auto e = static_cast<std::size_t>(faces.begin[a]); e < static_cast<std::size_t>(faces.begin[a + 1]); ++e)
+        lambda[e] = dot(faces.sample[e].normal, m);
+    }
+  });
+  return lambda;
+}
+
+}  // namespace
+
+void split_layer_by_face(System& sys, const DistanceField& field, const NearFaces& faces, double reach) {
+  if (faces.empty()) return;
+  const std::size_t n = sys.size();
+  const bool extensions = field.face_extensions();
+  const std::vector<double> lambda = extensions ? lost_of_extensions(sys, field, faces, reach) : lost_of_tangent_planes(sys, faces);
   // ζ = (N Nᵀ)⁻¹ λ over each row's independent faces; the nearest face stays on the point.
   std::vector<std::size_t> kept;
   for (std::size_t a = 0; a < n; ++a) {
     if (faces.count(a) == 0 || sys.fixed[a]) continue;
     if (!independent_faces(faces, a, kept)) continue;  // a thin wall: the point keeps the layer of s
+    if (!extensions && kept.size() < 2) continue;       // one patch: the layer of s has its curvature
     const auto k = static_cast<Eigen::Index>(kept.size());
     Eigen::MatrixXd gram(k, k);
     Eigen::VectorXd lam(k);

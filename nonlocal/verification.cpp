@@ -3,8 +3,15 @@
 #include <chrono>
 #include <cmath>
 
+#include <filesystem>
+#include <functional>
+
 #include "geometry/analytic_shapes.hpp"
 #include "geometry/errors.hpp"
+#include "geometry/exact_distance.hpp"
+#include "geometry/mesh_faces.hpp"
+#include "geometry/mesh_io.hpp"
+#include "geometry/smooth_normals.hpp"
 #include "nonlocal/solver.hpp"
 
 namespace nlgeo {
@@ -295,6 +302,65 @@ std::vector<VerifyRecord> verify_3d(const std::string& shape_name, const std::st
     r.linf_boundary = worst;
     r.iterations = sol.report.iterations;
     r.neumann_c = sol.report.neumann_c;
+    r.seconds = seconds_since(t0);
+    out.push_back(r);
+  }
+  fill_orders(out);
+  return out;
+}
+
+std::vector<VerifyRecord> verify_mesh(const std::string& mesh_file, const std::string& normals, const std::string& variant,
+                                      const std::vector<double>& spacings) {
+  if (normals != "face" && normals != "smooth") throw ParameterError("unknown normals '" + normals + "'; use face or smooth");
+  if (variant != "consistent" && variant != "consistent-unsplit")
+    throw ParameterError("unknown mesh verification variant '" + variant + "'; use consistent or consistent-unsplit");
+  const TriangleMesh mesh = load_mesh(mesh_file);
+  const ExactDistance exact(mesh);
+  const std::vector<std::array<Vec3, 3>> corners = normals == "smooth" ? corner_normals(mesh, 30.0) : std::vector<std::array<Vec3, 3>>{};
+  std::function<Vec3(int, const Vec3&)> normal;
+  if (normals == "smooth") normal = [&](int tri, const Vec3& p) { return interpolated_normal(mesh, corners, tri, p); };
+  // The field the system reads: exact s, and n at the closest point from the chosen normals.
+  class Normals final : public DistanceField {
+   public:
+    Normals(const ExactDistance& e, const std::function<Vec3(int, const Vec3&)>& n) : e_(e), n_(n) {}
+    SurfacePoint query(const Vec3& x) const override {
+      SurfacePoint q = e_.query(x);
+      if (n_ && q.triangle >= 0) {
+        const Vec3 n = n_(q.triangle, q.closest);
+        q.normal = dot(n, q.normal) < 0.0 && q.s != 0.0 ? -1.0 * n : n;
+      }
+      return q;
+    }
+
+   private:
+    const ExactDistance& e_;
+    const std::function<Vec3(int, const Vec3&)>& n_;
+  } read(exact, normal);
+  const MeshFaces faces(mesh, exact, read, 30.0, normal);
+  Domain dom;
+  dom.field = variant == "consistent" ? static_cast<const DistanceField*>(&faces) : &read;
+  dom.bounds = bounding_box(mesh);
+  const std::string name = std::filesystem::path(mesh_file).stem().string();
+  std::vector<VerifyRecord> out;
+  for (double h : spacings) {
+    const auto t0 = std::chrono::steady_clock::now();
+    ProblemSpec spec;
+    spec.spacing = h;
+    spec.horizon = 3.0 * h;
+    spec.epsilon = 3.0 * h;
+    spec.source = [](const Vec3& x, double) { return -manufactured_laplacian(x); };
+    BoundaryCondition bc;
+    bc.kind = BoundaryKind::robin;
+    bc.alpha = 1.0;
+    bc.ambient = [](const Vec3& p, const Vec3& n, double) { return manufactured_u(p) + dot(manufactured_gradient(p), n); };
+    spec.boundary = {bc};
+    const System sys = build_system(dom, spec);
+    const Solution sol = solve_steady(sys);
+    VerifyRecord r = base_record(name + "-" + normals, sys, "u_exact", variant);
+    set_norms(r, error_norms(sys, sol.u, manufactured_u));
+    r.l2_interior = error_norms(sys, sol.u, manufactured_u, 0.0, 3.0 * h).l2;
+    r.by_location = error_by_location(sys, sol.u, manufactured_u);
+    r.iterations = sol.report.iterations;
     r.seconds = seconds_since(t0);
     out.push_back(r);
   }

@@ -75,6 +75,15 @@ std::vector<VerifyRecord> verify_3d(const std::string& shape, const std::string&
 /// the grid axes. @throw ParameterError for another name.
 std::unique_ptr<AnalyticShape> verification_shape(const std::string& name);
 
+/// 3D on a bundled mesh (data/meshes/NAME): the manufactured u* of verify_3d with Robin data
+/// (α = 1, u∞ = u* + ∇u*·n) read with the facets' own normals (`normals` = "face": u* is then the
+/// polyhedron's exact solution) or the interpolated corner normals ("smooth", creases above 30°
+/// kept), exact distances from the mesh, δ = ε = 3h, for each h; the crease patches split the
+/// layer near sharp edges. `variant` "consistent" or "consistent-unsplit" (one closest point per
+/// row). @throw InputError when the mesh cannot be read.
+std::vector<VerifyRecord> verify_mesh(const std::string& mesh_file, const std::string& normals, const std::string& variant,
+                                      const std::vector<double>& spacings);
+
 /// The 3D studies' manufactured solution u* = sin(2x) + z cos(3y) + x y, its gradient and Laplacian.
 double manufactured_u(const Vec3& x);
 Vec3 manufactured_gradient(const Vec3& x);

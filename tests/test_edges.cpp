@@ -11,6 +11,8 @@
 #include <vector>
 
 #include "geometry/analytic_shapes.hpp"
+#include "geometry/exact_distance.hpp"
+#include "geometry/mesh_faces.hpp"
 #include "nonlocal/consistent_layer.hpp"
 #include "nonlocal/problem.hpp"
 #include "nonlocal/solver.hpp"
@@ -65,6 +67,55 @@ TEST(Faces, ATurnedShapeAnswersAtTheTurnedPoint) {
   EXPECT_NEAR(bb.max[0], 0.4, 1e-12);
   EXPECT_NEAR(bb.max[1], 0.5, 1e-12);
   EXPECT_THROW(make_rotated(make_disc({0.0, 0.0, 0.0}, 1.0), {0.0, 0.0, 1.0}, 10.0, {0.0, 0.0, 0.0}), ParameterError);
+}
+
+// The crease patches of a mesh are its faces: the box's 12 triangles make 6 patches that answer
+// like the analytic box's faces; a finely tessellated ball is one patch (no faces at all).
+TEST(MeshFaces, TheBoxMeshHasTheAnalyticBoxsFacesAndABallHasNone) {
+  const Vec3 lo{-0.5, -0.4, -0.35}, hi{0.5, 0.4, 0.35};
+  const TriangleMesh mesh = tessellate_box(lo, hi);
+  std::vector<int> patch;
+  EXPECT_EQ(crease_patches(mesh, 30.0, patch), 6);
+  const ExactDistance exact(mesh);
+  const MeshFaces faces(mesh, exact, exact, 30.0);
+  EXPECT_EQ(faces.face_count(), 6);
+  EXPECT_FALSE(faces.face_extensions());
+  const auto box = make_box(lo, hi);
+  for (int i = 0; i < 500; ++i) {
+    const Vec3 x{-0.55 + 1.1 * std::fmod(0.618034 * i, 1.0), -0.45 + 0.9 * std::fmod(0.754878 * i, 1.0), -0.4 + 0.8 * std::fmod(0.569840 * i, 1.0)};
+    std::vector<std::pair<int, FaceSample>> mesh_near, box_near;
+    faces.faces_near(x, 0.2, mesh_near);
+    box->faces_near(x, 0.2, box_near);
+    ASSERT_EQ(mesh_near.size(), box_near.size()) << x[0] << " " << x[1] << " " << x[2];
+    for (const auto& [f, q] : mesh_near) {
+      // The analytic face with the same normal is as far; where x projects onto the face itself
+      // (distance = |s|) the foot points agree too (elsewhere the analytic one is on the plane).
+      bool matched = false;
+      for (const auto& [g, r] : box_near) {
+        if (norm(q.normal - r.normal) > 1e-12) continue;
+        const bool on_face = r.distance <= std::abs(r.s) + 1e-12;
+        matched = std::abs(q.distance - r.distance) < 1e-9 && (!on_face || norm(q.closest - r.closest) < 1e-9);
+      }
+      EXPECT_TRUE(matched) << "face " << f;
+    }
+  }
+  EXPECT_EQ(crease_patches(tessellate_ball({0.0, 0.0, 0.0}, 0.5, 4), 30.0, patch), 1);
+  const TriangleMesh ball = tessellate_ball({0.0, 0.0, 0.0}, 0.5, 3);
+  const ExactDistance ball_exact(ball);
+  EXPECT_EQ(MeshFaces(ball, ball_exact, ball_exact, 30.0).face_count(), 0);
+}
+
+// The project's own CAD-like part (data/meshes/l_bracket.obj: convex and concave edges, turned
+// off the axes) with the facets' normals, so u* is the polyhedron's solution: the crease patches
+// split the layer, and at h = 1/24 the error is 8× below the single-closest-point layer's
+// (measured 7.98e-4 against 8.82e-3).
+TEST(MeshFaces, TheBracketConvergesWithThePatchSplitLayer) {
+  const std::string file = std::string(NLGEO_SOURCE_DIR) + "/data/meshes/l_bracket.obj";
+  const auto split = verify_mesh(file, "face", "consistent", {1.0 / 24, 1.0 / 32});
+  const auto unsplit = verify_mesh(file, "face", "consistent-unsplit", {1.0 / 24});
+  EXPECT_LT(8.0 * split[0].l2, unsplit[0].l2);
+  EXPECT_GE(order(split[0].l2, split[1].l2, 32.0 / 24.0), 1.5) << split[0].l2 << " → " << split[1].l2;
+  EXPECT_GT(split[1].by_location.points[2], 0u);
 }
 
 struct EdgeCase {

@@ -1,0 +1,51 @@
+// The faces of a CAD mesh: patches of triangles between creases, so that the consistent layer can
+// split a row's lost flux by face near a mesh's sharp edges (docs/design.md section 6, "Edges and
+// corners") as it does for the analytic box and cylinder.
+#pragma once
+
+#include <functional>
+#include <vector>
+
+#include "geometry/exact_distance.hpp"
+#include "geometry/surface_query.hpp"
+#include "geometry/triangle_mesh.hpp"
+
+namespace nlgeo {
+
+/// Labels the triangles of `mesh` by patch: two triangles sharing an edge (used by exactly two
+/// triangles) are in one patch when their normals differ by less than `crease_degrees`. Zero-area
+/// triangles get −1. Returns the number of patches.
+int crease_patches(const TriangleMesh& mesh, double crease_degrees, std::vector<int>& patch_of_triangle);
+
+/// `base` (the field the system reads: s, n, p and region) with the mesh's crease patches as its
+/// faces. A face sample is the closest point on the patch, the unit normal there (the facet's, or
+/// `surface_normal(triangle, p)`), the distance, s signed by the side of the facet, and the
+/// facet's region. A mesh whose creases leave one patch (a smooth organic part) reports no faces.
+/// The mesh, the exact backend and `base` must outlive it; thread-safe.
+class MeshFaces final : public DistanceField {
+ public:
+  MeshFaces(const TriangleMesh& mesh, const ExactDistance& exact, const DistanceField& base, double crease_degrees,
+            std::function<Vec3(int triangle, const Vec3& p)> surface_normal = {});
+
+  SurfacePoint query(const Vec3& x) const override { return base_.query(x); }
+  int face_count() const override { return patches_ > 1 ? patches_ : 0; }
+  FaceSample face_query(int face, const Vec3& x) const override;
+  void faces_near(const Vec3& x, double reach, std::vector<std::pair<int, FaceSample>>& out) const override;
+  bool face_extensions() const override { return false; }
+
+  /// Patch of each triangle (−1 for zero-area ones).
+  const std::vector<int>& patch_of_triangle() const { return patch_; }
+
+ private:
+  FaceSample sample(int triangle, const Vec3& x) const;
+
+  const TriangleMesh& mesh_;
+  const ExactDistance& exact_;
+  const DistanceField& base_;
+  std::function<Vec3(int, const Vec3&)> surface_normal_;
+  std::vector<int> patch_;
+  std::vector<std::vector<int>> triangles_of_patch_;
+  int patches_ = 0;
+};
+
+}  // namespace nlgeo
