@@ -369,7 +369,11 @@ System build_system(const Domain& domain, const ProblemSpec& spec, const BuildPr
     std::array<std::array<std::vector<double>, 3>, 3> geometry_moment, weighted_moment;  // S and T(a)
     moment_tensor(std::vector<double>(n, 1.0), geometry_moment);
     // c_i ← c_i / m_T,i(c) to a fixed point (measured: 12–16 passes to 1e-6; stopping at 3 left
-    // the 3D errors 1.5–1.7× higher); at most 4 so the rows that see least of the ball stay sane.
+    // the 3D errors 1.5–1.7× higher); at most 4 so the rows that see least of the ball stay sane,
+    // and at least 1/4: the rows just inside a scaled one see more than the full tangential moment
+    // through their scaled neighbours, and holding them at c = 1 left a first-order flux error
+    // (quadratic data on the box: 5.7e-4 at h = 1/96 on the faces' interiors, 2.1e-5 with c < 1;
+    // the ball's L2 at h = 1/48 went from 1.50e-4 to 6.2e-5).
     constexpr double kMaxScale = 4.0;
     constexpr int kPasses = 40;
     std::vector<double> coefficient(n);
@@ -405,7 +409,7 @@ System build_system(const Domain& domain, const ProblemSpec& spec, const BuildPr
           m_t /= 2.0 * dims;
         }
         const double update = std::clamp(1.0 / std::max(m_t, 1e-3), 1.0 / kMaxScale, kMaxScale);
-        const double next = std::clamp(sys.layer_scale[i] * update, 1.0, kMaxScale);
+        const double next = std::clamp(sys.layer_scale[i] * update, 1.0 / kMaxScale, kMaxScale);
         changed = changed || std::abs(next - sys.layer_scale[i]) > 1e-6;
         sys.layer_scale[i] = next;
       }
