@@ -309,6 +309,20 @@ std::vector<VerifyRecord> verify_3d(const std::string& shape_name, const std::st
   return out;
 }
 
+ProblemSpec manufactured_robin_spec(double h) {
+  ProblemSpec spec;
+  spec.spacing = h;
+  spec.horizon = 3.0 * h;
+  spec.epsilon = 3.0 * h;
+  spec.source = [](const Vec3& x, double) { return -manufactured_laplacian(x); };
+  BoundaryCondition bc;
+  bc.kind = BoundaryKind::robin;
+  bc.alpha = 1.0;
+  bc.ambient = [](const Vec3& p, const Vec3& n, double) { return manufactured_u(p) + dot(manufactured_gradient(p), n); };
+  spec.boundary = {bc};
+  return spec;
+}
+
 std::vector<VerifyRecord> verify_mesh(const std::string& mesh_file, const std::string& normals, const std::string& variant,
                                       const std::vector<double>& spacings) {
   if (normals != "face" && normals != "smooth") throw ParameterError("unknown normals '" + normals + "'; use face or smooth");
@@ -344,17 +358,7 @@ std::vector<VerifyRecord> verify_mesh(const std::string& mesh_file, const std::s
   std::vector<VerifyRecord> out;
   for (double h : spacings) {
     const auto t0 = std::chrono::steady_clock::now();
-    ProblemSpec spec;
-    spec.spacing = h;
-    spec.horizon = 3.0 * h;
-    spec.epsilon = 3.0 * h;
-    spec.source = [](const Vec3& x, double) { return -manufactured_laplacian(x); };
-    BoundaryCondition bc;
-    bc.kind = BoundaryKind::robin;
-    bc.alpha = 1.0;
-    bc.ambient = [](const Vec3& p, const Vec3& n, double) { return manufactured_u(p) + dot(manufactured_gradient(p), n); };
-    spec.boundary = {bc};
-    const System sys = build_system(dom, spec);
+    const System sys = build_system(dom, manufactured_robin_spec(h));
     const Solution sol = solve_steady(sys);
     VerifyRecord r = base_record(name + "-" + normals, sys, "u_exact", variant);
     set_norms(r, error_norms(sys, sol.u, manufactured_u));

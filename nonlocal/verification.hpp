@@ -84,6 +84,11 @@ std::unique_ptr<AnalyticShape> verification_shape(const std::string& name);
 std::vector<VerifyRecord> verify_mesh(const std::string& mesh_file, const std::string& normals, const std::string& variant,
                                       const std::vector<double>& spacings);
 
+/// The 3D studies' manufactured Robin problem (vc-local, default treatment, quintic kernel) at grid
+/// spacing h with δ = ε = 3h: source −Δu*, α = 1, u∞ = u* + ∇u*·n with n the normal the data are
+/// read with.
+ProblemSpec manufactured_robin_spec(double h);
+
 /// The 3D studies' manufactured solution u* = sin(2x) + z cos(3y) + x y, its gradient and Laplacian.
 double manufactured_u(const Vec3& x);
 Vec3 manufactured_gradient(const Vec3& x);

@@ -159,17 +159,7 @@ INSTANTIATE_TEST_SUITE_P(Shapes, EdgeStudy,
 System box_system(int threads, double h) {
   const tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
   static const auto shape = verification_shape("box-turned");
-  ProblemSpec spec;
-  spec.spacing = h;
-  spec.horizon = 3.0 * h;
-  spec.epsilon = 3.0 * h;
-  spec.source = [](const Vec3& x, double) { return -manufactured_laplacian(x); };
-  BoundaryCondition bc;
-  bc.kind = BoundaryKind::robin;
-  bc.alpha = 1.0;
-  bc.ambient = [](const Vec3& p, const Vec3& n, double) { return manufactured_u(p) + dot(manufactured_gradient(p), n); };
-  spec.boundary = {bc};
-  return build_system(analytic_domain(*shape), spec);
+  return build_system(analytic_domain(*shape), manufactured_robin_spec(h));
 }
 
 // The split keeps what the layer promised: the layer sums to the surface area (to the O(h) of the
