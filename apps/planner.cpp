@@ -112,7 +112,7 @@ Plan make_plan(const Scene& scene, const MeshReport* mesh) {
       if (disc.layer == "kernel") {
         kernel_layer_width();
       } else if (disc.tangential_correction) {
-        // ζ^b_i = (L^full s − L s)_i / κ_i: a truncated row (depth < δ) with its coefficient
+        // ζ^b_i, the flux of s a row loses: a truncated row (depth < δ) with its coefficient
         // scaled reads s exactly at neighbours up to 2δ deep (deeper rows cancel exactly).
         layer = 2.0 * delta;
         layer_what = "consistent layer with the tangential correction (2 delta)";

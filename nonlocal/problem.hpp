@@ -52,11 +52,12 @@ enum class LayerChoice {
   /// ζ^b_ε(d) from a geometry LayerKernel (constant on (0, σε), smooth 1 − cos 2πr), point-sampled
   /// or cell-averaged.
   kernel,
-  /// ζ^b_i = (L^full s − L_δ s)_i / κ_i over the rows the volume constraint truncates: the flux of
-  /// the signed distance the row loses (what its missing neighbours, and the missing parts of cut
-  /// cells, would contribute on the full grid). It sums to ∫_Γ 1 with the curvature built in and
-  /// puts the data where the operator lost its flux; with cut cells, the tangential correction and
-  /// the boundary-value reconstruction it makes the 3D error second order (README, measured).
+  /// ζ^b_i over the rows the volume constraint truncates: the flux of the signed distance the row
+  /// loses (what its missing neighbours, and the missing parts of cut cells, would contribute on
+  /// the full grid, each weighed by (κ_i + κ_j − ψ_ij V_j/h^d)/κ̄_ij; nonlocal/consistent_layer),
+  /// split by face near edges and corners. It sums to ∫_Γ 1 with the curvature built in and puts
+  /// the data where the operator lost its flux; with cut cells, the tangential correction and the
+  /// boundary-value reconstruction it makes the 3D error second order (README, measured).
   consistent,
 };
 
