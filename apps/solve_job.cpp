@@ -896,8 +896,15 @@ void SolveRun::log_system(const System& sys) {
            {{"nonzeros", sys.op->neighbour_count() + static_cast<std::int64_t>(sys.size())}, {"stencil_offsets", sys.stencil.offsets.size()},
             {"interior_rows", sys.op->interior_rows()}, {"storage_bytes", sys.op->storage_bytes()}, {"tangential_passes", sys.tangential_passes}});
   const double area = plan_.mesh ? surface_area(mesh_) : shape_->boundary_measure();  // after buried faces went
-  log_.ran("boundary-layer", sec["boundary layer"], {{"layer_points", layer_points}, {"layer_sum", sys.layer_sum}, {"boundary_measure", area},
-                                                     {"layer_sum_relative_error", area > 0.0 ? (sys.layer_sum - area) / area : 0.0}});
+  std::size_t edge_points = 0, corner_points = 0;  // near two faces, near three or more
+  for (std::uint8_t where : sys.location) {
+    edge_points += where == 2 ? 1 : 0;
+    corner_points += where == 3 ? 1 : 0;
+  }
+  log_.ran("boundary-layer", sec["boundary layer"],
+           {{"layer_points", layer_points}, {"layer_sum", sys.layer_sum}, {"boundary_measure", area},
+            {"layer_sum_relative_error", area > 0.0 ? (sys.layer_sum - area) / area : 0.0}, {"faces", domain_.field->face_count()},
+            {"face_terms", sys.face_terms.size()}, {"edge_points", edge_points}, {"corner_points", corner_points}});
   // The layer carries the boundary data into the volume: if it does not sum to the surface's area
   // (a wide kernel layer on a curved part without the Jacobian), every flux is off by it.
   const std::string hint = disc_.layer == "kernel" ? "Use the default layer (discretization.layer = \"consistent\"), or jacobian = true, or a smaller epsilon"
