@@ -139,7 +139,9 @@ UniformGrid covering_grid(const BoundingBox& bounds, int dimension, double h, do
   return g;
 }
 
-System build_system(const Domain& domain, const ProblemSpec& spec, const BuildProgress& progress) {
+namespace {
+
+void check_spec(const Domain& domain, const ProblemSpec& spec) {
   if (domain.field == nullptr) throw ParameterError("the domain has no distance field");
   const int d = domain.dimension;
   if (d < 1 || d > 3) throw ParameterError("dimension must be 1, 2 or 3, got " + std::to_string(d));
@@ -170,159 +172,200 @@ System build_system(const Domain& domain, const ProblemSpec& spec, const BuildPr
         break;
     }
   }
+}
 
-  System sys;
-  sys.spec = spec;
-  sys.dimension = d;
-  sys.epsilon = spec.epsilon > 0.0 ? spec.epsilon : delta;
-  const double eps = sys.epsilon;
-  if (!std::isfinite(eps)) throw ParameterError("epsilon must be finite");
-  sys.kernel = make_kernel(spec.kernel, d, spec.kernel_options);
-  const bool needs_sph = spec.formulation == Formulation::csr_sph || spec.formulation == Formulation::sph;
-  if (needs_sph && !sys.kernel.has_sph())
-    throw ParameterError("the " + to_string(spec.formulation) + " formulation needs an SPH kernel W (gaussian, quintic or linear), not '" + spec.kernel + "'");
+// build_system's stages, in order, over the state they share (the sampled geometry until the layer
+// is built, the faces near each row, the DDM phase field).
+class SystemBuilder {
+ public:
+  SystemBuilder(const Domain& the_domain, const ProblemSpec& the_spec, const BuildProgress& the_progress)
+      : domain(the_domain), spec(the_spec), progress(the_progress), d(the_domain.dimension), h(the_spec.spacing), delta(the_spec.horizon) {}
 
-  bool has_value = false;
-  for (const BoundaryCondition& bc : spec.boundary) has_value = has_value || bc.kind == BoundaryKind::value;
+  System build() {
+    start();
+    sample_points();
+    stage("sample geometry");
+    check_sizes();
+    build_operator();
+    stage("operator");
+    find_faces();
+    correct_tangential_moments();
+    build_layer();
+    sample.clear();
+    sample.shrink_to_fit();
+    finish_layer();
+    stage("boundary layer");
+    nonlocal_averages();
+    return std::move(sys);
+  }
 
-  // Which points: Ω, plus value collars, or the formulation's extended domain.
-  double keep_below = 0.0;  // points with s < keep_below (value collars handled per region)
-  if (spec.formulation == Formulation::sph) keep_below = eps;
-  if (spec.formulation == Formulation::ddm && spec.phase == PhaseField::tanh) keep_below = 3.0 * eps;
-  const double collar = has_value ? delta : 0.0;
-  const double margin = std::max(keep_below, collar) + h;
-  sys.points.nodes.grid = covering_grid(domain.bounds, d, h, margin);
-  const UniformGrid& grid = sys.points.nodes.grid;
-
-  auto clock = std::chrono::steady_clock::now();
-  auto stage = [&](const char* name) {
+ private:
+  void stage(const char* name) {
     const auto now = std::chrono::steady_clock::now();
     sys.stage_seconds.emplace_back(name, std::chrono::duration<double>(now - clock).count());
     clock = now;
-  };
-  // Cut cells: the fraction of node a's cell inside Ω with Γ planar across the cell.
-  const bool cut = spec.cut_cells && (spec.formulation == Formulation::vc_local || spec.formulation == Formulation::vc_nonlocal);
-  constexpr double kMinFraction = 1e-6;  // smaller slivers are dropped (their volume is below round-off of a sum)
-  auto cut_fraction = [&](const SurfacePoint& q) {
-    const std::array<double, 3> half{0.5 * h * std::abs(q.normal[0]), 0.5 * h * std::abs(q.normal[1]), 0.5 * h * std::abs(q.normal[2])};
-    return uniform_sum_cdf(half, d, -q.s, h);
-  };
+  }
 
-  // Sample s on every grid node (parallel), keep the points.
-  const std::int64_t nodes = grid.node_count();
-  std::vector<SurfacePoint> sample(static_cast<std::size_t>(nodes));
-  std::vector<char> keep(static_cast<std::size_t>(nodes), 0);
-  std::atomic<std::int64_t> sampled{0};
-  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nodes, 4096), [&](const auto& range) {
-    if (progress) progress("sampling the geometry", static_cast<double>(sampled.fetch_add(range.size()) + range.size()) / static_cast<double>(nodes));
-    for (std::int64_t i = range.begin(); i != range.end(); ++i) {
-      const SurfacePoint q = domain.field->query(grid.position(grid.coord(i)));
-      const auto a = static_cast<std::size_t>(i);
-      sample[a] = q;
-      bool k = q.s < keep_below;
-      if (!k && cut && q.s < 0.5 * h * (std::abs(q.normal[0]) + std::abs(q.normal[1]) + std::abs(q.normal[2]))) {
-        const BoundaryCondition& bc = spec.boundary[std::min(static_cast<std::size_t>(std::max(q.region, 0)), spec.boundary.size() - 1)];
-        k = bc.kind != BoundaryKind::value && cut_fraction(q) > kMinFraction;
+  void start() {
+    sys.spec = spec;
+    sys.dimension = d;
+    sys.epsilon = spec.epsilon > 0.0 ? spec.epsilon : delta;
+    eps = sys.epsilon;
+    if (!std::isfinite(eps)) throw ParameterError("epsilon must be finite");
+    sys.kernel = make_kernel(spec.kernel, d, spec.kernel_options);
+    const bool needs_sph = spec.formulation == Formulation::csr_sph || spec.formulation == Formulation::sph;
+    if (needs_sph && !sys.kernel.has_sph())
+      throw ParameterError("the " + to_string(spec.formulation) + " formulation needs an SPH kernel W (gaussian, quintic or linear), not '" + spec.kernel + "'");
+  }
+
+  // Which points: Ω, plus value collars, or the formulation's extended domain; s, n, p and cut
+  // volumes at each.
+  void sample_points() {
+    bool has_value = false;
+    for (const BoundaryCondition& bc : spec.boundary) has_value = has_value || bc.kind == BoundaryKind::value;
+
+    // Which points: Ω, plus value collars, or the formulation's extended domain.
+    double keep_below = 0.0;  // points with s < keep_below (value collars handled per region)
+    if (spec.formulation == Formulation::sph) keep_below = eps;
+    if (spec.formulation == Formulation::ddm && spec.phase == PhaseField::tanh) keep_below = 3.0 * eps;
+    const double collar = has_value ? delta : 0.0;
+    const double margin = std::max(keep_below, collar) + h;
+    sys.points.nodes.grid = covering_grid(domain.bounds, d, h, margin);
+    const UniformGrid& grid = sys.points.nodes.grid;
+
+    clock = std::chrono::steady_clock::now();
+    // Cut cells: the fraction of node a's cell inside Ω with Γ planar across the cell.
+    const bool cut = spec.cut_cells && (spec.formulation == Formulation::vc_local || spec.formulation == Formulation::vc_nonlocal);
+    constexpr double kMinFraction = 1e-6;  // smaller slivers are dropped (their volume is below round-off of a sum)
+    auto cut_fraction = [&](const SurfacePoint& q) {
+      const std::array<double, 3> half{0.5 * h * std::abs(q.normal[0]), 0.5 * h * std::abs(q.normal[1]), 0.5 * h * std::abs(q.normal[2])};
+      return uniform_sum_cdf(half, d, -q.s, h);
+    };
+
+    // Sample s on every grid node (parallel), keep the points.
+    const std::int64_t nodes = grid.node_count();
+    sample.assign(static_cast<std::size_t>(nodes), SurfacePoint{});
+    std::vector<char> keep(static_cast<std::size_t>(nodes), 0);
+    std::atomic<std::int64_t> sampled{0};
+    tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nodes, 4096), [&](const auto& range) {
+      if (progress) progress("sampling the geometry", static_cast<double>(sampled.fetch_add(range.size()) + range.size()) / static_cast<double>(nodes));
+      for (std::int64_t i = range.begin(); i != range.end(); ++i) {
+        const SurfacePoint q = domain.field->query(grid.position(grid.coord(i)));
+        const auto a = static_cast<std::size_t>(i);
+        sample[a] = q;
+        bool k = q.s < keep_below;
+        if (!k && cut && q.s < 0.5 * h * (std::abs(q.normal[0]) + std::abs(q.normal[1]) + std::abs(q.normal[2]))) {
+          const BoundaryCondition& bc = spec.boundary[std::min(static_cast<std::size_t>(std::max(q.region, 0)), spec.boundary.size() - 1)];
+          k = bc.kind != BoundaryKind::value && cut_fraction(q) > kMinFraction;
+        }
+        if (!k && q.s < collar) {
+          const BoundaryCondition& bc = spec.boundary[std::min(static_cast<std::size_t>(std::max(q.region, 0)), spec.boundary.size() - 1)];
+          k = bc.kind == BoundaryKind::value;
+        }
+        keep[a] = k ? 1 : 0;
       }
-      if (!k && q.s < collar) {
-        const BoundaryCondition& bc = spec.boundary[std::min(static_cast<std::size_t>(std::max(q.region, 0)), spec.boundary.size() - 1)];
-        k = bc.kind == BoundaryKind::value;
+    });
+    for (std::int64_t i = 0; i < nodes; ++i)
+      if (keep[static_cast<std::size_t>(i)]) sys.points.nodes.nodes.push_back(i);
+    const std::size_t n = sys.points.nodes.size();
+    if (n == 0)
+      throw ParameterError("no grid node (spacing h = " + format(h) + ") lies inside the domain: h is larger than the part; use a smaller h");
+    sys.points.volume.assign(n, grid.cell_volume());
+    sys.s.resize(n);
+    sys.normal.resize(n);
+    sys.closest.resize(n);
+    sys.region.resize(n);
+    sys.fixed.assign(n, 0);
+    sys.inside.assign(n, 0);
+    for (std::size_t a = 0; a < n; ++a) {
+      const SurfacePoint& q = sample[static_cast<std::size_t>(sys.points.nodes.nodes[a])];
+      sys.s[a] = q.s;
+      sys.normal[a] = q.normal;
+      sys.closest[a] = q.closest;
+      sys.region[a] = q.region;
+      sys.inside[a] = q.s < 0.0 ? 1 : 0;
+      if (cut && sys.condition(q.region).kind != BoundaryKind::value) {
+        const double fraction = cut_fraction(q);
+        if (fraction < 1.0) sys.points.volume[a] = grid.cell_volume() * fraction;
+        sys.inside[a] = fraction > kMinFraction ? 1 : 0;
       }
-      keep[a] = k ? 1 : 0;
-    }
-  });
-  for (std::int64_t i = 0; i < nodes; ++i)
-    if (keep[static_cast<std::size_t>(i)]) sys.points.nodes.nodes.push_back(i);
-  const std::size_t n = sys.points.nodes.size();
-  if (n == 0)
-    throw ParameterError("no grid node (spacing h = " + format(h) + ") lies inside the domain: h is larger than the part; use a smaller h");
-  sys.points.volume.assign(n, grid.cell_volume());
-  sys.s.resize(n);
-  sys.normal.resize(n);
-  sys.closest.resize(n);
-  sys.region.resize(n);
-  sys.fixed.assign(n, 0);
-  sys.inside.assign(n, 0);
-  for (std::size_t a = 0; a < n; ++a) {
-    const SurfacePoint& q = sample[static_cast<std::size_t>(sys.points.nodes.nodes[a])];
-    sys.s[a] = q.s;
-    sys.normal[a] = q.normal;
-    sys.closest[a] = q.closest;
-    sys.region[a] = q.region;
-    sys.inside[a] = q.s < 0.0 ? 1 : 0;
-    if (cut && sys.condition(q.region).kind != BoundaryKind::value) {
-      const double fraction = cut_fraction(q);
-      if (fraction < 1.0) sys.points.volume[a] = grid.cell_volume() * fraction;
-      sys.inside[a] = fraction > kMinFraction ? 1 : 0;
-    }
-    sys.max_depth = std::max(sys.max_depth, -q.s);
-    if (q.s >= 0.0 && sys.condition(q.region).kind == BoundaryKind::value && spec.formulation != Formulation::sph &&
-        spec.formulation != Formulation::ddm) {
-      sys.fixed[a] = 1;
-      ++sys.fixed_count;
+      sys.max_depth = std::max(sys.max_depth, -q.s);
+      if (q.s >= 0.0 && sys.condition(q.region).kind == BoundaryKind::value && spec.formulation != Formulation::sph &&
+          spec.formulation != Formulation::ddm) {
+        sys.fixed[a] = 1;
+        ++sys.fixed_count;
+      }
     }
   }
 
-  stage("sample geometry");
-  // Sizes against the part.
-  if (!(sys.max_depth > 0.0))
-    throw ParameterError("no grid node (spacing h = " + format(h) + ") lies inside the domain: h is larger than the part; use a smaller h");
-  if (!(delta < sys.max_depth))
-    throw ParameterError("horizon delta = " + format(delta) + " is not smaller than the part's inradius on this grid (" + format(sys.max_depth) +
-                         "): the nonlocal interaction would span the whole part; use a smaller delta (and h)");
-  const double layer_width = spec.layer == LayerChoice::kernel ? eps * spec.sigma : eps;
-  if (!(layer_width < sys.max_depth))
-    throw ParameterError("the boundary layer width epsilon*sigma = " + format(layer_width) + " is not smaller than the part's inradius on this grid (" +
-                         format(sys.max_depth) + "); use a smaller epsilon");
-
-  // κ and ψ coefficient.
-  sys.kappa.assign(n, 1.0);
-  if (spec.kappa) {
-    for (std::size_t a = 0; a < n; ++a) {
-      const double k = spec.kappa(sys.points.nodes.position(a));
-      if (!(k > 0.0) || !std::isfinite(k))
-        throw ParameterError("the diffusion coefficient kappa must be positive, got " + format(k) + " at (" + format(sys.points.nodes.position(a)[0]) +
-                             ", " + format(sys.points.nodes.position(a)[1]) + ", " + format(sys.points.nodes.position(a)[2]) + ")");
-      sys.kappa[a] = k;
-    }
-  }
-  std::vector<double> psi_coefficient = sys.kappa;
-  std::vector<double> phase;
-  if (spec.formulation == Formulation::ddm) {
-    phase.resize(n);
-    for (std::size_t a = 0; a < n; ++a) {
-      phase[a] = phase_field(spec.phase, eps, sys.s[a]);
-      psi_coefficient[a] *= phase[a];
-    }
+  void check_sizes() {
+    // Sizes against the part.
+    if (!(sys.max_depth > 0.0))
+      throw ParameterError("no grid node (spacing h = " + format(h) + ") lies inside the domain: h is larger than the part; use a smaller h");
+    if (!(delta < sys.max_depth))
+      throw ParameterError("horizon delta = " + format(delta) + " is not smaller than the part's inradius on this grid (" + format(sys.max_depth) +
+                           "): the nonlocal interaction would span the whole part; use a smaller delta (and h)");
+    const double layer_width = spec.layer == LayerChoice::kernel ? eps * spec.sigma : eps;
+    if (!(layer_width < sys.max_depth))
+      throw ParameterError("the boundary layer width epsilon*sigma = " + format(layer_width) + " is not smaller than the part's inradius on this grid (" +
+                           format(sys.max_depth) + "); use a smaller epsilon");
   }
 
-  StencilOptions so;
-  so.dimension = d;
-  so.spacing = h;
-  so.horizon = delta;
-  so.moment_correction = spec.moment_correction;
-  const Kernel kernel = sys.kernel;
-  sys.stencil = build_stencil(so, [&](double r) { return kernel.value(r); });
-  const bool uniform = !spec.kappa && spec.formulation != Formulation::ddm;
-  sys.op = std::make_unique<StencilOperator>(sys.points, sys.stencil, uniform ? std::vector<double>{} : psi_coefficient);
+  void build_operator() {
+    const std::size_t n = sys.size();
+    // κ and ψ coefficient.
+    sys.kappa.assign(n, 1.0);
+    if (spec.kappa) {
+      for (std::size_t a = 0; a < n; ++a) {
+        const double k = spec.kappa(sys.points.nodes.position(a));
+        if (!(k > 0.0) || !std::isfinite(k))
+          throw ParameterError("the diffusion coefficient kappa must be positive, got " + format(k) + " at (" + format(sys.points.nodes.position(a)[0]) +
+                               ", " + format(sys.points.nodes.position(a)[1]) + ", " + format(sys.points.nodes.position(a)[2]) + ")");
+        sys.kappa[a] = k;
+      }
+    }
+    std::vector<double> psi_coefficient = sys.kappa;
+    if (spec.formulation == Formulation::ddm) {
+      phase.resize(n);
+      for (std::size_t a = 0; a < n; ++a) {
+        phase[a] = phase_field(spec.phase, eps, sys.s[a]);
+        psi_coefficient[a] *= phase[a];
+      }
+    }
 
-  stage("operator");
+    StencilOptions so;
+    so.dimension = d;
+    so.spacing = h;
+    so.horizon = delta;
+    so.moment_correction = spec.moment_correction;
+    const Kernel kernel = sys.kernel;
+    sys.stencil = build_stencil(so, [&](double r) { return kernel.value(r); });
+    const bool uniform = !spec.kappa && spec.formulation != Formulation::ddm;
+    sys.op = std::make_unique<StencilOperator>(sys.points, sys.stencil, uniform ? std::vector<double>{} : psi_coefficient);
+  }
+
+  void find_faces() {
+    // Faces of a piecewise-smooth Γ near each row (nonlocal/consistent_layer): the tangential correction
+    // acts along every face a row sees, and the layer is split by face.
+    split_by_face = spec.face_split && spec.formulation == Formulation::vc_local && spec.layer == LayerChoice::consistent && d == 3 &&
+                               domain.field->face_count() > 0;
+    face_reach = (spec.tangential_correction ? 2.0 : 1.0) * delta * (1.0 + 1e-12);
+    faces = split_by_face ? near_faces(*domain.field, sys.points.nodes, sys.s, face_reach) : NearFaces{};
+    sys.location = point_locations(sys, faces, delta * (1.0 + 1e-12));
+  }
+
   // Tangential moment correction (consistent layer, d ≥ 2): rows the volume constraint truncates
   // see only part of the ball, so their tangential second moment m_T < 1 and the layer diffuses
   // less along Γ than the interior: an O(δ) error of the effective boundary condition (∂ₙu = g −
   // O(δ) Δ_Γ u). Scaling the row's coefficient, ψ_ij = c_i κ_i + c_j κ_j with c_i ≈ 1 / m_T,i,
   // restores it and keeps the operator symmetric. m_T,i comes from the operator itself:
   // M2_i = L(x_a x_b) − x_a L(x_b) − x_b L(x_a) = Σ_j W_ij (x_j − x_i)_a (x_j − x_i)_b.
-  sys.layer_scale.assign(n, 1.0);
-  // Faces of a piecewise-smooth Γ near each row (nonlocal/consistent_layer): the tangential correction
-  // acts along every face a row sees, and the layer is split by face.
-  const bool split_by_face = spec.face_split && spec.formulation == Formulation::vc_local && spec.layer == LayerChoice::consistent && d == 3 &&
-                             domain.field->face_count() > 0;
-  const double face_reach = (spec.tangential_correction ? 2.0 : 1.0) * delta * (1.0 + 1e-12);
-  const NearFaces faces = split_by_face ? near_faces(*domain.field, sys.points.nodes, sys.s, face_reach) : NearFaces{};
-  sys.location = point_locations(sys, faces, delta * (1.0 + 1e-12));
-  if ((spec.formulation == Formulation::vc_local || spec.formulation == Formulation::vc_nonlocal) && spec.layer == LayerChoice::consistent &&
-      spec.tangential_correction && d >= 2) {
+  void correct_tangential_moments() {
+    const std::size_t n = sys.size();
+    sys.layer_scale.assign(n, 1.0);
+    if ((spec.formulation != Formulation::vc_local && spec.formulation != Formulation::vc_nonlocal) || spec.layer != LayerChoice::consistent ||
+        !spec.tangential_correction || d < 2)
+      return;
     const Vec3 centre{0.5 * (domain.bounds.min[0] + domain.bounds.max[0]), 0.5 * (domain.bounds.min[1] + domain.bounds.max[1]),
                       0.5 * (domain.bounds.min[2] + domain.bounds.max[2])};
     std::array<std::vector<double>, 3> coord;
@@ -421,164 +464,196 @@ System build_system(const Domain& domain, const ProblemSpec& spec, const BuildPr
     stage("tangential correction");
   }
 
-  // Boundary layer and source weight.
-  sys.layer.assign(n, 0.0);
-  sys.source_weight.assign(n, 1.0);
-  sys.reconstruction_depth.assign(n, 0.0);
-  auto curvatures_at = [&](std::size_t a) -> std::array<double, 2> {
-    if (domain.principal_curvatures) return domain.principal_curvatures(sys.points.nodes.position(a));
-    return {0.0, 0.0};
-  };
-  switch (spec.formulation) {
-    case Formulation::vc_local:
-    case Formulation::vc_nonlocal: {
-      if (spec.layer == LayerChoice::consistent) {
-        // ζ^b_i: the flux of s row i loses to the volume constraint (its missing neighbours and
-        // the missing parts of cut cells) and to the tangential scaling (nonlocal/consistent_layer).
-        // For smooth Γ it is Δs − L s; with the tangential correction the rows within δ of a scaled
-        // row (depth up to 2δ) differ from the full grid too, by the scaling of their neighbours:
-        // they are kept, so that Σ V ζ^b stays the flux of s through Γ (without them it was 0.6% off
-        // with the linear kernel).
-        bool scaled = false;
-        for (double c : sys.layer_scale) scaled = scaled || c != 1.0;
-        const double reach = (scaled ? 2.0 : 1.0) * delta * (1.0 + 1e-12);
-        const auto outside = [&](const Coord& cj, const Vec3& xj) {
-          return grid.contains(cj) ? sample[static_cast<std::size_t>(grid.linear_index(cj))].s : domain.field->query(xj).s;
-        };
-        std::atomic<std::size_t> layered{0};
-        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
-          if (progress) progress("boundary layer", static_cast<double>(layered.fetch_add(range.size()) + range.size()) / static_cast<double>(n));
-          for (std::size_t a = range.begin(); a != range.end(); ++a)
-            if (!sys.fixed[a] && -sys.s[a] <= reach) sys.layer[a] = lost_flux(sys, a, sys.s, outside);
-        });
-        if (split_by_face) split_layer_by_face(sys, *domain.field, faces, face_reach);
-      } else {
+  // Boundary layer and source weight, per formulation.
+  void build_layer() {
+    const std::size_t n = sys.size();
+    sys.layer.assign(n, 0.0);
+    sys.source_weight.assign(n, 1.0);
+    sys.reconstruction_depth.assign(n, 0.0);
+    switch (spec.formulation) {
+      case Formulation::vc_local:
+      case Formulation::vc_nonlocal:
+        if (spec.layer == LayerChoice::consistent) consistent_layer();
+        else kernel_layer();
+        break;
+      case Formulation::ddm: {
         BoundaryLayerOptions lo;
-        lo.kernel = spec.layer_kernel;
+        lo.kernel = spec.phase == PhaseField::clamp ? LayerKernel::ddm_clamp : LayerKernel::ddm_tanh;
         lo.epsilon = eps;
-        lo.sigma = spec.sigma;
-        const double support = layer_support(lo) * eps;
         for (std::size_t a = 0; a < n; ++a) {
-          if (sys.fixed[a] || -sys.s[a] > support + h || sys.s[a] >= 0.0) continue;
-          double value = 0.0;
-          if (spec.cell_average) {
-            const Vec3& nn = sys.normal[a];
-            if (lo.kernel == LayerKernel::constant || lo.kernel == LayerKernel::ddm_clamp) {
-              const std::array<double, 3> half{0.5 * h * std::abs(nn[0]), 0.5 * h * std::abs(nn[1]), 0.5 * h * std::abs(nn[2])};
-              const double top = 0.0, bottom = -support;  // layer on bottom < s < top
-              const double fraction = uniform_sum_cdf(half, d, top - sys.s[a], h) - uniform_sum_cdf(half, d, bottom - sys.s[a], h);
-              value = fraction / support;
-            } else {  // smooth kernels: tensor Gauss over the cell with s linear across it
-              const std::array<double, 4> gx{-0.861136311594053, -0.339981043584856, 0.339981043584856, 0.861136311594053};
-              const std::array<double, 4> gw{0.347854845137454, 0.652145154862546, 0.652145154862546, 0.347854845137454};
-              const int nz = d >= 3 ? 4 : 1, ny = d >= 2 ? 4 : 1;
-              for (int k = 0; k < nz; ++k)
-                for (int j = 0; j < ny; ++j)
-                  for (int i = 0; i < 4; ++i) {
-                    const double wz = d >= 3 ? gw[static_cast<std::size_t>(k)] / 2 : 1.0, wy = d >= 2 ? gw[static_cast<std::size_t>(j)] / 2 : 1.0;
-                    const double w = gw[static_cast<std::size_t>(i)] / 2 * wy * wz;
-                    const double off = 0.5 * h *
-                                       (gx[static_cast<std::size_t>(i)] * nn[0] + (d >= 2 ? gx[static_cast<std::size_t>(j)] * nn[1] : 0.0) +
-                                        (d >= 3 ? gx[static_cast<std::size_t>(k)] * nn[2] : 0.0));
-                    value += w * boundary_layer(lo, sys.s[a] + off);
-                  }
-            }
-          } else {
-            value = boundary_layer(lo, sys.s[a]);
-          }
-          if (spec.jacobian && value != 0.0) value /= std::max(0.05, jacobian_from_curvatures(curvatures_at(a), d, sys.s[a]));
-          sys.layer[a] = value;
+          sys.layer[a] = boundary_layer(lo, sys.s[a]);
+          sys.source_weight[a] = spec.source_weight_phase ? phase[a] : (sys.inside[a] ? 1.0 : 0.0);
         }
+        break;
       }
-      break;
+      case Formulation::csr_sph:
+        for (std::size_t a = 0; a < n; ++a)
+          if (!sys.fixed[a] && sys.s[a] < 0.0) sys.layer[a] = 2.0 * sph_marginal(sys.kernel, -sys.s[a] / eps) / eps;
+        break;
+      case Formulation::sph:
+        for (std::size_t a = 0; a < n; ++a) {
+          sys.layer[a] = sph_marginal(sys.kernel, std::abs(sys.s[a]) / eps) / eps;
+          sys.source_weight[a] = sys.inside[a] ? 1.0 : 0.0;
+        }
+        break;
     }
-    case Formulation::ddm: {
-      BoundaryLayerOptions lo;
-      lo.kernel = spec.phase == PhaseField::clamp ? LayerKernel::ddm_clamp : LayerKernel::ddm_tanh;
-      lo.epsilon = eps;
-      for (std::size_t a = 0; a < n; ++a) {
-        sys.layer[a] = boundary_layer(lo, sys.s[a]);
-        sys.source_weight[a] = spec.source_weight_phase ? phase[a] : (sys.inside[a] ? 1.0 : 0.0);
-      }
-      break;
-    }
-    case Formulation::csr_sph:
-      for (std::size_t a = 0; a < n; ++a)
-        if (!sys.fixed[a] && sys.s[a] < 0.0) sys.layer[a] = 2.0 * sph_marginal(sys.kernel, -sys.s[a] / eps) / eps;
-      break;
-    case Formulation::sph:
-      for (std::size_t a = 0; a < n; ++a) {
-        sys.layer[a] = sph_marginal(sys.kernel, std::abs(sys.s[a]) / eps) / eps;
-        sys.source_weight[a] = sys.inside[a] ? 1.0 : 0.0;
-      }
-      break;
   }
 
-  sample.clear();
-  sample.shrink_to_fit();
-
-  // Value regions take no flux; fixed points take no source. Data kinds present.
-  for (std::size_t a = 0; a < n; ++a) {
-    const BoundaryCondition& bc = sys.condition(sys.region[a]);
-    if (sys.fixed[a]) {
-      sys.layer[a] = 0.0;
-      sys.source_weight[a] = 0.0;
-      continue;
-    }
-    if (bc.kind == BoundaryKind::value) sys.layer[a] = 0.0;
-    if (sys.layer[a] == 0.0) continue;
-    sys.layer_sum += sys.points.volume[a] * sys.layer[a];
-    if (bc.kind == BoundaryKind::robin) sys.has_robin = true;
-    if (bc.kind == BoundaryKind::nonlinear) sys.has_nonlinear = true;
-    if ((bc.kind == BoundaryKind::robin || bc.kind == BoundaryKind::nonlinear) && spec.reconstruct_boundary_value &&
-        (spec.formulation == Formulation::vc_local || spec.formulation == Formulation::vc_nonlocal))
-      sys.reconstruction_depth[a] = -sys.s[a];
+  void consistent_layer() {
+    const std::size_t n = sys.size();
+    const UniformGrid& grid = sys.points.nodes.grid;
+    // ζ^b_i: the flux of s row i loses to the volume constraint (its missing neighbours and
+    // the missing parts of cut cells) and to the tangential scaling (nonlocal/consistent_layer).
+    // For smooth Γ it is Δs − L s; with the tangential correction the rows within δ of a scaled
+    // row (depth up to 2δ) differ from the full grid too, by the scaling of their neighbours:
+    // they are kept, so that Σ V ζ^b stays the flux of s through Γ (without them it was 0.6% off
+    // with the linear kernel).
+    bool scaled = false;
+    for (double c : sys.layer_scale) scaled = scaled || c != 1.0;
+    const double reach = (scaled ? 2.0 : 1.0) * delta * (1.0 + 1e-12);
+    const auto outside = [&](const Coord& cj, const Vec3& xj) {
+      return grid.contains(cj) ? sample[static_cast<std::size_t>(grid.linear_index(cj))].s : domain.field->query(xj).s;
+    };
+    std::atomic<std::size_t> layered{0};
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
+      if (progress) progress("boundary layer", static_cast<double>(layered.fetch_add(range.size()) + range.size()) / static_cast<double>(n));
+      for (std::size_t a = range.begin(); a != range.end(); ++a)
+        if (!sys.fixed[a] && -sys.s[a] <= reach) sys.layer[a] = lost_flux(sys, a, sys.s, outside);
+    });
+    if (split_by_face) split_layer_by_face(sys, *domain.field, faces, face_reach);
   }
-  std::erase_if(sys.face_terms, [&](const FaceTerm& term) { return sys.fixed[term.point] || sys.condition(term.region).kind == BoundaryKind::value; });
-  for (FaceTerm& term : sys.face_terms) {
-    const BoundaryCondition& bc = sys.condition(term.region);
-    sys.layer_sum += sys.points.volume[term.point] * term.layer;
-    sys.has_robin = sys.has_robin || bc.kind == BoundaryKind::robin;
-    sys.has_nonlinear = sys.has_nonlinear || bc.kind == BoundaryKind::nonlinear;
-    if (!spec.reconstruct_boundary_value || (bc.kind != BoundaryKind::robin && bc.kind != BoundaryKind::nonlinear)) term.depth = 0.0;
-  }
-  sys.has_value = sys.fixed_count > 0;
-  sys.pure_neumann = !sys.has_robin && !sys.has_nonlinear && !sys.has_value;
 
-  stage("boundary layer");
-  // vc-nonlocal: m_μ K_μ V_j weights of each layer point's average over Ω ∩ B_μ.
-  if (spec.formulation == Formulation::vc_nonlocal) {
-    const double mu = spec.mu > 0.0 ? spec.mu : delta;
-    const Kernel avg = make_kernel(spec.averaging_kernel, d);
-    if (!avg.has_sph()) throw ParameterError("the averaging kernel K must be an SPH kernel (gaussian, quintic or linear), not '" + spec.averaging_kernel + "'");
-    const int reach = static_cast<int>(std::floor(mu / h + 1e-9));
-    const int rz = d >= 3 ? reach : 0, ry = d >= 2 ? reach : 0;
-    sys.average_begin.assign(n + 1, 0);
+  void kernel_layer() {
+    const std::size_t n = sys.size();
+    auto curvatures_at = [&](std::size_t a) -> std::array<double, 2> {
+      if (domain.principal_curvatures) return domain.principal_curvatures(sys.points.nodes.position(a));
+      return {0.0, 0.0};
+    };
+    BoundaryLayerOptions lo;
+    lo.kernel = spec.layer_kernel;
+    lo.epsilon = eps;
+    lo.sigma = spec.sigma;
+    const double support = layer_support(lo) * eps;
     for (std::size_t a = 0; a < n; ++a) {
-      sys.average_begin[a + 1] = sys.average_begin[a];
-      if (sys.layer[a] == 0.0) continue;
-      const Coord c = sys.points.nodes.coord(a);
-      double mass = 0.0;
-      const auto first = sys.average_index.size();
-      for (int k = -rz; k <= rz; ++k)
-        for (int j = -ry; j <= ry; ++j)
-          for (int i = -reach; i <= reach; ++i) {
-            const double r = h * std::sqrt(static_cast<double>(i * i + j * j + k * k));
-            if (r >= mu) continue;
-            const std::int64_t b = sys.points.nodes.find({c[0] + i, c[1] + j, c[2] + k});
-            if (b < 0 || !sys.inside[static_cast<std::size_t>(b)]) continue;
-            const double w = avg.sph(r / mu) * sys.points.volume[static_cast<std::size_t>(b)];
-            if (w <= 0.0) continue;
-            sys.average_index.push_back(static_cast<std::int32_t>(b));
-            sys.average_weight.push_back(w);
-            mass += w;
-          }
-      for (auto k = first; k < sys.average_weight.size(); ++k) sys.average_weight[k] /= mass;
-      sys.average_begin[a + 1] = static_cast<std::int64_t>(sys.average_index.size());
+      if (sys.fixed[a] || -sys.s[a] > support + h || sys.s[a] >= 0.0) continue;
+      double value = 0.0;
+      if (spec.cell_average) {
+        const Vec3& nn = sys.normal[a];
+        if (lo.kernel == LayerKernel::constant || lo.kernel == LayerKernel::ddm_clamp) {
+          const std::array<double, 3> half{0.5 * h * std::abs(nn[0]), 0.5 * h * std::abs(nn[1]), 0.5 * h * std::abs(nn[2])};
+          const double top = 0.0, bottom = -support;  // layer on bottom < s < top
+          const double fraction = uniform_sum_cdf(half, d, top - sys.s[a], h) - uniform_sum_cdf(half, d, bottom - sys.s[a], h);
+          value = fraction / support;
+        } else {  // smooth kernels: tensor Gauss over the cell with s linear across it
+          const std::array<double, 4> gx{-0.861136311594053, -0.339981043584856, 0.339981043584856, 0.861136311594053};
+          const std::array<double, 4> gw{0.347854845137454, 0.652145154862546, 0.652145154862546, 0.347854845137454};
+          const int nz = d >= 3 ? 4 : 1, ny = d >= 2 ? 4 : 1;
+          for (int k = 0; k < nz; ++k)
+            for (int j = 0; j < ny; ++j)
+              for (int i = 0; i < 4; ++i) {
+                const double wz = d >= 3 ? gw[static_cast<std::size_t>(k)] / 2 : 1.0, wy = d >= 2 ? gw[static_cast<std::size_t>(j)] / 2 : 1.0;
+                const double w = gw[static_cast<std::size_t>(i)] / 2 * wy * wz;
+                const double off = 0.5 * h *
+                                   (gx[static_cast<std::size_t>(i)] * nn[0] + (d >= 2 ? gx[static_cast<std::size_t>(j)] * nn[1] : 0.0) +
+                                    (d >= 3 ? gx[static_cast<std::size_t>(k)] * nn[2] : 0.0));
+                value += w * boundary_layer(lo, sys.s[a] + off);
+              }
+        }
+      } else {
+        value = boundary_layer(lo, sys.s[a]);
+      }
+      if (spec.jacobian && value != 0.0) value /= std::max(0.05, jacobian_from_curvatures(curvatures_at(a), d, sys.s[a]));
+      sys.layer[a] = value;
     }
-    stage("nonlocal averaging");
   }
-  return sys;
+
+  void finish_layer() {
+    const std::size_t n = sys.size();
+    // Value regions take no flux; fixed points take no source. Data kinds present.
+    for (std::size_t a = 0; a < n; ++a) {
+      const BoundaryCondition& bc = sys.condition(sys.region[a]);
+      if (sys.fixed[a]) {
+        sys.layer[a] = 0.0;
+        sys.source_weight[a] = 0.0;
+        continue;
+      }
+      if (bc.kind == BoundaryKind::value) sys.layer[a] = 0.0;
+      if (sys.layer[a] == 0.0) continue;
+      sys.layer_sum += sys.points.volume[a] * sys.layer[a];
+      if (bc.kind == BoundaryKind::robin) sys.has_robin = true;
+      if (bc.kind == BoundaryKind::nonlinear) sys.has_nonlinear = true;
+      if ((bc.kind == BoundaryKind::robin || bc.kind == BoundaryKind::nonlinear) && spec.reconstruct_boundary_value &&
+          (spec.formulation == Formulation::vc_local || spec.formulation == Formulation::vc_nonlocal))
+        sys.reconstruction_depth[a] = -sys.s[a];
+    }
+    std::erase_if(sys.face_terms, [&](const FaceTerm& term) { return sys.fixed[term.point] || sys.condition(term.region).kind == BoundaryKind::value; });
+    for (FaceTerm& term : sys.face_terms) {
+      const BoundaryCondition& bc = sys.condition(term.region);
+      sys.layer_sum += sys.points.volume[term.point] * term.layer;
+      sys.has_robin = sys.has_robin || bc.kind == BoundaryKind::robin;
+      sys.has_nonlinear = sys.has_nonlinear || bc.kind == BoundaryKind::nonlinear;
+      if (!spec.reconstruct_boundary_value || (bc.kind != BoundaryKind::robin && bc.kind != BoundaryKind::nonlinear)) term.depth = 0.0;
+    }
+    sys.has_value = sys.fixed_count > 0;
+    sys.pure_neumann = !sys.has_robin && !sys.has_nonlinear && !sys.has_value;
+  }
+
+  void nonlocal_averages() {
+    const std::size_t n = sys.size();
+    // vc-nonlocal: m_μ K_μ V_j weights of each layer point's average over Ω ∩ B_μ.
+    if (spec.formulation == Formulation::vc_nonlocal) {
+      const double mu = spec.mu > 0.0 ? spec.mu : delta;
+      const Kernel avg = make_kernel(spec.averaging_kernel, d);
+      if (!avg.has_sph()) throw ParameterError("the averaging kernel K must be an SPH kernel (gaussian, quintic or linear), not '" + spec.averaging_kernel + "'");
+      const int reach = static_cast<int>(std::floor(mu / h + 1e-9));
+      const int rz = d >= 3 ? reach : 0, ry = d >= 2 ? reach : 0;
+      sys.average_begin.assign(n + 1, 0);
+      for (std::size_t a = 0; a < n; ++a) {
+        sys.average_begin[a + 1] = sys.average_begin[a];
+        if (sys.layer[a] == 0.0) continue;
+        const Coord c = sys.points.nodes.coord(a);
+        double mass = 0.0;
+        const auto first = sys.average_index.size();
+        for (int k = -rz; k <= rz; ++k)
+          for (int j = -ry; j <= ry; ++j)
+            for (int i = -reach; i <= reach; ++i) {
+              const double r = h * std::sqrt(static_cast<double>(i * i + j * j + k * k));
+              if (r >= mu) continue;
+              const std::int64_t b = sys.points.nodes.find({c[0] + i, c[1] + j, c[2] + k});
+              if (b < 0 || !sys.inside[static_cast<std::size_t>(b)]) continue;
+              const double w = avg.sph(r / mu) * sys.points.volume[static_cast<std::size_t>(b)];
+              if (w <= 0.0) continue;
+              sys.average_index.push_back(static_cast<std::int32_t>(b));
+              sys.average_weight.push_back(w);
+              mass += w;
+            }
+        for (auto k = first; k < sys.average_weight.size(); ++k) sys.average_weight[k] /= mass;
+        sys.average_begin[a + 1] = static_cast<std::int64_t>(sys.average_index.size());
+      }
+      stage("nonlocal averaging");
+    }
+  }
+
+  const Domain& domain;
+  const ProblemSpec& spec;
+  const BuildProgress& progress;
+  const int d;
+  const double h, delta;
+  double eps = 0.0;
+  System sys;
+  std::chrono::steady_clock::time_point clock;
+  std::vector<SurfacePoint> sample;  // every grid node's s, n, p, region, until the layer is built
+  std::vector<double> phase;         // DDM: φ_ε per point
+  bool split_by_face = false;
+  double face_reach = 0.0;
+  NearFaces faces;
+};
+
+}  // namespace
+
+System build_system(const Domain& domain, const ProblemSpec& spec, const BuildProgress& progress) {
+  check_spec(domain, spec);
+  return SystemBuilder(domain, spec, progress).build();
 }
 
 }  // namespace nlgeo
