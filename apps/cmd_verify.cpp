@@ -1,4 +1,4 @@
-// nlgeo verify [example1|example2|example3|ball|torus|box|cylinder|box-turned|cylinder-turned|mesh|all] [--json FILE] [--quick]: the refinement
+// nlgeo verify [example1|example2|example3|ball|torus|box|cylinder|box-turned|cylinder-turned|surface|mesh|all] [--json FILE] [--quick]: the refinement
 // studies of nonlocal/verification as readable tables and the same numbers as JSON.
 #include <algorithm>
 #include <cstdio>
@@ -7,6 +7,7 @@
 #include "apps/commands.hpp"
 #include "apps/json_report.hpp"
 #include "geometry/errors.hpp"
+#include "geometry/surface_study.hpp"
 #include "nonlocal/verification.hpp"
 
 #ifndef NLGEO_DATA_DIR
@@ -86,12 +87,45 @@ void print_table(const std::string& title, const std::vector<VerifyRecord>& reco
   std::fflush(stdout);
 }
 
+nlohmann::json to_json(const SurfaceErrors& e) {
+  return {{"s_max", e.s_max}, {"s_rms", e.s_rms}, {"normal_max", e.normal_max}, {"mean_curvature_rms", e.mean_curvature_rms},
+          {"volume_relative", e.volume}, {"area_relative", e.area}, {"order_s", e.order_s}, {"order_normal", e.order_normal},
+          {"order_curvature", e.order_curvature}, {"order_volume", e.order_volume}};
+}
+
+nlohmann::json to_json(const SurfaceRecord& r) {
+  return {{"example", "surface-" + r.shape}, {"n", r.n}, {"edge", r.edge}, {"triangles", r.triangles}, {"samples", r.samples},
+          {"flat", to_json(r.flat)}, {"smooth", to_json(r.smooth)}, {"seconds", r.seconds}};
+}
+
+void print_surface_table(const std::vector<SurfaceRecord>& records) {
+  std::printf("\nA mesh of %s read as the polyhedron (flat) and as the smooth surface, against the true shape; samples within 0.05 of it\n",
+              records.front().shape.c_str());
+  std::printf("%4s %8s %7s | %-19s %-19s | %-19s %-19s | %-19s %-19s | %-19s %-19s\n", "n", "edge", "tris", "max|s-s*| flat", "smooth",
+              "max|n-n*| flat", "smooth", "rms|H-H*| flat", "smooth", "|V-V*|/V* flat", "smooth");
+  const auto cell = [](double e, double p) {
+    static char buf[8][32];
+    static int k = 0;
+    k = (k + 1) % 8;
+    std::snprintf(buf[k], sizeof buf[k], "%9.3e (%5.2f)", e, p);
+    return buf[k];
+  };
+  for (const SurfaceRecord& r : records)
+    std::printf("%4d %8.4f %7zu | %-19s %-19s | %-19s %-19s | %-19s %-19s | %-19s %-19s\n", r.n, r.edge, r.triangles, cell(r.flat.s_max, r.flat.order_s),
+                cell(r.smooth.s_max, r.smooth.order_s), cell(r.flat.normal_max, r.flat.order_normal), cell(r.smooth.normal_max, r.smooth.order_normal),
+                cell(r.flat.mean_curvature_rms, r.flat.order_curvature), cell(r.smooth.mean_curvature_rms, r.smooth.order_curvature),
+                cell(r.flat.volume, r.flat.order_volume), cell(r.smooth.volume, r.smooth.order_volume));
+  std::fflush(stdout);
+}
+
 int run_verify(const VerifyArgs& args) {
   const std::string w = args.which;
   const std::vector<std::string> edged{"box", "cylinder", "box-turned", "cylinder-turned"};
-  if (w != "all" && w != "example1" && w != "example2" && w != "example3" && w != "ball" && w != "torus" && w != "mesh" &&
+  if (w != "all" && w != "example1" && w != "example2" && w != "example3" && w != "ball" && w != "torus" && w != "mesh" && w != "surface" &&
       std::find(edged.begin(), edged.end(), w) == edged.end())
-    throw ParameterError("unknown verification '" + w + "'; use example1, example2, example3, ball, torus, box, cylinder, box-turned, cylinder-turned, mesh or all");
+    throw ParameterError("unknown verification '" + w +
+                         "'; use example1, example2, example3, ball, torus, box, cylinder, box-turned, cylinder-turned, surface, mesh or all");
+  nlohmann::json surface_json = nlohmann::json::array();
   std::vector<VerifyRecord> all;
   auto add = [&](const std::string& title, std::vector<VerifyRecord> records) {
     print_table(title, records);
@@ -124,6 +158,13 @@ int run_verify(const VerifyArgs& args) {
         add("3D " + shape + " (edges and corners), " + data + " data, u* = sin 2x + z cos 3y + xy, delta = eps = 3h, variant " + variant,
             verify_3d(shape, data, variant, edged_hs));
   }
+  if (w == "all" || w == "surface") {
+    for (const std::string shape : {"ball", "ellipsoid", "torus", "cylinder"}) {
+      const std::vector<SurfaceRecord> records = surface_study(shape, q ? std::vector<int>{8, 16} : std::vector<int>{4, 8, 16, 32, 64});
+      print_surface_table(records);
+      for (const SurfaceRecord& r : records) surface_json.push_back(to_json(r));
+    }
+  }
   if (w == "all" || w == "mesh") {
     // The bundled CAD-like part (convex and concave edges, turned off the axes) and the cow.
     const std::string meshes = args.data + "/meshes/";
@@ -132,13 +173,17 @@ int run_verify(const VerifyArgs& args) {
       add("3D mesh l_bracket.obj, face normals (u* is the polyhedron's solution), Robin, delta = eps = 3h, variant " + variant,
           verify_mesh(meshes + "l_bracket.obj", "face", variant, bracket_hs));
     const std::vector<double> spot_hs = q ? std::vector<double>{1.0 / 16, 1.0 / 24} : std::vector<double>{1.0 / 16, 1.0 / 24, 1.0 / 32, 1.0 / 48, 1.0 / 64, 1.0 / 96};
-    for (const std::string normals : {"face", "smooth"})
+    for (const std::string normals : {"face", "smooth", "surface"})
       add("3D mesh spot.obj, " + normals + " normals, Robin, delta = eps = 3h, variant consistent",
           verify_mesh(meshes + "spot.obj", normals, "consistent", spot_hs));
+    // The smooth surface of a mesh of a smooth part (u* is that surface's solution).
+    add("3D mesh torus.obj read as a smooth surface (its own normals), Robin, delta = eps = 3h, variant consistent",
+        verify_mesh(meshes + "torus.obj", "surface", "consistent", q ? std::vector<double>{1.0 / 16, 1.0 / 24} : spot_hs));
   }
   if (!args.json.empty()) {
     nlohmann::json j = nlohmann::json::array();
     for (const VerifyRecord& r : all) j.push_back(to_json(r));
+    for (const auto& r : surface_json) j.push_back(r);
     write_json_file(args.json, j);
   }
   return 0;
@@ -149,7 +194,7 @@ int run_verify(const VerifyArgs& args) {
 Command register_verify(CLI::App& app) {
   auto args = std::make_shared<VerifyArgs>();
   CLI::App* sub = app.add_subcommand("verify", "refinement studies against the paper's examples and exact 3D solutions");
-  sub->add_option("which", args->which, "example1 | example2 | example3 | ball | torus | box | cylinder | box-turned | cylinder-turned | mesh | all")->capture_default_str();
+  sub->add_option("which", args->which, "example1 | example2 | example3 | ball | torus | box | cylinder | box-turned | cylinder-turned | surface | mesh | all")->capture_default_str();
   sub->add_option("--json", args->json, "also write the records as JSON to FILE");
   sub->add_flag("--quick", args->quick, "only the coarse end of each study (what the tests run)");
   sub->add_option("--data", args->data, "the data folder holding meshes/ (the mesh study)")->capture_default_str();

@@ -30,7 +30,7 @@ bool vc(const std::string& formulation) { return formulation == "vc-local" || fo
 
 const std::vector<std::string>& stage_names() {
   static const std::vector<std::string> names{
-      "mesh-load", "mesh-check",  "region-rules",  "signed-distance", "closest-points", "curvature",   "feature-size",
+      "mesh-load", "mesh-check",  "region-rules",  "signed-distance", "smooth-surface", "closest-points", "curvature",   "feature-size",
       "points",    "operator",    "boundary-layer", "nonlocal-average", "steady-solve",  "time-stepping", "time-series",
       "diagnostics", "errors",    "output"};
   return names;
@@ -155,6 +155,10 @@ Plan make_plan(const Scene& scene, const MeshReport* mesh) {
   add("signed-distance", plan.mesh,
       plan.mesh ? "narrow band of half width " + std::to_string(plan.band_half_width) + " (" + plan.band_reason + " + 2h)"
                 : "analytic shape: exact s, n, p at each query");
+  add("smooth-surface", plan.mesh && scene.geometry.surface != "flat",
+      !plan.mesh ? "analytic shape: exact by construction"
+                 : scene.geometry.surface == "flat" ? "geometry.surface = \"flat\": the polyhedron itself"
+                                                    : "geometry.surface = \"" + scene.geometry.surface + "\": the mesh read as a smooth part");
   add("closest-points", plan.mesh && plan.closest_points, plan.mesh ? why : "analytic shape: part of each query");
   add("curvature", plan.mesh && plan.curvature,
       plan.curvature ? (plan.mesh ? "Jacobian correction on" : "analytic shape: exact curvatures")

@@ -54,11 +54,12 @@ namespace {
 using Names = std::vector<std::string>;
 
 const Names kTables{"geometry", "discretization", "problem", "time", "output"};
-const Names kMeshKeys{"scale", "translate", "repair", "sign", "backend", "normals", "crease_angle"};
+const Names kMeshKeys{"scale", "translate", "repair", "sign", "backend", "surface", "normals", "crease_angle"};
 const Names kShapeKeys{"center", "radius", "min", "max", "axis", "half_length", "major_radius", "minor_radius"};
 const Names kGeometryKeys{"mesh",      "shape",  "region",      "center",       "radius",       "min",
                           "max",       "axis",   "half_length", "major_radius", "minor_radius", "scale",
-                          "translate", "repair", "sign",        "backend",      "normals",      "crease_angle"};
+                          "translate", "repair", "sign",        "backend",      "surface",      "normals",
+                          "crease_angle"};
 const Names kRegionKeys{"name", "where"};
 const Names kDiscretizationKeys{"h",
                                 "delta",
@@ -508,7 +509,13 @@ SceneGeometry read_geometry(const Context& ctx, const toml::table& root) {
     g.repair = s.boolean("repair", false);
     g.sign = s.choice("sign", "auto", {"auto", "vdb", "winding"}, "sign method");
     g.backend = s.choice("backend", "exact", {"exact", "vdb"}, "distance backend");
+    g.surface = s.choice("surface", "auto", {"auto", "smooth", "flat"}, "surface kind");
     g.normals = s.choice("normals", "smooth", {"smooth", "face"}, "normal kind");
+    if (g.surface == "smooth" && g.normals == "face")
+      s.fail("normals", "\"face\" reads the polyhedron's facets, but surface = \"smooth\" curves them; use surface = \"flat\" for the "
+                        "polyhedron, or drop normals to read the smooth surface's own");
+    if (g.surface == "smooth" && g.backend == "vdb")
+      s.fail("backend", "\"vdb\" has no closest triangles to move onto the smooth surface; use backend = \"exact\" or surface = \"flat\"");
     g.crease_angle = s.number("crease_angle", 30.0, Bound::positive);
     if (g.crease_angle > 180.0) s.fail("crease_angle", "must be at most 180 degrees, got " + std::to_string(g.crease_angle));
   } else {
@@ -784,6 +791,7 @@ std::string render(const Scene& s, const LengthTexts& texts) {
                    {"repair", g.repair},
                    {"sign", g.sign},
                    {"backend", g.backend},
+                   {"surface", g.surface},
                    {"normals", g.normals},
                    {"crease_angle", g.crease_angle},
                    {"region", regions}};

@@ -67,7 +67,13 @@ struct SceneGeometry {
   bool repair = false;
   std::string sign = "auto";
   std::string backend = "exact";
-  /// Mesh only: the normal boundary data read at the closest point: "smooth" (per-corner normals
+  /// Mesh only: what the mesh stands for. "smooth": a curved surface through its vertices
+  /// (geometry/smooth_surface; creases above `crease_angle` stay sharp, planar faces stay flat)
+  /// that gives s, n, p and curvature; "flat": the polyhedron itself; "auto" (default): smooth
+  /// for a closed, consistently oriented mesh read with the exact backend and normals = "smooth",
+  /// flat otherwise.
+  std::string surface = "auto";
+  /// Mesh only, flat surface: the normal boundary data read at the closest point: "smooth" (per-corner normals
   /// interpolated across each triangle; edges sharper than `crease_angle` degrees stay sharp) or
   /// "face" (∇s: the facet's own normal wherever the closest point lies inside a facet, which
   /// makes a manufactured solution exact for the polyhedron but carries the facets' jumps into

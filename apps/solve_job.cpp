@@ -36,6 +36,7 @@
 #include "geometry/mesh_io.hpp"
 #include "geometry/mesh_preparation.hpp"
 #include "geometry/smooth_normals.hpp"
+#include "geometry/smooth_surface.hpp"
 #include "geometry/vdb_band.hpp"
 #include "geometry/vtk_writer.hpp"
 #include "geometry/winding_number.hpp"
@@ -554,6 +555,8 @@ class SolveRun {
   void load_and_prepare_mesh();
   void apply_region_rules();
   void build_band();
+  bool wants_smooth_surface() const;
+  void build_smooth_surface();
   void build_band_field();
   void check_feature_size();
   void log_system(const System& sys);
@@ -584,6 +587,7 @@ class SolveRun {
   std::vector<const SceneBoundary*> entry_of_;  // boundary entry of each region id (with a system)
   DistanceBand band_;
   std::unique_ptr<ExactDistance> exact_;
+  std::unique_ptr<SmoothSurface> smooth_surface_;
   std::unique_ptr<BandField> band_field_;
   std::unique_ptr<MeshFaces> mesh_faces_;
   std::unique_ptr<RegionRuleField> shape_rules_;
@@ -659,6 +663,7 @@ void SolveRun::prepare_mesh_geometry() {
     entry_of_ = match_boundary_entries(scene_, region_names_, used);
   }
   build_band();
+  build_smooth_surface();
   build_band_field();
   if (plan_.system) check_feature_size();
   domain_.field = field_;
@@ -715,7 +720,7 @@ void SolveRun::build_band() {
   const SignSource sign = geo_.sign == "vdb" ? SignSource::vdb : geo_.sign == "winding" ? SignSource::winding : SignSource::automatic;
   const DistanceBandOptions options{.voxel = h_, .half_width = plan_.band_half_width,
                                     .backend = geo_.backend == "vdb" ? DistanceBackend::vdb : DistanceBackend::exact, .sign = sign,
-                                    .closest_points = plan_.closest_points};
+                                    .closest_points = plan_.closest_points || wants_smooth_surface()};
   band_ = build_distance_band(mesh_, options, exact_.get(), [&](double f) { worker_progress_("exact distances", f); });
   json counts = {{"band_nodes", band_.active.size()}, {"half_width", plan_.band_half_width}, {"sign_method", band_.sign_method},
                  {"substages", to_json(band_.stages)}};
@@ -727,10 +732,48 @@ void SolveRun::build_band() {
   InterruptGuard::check("the signed distance");
 }
 
+// geometry.surface: "auto" takes the mesh as a smooth part where it can (scene.hpp).
+bool SolveRun::wants_smooth_surface() const {
+  if (geo_.surface != "auto") return geo_.surface == "smooth";
+  return geo_.backend == "exact" && geo_.normals == "smooth" && is_closed_and_oriented(mesh_);
+}
+
+void SolveRun::build_smooth_surface() {
+  const bool smooth = wants_smooth_surface();
+  report_["surface"] = {{"kind", smooth ? "smooth" : "flat"}, {"asked", geo_.surface}};
+  if (!smooth) {
+    if (geo_.surface == "auto")
+      log_.entry("smooth-surface") = {{"stage", "smooth-surface"}, {"status", "skipped"}, {"seconds", 0.0},
+                                      {"reason", "geometry.surface = \"auto\": the polyhedron, because the mesh is open or not consistently "
+                                                 "oriented, backend = \"vdb\", or normals = \"face\""}};
+    return;
+  }
+  progress_.begin("smooth surface");
+  const auto t0 = Clock::now();
+  smooth_surface_ = std::make_unique<SmoothSurface>(mesh_, *exact_, geo_.crease_angle);
+  project_band(*smooth_surface_, mesh_, band_);
+  const json counts = {{"crease_edges", smooth_surface_->crease_edges()},
+                       {"straightened_triangles", smooth_surface_->straightened()},
+                       {"max_deviation", smooth_surface_->max_deviation()},
+                       {"area", smooth_surface_->area()},
+                       {"enclosed_volume", smooth_surface_->volume()},
+                       {"band_nodes", band_.active.size()}};
+  report_["surface"].update(counts);
+  log_.ran("smooth-surface", seconds_since(t0), counts);
+  if (smooth_surface_->straightened() > 0)
+    warn(std::to_string(smooth_surface_->straightened()) + " triangles bend too sharply for a smooth patch and stay flat; refine the mesh "
+         "there, or lower geometry.crease_angle to keep those edges sharp");
+  progress_.end(std::to_string(smooth_surface_->crease_edges()) + " crease edges kept sharp, largest bulge " +
+                std::to_string(smooth_surface_->max_deviation()));
+  InterruptGuard::check("the smooth surface");
+}
+
 void SolveRun::build_band_field() {
   // Boundary data read the normal at the closest point: interpolated corner normals (creases
   // above the crease angle stay sharp) instead of the facets' jumping face normals.
-  if (plan_.closest_points && geo_.normals == "smooth") {
+  if (smooth_surface_) {  // s, n and p already on the smooth surface; off-lattice queries too
+    band_field_ = std::make_unique<BandField>(band_, smooth_surface_.get());
+  } else if (plan_.closest_points && geo_.normals == "smooth") {
     smooth_corners_ = corner_normals(mesh_, geo_.crease_angle);
     band_field_ = std::make_unique<BandField>(band_, exact_.get(),
                                               [this](int t, const Vec3& p) { return interpolated_normal(mesh_, smooth_corners_, t, p); });
@@ -741,22 +784,30 @@ void SolveRun::build_band_field() {
   if (plan_.system) {  // the crease patches, for the layer near sharp edges (nonlocal/consistent_layer)
     std::function<Vec3(int, const Vec3&)> normal;
     if (!smooth_corners_.empty()) normal = [this](int t, const Vec3& p) { return interpolated_normal(mesh_, smooth_corners_, t, p); };
-    mesh_faces_ = std::make_unique<MeshFaces>(mesh_, *exact_, *band_field_, geo_.crease_angle, std::move(normal));
+    mesh_faces_ = std::make_unique<MeshFaces>(mesh_, *exact_, *band_field_, geo_.crease_angle, std::move(normal), smooth_surface_.get());
     field_ = mesh_faces_.get();
   }
   domain_.bounds = band_field_->aligned_bounds(mesh_report_.bounds);
   domain_.dimension = 3;
   if (!plan_.curvature) return;
   const auto t0 = Clock::now();
-  vertex_curvature_ = vertex_curvatures(mesh_);
+  if (!smooth_surface_) vertex_curvature_ = vertex_curvatures(mesh_);
   domain_.principal_curvatures = [this](const Vec3& x) -> std::array<double, 2> {
     const SurfacePoint q = field_->query(x);
     if (q.triangle < 0) return {0.0, 0.0};
-    const CurvatureAt c = curvature_at(mesh_, vertex_curvature_, q.triangle, q.closest);
-    const double root = std::sqrt(std::max(0.0, c.mean * c.mean - c.gaussian));
-    return {c.mean + root, c.mean - root};
+    double mean = 0.0, gaussian = 0.0;
+    if (smooth_surface_) {  // the patch's own curvature at the closest point
+      const auto [u, v] = smooth_surface_->coordinates(q.triangle, q.closest);
+      const SurfaceCurvature c = smooth_surface_->curvature(q.triangle, u, v);
+      mean = c.mean, gaussian = c.gaussian;
+    } else {
+      const CurvatureAt c = curvature_at(mesh_, vertex_curvature_, q.triangle, q.closest);
+      mean = c.mean, gaussian = c.gaussian;
+    }
+    const double root = std::sqrt(std::max(0.0, mean * mean - gaussian));
+    return {mean + root, mean - root};
   };
-  log_.ran("curvature", seconds_since(t0), {{"vertices", mesh_.vertices.size()}});
+  log_.ran("curvature", seconds_since(t0), {{"vertices", mesh_.vertices.size()}, {"from", smooth_surface_ ? "smooth-surface" : "mesh-vertices"}});
 }
 
 void SolveRun::check_feature_size() {

@@ -8,6 +8,9 @@ add_library(nlgeo_geometry
   distance_band.cpp
   band_field.cpp
   smooth_normals.cpp
+  smooth_surface.cpp
+  surface_study.cpp
+  tessellation.cpp
   exact_distance.cpp
   mesh_check.cpp
   mesh_faces.cpp
@@ -25,4 +28,4 @@ add_library(nlgeo_geometry
 target_include_directories(nlgeo_geometry PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(nlgeo_geometry
   PUBLIC nlgeo_warnings
-  PRIVATE CGAL::CGAL OpenVDB::openvdb assimp::assimp TBB::tbb)
+  PRIVATE CGAL::CGAL OpenVDB::openvdb assimp::assimp TBB::tbb Eigen3::Eigen)

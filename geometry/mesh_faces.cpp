@@ -87,8 +87,8 @@ int crease_patches(const TriangleMesh& mesh, double crease_degrees, std::vector<
 }
 
 MeshFaces::MeshFaces(const TriangleMesh& mesh, const ExactDistance& exact, const DistanceField& base, double crease_degrees,
-                     std::function<Vec3(int, const Vec3&)> surface_normal)
-    : mesh_(mesh), exact_(exact), base_(base), surface_normal_(std::move(surface_normal)) {
+                     std::function<Vec3(int, const Vec3&)> surface_normal, const SmoothSurface* smooth)
+    : mesh_(mesh), exact_(exact), base_(base), surface_normal_(std::move(surface_normal)), smooth_(smooth) {
   patches_ = crease_patches(mesh, crease_degrees, patch_);
   triangles_of_patch_.resize(static_cast<std::size_t>(patches_));
   for (std::size_t t = 0; t < patch_.size(); ++t)
@@ -99,14 +99,23 @@ FaceSample MeshFaces::sample(int triangle, const Vec3& x) const {
   const auto& tri = mesh_.triangles[static_cast<std::size_t>(triangle)];
   const Vec3 p = closest_on_triangle(x, mesh_.vertices[static_cast<std::size_t>(tri[0])], mesh_.vertices[static_cast<std::size_t>(tri[1])],
                                      mesh_.vertices[static_cast<std::size_t>(tri[2])]);
+  FaceSample f;
+  f.region = mesh_.triangle_region.empty() ? 0 : mesh_.triangle_region[static_cast<std::size_t>(triangle)];
+  if (smooth_ != nullptr) {
+    const auto [u0, v0] = smooth_->coordinates(triangle, p);
+    const PatchFoot foot = smooth_->closest_on_patch(triangle, x, u0, v0);
+    f.closest = smooth_->point(triangle, foot.u, foot.v);
+    f.normal = smooth_->normal(triangle, foot.u, foot.v);
+    f.distance = std::sqrt(foot.squared_distance);
+    f.s = dot(x - f.closest, f.normal) < 0.0 ? -f.distance : f.distance;
+    return f;
+  }
   const Vec3 an = triangle_area_normal(mesh_, triangle);
   const Vec3 facet = (1.0 / norm(an)) * an;
-  FaceSample f;
   f.closest = p;
   f.distance = norm(x - p);
   f.s = dot(x - p, facet) < 0.0 ? -f.distance : f.distance;
   f.normal = surface_normal_ ? surface_normal_(triangle, p) : facet;
-  f.region = mesh_.triangle_region.empty() ? 0 : mesh_.triangle_region[static_cast<std::size_t>(triangle)];
   return f;
 }
 
@@ -123,7 +132,7 @@ FaceSample MeshFaces::face_query(int face, const Vec3& x) const {
 void MeshFaces::faces_near(const Vec3& x, double reach, std::vector<std::pair<int, FaceSample>>& out) const {
   if (face_count() == 0) return;
   std::vector<int> candidates;
-  exact_.triangles_near(x, reach, candidates);
+  exact_.triangles_near(x, reach + (smooth_ != nullptr ? smooth_->max_deviation() : 0.0), candidates);
   std::sort(candidates.begin(), candidates.end());  // a fixed order: ties go to the lowest triangle
   const std::size_t first = out.size();
   for (int t : candidates) {

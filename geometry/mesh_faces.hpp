@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "geometry/exact_distance.hpp"
+#include "geometry/smooth_surface.hpp"
 #include "geometry/surface_query.hpp"
 #include "geometry/triangle_mesh.hpp"
 
@@ -20,12 +21,14 @@ int crease_patches(const TriangleMesh& mesh, double crease_degrees, std::vector<
 /// `base` (the field the system reads: s, n, p and region) with the mesh's crease patches as its
 /// faces. A face sample is the closest point on the patch, the unit normal there (the facet's, or
 /// `surface_normal(triangle, p)`), the distance, s signed by the side of the facet, and the
-/// facet's region. A mesh whose creases leave one patch (a smooth organic part) reports no faces.
-/// The mesh, the exact backend and `base` must outlive it; thread-safe.
+/// facet's region. With a `smooth` surface the sample is its patch's instead: the closest point on
+/// the curved patch, its normal, and s signed by that normal. A mesh whose creases leave one patch
+/// (a smooth organic part) reports no faces.
+/// The mesh, the exact backend, `base` and `smooth` must outlive it; thread-safe.
 class MeshFaces final : public DistanceField {
  public:
   MeshFaces(const TriangleMesh& mesh, const ExactDistance& exact, const DistanceField& base, double crease_degrees,
-            std::function<Vec3(int triangle, const Vec3& p)> surface_normal = {});
+            std::function<Vec3(int triangle, const Vec3& p)> surface_normal = {}, const SmoothSurface* smooth = nullptr);
 
   SurfacePoint query(const Vec3& x) const override { return base_.query(x); }
   int face_count() const override { return patches_ > 1 ? patches_ : 0; }
@@ -43,6 +46,7 @@ class MeshFaces final : public DistanceField {
   const ExactDistance& exact_;
   const DistanceField& base_;
   std::function<Vec3(int, const Vec3&)> surface_normal_;
+  const SmoothSurface* smooth_;
   std::vector<int> patch_;
   std::vector<std::vector<int>> triangles_of_patch_;
   int patches_ = 0;

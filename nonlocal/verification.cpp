@@ -12,6 +12,7 @@
 #include "geometry/mesh_faces.hpp"
 #include "geometry/mesh_io.hpp"
 #include "geometry/smooth_normals.hpp"
+#include "geometry/smooth_surface.hpp"
 #include "nonlocal/solver.hpp"
 
 namespace nlgeo {
@@ -325,7 +326,8 @@ ProblemSpec manufactured_robin_spec(double h) {
 
 std::vector<VerifyRecord> verify_mesh(const std::string& mesh_file, const std::string& normals, const std::string& variant,
                                       const std::vector<double>& spacings) {
-  if (normals != "face" && normals != "smooth") throw ParameterError("unknown normals '" + normals + "'; use face or smooth");
+  if (normals != "face" && normals != "smooth" && normals != "surface")
+    throw ParameterError("unknown normals '" + normals + "'; use face, smooth or surface");
   if (variant != "consistent" && variant != "consistent-unsplit")
     throw ParameterError("unknown mesh verification variant '" + variant + "'; use consistent or consistent-unsplit");
   const TriangleMesh mesh = load_mesh(mesh_file);
@@ -350,9 +352,13 @@ std::vector<VerifyRecord> verify_mesh(const std::string& mesh_file, const std::s
     const ExactDistance& e_;
     const std::function<Vec3(int, const Vec3&)>& n_;
   } read(exact, normal);
-  const MeshFaces faces(mesh, exact, read, 30.0, normal);
+  // "surface": the smooth surface through the vertices, with its own s, n and p.
+  std::unique_ptr<SmoothSurface> smooth;
+  if (normals == "surface") smooth = std::make_unique<SmoothSurface>(mesh, exact, 30.0);
+  const DistanceField& base = smooth ? static_cast<const DistanceField&>(*smooth) : read;
+  const MeshFaces faces(mesh, exact, base, 30.0, normal, smooth.get());
   Domain dom;
-  dom.field = variant == "consistent" ? static_cast<const DistanceField*>(&faces) : &read;
+  dom.field = variant == "consistent" ? static_cast<const DistanceField*>(&faces) : &base;
   dom.bounds = bounding_box(mesh);
   const std::string name = std::filesystem::path(mesh_file).stem().string();
   std::vector<VerifyRecord> out;

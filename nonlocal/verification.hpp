@@ -77,8 +77,9 @@ std::unique_ptr<AnalyticShape> verification_shape(const std::string& name);
 
 /// 3D on a bundled mesh (data/meshes/NAME): the manufactured u* of verify_3d with Robin data
 /// (α = 1, u∞ = u* + ∇u*·n) read with the facets' own normals (`normals` = "face": u* is then the
-/// polyhedron's exact solution) or the interpolated corner normals ("smooth", creases above 30°
-/// kept), exact distances from the mesh, δ = ε = 3h, for each h; the crease patches split the
+/// polyhedron's exact solution), the interpolated corner normals ("smooth", creases above 30°
+/// kept), or the smooth surface through the vertices with its own s, n and p ("surface": u* is
+/// then that surface's exact solution), exact distances from the mesh, δ = ε = 3h, for each h; the crease patches split the
 /// layer near sharp edges. `variant` "consistent" or "consistent-unsplit" (one closest point per
 /// row). @throw InputError when the mesh cannot be read.
 std::vector<VerifyRecord> verify_mesh(const std::string& mesh_file, const std::string& normals, const std::string& variant,

@@ -98,10 +98,13 @@ TEST(SolveScenes, DefaultSceneBalancesHeatAndWritesReadableFields) {
   EXPECT_EQ(files.size(), 2U) << joined(files);  // solution.vti, report.json; no staging directory
   const json rep = report_of(dir);
   // Steady state: all the heat made inside leaves through the Robin surface (an exact identity of
-  // the discrete system up to the CG tolerance), and the source total is 10 |Ω| to the cut cells.
+  // the discrete system up to the CG tolerance), and the source total is 10 |Ω| to the cut cells,
+  // with Ω the smooth surface's (the default for a closed mesh), 1.1% more than the polyhedron's.
   const double sources = rep["balance"]["sources"], out = rep["flux"]["*"];
   EXPECT_NEAR(out, -sources, 1e-8 * sources);
-  EXPECT_NEAR(sources, 10.0 * rep["mesh"]["enclosed_volume"].get<double>(), 0.01 * sources);
+  ASSERT_EQ(rep["surface"]["kind"], "smooth");
+  EXPECT_NEAR(sources, 10.0 * rep["surface"]["enclosed_volume"].get<double>(), 0.005 * sources);  // measured +0.26%, +0.06% at h/2
+  EXPECT_GT(rep["surface"]["enclosed_volume"].get<double>(), 1.005 * rep["mesh"]["enclosed_volume"].get<double>());
   EXPECT_TRUE(rep["solver"]["converged"].get<bool>());
   EXPECT_EQ(rep["parameters"]["discretization"]["delta"].get<double>(), 0.12);  // "3h" at h = 0.04
   const json vti = read_vtk(dir.path() / "out" / "solution.vti", "solution");

@@ -1,0 +1,166 @@
+// The smooth surface through a mesh's vertices (geometry/smooth_surface): planar parts unchanged,
+// no cracks, faster convergence to the true shape than the polyhedron (orders from the coarse
+// end of `nlgeo verify surface`), a sign that holds on meshes too coarse for their bends, and a
+// band moved onto it exactly as queries are, for any thread count.
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+#include <cmath>
+#include <random>
+#include <unordered_map>
+
+#include "geometry/distance_band.hpp"
+#include "geometry/exact_distance.hpp"
+#include "geometry/mesh_io.hpp"
+#include "geometry/smooth_surface.hpp"
+#include "geometry/surface_study.hpp"
+#include "geometry/tessellation.hpp"
+#include "tests/test_support.hpp"
+
+namespace nlgeo {
+namespace {
+
+// A polyhedral part's smooth surface is the polyhedron: planar faces, straight creases.
+void expect_unchanged(const TriangleMesh& mesh, double tolerance) {
+  const ExactDistance exact(mesh);
+  const SmoothSurface smooth(mesh, exact, 30.0);
+  EXPECT_GT(smooth.crease_edges(), 0);
+  EXPECT_LT(smooth.max_deviation(), tolerance);
+  EXPECT_EQ(smooth.straightened(), 0);
+  EXPECT_NEAR(smooth.volume(), signed_volume(mesh), tolerance);
+  EXPECT_NEAR(smooth.area(), surface_area(mesh), tolerance);
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> unit(-0.2, 1.2);
+  for (int i = 0; i < 2000; ++i) {
+    const Vec3 x{unit(rng), unit(rng), unit(rng)};
+    const SurfacePoint f = exact.query(x), s = smooth.query(x);
+    ASSERT_NEAR(s.s, f.s, tolerance) << "at " << x[0] << " " << x[1] << " " << x[2];
+    ASSERT_LT(norm(s.closest - f.closest), 10.0 * tolerance);
+  }
+}
+
+TEST(SmoothSurface, PlanarFacesAndStraightCreasesStayAsTheyAre) {
+  TriangleMesh box;
+  for (int k = 0; k < 8; ++k) box.vertices.push_back({0.1 + 0.8 * (k & 1), 0.2 + 0.5 * ((k >> 1) & 1), 0.3 * ((k >> 2) & 1)});
+  for (const auto& t : nlgeo_test::kBoxTriangles) box.triangles.push_back({t[0], t[1], t[2]});
+  expect_unchanged(box, 1e-14);
+  // The bracket is turned off the axes; its faces are planar to 3e-8 in angle (measured from its
+  // facets), so its vertices' normals differ by that much and the patches bulge by 3e-9.
+  expect_unchanged(load_mesh(nlgeo_test::bundled("l_bracket.obj")), 1e-7);
+}
+
+TEST(SmoothSurface, NeighbouringPatchesMeetWithoutCracks) {
+  for (const TriangleMesh& mesh : {tessellate_torus({0.0, 0.0, 0.0}, 1.0, 0.4, 48, 16), load_mesh(nlgeo_test::bundled("spot.obj")),
+                                   tessellate_cylinder({0.0, 0.0, 0.0}, 0.5, 0.6, 32)}) {
+    const ExactDistance exact(mesh);
+    const SmoothSurface smooth(mesh, exact, 30.0);
+    EXPECT_GT(smooth.max_deviation(), 1e-4);
+    // Each edge's curve seen from both of its triangles, at s = 1/4, 1/2, 3/4.
+    std::unordered_map<std::uint64_t, std::pair<int, int>> first;  // edge → (triangle, local edge)
+    double worst = 0.0;
+    int shared = 0;
+    const auto along = [&](int t, int k, double s) {  // (u, v) of edge k at s: (s, 0), (1 − s, s), (0, 1 − s)
+      return k == 0 ? smooth.point(t, s, 0.0) : k == 1 ? smooth.point(t, 1.0 - s, s) : smooth.point(t, 0.0, 1.0 - s);
+    };
+    for (int t = 0; t < static_cast<int>(mesh.triangles.size()); ++t) {
+      for (int k = 0; k < 3; ++k) {
+        const int a = mesh.triangles[static_cast<std::size_t>(t)][static_cast<std::size_t>(k)];
+        const int b = mesh.triangles[static_cast<std::size_t>(t)][static_cast<std::size_t>((k + 1) % 3)];
+        const auto key = (static_cast<std::uint64_t>(std::min(a, b)) << 32) | static_cast<std::uint64_t>(std::max(a, b));
+        const auto it = first.find(key);
+        if (it == first.end()) {
+          first[key] = {t, k};
+          continue;
+        }
+        ++shared;
+        for (double s : {0.25, 0.5, 0.75})  // the other triangle runs the edge the other way
+          worst = std::max(worst, norm(along(t, k, s) - along(it->second.first, it->second.second, 1.0 - s)));
+      }
+    }
+    EXPECT_EQ(static_cast<std::size_t>(shared) * 2, mesh.triangles.size() * 3);  // closed: every edge seen twice
+    EXPECT_LT(worst, 1e-14);
+  }
+}
+
+// The coarse pair of each shape of `nlgeo verify surface`: the smooth surface converges at the
+// orders of its construction (distance 4 with exact normals, ≥ 3 with fitted ones; normals ≥ 2;
+// curvature 2; volume 4) where the polyhedron gives 2, 1, ≤ 1 and 2, and is far closer already.
+TEST(SmoothSurface, ConvergesToTheTrueShapeFasterThanThePolyhedron) {
+  for (const auto& [shape, coarse] : std::vector<std::pair<std::string, int>>{{"ball", 8}, {"ellipsoid", 8}, {"torus", 16}, {"cylinder", 8}}) {
+    const std::vector<SurfaceRecord> r = surface_study(shape, {coarse, 2 * coarse}, 8000);
+    ASSERT_EQ(r.size(), 2U);
+    const SurfaceErrors& flat = r[1].flat;
+    const SurfaceErrors& smooth = r[1].smooth;
+    SCOPED_TRACE(shape);
+    EXPECT_GT(smooth.order_s, 3.0);
+    EXPECT_GT(smooth.order_normal, 2.0);
+    EXPECT_GT(smooth.order_curvature, 1.7);
+    EXPECT_GT(smooth.order_volume, 3.5);
+    EXPECT_LT(flat.order_s, 2.3);  // the polyhedron's second order, for contrast
+    EXPECT_LT(smooth.s_max, flat.s_max / 10.0);
+    EXPECT_LT(smooth.normal_max, flat.normal_max / 5.0);
+    EXPECT_LT(smooth.volume, flat.volume / 20.0);
+  }
+}
+
+TEST(SmoothSurface, TheEllipsoidTruthIsOnTheSurfaceAndNormal) {
+  const Vec3 e{1.0, 0.7, 0.5};
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> unit(-1.2, 1.2);
+  for (int i = 0; i < 500; ++i) {
+    const Vec3 x{unit(rng), 0.75 * unit(rng), 0.55 * unit(rng)};
+    double mean = 0.0, gaussian = 0.0;
+    const SurfacePoint q = ellipsoid_truth(e, x, &mean, &gaussian);
+    if (std::abs(q.s) > 0.1) continue;
+    const Vec3 p = q.closest;
+    EXPECT_NEAR(p[0] * p[0] / 1.0 + p[1] * p[1] / 0.49 + p[2] * p[2] / 0.25, 1.0, 1e-12);
+    EXPECT_LT(norm(cross(x - p, q.normal)), 1e-10);  // x − p along the normal
+    EXPECT_GT(mean, 0.0);
+    EXPECT_GT(gaussian, 0.0);
+  }
+}
+
+TEST(SmoothSurface, TheSignHoldsOnMeshesTooCoarseForTheirBends) {
+  // A cube pushed onto a sphere with every edge read as smooth: bends of 70° per edge.
+  const TriangleMesh mesh = tessellate_ellipsoid({0.0, 0.0, 0.0}, {1.0, 1.0, 1.0}, 2);
+  const ExactDistance exact(mesh);
+  const SmoothSurface smooth(mesh, exact, 179.0);
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> unit(-1.5, 1.5);
+  int compared = 0;
+  for (int i = 0; i < 4000; ++i) {
+    const Vec3 x{unit(rng), unit(rng), unit(rng)};
+    const SurfacePoint f = exact.query(x), s = smooth.query(x);
+    ASSERT_TRUE(std::isfinite(s.s) && all_finite(s.normal) && std::abs(norm(s.normal) - 1.0) < 1e-9);
+    if (std::abs(f.s) <= 2.0 * smooth.max_deviation()) continue;
+    ++compared;
+    ASSERT_EQ(s.s < 0.0, f.s < 0.0) << "at " << x[0] << " " << x[1] << " " << x[2];
+  }
+  EXPECT_GT(compared, 1000);
+}
+
+TEST(SmoothSurface, ABandMovesOntoItAsQueriesDoForAnyThreadCount) {
+  const TriangleMesh mesh = load_mesh(nlgeo_test::bundled("spot.obj"));
+  const ExactDistance exact(mesh);
+  const SmoothSurface smooth(mesh, exact, 30.0);
+  const DistanceBandOptions options{.voxel = 0.05, .half_width = 0.15};
+  DistanceBand one = build_distance_band(mesh, options, &exact), two = one;
+  {
+    const tbb::global_control threads(tbb::global_control::max_allowed_parallelism, 1);
+    project_band(smooth, mesh, one);
+  }
+  {
+    const tbb::global_control threads(tbb::global_control::max_allowed_parallelism, 2);
+    project_band(smooth, mesh, two);
+  }
+  ASSERT_EQ(one.s, two.s);
+  ASSERT_EQ(one.triangle, two.triangle);
+  for (std::size_t a = 0; a < one.s.size(); a += 97) {
+    const SurfacePoint q = smooth.query(one.active.position(a));
+    ASSERT_EQ(q.s, one.s[a]);
+    ASSERT_EQ(q.closest, one.closest[a]);
+  }
+}
+
+}  // namespace
+}  // namespace nlgeo
