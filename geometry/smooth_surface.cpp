@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <numbers>
 #include <string>
 #include <unordered_map>
@@ -86,7 +87,8 @@ Vec3 crease_tangent(const Vec3& a, const Vec3& p, const Vec3& b) {
 struct QuadricFit {
   Vec3 normal{0.0, 0.0, 0.0};
   double mean = 0.0, gaussian = 0.0;
-  bool ok = false;
+  bool ok = false;         // the fit exists: its curvature is used
+  bool normal_ok = false;  // and its normal lies in the facets' cone: the edges bend by it
 };
 
 QuadricFit fit_quadric(const Vec3& p, const Vec3& n0, const std::vector<Vec3>& neighbours) {
@@ -124,6 +126,51 @@ QuadricFit fit_quadric(const Vec3& p, const Vec3& n0, const std::vector<Vec3>& n
   return fit;
 }
 
+// True when unit normal n lies in the cone of the facet normals around a vertex, widened to twice
+// its spread about its centre (seen in the tangent plane of n0): a fitted normal may extrapolate a
+// little beyond the facets at a patch's rim, but not tilt where every facet agrees, as along the
+// straight rulings of a CAD fillet, whose long edges would otherwise bend by length × tilt.
+bool within_facet_cone(const Vec3& n, const Vec3& n0, const std::vector<Vec3>& facets) {
+  using P2 = std::array<double, 2>;
+  const Vec3 helper = std::abs(n0[0]) < 0.6 ? Vec3{1.0, 0.0, 0.0} : Vec3{0.0, 1.0, 0.0};
+  const Vec3 t1 = normalized(cross(n0, helper)), t2 = cross(n0, t1);
+  std::vector<P2> q;
+  P2 c{0.0, 0.0};
+  for (const Vec3& f : facets) {
+    q.push_back({dot(f, t1), dot(f, t2)});
+    c = {c[0] + q.back()[0] / static_cast<double>(facets.size()), c[1] + q.back()[1] / static_cast<double>(facets.size())};
+  }
+  for (P2& p : q) p = {c[0] + 2.0 * (p[0] - c[0]), c[1] + 2.0 * (p[1] - c[1])};
+  std::sort(q.begin(), q.end());
+  const auto turn = [](const P2& o, const P2& a, const P2& b) { return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]); };
+  std::vector<P2> hull;  // Andrew's monotone chain, counter-clockwise
+  for (int pass = 0; pass < 2; ++pass) {
+    const std::size_t start = hull.size();
+    for (const P2& p : q) {
+      while (hull.size() >= start + 2 && turn(hull[hull.size() - 2], hull.back(), p) <= 0.0) hull.pop_back();
+      hull.push_back(p);
+    }
+    hull.pop_back();
+    std::reverse(q.begin(), q.end());
+  }
+  const P2 x{dot(n, t1), dot(n, t2)};
+  constexpr double kTolerance = 1e-9;
+  const auto segment_distance = [&](const P2& a, const P2& b) {
+    const double lx = b[0] - a[0], ly = b[1] - a[1], l2 = lx * lx + ly * ly;
+    const double t = l2 > 0.0 ? std::clamp(((x[0] - a[0]) * lx + (x[1] - a[1]) * ly) / l2, 0.0, 1.0) : 0.0;
+    return std::hypot(x[0] - a[0] - t * lx, x[1] - a[1] - t * ly);
+  };
+  if (hull.size() >= 3) {
+    bool inside = true;
+    for (std::size_t i = 0; i < hull.size(); ++i) inside = inside && turn(hull[i], hull[(i + 1) % hull.size()], x) >= 0.0;
+    if (inside) return true;
+  }
+  double nearest = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < hull.size(); ++i) nearest = std::min(nearest, segment_distance(hull[i], hull[(i + 1) % hull.size()]));
+  if (hull.empty() && !q.empty()) nearest = segment_distance(q[0], q[0]);
+  return nearest <= kTolerance;
+}
+
 // The mesh's edges and the normals and tangents their bumps are made of.
 struct EdgeBumps {
   const TriangleMesh& mesh;
@@ -133,6 +180,7 @@ struct EdgeBumps {
   std::unordered_map<std::uint64_t, QuadricFit> fitted;       // (vertex, patch) → the quadric fit
   std::unordered_map<int, std::vector<int>> crease_neighbours;
   std::unordered_map<std::uint64_t, Vec3> bump;  // edge → d (symmetric in its two vertices)
+  std::vector<std::vector<int>> triangles_of;     // vertex → its triangles (in patches)
   double smooth_cos = 1.0;
 
   int vertex(int t, int k) const { return mesh.triangles[static_cast<std::size_t>(t)][static_cast<std::size_t>(k % 3)]; }
@@ -147,19 +195,47 @@ struct EdgeBumps {
     return patch[static_cast<std::size_t>(a)] == patch[static_cast<std::size_t>(b)] &&
            dot(normalized(triangle_area_normal(mesh, a)), normalized(triangle_area_normal(mesh, b))) >= smooth_cos;
   }
+  // True when the neighbourhood of vertex a resolves the bend of its edge to b (in t's patch): the
+  // edge that continues it backwards beyond a (the most nearly opposite one, within 60°) is at
+  // most 3 times shorter. A long ruling of a CAD fillet ends among the short edges of a corner
+  // blend, whose averaged normal tilts; bending the ruling by that tilt would bulge it by its
+  // length times the tilt. Unresolved, that end adds no bend.
+  bool resolves(int a, int b, int t) const {
+    const Vec3 pa = position(a), u = normalized(position(b) - pa);
+    double best = 0.5, back = 0.0;
+    for (int s : triangles_of[static_cast<std::size_t>(a)]) {
+      if (patch[static_cast<std::size_t>(s)] != patch[static_cast<std::size_t>(t)]) continue;
+      for (int k = 0; k < 3; ++k) {
+        const int w = vertex(s, k);
+        if (w == a || w == b) continue;
+        const double c = -dot(normalized(position(w) - pa), u);
+        if (c > best) best = c, back = norm(position(w) - pa);
+      }
+    }
+    return back == 0.0 || norm(position(b) - pa) <= 3.0 * back;
+  }
+  // The crease curve's tangent at v for its edge along `chord`. No bend (the chord itself) at a
+  // corner, where the crease turns by more than the crease angle, and for the longer of two edges
+  // more than 3 times apart in length: one circle through the three points would then bend a
+  // straight CAD edge by its length times the turn into the arc beside it.
   Vec3 tangent_at(int v, const Vec3& chord) const {
     const auto it = crease_neighbours.find(v);
-    if (it == crease_neighbours.end() || it->second.size() != 2) return normalized(chord);  // a corner: no bend
+    if (it == crease_neighbours.end() || it->second.size() != 2) return normalized(chord);
     std::vector<int> nb = it->second;
     std::sort(nb.begin(), nb.end());
-    // A crease that turns by more than the crease angle at v has a corner there too.
     const Vec3 a = position(nb[0]), p = position(v), b = position(nb[1]);
     if (dot(normalized(p - a), normalized(b - p)) < smooth_cos) return normalized(chord);
+    const double la = norm(p - a), lb = norm(b - p), l = norm(chord);
+    if (std::max(la, lb) > 3.0 * std::min(la, lb) && l >= 0.999 * std::max(la, lb)) return normalized(chord);
     return crease_tangent(a, p, b);
   }
 
   EdgeBumps(const TriangleMesh& m, double crease_degrees) : mesh(m), smooth_cos(std::cos(crease_degrees * std::numbers::pi / 180.0)) {
     crease_patches(mesh, crease_degrees, patch);
+    triangles_of.resize(mesh.vertices.size());
+    for (int t = 0; t < static_cast<int>(mesh.triangles.size()); ++t)
+      if (patch[static_cast<std::size_t>(t)] >= 0)
+        for (int k = 0; k < 3; ++k) triangles_of[static_cast<std::size_t>(vertex(t, k))].push_back(t);
     for (int t = 0; t < static_cast<int>(mesh.triangles.size()); ++t) {  // in triangle order: deterministic sums
       if (patch[static_cast<std::size_t>(t)] < 0) continue;
       for (int k = 0; k < 3; ++k) {
@@ -184,7 +260,7 @@ struct EdgeBumps {
       Vec3 d;
       if (is_smooth(tris)) {
         const Vec3 na = vertex_normal(a, t), nb = vertex_normal(b, t);
-        d = -0.5 * (dot(e, na) * na - dot(e, nb) * nb);
+        d = -0.5 * ((resolves(a, b, t) ? dot(e, na) * na : Vec3{0.0, 0.0, 0.0}) - (resolves(b, a, t) ? dot(e, nb) * nb : Vec3{0.0, 0.0, 0.0}));
       } else {
         const Vec3 ta = tangent_at(a, e), tb = tangent_at(b, e);
         d = 0.5 * (dot(e, ta) * ta - dot(e, tb) * tb);
@@ -195,16 +271,12 @@ struct EdgeBumps {
   // The normal of vertex v in t's patch: the quadric fit's, or Max's where the fit is not possible.
   Vec3 vertex_normal(int v, int t) const {
     const auto it = fitted.find(corner_key(v, t));
-    return it != fitted.end() && it->second.ok ? it->second.normal : normalized(normal_sum.at(corner_key(v, t)));
+    return it != fitted.end() && it->second.normal_ok ? it->second.normal : normalized(normal_sum.at(corner_key(v, t)));
   }
   // Fits each (vertex, patch) to the vertices of its two rings of triangles in the patch.
   void fit_vertices() {
-    std::vector<std::vector<int>> triangles_of(mesh.vertices.size());
-    for (int t = 0; t < static_cast<int>(mesh.triangles.size()); ++t)
-      if (patch[static_cast<std::size_t>(t)] >= 0)
-        for (int k = 0; k < 3; ++k) triangles_of[static_cast<std::size_t>(vertex(t, k))].push_back(t);
     std::vector<int> ring;
-    std::vector<Vec3> points;
+    std::vector<Vec3> points, facets;
     for (const auto& [key, sum] : normal_sum) {
       const int v = static_cast<int>(key >> 32), P = static_cast<int>(key & 0xffffffffu);
       ring.assign(1, v);
@@ -220,7 +292,12 @@ struct EdgeBumps {
       points.clear();
       for (int w : ring)
         if (w != v) points.push_back(position(w));
-      fitted[key] = fit_quadric(position(v), normalized(sum), points);
+      QuadricFit fit = fit_quadric(position(v), normalized(sum), points);
+      facets.clear();
+      for (int t : triangles_of[static_cast<std::size_t>(v)])
+        if (patch[static_cast<std::size_t>(t)] == P) facets.push_back(normalized(triangle_area_normal(mesh, t)));
+      fit.normal_ok = fit.ok && within_facet_cone(fit.normal, normalized(sum), facets);
+      fitted[key] = fit;
     }
   }
   std::array<Vec3, 3> of_triangle(int t) const {

@@ -49,6 +49,19 @@ TEST(SmoothSurface, PlanarFacesAndStraightCreasesStayAsTheyAre) {
   expect_unchanged(load_mesh(nlgeo_test::bundled("l_bracket.obj")), 1e-7);
 }
 
+TEST(SmoothSurface, ACadTessellationDoesNotBulge) {
+  // The plate: long triangles across flat faces and along the rulings of its blends, next to the
+  // short ones of the blends' ends and the holes. Only the holes and blends may bend: the area
+  // moves by 0.04% and the volume by 0.22% (measured); the long edges stay straight.
+  const TriangleMesh mesh = load_mesh(nlgeo_test::bundled("plate_holes.STL"));
+  const ExactDistance exact(mesh);
+  const SmoothSurface smooth(mesh, exact, 30.0);
+  EXPECT_NEAR(smooth.area(), surface_area(mesh), 2e-3 * surface_area(mesh));
+  EXPECT_NEAR(smooth.volume(), signed_volume(mesh), 5e-3 * signed_volume(mesh));
+  EXPECT_LT(smooth.max_deviation(), 1.0);  // mm, on a 203 × 305 × 12.7 mm plate
+  EXPECT_LE(smooth.straightened(), 8);
+}
+
 TEST(SmoothSurface, NeighbouringPatchesMeetWithoutCracks) {
   for (const TriangleMesh& mesh : {tessellate_torus({0.0, 0.0, 0.0}, 1.0, 0.4, 48, 16), load_mesh(nlgeo_test::bundled("spot.obj")),
                                    tessellate_cylinder({0.0, 0.0, 0.0}, 0.5, 0.6, 32)}) {

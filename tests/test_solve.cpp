@@ -500,6 +500,9 @@ TEST(SolveBadInput, SceneErrorsNameFileLineAndKeyAndWriteNothing) {
   }
   const fs::path scene = dir.write("scene.toml", kBall);
   expect_refusal(dir, solve(dir, scene, {"--set", "discretization.hh=1"}), {"--set", "discretization.hh", "unknown key"});
+  // The facets' normals on a surface that curves them: contradictory, refused with the way out.
+  expect_refusal(dir, solve(dir, scene_file("manufactured_torus.toml"), {"--set", "geometry.surface=\"smooth\"", "--set", "geometry.normals=\"face\""}),
+                 {"geometry.normals", "surface = \"flat\""});
   // An error found after the output directory was made (the region names need the geometry)
   // removes the directory it created.
   const fs::path lid = dir.write("lid.toml", kBall + "[problem]\n[[problem.boundary]]\nregion = \"lid\"\ng = 0\n");
