@@ -31,6 +31,8 @@ struct SdfArgs {
   double horizon = 0.0;
   double sigma = 1.0;
   std::string backend = "exact";
+  std::string surface = "flat";
+  double crease_angle = 30.0;
   std::string sign = "auto";
   std::string kernel = "constant";
   std::string phase = "clamp";
@@ -154,6 +156,8 @@ int run_sdf_command(const SdfArgs& args) {
   settings.band = args.band;
   settings.horizon = args.horizon;
   settings.backend = args.backend == "vdb" ? DistanceBackend::vdb : DistanceBackend::exact;
+  settings.surface = args.surface;
+  settings.crease_angle = args.crease_angle;
   settings.sign = args.sign == "vdb" ? SignSource::vdb : args.sign == "winding" ? SignSource::winding : SignSource::automatic;
   settings.layer = {.kernel = parse_layer_kernel(args.kernel), .epsilon = args.epsilon, .sigma = args.sigma};
   settings.phase = parse_phase_field(args.phase);
@@ -223,6 +227,13 @@ Command register_sdf(CLI::App& app) {
   cmd->add_option("--horizon", args->horizon, "nonlocal horizon delta the band must cover, world units (default 0: none)");
   cmd->add_option("--backend", args->backend, "exact: exact closest-point distances in the OpenVDB band; vdb: OpenVDB values")
       ->check(CLI::IsMember({"exact", "vdb"}))
+      ->capture_default_str();
+  cmd->add_option("--surface", args->surface,
+                  "flat: the distance to the mesh itself; smooth: to the smooth surface through its vertices (creases above "
+                  "--crease-angle kept); auto: smooth for a closed, consistently oriented mesh")
+      ->check(CLI::IsMember({"flat", "smooth", "auto"}))
+      ->capture_default_str();
+  cmd->add_option("--crease-angle", args->crease_angle, "dihedral angle in degrees above which an edge stays sharp (--surface smooth)")
       ->capture_default_str();
   cmd->add_option("--sign", args->sign, "auto: flood fill for closed meshes, winding number for open ones")
       ->check(CLI::IsMember({"auto", "vdb", "winding"}))

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <sstream>
 
 #include "apps/geometry_warnings.hpp"
@@ -12,6 +13,8 @@
 #include "geometry/band_field.hpp"
 #include "geometry/curvature.hpp"
 #include "geometry/errors.hpp"
+#include "geometry/exact_distance.hpp"
+#include "geometry/smooth_surface.hpp"
 
 namespace nlgeo::app {
 namespace {
@@ -50,6 +53,12 @@ void resolve(SdfSettings& s) {
         << "horizon = " << needed << "); use --band " << needed + 2.0 * s.voxel << " or more";
     throw ParameterError(msg.str());
   }
+  if (s.surface != "flat" && s.surface != "smooth" && s.surface != "auto")
+    throw ParameterError("--surface: unknown '" + s.surface + "'; use flat (the polyhedron), smooth or auto");
+  if (s.surface == "smooth" && s.backend != DistanceBackend::exact)
+    throw ParameterError("--surface smooth moves the exact closest points onto the smooth surface; use --backend exact or --surface flat");
+  if (!(s.crease_angle > 0.0 && s.crease_angle <= 180.0))
+    throw ParameterError("--crease-angle must be in (0, 180] degrees, got " + std::to_string(s.crease_angle));
   // Region ids and curvature need each node's closest triangle: only the exact backend has it.
   if (s.backend != DistanceBackend::exact)
     for (const char* f : {"region", "curvature"})
@@ -58,17 +67,27 @@ void resolve(SdfSettings& s) {
                              "drop it from --fields or use --backend exact");
 }
 
-/// Mean curvature and the Jacobian |J| = 1 + 2Hs + Ks² at each band node's closest point.
-void curvature_at_nodes(const TriangleMesh& mesh, const DistanceBand& band, std::vector<double>& mean, std::vector<double>& jacobian) {
-  const VertexCurvature vc = vertex_curvatures(mesh);
+/// Mean curvature and the Jacobian |J| = 1 + 2Hs + Ks² at each band node's closest point: the
+/// smooth surface's where the band was moved onto it, else the mesh's vertex curvatures.
+void curvature_at_nodes(const TriangleMesh& mesh, const SmoothSurface* smooth, const DistanceBand& band, std::vector<double>& mean,
+                        std::vector<double>& jacobian) {
+  const VertexCurvature vc = smooth != nullptr ? VertexCurvature{} : vertex_curvatures(mesh);
   const std::size_t n = band.active.size();
   mean.resize(n);
   jacobian.resize(n);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
     for (std::size_t a = range.begin(); a != range.end(); ++a) {
-      const CurvatureAt c = curvature_at(mesh, vc, band.triangle[a], band.closest[a]);
-      mean[a] = c.mean;
-      jacobian[a] = layer_jacobian(c.mean, c.gaussian, band.s[a]);
+      double h = 0.0, k = 0.0;
+      if (smooth != nullptr) {
+        const auto [u, v] = smooth->coordinates(band.triangle[a], band.closest[a]);
+        const SurfaceCurvature c = smooth->curvature(band.triangle[a], u, v);
+        h = c.mean, k = c.gaussian;
+      } else {
+        const CurvatureAt c = curvature_at(mesh, vc, band.triangle[a], band.closest[a]);
+        h = c.mean, k = c.gaussian;
+      }
+      mean[a] = h;
+      jacobian[a] = layer_jacobian(h, k, band.s[a]);
     }
   });
 }
@@ -179,20 +198,35 @@ SdfResult run_sdf(TriangleMesh mesh, SdfSettings settings) {
 
   poll("the signed distance");
   t0 = Clock::now();
+  const bool smooth = settings.surface == "smooth" || (settings.surface == "auto" && exact && is_closed_and_oriented(prepared));
   const bool need_closest = wants(settings, "normal") || wants(settings, "closest") || wants(settings, "region") ||
-                            wants(settings, "curvature") || (settings.curvature && exact);
+                            wants(settings, "curvature") || (settings.curvature && exact) || smooth;
   const DistanceBandOptions band_options{.voxel = settings.voxel, .half_width = settings.band, .backend = settings.backend,
                                          .sign = settings.sign, .closest_points = need_closest};
-  result.band = build_distance_band(prepared, band_options, nullptr, [&](double) { poll("the exact distances"); });
+  const std::unique_ptr<ExactDistance> exact_distance = exact ? std::make_unique<ExactDistance>(prepared) : nullptr;
+  result.band = build_distance_band(prepared, band_options, exact_distance.get(), [&](double) { poll("the exact distances"); });
   const double band_seconds = seconds_since(t0);
   stages.push_back({{"stage", "signed-distance"}, {"status", "run"}, {"seconds", band_seconds},
                     {"substages", to_json(result.band.stages)}, {"active_voxels", result.band.active.size()}});
+
+  poll("the smooth surface");
+  t0 = Clock::now();
+  std::unique_ptr<SmoothSurface> surface;
+  if (smooth) {
+    surface = std::make_unique<SmoothSurface>(prepared, *exact_distance, settings.crease_angle);
+    project_band(*surface, prepared, result.band);
+  }
+  nlohmann::json surface_stage = {{"stage", "smooth-surface"}, {"status", smooth ? "run" : "skipped"}, {"seconds", smooth ? seconds_since(t0) : 0.0}};
+  if (surface)
+    surface_stage.update({{"crease_edges", surface->crease_edges()}, {"straightened_triangles", surface->straightened()},
+                          {"max_deviation", surface->max_deviation()}, {"area", surface->area()}, {"enclosed_volume", surface->volume()}});
+  stages.push_back(surface_stage);
 
   std::vector<double> mean_curvature, jacobian;
   const bool curvature = exact && (settings.curvature || wants(settings, "curvature"));
   poll("the curvature");
   t0 = Clock::now();
-  if (curvature) curvature_at_nodes(prepared, result.band, mean_curvature, jacobian);
+  if (curvature) curvature_at_nodes(prepared, surface.get(), result.band, mean_curvature, jacobian);
   stages.push_back({{"stage", "curvature"}, {"status", curvature ? "run" : "skipped"}, {"seconds", curvature ? seconds_since(t0) : 0.0}});
 
   t0 = Clock::now();
@@ -200,7 +234,8 @@ SdfResult run_sdf(TriangleMesh mesh, SdfSettings settings) {
   const bool layer_or_phase = wants(settings, "layer") || wants(settings, "phase");
   stages.push_back({{"stage", "boundary-layer+phase-field"}, {"status", layer_or_phase ? "run" : "skipped"}, {"seconds", seconds_since(t0)}});
 
-  result.area = area_identity(result.band.s, result.band.active.grid.cell_volume(), settings.layer, surface_area(prepared), jacobian);
+  result.area = area_identity(result.band.s, result.band.active.grid.cell_volume(), settings.layer,
+                              surface ? surface->area() : surface_area(prepared), jacobian);
   result.warnings = geometry_warnings(settings, result);
 
   nlohmann::json& r = result.report;

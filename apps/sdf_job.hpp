@@ -23,6 +23,11 @@ struct SdfSettings {
   double horizon = 0.0;
   DistanceBackend backend = DistanceBackend::exact;
   SignSource sign = SignSource::automatic;
+  /// What the mesh stands for: "flat" (the polyhedron: the distance to the mesh itself, the
+  /// default), "smooth" (the smooth surface through its vertices, geometry/smooth_surface) or
+  /// "auto" (smooth for a closed, consistently oriented mesh with the exact backend).
+  std::string surface = "flat";
+  double crease_angle = 30.0;
   BoundaryLayerOptions layer{};
   PhaseField phase = PhaseField::clamp;
   /// Fields to compute: sdf, normal, closest, layer, phase, region, curvature. Empty: the

@@ -10,7 +10,6 @@ add_library(nlgeo_geometry
   smooth_normals.cpp
   smooth_surface.cpp
   surface_study.cpp
-  tessellation.cpp
   exact_distance.cpp
   mesh_check.cpp
   mesh_faces.cpp

@@ -142,4 +142,15 @@ TriangleMesh tessellate_torus(Vec3 center, Vec3 axis, double R, double r, int n_
 /// @throws ParameterError as make_box.
 TriangleMesh tessellate_box(Vec3 min, Vec3 max);
 
+/// An ellipsoid centred at `center` with the given semi-axes along x, y, z: a cube's six faces cut
+/// into n × n squares (two triangles each, equal-angle spacing) and pushed onto the surface, so
+/// that no vertex is a pole. Closed, welded, outward-oriented, 12 n² triangles, one region.
+/// @throws ParameterError for n < 1 or a semi-axis that is not positive.
+TriangleMesh tessellate_ellipsoid(const Vec3& center, const Vec3& semi_axes, int n);
+
+/// A capped cylinder about the z axis: n segments around, rings along the side about as far apart
+/// as the segments, each cap a fan around its centre. Closed, outward-oriented, one region.
+/// @throws ParameterError for n < 3 or a radius or half length that is not positive.
+TriangleMesh tessellate_cylinder(const Vec3& center, double radius, double half_length, int n);
+
 }  // namespace nlgeo

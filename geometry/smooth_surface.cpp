@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <limits>
 #include <numbers>
 #include <string>
@@ -63,6 +64,16 @@ double closest_on_edge(const Vec3& a, const Vec3& e, const Vec3& d, const Vec3& 
   }
   best_d2 = squared_norm(a + s * e + (s * (1.0 - s)) * d - x);
   return s;
+}
+
+// The bump d of a smooth edge e = p_b − p_a with vertex normals n_a, n_b: half of Phong
+// tessellation's, d = −½[(e·n_a) n_a − (e·n_b) n_b], so that with exact normals the edge curve is
+// within O(h⁴) of a circle; an end that does not resolve the edge's bend adds none. (Nagata's
+// bump, whose end tangents are perpendicular to the normals, was measured too: 4x closer on the
+// ball with its exact normals, but 2x farther on the ellipsoid and the torus with fitted ones,
+// whose errors it divides by the small angle between the normals.)
+Vec3 smooth_bump(const Vec3& e, const Vec3& na, const Vec3& nb, bool a_resolves, bool b_resolves) {
+  return -0.5 * ((a_resolves ? dot(e, na) * na : Vec3{0.0, 0.0, 0.0}) - (b_resolves ? dot(e, nb) * nb : Vec3{0.0, 0.0, 0.0}));
 }
 
 // Max's weights: the vertex normal that is exact for vertices on a sphere (N. Max, 1999).
@@ -181,12 +192,48 @@ struct EdgeBumps {
   std::unordered_map<int, std::vector<int>> crease_neighbours;
   std::unordered_map<std::uint64_t, Vec3> bump;  // edge → d (symmetric in its two vertices)
   std::vector<std::vector<int>> triangles_of;     // vertex → its triangles (in patches)
+  std::vector<std::array<int, 3>> sector;         // per corner: its vertex's sector (lowest triangle)
   double smooth_cos = 1.0;
 
   int vertex(int t, int k) const { return mesh.triangles[static_cast<std::size_t>(t)][static_cast<std::size_t>(k % 3)]; }
   Vec3 position(int v) const { return mesh.vertices[static_cast<std::size_t>(v)]; }
+  // A vertex has one normal per sector: per fan of its triangles joined across smooth edges, so a
+  // crease that ends inside a patch (a dart) keeps its two sides apart, as smoothing groups do.
   std::uint64_t corner_key(int v, int t) const {
-    return (static_cast<std::uint64_t>(v) << 32) | static_cast<std::uint64_t>(patch[static_cast<std::size_t>(t)]);
+    int k = 0;
+    while (vertex(t, k) != v) ++k;
+    return (static_cast<std::uint64_t>(v) << 32) | static_cast<std::uint64_t>(sector[static_cast<std::size_t>(t)][static_cast<std::size_t>(k)]);
+  }
+  // Numbers each vertex's sectors by their lowest triangle.
+  void find_sectors() {
+    sector.assign(mesh.triangles.size(), {-1, -1, -1});
+    std::vector<int> parent;
+    for (int v = 0; v < static_cast<int>(mesh.vertices.size()); ++v) {
+      const std::vector<int>& fan = triangles_of[static_cast<std::size_t>(v)];
+      parent.resize(fan.size());
+      for (std::size_t i = 0; i < fan.size(); ++i) parent[i] = static_cast<int>(i);
+      const auto root = [&](int i) {
+        while (parent[static_cast<std::size_t>(i)] != i) i = parent[static_cast<std::size_t>(i)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])];
+        return i;
+      };
+      for (std::size_t i = 0; i < fan.size(); ++i) {
+        for (int k = 0; k < 3; ++k) {
+          if (vertex(fan[i], k) != v) continue;
+          for (int w : {vertex(fan[i], k + 1), vertex(fan[i], k + 2)}) {
+            const std::vector<int>& tris = users.at(edge_key(v, w));
+            if (!is_smooth(tris)) continue;
+            const int other = tris[0] == fan[i] ? tris[1] : tris[0];
+            const auto j = static_cast<int>(std::find(fan.begin(), fan.end(), other) - fan.begin());
+            parent[static_cast<std::size_t>(root(static_cast<int>(i)))] = root(j);
+          }
+        }
+      }
+      std::vector<int> lowest(fan.size(), std::numeric_limits<int>::max());
+      for (std::size_t i = 0; i < fan.size(); ++i) lowest[static_cast<std::size_t>(root(static_cast<int>(i)))] = std::min(lowest[static_cast<std::size_t>(root(static_cast<int>(i)))], fan[i]);
+      for (std::size_t i = 0; i < fan.size(); ++i)
+        for (int k = 0; k < 3; ++k)
+          if (vertex(fan[i], k) == v) sector[static_cast<std::size_t>(fan[i])][static_cast<std::size_t>(k)] = lowest[static_cast<std::size_t>(root(static_cast<int>(i)))];
+    }
   }
   // Smooth: two triangles of one patch that bend less than the crease angle.
   bool is_smooth(const std::vector<int>& tris) const {
@@ -236,12 +283,15 @@ struct EdgeBumps {
     for (int t = 0; t < static_cast<int>(mesh.triangles.size()); ++t)
       if (patch[static_cast<std::size_t>(t)] >= 0)
         for (int k = 0; k < 3; ++k) triangles_of[static_cast<std::size_t>(vertex(t, k))].push_back(t);
+    for (int t = 0; t < static_cast<int>(mesh.triangles.size()); ++t)
+      if (patch[static_cast<std::size_t>(t)] >= 0)
+        for (int k = 0; k < 3; ++k) users[edge_key(vertex(t, k), vertex(t, k + 1))].push_back(t);
+    find_sectors();
     for (int t = 0; t < static_cast<int>(mesh.triangles.size()); ++t) {  // in triangle order: deterministic sums
       if (patch[static_cast<std::size_t>(t)] < 0) continue;
       for (int k = 0; k < 3; ++k) {
         Vec3& n = normal_sum[corner_key(vertex(t, k), t)];
         n = n + max_weight(position(vertex(t, k)), position(vertex(t, k + 1)), position(vertex(t, k + 2)));
-        users[edge_key(vertex(t, k), vertex(t, k + 1))].push_back(t);
       }
     }
     fit_vertices();
@@ -259,8 +309,7 @@ struct EdgeBumps {
       const Vec3 e = position(b) - position(a);
       Vec3 d;
       if (is_smooth(tris)) {
-        const Vec3 na = vertex_normal(a, t), nb = vertex_normal(b, t);
-        d = -0.5 * ((resolves(a, b, t) ? dot(e, na) * na : Vec3{0.0, 0.0, 0.0}) - (resolves(b, a, t) ? dot(e, nb) * nb : Vec3{0.0, 0.0, 0.0}));
+        d = smooth_bump(e, vertex_normal(a, t), vertex_normal(b, t), resolves(a, b, t), resolves(b, a, t));
       } else {
         const Vec3 ta = tangent_at(a, e), tb = tangent_at(b, e);
         d = 0.5 * (dot(e, ta) * ta - dot(e, tb) * tb);
@@ -273,29 +322,40 @@ struct EdgeBumps {
     const auto it = fitted.find(corner_key(v, t));
     return it != fitted.end() && it->second.normal_ok ? it->second.normal : normalized(normal_sum.at(corner_key(v, t)));
   }
-  // Fits each (vertex, patch) to the vertices of its two rings of triangles in the patch.
+  // Fits each (vertex, sector) to the vertices of the triangles two smooth edges from its sector.
   void fit_vertices() {
-    std::vector<int> ring;
+    std::vector<int> ring, reached, frontier, next;
     std::vector<Vec3> points, facets;
     for (const auto& [key, sum] : normal_sum) {
-      const int v = static_cast<int>(key >> 32), P = static_cast<int>(key & 0xffffffffu);
-      ring.assign(1, v);
-      for (int pass = 0; pass < 2; ++pass) {
-        const std::size_t end = ring.size();
-        for (std::size_t i = 0; i < end; ++i)
-          for (int t : triangles_of[static_cast<std::size_t>(ring[i])])
-            if (patch[static_cast<std::size_t>(t)] == P)
-              for (int k = 0; k < 3; ++k) ring.push_back(vertex(t, k));
-        std::sort(ring.begin(), ring.end());
-        ring.erase(std::unique(ring.begin(), ring.end()), ring.end());
+      const int v = static_cast<int>(key >> 32), S = static_cast<int>(key & 0xffffffffu);
+      reached.clear();
+      for (int t : triangles_of[static_cast<std::size_t>(v)])
+        if (corner_key(v, t) == key) reached.push_back(t);
+      const std::vector<int> own = reached;
+      frontier = reached;
+      for (int depth = 0; depth < 2; ++depth) {
+        next.clear();
+        for (int t : frontier)
+          for (int k = 0; k < 3; ++k) {
+            const std::vector<int>& tris = users.at(edge_key(vertex(t, k), vertex(t, k + 1)));
+            if (!is_smooth(tris)) continue;
+            const int other = tris[0] == t ? tris[1] : tris[0];
+            if (std::find(reached.begin(), reached.end(), other) == reached.end()) reached.push_back(other), next.push_back(other);
+          }
+        frontier.swap(next);
       }
+      (void)S;
+      ring.clear();
+      for (int t : reached)
+        for (int k = 0; k < 3; ++k) ring.push_back(vertex(t, k));
+      std::sort(ring.begin(), ring.end());
+      ring.erase(std::unique(ring.begin(), ring.end()), ring.end());
       points.clear();
       for (int w : ring)
         if (w != v) points.push_back(position(w));
       QuadricFit fit = fit_quadric(position(v), normalized(sum), points);
       facets.clear();
-      for (int t : triangles_of[static_cast<std::size_t>(v)])
-        if (patch[static_cast<std::size_t>(t)] == P) facets.push_back(normalized(triangle_area_normal(mesh, t)));
+      for (int t : own) facets.push_back(normalized(triangle_area_normal(mesh, t)));
       fit.normal_ok = fit.ok && within_facet_cone(fit.normal, normalized(sum), facets);
       fitted[key] = fit;
     }

@@ -11,7 +11,6 @@
 #include "geometry/errors.hpp"
 #include "geometry/exact_distance.hpp"
 #include "geometry/smooth_surface.hpp"
-#include "geometry/tessellation.hpp"
 
 namespace nlgeo {
 
@@ -58,7 +57,7 @@ Truth truth_of(const std::string& shape) {
   } else if (shape == "torus") {
     const double R = 1.0, r = 0.4;
     std::shared_ptr<AnalyticShape> torus = make_torus({0.0, 0.0, 0.0}, {0.0, 0.0, 1.0}, R, r);
-    t.mesh = [=](int n) { return tessellate_torus({0.0, 0.0, 0.0}, R, r, 3 * n, n); };
+    t.mesh = [=](int n) { return tessellate_torus({0.0, 0.0, 0.0}, {0.0, 0.0, 1.0}, R, r, 3 * n, n); };
     t.at = [=](const Vec3& x, double* mean) {
       const SurfacePoint q = torus->query(x);
       const double rho = std::hypot(q.closest[0], q.closest[1]);

@@ -297,6 +297,34 @@ TEST(Cli, SdfBandCoversTheLargerOfLayerAndHorizon) {
   }
 }
 
+TEST(Cli, SdfReadsTheMeshAsItsSmoothSurfaceWhenAsked) {
+  // The torus mesh: flat by default (the distance to the mesh itself), the smooth surface through
+  // its vertices with --surface smooth; the area identity then holds against that surface's area.
+  Workspace ws;
+  std::vector<nlohmann::json> reports;
+  for (const char* surface : {"flat", "smooth"}) {
+    const RunResult r = ws.run({"sdf", bundled("torus.obj").string(), "--voxel", "0.04", "--surface", surface, "--fields", "sdf,curvature",
+                                "--quiet", "--report", ws.out("r.json").string()});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    std::ifstream in(ws.out("r.json"));
+    reports.push_back(nlohmann::json::parse(in));
+  }
+  const auto stage = [](const nlohmann::json& j) {
+    for (const auto& s : j["stages"])
+      if (s["stage"] == "smooth-surface") return s;
+    return nlohmann::json();
+  };
+  EXPECT_EQ(stage(reports[0])["status"], "skipped");
+  ASSERT_EQ(stage(reports[1])["status"], "run");
+  const double flat_area = reports[0]["area_identity"]["mesh_area"], smooth_area = reports[1]["area_identity"]["mesh_area"];
+  EXPECT_EQ(smooth_area, stage(reports[1])["area"].get<double>());
+  EXPECT_GT(smooth_area, flat_area * 1.001);  // the facets cut the tube's chords: the polyhedron's area is smaller
+  EXPECT_LT(std::abs(reports[1]["area_identity"]["relative_error_curvature_corrected"].get<double>()), 0.01);
+  const RunResult bad = ws.run({"sdf", bundled("torus.obj").string(), "--voxel", "0.04", "--surface", "smooth", "--backend", "vdb"});
+  EXPECT_EQ(bad.exit_code, 3);
+  EXPECT_NE(bad.err.find("--backend exact"), std::string::npos) << bad.err;
+}
+
 TEST(Cli, SdfRepairsADirtyMeshFirstWhenAsked) {
   Workspace ws;
   const RunResult r = ws.run({"sdf", bundled("Spider_binary.stl").string(), "--voxel", "0.1", "--repair", "--fields", "sdf",

@@ -9,12 +9,12 @@
 #include <random>
 #include <unordered_map>
 
+#include "geometry/analytic_shapes.hpp"
 #include "geometry/distance_band.hpp"
 #include "geometry/exact_distance.hpp"
 #include "geometry/mesh_io.hpp"
 #include "geometry/smooth_surface.hpp"
 #include "geometry/surface_study.hpp"
-#include "geometry/tessellation.hpp"
 #include "tests/test_support.hpp"
 
 namespace nlgeo {
@@ -40,10 +40,7 @@ void expect_unchanged(const TriangleMesh& mesh, double tolerance) {
 }
 
 TEST(SmoothSurface, PlanarFacesAndStraightCreasesStayAsTheyAre) {
-  TriangleMesh box;
-  for (int k = 0; k < 8; ++k) box.vertices.push_back({0.1 + 0.8 * (k & 1), 0.2 + 0.5 * ((k >> 1) & 1), 0.3 * ((k >> 2) & 1)});
-  for (const auto& t : nlgeo_test::kBoxTriangles) box.triangles.push_back({t[0], t[1], t[2]});
-  expect_unchanged(box, 1e-14);
+  expect_unchanged(tessellate_box({0.1, 0.2, 0.0}, {0.9, 0.7, 0.3}), 1e-14);
   // The bracket is turned off the axes; its faces are planar to 3e-8 in angle (measured from its
   // facets), so its vertices' normals differ by that much and the patches bulge by 3e-9.
   expect_unchanged(load_mesh(nlgeo_test::bundled("l_bracket.obj")), 1e-7);
@@ -63,7 +60,7 @@ TEST(SmoothSurface, ACadTessellationDoesNotBulge) {
 }
 
 TEST(SmoothSurface, NeighbouringPatchesMeetWithoutCracks) {
-  for (const TriangleMesh& mesh : {tessellate_torus({0.0, 0.0, 0.0}, 1.0, 0.4, 48, 16), load_mesh(nlgeo_test::bundled("spot.obj")),
+  for (const TriangleMesh& mesh : {tessellate_torus({0.0, 0.0, 0.0}, {0.0, 0.0, 1.0}, 1.0, 0.4, 48, 16), load_mesh(nlgeo_test::bundled("spot.obj")),
                                    tessellate_cylinder({0.0, 0.0, 0.0}, 0.5, 0.6, 32)}) {
     const ExactDistance exact(mesh);
     const SmoothSurface smooth(mesh, exact, 30.0);
@@ -170,8 +167,10 @@ TEST(SmoothSurface, ABandMovesOntoItAsQueriesDoForAnyThreadCount) {
   ASSERT_EQ(one.triangle, two.triangle);
   for (std::size_t a = 0; a < one.s.size(); a += 97) {
     const SurfacePoint q = smooth.query(one.active.position(a));
-    ASSERT_EQ(q.s, one.s[a]);
-    ASSERT_EQ(q.closest, one.closest[a]);
+    // The band starts from its own flat closest triangle (a neighbour where the flat foot is on
+    // a shared edge): the same foot to round-off.
+    ASSERT_NEAR(q.s, one.s[a], 1e-12);
+    ASSERT_LT(norm(q.closest - one.closest[a]), 1e-10);
   }
 }
 
