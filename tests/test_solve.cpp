@@ -118,8 +118,8 @@ TEST(SolveScenes, DefaultSceneBalancesHeatAndWritesReadableFields) {
 
 TEST(SolveScenes, ManufacturedSolutionOnAMeshConvergesUnderRefinement) {
   // Coarse end of `bash scripts/refine.sh data/scenes/manufactured_torus.toml ...` (README table:
-  // L2 2.0e-2, 9.7e-3 at h = 0.05, 0.04, order 3.2; the error depends on how the grid meets the
-  // mesh, so the band asked for is only "at least first order").
+  // L2 5.4e-3, 3.5e-3 at h = 0.05, 0.04, order 1.98, on the mesh's smooth surface, whose own
+  // normals the data read, so u* is exact for it and the order is the discretisation's, 2).
   std::vector<double> l2;
   for (const char* h : {"0.05", "0.04"}) {
     const TempDir dir("solve-mms");
@@ -131,8 +131,8 @@ TEST(SolveScenes, ManufacturedSolutionOnAMeshConvergesUnderRefinement) {
     EXPECT_LE(rep["solver"]["outer_iterations"].get<int>(), 3);  // g is linear in u: Newton is exact
   }
   const double order = std::log(l2[0] / l2[1]) / std::log(0.05 / 0.04);
-  EXPECT_GT(order, 1.0) << "L2 " << l2[0] << " -> " << l2[1];
-  EXPECT_LT(l2[1], 2e-2);
+  EXPECT_GT(order, 1.5) << "L2 " << l2[0] << " -> " << l2[1];
+  EXPECT_LT(l2[1], 5e-3);
 }
 
 TEST(SolveScenes, TwoRegionPartReportsBalancedFluxPerRegion) {
