@@ -176,6 +176,13 @@ int run_verify(const VerifyArgs& args) {
     for (const std::string normals : {"face", "smooth", "surface"})
       add("3D mesh spot.obj, " + normals + " normals, Robin, delta = eps = 3h, variant consistent",
           verify_mesh(meshes + "spot.obj", normals, "consistent", spot_hs));
+    // The smooth surface of meshes whose truth is known (u* is that surface's solution): an
+    // ellipsoid, and a cylinder whose rims are creases.
+    const std::vector<double> known_hs = q ? std::vector<double>{1.0 / 16, 1.0 / 24} : std::vector<double>{1.0 / 16, 1.0 / 24, 1.0 / 32, 1.0 / 48, 1.0 / 64};
+    add("3D mesh of an ellipsoid (0.5, 0.35, 0.25; n = 16, 3 072 triangles) read as a smooth surface, Robin, delta = eps = 3h",
+        verify_mesh(tessellate_ellipsoid({0.0, 0.0, 0.0}, {0.5, 0.35, 0.25}, 16), "ellipsoid-16", "surface", "consistent", known_hs));
+    add("3D mesh of a cylinder (radius 0.4, height 0.8; 64 segments, rims kept sharp) read as a smooth surface, Robin, delta = eps = 3h",
+        verify_mesh(tessellate_cylinder({0.0, 0.0, 0.0}, 0.4, 0.4, 64), "cylinder-64", "surface", "consistent", known_hs));
     // The smooth surface of a mesh of a smooth part (u* is that surface's solution).
     add("3D mesh torus.obj read as a smooth surface (its own normals), Robin, delta = eps = 3h, variant consistent",
         verify_mesh(meshes + "torus.obj", "surface", "consistent", q ? std::vector<double>{1.0 / 16, 1.0 / 24} : spot_hs));

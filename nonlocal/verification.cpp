@@ -326,11 +326,15 @@ ProblemSpec manufactured_robin_spec(double h) {
 
 std::vector<VerifyRecord> verify_mesh(const std::string& mesh_file, const std::string& normals, const std::string& variant,
                                       const std::vector<double>& spacings) {
+  return verify_mesh(load_mesh(mesh_file), std::filesystem::path(mesh_file).stem().string(), normals, variant, spacings);
+}
+
+std::vector<VerifyRecord> verify_mesh(const TriangleMesh& mesh, const std::string& name, const std::string& normals,
+                                      const std::string& variant, const std::vector<double>& spacings) {
   if (normals != "face" && normals != "smooth" && normals != "surface")
     throw ParameterError("unknown normals '" + normals + "'; use face, smooth or surface");
   if (variant != "consistent" && variant != "consistent-unsplit")
     throw ParameterError("unknown mesh verification variant '" + variant + "'; use consistent or consistent-unsplit");
-  const TriangleMesh mesh = load_mesh(mesh_file);
   const ExactDistance exact(mesh);
   const std::vector<std::array<Vec3, 3>> corners = normals == "smooth" ? corner_normals(mesh, 30.0) : std::vector<std::array<Vec3, 3>>{};
   std::function<Vec3(int, const Vec3&)> normal;
@@ -360,7 +364,6 @@ std::vector<VerifyRecord> verify_mesh(const std::string& mesh_file, const std::s
   Domain dom;
   dom.field = variant == "consistent" ? static_cast<const DistanceField*>(&faces) : &base;
   dom.bounds = bounding_box(mesh);
-  const std::string name = std::filesystem::path(mesh_file).stem().string();
   std::vector<VerifyRecord> out;
   for (double h : spacings) {
     const auto t0 = std::chrono::steady_clock::now();

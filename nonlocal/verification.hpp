@@ -84,6 +84,9 @@ std::unique_ptr<AnalyticShape> verification_shape(const std::string& name);
 /// row). @throw InputError when the mesh cannot be read.
 std::vector<VerifyRecord> verify_mesh(const std::string& mesh_file, const std::string& normals, const std::string& variant,
                                       const std::vector<double>& spacings);
+/// The same on a mesh in memory, named `name` in the records.
+std::vector<VerifyRecord> verify_mesh(const TriangleMesh& mesh, const std::string& name, const std::string& normals,
+                                      const std::string& variant, const std::vector<double>& spacings);
 
 /// The 3D studies' manufactured Robin problem (vc-local, default treatment, quintic kernel) at grid
 /// spacing h with δ = ε = 3h: source −Δu*, α = 1, u∞ = u* + ∇u*·n with n the normal the data are

@@ -15,6 +15,7 @@
 #include "geometry/mesh_io.hpp"
 #include "geometry/smooth_surface.hpp"
 #include "geometry/surface_study.hpp"
+#include "nonlocal/verification.hpp"
 #include "tests/test_support.hpp"
 
 namespace nlgeo {
@@ -111,6 +112,19 @@ TEST(SmoothSurface, ConvergesToTheTrueShapeFasterThanThePolyhedron) {
     EXPECT_LT(smooth.normal_max, flat.normal_max / 5.0);
     EXPECT_LT(smooth.volume, flat.volume / 20.0);
   }
+}
+
+// The coarse pairs of `nlgeo verify mesh` on meshes whose truth is known, read as their smooth
+// surface with its own normals (u* exact for it): second order (measured 2.10 for the ellipsoid,
+// 1.71 and 2.23 for the cylinder, whose crease rims split the layer).
+TEST(SmoothSurface, AManufacturedProblemConvergesOnItAtSecondOrder) {
+  const auto ellipsoid = verify_mesh(tessellate_ellipsoid({0.0, 0.0, 0.0}, {0.5, 0.35, 0.25}, 16), "ellipsoid", "surface", "consistent",
+                                     {1.0 / 16, 1.0 / 24});
+  EXPECT_GT(ellipsoid[1].order_l2, 1.7) << ellipsoid[0].l2 << " -> " << ellipsoid[1].l2;
+  const auto cylinder = verify_mesh(tessellate_cylinder({0.0, 0.0, 0.0}, 0.4, 0.4, 64), "cylinder", "surface", "consistent",
+                                    {1.0 / 16, 1.0 / 32});
+  EXPECT_GT(cylinder[1].order_l2, 1.6) << cylinder[0].l2 << " -> " << cylinder[1].l2;
+  EXPECT_LT(cylinder[1].l2, 3e-4);
 }
 
 TEST(SmoothSurface, TheEllipsoidTruthIsOnTheSurfaceAndNormal) {
