@@ -218,7 +218,8 @@ TEST(SolveScenes, SmoothNormalsMakeMeshDataInsensitiveToHowTheGridMeetsTheFacets
   for (const char* shift : {"[0, 0, 0]", "[0.01, 0.01, 0.01]", "[0.02, 0, 0.02]"}) {
     for (const char* normals : {"smooth", "face"}) {
       const TempDir run("solve-normals-run");
-      const RunResult r = solve(run, scene, {"--set", std::string("geometry.translate=") + shift, "--set", std::string("geometry.normals=") + normals});
+      const RunResult r = solve(run, scene, {"--set", std::string("geometry.translate=") + shift, "--set", std::string("geometry.normals=") + normals,
+                                             "--set", "geometry.surface=\"flat\""});  // the polyhedron's normals, both ways
       ASSERT_EQ(r.exit_code, 0) << r.err;
       (std::string(normals) == "smooth" ? smooth : face).push_back(report_of(run)["errors"]["l2"].get<double>());
     }
