@@ -73,6 +73,7 @@ const Names kDiscretizationKeys{"h",
                                 "cut_cells",
                                 "jacobian",
                                 "tangential_correction",
+                                "face_split",
                                 "reconstruct_boundary_value",
                                 "phase",
                                 "source_weight_phase",
@@ -615,6 +616,7 @@ SceneDiscretization read_discretization(const Context& ctx, const toml::table& r
   d.cut_cells = s.boolean("cut_cells", d.cut_cells);
   d.jacobian = s.boolean("jacobian", d.jacobian);
   d.tangential_correction = s.boolean("tangential_correction", d.tangential_correction);
+  d.face_split = s.boolean("face_split", d.face_split);
   d.reconstruct_boundary_value = s.boolean("reconstruct_boundary_value", d.reconstruct_boundary_value);
   d.phase = s.choice("phase", d.phase, {"clamp", "tanh"}, "phase");
   d.source_weight_phase = s.boolean("source_weight_phase", d.source_weight_phase);
@@ -810,6 +812,7 @@ std::string render(const Scene& s, const LengthTexts& texts) {
                          {"cut_cells", d.cut_cells},
                          {"jacobian", d.jacobian},
                          {"tangential_correction", d.tangential_correction},
+                         {"face_split", d.face_split},
                          {"reconstruct_boundary_value", d.reconstruct_boundary_value},
                          {"phase", d.phase},
                          {"source_weight_phase", d.source_weight_phase},

@@ -103,6 +103,9 @@ struct SceneDiscretization {
   bool cut_cells = true;
   bool jacobian = false;
   bool tangential_correction = true;
+  /// Near edges and corners, one layer weight per face (ζ = (N Nᵀ)⁻¹ λ, each with its own face's
+  /// data); false: one closest point per row (the ablation `consistent-unsplit` of verify).
+  bool face_split = true;
   bool reconstruct_boundary_value = true;
   /// DDM phase field ("clamp" | "tanh") and source weight (φ when true, 1 when false).
   std::string phase = "clamp";

@@ -876,6 +876,7 @@ void SolveRun::compile_problem() {
   spec_.cut_cells = disc_.cut_cells;
   spec_.jacobian = disc_.jacobian;
   spec_.tangential_correction = disc_.tangential_correction;
+  spec_.face_split = disc_.face_split;
   spec_.reconstruct_boundary_value = disc_.reconstruct_boundary_value;
   spec_.phase = parse_phase_field(disc_.phase);
   spec_.source_weight_phase = disc_.source_weight_phase;

@@ -93,6 +93,7 @@ epsilon = "2.5 h"
 kernel = "gaussian"
 mu = 0.05
 cut_cells = false
+face_split = false
 
 [problem]
 formulation = "vc-nonlocal"
@@ -148,6 +149,7 @@ fields = ["solution", "error", "sdf"]
   EXPECT_EQ(d.mu, 0.05);
   EXPECT_EQ(d.kernel, "gaussian");
   EXPECT_FALSE(d.cut_cells);
+  EXPECT_FALSE(d.face_split);
   EXPECT_TRUE(d.moment_correction);  // defaults
   EXPECT_EQ(d.layer, "consistent");
   EXPECT_EQ(d.sigma, 1.0);

@@ -137,7 +137,9 @@ TEST(SolveScenes, ManufacturedSolutionOnAMeshConvergesUnderRefinement) {
 
 TEST(SolveScenes, TwoRegionPartReportsBalancedFluxPerRegion) {
   const TempDir dir("solve-plate");
-  const RunResult r = solve(dir, scene_file("plate_two_regions.toml"), {"--set", "discretization.h=2", "--set", "discretization.delta=2.5h"});
+  // The polyhedron, whose facets the expected area below sums (the smooth surface moves it 0.04%).
+  const RunResult r = solve(dir, scene_file("plate_two_regions.toml"),
+                            {"--set", "discretization.h=2", "--set", "discretization.delta=2.5h", "--set", "geometry.surface=\"flat\""});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json rep = report_of(dir);
   const double holes = rep["flux"]["holes"], outside = rep["flux"]["outside"];
@@ -294,6 +296,23 @@ nlgeo::app::Scene scene_text(const std::string& text, const std::vector<std::str
 }
 
 const std::string kBall = "[geometry]\nshape = \"ball\"\nradius = 0.5\n[discretization]\nh = 0.05\n";
+
+TEST(SolveScenes, FaceSplitIsASceneKeyAndOnByDefault) {
+  // A box, Robin cooling: the layer is split by face near its edges unless the scene says not.
+  const std::string box = "[geometry]\nshape = \"box\"\nmin = [0, 0, 0]\nmax = [1, 0.8, 0.7]\n[discretization]\nh = 0.0625\n"
+                          "[problem]\nsource = 1\n[[problem.boundary]]\ntype = \"robin\"\nalpha = 1\n";
+  std::vector<long> terms;
+  for (const char* split : {"true", "false"}) {
+    const TempDir dir("solve-face-split");
+    const RunResult r = solve(dir, dir.write("box.toml", box), {"--set", std::string("discretization.face_split=") + split});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const json rep = report_of(dir);
+    terms.push_back(stage(rep, "boundary-layer")["face_terms"].get<long>());
+    EXPECT_EQ(rep["parameters"]["discretization"]["face_split"].get<bool>(), std::string(split) == "true");
+  }
+  EXPECT_GT(terms[0], 0);
+  EXPECT_EQ(terms[1], 0);
+}
 
 TEST(Planner, DistanceOnlySceneBuildsNoOperator) {
   const auto plan = nlgeo::app::make_plan(scene_text(kBall + "[output]\nfields = [\"sdf\", \"layer\"]\n"));
