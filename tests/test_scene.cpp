@@ -168,7 +168,7 @@ fields = ["solution", "error", "sdf"]
   EXPECT_EQ(p.boundary[0].type, "robin");
   EXPECT_EQ(p.boundary[0].alpha, 2.0);
   EXPECT_EQ(p.boundary[0].u_inf.text, "x");
-  EXPECT_EQ(p.boundary[0].where, "scene.toml:30");
+  EXPECT_EQ(p.boundary[0].where, "scene.toml:31");
   EXPECT_EQ(p.boundary[1].region, "*");
   EXPECT_EQ(p.boundary[1].g.text, "-u*u");
   EXPECT_EQ(p.boundary[1].dg_du.text, "-2*u");
