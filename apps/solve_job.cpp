@@ -555,7 +555,7 @@ class SolveRun {
   void load_and_prepare_mesh();
   void apply_region_rules();
   void build_band();
-  bool wants_smooth_surface() const;
+  bool wants_smooth_surface();
   void build_smooth_surface();
   void build_band_field();
   void check_feature_size();
@@ -588,6 +588,7 @@ class SolveRun {
   DistanceBand band_;
   std::unique_ptr<ExactDistance> exact_;
   std::unique_ptr<SmoothSurface> smooth_surface_;
+  bool smooth_ = false, smooth_decided_ = false;
   std::unique_ptr<BandField> band_field_;
   std::unique_ptr<MeshFaces> mesh_faces_;
   std::unique_ptr<RegionRuleField> shape_rules_;
@@ -733,9 +734,13 @@ void SolveRun::build_band() {
 }
 
 // geometry.surface: "auto" takes the mesh as a smooth part where it can (scene.hpp).
-bool SolveRun::wants_smooth_surface() const {
-  if (geo_.surface != "auto") return geo_.surface == "smooth";
-  return geo_.backend == "exact" && geo_.normals == "smooth" && is_closed_and_oriented(mesh_);
+bool SolveRun::wants_smooth_surface() {
+  if (!smooth_decided_) {  // once: the closedness test walks every edge
+    smooth_ = geo_.surface != "auto" ? geo_.surface == "smooth"
+                                     : geo_.backend == "exact" && geo_.normals == "smooth" && is_closed_and_oriented(mesh_);
+    smooth_decided_ = true;
+  }
+  return smooth_;
 }
 
 void SolveRun::build_smooth_surface() {

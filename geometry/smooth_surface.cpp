@@ -193,6 +193,7 @@ struct EdgeBumps {
   std::unordered_map<std::uint64_t, Vec3> bump;  // edge → d (symmetric in its two vertices)
   std::vector<std::vector<int>> triangles_of;     // vertex → its triangles (in patches)
   std::vector<std::array<int, 3>> sector;         // per corner: its vertex's sector (lowest triangle)
+  std::vector<Vec3> facet;                        // unit facet normals, computed once
   double smooth_cos = 1.0;
 
   int vertex(int t, int k) const { return mesh.triangles[static_cast<std::size_t>(t)][static_cast<std::size_t>(k % 3)]; }
@@ -240,7 +241,7 @@ struct EdgeBumps {
     if (tris.size() != 2) return false;
     const int a = tris[0], b = tris[1];
     return patch[static_cast<std::size_t>(a)] == patch[static_cast<std::size_t>(b)] &&
-           dot(normalized(triangle_area_normal(mesh, a)), normalized(triangle_area_normal(mesh, b))) >= smooth_cos;
+           dot(facet[static_cast<std::size_t>(a)], facet[static_cast<std::size_t>(b)]) >= smooth_cos;
   }
   // True when the neighbourhood of vertex a resolves the bend of its edge to b (in t's patch): the
   // edge that continues it backwards beyond a (the most nearly opposite one, within 60°) is at
@@ -279,6 +280,8 @@ struct EdgeBumps {
 
   EdgeBumps(const TriangleMesh& m, double crease_degrees) : mesh(m), smooth_cos(std::cos(crease_degrees * std::numbers::pi / 180.0)) {
     crease_patches(mesh, crease_degrees, patch);
+    facet.resize(mesh.triangles.size());
+    for (std::size_t t = 0; t < facet.size(); ++t) facet[t] = normalized(triangle_area_normal(mesh, static_cast<int>(t)));
     triangles_of.resize(mesh.vertices.size());
     for (int t = 0; t < static_cast<int>(mesh.triangles.size()); ++t)
       if (patch[static_cast<std::size_t>(t)] >= 0)
@@ -327,7 +330,7 @@ struct EdgeBumps {
     std::vector<int> ring, reached, frontier, next;
     std::vector<Vec3> points, facets;
     for (const auto& [key, sum] : normal_sum) {
-      const int v = static_cast<int>(key >> 32), S = static_cast<int>(key & 0xffffffffu);
+      const int v = static_cast<int>(key >> 32);
       reached.clear();
       for (int t : triangles_of[static_cast<std::size_t>(v)])
         if (corner_key(v, t) == key) reached.push_back(t);
@@ -344,7 +347,6 @@ struct EdgeBumps {
           }
         frontier.swap(next);
       }
-      (void)S;
       ring.clear();
       for (int t : reached)
         for (int k = 0; k < 3; ++k) ring.push_back(vertex(t, k));
@@ -355,7 +357,7 @@ struct EdgeBumps {
         if (w != v) points.push_back(position(w));
       QuadricFit fit = fit_quadric(position(v), normalized(sum), points);
       facets.clear();
-      for (int t : own) facets.push_back(normalized(triangle_area_normal(mesh, t)));
+      for (int t : own) facets.push_back(facet[static_cast<std::size_t>(t)]);
       fit.normal_ok = fit.ok && within_facet_cone(fit.normal, normalized(sum), facets);
       fitted[key] = fit;
     }
