@@ -1,38 +1,59 @@
-cmake_minimum_required(VERSION 3.20)
+cmake_minimum_required(VERSION 3.21)
 project(nlgeo VERSION 0.1.0 LANGUAGES CXX)
 
-# Top-level-only switches; nothing here leaks into consumers as global flags.
+include(GNUInstallDirs)
+
+# Switches. Warnings, -Werror, sanitizers and the default build type apply only when nlgeo is the
+# top-level project: a parent project that adds it with add_subdirectory keeps its own flags.
+option(NLGEO_BUILD_APPS "Build the nlgeo command (needs CLI11, toml++, muparser, nlohmann_json)" ON)
+option(NLGEO_BUILD_TESTS "Build the GoogleTest suites (needs the apps)" ${PROJECT_IS_TOP_LEVEL})
+option(NLGEO_BUILD_PYTHON "Build the Python module when pybind11 and NumPy are found" ON)
 option(NLGEO_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
 option(NLGEO_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
-option(NLGEO_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(NLGEO_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; bash scripts/setup.sh fuzz)" OFF)
+option(BUILD_SHARED_LIBS "Build nlgeo's libraries as shared libraries" ON)
+# Debian's OpenVDB ships only a find module, FindOpenVDB.cmake, in this folder.
+set(NLGEO_OPENVDB_MODULE_DIR "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB"
+    CACHE PATH "Folder holding FindOpenVDB.cmake")
 
-if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
-  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+if(PROJECT_IS_TOP_LEVEL)
+  if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+    set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+  endif()
+  set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+  # Installed programs find the installed libraries next to them.
+  file(RELATIVE_PATH nlgeo_bin_to_lib "${CMAKE_INSTALL_FULL_BINDIR}" "${CMAKE_INSTALL_FULL_LIBDIR}")
+  set(CMAKE_INSTALL_RPATH "$ORIGIN/${nlgeo_bin_to_lib}")
 endif()
-set(CMAKE_CXX_STANDARD 20)
-set(CMAKE_CXX_STANDARD_REQUIRED ON)
-set(CMAKE_CXX_EXTENSIONS OFF)
-set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
-# Debian's OpenVDB ships only a find module.
-list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
-
+list(APPEND CMAKE_MODULE_PATH ${NLGEO_OPENVDB_MODULE_DIR})
 find_package(TBB REQUIRED)
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(CGAL REQUIRED)
+# FindOpenVDB sets BUILD_SHARED_LIBS ON in our scope (docs/design.md section 9): keep ours.
+set(nlgeo_shared_libs ${BUILD_SHARED_LIBS})
 find_package(OpenVDB REQUIRED)
+set(BUILD_SHARED_LIBS ${nlgeo_shared_libs})
 find_package(assimp REQUIRED)
-find_package(CLI11 REQUIRED)
-find_package(nlohmann_json REQUIRED)
-find_package(muparser CONFIG REQUIRED)
-find_package(tomlplusplus CONFIG REQUIRED)
+if(NLGEO_BUILD_APPS OR NLGEO_BUILD_TESTS OR NLGEO_FUZZ)
+  find_package(CLI11 REQUIRED)
+  find_package(nlohmann_json REQUIRED)
+  find_package(muparser CONFIG REQUIRED)
+  find_package(tomlplusplus CONFIG REQUIRED)
+endif()
 
 include(cmake/warnings.cmake)
 
 add_subdirectory(geometry)
 add_subdirectory(nonlocal)
-add_subdirectory(apps)
+if(NLGEO_BUILD_APPS OR NLGEO_BUILD_TESTS)
+  add_subdirectory(apps)
+endif()
+if(NLGEO_BUILD_PYTHON AND (NLGEO_BUILD_APPS OR NLGEO_BUILD_TESTS) AND EXISTS ${PROJECT_SOURCE_DIR}/python/CMakeLists.txt)
+  add_subdirectory(python)
+endif()
+
+include(cmake/package.cmake)
 
 if(NLGEO_BUILD_TESTS)
   enable_testing()

@@ -1,5 +1,5 @@
-# The command's pieces that tests use directly (expressions, scenes, the planner, the solve job);
-# the nlgeo executable links them.
+# The command's pieces that tests and the Python module use directly (expressions, scenes, the
+# planner, the sdf and solve jobs); the nlgeo executable links them.
 add_library(nlgeo_app STATIC
   expression.cpp
   scene.cpp
@@ -9,9 +9,14 @@ add_library(nlgeo_app STATIC
   json_report.cpp
   geometry_warnings.cpp
   domain_checks.cpp
+  sdf_job.cpp
 )
+nlgeo_cxx(nlgeo_app)
+# Position-independent so that the Python module (a shared object) can link it.
+set_target_properties(nlgeo_app PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(nlgeo_app PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(nlgeo_app PUBLIC nlgeo_geometry nlgeo_nonlocal nlgeo_warnings nlohmann_json::nlohmann_json PRIVATE muparser::muparser tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json TBB::tbb)
+target_link_libraries(nlgeo_app PUBLIC nlgeo_geometry nlgeo_nonlocal nlohmann_json::nlohmann_json
+                                PRIVATE nlgeo_warnings muparser::muparser tomlplusplus::tomlplusplus TBB::tbb)
 
 add_executable(nlgeo
   main.cpp
@@ -20,9 +25,9 @@ add_executable(nlgeo
   cmd_bench.cpp
   bench_solve.cpp
   cmd_verify.cpp
-  sdf_job.cpp
   cmd_solve.cpp
 )
 target_link_libraries(nlgeo PRIVATE nlgeo_app nlgeo_geometry nlgeo_nonlocal nlgeo_warnings CLI11::CLI11
                                     nlohmann_json::nlohmann_json TBB::tbb)
+nlgeo_cxx(nlgeo)
 target_compile_definitions(nlgeo PRIVATE NLGEO_DATA_DIR="${PROJECT_SOURCE_DIR}/data")

@@ -1,5 +1,7 @@
-# GoogleTest suites, one executable per area, each registered with CTest as one test so that
-# expensive fixtures (bands of real meshes) are built once per suite.
+# GoogleTest suites, one executable per area. Each TEST is its own CTest test (gtest_discover_tests,
+# listed when ctest runs), so `ctest -R Suite.Name` selects one property and `ctest -j` spreads a
+# long suite over the cores.
+include(GoogleTest)
 find_package(Python3 COMPONENTS Interpreter)
 
 function(nlgeo_test name)
@@ -8,8 +10,8 @@ function(nlgeo_test name)
                                         nlohmann_json::nlohmann_json TBB::tbb)
   target_compile_definitions(${name} PRIVATE NLGEO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              NLGEO_BINARY="$<TARGET_FILE:nlgeo>")
-  add_test(NAME ${name} COMMAND ${name} --gtest_brief=1)
-  set_tests_properties(${name} PROPERTIES WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  gtest_discover_tests(${name} EXTRA_ARGS --gtest_brief=1 WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+                       DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${name})
 endfunction()
 
 nlgeo_test(test_geometry_basics test_geometry_basics.cpp)
@@ -43,3 +45,12 @@ nlgeo_test(test_bad_input test_bad_input.cpp)
 target_link_libraries(test_bad_input PRIVATE tomlplusplus::tomlplusplus)
 add_dependencies(test_bad_input nlgeo)
 nlgeo_test(test_edges test_edges.cpp)
+
+# The installed CMake package, used by a project of its own (tests/consumer). Not under the
+# sanitizers: the consumer is built without them and could not load instrumented libraries.
+if(NOT NLGEO_SANITIZE)
+  add_test(NAME package_consumer
+           COMMAND ${CMAKE_COMMAND} -DBUILD=${PROJECT_BINARY_DIR} -DWORK=${CMAKE_CURRENT_BINARY_DIR}/consumer
+                   -DCXX=${CMAKE_CXX_COMPILER} -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
+  set_tests_properties(package_consumer PROPERTIES LABELS package TIMEOUT 300)
+endif()
