@@ -40,7 +40,9 @@ Run robin_ball(double h, double delta) {
   BoundaryCondition bc;
   bc.kind = BoundaryKind::robin;
   bc.alpha = 1.0;
-  bc.ambient = [shape](const Vec3& p, const Vec3&, double) { return manufactured_u(p) + dot(manufactured_gradient(p), shape->query(p).normal); };
+  bc.ambient = [shape](const Vec3& p, const Vec3&, double) {
+    return manufactured_u(p) + dot(manufactured_gradient(p), shape->query(p).normal);
+  };
   spec.boundary = {bc};
   Run run;
   const auto t0 = Clock::now();
@@ -76,7 +78,8 @@ int bench_solve(double target_points, const std::string& csv) {
       const Run r = robin_ball(delta / ratio, delta);
       std::fprintf(out, "%8.4f %10.5f %8.1f %10zu %10d %10.3e\n", delta, delta / ratio, ratio, r.points, r.iterations, r.l2);
       char line[256];
-      std::snprintf(line, sizeof line, "iterations,%g,%g,%zu,%d,%g,,%g\n", delta, delta / ratio, r.points, r.iterations, r.build + r.solve, r.l2);
+      std::snprintf(line, sizeof line, "iterations,%g,%g,%zu,%d,%g,,%g\n", delta, delta / ratio, r.points, r.iterations, r.build + r.solve,
+                    r.l2);
       rows += line;
     }
   }
@@ -88,9 +91,11 @@ int bench_solve(double target_points, const std::string& csv) {
     std::printf("  %-24s %8.2f s%s\n", name.c_str(), seconds,
                 name == "tangential correction" ? ("  (" + std::to_string(big.tangential_passes) + " fixed-point passes)").c_str() : "");
   std::printf("  %-24s %8.2f s  (%d CG iterations)\n", "solve", big.solve, big.iterations);
-  std::printf("  points %zu, total %.2f s, peak memory %.2f GiB, L2 error %.3e\n", big.points, big.build + big.solve, peak_rss_gib(), big.l2);
+  std::printf("  points %zu, total %.2f s, peak memory %.2f GiB, L2 error %.3e\n", big.points, big.build + big.solve, peak_rss_gib(),
+              big.l2);
   char line[256];
-  std::snprintf(line, sizeof line, "ball,%g,%g,%zu,%d,%g,%g,%g\n", 3.0 * h, h, big.points, big.iterations, big.build + big.solve, peak_rss_gib(), big.l2);
+  std::snprintf(line, sizeof line, "ball,%g,%g,%zu,%d,%g,%g,%g\n", 3.0 * h, h, big.points, big.iterations, big.build + big.solve,
+                peak_rss_gib(), big.l2);
   rows += line;
   if (!csv.empty()) {
     AtomicFile file(csv);

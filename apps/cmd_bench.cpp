@@ -76,8 +76,8 @@ int bench_sdf(const BenchArgs& args) {
   std::ostringstream csv;
   csv << "mesh,triangles,closed,voxels_across,voxel,active_voxels,bare_meshToVolume_s,nlgeo_vdb_s,nlgeo_exact_s,"
          "ratio_vdb,ratio_exact,exact_query_points_per_s,exact_unsigned_points_per_s\n";
-  std::printf("%-24s %8s %6s %5s %10s %9s %9s %9s %7s %7s %11s %11s\n", "mesh", "tris", "closed", "N", "active", "bare[s]",
-              "vdb[s]", "exact[s]", "vdb/b", "exact/b", "query[pt/s]", "dist[pt/s]");
+  std::printf("%-24s %8s %6s %5s %10s %9s %9s %9s %7s %7s %11s %11s\n", "mesh", "tris", "closed", "N", "active", "bare[s]", "vdb[s]",
+              "exact[s]", "vdb/b", "exact/b", "query[pt/s]", "dist[pt/s]");
   for (const auto& file : files) {
     TriangleMesh mesh;
     try {
@@ -105,13 +105,20 @@ int bench_sdf(const BenchArgs& args) {
       DistanceBand band;
       const double t_vdb = best_of(args.repeat, [&] {
         // The same product as the bare call: signed values on the band (plus nlgeo's sparse index).
-        band = build_distance_band(mesh, {.voxel = h, .half_width = half_width, .backend = DistanceBackend::vdb,
-                                          .sign = SignSource::automatic, .closest_points = false}, &exact);
+        band = build_distance_band(
+            mesh,
+            {.voxel = h, .half_width = half_width, .backend = DistanceBackend::vdb, .sign = SignSource::automatic, .closest_points = false},
+            &exact);
       });
       // The default pipeline: exact values, exact sign, normals, closest points and triangles.
       const double t_exact = best_of(args.repeat, [&] {
-        band = build_distance_band(mesh, {.voxel = h, .half_width = half_width, .backend = DistanceBackend::exact,
-                                          .sign = SignSource::automatic, .closest_points = true}, &exact);
+        band = build_distance_band(mesh,
+                                   {.voxel = h,
+                                    .half_width = half_width,
+                                    .backend = DistanceBackend::exact,
+                                    .sign = SignSource::automatic,
+                                    .closest_points = true},
+                                   &exact);
       });
       // Query rate on random points of the band's box (coherence-free: the hard case).
       std::mt19937_64 rng(7);
@@ -119,18 +126,24 @@ int bench_sdf(const BenchArgs& args) {
       std::uniform_real_distribution<double> u(0.0, 1.0);
       std::vector<Vec3> points(20000);
       for (Vec3& p : points)
-        for (int k = 0; k < 3; ++k) p[static_cast<std::size_t>(k)] = box.min[static_cast<std::size_t>(k)] + u(rng) * (box.max[static_cast<std::size_t>(k)] - box.min[static_cast<std::size_t>(k)]);
+        for (int k = 0; k < 3; ++k)
+          p[static_cast<std::size_t>(k)] =
+              box.min[static_cast<std::size_t>(k)] + u(rng) * (box.max[static_cast<std::size_t>(k)] - box.min[static_cast<std::size_t>(k)]);
       double sink = 0.0;
-      const double t_query = best_of(1, [&] { for (const Vec3& p : points) sink += exact.query(p).s; });
-      const double t_dist = best_of(1, [&] { for (const Vec3& p : points) sink += exact.unsigned_distance(p, nullptr, nullptr); });
+      const double t_query = best_of(1, [&] {
+        for (const Vec3& p : points) sink += exact.query(p).s;
+      });
+      const double t_dist = best_of(1, [&] {
+        for (const Vec3& p : points) sink += exact.unsigned_distance(p, nullptr, nullptr);
+      });
       const double rate_query = static_cast<double>(points.size()) / t_query;
       const double rate_dist = static_cast<double>(points.size()) / t_dist;
       std::printf("%-24s %8zu %6s %5d %10zu %9.4f %9.4f %9.4f %7.2f %7.2f %11.3g %11.3g%s\n", file.filename().string().c_str(),
                   mesh.triangles.size(), closed ? "yes" : "no", n, band.active.size(), t_bare, t_vdb, t_exact, t_vdb / t_bare,
                   t_exact / t_bare, rate_query, rate_dist, sink == 12345.678 ? " " : "");
       csv << file.filename().string() << ',' << mesh.triangles.size() << ',' << (closed ? 1 : 0) << ',' << n << ',' << h << ','
-          << band.active.size() << ',' << t_bare << ',' << t_vdb << ',' << t_exact << ',' << t_vdb / t_bare << ','
-          << t_exact / t_bare << ',' << rate_query << ',' << rate_dist << '\n';
+          << band.active.size() << ',' << t_bare << ',' << t_vdb << ',' << t_exact << ',' << t_vdb / t_bare << ',' << t_exact / t_bare
+          << ',' << rate_query << ',' << rate_dist << '\n';
       std::fflush(stdout);
     }
   }
@@ -167,9 +180,10 @@ int bench_operator(const BenchArgs& args) {
   const Kernel kernel = make_kernel(args.kernel, 3);
   const Stencil stencil = build_stencil({.dimension = 3, .spacing = h, .horizon = args.delta_over_h * h, .moment_correction = true},
                                         [&kernel](double r) { return kernel.value(r); });
-  std::printf("nlgeo bench operator: 3D ball R = 0.5, %zu points, h = %.6g, delta = %g h, kernel %s, %zu neighbours per interior row, "
-              "%d threads (%u cores), best of %d\n",
-              n, h, args.delta_over_h, args.kernel.c_str(), stencil.offsets.size(), threads, cores, args.repeat);
+  std::printf(
+      "nlgeo bench operator: 3D ball R = 0.5, %zu points, h = %.6g, delta = %g h, kernel %s, %zu neighbours per interior row, "
+      "%d threads (%u cores), best of %d\n",
+      n, h, args.delta_over_h, args.kernel.c_str(), stencil.offsets.size(), threads, cores, args.repeat);
   std::fflush(stdout);
   std::unique_ptr<StencilOperator> op;
   const double t_table = best_of(args.repeat, [&] {
@@ -280,8 +294,9 @@ int bench_operator(const BenchArgs& args) {
 Command register_bench(CLI::App& app) {
   auto args = std::make_shared<BenchArgs>();
   CLI::App* cmd = app.add_subcommand("bench", "benchmarks: run time against a baseline measured in the same run");
-  cmd->add_option("SUITE", args->suite, "benchmark suite: sdf (signed distance vs OpenVDB), operator (nonlocal operator, "
-                                        "matrix-free vs assembled) or solve (CG iterations, a 1e6-point steady solve)")
+  cmd->add_option("SUITE", args->suite,
+                  "benchmark suite: sdf (signed distance vs OpenVDB), operator (nonlocal operator, "
+                  "matrix-free vs assembled) or solve (CG iterations, a 1e6-point steady solve)")
       ->check(CLI::IsMember({"sdf", "operator", "solve"}))
       ->capture_default_str();
   cmd->add_option("--data", args->data, "sdf: directory of meshes to benchmark")->capture_default_str();
@@ -297,10 +312,11 @@ Command register_bench(CLI::App& app) {
   return [args] {
     std::unique_ptr<tbb::global_control> threads;
     if (args->threads > 0)
-      threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
-                                                      static_cast<std::size_t>(args->threads));
+      threads =
+          std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(args->threads));
     if (args->suite == "solve")
-      return bench_solve(static_cast<double>(args->points), args->out.empty() ? std::string() : (std::filesystem::path(args->out) / "bench_solve.csv").string());
+      return bench_solve(static_cast<double>(args->points),
+                         args->out.empty() ? std::string() : (std::filesystem::path(args->out) / "bench_solve.csv").string());
     return args->suite == "operator" ? bench_operator(*args) : bench_sdf(*args);
   };
 }

@@ -45,8 +45,7 @@ Command register_check(CLI::App& app) {
     out["mesh"] = to_json(report);
     std::cout << out.dump(2) << '\n';
     if (!report.usable_for_signed_distance) {
-      std::cerr << "nlgeo: error: mesh '" << args->mesh.path << "' is not usable for a signed distance: " << report.unusable_reason
-                << '\n';
+      std::cerr << "nlgeo: error: mesh '" << args->mesh.path << "' is not usable for a signed distance: " << report.unusable_reason << '\n';
       return 1;
     }
     return 0;

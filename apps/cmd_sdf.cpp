@@ -94,7 +94,8 @@ std::vector<DenseArray> dense_arrays(const SdfResult& result) {
 }
 
 std::string bad_extension(const std::string& out) {
-  return "--out: output '" + out + "' must end in .vti (ParaView ImageData of the box), .vtp (ParaView points of the band) or .vdb (OpenVDB)";
+  return "--out: output '" + out +
+         "' must end in .vti (ParaView ImageData of the box), .vtp (ParaView points of the band) or .vdb (OpenVDB)";
 }
 
 void write_outputs(const SdfResult& result, const SdfArgs& args) {
@@ -110,8 +111,12 @@ void write_outputs(const SdfResult& result, const SdfArgs& args) {
   } else if (ext == ".vdb") {
     std::vector<VdbField> fields;
     for (const GridField& f : result.fields) {
-      VdbField v{.name = f.name, .components = f.components, .values = f.values, .integer = f.name == "region",
-                 .level_set = f.name == "sdf", .background = f.name == "sdf" ? band.vdb_half_width_voxels * band.active.grid.spacing : 0.0};
+      VdbField v{.name = f.name,
+                 .components = f.components,
+                 .values = f.values,
+                 .integer = f.name == "region",
+                 .level_set = f.name == "sdf",
+                 .background = f.name == "sdf" ? band.vdb_half_width_voxels * band.active.grid.spacing : 0.0};
       fields.push_back(std::move(v));
     }
     write_vdb(out, band.active, fields);
@@ -131,8 +136,7 @@ void write_outputs(const SdfResult& result, const SdfArgs& args) {
 int run_sdf_command(const SdfArgs& args) {
   std::unique_ptr<tbb::global_control> threads;
   if (args.threads > 0)
-    threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
-                                                    static_cast<std::size_t>(args.threads));
+    threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(args.threads));
   // Refuse unwritable outputs before doing any work.
   auto writable = [](const std::string& flag, const std::string& path) {
     try {
@@ -170,8 +174,8 @@ int run_sdf_command(const SdfArgs& args) {
   InterruptGuard guard;  // Ctrl-C and SIGTERM stop the job cleanly: no output, exit 130 or 143
   settings.interrupt_check = [](const std::string& where) { InterruptGuard::check(where); };
   if (!args.quiet)
-    std::cerr << "nlgeo sdf: " << args.mesh.path << ", " << mesh.triangles.size() << " triangles, voxel " << args.voxel
-              << ", backend " << args.backend << '\n';
+    std::cerr << "nlgeo sdf: " << args.mesh.path << ", " << mesh.triangles.size() << " triangles, voxel " << args.voxel << ", backend "
+              << args.backend << '\n';
   SdfResult result = run_sdf(std::move(mesh), settings);
   result.report["file"] = args.mesh.path;
   result.report["repairs"] = to_json(result.prepared.log);  // orientation always, the rest with --repair
@@ -194,7 +198,8 @@ int run_sdf_command(const SdfArgs& args) {
     InterruptGuard::check("the output");
   };
   abandon_if_interrupted({args.out});
-  result.report["stages"].push_back({{"stage", "output"}, {"status", args.out.empty() ? "skipped" : "run"},
+  result.report["stages"].push_back({{"stage", "output"},
+                                     {"status", args.out.empty() ? "skipped" : "run"},
                                      {"seconds", std::chrono::duration<double>(Clock::now() - t0).count()}});
   result.report["total_seconds"] = std::chrono::duration<double>(Clock::now() - start).count();
   if (!args.report.empty()) {
@@ -222,8 +227,7 @@ Command register_sdf(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("sdf", "signed distance field, normals, boundary layer and phase field of a mesh");
   add_mesh_options(*cmd, args->mesh);
   cmd->add_option("--voxel", args->voxel, "voxel size h, world units (required)")->required();
-  cmd->add_option("--band", args->band,
-                  "band half-width, world units; default: max(epsilon x layer support, horizon) + 2 voxels");
+  cmd->add_option("--band", args->band, "band half-width, world units; default: max(epsilon x layer support, horizon) + 2 voxels");
   cmd->add_option("--horizon", args->horizon, "nonlocal horizon delta the band must cover, world units (default 0: none)");
   cmd->add_option("--backend", args->backend, "exact: exact closest-point distances in the OpenVDB band; vdb: OpenVDB values")
       ->check(CLI::IsMember({"exact", "vdb"}))
@@ -241,15 +245,16 @@ Command register_sdf(CLI::App& app) {
   cmd->add_option("--epsilon", args->epsilon, "boundary-layer width epsilon, world units; default 3 voxels");
   cmd->add_option("--layer-kernel", args->kernel, "constant | smooth | ddm-clamp | ddm-tanh")->capture_default_str();
   cmd->add_option("--sigma", args->sigma, "support of the constant layer kernel, in units of epsilon")->capture_default_str();
-  cmd->add_option("--phase", args->phase, "phase field: clamp = clamp(-s/eps,0,1) | tanh = (1 - tanh(3s/eps))/2")
-      ->capture_default_str();
+  cmd->add_option("--phase", args->phase, "phase field: clamp = clamp(-s/eps,0,1) | tanh = (1 - tanh(3s/eps))/2")->capture_default_str();
   cmd->add_option("--fields", args->fields,
                   "fields to write, comma-separated: sdf normal closest layer phase region curvature "
                   "(default: sdf,normal,layer,phase, and region with --backend exact)")
       ->delimiter(',');
-  cmd->add_option("--out", args->out, "output file: .vti (ParaView image of the box), .vtp (ParaView points of the band only) or .vdb (OpenVDB sparse grids)");
+  cmd->add_option("--out", args->out,
+                  "output file: .vti (ParaView image of the box), .vtp (ParaView points of the band only) or .vdb (OpenVDB sparse grids)");
   cmd->add_option("--report", args->report, "write the JSON report here (default: print it to stdout)");
-  cmd->add_option("--threads", args->threads, "worker threads (default: all cores); results do not depend on it")->check(CLI::Range(0, 4096));
+  cmd->add_option("--threads", args->threads, "worker threads (default: all cores); results do not depend on it")
+      ->check(CLI::Range(0, 4096));
   cmd->add_flag("--no-curvature", args->no_curvature, "skip the curvature Jacobian of the area identity");
   cmd->add_flag("--no-self-intersections", args->no_self_intersections, "skip the self-intersection test of the mesh check");
   cmd->add_flag("--repair", args->repair,

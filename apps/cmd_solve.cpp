@@ -34,9 +34,10 @@ Command register_solve(CLI::App& app) {
   cmd->add_option("--out", args->out, "output directory (default: output.dir of the scene, else out/<scene name>)");
   cmd->add_option("--threads", args->threads, "worker threads (0: all cores)")->check(CLI::Range(0, 4096))->capture_default_str();
   cmd->add_flag("--quiet", args->quiet, "no progress or echo on stderr (errors are still printed)");
-  cmd->footer("Example: nlgeo solve data/scenes/spot_cooling.toml --set discretization.h=0.03 --out out/spot\n"
-              "Writes DIR/solution.vti (or solution.pvd + frames for transient runs), geometry.vti for geometry-only scenes, "
-              "and DIR/report.json. A failed or interrupted run writes nothing.");
+  cmd->footer(
+      "Example: nlgeo solve data/scenes/spot_cooling.toml --set discretization.h=0.03 --out out/spot\n"
+      "Writes DIR/solution.vti (or solution.pvd + frames for transient runs), geometry.vti for geometry-only scenes, "
+      "and DIR/report.json. A failed or interrupted run writes nothing.");
   return [args]() {
     std::unique_ptr<tbb::global_control> threads;
     if (args->threads > 0) threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, args->threads);

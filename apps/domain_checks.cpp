@@ -18,8 +18,8 @@ std::string point_text(const Vec3& x) { return "(" + short_number(x[0]) + ", " +
 
 /// The value of `e` at x, n, t (and u = 0), or nothing when it is not finite.
 std::optional<double> value_at(const Expression& e, const Vec3& x, const Vec3& n, double t) {
-  std::vector<double> v = e.variables().size() == 4 ? std::vector<double>{x[0], x[1], x[2], t}
-                                                    : std::vector<double>{x[0], x[1], x[2], n[0], n[1], n[2], t};
+  std::vector<double> v =
+      e.variables().size() == 4 ? std::vector<double>{x[0], x[1], x[2], t} : std::vector<double>{x[0], x[1], x[2], n[0], n[1], n[2], t};
   v.resize(e.variables().size(), 0.0);
   try {
     return e(v);
@@ -43,16 +43,18 @@ std::optional<Vec3> boundary_site(const BoundaryData& d, const SurfacePoint& q, 
 
 [[noreturn]] void fail_volume(const VolumeData& d, const Vec3& x, double t, bool constant) {
   const std::optional<double> v = value_at(*d.compiled, x, {0.0, 0.0, 0.0}, t);
-  const std::string where = constant ? std::string(" (a constant)") : " at " + point_text(x) + ", t = " + short_number(t) + ", a point inside the domain";
+  const std::string where =
+      constant ? std::string(" (a constant)") : " at " + point_text(x) + ", t = " + short_number(t) + ", a point inside the domain";
   const std::string need = !v ? "it must be finite everywhere in the domain; check its sqrt, log and divisions there"
                               : "it must be positive everywhere in the domain; check its sign there";
-  throw SceneError(d.scene->where + ": " + d.scene->key + ": '" + d.scene->text + "' " + (v ? "is " + short_number(*v) : "is not finite (NaN or infinity)") +
-                   where + "; " + need);
+  throw SceneError(d.scene->where + ": " + d.scene->key + ": '" + d.scene->text + "' " +
+                   (v ? "is " + short_number(*v) : "is not finite (NaN or infinity)") + where + "; " + need);
 }
 
 [[noreturn]] void fail_boundary(const BoundaryData& d, const Vec3& at, const Vec3& n, double t) {
   throw SceneError(d.scene->where + ": " + d.scene->key + ": '" + d.scene->text + "' is not finite (NaN or infinity) at " + point_text(at) +
-                   " with normal " + point_text(n) + ", t = " + short_number(t) + ", a point " + (d.collar ? "of the collar outside" : "on") +
+                   " with normal " + point_text(n) + ", t = " + short_number(t) + ", a point " +
+                   (d.collar ? "of the collar outside" : "on") +
                    " the boundary; it must be finite everywhere it is used; check its sqrt, log and divisions there");
 }
 
@@ -64,7 +66,8 @@ void check_node(const std::vector<const VolumeData*>& volume, const std::vector<
     for (const VolumeData* d : volume)
       if (!acceptable(*d, x, t)) fail_volume(*d, x, t, false);
   for (const BoundaryData* d : boundary)
-    if (const std::optional<Vec3> at = boundary_site(*d, q, x, sites); at && !value_at(*d->compiled, *at, q.normal, t)) fail_boundary(*d, *at, q.normal, t);
+    if (const std::optional<Vec3> at = boundary_site(*d, q, x, sites); at && !value_at(*d->compiled, *at, q.normal, t))
+      fail_boundary(*d, *at, q.normal, t);
 }
 
 }  // namespace
@@ -73,8 +76,10 @@ void check_scene_data(const std::vector<VolumeData>& volume, const std::vector<B
   std::vector<const VolumeData*> varying_volume;
   for (const VolumeData& d : volume) {
     if (d.compiled == nullptr) continue;
-    if (!d.compiled->is_constant()) varying_volume.push_back(&d);
-    else if (!acceptable(d, {0.0, 0.0, 0.0}, t)) fail_volume(d, {0.0, 0.0, 0.0}, t, true);
+    if (!d.compiled->is_constant())
+      varying_volume.push_back(&d);
+    else if (!acceptable(d, {0.0, 0.0, 0.0}, t))
+      fail_volume(d, {0.0, 0.0, 0.0}, t, true);
   }
   std::vector<const BoundaryData*> varying_boundary;
   for (const BoundaryData& d : boundary)
@@ -90,7 +95,8 @@ void check_scene_data(const std::vector<VolumeData>& volume, const std::vector<B
         check_node(varying_volume, varying_boundary, sites, grid.position(grid.coord(i)), t);
       } catch (const SceneError&) {
         std::int64_t seen = first.load();
-        while (i < seen && !first.compare_exchange_weak(seen, i)) {}
+        while (i < seen && !first.compare_exchange_weak(seen, i)) {
+        }
         return;
       }
     }

@@ -71,8 +71,8 @@ Expression& Expression::operator=(Expression&&) noexcept = default;
 
 double Expression::operator()(std::span<const double> values) const {
   if (values.size() != impl_->names.size())
-    throw ParameterError("expression '" + impl_->text + "' takes " + std::to_string(impl_->names.size()) + " values (" + joined(impl_->names) +
-                         "), got " + std::to_string(values.size()));
+    throw ParameterError("expression '" + impl_->text + "' takes " + std::to_string(impl_->names.size()) + " values (" +
+                         joined(impl_->names) + "), got " + std::to_string(values.size()));
   std::unique_ptr<Instance>& slot = impl_->instances.local();
   if (!slot) slot = compile(impl_->text, impl_->names);
   std::copy(values.begin(), values.end(), slot->values.begin());

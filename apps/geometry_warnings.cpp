@@ -14,13 +14,15 @@ std::string short_number(double v) {
 
 double thin_wall_sheet_nodes(double width, double h) { return std::pow(2.0 * width / h, 2); }
 
-std::optional<std::string> thin_wall_warning(const ThinFeature& thin, double width, double h, const std::string& effect, const Knobs& knobs) {
+std::optional<std::string> thin_wall_warning(const ThinFeature& thin, double width, double h, const std::string& effect,
+                                             const Knobs& knobs) {
   if (thin.nodes == 0 || static_cast<double>(thin.nodes) < thin_wall_sheet_nodes(width, h)) return std::nullopt;
   const Vec3& p = thin.where;
   return "the part has walls thinner than 2 x " + short_number(width) + " = " + short_number(2.0 * width) + ": the thinnest is about " +
-         short_number(2.0 * thin.half_thickness) + " thick near (" + short_number(p[0]) + ", " + short_number(p[1]) + ", " + short_number(p[2]) +
-         "), " + std::to_string(thin.nodes) + " nodes; " + effect + ". Use " + knobs.widths + " below " + short_number(thin.half_thickness) +
-         " (with " + knobs.spacing + " below " + short_number(thin.half_thickness / 3.0) + ") to resolve it";
+         short_number(2.0 * thin.half_thickness) + " thick near (" + short_number(p[0]) + ", " + short_number(p[1]) + ", " +
+         short_number(p[2]) + "), " + std::to_string(thin.nodes) + " nodes; " + effect + ". Use " + knobs.widths + " below " +
+         short_number(thin.half_thickness) + " (with " + knobs.spacing + " below " + short_number(thin.half_thickness / 3.0) +
+         ") to resolve it";
 }
 
 std::optional<std::string> layer_area_warning(double layer_sum, double area, const std::string& hint) {

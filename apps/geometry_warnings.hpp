@@ -20,7 +20,8 @@ struct Knobs {
 /// at least (2 width / h)² ridge nodes shallower than `width`.
 /// @param width what reads the distance from each side (max(δ, ε), or the layer support).
 /// @param effect what goes wrong there, in the user's words.
-std::optional<std::string> thin_wall_warning(const ThinFeature& thin, double width, double h, const std::string& effect, const Knobs& knobs);
+std::optional<std::string> thin_wall_warning(const ThinFeature& thin, double width, double h, const std::string& effect,
+                                             const Knobs& knobs);
 
 /// The ridge nodes above which thin_wall_warning warns: (2 width / h)².
 double thin_wall_sheet_nodes(double width, double h);

@@ -30,15 +30,17 @@ nlohmann::json to_json(const MeshReport& r) {
       {"self_intersections_capped", r.self_intersections_capped},
       {"defect_triangles", r.defect_triangles.size()},
       {"regions", regions},
-      {"orientation", {{"reversed_triangles", r.orientation.flipped.size()},
-                       {"rewound_triangles", r.orientation.rewound_triangles},
-                       {"reversed_closed_components", r.orientation.reversed_closed_components},
-                       {"cavities", r.orientation.cavities},
-                       {"reversed_open_components", r.orientation.reversed_open_components},
-                       {"note", "applied automatically by sdf and solve before the signed distance"}}},
+      {"orientation",
+       {{"reversed_triangles", r.orientation.flipped.size()},
+        {"rewound_triangles", r.orientation.rewound_triangles},
+        {"reversed_closed_components", r.orientation.reversed_closed_components},
+        {"cavities", r.orientation.cavities},
+        {"reversed_open_components", r.orientation.reversed_open_components},
+        {"note", "applied automatically by sdf and solve before the signed distance"}}},
       {"usable_for_signed_distance", r.usable_for_signed_distance},
       {"unusable_reason", r.unusable_reason},
-      {"warnings", [&] {
+      {"warnings",
+       [&] {
          std::vector<std::string> all = r.warnings;
          if (!r.orientation_warning.empty()) all.insert(all.begin(), r.orientation_warning);
          return all;
@@ -55,10 +57,8 @@ nlohmann::json to_json(const MeshPreparationLog& log) {
 }
 
 nlohmann::json to_json(const AreaIdentity& a) {
-  nlohmann::json j = {{"mesh_area", a.exact_area},
-                      {"layer_sum", a.layer_sum},
-                      {"relative_error", a.relative_error},
-                      {"layer_nodes", a.layer_nodes}};
+  nlohmann::json j = {
+      {"mesh_area", a.exact_area}, {"layer_sum", a.layer_sum}, {"relative_error", a.relative_error}, {"layer_nodes", a.layer_nodes}};
   if (a.corrected) {
     j["layer_sum_curvature_corrected"] = a.layer_sum_corrected;
     j["relative_error_curvature_corrected"] = a.relative_error_corrected;

@@ -6,7 +6,6 @@
 //   nlgeo bench sdf                      run time against OpenVDB's bare meshToVolume
 //   nlgeo verify [example|all]          refinement studies against exact solutions
 #include <CLI/CLI.hpp>
-
 #include <algorithm>
 #include <iostream>
 
@@ -46,10 +45,11 @@ int main(int argc, char** argv) {
   CLI::App app{"nlgeo: signed distance fields, boundary layers and nonlocal diffusion on meshes"};
   app.require_subcommand(1);
   app.failure_message(usage_message);
-  app.footer("Example: nlgeo sdf part.stl --voxel 0.01 --out part.vti --report part.json\n"
-             "Run 'nlgeo SUBCOMMAND --help' for the options of each subcommand.\n"
-             "Exit codes: 0 done, 1 an input file cannot be used, 2 a wrong command line, 3 a value out of range,\n"
-             "4 an output cannot be written, 130/143 interrupted by Ctrl-C/SIGTERM, 70 an internal error.");
+  app.footer(
+      "Example: nlgeo sdf part.stl --voxel 0.01 --out part.vti --report part.json\n"
+      "Run 'nlgeo SUBCOMMAND --help' for the options of each subcommand.\n"
+      "Exit codes: 0 done, 1 an input file cannot be used, 2 a wrong command line, 3 a value out of range,\n"
+      "4 an output cannot be written, 130/143 interrupted by Ctrl-C/SIGTERM, 70 an internal error.");
   app.set_version_flag("--version", "nlgeo 0.1.0");
   const nlgeo::app::Command check = nlgeo::app::register_check(app);
   const nlgeo::app::Command sdf = nlgeo::app::register_sdf(app);
@@ -57,7 +57,8 @@ int main(int argc, char** argv) {
   const nlgeo::app::Command verify = nlgeo::app::register_verify(app);
   const nlgeo::app::Command solve = nlgeo::app::register_solve(app);
   const auto subcommands = app.get_subcommands([](const CLI::App*) { return true; });
-  const bool known = argc >= 2 && std::any_of(subcommands.begin(), subcommands.end(), [&](const CLI::App* sub) { return sub->get_name() == argv[1]; });
+  const bool known =
+      argc >= 2 && std::any_of(subcommands.begin(), subcommands.end(), [&](const CLI::App* sub) { return sub->get_name() == argv[1]; });
   if (argc >= 2 && argv[1][0] != '-' && !known) {
     std::cerr << "nlgeo: error: unknown subcommand '" << argv[1] << "'; choose check, sdf, solve, verify or bench (nlgeo --help)\n";
     return usage_error;

@@ -14,7 +14,8 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 volatile std::sig_atomic_t g_signal = 0;
-struct sigaction g_old_int{}, g_old_term{};
+struct sigaction g_old_int {
+}, g_old_term{};
 
 extern "C" void on_signal(int sig) {
   g_signal = sig;
@@ -25,9 +26,12 @@ extern "C" void on_signal(int sig) {
 std::string duration_text(double seconds) {
   std::ostringstream s;
   if (!(seconds >= 0.0) || !std::isfinite(seconds)) return "?";
-  if (seconds < 60.0) s << std::fixed << std::setprecision(seconds < 10.0 ? 1 : 0) << seconds << " s";
-  else if (seconds < 3600.0) s << static_cast<int>(seconds / 60) << " min " << static_cast<int>(std::fmod(seconds, 60.0)) << " s";
-  else s << std::fixed << std::setprecision(1) << seconds / 3600.0 << " h";
+  if (seconds < 60.0)
+    s << std::fixed << std::setprecision(seconds < 10.0 ? 1 : 0) << seconds << " s";
+  else if (seconds < 3600.0)
+    s << static_cast<int>(seconds / 60) << " min " << static_cast<int>(std::fmod(seconds, 60.0)) << " s";
+  else
+    s << std::fixed << std::setprecision(1) << seconds / 3600.0 << " h";
   return s.str();
 }
 
@@ -118,7 +122,7 @@ void Progress::line(const std::string& text) {
 
 InterruptGuard::InterruptGuard() {
   g_signal = 0;
-  struct sigaction action{};
+  struct sigaction action {};
   action.sa_handler = on_signal;
   sigemptyset(&action.sa_mask);
   action.sa_flags = 0;

@@ -24,8 +24,7 @@
 namespace nlgeo::app {
 
 const std::vector<std::string>& scene_field_names() {
-  static const std::vector<std::string> names{"sdf",   "normal", "closest",  "region", "layer",
-                                              "phase", "kappa",  "solution", "error"};
+  static const std::vector<std::string> names{"sdf", "normal", "closest", "region", "layer", "phase", "kappa", "solution", "error"};
   return names;
 }
 
@@ -56,10 +55,9 @@ using Names = std::vector<std::string>;
 const Names kTables{"geometry", "discretization", "problem", "time", "output"};
 const Names kMeshKeys{"scale", "translate", "repair", "sign", "backend", "surface", "normals", "crease_angle"};
 const Names kShapeKeys{"center", "radius", "min", "max", "axis", "half_length", "major_radius", "minor_radius"};
-const Names kGeometryKeys{"mesh",      "shape",  "region",      "center",       "radius",       "min",
-                          "max",       "axis",   "half_length", "major_radius", "minor_radius", "scale",
-                          "translate", "repair", "sign",        "backend",      "surface",      "normals",
-                          "crease_angle"};
+const Names kGeometryKeys{"mesh", "shape",       "region",       "center",       "radius",      "min",       "max",
+                          "axis", "half_length", "major_radius", "minor_radius", "scale",       "translate", "repair",
+                          "sign", "backend",     "surface",      "normals",      "crease_angle"};
 const Names kRegionKeys{"name", "where"};
 const Names kDiscretizationKeys{"h",
                                 "delta",
@@ -94,9 +92,7 @@ std::string joined(const Names& names) {
   return out;
 }
 
-bool contains(const Names& names, const std::string& name) {
-  return std::find(names.begin(), names.end(), name) != names.end();
-}
+bool contains(const Names& names, const std::string& name) { return std::find(names.begin(), names.end(), name) != names.end(); }
 
 std::string in_quotes(std::string_view s) { return "\"" + std::string(s) + "\""; }
 
@@ -176,8 +172,7 @@ std::optional<double> h_multiple(std::string_view text) {
   if (s.empty()) return 1.0;
   double k = 0.0;
   const auto result = std::from_chars(s.data(), s.data() + s.size(), k);
-  if (result.ec != std::errc{} || result.ptr != s.data() + s.size() || !std::isfinite(k) || !(k > 0.0))
-    return std::nullopt;
+  if (result.ec != std::errc{} || result.ptr != s.data() + s.size() || !std::isfinite(k) || !(k > 0.0)) return std::nullopt;
   return k;
 }
 
@@ -191,9 +186,7 @@ struct Context {
   bool is_overridden(const std::string& path) const {
     for (const std::string& p : overridden) {
       if (path == p) return true;
-      if (path.size() > p.size() && path.compare(0, p.size(), p) == 0 &&
-          (path[p.size()] == '.' || path[p.size()] == '['))
-        return true;
+      if (path.size() > p.size() && path.compare(0, p.size(), p) == 0 && (path[p.size()] == '.' || path[p.size()] == '[')) return true;
     }
     return false;
   }
@@ -226,9 +219,7 @@ class Section {
   }
   const std::string& header() const { return header_; }
 
-  [[noreturn]] void fail(const std::string& k, const std::string& message) const {
-    Context::fail(where(k), key(k), message);
-  }
+  [[noreturn]] void fail(const std::string& k, const std::string& message) const { Context::fail(where(k), key(k), message); }
   [[noreturn]] void missing(const std::string& k, const std::string& example) const {
     Context::fail(location(), key(k), "required key missing; add e.g. " + example + " under " + header_);
   }
@@ -254,8 +245,8 @@ class Section {
     if (!first) return;
     const toml::node* n = find(first->second);
     const std::string what = n->is_table() || n->is_array_of_tables() ? "unknown table" : "unknown key";
-    fail(first->second, what + "; " + suggestion(first->second, keys_, "remove it or fix the spelling") + " (keys of " +
-                            header_ + ": " + joined(keys_) + ")");
+    fail(first->second, what + "; " + suggestion(first->second, keys_, "remove it or fix the spelling") + " (keys of " + header_ + ": " +
+                            joined(keys_) + ")");
   }
 
   std::optional<double> number(const std::string& k, Bound bound = Bound::any) const {
@@ -272,18 +263,14 @@ class Section {
     check(k, v, bound);
     return v;
   }
-  double number(const std::string& k, double fallback, Bound bound) const {
-    return number(k, bound).value_or(fallback);
-  }
+  double number(const std::string& k, double fallback, Bound bound) const { return number(k, bound).value_or(fallback); }
   double required(const std::string& k, const std::string& example, Bound bound) const {
     if (find(k) == nullptr) missing(k, example);
     return *number(k, bound);
   }
   void check(const std::string& k, double v, Bound bound) const {
-    if (bound == Bound::positive && !(v > 0.0))
-      fail(k, "must be > 0, got " + number_text(v) + "; give a positive value");
-    if (bound == Bound::non_negative && !(v >= 0.0))
-      fail(k, "must be >= 0, got " + number_text(v) + "; give zero or a positive value");
+    if (bound == Bound::positive && !(v > 0.0)) fail(k, "must be > 0, got " + number_text(v) + "; give a positive value");
+    if (bound == Bound::non_negative && !(v >= 0.0)) fail(k, "must be >= 0, got " + number_text(v) + "; give zero or a positive value");
   }
 
   int integer(const std::string& k, int fallback, int minimum) const {
@@ -294,8 +281,7 @@ class Section {
     const std::int64_t v = i->get();
     if (v < minimum) fail(k, "must be >= " + std::to_string(minimum) + ", got " + std::to_string(v));
     if (v > std::numeric_limits<int>::max())
-      fail(k,
-           "is too large, got " + std::to_string(v) + "; at most " + std::to_string(std::numeric_limits<int>::max()));
+      fail(k, "is too large, got " + std::to_string(v) + "; at most " + std::to_string(std::numeric_limits<int>::max()));
     return static_cast<int>(v);
   }
 
@@ -322,15 +308,14 @@ class Section {
   }
 
   /// A string that must be one of `options` ("an unknown kernel; did you mean ...").
-  std::string choice(const std::string& k, const std::string& fallback, const Names& options,
-                     const std::string& what) const {
+  std::string choice(const std::string& k, const std::string& fallback, const Names& options, const std::string& what) const {
     const toml::node* n = find(k);
     if (n == nullptr) return fallback;
     if (!n->is_string()) wrong_type(k, *n, "a string (one of: " + joined(options) + ")");
     const std::string s = *string(k);
     if (!contains(options, s))
-      fail(k, in_quotes(s) + " is not a known " + what + "; " + suggestion(s, options, "use one of them") + " (" +
-                  what + "s: " + joined(options) + ")");
+      fail(k, in_quotes(s) + " is not a known " + what + "; " + suggestion(s, options, "use one of them") + " (" + what +
+                  "s: " + joined(options) + ")");
     return s;
   }
 
@@ -379,8 +364,7 @@ class Section {
       e.text = number_text(*number(k));
     else
       wrong_type(k, *n, "an expression (a string such as \"sin(x)\") or a number");
-    if (trimmed(e.text).empty())
-      fail(k, "the expression is empty; write one, e.g. " + k + " = \"0\", or remove the key");
+    if (trimmed(e.text).empty()) fail(k, "the expression is empty; write one, e.g. " + k + " = \"0\", or remove the key");
     try {
       const Expression compiled(e.text, variables);
     } catch (const ParameterError& err) {
@@ -433,8 +417,7 @@ void check_tables(const Context& ctx, const toml::table& root) {
     const std::string where = ctx.where(name, &n);
     if (contains(kTables, name)) {
       if (!n.is_table())
-        Context::fail(where, name,
-                      "expected a table, got " + describe(n) + "; write its keys under a [" + name + "] header");
+        Context::fail(where, name, "expected a table, got " + describe(n) + "; write its keys under a [" + name + "] header");
       continue;
     }
     std::string fix = suggestion(name, kTables, "remove it or fix the spelling");
@@ -457,13 +440,13 @@ struct LengthTexts {
 };
 
 /// A length: a number (world units) or "k h"; `allow_zero` for mu (0 means δ).
-double read_length(const Section& s, const std::string& k, const std::string& fallback, double h, bool allow_zero,
-                   std::string& text) {
+double read_length(const Section& s, const std::string& k, const std::string& fallback, double h, bool allow_zero, std::string& text) {
   // A multiple of h must be a length: finite (h = 1e308 makes "3h" infinite).
   auto scaled = [&](const std::string& form, double factor) {
     const double v = factor * h;
-    if (!std::isfinite(v)) s.fail(k, in_quotes(form) + " is not finite: " + number_text(factor) + " x h = " + number_text(factor) + " x " +
-                                     number_text(h) + " overflows; give h in the units of the part (e.g. h = 0.02)");
+    if (!std::isfinite(v))
+      s.fail(k, in_quotes(form) + " is not finite: " + number_text(factor) + " x h = " + number_text(factor) + " x " + number_text(h) +
+                    " overflows; give h in the units of the part (e.g. h = 0.02)");
     return v;
   };
   const toml::node* n = s.find(k);
@@ -489,8 +472,7 @@ SceneGeometry read_geometry(const Context& ctx, const toml::table& root) {
   SceneGeometry g;
   const bool has_mesh = s.find("mesh") != nullptr;
   const bool has_shape = s.find("shape") != nullptr;
-  if (has_mesh && has_shape)
-    s.fail("shape", "both mesh and shape are given; keep one (a mesh file or an analytic shape)");
+  if (has_mesh && has_shape) s.fail("shape", "both mesh and shape are given; keep one (a mesh file or an analytic shape)");
   if (!has_mesh && !has_shape)
     Context::fail(s.location(), "geometry",
                   "neither mesh nor shape is given; add mesh = \"path/to/mesh.obj\" or shape = \"ball\" (with center "
@@ -513,8 +495,9 @@ SceneGeometry read_geometry(const Context& ctx, const toml::table& root) {
     g.surface = s.choice("surface", "auto", {"auto", "smooth", "flat"}, "surface kind");
     g.normals = s.choice("normals", "smooth", {"smooth", "face"}, "normal kind");
     if (g.surface == "smooth" && g.normals == "face")
-      s.fail("normals", "\"face\" reads the polyhedron's facets, but surface = \"smooth\" curves them; use surface = \"flat\" for the "
-                        "polyhedron, or drop normals to read the smooth surface's own");
+      s.fail("normals",
+             "\"face\" reads the polyhedron's facets, but surface = \"smooth\" curves them; use surface = \"flat\" for the "
+             "polyhedron, or drop normals to read the smooth surface's own");
     if (g.surface == "smooth" && g.backend == "vdb")
       s.fail("backend", "\"vdb\" has no closest triangles to move onto the smooth surface; use backend = \"exact\" or surface = \"flat\"");
     g.crease_angle = s.number("crease_angle", 30.0, Bound::positive);
@@ -528,13 +511,12 @@ SceneGeometry read_geometry(const Context& ctx, const toml::table& root) {
                                                          {"torus", {"center", "axis", "major_radius", "minor_radius"}}};
     g.shape = s.choice("shape", "", {"interval", "disc", "ball", "box", "cylinder", "torus"}, "shape");
     for (const std::string& k : kMeshKeys)
-      if (s.find(k) != nullptr)
-        s.fail(k, k + " is only for mesh geometries; remove it (give shape parameters in world units)");
+      if (s.find(k) != nullptr) s.fail(k, k + " is only for mesh geometries; remove it (give shape parameters in world units)");
     const Names& own = parameters.at(g.shape);
     for (const std::string& k : kShapeKeys)
       if (s.find(k) != nullptr && !contains(own, k))
-        s.fail(k, k + " is not a parameter of shape = " + in_quotes(g.shape) + "; remove it (parameters of " + g.shape +
-                      ": " + joined(own) + ")");
+        s.fail(k, k + " is not a parameter of shape = " + in_quotes(g.shape) + "; remove it (parameters of " + g.shape + ": " +
+                      joined(own) + ")");
     if (g.shape == "interval") {
       const auto end = [&s](const std::string& k) {
         if (s.find(k) == nullptr) s.missing(k, k + " = " + (k == "min" ? "0.0" : "1.0"));
@@ -550,13 +532,11 @@ SceneGeometry read_geometry(const Context& ctx, const toml::table& root) {
       g.max = s.vector("max", {}, 3, 3);
       for (std::size_t k = 0; k < 3; ++k)
         if (!(g.max[k] > g.min[k]))
-          s.fail("max", "max[" + std::to_string(k) + "] must be greater than min[" + std::to_string(k) +
-                            "]; give a box with min < max");
+          s.fail("max", "max[" + std::to_string(k) + "] must be greater than min[" + std::to_string(k) + "]; give a box with min < max");
     } else {
       g.center = s.vector("center", g.center, g.shape == "disc" ? 2 : 3, 3);
       if (g.shape == "disc" && g.center[2] != 0.0)
-        s.fail("center", "a disc lies in the plane z = 0, got z = " + number_text(g.center[2]) +
-                             "; write center = [x, y] or [x, y, 0]");
+        s.fail("center", "a disc lies in the plane z = 0, got z = " + number_text(g.center[2]) + "; write center = [x, y] or [x, y, 0]");
       if (g.shape != "torus") g.radius = s.required("radius", "radius = 0.5", Bound::positive);
       if (g.shape == "cylinder" || g.shape == "torus") {
         g.axis = s.vector("axis", g.axis, 3, 3);
@@ -567,8 +547,8 @@ SceneGeometry read_geometry(const Context& ctx, const toml::table& root) {
         g.major_radius = s.required("major_radius", "major_radius = 1.0", Bound::positive);
         g.minor_radius = s.required("minor_radius", "minor_radius = 0.25", Bound::positive);
         if (!(g.minor_radius < g.major_radius))
-          s.fail("minor_radius", "must be smaller than major_radius (" + number_text(g.major_radius) +
-                                     "); a horn or spindle torus is not supported");
+          s.fail("minor_radius",
+                 "must be smaller than major_radius (" + number_text(g.major_radius) + "); a horn or spindle torus is not supported");
       }
     }
   }
@@ -579,11 +559,9 @@ SceneGeometry read_geometry(const Context& ctx, const toml::table& root) {
     r.check_keys();
     SceneRegionRule rule;
     rule.name = r.required_string("name", "name = \"hot\"");
-    if (rule.name == "*")
-      r.fail("name", "\"*\" is reserved (in [[problem.boundary]] it means every other region); choose another name");
+    if (rule.name == "*") r.fail("name", "\"*\" is reserved (in [[problem.boundary]] it means every other region); choose another name");
     if (const auto it = seen.find(rule.name); it != seen.end())
-      r.fail("name", "region " + in_quotes(rule.name) + " is defined twice (also at " + it->second +
-                         "); give each rule its own name");
+      r.fail("name", "region " + in_quotes(rule.name) + " is defined twice (also at " + it->second + "); give each rule its own name");
     seen.emplace(rule.name, r.where("name"));
     if (r.find("where") == nullptr) r.missing("where", "where = \"x > 0\"");
     rule.where = r.expression("where", region_variables());
@@ -620,8 +598,7 @@ SceneDiscretization read_discretization(const Context& ctx, const toml::table& r
   d.reconstruct_boundary_value = s.boolean("reconstruct_boundary_value", d.reconstruct_boundary_value);
   d.phase = s.choice("phase", d.phase, {"clamp", "tanh"}, "phase");
   d.source_weight_phase = s.boolean("source_weight_phase", d.source_weight_phase);
-  d.averaging_kernel =
-      s.choice("averaging_kernel", d.averaging_kernel, {"quintic", "gaussian", "linear"}, "averaging kernel");
+  d.averaging_kernel = s.choice("averaging_kernel", d.averaging_kernel, {"quintic", "gaussian", "linear"}, "averaging kernel");
   d.mu = read_length(s, "mu", "0", d.h, true, texts.mu);
   return d;
 }
@@ -633,14 +610,13 @@ SceneBoundary read_boundary(const Context& ctx, const toml::table* table, std::s
   out.where = b.location();
   if (b.find("region") != nullptr) out.region = b.required_string("region", "region = \"*\"");
   out.type = b.choice("type", out.type, {"flux", "robin", "value"}, "boundary type");
-  static const std::map<std::string, Names> own{
-      {"flux", {"g", "dg_du"}}, {"robin", {"alpha", "u_inf"}}, {"value", {"value"}}};
+  static const std::map<std::string, Names> own{{"flux", {"g", "dg_du"}}, {"robin", {"alpha", "u_inf"}}, {"value", {"value"}}};
   for (const auto& [type, keys] : own) {
     if (type == out.type) continue;
     for (const std::string& k : keys)
       if (b.find(k) != nullptr)
-        b.fail(k, k + " is only for type = " + in_quotes(type) + "; remove it or set type = " + in_quotes(type) +
-                      " (keys of a " + out.type + " entry: region, type, " + joined(own.at(out.type)) + ")");
+        b.fail(k, k + " is only for type = " + in_quotes(type) + "; remove it or set type = " + in_quotes(type) + " (keys of a " +
+                      out.type + " entry: region, type, " + joined(own.at(out.type)) + ")");
   }
   if (out.type == "flux") {
     if (b.find("g") == nullptr) b.missing("g", "g = 0 (the flux κ ∂u/∂n)");
@@ -662,8 +638,7 @@ SceneProblem read_problem(const Context& ctx, const toml::table* table) {
   const Section s(ctx, table, "problem", "[problem]", kProblemKeys);
   s.check_keys();
   SceneProblem p;
-  p.formulation =
-      s.choice("formulation", p.formulation, {"vc-local", "vc-nonlocal", "ddm", "csr-sph", "sph"}, "formulation");
+  p.formulation = s.choice("formulation", p.formulation, {"vc-local", "vc-nonlocal", "ddm", "csr-sph", "sph"}, "formulation");
   p.kappa = s.expression("kappa", volume_variables());
   if (reads(p.kappa, volume_variables(), "t"))
     s.fail("kappa", "κ must not depend on time t (the operator is assembled once); remove t from the expression");
@@ -673,15 +648,13 @@ SceneProblem read_problem(const Context& ctx, const toml::table* table) {
   p.nullspace = s.choice("nullspace", p.nullspace, {"mean", "mass"}, "nullspace rule");
   p.nullspace_value = s.number("nullspace_value", p.nullspace_value, Bound::any);
   p.tolerance = s.number("tolerance", p.tolerance, Bound::positive);
-  if (!(p.tolerance < 1.0))
-    s.fail("tolerance", "must be < 1 (a relative residual), got " + number_text(p.tolerance) + "; e.g. 1e-10");
+  if (!(p.tolerance < 1.0)) s.fail("tolerance", "must be < 1 (a relative residual), got " + number_text(p.tolerance) + "; e.g. 1e-10");
   p.max_iterations = s.integer("max_iterations", p.max_iterations, 0);
   const std::vector<const toml::table*> entries = s.tables("boundary");
   if (entries.empty())
-    Context::fail(
-        s.where("boundary"), "problem.boundary",
-        "required: at least one [[problem.boundary]] table; add e.g. [[problem.boundary]] with region = \"*\", "
-        "type = \"flux\", g = 0");
+    Context::fail(s.where("boundary"), "problem.boundary",
+                  "required: at least one [[problem.boundary]] table; add e.g. [[problem.boundary]] with region = \"*\", "
+                  "type = \"flux\", g = 0");
   std::map<std::string, std::size_t> seen;  // region -> index of its entry
   for (std::size_t i = 0; i < entries.size(); ++i) {
     p.boundary.push_back(read_boundary(ctx, entries[i], i));
@@ -690,9 +663,8 @@ SceneProblem read_problem(const Context& ctx, const toml::table* table) {
       const std::string key = "problem.boundary[" + std::to_string(i) + "].region";
       const toml::node* node = entries[i]->get("region");
       Context::fail(ctx.where(key, node != nullptr ? node : entries[i]), key,
-                    "region " + in_quotes(b.region) + " already has an entry (problem.boundary[" +
-                        std::to_string(it->second) + "] at " + p.boundary[it->second].where +
-                        "); merge the two tables or remove one");
+                    "region " + in_quotes(b.region) + " already has an entry (problem.boundary[" + std::to_string(it->second) + "] at " +
+                        p.boundary[it->second].where + "); merge the two tables or remove one");
     }
     seen.emplace(b.region, i);
   }
@@ -710,8 +682,7 @@ SceneTime read_time(const Context& ctx, const toml::table& root, bool has_proble
            "\"steady\"");
   t.t_end = s.number("t_end", t.t_end, Bound::positive);
   if (const toml::node* n = s.find("dt"); n != nullptr && n->is_string()) {
-    if (*s.string("dt") != "auto")
-      s.fail("dt", in_quotes(*s.string("dt")) + " is not a time step; write a number > 0 or \"auto\"");
+    if (*s.string("dt") != "auto") s.fail("dt", in_quotes(*s.string("dt")) + " is not a time step; write a number > 0 or \"auto\"");
     t.dt = 0.0;
   } else if (n != nullptr && !n->is_integer() && !n->is_floating_point()) {
     s.wrong_type("dt", *n, "a number or \"auto\"");
@@ -748,18 +719,14 @@ SceneOutput read_output(const Context& ctx, const toml::table& root, const Scene
     const std::string name = e.as_string()->get();
     if (!contains(scene_field_names(), name))
       Context::fail(where, "output.fields",
-                    in_quotes(name) + " is not a known field; " +
-                        suggestion(name, scene_field_names(), "use one of them") +
+                    in_quotes(name) + " is not a known field; " + suggestion(name, scene_field_names(), "use one of them") +
                         " (fields: " + joined(scene_field_names()) + ")");
-    if (contains(o.fields, name))
-      Context::fail(where, "output.fields", in_quotes(name) + " is listed twice; remove one");
+    if (contains(o.fields, name)) Context::fail(where, "output.fields", in_quotes(name) + " is listed twice; remove one");
     if (!scene.has_problem && !contains(kGeometryFields, name))
       Context::fail(where, "output.fields",
-                    in_quotes(name) + " needs a [problem]; add one or list only geometry fields (" +
-                        joined(kGeometryFields) + ")");
+                    in_quotes(name) + " needs a [problem]; add one or list only geometry fields (" + joined(kGeometryFields) + ")");
     if (name == "error" && !scene.problem.exact.given())
-      Context::fail(where, "output.fields",
-                    "\"error\" needs the exact solution; add exact = \"...\" under [problem] or remove \"error\"");
+      Context::fail(where, "output.fields", "\"error\" needs the exact solution; add exact = \"...\" under [problem] or remove \"error\"");
     o.fields.push_back(name);
   }
   return o;
@@ -856,23 +823,19 @@ std::string render(const Scene& s, const LengthTexts& texts) {
   return j.dump(2);
 }
 
-[[noreturn]] void bad_override(const std::string& key, const std::string& message) {
-  throw SceneError("--set: " + key + ": " + message);
-}
+[[noreturn]] void bad_override(const std::string& key, const std::string& message) { throw SceneError("--set: " + key + ": " + message); }
 
 /// Applies one "a.b[1].c=value" to the tree, creating missing tables, and records the dotted key
 /// (and every table it created) in `overridden` so that messages about them read "--set".
 void apply_override(toml::table& root, const std::string& text, std::set<std::string>& overridden) {
   const std::size_t eq = text.find('=');
-  if (eq == std::string::npos)
-    bad_override(in_quotes(text), "expected key=value; write e.g. --set discretization.h=0.02");
+  if (eq == std::string::npos) bad_override(in_quotes(text), "expected key=value; write e.g. --set discretization.h=0.02");
   const std::string key = trimmed(std::string_view(text).substr(0, eq));
   const std::string value = trimmed(std::string_view(text).substr(eq + 1));
   std::vector<std::string> segments;
   for (std::size_t start = 0;;) {
     const std::size_t dot = key.find('.', start);
-    segments.push_back(
-        trimmed(std::string_view(key).substr(start, dot == std::string::npos ? std::string::npos : dot - start)));
+    segments.push_back(trimmed(std::string_view(key).substr(start, dot == std::string::npos ? std::string::npos : dot - start)));
     if (dot == std::string::npos) break;
     start = dot + 1;
   }
@@ -885,8 +848,7 @@ void apply_override(toml::table& root, const std::string& text, std::set<std::st
       const std::string digits = name.substr(open + 1, name.size() - open - 2);
       std::size_t parsed = 0;
       const auto result = std::from_chars(digits.data(), digits.data() + digits.size(), parsed);
-      if (name.back() != ']' || digits.empty() || result.ec != std::errc{} ||
-          result.ptr != digits.data() + digits.size())
+      if (name.back() != ']' || digits.empty() || result.ec != std::errc{} || result.ptr != digits.data() + digits.size())
         bad_override(in_quotes(key), "bad index in " + in_quotes(name) + "; write e.g. problem.boundary[0].alpha");
       index = parsed;
       name = trimmed(std::string_view(name).substr(0, open));
@@ -905,8 +867,7 @@ void apply_override(toml::table& root, const std::string& text, std::set<std::st
         bad_override(path + "[" + std::to_string(*index) + "]",
                      "index out of range: there " +
                          (n == 1 ? "is 1 [[" + path + "]] table (index 0)"
-                                 : "are " + std::to_string(n) + " [[" + path + "]] tables (indices 0 to " +
-                                       std::to_string(n - 1) + ")") +
+                                 : "are " + std::to_string(n) + " [[" + path + "]] tables (indices 0 to " + std::to_string(n - 1) + ")") +
                          "; use an existing index");
       path += "[" + std::to_string(*index) + "]";
       if (last) bad_override(path, "an override sets one key; write e.g. --set " + path + ".KEY=value");
@@ -923,8 +884,7 @@ void apply_override(toml::table& root, const std::string& text, std::set<std::st
         overridden.insert(path);
       }
       table = node->as_table();
-      if (table == nullptr)
-        bad_override(path, "is " + describe(*node) + ", not a table, so " + in_quotes(key) + " cannot be set");
+      if (table == nullptr) bad_override(path, "is " + describe(*node) + ", not a table, so " + in_quotes(key) + " cannot be set");
     }
   }
 }
@@ -939,9 +899,8 @@ Scene parse_scene(std::string_view text, const std::string& name, const std::fil
     root = toml::parse(text, std::string_view(name));
   } catch (const toml::parse_error& e) {
     const std::uint32_t line = e.source().begin.line;
-    throw InputError(name + (line > 0 ? ":" + std::to_string(line) : std::string()) +
-                     ": TOML syntax error: " + std::string(e.description()) + " (column " +
-                     std::to_string(e.source().begin.column) + "); fix the TOML syntax there");
+    throw InputError(name + (line > 0 ? ":" + std::to_string(line) : std::string()) + ": TOML syntax error: " +
+                     std::string(e.description()) + " (column " + std::to_string(e.source().begin.column) + "); fix the TOML syntax there");
   }
   for (const std::string& o : overrides) apply_override(root, o, ctx.overridden);
 
@@ -963,8 +922,7 @@ Scene parse_scene(std::string_view text, const std::string& name, const std::fil
 
 Scene load_scene(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
   std::error_code ec;
-  if (std::filesystem::is_directory(file, ec))
-    throw InputError("scene file '" + file.string() + "' is a directory; give the .toml file");
+  if (std::filesystem::is_directory(file, ec)) throw InputError("scene file '" + file.string() + "' is a directory; give the .toml file");
   if (!std::filesystem::exists(file, ec)) throw InputError("scene file '" + file.string() + "' does not exist; check the path");
   std::ifstream in(file, std::ios::binary);
   if (!in) throw InputError("cannot read scene file '" + file.string() + "': permission denied or unreadable; check its permissions");

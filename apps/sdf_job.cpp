@@ -22,9 +22,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
 
-bool wants(const SdfSettings& s, const std::string& field) {
-  return std::find(s.fields.begin(), s.fields.end(), field) != s.fields.end();
-}
+bool wants(const SdfSettings& s, const std::string& field) { return std::find(s.fields.begin(), s.fields.end(), field) != s.fields.end(); }
 
 /// What reads the distance farthest from Γ: the layer's support or the horizon.
 double reach(const SdfSettings& s) { return std::max(s.layer.epsilon * layer_support(s.layer), s.horizon); }
@@ -41,7 +39,8 @@ void resolve(SdfSettings& s) {
     throw ParameterError(msg.str());
   }
   if (s.layer.epsilon <= 0.0) s.layer.epsilon = 3.0 * s.voxel;
-  if (!std::isfinite(s.layer.epsilon)) throw ParameterError("--epsilon must be a finite positive number, got " + std::to_string(s.layer.epsilon));
+  if (!std::isfinite(s.layer.epsilon))
+    throw ParameterError("--epsilon must be a finite positive number, got " + std::to_string(s.layer.epsilon));
   if (s.horizon < 0.0 || !std::isfinite(s.horizon))
     throw ParameterError("horizon delta must be a non-negative number, got " + std::to_string(s.horizon));
   const double needed = reach(s);
@@ -63,7 +62,8 @@ void resolve(SdfSettings& s) {
   if (s.backend != DistanceBackend::exact)
     for (const char* f : {"region", "curvature"})
       if (wants(s, f))
-        throw ParameterError(std::string("the ") + f + " field needs each node's closest triangle, which only --backend exact provides; "
+        throw ParameterError(std::string("the ") + f +
+                             " field needs each node's closest triangle, which only --backend exact provides; "
                              "drop it from --fields or use --backend exact");
 }
 
@@ -130,9 +130,10 @@ std::vector<std::string> geometry_warnings(const SdfSettings& s, const SdfResult
     w.push_back(*t);
   const AreaIdentity& a = r.area;
   const double sum = a.corrected ? a.layer_sum_corrected : a.layer_sum;
-  const std::string hint = a.corrected ? "The sum is curvature-corrected: the rest is the layer's resolution; use a smaller --epsilon and --voxel"
-                                       : "Part of a plain sum's miss is the curvature term (about -2 H epsilon): --backend exact adds the "
-                                         "curvature-corrected sum; a smaller --epsilon shrinks both";
+  const std::string hint = a.corrected
+                               ? "The sum is curvature-corrected: the rest is the layer's resolution; use a smaller --epsilon and --voxel"
+                               : "Part of a plain sum's miss is the curvature term (about -2 H epsilon): --backend exact adds the "
+                                 "curvature-corrected sum; a smaller --epsilon shrinks both";
   if (auto l = layer_area_warning(sum, a.exact_area, hint)) w.push_back(*l);
   return w;
 }
@@ -194,20 +195,27 @@ SdfResult run_sdf(TriangleMesh mesh, SdfSettings settings) {
   auto t0 = Clock::now();
   result.prepared = prepare_mesh(std::move(mesh), settings.name, settings.preparation);
   const TriangleMesh& prepared = result.prepared.mesh;
-  stages.push_back({{"stage", "mesh-check"}, {"status", "run"}, {"seconds", seconds_since(t0)}, {"preparation", to_json(result.prepared.log)}});
+  stages.push_back(
+      {{"stage", "mesh-check"}, {"status", "run"}, {"seconds", seconds_since(t0)}, {"preparation", to_json(result.prepared.log)}});
 
   poll("the signed distance");
   t0 = Clock::now();
   const bool smooth = settings.surface == "smooth" || (settings.surface == "auto" && exact && is_closed_and_oriented(prepared));
   const bool need_closest = wants(settings, "normal") || wants(settings, "closest") || wants(settings, "region") ||
                             wants(settings, "curvature") || (settings.curvature && exact) || smooth;
-  const DistanceBandOptions band_options{.voxel = settings.voxel, .half_width = settings.band, .backend = settings.backend,
-                                         .sign = settings.sign, .closest_points = need_closest};
+  const DistanceBandOptions band_options{.voxel = settings.voxel,
+                                         .half_width = settings.band,
+                                         .backend = settings.backend,
+                                         .sign = settings.sign,
+                                         .closest_points = need_closest};
   const std::unique_ptr<ExactDistance> exact_distance = exact ? std::make_unique<ExactDistance>(prepared) : nullptr;
   result.band = build_distance_band(prepared, band_options, exact_distance.get(), [&](double) { poll("the exact distances"); });
   const double band_seconds = seconds_since(t0);
-  stages.push_back({{"stage", "signed-distance"}, {"status", "run"}, {"seconds", band_seconds},
-                    {"substages", to_json(result.band.stages)}, {"active_voxels", result.band.active.size()}});
+  stages.push_back({{"stage", "signed-distance"},
+                    {"status", "run"},
+                    {"seconds", band_seconds},
+                    {"substages", to_json(result.band.stages)},
+                    {"active_voxels", result.band.active.size()}});
 
   poll("the smooth surface");
   t0 = Clock::now();
@@ -216,10 +224,14 @@ SdfResult run_sdf(TriangleMesh mesh, SdfSettings settings) {
     surface = std::make_unique<SmoothSurface>(prepared, *exact_distance, settings.crease_angle);
     project_band(*surface, prepared, result.band);
   }
-  nlohmann::json surface_stage = {{"stage", "smooth-surface"}, {"status", smooth ? "run" : "skipped"}, {"seconds", smooth ? seconds_since(t0) : 0.0}};
+  nlohmann::json surface_stage = {
+      {"stage", "smooth-surface"}, {"status", smooth ? "run" : "skipped"}, {"seconds", smooth ? seconds_since(t0) : 0.0}};
   if (surface)
-    surface_stage.update({{"crease_edges", surface->crease_edges()}, {"straightened_triangles", surface->straightened()},
-                          {"max_deviation", surface->max_deviation()}, {"area", surface->area()}, {"enclosed_volume", surface->volume()}});
+    surface_stage.update({{"crease_edges", surface->crease_edges()},
+                          {"straightened_triangles", surface->straightened()},
+                          {"max_deviation", surface->max_deviation()},
+                          {"area", surface->area()},
+                          {"enclosed_volume", surface->volume()}});
   stages.push_back(surface_stage);
 
   std::vector<double> mean_curvature, jacobian;
@@ -232,7 +244,8 @@ SdfResult run_sdf(TriangleMesh mesh, SdfSettings settings) {
   t0 = Clock::now();
   result.fields = node_fields(settings, result.band, mean_curvature);
   const bool layer_or_phase = wants(settings, "layer") || wants(settings, "phase");
-  stages.push_back({{"stage", "boundary-layer+phase-field"}, {"status", layer_or_phase ? "run" : "skipped"}, {"seconds", seconds_since(t0)}});
+  stages.push_back(
+      {{"stage", "boundary-layer+phase-field"}, {"status", layer_or_phase ? "run" : "skipped"}, {"seconds", seconds_since(t0)}});
 
   result.area = area_identity(result.band.s, result.band.active.grid.cell_volume(), settings.layer,
                               surface ? surface->area() : surface_area(prepared), jacobian);

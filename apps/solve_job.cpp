@@ -1,18 +1,17 @@
 #include "apps/solve_job.hpp"
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
 #include <fcntl.h>
 #include <sys/file.h>
 #include <sys/stat.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 #include <unistd.h>
 
-#include <cerrno>
-#include <cstring>
-
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <map>
 #include <memory>
@@ -20,19 +19,19 @@
 #include <optional>
 #include <sstream>
 
-#include "apps/expression.hpp"
 #include "apps/domain_checks.hpp"
+#include "apps/expression.hpp"
 #include "apps/geometry_warnings.hpp"
 #include "apps/json_report.hpp"
 #include "apps/planner.hpp"
 #include "geometry/analytic_shapes.hpp"
 #include "geometry/band_field.hpp"
-#include "geometry/mesh_faces.hpp"
 #include "geometry/boundary_layer.hpp"
 #include "geometry/curvature.hpp"
 #include "geometry/distance_band.hpp"
 #include "geometry/exact_distance.hpp"
 #include "geometry/mesh_check.hpp"
+#include "geometry/mesh_faces.hpp"
 #include "geometry/mesh_io.hpp"
 #include "geometry/mesh_preparation.hpp"
 #include "geometry/smooth_normals.hpp"
@@ -52,7 +51,6 @@ using nlohmann::json;
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-
 // ---------------------------------------------------------------------------------------------
 // Output staging: every file goes into DIR/.nlgeo-partial-<pid>/ and is moved into DIR only when
 // the run is complete; the destructor removes the staging directory of a failed run. One run at a
@@ -65,18 +63,22 @@ class DirectoryLock {
   explicit DirectoryLock(const fs::path& path) : path_(path) {
     for (int attempt = 0; attempt < 8; ++attempt) {
       fd_ = ::open(path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-      if (fd_ < 0) throw OutputError("cannot create the lock file '" + path_.string() + "': " + std::strerror(errno) + "; choose a writable directory with --out DIR (or output.dir)");
+      if (fd_ < 0)
+        throw OutputError("cannot create the lock file '" + path_.string() + "': " + std::strerror(errno) +
+                          "; choose a writable directory with --out DIR (or output.dir)");
       if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
         std::string owner;
         std::ifstream(path_) >> owner;
         ::close(fd_);
         fd_ = -1;
         throw OutputError("another nlgeo run" + (owner.empty() ? std::string() : " (process " + owner + ")") + " is writing into '" +
-                          path_.parent_path().string() + "'; wait for it to finish or choose another directory with --out DIR (or output.dir)");
+                          path_.parent_path().string() +
+                          "'; wait for it to finish or choose another directory with --out DIR (or output.dir)");
       }
       // The holder before us may have removed the file after we opened it: lock the file that
       // is there now, or two runs would each hold a lock on a different file.
-      struct stat held{}, now{};
+      struct stat held {
+      }, now{};
       if (::fstat(fd_, &held) == 0 && ::stat(path_.c_str(), &now) == 0 && held.st_ino == now.st_ino && held.st_dev == now.st_dev) {
         const std::string pid = std::to_string(::getpid()) + "\n";
         if (::ftruncate(fd_, 0) == 0) {
@@ -88,7 +90,8 @@ class DirectoryLock {
       ::close(fd_);
       fd_ = -1;
     }
-    throw OutputError("cannot lock '" + path_.parent_path().string() + "': other runs keep replacing its lock; choose another directory with --out DIR (or output.dir)");
+    throw OutputError("cannot lock '" + path_.parent_path().string() +
+                      "': other runs keep replacing its lock; choose another directory with --out DIR (or output.dir)");
   }
   ~DirectoryLock() {
     if (fd_ < 0) return;
@@ -113,7 +116,8 @@ void refuse_input_directory(const fs::path& dir, const std::vector<fs::path>& in
     const fs::path parent = fs::absolute(input, ec).parent_path();
     if (fs::equivalent(parent, dir, ec))
       throw OutputError("the output directory '" + dir.string() + "' is the directory of the run's input '" + input.filename().string() +
-                        "': the results would be mixed with the inputs, and stale results there removed; choose another directory with --out DIR (or output.dir)");
+                        "': the results would be mixed with the inputs, and stale results there removed; choose another directory with "
+                        "--out DIR (or output.dir)");
   }
 }
 
@@ -148,10 +152,16 @@ class OutputStaging {
     staging_ = dir_ / (".nlgeo-partial-" + std::to_string(::getpid()));
     fs::remove_all(staging_, ec);
     fs::create_directory(staging_, ec);
-    if (ec) throw OutputError("cannot write into the output directory '" + dir_.string() + "': " + ec.message() + "; choose a writable directory with --out DIR (or output.dir)");
+    if (ec)
+      throw OutputError("cannot write into the output directory '" + dir_.string() + "': " + ec.message() +
+                        "; choose a writable directory with --out DIR (or output.dir)");
     // Directories can be listable but not writable: prove a file can be created.
     const fs::path probe = staging_ / "probe";
-    { std::ofstream out(probe); if (!out) throw OutputError("cannot write files in '" + dir_.string() + "'; choose a writable directory with --out DIR (or output.dir)"); }
+    {
+      std::ofstream out(probe);
+      if (!out)
+        throw OutputError("cannot write files in '" + dir_.string() + "'; choose a writable directory with --out DIR (or output.dir)");
+    }
     fs::remove(probe, ec);
   }
   ~OutputStaging() {
@@ -320,16 +330,20 @@ BoundaryCondition make_condition(const SceneBoundary& b, CompiledData& data) {
     auto g = data.add(b.g, boundary_variables());
     if (g->uses("u")) {
       if (g->uses("t"))
-        throw SceneError(b.g.where + ": " + b.g.key + ": a flux that depends on u cannot also depend on t (the Newton iteration is for steady data); drop t or u");
+        throw SceneError(b.g.where + ": " + b.g.key +
+                         ": a flux that depends on u cannot also depend on t (the Newton iteration is for steady data); drop t or u");
       bc.kind = BoundaryKind::nonlinear;
       bc.nonlinear = [g](const Vec3& p, const Vec3& n, double u) { return (*g)({p[0], p[1], p[2], n[0], n[1], n[2], 0.0, u}); };
       if (b.dg_du.given()) {
         auto d = data.add(b.dg_du, boundary_variables());
-        bc.nonlinear_derivative = [d](const Vec3& p, const Vec3& n, double u) { return (*d)({p[0], p[1], p[2], n[0], n[1], n[2], 0.0, u}); };
+        bc.nonlinear_derivative = [d](const Vec3& p, const Vec3& n, double u) {
+          return (*d)({p[0], p[1], p[2], n[0], n[1], n[2], 0.0, u});
+        };
       } else {
         bc.nonlinear_derivative = [g](const Vec3& p, const Vec3& n, double u) {
           const double e = 1e-6 * (1.0 + std::abs(u));
-          return ((*g)({p[0], p[1], p[2], n[0], n[1], n[2], 0.0, u + e}) - (*g)({p[0], p[1], p[2], n[0], n[1], n[2], 0.0, u - e})) / (2.0 * e);
+          return ((*g)({p[0], p[1], p[2], n[0], n[1], n[2], 0.0, u + e}) - (*g)({p[0], p[1], p[2], n[0], n[1], n[2], 0.0, u - e})) /
+                 (2.0 * e);
         };
       }
     } else {
@@ -370,8 +384,9 @@ std::vector<const SceneBoundary*> match_boundary_entries(const Scene& scene, con
     }
     auto it = std::find(region_names.begin(), region_names.end(), b.region);
     if (it == region_names.end())
-      throw SceneError(b.where + ": problem.boundary[" + std::to_string(i) + "].region: no mesh group or [[geometry.region]] rule is named '" +
-                       b.region + "' (regions: " + names_list(region_names) + "); use one of them, \"*\", or add a rule");
+      throw SceneError(b.where + ": problem.boundary[" + std::to_string(i) +
+                       "].region: no mesh group or [[geometry.region]] rule is named '" + b.region +
+                       "' (regions: " + names_list(region_names) + "); use one of them, \"*\", or add a rule");
     entry_of[static_cast<std::size_t>(it - region_names.begin())] = &b;
   }
   for (std::size_t r = 0; r < region_names.size(); ++r) {
@@ -473,8 +488,8 @@ double collar_flux(const System& sys, const std::vector<double>& u, const std::v
 
 /// A transient run whose frames would not fit on the output's disk is refused before it steps
 /// (it would fail, or fill the disk, hours later): frames × (the arrays of a frame + header).
-void refuse_frames_beyond_disk(const System& sys, const SceneTime& time, const std::vector<DenseArray>& static_arrays, bool solution, bool error,
-                               std::uintmax_t available, const fs::path& dir) {
+void refuse_frames_beyond_disk(const System& sys, const SceneTime& time, const std::vector<DenseArray>& static_arrays, bool solution,
+                               bool error, std::uintmax_t available, const fs::path& dir) {
   double dt = time.dt;
   if (!(dt > 0.0)) dt = 0.9 * explicit_dt_limit(sys);
   if (!(dt > 0.0)) return;
@@ -488,9 +503,10 @@ void refuse_frames_beyond_disk(const System& sys, const SceneTime& time, const s
   const double fitting = std::max(1.0, 0.5 * static_cast<double>(available) / (nodes * per_node + 4096.0) - 2.0);
   const double every = std::ceil(steps / fitting);
   auto whole = [](double v) { return v < 1e15 ? std::to_string(static_cast<long long>(v)) : short_number(v); };
-  throw OutputError("the transient run would write " + whole(frames) + " frames of " + short_number((nodes * per_node + 4096.0) / 1e6) + " MB each (" +
-                    short_number(bytes / 1e9) + " GB), but the disk of '" + dir.string() + "' has " + short_number(static_cast<double>(available) / 1e9) +
-                    " GB free; write fewer frames (time.output_every = " + whole(every) + " or more fills at most half of it), or free space");
+  throw OutputError(
+      "the transient run would write " + whole(frames) + " frames of " + short_number((nodes * per_node + 4096.0) / 1e6) + " MB each (" +
+      short_number(bytes / 1e9) + " GB), but the disk of '" + dir.string() + "' has " + short_number(static_cast<double>(available) / 1e9) +
+      " GB free; write fewer frames (time.output_every = " + whole(every) + " or more fills at most half of it), or free space");
 }
 
 /// Progress from worker threads (the band's and build_system's parallel loops): Ctrl-C throws
@@ -522,8 +538,16 @@ class WorkerProgress {
 class SolveRun {
  public:
   SolveRun(const Scene& scene, const fs::path& out_dir, Progress& progress)
-      : scene_(scene), geo_(scene.geometry), disc_(scene.discretization), h_(disc_.h), out_dir_(out_dir), progress_(progress),
-        worker_progress_(progress), staging_(out_dir, {scene.file, scene.geometry.mesh}), plan_(make_plan(scene)), log_(plan_) {
+      : scene_(scene),
+        geo_(scene.geometry),
+        disc_(scene.discretization),
+        h_(disc_.h),
+        out_dir_(out_dir),
+        progress_(progress),
+        worker_progress_(progress),
+        staging_(out_dir, {scene.file, scene.geometry.mesh}),
+        plan_(make_plan(scene)),
+        log_(plan_) {
     report_["nlgeo"] = "0.1.0";
     report_["scene"] = scene.file.string();
     report_["parameters"] = json::parse(scene.resolved_json);
@@ -625,7 +649,8 @@ SolveResult SolveRun::finish() {
 void SolveRun::echo_options() {
   std::ostringstream echo;
   echo << "nlgeo solve " << scene_.file.string() << ": " << (plan_.mesh ? "mesh " + geo_.mesh.filename().string() : "shape " + geo_.shape)
-       << ", h = " << short_number(h_) << ", delta = " << short_number(disc_.delta) << ", epsilon = " << short_number(disc_.epsilon) << ", kernel " << disc_.kernel;
+       << ", h = " << short_number(h_) << ", delta = " << short_number(disc_.delta) << ", epsilon = " << short_number(disc_.epsilon)
+       << ", kernel " << disc_.kernel;
   if (plan_.system)
     echo << ", " << scene_.problem.formulation << ", " << scene_.time.mode
          << (plan_.transient ? " (" + scene_.time.scheme + ", t_end = " + short_number(scene_.time.t_end) + ")" : "");
@@ -681,7 +706,8 @@ void SolveRun::load_and_prepare_mesh() {
   PreparedMesh prepared = prepare_mesh(std::move(mesh_), geo_.mesh.string(), MeshPreparationOptions{.repair = geo_.repair});
   mesh_ = std::move(prepared.mesh);
   mesh_report_ = std::move(prepared.check);
-  log_.ran("mesh-check", seconds_since(t0), {{"defect_triangles", mesh_report_.defect_triangles.size()}, {"preparation", to_json(prepared.log)}});
+  log_.ran("mesh-check", seconds_since(t0),
+           {{"defect_triangles", mesh_report_.defect_triangles.size()}, {"preparation", to_json(prepared.log)}});
   report_["mesh"] = to_json(mesh_report_);
   report_["mesh"]["preparation"] = to_json(prepared.log);
   report_["mesh"]["repairs"] = to_json(prepared.log);  // orientation always, the rest with geometry.repair
@@ -719,11 +745,15 @@ void SolveRun::build_band() {
   const auto t0 = Clock::now();
   exact_ = std::make_unique<ExactDistance>(mesh_);
   const SignSource sign = geo_.sign == "vdb" ? SignSource::vdb : geo_.sign == "winding" ? SignSource::winding : SignSource::automatic;
-  const DistanceBandOptions options{.voxel = h_, .half_width = plan_.band_half_width,
-                                    .backend = geo_.backend == "vdb" ? DistanceBackend::vdb : DistanceBackend::exact, .sign = sign,
+  const DistanceBandOptions options{.voxel = h_,
+                                    .half_width = plan_.band_half_width,
+                                    .backend = geo_.backend == "vdb" ? DistanceBackend::vdb : DistanceBackend::exact,
+                                    .sign = sign,
                                     .closest_points = plan_.closest_points || wants_smooth_surface()};
   band_ = build_distance_band(mesh_, options, exact_.get(), [&](double f) { worker_progress_("exact distances", f); });
-  json counts = {{"band_nodes", band_.active.size()}, {"half_width", plan_.band_half_width}, {"sign_method", band_.sign_method},
+  json counts = {{"band_nodes", band_.active.size()},
+                 {"half_width", plan_.band_half_width},
+                 {"sign_method", band_.sign_method},
                  {"substages", to_json(band_.stages)}};
   if (band_.sign_method == "winding-number") counts["ambiguous_sign_nodes"] = band_.ambiguous_sign_nodes;
   log_.ran("signed-distance", seconds_since(t0), counts);
@@ -748,25 +778,26 @@ void SolveRun::build_smooth_surface() {
   report_["surface"] = {{"kind", smooth ? "smooth" : "flat"}, {"asked", geo_.surface}};
   if (!smooth) {
     if (geo_.surface == "auto")
-      log_.entry("smooth-surface") = {{"stage", "smooth-surface"}, {"status", "skipped"}, {"seconds", 0.0},
-                                      {"reason", "geometry.surface = \"auto\": the polyhedron, because the mesh is open or not consistently "
-                                                 "oriented, backend = \"vdb\", or normals = \"face\""}};
+      log_.entry("smooth-surface") = {{"stage", "smooth-surface"},
+                                      {"status", "skipped"},
+                                      {"seconds", 0.0},
+                                      {"reason",
+                                       "geometry.surface = \"auto\": the polyhedron, because the mesh is open or not consistently "
+                                       "oriented, backend = \"vdb\", or normals = \"face\""}};
     return;
   }
   progress_.begin("smooth surface");
   const auto t0 = Clock::now();
   smooth_surface_ = std::make_unique<SmoothSurface>(mesh_, *exact_, geo_.crease_angle);
   project_band(*smooth_surface_, mesh_, band_);
-  const json counts = {{"crease_edges", smooth_surface_->crease_edges()},
-                       {"straightened_triangles", smooth_surface_->straightened()},
-                       {"max_deviation", smooth_surface_->max_deviation()},
-                       {"area", smooth_surface_->area()},
-                       {"enclosed_volume", smooth_surface_->volume()},
-                       {"band_nodes", band_.active.size()}};
+  const json counts = {{"crease_edges", smooth_surface_->crease_edges()},   {"straightened_triangles", smooth_surface_->straightened()},
+                       {"max_deviation", smooth_surface_->max_deviation()}, {"area", smooth_surface_->area()},
+                       {"enclosed_volume", smooth_surface_->volume()},      {"band_nodes", band_.active.size()}};
   report_["surface"].update(counts);
   log_.ran("smooth-surface", seconds_since(t0), counts);
   if (smooth_surface_->straightened() > 0)
-    warn(std::to_string(smooth_surface_->straightened()) + " triangles bend too sharply for a smooth patch and stay flat; refine the mesh "
+    warn(std::to_string(smooth_surface_->straightened()) +
+         " triangles bend too sharply for a smooth patch and stay flat; refine the mesh "
          "there, or lower geometry.crease_angle to keep those edges sharp");
   progress_.end(std::to_string(smooth_surface_->crease_edges()) + " crease edges kept sharp, largest bulge " +
                 std::to_string(smooth_surface_->max_deviation()));
@@ -812,7 +843,8 @@ void SolveRun::build_band_field() {
     const double root = std::sqrt(std::max(0.0, mean * mean - gaussian));
     return {mean + root, mean - root};
   };
-  log_.ran("curvature", seconds_since(t0), {{"vertices", mesh_.vertices.size()}, {"from", smooth_surface_ ? "smooth-surface" : "mesh-vertices"}});
+  log_.ran("curvature", seconds_since(t0),
+           {{"vertices", mesh_.vertices.size()}, {"from", smooth_surface_ ? "smooth-surface" : "mesh-vertices"}});
 }
 
 void SolveRun::check_feature_size() {
@@ -827,7 +859,8 @@ void SolveRun::check_feature_size() {
   // Walls, not tips: the ridge of a thin wall is a sheet of nodes; a patch 2 max(δ, ε) across has
   // (2 max(δ, ε)/h)² of them. The tip of a horn or cone has a handful: reported, not warned.
   thin_json["warn_above_nodes"] = thin_wall_sheet_nodes(widest, h_);
-  if (auto w = thin_wall_warning(thin, widest, h_, "the nonlocal interaction reaches across it there", {"delta and epsilon", "h"})) warn(*w);
+  if (auto w = thin_wall_warning(thin, widest, h_, "the nonlocal interaction reaches across it there", {"delta and epsilon", "h"}))
+    warn(*w);
   log_.ran("feature-size", seconds_since(t0), thin_json);
 }
 
@@ -844,7 +877,9 @@ void SolveRun::prepare_shape_geometry() {
   }
   domain_ = analytic_domain(*shape_);
   if (plan_.system) entry_of_ = match_boundary_entries(scene_, region_names_, std::vector<bool>(region_names_.size(), true));
-  report_["shape"] = {{"name", shape_->name()}, {"dimension", shape_->dimension()}, {"boundary_measure", shape_->boundary_measure()},
+  report_["shape"] = {{"name", shape_->name()},
+                      {"dimension", shape_->dimension()},
+                      {"boundary_measure", shape_->boundary_measure()},
                       {"volume", shape_->volume()}};
   domain_.field = field_;
   report_["regions"] = region_names_;
@@ -928,7 +963,8 @@ void SolveRun::check_data() {
     add(b.value, surface_variables(), true, b);
   }
   const UniformGrid grid = covering_grid(domain_.bounds, domain_.dimension, h_, disc_.delta + h_);
-  const DataSites sites{.field = field_, .grid = &grid, .delta = disc_.delta, .entry_of = plan_.regions ? entry_of_ : std::vector<const SceneBoundary*>{}};
+  const DataSites sites{
+      .field = field_, .grid = &grid, .delta = disc_.delta, .entry_of = plan_.regions ? entry_of_ : std::vector<const SceneBoundary*>{}};
   check_scene_data(volume_data_, boundary, sites, 0.0);
   log_.ran("points", seconds_since(t0), {{"data_checked", volume_data_.size() + boundary.size()}});
 }
@@ -938,7 +974,8 @@ void SolveRun::build_the_system() {
   progress_.begin("points, operator and boundary layer");
   sys_.emplace(build_system(domain_, spec_, [&](const char* stage, double f) { worker_progress_(stage, f); }));
   log_system(*sys_);
-  progress_.end(std::to_string(sys_->size()) + " points, " + short_number(static_cast<double>(sys_->op->neighbour_count())) + " neighbour pairs");
+  progress_.end(std::to_string(sys_->size()) + " points, " + short_number(static_cast<double>(sys_->op->neighbour_count())) +
+                " neighbour pairs");
   InterruptGuard::check("the operator assembly");
 }
 
@@ -948,24 +985,34 @@ void SolveRun::log_system(const System& sys) {
   std::size_t inside = 0, layer_points = 0;
   for (char c : sys.inside) inside += c ? 1 : 0;
   for (double z : sys.layer) layer_points += z != 0.0 ? 1 : 0;
-  log_.ran("points", sec["sample geometry"], {{"points", sys.size()}, {"inside", inside}, {"fixed", sys.fixed_count}, {"grid_nodes", sys.points.nodes.grid.node_count()}});
+  log_.ran("points", sec["sample geometry"],
+           {{"points", sys.size()}, {"inside", inside}, {"fixed", sys.fixed_count}, {"grid_nodes", sys.points.nodes.grid.node_count()}});
   log_.ran("operator", sec["operator"] + sec["tangential correction"],
-           {{"nonzeros", sys.op->neighbour_count() + static_cast<std::int64_t>(sys.size())}, {"stencil_offsets", sys.stencil.offsets.size()},
-            {"interior_rows", sys.op->interior_rows()}, {"storage_bytes", sys.op->storage_bytes()}, {"tangential_passes", sys.tangential_passes}});
+           {{"nonzeros", sys.op->neighbour_count() + static_cast<std::int64_t>(sys.size())},
+            {"stencil_offsets", sys.stencil.offsets.size()},
+            {"interior_rows", sys.op->interior_rows()},
+            {"storage_bytes", sys.op->storage_bytes()},
+            {"tangential_passes", sys.tangential_passes}});
   const double area = plan_.mesh ? surface_area(mesh_) : shape_->boundary_measure();  // after buried faces went
-  std::size_t edge_points = 0, corner_points = 0;  // near two faces, near three or more
+  std::size_t edge_points = 0, corner_points = 0;                                     // near two faces, near three or more
   for (std::uint8_t where : sys.location) {
     edge_points += where == 2 ? 1 : 0;
     corner_points += where == 3 ? 1 : 0;
   }
   log_.ran("boundary-layer", sec["boundary layer"],
-           {{"layer_points", layer_points}, {"layer_sum", sys.layer_sum}, {"boundary_measure", area},
-            {"layer_sum_relative_error", area > 0.0 ? (sys.layer_sum - area) / area : 0.0}, {"faces", domain_.field->face_count()},
-            {"face_terms", sys.face_terms.size()}, {"edge_points", edge_points}, {"corner_points", corner_points}});
+           {{"layer_points", layer_points},
+            {"layer_sum", sys.layer_sum},
+            {"boundary_measure", area},
+            {"layer_sum_relative_error", area > 0.0 ? (sys.layer_sum - area) / area : 0.0},
+            {"faces", domain_.field->face_count()},
+            {"face_terms", sys.face_terms.size()},
+            {"edge_points", edge_points},
+            {"corner_points", corner_points}});
   // The layer carries the boundary data into the volume: if it does not sum to the surface's area
   // (a wide kernel layer on a curved part without the Jacobian), every flux is off by it.
-  const std::string hint = disc_.layer == "kernel" ? "Use the default layer (discretization.layer = \"consistent\"), or jacobian = true, or a smaller epsilon"
-                                                   : "Use a smaller h and delta";
+  const std::string hint = disc_.layer == "kernel"
+                               ? "Use the default layer (discretization.layer = \"consistent\"), or jacobian = true, or a smaller epsilon"
+                               : "Use a smaller h and delta";
   if (!sys.has_value)
     if (auto w = layer_area_warning(sys.layer_sum, area, hint)) warn(*w);
   if (plan_.nonlocal_average) log_.ran("nonlocal-average", sec["nonlocal averaging"], {{"weights", sys.average_weight.size()}});
@@ -991,17 +1038,21 @@ void SolveRun::report_defects() {
     }
   }
   const double share = total_weight > 0.0 ? touched_weight / total_weight : 0.0;
-  json d = {{"defect_triangles", mesh_report_.defect_triangles.size()}, {"boundary_edges", mesh_report_.boundary_edges},
-            {"self_intersections", mesh_report_.self_intersections},    {"degenerate_faces", mesh_report_.degenerate_faces},
-            {"orientation_conflicts", mesh_report_.orientation_conflicts}, {"sign_method", band_.sign_method},
-            {"layer_points_near_defects", touched},                      {"layer_points", layer_points},
+  json d = {{"defect_triangles", mesh_report_.defect_triangles.size()},
+            {"boundary_edges", mesh_report_.boundary_edges},
+            {"self_intersections", mesh_report_.self_intersections},
+            {"degenerate_faces", mesh_report_.degenerate_faces},
+            {"orientation_conflicts", mesh_report_.orientation_conflicts},
+            {"sign_method", band_.sign_method},
+            {"layer_points_near_defects", touched},
+            {"layer_points", layer_points},
             {"boundary_weight_near_defects", share}};
   if (band_.sign_method == "winding-number") d["ambiguous_sign_nodes"] = band_.ambiguous_sign_nodes;
   report_["defects"] = d;
-  warn("the mesh has defects (" + std::to_string(mesh_report_.boundary_edges) + " boundary edges, " + std::to_string(mesh_report_.self_intersections) +
-       " self-intersecting pairs, " + std::to_string(mesh_report_.degenerate_faces) + " zero-area faces); the domain is defined by the " +
-       band_.sign_method + " sign. They touch " + std::to_string(touched) + " of " + std::to_string(layer_points) + " boundary-layer points (" +
-       short_number(100.0 * share) + "% of the boundary weight)");
+  warn("the mesh has defects (" + std::to_string(mesh_report_.boundary_edges) + " boundary edges, " +
+       std::to_string(mesh_report_.self_intersections) + " self-intersecting pairs, " + std::to_string(mesh_report_.degenerate_faces) +
+       " zero-area faces); the domain is defined by the " + band_.sign_method + " sign. They touch " + std::to_string(touched) + " of " +
+       std::to_string(layer_points) + " boundary-layer points (" + short_number(100.0 * share) + "% of the boundary weight)");
 }
 
 // --- Output arrays. --------------------------------------------------------------------------
@@ -1058,15 +1109,17 @@ void SolveRun::solve_steady_state() {
     // Progress in decades of the residual: CG's are roughly evenly spaced.
     const double fraction = residual > 0.0 ? std::clamp(std::log(residual) / target, 0.0, 1.0) : 1.0;
     if (progress_.due(fraction))
-      progress_.update(fraction, "iteration " + std::to_string(it) + ", residual " + short_number(residual) + " (target " + short_number(problem.tolerance) + ")",
-                       it, "iterations");
+      progress_.update(
+          fraction,
+          "iteration " + std::to_string(it) + ", residual " + short_number(residual) + " (target " + short_number(problem.tolerance) + ")",
+          it, "iterations");
   };
   const auto t0 = Clock::now();
   Solution sol = solve_steady(*sys_, so, 0.0);
   u_ = std::move(sol.u);
   neumann_c_ = sol.report.neumann_c;
-  solver_ = {{"method", sol.report.method}, {"iterations", sol.report.iterations}, {"total_iterations", sol.report.total_iterations},
-             {"residual", sol.report.residual}, {"converged", sol.report.converged}, {"outer_iterations", sol.report.outer_iterations},
+  solver_ = {{"method", sol.report.method},     {"iterations", sol.report.iterations}, {"total_iterations", sol.report.total_iterations},
+             {"residual", sol.report.residual}, {"converged", sol.report.converged},   {"outer_iterations", sol.report.outer_iterations},
              {"tolerance", problem.tolerance}};
   log_.ran("steady-solve", seconds_since(t0), {{"iterations", sol.report.total_iterations}, {"residual", sol.report.residual}});
   progress_.end(std::to_string(sol.report.total_iterations) + " CG iterations, residual " + short_number(sol.report.residual));
@@ -1109,19 +1162,26 @@ void SolveRun::step_in_time() {
     if (InterruptGuard::requested()) InterruptGuard::check("time step " + std::to_string(step));
     const double fraction = static_cast<double>(step) / static_cast<double>(std::max(1L, steps));
     if (progress_.due(fraction))
-      progress_.update(fraction, "step " + std::to_string(step) + " of " + std::to_string(steps) + ", t = " + short_number(t), static_cast<double>(step), "steps");
+      progress_.update(fraction, "step " + std::to_string(step) + " of " + std::to_string(steps) + ", t = " + short_number(t),
+                       static_cast<double>(step), "steps");
   };
   progress_.begin("time stepping");
   const TransientReport tr = solve_transient(sys, u_, to);
   t_final_ = tr.t;
   neumann_c_ = tr.neumann_c;
-  solver_ = {{"scheme", time.scheme}, {"steps", tr.steps}, {"t", tr.t}, {"dt", tr.dt}, {"dt_limit", tr.dt_limit},
-             {"linear_iterations", tr.linear_iterations}, {"reached_steady", tr.reached_steady}};
+  solver_ = {{"scheme", time.scheme},
+             {"steps", tr.steps},
+             {"t", tr.t},
+             {"dt", tr.dt},
+             {"dt_limit", tr.dt_limit},
+             {"linear_iterations", tr.linear_iterations},
+             {"reached_steady", tr.reached_steady}};
   report_["mass"] = {{"initial", tr.mass_initial}, {"final", tr.mass_final}, {"change", tr.mass_final - tr.mass_initial}};
   log_.ran("time-stepping", seconds_since(t0) - frame_seconds, {{"steps", tr.steps}, {"dt", tr.dt}, {"dt_limit", tr.dt_limit}});
   write_pvd(staging_.path("solution.pvd"), frames_);
   log_.ran("time-series", frame_seconds, {{"frames", frames_.size()}, {"file", "solution.pvd"}});
-  progress_.end(std::to_string(tr.steps) + " steps of dt = " + short_number(tr.dt) + " to t = " + short_number(tr.t) + ", " + std::to_string(frames_.size()) + " frames");
+  progress_.end(std::to_string(tr.steps) + " steps of dt = " + short_number(tr.dt) + " to t = " + short_number(tr.t) + ", " +
+                std::to_string(frames_.size()) + " frames");
   InterruptGuard::check("the diagnostics");
   report_["solver"] = solver_;
 }
@@ -1134,7 +1194,8 @@ void SolveRun::diagnose() {
   auto entry_name = [](const SceneBoundary* b) { return b == nullptr ? std::string("*") : b->region; };
   std::map<std::string, double> per_entry;
   for (const SceneBoundary& b : scene_.problem.boundary) per_entry[b.region] = 0.0;
-  for (std::size_t r = 0; r < dg.region_flux.size(); ++r) per_entry[entry_name(r < entry_of_.size() ? entry_of_[r] : entry_of_.back())] += dg.region_flux[r];
+  for (std::size_t r = 0; r < dg.region_flux.size(); ++r)
+    per_entry[entry_name(r < entry_of_.size() ? entry_of_[r] : entry_of_.back())] += dg.region_flux[r];
   double collar_total = 0.0;
   if (sys.has_value) {
     for (std::size_t r = 0; r < region_names_.size(); ++r) {
@@ -1159,8 +1220,10 @@ void SolveRun::diagnose() {
     magnitude += std::abs(q);
   }
   const double balance = dg.balance + collar_total;
-  json balance_json = {{"sources", dg.source_total}, {"boundary_fluxes", dg.balance - dg.source_total - dg.correction_total + collar_total},
-                       {"correction", dg.correction_total}, {"net", balance}};
+  json balance_json = {{"sources", dg.source_total},
+                       {"boundary_fluxes", dg.balance - dg.source_total - dg.correction_total + collar_total},
+                       {"correction", dg.correction_total},
+                       {"net", balance}};
   if (!plan_.transient) balance_json["relative"] = magnitude > 0.0 ? balance / magnitude : 0.0;
   if (sys.pure_neumann && !plan_.transient) {
     balance_json["note"] = "pure Neumann: sources + fluxes = c * sum(V zeta) = " + short_number(neumann_c_ * sys.layer_sum) +
@@ -1192,8 +1255,10 @@ void SolveRun::measure_errors() {
     // sets): compare modulo the constant that makes the means agree (docs/design.md section 2, item 3).
     if (sys_->pure_neumann) shift_ = mean_difference(*sys_, u_, exact_at);
     const ErrorNorms e = error_norms(*sys_, u_, exact_at, shift_);
-    const std::string note = "volume-weighted over the points inside the domain" +
-                             std::string(sys_->pure_neumann ? "; pure Neumann data fix u up to a constant: errors are modulo the shift that makes the means agree" : "");
+    const std::string note =
+        "volume-weighted over the points inside the domain" +
+        std::string(
+            sys_->pure_neumann ? "; pure Neumann data fix u up to a constant: errors are modulo the shift that makes the means agree" : "");
     report_["errors"] = {{"l1", e.l1}, {"l2", e.l2}, {"linf", e.linf}, {"shift", shift_}, {"points", e.points}, {"note", note}};
     // Where the error lives: no Γ within δ, one face, an edge, a corner (faces are known for shapes).
     const ErrorByLocation where = error_by_location(*sys_, u_, exact_at, shift_);
@@ -1205,7 +1270,8 @@ void SolveRun::measure_errors() {
     }
     report_["errors"]["by_location"] = by_location;
     log_.ran("errors", seconds_since(t0), {{"l2", e.l2}});
-    progress_.line("  error against problem.exact: L1 " + short_number(e.l1) + ", L2 " + short_number(e.l2) + ", Linf " + short_number(e.linf));
+    progress_.line("  error against problem.exact: L1 " + short_number(e.l1) + ", L2 " + short_number(e.l2) + ", Linf " +
+                   short_number(e.linf));
   }
   progress_.line(flux_line_);
 }
@@ -1227,12 +1293,14 @@ SolveResult SolveRun::write_solution() {
   }
   files.push_back("report.json");
   const UniformGrid& g = sys_->points.nodes.grid;
-  report_["outputs"] = {{"files", files},
-                        {"grid", {{"origin", {g.origin[0], g.origin[1], g.origin[2]}}, {"spacing", g.spacing}, {"dims", {g.dims[0], g.dims[1], g.dims[2]}}}},
-                        {"note", "point arrays on the grid; nodes that are not points of the discretisation hold NaN"}};
+  report_["outputs"] = {
+      {"files", files},
+      {"grid", {{"origin", {g.origin[0], g.origin[1], g.origin[2]}}, {"spacing", g.spacing}, {"dims", {g.dims[0], g.dims[1], g.dims[2]}}}},
+      {"note", "point arrays on the grid; nodes that are not points of the discretisation hold NaN"}};
   log_.ran("output", seconds_since(t0), {{"files", files.size()}});
   SolveResult result = finish();
-  progress_.line("wrote " + std::to_string(files.size()) + " files to " + out_dir_.string() + " (" + short_number(seconds_since(start_)) + " s)");
+  progress_.line("wrote " + std::to_string(files.size()) + " files to " + out_dir_.string() + " (" + short_number(seconds_since(start_)) +
+                 " s)");
   return result;
 }
 

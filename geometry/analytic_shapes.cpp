@@ -27,23 +27,20 @@ std::string str(const Vec3& v) { return "(" + str(v[0]) + ", " + str(v[1]) + ", 
 
 void require_finite(const char* where, const char* what, double v) {
   if (!std::isfinite(v)) {
-    throw ParameterError(std::string(where) + ": " + what + " = " + str(v) +
-                         " is not finite; pass a finite value in world units");
+    throw ParameterError(std::string(where) + ": " + what + " = " + str(v) + " is not finite; pass a finite value in world units");
   }
 }
 
 void require_finite(const char* where, const char* what, const Vec3& v) {
   if (!all_finite(v)) {
-    throw ParameterError(std::string(where) + ": " + what + " = " + str(v) +
-                         " is not finite; pass finite world coordinates");
+    throw ParameterError(std::string(where) + ": " + what + " = " + str(v) + " is not finite; pass finite world coordinates");
   }
 }
 
 void require_positive(const char* where, const char* what, double v) {
   require_finite(where, what, v);
   if (!(v > 0.0)) {
-    throw ParameterError(std::string(where) + ": " + what + " = " + str(v) +
-                         " must be > 0; pass a positive length in world units");
+    throw ParameterError(std::string(where) + ": " + what + " = " + str(v) + " must be > 0; pass a positive length in world units");
   }
 }
 
@@ -52,8 +49,7 @@ Vec3 unit_axis(const char* where, const Vec3& axis) {
   require_finite(where, "axis", axis);
   const double m = std::max({std::abs(axis[0]), std::abs(axis[1]), std::abs(axis[2])});
   if (!(m > 0.0)) {
-    throw ParameterError(std::string(where) + ": axis = " + str(axis) +
-                         " is the zero vector; pass a non-zero direction, e.g. (0, 0, 1)");
+    throw ParameterError(std::string(where) + ": axis = " + str(axis) + " is the zero vector; pass a non-zero direction, e.g. (0, 0, 1)");
   }
   const Vec3 w{axis[0] / m, axis[1] / m, axis[2] / m};
   return (1.0 / norm(w)) * w;
@@ -61,8 +57,7 @@ Vec3 unit_axis(const char* where, const Vec3& axis) {
 
 void check_query(const std::string& shape, const Vec3& x) {
   if (!all_finite(x)) {
-    throw ParameterError(shape + " query: x = " + str(x) +
-                         " is not finite; query points must be finite world coordinates");
+    throw ParameterError(shape + " query: x = " + str(x) + " is not finite; query points must be finite world coordinates");
   }
 }
 
@@ -173,9 +168,7 @@ class Disc final : public AnalyticShape {
   }
   double boundary_measure() const override { return 2.0 * pi * r_; }
   double volume() const override { return pi * r_ * r_; }
-  BoundingBox bounds() const override {
-    return {{c_[0] - r_, c_[1] - r_, 0.0}, {c_[0] + r_, c_[1] + r_, 0.0}};
-  }
+  BoundingBox bounds() const override { return {{c_[0] - r_, c_[1] - r_, 0.0}, {c_[0] + r_, c_[1] + r_, 0.0}}; }
   std::string name() const override { return "disc"; }
 
  private:
@@ -202,9 +195,7 @@ class Ball final : public AnalyticShape {
   }
   double boundary_measure() const override { return 4.0 * pi * r_ * r_; }
   double volume() const override { return 4.0 / 3.0 * pi * r_ * r_ * r_; }
-  BoundingBox bounds() const override {
-    return {{c_[0] - r_, c_[1] - r_, c_[2] - r_}, {c_[0] + r_, c_[1] + r_, c_[2] + r_}};
-  }
+  BoundingBox bounds() const override { return {{c_[0] - r_, c_[1] - r_, c_[2] - r_}, {c_[0] + r_, c_[1] + r_, c_[2] + r_}}; }
   std::string name() const override { return "ball"; }
 
  private:
@@ -462,8 +453,8 @@ void validate_box(const char* where, const Vec3& lo, const Vec3& hi) {
   require_finite(where, "max", hi);
   for (int k = 0; k < 3; ++k) {
     if (!(hi[k] > lo[k])) {
-      throw ParameterError(std::string(where) + ": max = " + str(hi) + " is not above min = " + str(lo) +
-                           " on axis " + std::to_string(k) + "; pass max[k] > min[k] on every axis");
+      throw ParameterError(std::string(where) + ": max = " + str(hi) + " is not above min = " + str(lo) + " on axis " + std::to_string(k) +
+                           "; pass max[k] > min[k] on every axis");
     }
   }
 }
@@ -576,8 +567,7 @@ std::unique_ptr<AnalyticShape> make_disc(Vec3 center, double radius) {
   require_finite("make_disc", "center", center);
   require_positive("make_disc", "radius", radius);
   if (center[2] != 0.0) {
-    throw ParameterError("make_disc: center = " + str(center) +
-                         " has z != 0; 2D shapes live in the z = 0 plane, pass center[2] = 0");
+    throw ParameterError("make_disc: center = " + str(center) + " has z != 0; 2D shapes live in the z = 0 plane, pass center[2] = 0");
   }
   return std::make_unique<Disc>(center, radius);
 }
@@ -616,25 +606,21 @@ TriangleMesh tessellate_ball(Vec3 center, double radius, int subdivisions) {
   }
   // Unit icosahedron; faces are oriented outward below rather than trusted from a table.
   const double phi = 0.5 * (1.0 + std::sqrt(5.0));
-  std::vector<Vec3> unit = {{-1, phi, 0}, {1, phi, 0}, {-1, -phi, 0}, {1, -phi, 0},
-                            {0, -1, phi}, {0, 1, phi}, {0, -1, -phi}, {0, 1, -phi},
-                            {phi, 0, -1}, {phi, 0, 1}, {-phi, 0, -1}, {-phi, 0, 1}};
+  std::vector<Vec3> unit = {{-1, phi, 0},  {1, phi, 0},  {-1, -phi, 0}, {1, -phi, 0}, {0, -1, phi},  {0, 1, phi},
+                            {0, -1, -phi}, {0, 1, -phi}, {phi, 0, -1},  {phi, 0, 1},  {-phi, 0, -1}, {-phi, 0, 1}};
   for (Vec3& v : unit) v = unit_or(v, e_x);
-  std::vector<std::array<int, 3>> faces = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
-                                           {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
-                                           {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
-                                           {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
+  std::vector<std::array<int, 3>> faces = {{0, 11, 5},  {0, 5, 1},  {0, 1, 7},  {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
+                                           {11, 10, 2}, {10, 7, 6}, {7, 1, 8},  {3, 9, 4},  {3, 4, 2},   {3, 2, 6}, {3, 6, 8},
+                                           {3, 8, 9},   {4, 9, 5},  {2, 4, 11}, {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
   auto at = [&unit](int i) -> const Vec3& { return unit[static_cast<std::size_t>(i)]; };
   for (auto& f : faces) {
-    if (dot(cross(at(f[1]) - at(f[0]), at(f[2]) - at(f[0])), at(f[0]) + at(f[1]) + at(f[2])) < 0.0)
-      std::swap(f[1], f[2]);
+    if (dot(cross(at(f[1]) - at(f[0]), at(f[2]) - at(f[0])), at(f[0]) + at(f[1]) + at(f[2])) < 0.0) std::swap(f[1], f[2]);
   }
   // Each split keeps the orientation of its parent; shared edge midpoints keep the mesh closed.
   for (int level = 0; level < subdivisions; ++level) {
     std::unordered_map<std::uint64_t, int> midpoint_of;
     auto midpoint = [&](int i, int j) {
-      const auto lo = static_cast<std::uint64_t>(std::min(i, j)),
-                 hi = static_cast<std::uint64_t>(std::max(i, j));
+      const auto lo = static_cast<std::uint64_t>(std::min(i, j)), hi = static_cast<std::uint64_t>(std::max(i, j));
       const auto [it, inserted] = midpoint_of.emplace((lo << 32) | hi, static_cast<int>(unit.size()));
       if (inserted) unit.push_back(unit_or(at(i) + at(j), e_x));
       return it->second;
@@ -662,8 +648,8 @@ TriangleMesh tessellate_torus(Vec3 center, Vec3 axis, double R, double r, int n_
   const Vec3 a = unit_axis("tessellate_torus", axis);
   validate_torus("tessellate_torus", center, R, r);
   if (n_major < 3 || n_minor < 3) {
-    throw ParameterError("tessellate_torus: n_major = " + std::to_string(n_major) +
-                         ", n_minor = " + std::to_string(n_minor) + "; pass at least 3 vertices per circle");
+    throw ParameterError("tessellate_torus: n_major = " + std::to_string(n_major) + ", n_minor = " + std::to_string(n_minor) +
+                         "; pass at least 3 vertices per circle");
   }
   // (u, v, a) is right-handed, so the quad (φ_i, θ_j) → (φ_i+1, θ_j) → (φ_i+1, θ_j+1) is
   // counter-clockwise seen from outside: ∂X/∂φ × ∂X/∂θ points along the outward normal.
@@ -695,9 +681,7 @@ TriangleMesh tessellate_box(Vec3 min, Vec3 max) {
   validate_box("tessellate_box", min, max);
   TriangleMesh mesh = single_region_mesh();
   // Corner index = i + 2 j + 4 k picks min/max per axis.
-  for (int c = 0; c < 8; ++c)
-    mesh.vertices.push_back(
-        {(c & 1) ? max[0] : min[0], (c & 2) ? max[1] : min[1], (c & 4) ? max[2] : min[2]});
+  for (int c = 0; c < 8; ++c) mesh.vertices.push_back({(c & 1) ? max[0] : min[0], (c & 2) ? max[1] : min[1], (c & 4) ? max[2] : min[2]});
   for (int k = 0; k < 3; ++k) {
     const int bit_k = 1 << k, bit_u = 1 << ((k + 1) % 3), bit_v = 1 << ((k + 2) % 3);
     for (int side = 0; side < 2; ++side) {
@@ -712,7 +696,6 @@ TriangleMesh tessellate_box(Vec3 min, Vec3 max) {
   mesh.triangle_region.assign(mesh.triangles.size(), 0);
   return mesh;
 }
-
 
 namespace {
 
@@ -759,8 +742,10 @@ TriangleMesh tessellate_ellipsoid(const Vec3& center, const Vec3& semi_axes, int
       for (int i = 0; i < n; ++i) {
         for (int j = 0; j < n; ++j) {
           const int a = first + i * (n + 1) + j;
-          if (side > 0.0) add_quad(mesh, a, a + n + 1, a + n + 2, a + 1);
-          else add_quad(mesh, a, a + 1, a + n + 2, a + n + 1);
+          if (side > 0.0)
+            add_quad(mesh, a, a + n + 1, a + n + 2, a + 1);
+          else
+            add_quad(mesh, a, a + 1, a + n + 2, a + n + 1);
         }
       }
     }

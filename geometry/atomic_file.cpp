@@ -31,14 +31,12 @@ fs::path directory_of(const fs::path& path) {
 std::string reason_and_fix(int error, const fs::path& dir) {
   switch (error) {
     case ENOENT:
-      return "directory does not exist; create it (mkdir -p " + quoted(dir) +
-             ") or choose another output path";
+      return "directory does not exist; create it (mkdir -p " + quoted(dir) + ") or choose another output path";
     case ENOTDIR:
       return "a component of the directory path is not a directory; choose another output path";
     case EACCES:
     case EPERM:
-      return "permission denied in directory " + quoted(dir) +
-             "; choose a writable directory or change its permissions";
+      return "permission denied in directory " + quoted(dir) + "; choose a writable directory or change its permissions";
     case EISDIR:
       return "is a directory; give a file name inside it";
     case EROFS:
@@ -71,24 +69,20 @@ fs::path resolve_target(const fs::path& target) {
 }  // namespace
 
 void ensure_writable_target(const fs::path& path) {
-  if (path.empty())
-    throw OutputError("cannot write output: the output path is empty; give a file name");
+  if (path.empty()) throw OutputError("cannot write output: the output path is empty; give a file name");
   const fs::path dir = directory_of(path);
   std::error_code ec;
   const fs::file_status dir_status = fs::status(dir, ec);
   if (!fs::exists(dir_status)) {
-    throw OutputError("cannot write " + quoted(path) + ": directory " + quoted(dir) +
-                      " does not exist; create it (mkdir -p " + quoted(dir) +
-                      ") or choose another output path");
+    throw OutputError("cannot write " + quoted(path) + ": directory " + quoted(dir) + " does not exist; create it (mkdir -p " +
+                      quoted(dir) + ") or choose another output path");
   }
   if (!fs::is_directory(dir_status)) {
-    throw OutputError("cannot write " + quoted(path) + ": " + quoted(dir) +
-                      " is not a directory; choose another output path");
+    throw OutputError("cannot write " + quoted(path) + ": " + quoted(dir) + " is not a directory; choose another output path");
   }
   const fs::file_status target_status = fs::status(path, ec);
   if (fs::is_directory(target_status)) {
-    throw OutputError("cannot write " + quoted(path) +
-                      ": it is a directory; give a file name inside it, e.g. " +
+    throw OutputError("cannot write " + quoted(path) + ": it is a directory; give a file name inside it, e.g. " +
                       quoted(path / "output.vti"));
   }
   if (!path.has_filename()) {
@@ -110,8 +104,7 @@ void ensure_writable_target(const fs::path& path) {
 AtomicFile::AtomicFile(fs::path target) : target_(resolve_target(target)) {
   ensure_writable_target(target_);
   const fs::path dir = directory_of(target_);
-  const std::string stem =
-      "." + target_.filename().string() + ".tmp." + std::to_string(::getpid()) + ".";
+  const std::string stem = "." + target_.filename().string() + ".tmp." + std::to_string(::getpid()) + ".";
   // O_EXCL makes the name ours alone: a leftover from a crashed process with a recycled pid, or a
   // concurrent writer, is skipped instead of overwritten.
   constexpr int max_attempts = 100;
@@ -124,8 +117,8 @@ AtomicFile::AtomicFile(fs::path target) : target_(resolve_target(target)) {
     }
     const int error = errno;
     if (error != EEXIST || attempt + 1 >= max_attempts) {
-      throw OutputError("cannot write " + quoted(target_) + ": cannot create temporary file " +
-                        quoted(temporary_) + ": " + reason_and_fix(error, dir));
+      throw OutputError("cannot write " + quoted(target_) + ": cannot create temporary file " + quoted(temporary_) + ": " +
+                        reason_and_fix(error, dir));
     }
   }
   stream_.open(temporary_, std::ios::out | std::ios::binary | std::ios::trunc);
@@ -133,8 +126,8 @@ AtomicFile::AtomicFile(fs::path target) : target_(resolve_target(target)) {
     const int error = errno;
     std::error_code ec;
     fs::remove(temporary_, ec);
-    throw OutputError("cannot write " + quoted(target_) + ": cannot open temporary file " +
-                      quoted(temporary_) + ": " + reason_and_fix(error, dir));
+    throw OutputError("cannot write " + quoted(target_) + ": cannot open temporary file " + quoted(temporary_) + ": " +
+                      reason_and_fix(error, dir));
   }
 }
 
@@ -146,19 +139,16 @@ AtomicFile::~AtomicFile() {
 }
 
 void AtomicFile::commit() {
-  if (committed_)
-    throw std::logic_error("AtomicFile::commit() called twice for " + quoted(target_));
+  if (committed_) throw std::logic_error("AtomicFile::commit() called twice for " + quoted(target_));
   stream_.flush();
   if (!stream_) {
-    throw OutputError("cannot write " + quoted(target_) + ": writing the temporary file " +
-                      quoted(temporary_) +
+    throw OutputError("cannot write " + quoted(target_) + ": writing the temporary file " + quoted(temporary_) +
                       " failed (no space left on device, quota or I/O error); free space or "
                       "choose another output path");
   }
   stream_.close();
   if (stream_.fail()) {
-    throw OutputError("cannot write " + quoted(target_) + ": closing the temporary file " +
-                      quoted(temporary_) +
+    throw OutputError("cannot write " + quoted(target_) + ": closing the temporary file " + quoted(temporary_) +
                       " failed (no space left on device or I/O error); free space or choose "
                       "another output path");
   }

@@ -38,9 +38,12 @@ Vec3 band_gradient(const DistanceBand& band, std::size_t a) {
     const std::int64_t l = act.find(lo), r = act.find(hi);
     const double s0 = band.s[a];
     double d = 0.0;
-    if (l >= 0 && r >= 0) d = (band.s[static_cast<std::size_t>(r)] - band.s[static_cast<std::size_t>(l)]) / (2.0 * h);
-    else if (r >= 0) d = (band.s[static_cast<std::size_t>(r)] - s0) / h;
-    else if (l >= 0) d = (s0 - band.s[static_cast<std::size_t>(l)]) / h;
+    if (l >= 0 && r >= 0)
+      d = (band.s[static_cast<std::size_t>(r)] - band.s[static_cast<std::size_t>(l)]) / (2.0 * h);
+    else if (r >= 0)
+      d = (band.s[static_cast<std::size_t>(r)] - s0) / h;
+    else if (l >= 0)
+      d = (s0 - band.s[static_cast<std::size_t>(l)]) / h;
     g[static_cast<std::size_t>(k)] = d;
   }
   return g;

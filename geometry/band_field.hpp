@@ -28,8 +28,7 @@ class BandField final : public DistanceField {
   /// @param fallback  field for off-lattice queries (e.g. the exact backend), or null: such a
   ///                  query then throws ParameterError.
   /// @param surface_normal  n(triangle, p) at closest point p of triangle, or empty: ∇s.
-  BandField(const DistanceBand& band, const DistanceField* fallback,
-            std::function<Vec3(int triangle, const Vec3& p)> surface_normal = {});
+  BandField(const DistanceBand& band, const DistanceField* fallback, std::function<Vec3(int triangle, const Vec3& p)> surface_normal = {});
 
   SurfacePoint query(const Vec3& x) const override;
 

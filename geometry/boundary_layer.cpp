@@ -38,11 +38,16 @@ LayerKernel parse_layer_kernel(const std::string& name) {
 
 std::string to_string(LayerKernel kernel) {
   switch (kernel) {
-    case LayerKernel::constant: return "constant";
-    case LayerKernel::smooth: return "smooth";
-    case LayerKernel::linear: return "linear";
-    case LayerKernel::ddm_clamp: return "ddm-clamp";
-    case LayerKernel::ddm_tanh: return "ddm-tanh";
+    case LayerKernel::constant:
+      return "constant";
+    case LayerKernel::smooth:
+      return "smooth";
+    case LayerKernel::linear:
+      return "linear";
+    case LayerKernel::ddm_clamp:
+      return "ddm-clamp";
+    case LayerKernel::ddm_tanh:
+      return "ddm-tanh";
   }
   return "?";
 }
@@ -57,11 +62,16 @@ std::string to_string(PhaseField phase) { return phase == PhaseField::clamp ? "c
 
 double layer_support(const BoundaryLayerOptions& options) {
   switch (options.kernel) {
-    case LayerKernel::constant: return options.sigma;
-    case LayerKernel::smooth: return 1.0;
-    case LayerKernel::linear: return 1.0;
-    case LayerKernel::ddm_clamp: return 1.0;
-    case LayerKernel::ddm_tanh: return 3.0;
+    case LayerKernel::constant:
+      return options.sigma;
+    case LayerKernel::smooth:
+      return 1.0;
+    case LayerKernel::linear:
+      return 1.0;
+    case LayerKernel::ddm_clamp:
+      return 1.0;
+    case LayerKernel::ddm_tanh:
+      return 3.0;
   }
   return 1.0;
 }
@@ -95,8 +105,8 @@ double phase_field(PhaseField phase, double epsilon, double s) {
   return 0.5 * (1.0 - std::tanh(3.0 * s / epsilon));
 }
 
-AreaIdentity area_identity(const std::vector<double>& s, double cell_volume, const BoundaryLayerOptions& options,
-                           double exact_area, const std::vector<double>& jacobian) {
+AreaIdentity area_identity(const std::vector<double>& s, double cell_volume, const BoundaryLayerOptions& options, double exact_area,
+                           const std::vector<double>& jacobian) {
   if (!jacobian.empty() && jacobian.size() != s.size())
     throw ParameterError("area identity: " + std::to_string(jacobian.size()) + " Jacobians for " + std::to_string(s.size()) + " nodes");
   AreaIdentity result;

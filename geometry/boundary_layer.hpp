@@ -79,7 +79,7 @@ struct AreaIdentity {
 /// Evaluates the identity over nodes with signed distances `s` and cell volume `cell_volume`.
 /// @param jacobian per-node |J| = 1 + 2 H s + K s² at the closest point, or empty for none.
 /// Sums run in node order (deterministic).
-AreaIdentity area_identity(const std::vector<double>& s, double cell_volume, const BoundaryLayerOptions& options,
-                           double exact_area, const std::vector<double>& jacobian = {});
+AreaIdentity area_identity(const std::vector<double>& s, double cell_volume, const BoundaryLayerOptions& options, double exact_area,
+                           const std::vector<double>& jacobian = {});
 
 }  // namespace nlgeo

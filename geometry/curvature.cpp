@@ -68,9 +68,7 @@ std::vector<char> irregular_vertices(const TriangleMesh& mesh) {
     local.erase(std::unique(local.begin(), local.end()), local.end());
     parent.resize(local.size());
     for (std::size_t i = 0; i < parent.size(); ++i) parent[i] = static_cast<int>(i);
-    auto position = [&](int w) {
-      return static_cast<int>(std::lower_bound(local.begin(), local.end(), w) - local.begin());
-    };
+    auto position = [&](int w) { return static_cast<int>(std::lower_bound(local.begin(), local.end(), w) - local.begin()); };
     auto find = [&](int i) {
       while (parent[idx(i)] != i) i = parent[idx(i)] = parent[idx(parent[idx(i)])];
       return i;
@@ -95,13 +93,12 @@ VertexCurvature vertex_curvatures(const TriangleMesh& mesh) {
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
     for (int corner : mesh.triangles[t]) {
       if (corner < 0 || idx(corner) >= n) {
-        throw InputError("vertex_curvatures: triangle " + std::to_string(t) + " references vertex " +
-                         std::to_string(corner) + " but the mesh has " + std::to_string(n) +
-                         " vertices; fix the face indices of the input mesh");
+        throw InputError("vertex_curvatures: triangle " + std::to_string(t) + " references vertex " + std::to_string(corner) +
+                         " but the mesh has " + std::to_string(n) + " vertices; fix the face indices of the input mesh");
       }
       if (!all_finite(mesh.vertices[idx(corner)])) {
-        throw InputError("vertex_curvatures: vertex " + std::to_string(corner) + " (used by triangle " +
-                         std::to_string(t) + ") has a non-finite coordinate; clean the input mesh");
+        throw InputError("vertex_curvatures: vertex " + std::to_string(corner) + " (used by triangle " + std::to_string(t) +
+                         ") has a non-finite coordinate; clean the input mesh");
       }
     }
   }
@@ -116,8 +113,7 @@ VertexCurvature vertex_curvatures(const TriangleMesh& mesh) {
 
   for (const auto& tri : mesh.triangles) {
     if (tri[0] == tri[1] || tri[1] == tri[2] || tri[2] == tri[0]) continue;  // no surface at all
-    const std::array<Vec3, 3> x{mesh.vertices[idx(tri[0])], mesh.vertices[idx(tri[1])],
-                                mesh.vertices[idx(tri[2])]};
+    const std::array<Vec3, 3> x{mesh.vertices[idx(tri[0])], mesh.vertices[idx(tri[1])], mesh.vertices[idx(tri[2])]};
     // Edge c is opposite corner c: e[c] = x[c+2] − x[c+1].
     std::array<Vec3, 3> e;
     std::array<double, 3> len2;
@@ -185,17 +181,15 @@ VertexCurvature vertex_curvatures(const TriangleMesh& mesh) {
   return out;
 }
 
-CurvatureAt curvature_at(const TriangleMesh& mesh, const VertexCurvature& curvature, int triangle,
-                         const Vec3& point) {
+CurvatureAt curvature_at(const TriangleMesh& mesh, const VertexCurvature& curvature, int triangle, const Vec3& point) {
   if (triangle < 0 || idx(triangle) >= mesh.triangles.size()) {
     throw ParameterError("curvature_at: triangle index " + std::to_string(triangle) + " is outside [0, " +
                          std::to_string(mesh.triangles.size()) + ")");
   }
   const std::size_t n = mesh.vertices.size();
   if (curvature.mean.size() != n || curvature.gaussian.size() != n) {
-    throw ParameterError("curvature_at: curvature holds " + std::to_string(curvature.mean.size()) +
-                         " mean and " + std::to_string(curvature.gaussian.size()) +
-                         " Gaussian values but the mesh has " + std::to_string(n) +
+    throw ParameterError("curvature_at: curvature holds " + std::to_string(curvature.mean.size()) + " mean and " +
+                         std::to_string(curvature.gaussian.size()) + " Gaussian values but the mesh has " + std::to_string(n) +
                          " vertices; pass vertex_curvatures(mesh) of this mesh");
   }
   if (!all_finite(point)) throw ParameterError("curvature_at: query point is not finite");
@@ -203,8 +197,8 @@ CurvatureAt curvature_at(const TriangleMesh& mesh, const VertexCurvature& curvat
   const auto& tri = mesh.triangles[idx(triangle)];
   for (int corner : tri) {
     if (corner < 0 || idx(corner) >= n) {
-      throw ParameterError("curvature_at: triangle " + std::to_string(triangle) + " references vertex " +
-                           std::to_string(corner) + " but the mesh has " + std::to_string(n) + " vertices");
+      throw ParameterError("curvature_at: triangle " + std::to_string(triangle) + " references vertex " + std::to_string(corner) +
+                           " but the mesh has " + std::to_string(n) + " vertices");
     }
   }
   const Vec3& a = mesh.vertices[idx(tri[0])];

@@ -93,8 +93,7 @@ struct CurvatureAt {
 /// @return H and K at the point.
 /// @throw ParameterError if `triangle` is out of range, `curvature` does not match the vertex
 ///        count of `mesh`, or `point` is not finite.
-CurvatureAt curvature_at(const TriangleMesh& mesh, const VertexCurvature& curvature, int triangle,
-                         const Vec3& point);
+CurvatureAt curvature_at(const TriangleMesh& mesh, const VertexCurvature& curvature, int triangle, const Vec3& point);
 
 /// Smallest value layer_jacobian returns (dimensionless).
 inline constexpr double kMinLayerJacobian = 1e-3;

@@ -78,8 +78,8 @@ DistanceBand build_distance_band(const TriangleMesh& mesh, const DistanceBandOpt
   // One voxel of margin: OpenVDB's values at the edge of its band are off by up to a voxel.
   t0 = Clock::now();
   band.vdb_half_width_voxels = std::ceil(options.half_width / options.voxel) + 1.0;
-  VdbBandOptions vdb_options{.voxel = options.voxel, .half_width_voxels = band.vdb_half_width_voxels,
-                             .vdb_sign = !use_winding, .winding = winding};
+  VdbBandOptions vdb_options{
+      .voxel = options.voxel, .half_width_voxels = band.vdb_half_width_voxels, .vdb_sign = !use_winding, .winding = winding};
   auto vdb = std::make_shared<VdbBand>(mesh, vdb_options);
   band.stages.push_back({use_winding ? "openvdb-band+winding-sign" : "openvdb-band", seconds_since(t0)});
   band.active = vdb->active();

@@ -95,8 +95,8 @@ struct DistanceBand {
 /// @throw InputError when OpenVDB returns an empty band.
 /// @param progress called with the fraction of the exact distances done, from worker threads
 ///        (serialise what it does); an exception thrown from it cancels the build and propagates.
-DistanceBand build_distance_band(const TriangleMesh& mesh, const DistanceBandOptions& options,
-                                 const ExactDistance* exact = nullptr, const std::function<void(double fraction)>& progress = {});
+DistanceBand build_distance_band(const TriangleMesh& mesh, const DistanceBandOptions& options, const ExactDistance* exact = nullptr,
+                                 const std::function<void(double fraction)>& progress = {});
 
 /// True when every edge is used by exactly two triangles traversing it in opposite directions.
 bool is_closed_and_oriented(const TriangleMesh& mesh);

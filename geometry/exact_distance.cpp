@@ -117,8 +117,7 @@ void ExactDistance::triangles_near(const Vec3& x, double radius, std::vector<int
   for (const auto& id : hits) out.push_back(impl_->triangle_index[static_cast<std::size_t>(id - impl_->triangles.begin())]);
 }
 
-double ExactDistance::unsigned_distance_with_hint(const Vec3& x, const Vec3& hint, int hint_triangle, Vec3* closest,
-                                                  int* triangle) const {
+double ExactDistance::unsigned_distance_with_hint(const Vec3& x, const Vec3& hint, int hint_triangle, Vec3* closest, int* triangle) const {
   const int hint_primitive = impl_->primitive_of.at(static_cast<std::size_t>(hint_triangle));
   if (hint_primitive < 0) return unsigned_distance(x, closest, triangle);
   // CGAL takes the hint as the best candidate so far: its point must lie on its primitive.

@@ -226,7 +226,8 @@ OrientationResult consistent_orientation(const TriangleMesh& mesh) {
     if (!is_degenerate(mesh, t)) result.closed[static_cast<std::size_t>(result.component[t])] = true;
   for (const auto& [key, list] : uses)
     if (list.size() != 2)
-      for (const EdgeUse& use : list) result.closed[static_cast<std::size_t>(result.component[static_cast<std::size_t>(use.triangle)])] = false;
+      for (const EdgeUse& use : list)
+        result.closed[static_cast<std::size_t>(result.component[static_cast<std::size_t>(use.triangle)])] = false;
   return result;
 }
 
@@ -246,9 +247,12 @@ MeshReport check_mesh(const TriangleMesh& mesh, const MeshCheckOptions& options)
 
   const auto uses = edge_uses(mesh);
   for (const auto& [key, list] : uses) {
-    if (list.size() == 1) ++r.boundary_edges;
-    else if (list.size() > 2) ++r.non_manifold_edges;
-    else if (list[0].forward == list[1].forward) ++r.orientation_conflicts;
+    if (list.size() == 1)
+      ++r.boundary_edges;
+    else if (list.size() > 2)
+      ++r.non_manifold_edges;
+    else if (list[0].forward == list[1].forward)
+      ++r.orientation_conflicts;
     if (list.size() != 2 || list[0].forward == list[1].forward)
       for (const EdgeUse& use : list) defects.push_back(use.triangle);
   }
@@ -294,7 +298,8 @@ MeshReport check_mesh(const TriangleMesh& mesh, const MeshCheckOptions& options)
   if (r.non_manifold_edges > 0) r.warnings.push_back(std::to_string(r.non_manifold_edges) + " non-manifold edges");
   if (r.orientation.changes_anything())
     r.orientation_warning = "inconsistent orientation (" + describe(r.orientation, r.orientation_conflicts) + "): sdf and solve reverse " +
-                            std::to_string(r.orientation.flipped.size()) + " triangles automatically; --repair --save writes the oriented mesh";
+                            std::to_string(r.orientation.flipped.size()) +
+                            " triangles automatically; --repair --save writes the oriented mesh";
   if (r.non_orientable_components > 0 && r.usable_for_signed_distance)
     r.warnings.push_back(std::to_string(r.non_orientable_components) + " non-orientable components");
   if (r.degenerate_faces > 0) r.warnings.push_back(std::to_string(r.degenerate_faces) + " zero-area triangles; --repair removes them");
@@ -310,7 +315,10 @@ TriangleMesh repair_mesh(const TriangleMesh& mesh, const MeshRepairOptions& opti
     kept.vertices = out.vertices;
     kept.region_names = out.region_names;
     for (std::size_t t = 0; t < out.triangles.size(); ++t) {
-      if (is_degenerate(out, t)) { ++local.removed_degenerate; continue; }
+      if (is_degenerate(out, t)) {
+        ++local.removed_degenerate;
+        continue;
+      }
       kept.triangles.push_back(out.triangles[t]);
       kept.triangle_region.push_back(out.triangle_region[t]);
     }
@@ -336,7 +344,10 @@ TriangleMesh repair_mesh(const TriangleMesh& mesh, const MeshRepairOptions& opti
               const auto it = cells.find({cell[0] + dx, cell[1] + dy, cell[2] + dz});
               if (it == cells.end()) continue;
               for (int w : it->second)
-                if (norm(vertices[static_cast<std::size_t>(w)] - p) <= tol) { found = w; break; }
+                if (norm(vertices[static_cast<std::size_t>(w)] - p) <= tol) {
+                  found = w;
+                  break;
+                }
             }
         if (found < 0) {
           found = static_cast<int>(vertices.size());
@@ -353,8 +364,12 @@ TriangleMesh repair_mesh(const TriangleMesh& mesh, const MeshRepairOptions& opti
       kept.region_names = out.region_names;
       for (std::size_t t = 0; t < out.triangles.size(); ++t) {
         std::array<int, 3> tri{};
-        for (int k = 0; k < 3; ++k) tri[static_cast<std::size_t>(k)] = remap[static_cast<std::size_t>(out.triangles[t][static_cast<std::size_t>(k)])];
-        if (tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2]) { ++local.removed_degenerate; continue; }
+        for (int k = 0; k < 3; ++k)
+          tri[static_cast<std::size_t>(k)] = remap[static_cast<std::size_t>(out.triangles[t][static_cast<std::size_t>(k)])];
+        if (tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2]) {
+          ++local.removed_degenerate;
+          continue;
+        }
         kept.triangles.push_back(tri);
         kept.triangle_region.push_back(out.triangle_region[t]);
       }

@@ -141,8 +141,10 @@ void MeshFaces::faces_near(const Vec3& x, double reach, std::vector<std::pair<in
     const FaceSample f = sample(t, x);
     if (f.distance > reach) continue;
     auto it = std::find_if(out.begin() + static_cast<std::ptrdiff_t>(first), out.end(), [&](const auto& e) { return e.first == patch; });
-    if (it == out.end()) out.emplace_back(patch, f);
-    else if (f.distance < it->second.distance) it->second = f;
+    if (it == out.end())
+      out.emplace_back(patch, f);
+    else if (f.distance < it->second.distance)
+      it->second = f;
   }
 }
 

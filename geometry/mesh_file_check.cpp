@@ -23,7 +23,9 @@ using std::string_view;
 std::string at_line(std::size_t line) { return "line " + std::to_string(line) + ": "; }
 
 /// "1 triangle", "3 triangles"; "1 vertex", "3 vertices".
-std::string count_of(std::int64_t n, const std::string& one, const std::string& many) { return std::to_string(n) + " " + (n == 1 ? one : many); }
+std::string count_of(std::int64_t n, const std::string& one, const std::string& many) {
+  return std::to_string(n) + " " + (n == 1 ? one : many);
+}
 
 // ---- Encodings ----------------------------------------------------------------------------------
 
@@ -39,8 +41,10 @@ constexpr unsigned char kUtf16Le[] = {0xFF, 0xFE}, kUtf16Be[] = {0xFE, 0xFF}, kU
 /// in UTF-16 has a zero in every other byte): such a file is text the readers cannot see.
 void reject_wide_text(const std::string& bytes, const std::string& name) {
   const char* encoding = nullptr;
-  if (starts_with(bytes, kUtf32Le) || starts_with(bytes, kUtf32Be)) encoding = "UTF-32";
-  else if (starts_with(bytes, kUtf16Le) || starts_with(bytes, kUtf16Be)) encoding = "UTF-16";
+  if (starts_with(bytes, kUtf32Le) || starts_with(bytes, kUtf32Be))
+    encoding = "UTF-32";
+  else if (starts_with(bytes, kUtf16Le) || starts_with(bytes, kUtf16Be))
+    encoding = "UTF-16";
   if (encoding == nullptr && bytes.size() >= 8) {
     const std::size_t n = std::min<std::size_t>(bytes.size() & ~std::size_t{1}, 256);
     std::size_t zero_even = 0, zero_odd = 0, text_even = 0, text_odd = 0;
@@ -156,7 +160,8 @@ void check_coordinate(string_view token, const std::string& name, std::size_t li
       fail(name, at_line(line) + "has a non-finite coordinate '" + std::string(token) +
                      "' (NaN or infinity); fix or remove that vertex in the source model");
     case Number::beyond_single:
-      fail(name, at_line(line) + "coordinate " + std::string(token) + " is beyond single precision (magnitude above 3.4e38), "
+      fail(name, at_line(line) + "coordinate " + std::string(token) +
+                     " is beyond single precision (magnitude above 3.4e38), "
                      "the precision mesh files are read in; fix that vertex, or export the model in larger units");
   }
 }
@@ -177,7 +182,8 @@ bool read_whole(string_view token, std::int64_t& value) {
 
 std::int64_t whole_or_fail(string_view token, const std::string& name, std::size_t line, const std::string& what) {
   std::int64_t v = 0;
-  if (!read_whole(token, v)) fail(name, at_line(line) + what + " '" + std::string(token) + "' is not a whole number; the file is corrupt, re-export it");
+  if (!read_whole(token, v))
+    fail(name, at_line(line) + what + " '" + std::string(token) + "' is not a whole number; the file is corrupt, re-export it");
   return v;
 }
 
@@ -214,7 +220,8 @@ void check_off(const std::string& bytes, const std::string& name) {
     }
   }
   if (tok.size() < first + 2)
-    fail(name, at_line(lines.number()) + "the OFF header needs the vertex and face counts ('OFF' then 'V F E'); the file is not OFF or is corrupt");
+    fail(name, at_line(lines.number()) +
+                   "the OFF header needs the vertex and face counts ('OFF' then 'V F E'); the file is not OFF or is corrupt");
   const std::int64_t nv = whole_or_fail(tok[first], name, lines.number(), "the vertex count");
   const std::int64_t nf = whole_or_fail(tok[first + 1], name, lines.number(), "the face count");
   if (nv < 0 || nf < 0) fail(name, at_line(lines.number()) + "the OFF header declares a negative count; the file is corrupt, re-export it");
@@ -222,28 +229,34 @@ void check_off(const std::string& bytes, const std::string& name) {
   // at least a count and an index ("1 0\n"). One byte of slack for a missing final newline.
   const std::size_t left = lines.remaining() + 1;
   const std::string declared = count_of(nv, "vertex", "vertices") + " and " + count_of(nf, "face", "faces");
-  if (nv > static_cast<std::int64_t>(left / 6)) fail_capacity(name, declared, left - 1, static_cast<std::int64_t>(left / 6), "vertices (a vertex takes at least 6 bytes)");
+  if (nv > static_cast<std::int64_t>(left / 6))
+    fail_capacity(name, declared, left - 1, static_cast<std::int64_t>(left / 6), "vertices (a vertex takes at least 6 bytes)");
   if (nf > static_cast<std::int64_t>((left - 6 * static_cast<std::size_t>(nv)) / 4))
     fail_capacity(name, declared, left - 1, static_cast<std::int64_t>((left - 6 * static_cast<std::size_t>(nv)) / 4),
                   "faces after " + std::to_string(nv) + " vertices (a face takes at least 4 bytes)");
   for (std::int64_t v = 0; v < nv; ++v) {
     if (!lines.next_content(line, '#'))
-      fail(name, "declares " + std::to_string(nv) + " vertices but holds only " + std::to_string(v) + " vertex lines: the file is truncated; re-export it");
+      fail(name, "declares " + std::to_string(nv) + " vertices but holds only " + std::to_string(v) +
+                     " vertex lines: the file is truncated; re-export it");
     split(line, tok);
-    if (tok.size() < 3) fail(name, at_line(lines.number()) + "a vertex needs three coordinates, found " + std::to_string(tok.size()) + "; fix that line");
+    if (tok.size() < 3)
+      fail(name, at_line(lines.number()) + "a vertex needs three coordinates, found " + std::to_string(tok.size()) + "; fix that line");
     for (std::size_t k = 0; k < tok.size(); ++k) {
-      if (k < 3) check_coordinate(tok[k], name, lines.number());
-      else check_number(tok[k], name, lines.number(), "vertex value");
+      if (k < 3)
+        check_coordinate(tok[k], name, lines.number());
+      else
+        check_number(tok[k], name, lines.number(), "vertex value");
     }
   }
   for (std::int64_t f = 0; f < nf; ++f) {
     if (!lines.next_content(line, '#'))
-      fail(name, "declares " + std::to_string(nf) + " faces but holds only " + std::to_string(f) + " face lines: the file is truncated; re-export it");
+      fail(name, "declares " + std::to_string(nf) + " faces but holds only " + std::to_string(f) +
+                     " face lines: the file is truncated; re-export it");
     split(line, tok);
     const std::int64_t n = whole_or_fail(tok[0], name, lines.number(), "the face's vertex count");
     if (n < 1 || static_cast<std::size_t>(n) >= tok.size())
-      fail(name, at_line(lines.number()) + "the face declares " + std::to_string(n) + " vertices but lists " + std::to_string(tok.size() - 1) +
-                     "; the file is corrupt, re-export it");
+      fail(name, at_line(lines.number()) + "the face declares " + std::to_string(n) + " vertices but lists " +
+                     std::to_string(tok.size() - 1) + "; the file is corrupt, re-export it");
     for (std::int64_t k = 1; k <= n; ++k)
       check_index(whole_or_fail(tok[static_cast<std::size_t>(k)], name, lines.number(), "face index"), nv, name, lines.number(), f);
   }
@@ -307,10 +320,14 @@ PlyHeader read_ply_header(const std::string& bytes, const std::string& name) {
     }
     if (tok[0] == "format" && tok.size() >= 2) {
       format_seen = true;
-      if (tok[1] == "ascii") h.format = PlyHeader::Format::ascii;
-      else if (tok[1] == "binary_little_endian") h.format = PlyHeader::Format::little;
-      else if (tok[1] == "binary_big_endian") h.format = PlyHeader::Format::big;
-      else fail(name, at_line(n) + "unknown PLY format '" + std::string(tok[1]) + "' (ascii, binary_little_endian or binary_big_endian)");
+      if (tok[1] == "ascii")
+        h.format = PlyHeader::Format::ascii;
+      else if (tok[1] == "binary_little_endian")
+        h.format = PlyHeader::Format::little;
+      else if (tok[1] == "binary_big_endian")
+        h.format = PlyHeader::Format::big;
+      else
+        fail(name, at_line(n) + "unknown PLY format '" + std::string(tok[1]) + "' (ascii, binary_little_endian or binary_big_endian)");
     } else if (tok[0] == "element" && tok.size() >= 3) {
       const std::int64_t count = whole_or_fail(tok[2], name, n, "the element count");
       if (count < 0) fail(name, at_line(n) + "element '" + std::string(tok[1]) + "' declares a negative count; the file is corrupt");
@@ -325,7 +342,8 @@ PlyHeader read_ply_header(const std::string& bytes, const std::string& name) {
       p.kind = kind;
       if (list) {
         const auto [csize, ckind] = ply_type(tok[2]);
-        if (csize == 0 || ckind == 'f') fail(name, at_line(n) + "a list count must have an integer type, got '" + std::string(tok[2]) + "'");
+        if (csize == 0 || ckind == 'f')
+          fail(name, at_line(n) + "a list count must have an integer type, got '" + std::string(tok[2]) + "'");
         p.count_size = csize;
         p.count_kind = ckind;
       }
@@ -337,9 +355,11 @@ PlyHeader read_ply_header(const std::string& bytes, const std::string& name) {
   for (std::size_t a = 0; a < h.elements.size(); ++a) {
     const PlyElement& e = h.elements[a];
     if (e.count > 0 && e.properties.empty())
-      fail(name, "declares " + std::to_string(e.count) + " '" + e.name + "' elements with no properties; the header is corrupt, re-export it");
+      fail(name,
+           "declares " + std::to_string(e.count) + " '" + e.name + "' elements with no properties; the header is corrupt, re-export it");
     for (std::size_t b = 0; b < a; ++b)
-      if (h.elements[b].name == e.name) fail(name, "declares the element '" + e.name + "' twice in its PLY header; the header is corrupt, re-export it");
+      if (h.elements[b].name == e.name)
+        fail(name, "declares the element '" + e.name + "' twice in its PLY header; the header is corrupt, re-export it");
   }
   if (h.body == 0) fail(name, "has no 'end_header' line: its header is cut off; re-export it");
   return h;
@@ -356,7 +376,8 @@ std::size_t least_bytes(const PlyElement& e, bool ascii) {
 void check_ply_capacity(const PlyHeader& h, std::size_t left, const std::string& name) {
   const bool ascii = h.format == PlyHeader::Format::ascii;
   std::string declared;
-  for (const PlyElement& e : h.elements) declared += (declared.empty() ? "" : " and ") + count_of(e.count, e.name + " element", e.name + " elements");
+  for (const PlyElement& e : h.elements)
+    declared += (declared.empty() ? "" : " and ") + count_of(e.count, e.name + " element", e.name + " elements");
   std::size_t room = left + (ascii ? 1 : 0);
   for (const PlyElement& e : h.elements) {
     const std::size_t each = least_bytes(e, ascii);
@@ -364,13 +385,16 @@ void check_ply_capacity(const PlyHeader& h, std::size_t left, const std::string&
     const std::size_t fits = room / each;
     if (static_cast<std::uint64_t>(e.count) > fits)
       fail_capacity(name, declared, left, static_cast<std::int64_t>(fits),
-                    e.name + (fits == 1 ? " element" : " elements") + (&e == &h.elements.front() ? std::string() : " after the elements before them") +
-                        " (each takes at least " + std::to_string(each) + " bytes)");
+                    e.name + (fits == 1 ? " element" : " elements") +
+                        (&e == &h.elements.front() ? std::string() : " after the elements before them") + " (each takes at least " +
+                        std::to_string(each) + " bytes)");
     room -= static_cast<std::size_t>(e.count) * each;
   }
 }
 
-bool is_coordinate(const PlyElement& e, const PlyProperty& p) { return e.name == "vertex" && (p.name == "x" || p.name == "y" || p.name == "z"); }
+bool is_coordinate(const PlyElement& e, const PlyProperty& p) {
+  return e.name == "vertex" && (p.name == "x" || p.name == "y" || p.name == "z");
+}
 
 std::int64_t vertex_count(const PlyHeader& h) {
   for (const PlyElement& e : h.elements)
@@ -397,20 +421,27 @@ void check_ply_ascii(const std::string& bytes, const PlyHeader& h, const std::st
       split(line, tok);
       std::size_t k = 0;
       for (const PlyProperty& p : e.properties) {
-        if (k >= tok.size()) fail(name, at_line(at) + e.name + " " + std::to_string(i) + " has too few values for its properties; the file is corrupt");
+        if (k >= tok.size())
+          fail(name, at_line(at) + e.name + " " + std::to_string(i) + " has too few values for its properties; the file is corrupt");
         if (p.count_size == 0) {
-          if (is_coordinate(e, p)) check_coordinate(tok[k], name, at);
-          else check_number(tok[k], name, at, (p.name + " value").c_str());
+          if (is_coordinate(e, p))
+            check_coordinate(tok[k], name, at);
+          else
+            check_number(tok[k], name, at, (p.name + " value").c_str());
           ++k;
           continue;
         }
         const std::int64_t n = whole_or_fail(tok[k++], name, at, "the list count");
-        if (n == 0 && is_face_index(e, p)) fail(name, at_line(at) + "face " + std::to_string(i) + " lists no vertices; the file is corrupt, re-export it");
+        if (n == 0 && is_face_index(e, p))
+          fail(name, at_line(at) + "face " + std::to_string(i) + " lists no vertices; the file is corrupt, re-export it");
         if (n < 0 || static_cast<std::size_t>(n) > tok.size() - k)
-          fail(name, at_line(at) + "a list declares " + std::to_string(n) + " items but the line holds " + std::to_string(tok.size() - k) + "; the file is corrupt");
+          fail(name, at_line(at) + "a list declares " + std::to_string(n) + " items but the line holds " + std::to_string(tok.size() - k) +
+                         "; the file is corrupt");
         for (std::int64_t j = 0; j < n; ++j, ++k) {
-          if (is_face_index(e, p)) check_index(whole_or_fail(tok[k], name, at, "face index"), nv, name, at, i);
-          else check_number(tok[k], name, at, (p.name + " item").c_str());
+          if (is_face_index(e, p))
+            check_index(whole_or_fail(tok[k], name, at, "face index"), nv, name, at, i);
+          else
+            check_number(tok[k], name, at, (p.name + " item").c_str());
         }
       }
     }
@@ -423,14 +454,32 @@ double read_scalar(const char* at, int size, char kind, bool big) {
   std::memcpy(b, at, static_cast<std::size_t>(size));
   if (big) std::reverse(b, b + size);
   switch (size) {
-    case 1: return kind == 'i' ? static_cast<double>(static_cast<std::int8_t>(b[0])) : static_cast<double>(b[0]);
-    case 2: { std::int16_t i; std::uint16_t u; std::memcpy(&i, b, 2); std::memcpy(&u, b, 2); return kind == 'i' ? i : u; }
+    case 1:
+      return kind == 'i' ? static_cast<double>(static_cast<std::int8_t>(b[0])) : static_cast<double>(b[0]);
+    case 2: {
+      std::int16_t i;
+      std::uint16_t u;
+      std::memcpy(&i, b, 2);
+      std::memcpy(&u, b, 2);
+      return kind == 'i' ? i : u;
+    }
     case 4: {
-      if (kind == 'f') { float f; std::memcpy(&f, b, 4); return f; }
-      std::int32_t i; std::uint32_t u; std::memcpy(&i, b, 4); std::memcpy(&u, b, 4);
+      if (kind == 'f') {
+        float f;
+        std::memcpy(&f, b, 4);
+        return f;
+      }
+      std::int32_t i;
+      std::uint32_t u;
+      std::memcpy(&i, b, 4);
+      std::memcpy(&u, b, 4);
       return kind == 'i' ? static_cast<double>(i) : static_cast<double>(u);
     }
-    default: { double d; std::memcpy(&d, b, 8); return d; }
+    default: {
+      double d;
+      std::memcpy(&d, b, 8);
+      return d;
+    }
   }
 }
 
@@ -440,8 +489,8 @@ void check_ply_binary(const std::string& bytes, const PlyHeader& h, const std::s
   std::size_t pos = h.body;
   auto need = [&](std::size_t n, const PlyElement& e, std::int64_t i) {
     if (pos + n > bytes.size())
-      fail(name, "ends inside " + e.name + " " + std::to_string(i) + " of " + std::to_string(e.count) +
-                     " (byte " + std::to_string(bytes.size()) + "): the file is truncated; re-export it");
+      fail(name, "ends inside " + e.name + " " + std::to_string(i) + " of " + std::to_string(e.count) + " (byte " +
+                     std::to_string(bytes.size()) + "): the file is truncated; re-export it");
   };
   for (const PlyElement& e : h.elements) {
     for (std::int64_t i = 0; i < e.count; ++i) {
@@ -450,10 +499,12 @@ void check_ply_binary(const std::string& bytes, const PlyHeader& h, const std::s
           need(static_cast<std::size_t>(p.size), e, i);
           const double v = read_scalar(bytes.data() + pos, p.size, p.kind, big);
           if (is_coordinate(e, p) && !std::isfinite(v))
-            fail(name, "has a non-finite coordinate (NaN or infinity) at vertex " + std::to_string(i) + "; fix or remove that vertex in the source model");
+            fail(name, "has a non-finite coordinate (NaN or infinity) at vertex " + std::to_string(i) +
+                           "; fix or remove that vertex in the source model");
           if (is_coordinate(e, p) && std::abs(v) > static_cast<double>(FLT_MAX))
-            fail(name, "vertex " + std::to_string(i) + " has a coordinate beyond single precision (magnitude above 3.4e38), the precision mesh "
-                       "files are read in; fix that vertex, or export the model in larger units");
+            fail(name, "vertex " + std::to_string(i) +
+                           " has a coordinate beyond single precision (magnitude above 3.4e38), the precision mesh "
+                           "files are read in; fix that vertex, or export the model in larger units");
           pos += static_cast<std::size_t>(p.size);
           continue;
         }
@@ -461,14 +512,16 @@ void check_ply_binary(const std::string& bytes, const PlyHeader& h, const std::s
         const double n = read_scalar(bytes.data() + pos, p.count_size, p.count_kind, big);
         pos += static_cast<std::size_t>(p.count_size);
         if (n < 0) fail(name, e.name + " " + std::to_string(i) + " declares a negative list length; the file is corrupt, re-export it");
-        if (n == 0 && is_face_index(e, p)) fail(name, "face " + std::to_string(i) + " lists no vertices; the file is corrupt, re-export it");
+        if (n == 0 && is_face_index(e, p))
+          fail(name, "face " + std::to_string(i) + " lists no vertices; the file is corrupt, re-export it");
         const auto items = static_cast<std::size_t>(n);
         need(items * static_cast<std::size_t>(p.size), e, i);
         if (is_face_index(e, p))
           for (std::size_t j = 0; j < items; ++j)
-            if (const double idx = read_scalar(bytes.data() + pos + j * static_cast<std::size_t>(p.size), p.size, p.kind, big); idx < 0 || idx >= static_cast<double>(nv))
-              fail(name, "has a face index " + std::to_string(static_cast<std::int64_t>(idx)) + " (face " + std::to_string(i) + ") outside its " +
-                             std::to_string(nv) + " vertices; the file is corrupt, re-export it");
+            if (const double idx = read_scalar(bytes.data() + pos + j * static_cast<std::size_t>(p.size), p.size, p.kind, big);
+                idx < 0 || idx >= static_cast<double>(nv))
+              fail(name, "has a face index " + std::to_string(static_cast<std::int64_t>(idx)) + " (face " + std::to_string(i) +
+                             ") outside its " + std::to_string(nv) + " vertices; the file is corrupt, re-export it");
         pos += items * static_cast<std::size_t>(p.size);
       }
     }
@@ -478,8 +531,10 @@ void check_ply_binary(const std::string& bytes, const PlyHeader& h, const std::s
 void check_ply(const std::string& bytes, const std::string& name) {
   const PlyHeader h = read_ply_header(bytes, name);
   check_ply_capacity(h, bytes.size() - h.body, name);
-  if (h.format == PlyHeader::Format::ascii) check_ply_ascii(bytes, h, name);
-  else check_ply_binary(bytes, h, name);
+  if (h.format == PlyHeader::Format::ascii)
+    check_ply_ascii(bytes, h, name);
+  else
+    check_ply_binary(bytes, h, name);
 }
 
 // ---- OBJ ----------------------------------------------------------------------------------------
@@ -497,7 +552,8 @@ void check_obj_corner(string_view corner, std::int64_t defined, const std::strin
   const string_view v = corner.substr(0, corner.find('/'));
   std::int64_t index = 0;
   if (!read_whole(v, index))
-    fail(name, at_line(line) + "face vertex '" + std::string(corner) + "' is not a whole number (a face is 'f 1 2 3', or 'f 1/1/1 ...'); fix that line");
+    fail(name, at_line(line) + "face vertex '" + std::string(corner) +
+                   "' is not a whole number (a face is 'f 1 2 3', or 'f 1/1/1 ...'); fix that line");
   if (index == 0 || (index < 0 && defined + index < 0)) fail_obj_index(name, line, index, defined, " before it");
   if (index > largest) {
     largest = index;
@@ -516,10 +572,14 @@ void check_obj(const std::string& bytes, const std::string& name) {
     const string_view key = tok[0];
     const std::size_t n = lines.number();
     if (key == "v") {
-      if (tok.size() < 4) fail(name, at_line(n) + "a vertex needs three coordinates ('v x y z'), found " + std::to_string(tok.size() - 1) + "; fix that line");
+      if (tok.size() < 4)
+        fail(name,
+             at_line(n) + "a vertex needs three coordinates ('v x y z'), found " + std::to_string(tok.size() - 1) + "; fix that line");
       for (std::size_t k = 1; k < tok.size(); ++k) {
-        if (k <= 3) check_coordinate(tok[k], name, n);
-        else check_number(tok[k], name, n, "vertex value");
+        if (k <= 3)
+          check_coordinate(tok[k], name, n);
+        else
+          check_number(tok[k], name, n, "vertex value");
       }
       ++vertices;
     } else if (key == "vn" || key == "vt") {
@@ -557,21 +617,25 @@ bool is_binary_stl(const std::string& bytes, const std::string& name) {
   std::memcpy(&count, bytes.data() + 80, sizeof(count));
   const std::uint64_t expected = 84ull + 50ull * count;
   if (expected == bytes.size()) return true;
-  const bool looks_ascii = starts_with_solid(bytes) && bytes.find("facet") != std::string::npos &&
-                           std::none_of(bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(std::min<std::size_t>(bytes.size(), 4096)),
-                                        [](char c) { return c == '\0'; });
+  const bool looks_ascii =
+      starts_with_solid(bytes) && bytes.find("facet") != std::string::npos &&
+      std::none_of(bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(std::min<std::size_t>(bytes.size(), 4096)),
+                   [](char c) { return c == '\0'; });
   if (looks_ascii) return false;
-  const bool text = std::all_of(bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(std::min<std::size_t>(bytes.size(), 4096)), [](char c) {
-    const auto u = static_cast<unsigned char>(c);
-    return u >= 0x20 || u == '\n' || u == '\r' || u == '\t';
-  });
+  const bool text =
+      std::all_of(bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(std::min<std::size_t>(bytes.size(), 4096)), [](char c) {
+        const auto u = static_cast<unsigned char>(c);
+        return u >= 0x20 || u == '\n' || u == '\r' || u == '\t';
+      });
   if (text && !starts_with_solid(bytes))
-    fail(name, "is text but not ASCII STL (which starts with 'solid' and lists 'facet' blocks), and its size is not that of a binary STL; "
-               "it is not a mesh, or not an STL: check the file");
+    fail(name,
+         "is text but not ASCII STL (which starts with 'solid' and lists 'facet' blocks), and its size is not that of a binary STL; "
+         "it is not a mesh, or not an STL: check the file");
   if (count == 0) fail(name, "is a binary STL that declares 0 triangles: the file holds no mesh; re-export it");
   fail(name, "is a binary STL that is truncated or corrupt: its header declares " + std::to_string(count) + " triangles (" +
                  std::to_string(expected) + " bytes) but the file holds " + std::to_string(bytes.size()) + " bytes, so at most " +
-                 count_of(static_cast<std::int64_t>((bytes.size() - 84) / 50), "triangle", "triangles") + "; re-export or re-download the file");
+                 count_of(static_cast<std::int64_t>((bytes.size() - 84) / 50), "triangle", "triangles") +
+                 "; re-export or re-download the file");
 }
 
 void check_ascii_stl(const std::string& bytes, const std::string& name) {
@@ -581,7 +645,9 @@ void check_ascii_stl(const std::string& bytes, const std::string& name) {
   while (lines.next_content(line, '\0')) {
     split(line, tok);
     if (tok[0] != "vertex") continue;
-    if (tok.size() != 4) fail(name, at_line(lines.number()) + "a vertex line needs three coordinates ('vertex x y z'), found " + std::to_string(tok.size() - 1));
+    if (tok.size() != 4)
+      fail(name,
+           at_line(lines.number()) + "a vertex line needs three coordinates ('vertex x y z'), found " + std::to_string(tok.size() - 1));
     for (std::size_t k = 1; k < 4; ++k) check_coordinate(tok[k], name, lines.number());
   }
 }

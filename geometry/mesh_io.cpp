@@ -1,11 +1,11 @@
 #include "geometry/mesh_io.hpp"
 
-#include <assimp/Exporter.hpp>
-#include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
 #include <algorithm>
+#include <assimp/Exporter.hpp>
+#include <assimp/Importer.hpp>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -29,7 +29,8 @@ std::string lower_extension(const std::filesystem::path& p) {
 
 std::string read_whole_file(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError("cannot open mesh file " + quoted(path) + ": permission denied or unreadable; check the path and its permissions");
+  if (!in)
+    throw InputError("cannot open mesh file " + quoted(path) + ": permission denied or unreadable; check the path and its permissions");
   std::ostringstream buffer;
   buffer << in.rdbuf();
   return buffer.str();
@@ -46,8 +47,9 @@ void check_faces(const std::filesystem::path& path, const aiScene& scene) {
                          "); the file is corrupt, re-export it");
       for (unsigned k = 0; k < face.mNumIndices; ++k)
         if (face.mIndices[k] >= mesh.mNumVertices)
-          throw InputError("mesh file " + quoted(path) + " has a face index " + std::to_string(face.mIndices[k]) + " (face " + std::to_string(f) +
-                           ") beyond its " + std::to_string(mesh.mNumVertices) + " vertices; the file is corrupt, re-export it");
+          throw InputError("mesh file " + quoted(path) + " has a face index " + std::to_string(face.mIndices[k]) + " (face " +
+                           std::to_string(f) + ") beyond its " + std::to_string(mesh.mNumVertices) +
+                           " vertices; the file is corrupt, re-export it");
     }
   }
 }
@@ -81,14 +83,16 @@ void append_node(const std::filesystem::path& path, const aiScene& scene, const 
     }
     for (unsigned f = 0; f < mesh.mNumFaces; ++f) {
       const aiFace& face = mesh.mFaces[f];
-      if (face.mNumIndices != 3) { ++skipped; continue; }  // points and lines are not surfaces
+      if (face.mNumIndices != 3) {
+        ++skipped;
+        continue;
+      }  // points and lines are not surfaces
       std::array<int, 3> tri{};
       for (int k = 0; k < 3; ++k) {
         const unsigned idx = face.mIndices[k];
         if (idx >= mesh.mNumVertices)
-          throw InputError("mesh file " + quoted(path) + " (mesh '" + name + "') has a face index " + std::to_string(idx) +
-                           " beyond its " + std::to_string(mesh.mNumVertices) +
-                           " vertices; the file is corrupt, re-export it");
+          throw InputError("mesh file " + quoted(path) + " (mesh '" + name + "') has a face index " + std::to_string(idx) + " beyond its " +
+                           std::to_string(mesh.mNumVertices) + " vertices; the file is corrupt, re-export it");
         tri[static_cast<std::size_t>(k)] = base + static_cast<int>(idx);
       }
       out.triangles.push_back(tri);
@@ -103,23 +107,22 @@ void append_node(const std::filesystem::path& path, const aiScene& scene, const 
 TriangleMesh load_mesh(const std::filesystem::path& path, const MeshLoadOptions& options) {
   check_load_options(options);
   std::error_code ec;
-  if (!std::filesystem::exists(path, ec))
-    throw InputError("mesh file " + quoted(path) + " does not exist; check the path");
+  if (!std::filesystem::exists(path, ec)) throw InputError("mesh file " + quoted(path) + " does not exist; check the path");
   if (std::filesystem::is_directory(path, ec))
     throw InputError(quoted(path) + " is a directory, not a mesh file; give the path of an STL, OBJ, PLY or OFF file");
   return load_mesh_from_memory(read_whole_file(path), lower_extension(path), path.string(), options);
 }
 
-TriangleMesh load_mesh_from_memory(std::string bytes, const std::string& format, const std::string& name,
-                                   const MeshLoadOptions& options) {
+TriangleMesh load_mesh_from_memory(std::string bytes, const std::string& format, const std::string& name, const MeshLoadOptions& options) {
   check_load_options(options);
   const std::filesystem::path path(name);
   if (bytes.empty()) throw InputError("mesh file " + quoted(path) + " is empty (0 bytes); re-export the mesh");
 
   const std::string ext = format;
   if (ext != "stl" && ext != "obj" && ext != "ply" && ext != "off")
-    throw InputError("cannot read " + quoted(path) + ": '" + (ext.empty() ? std::string("(no extension)") : "." + ext) +
-                     "' is not a mesh format nlgeo reads; supported formats are STL (ASCII or binary), OBJ, PLY and OFF: convert it to one of them");
+    throw InputError(
+        "cannot read " + quoted(path) + ": '" + (ext.empty() ? std::string("(no extension)") : "." + ext) +
+        "' is not a mesh format nlgeo reads; supported formats are STL (ASCII or binary), OBJ, PLY and OFF: convert it to one of them");
   bytes = checked_mesh_bytes(std::move(bytes), ext, name);
 
   Assimp::Importer importer;
@@ -131,7 +134,8 @@ TriangleMesh load_mesh_from_memory(std::string bytes, const std::string& format,
   auto refuse_unreadable = [&] {
     std::string reason = importer.GetErrorString();
     if (reason.empty()) reason = "no mesh found";
-    throw InputError("cannot read " + quoted(path) + " as a mesh (" + reason + "); supported formats are STL (ASCII or binary), OBJ, PLY and OFF");
+    throw InputError("cannot read " + quoted(path) + " as a mesh (" + reason +
+                     "); supported formats are STL (ASCII or binary), OBJ, PLY and OFF");
   };
   if (scene == nullptr || (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) != 0 || scene->mRootNode == nullptr) refuse_unreadable();
   check_faces(path, *scene);
@@ -149,8 +153,9 @@ TriangleMesh load_mesh_from_memory(std::string bytes, const std::string& format,
 
   for (std::size_t v = 0; v < mesh.vertices.size(); ++v) {
     if (!all_finite(mesh.vertices[v]))
-      throw InputError("mesh file " + quoted(path) + " has a non-finite coordinate (NaN or infinity, or beyond single precision) at vertex " +
-                       std::to_string(v) + "; fix or remove that vertex in the source model");
+      throw InputError("mesh file " + quoted(path) +
+                       " has a non-finite coordinate (NaN or infinity, or beyond single precision) at vertex " + std::to_string(v) +
+                       "; fix or remove that vertex in the source model");
     mesh.vertices[v] = options.scale * mesh.vertices[v] + options.translate;
   }
   bool any_area = false;
@@ -164,14 +169,13 @@ TriangleMesh load_mesh_from_memory(std::string bytes, const std::string& format,
 void save_mesh(const std::filesystem::path& path, const TriangleMesh& mesh) {
   const std::string ext = lower_extension(path);
   const char* format = ext == "obj" ? "objnomtl" : ext == "stl" ? "stlb" : ext == "ply" ? "plyb" : nullptr;
-  if (format == nullptr)
-    throw ParameterError("cannot save a mesh as '" + path.string() + "': use a .obj, .stl or .ply file name");
+  if (format == nullptr) throw ParameterError("cannot save a mesh as '" + path.string() + "': use a .obj, .stl or .ply file name");
   AtomicFile file(path);  // assimp writes its temporary by path; renamed when complete
   // One assimp mesh per region (OBJ keeps them as named groups; no .mtl: regions are not
   // materials); the scene owns what it points to.
   aiScene scene;
   scene.mRootNode = new aiNode();
-  scene.mMaterials = new aiMaterial*[1]{new aiMaterial()};
+  scene.mMaterials = new aiMaterial* [1] { new aiMaterial() };
   scene.mNumMaterials = 1;
   const std::size_t regions = std::max<std::size_t>(1, mesh.region_names.size());
   std::vector<std::vector<int>> triangles_of(regions);

@@ -43,8 +43,9 @@ PreparedMesh prepare_mesh(TriangleMesh mesh, const std::string& name, const Mesh
   p.mesh = fix.changes_anything() ? apply_orientation(mesh, fix) : std::move(mesh);
   p.log.reversed_triangles = static_cast<std::int64_t>(fix.flipped.size());
   if (fix.changes_anything())
-    p.changes.push_back("reversed " + std::to_string(fix.flipped.size()) + " triangles to orient every component consistently and outward (" +
-                        describe(fix, p.check.orientation_conflicts) + "); nlgeo check --repair --save writes the oriented mesh");
+    p.changes.push_back("reversed " + std::to_string(fix.flipped.size()) +
+                        " triangles to orient every component consistently and outward (" + describe(fix, p.check.orientation_conflicts) +
+                        "); nlgeo check --repair --save writes the oriented mesh");
   // Overlapping parts: the faces of each inside the other bound nothing, and a distance to them
   // would put boundary layers and thin walls deep inside the part.
   if (p.check.self_intersections > 0) {

@@ -3,7 +3,6 @@
 #include <tbb/parallel_for.h>
 
 #include <Eigen/Dense>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -44,8 +43,12 @@ struct Patch {
 
 Patch patch_of(const TriangleMesh& mesh, const std::array<Vec3, 3>& bump, int t) {
   const auto& tri = mesh.triangles[static_cast<std::size_t>(t)];
-  return {mesh.vertices[static_cast<std::size_t>(tri[0])], mesh.vertices[static_cast<std::size_t>(tri[1])],
-          mesh.vertices[static_cast<std::size_t>(tri[2])], bump[0], bump[1], bump[2]};
+  return {mesh.vertices[static_cast<std::size_t>(tri[0])],
+          mesh.vertices[static_cast<std::size_t>(tri[1])],
+          mesh.vertices[static_cast<std::size_t>(tri[2])],
+          bump[0],
+          bump[1],
+          bump[2]};
 }
 
 // Newton's method for min |q(s) − x|² on the edge curve q(s) = a + s e + s(1 − s) d, s ∈ [0, 1].
@@ -191,9 +194,9 @@ struct EdgeBumps {
   std::unordered_map<std::uint64_t, QuadricFit> fitted;       // (vertex, patch) → the quadric fit
   std::unordered_map<int, std::vector<int>> crease_neighbours;
   std::unordered_map<std::uint64_t, Vec3> bump;  // edge → d (symmetric in its two vertices)
-  std::vector<std::vector<int>> triangles_of;     // vertex → its triangles (in patches)
-  std::vector<std::array<int, 3>> sector;         // per corner: its vertex's sector (lowest triangle)
-  std::vector<Vec3> facet;                        // unit facet normals, computed once
+  std::vector<std::vector<int>> triangles_of;    // vertex → its triangles (in patches)
+  std::vector<std::array<int, 3>> sector;        // per corner: its vertex's sector (lowest triangle)
+  std::vector<Vec3> facet;                       // unit facet normals, computed once
   double smooth_cos = 1.0;
 
   int vertex(int t, int k) const { return mesh.triangles[static_cast<std::size_t>(t)][static_cast<std::size_t>(k % 3)]; }
@@ -203,7 +206,8 @@ struct EdgeBumps {
   std::uint64_t corner_key(int v, int t) const {
     int k = 0;
     while (vertex(t, k) != v) ++k;
-    return (static_cast<std::uint64_t>(v) << 32) | static_cast<std::uint64_t>(sector[static_cast<std::size_t>(t)][static_cast<std::size_t>(k)]);
+    return (static_cast<std::uint64_t>(v) << 32) |
+           static_cast<std::uint64_t>(sector[static_cast<std::size_t>(t)][static_cast<std::size_t>(k)]);
   }
   // Numbers each vertex's sectors by their lowest triangle.
   void find_sectors() {
@@ -214,7 +218,8 @@ struct EdgeBumps {
       parent.resize(fan.size());
       for (std::size_t i = 0; i < fan.size(); ++i) parent[i] = static_cast<int>(i);
       const auto root = [&](int i) {
-        while (parent[static_cast<std::size_t>(i)] != i) i = parent[static_cast<std::size_t>(i)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])];
+        while (parent[static_cast<std::size_t>(i)] != i)
+          i = parent[static_cast<std::size_t>(i)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])];
         return i;
       };
       for (std::size_t i = 0; i < fan.size(); ++i) {
@@ -230,10 +235,14 @@ struct EdgeBumps {
         }
       }
       std::vector<int> lowest(fan.size(), std::numeric_limits<int>::max());
-      for (std::size_t i = 0; i < fan.size(); ++i) lowest[static_cast<std::size_t>(root(static_cast<int>(i)))] = std::min(lowest[static_cast<std::size_t>(root(static_cast<int>(i)))], fan[i]);
+      for (std::size_t i = 0; i < fan.size(); ++i)
+        lowest[static_cast<std::size_t>(root(static_cast<int>(i)))] =
+            std::min(lowest[static_cast<std::size_t>(root(static_cast<int>(i)))], fan[i]);
       for (std::size_t i = 0; i < fan.size(); ++i)
         for (int k = 0; k < 3; ++k)
-          if (vertex(fan[i], k) == v) sector[static_cast<std::size_t>(fan[i])][static_cast<std::size_t>(k)] = lowest[static_cast<std::size_t>(root(static_cast<int>(i)))];
+          if (vertex(fan[i], k) == v)
+            sector[static_cast<std::size_t>(fan[i])][static_cast<std::size_t>(k)] =
+                lowest[static_cast<std::size_t>(root(static_cast<int>(i)))];
     }
   }
   // Smooth: two triangles of one patch that bend less than the crease angle.
@@ -382,8 +391,7 @@ bool folds(const TriangleMesh& mesh, const std::array<Vec3, 3>& bump, int t) {
 
 }  // namespace
 
-SmoothSurface::SmoothSurface(const TriangleMesh& mesh, const ExactDistance& exact, double crease_degrees)
-    : mesh_(mesh), exact_(exact) {
+SmoothSurface::SmoothSurface(const TriangleMesh& mesh, const ExactDistance& exact, double crease_degrees) : mesh_(mesh), exact_(exact) {
   if (!(crease_degrees > 0.0 && crease_degrees <= 180.0))
     throw ParameterError("crease angle must be in (0, 180] degrees, got " + std::to_string(crease_degrees));
   EdgeBumps edges(mesh, crease_degrees);
@@ -411,7 +419,8 @@ SmoothSurface::SmoothSurface(const TriangleMesh& mesh, const ExactDistance& exac
           max_weight(edges.position(edges.vertex(t, k)), edges.position(edges.vertex(t, k + 1)), edges.position(edges.vertex(t, k + 2)));
   for (int t = 0; t < count; ++t) {
     for (int k = 0; k < 3; ++k) {
-      corner_normal_[static_cast<std::size_t>(t)][static_cast<std::size_t>(k)] = normalized(vertex_sum[static_cast<std::size_t>(edges.vertex(t, k))]);
+      corner_normal_[static_cast<std::size_t>(t)][static_cast<std::size_t>(k)] =
+          normalized(vertex_sum[static_cast<std::size_t>(edges.vertex(t, k))]);
       const auto it = edges.users.find(edge_key(edges.vertex(t, k), edges.vertex(t, k + 1)));
       if (it == edges.users.end() || it->second.size() != 2) continue;
       neighbour_[static_cast<std::size_t>(t)][static_cast<std::size_t>(k)] = it->second[0] == t ? it->second[1] : it->second[0];
@@ -510,8 +519,10 @@ SurfacePoint SmoothSurface::project(const Vec3& x, int flat_triangle, const Vec3
   bool inside = flat_inside;
   if (distance <= 2.0 * max_deviation_) inside = dot(x - q.closest, pseudo_normal(best, q.closest)) < 0.0;
   q.s = inside ? -distance : distance;
-  if (best.feature == 0 || distance <= 1e-12 * (1.0 + norm(x))) q.normal = n;
-  else q.normal = (inside ? -1.0 / distance : 1.0 / distance) * (x - q.closest);
+  if (best.feature == 0 || distance <= 1e-12 * (1.0 + norm(x)))
+    q.normal = n;
+  else
+    q.normal = (inside ? -1.0 / distance : 1.0 / distance) * (x - q.closest);
   return q;
 }
 

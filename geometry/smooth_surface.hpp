@@ -87,11 +87,11 @@ class SmoothSurface final : public DistanceField {
 
   const TriangleMesh& mesh_;
   const ExactDistance& exact_;
-  std::vector<std::array<int, 3>> neighbour_;       // triangle across edge k, or −1
-  std::vector<std::array<Vec3, 3>> corner_normal_;  // the vertex normal at each corner (all patches)
+  std::vector<std::array<int, 3>> neighbour_;                      // triangle across edge k, or −1
+  std::vector<std::array<Vec3, 3>> corner_normal_;                 // the vertex normal at each corner (all patches)
   std::vector<std::array<SurfaceCurvature, 3>> corner_curvature_;  // the quadric fits' at the corners
-  std::vector<std::array<Vec3, 3>> bump_;  // per triangle, edge k from corner k to corner k + 1
-  std::vector<double> deviation_;          // per triangle, bound on |p(w) − flat(w)|
+  std::vector<std::array<Vec3, 3>> bump_;                          // per triangle, edge k from corner k to corner k + 1
+  std::vector<double> deviation_;                                  // per triangle, bound on |p(w) − flat(w)|
   double max_deviation_ = 0.0;
   int crease_edges_ = 0;
   int straightened_ = 0;

@@ -111,8 +111,12 @@ struct Tally {
     ++curved;
   }
   SurfaceErrors errors(double volume, double area) const {
-    return {.s_max = s_max, .s_rms = std::sqrt(s2 / static_cast<double>(count)), .normal_max = n_max,
-            .mean_curvature_rms = curved > 0 ? std::sqrt(h2 / static_cast<double>(curved)) : 0.0, .volume = volume, .area = area};
+    return {.s_max = s_max,
+            .s_rms = std::sqrt(s2 / static_cast<double>(count)),
+            .normal_max = n_max,
+            .mean_curvature_rms = curved > 0 ? std::sqrt(h2 / static_cast<double>(curved)) : 0.0,
+            .volume = volume,
+            .area = area};
   }
 };
 
@@ -162,7 +166,10 @@ SurfacePoint ellipsoid_truth(const Vec3& e, const Vec3& x, double* mean, double*
   const double lo0 = -std::min({e[0] * e[0], e[1] * e[1], e[2] * e[2]});
   const auto F = [&](double t) {
     double sum = 0.0;
-    for (int i = 0; i < 3; ++i) sum += std::pow(e[static_cast<std::size_t>(i)] * x[static_cast<std::size_t>(i)] / (t + e[static_cast<std::size_t>(i)] * e[static_cast<std::size_t>(i)]), 2);
+    for (int i = 0; i < 3; ++i)
+      sum += std::pow(e[static_cast<std::size_t>(i)] * x[static_cast<std::size_t>(i)] /
+                          (t + e[static_cast<std::size_t>(i)] * e[static_cast<std::size_t>(i)]),
+                      2);
     return sum - 1.0;
   };
   double lo = lo0 * (1.0 - 1e-15), hi = std::max(1.0, norm(x)) * std::max({e[0], e[1], e[2]});

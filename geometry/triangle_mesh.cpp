@@ -7,9 +7,7 @@
 
 namespace nlgeo {
 
-double BoundingBox::max_extent() const {
-  return std::max({max[0] - min[0], max[1] - min[1], max[2] - min[2]});
-}
+double BoundingBox::max_extent() const { return std::max({max[0] - min[0], max[1] - min[1], max[2] - min[2]}); }
 
 double BoundingBox::diagonal() const { return norm(max - min); }
 
@@ -85,14 +83,13 @@ TriangleMesh weld_identical_vertices(const TriangleMesh& mesh) {
   }
   out.triangles.reserve(mesh.triangles.size());
   for (const auto& tri : mesh.triangles) {
-    out.triangles.push_back({remap[static_cast<std::size_t>(tri[0])], remap[static_cast<std::size_t>(tri[1])],
-                             remap[static_cast<std::size_t>(tri[2])]});
+    out.triangles.push_back(
+        {remap[static_cast<std::size_t>(tri[0])], remap[static_cast<std::size_t>(tri[1])], remap[static_cast<std::size_t>(tri[2])]});
   }
   return out;
 }
 
-double point_triangle_squared_distance(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c,
-                                       Vec3* closest, int* feature) {
+double point_triangle_squared_distance(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c, Vec3* closest, int* feature) {
   int f = 0;
   const Vec3 ab = b - a, ac = c - a, ap = p - a;
   const double d1 = dot(ab, ap), d2 = dot(ac, ap);

@@ -59,7 +59,6 @@ TriangleMesh weld_identical_vertices(const TriangleMesh& mesh);
 /// region test of Ericson, "Real-Time Collision Detection", 5.1.5. Used as a brute-force oracle.
 /// `feature` (optional) receives which part of the triangle holds the closest point:
 /// 0 = interior, 1/2/3 = corner a/b/c, 4/5/6 = edge ab/bc/ca.
-double point_triangle_squared_distance(const Vec3& x, const Vec3& a, const Vec3& b, const Vec3& c,
-                                       Vec3* closest, int* feature = nullptr);
+double point_triangle_squared_distance(const Vec3& x, const Vec3& a, const Vec3& b, const Vec3& c, Vec3* closest, int* feature = nullptr);
 
 }  // namespace nlgeo

@@ -27,9 +27,7 @@ struct UniformGrid {
   std::array<int, 3> dims{1, 1, 1};
 
   /// Total number of nodes.
-  std::int64_t node_count() const {
-    return static_cast<std::int64_t>(dims[0]) * dims[1] * dims[2];
-  }
+  std::int64_t node_count() const { return static_cast<std::int64_t>(dims[0]) * dims[1] * dims[2]; }
   /// Linear index, x fastest (VTK ImageData point order).
   std::int64_t linear_index(const Coord& c) const {
     return c[0] + static_cast<std::int64_t>(dims[0]) * (c[1] + static_cast<std::int64_t>(dims[1]) * c[2]);
@@ -37,17 +35,12 @@ struct UniformGrid {
   /// Inverse of linear_index.
   Coord coord(std::int64_t linear) const {
     const std::int64_t nx = dims[0], ny = dims[1];
-    return {static_cast<int>(linear % nx), static_cast<int>((linear / nx) % ny),
-            static_cast<int>(linear / (nx * ny))};
+    return {static_cast<int>(linear % nx), static_cast<int>((linear / nx) % ny), static_cast<int>(linear / (nx * ny))};
   }
   /// World position of node c.
-  Vec3 position(const Coord& c) const {
-    return {origin[0] + spacing * c[0], origin[1] + spacing * c[1], origin[2] + spacing * c[2]};
-  }
+  Vec3 position(const Coord& c) const { return {origin[0] + spacing * c[0], origin[1] + spacing * c[1], origin[2] + spacing * c[2]}; }
   /// True when c lies inside the grid.
-  bool contains(const Coord& c) const {
-    return c[0] >= 0 && c[1] >= 0 && c[2] >= 0 && c[0] < dims[0] && c[1] < dims[1] && c[2] < dims[2];
-  }
+  bool contains(const Coord& c) const { return c[0] >= 0 && c[1] >= 0 && c[2] >= 0 && c[0] < dims[0] && c[1] < dims[1] && c[2] < dims[2]; }
   /// Volume (length, area) of one cell: h^dimension.
   double cell_volume() const;
 };

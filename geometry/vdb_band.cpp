@@ -37,7 +37,6 @@ struct VdbBand::Handle {
 
 namespace {
 
-
 void validate(const TriangleMesh& mesh, double voxel, double half_width_voxels) {
   if (!(voxel > 0.0) || !std::isfinite(voxel)) {
     std::ostringstream msg;
@@ -53,14 +52,16 @@ void validate(const TriangleMesh& mesh, double voxel, double half_width_voxels) 
   const double extent = box.max_extent();
   if (voxel > extent) {
     std::ostringstream msg;
-    msg << "voxel size " << voxel << " is larger than the mesh (largest extent " << extent
-        << "); use a voxel of at most " << extent / 10 << " (a tenth of the part), or check the units";
+    msg << "voxel size " << voxel << " is larger than the mesh (largest extent " << extent << "); use a voxel of at most " << extent / 10
+        << " (a tenth of the part), or check the units";
     throw ParameterError(msg.str());
   }
   // OpenVDB coordinates are 32-bit and unchecked: stay far from overflow, and refuse bands that
   // cannot fit in memory rather than dying in the allocator.
   const double max_index = std::max({std::abs(box.min[0]), std::abs(box.min[1]), std::abs(box.min[2]), std::abs(box.max[0]),
-                                     std::abs(box.max[1]), std::abs(box.max[2])}) / voxel + half_width_voxels;
+                                     std::abs(box.max[1]), std::abs(box.max[2])}) /
+                               voxel +
+                           half_width_voxels;
   if (max_index > 1.0e9) {
     std::ostringstream msg;
     msg << "voxel size " << voxel << " puts the mesh at voxel index " << max_index
@@ -85,7 +86,8 @@ struct VdbMesh {
 openvdb::Coord centring_shift(const TriangleMesh& mesh, double voxel) {
   const BoundingBox box = bounding_box(mesh);
   const auto k = [&](int axis) {
-    return static_cast<int>(std::llround(0.5 * (box.min[static_cast<std::size_t>(axis)] + box.max[static_cast<std::size_t>(axis)]) / voxel));
+    return static_cast<int>(
+        std::llround(0.5 * (box.min[static_cast<std::size_t>(axis)] + box.max[static_cast<std::size_t>(axis)]) / voxel));
   };
   return {k(0), k(1), k(2)};
 }
@@ -99,7 +101,8 @@ VdbMesh to_vdb(const TriangleMesh& mesh, const Vec3& shift) {
   }
   out.triangles.reserve(mesh.triangles.size());
   for (const auto& t : mesh.triangles)
-    out.triangles.emplace_back(static_cast<openvdb::Index32>(t[0]), static_cast<openvdb::Index32>(t[1]), static_cast<openvdb::Index32>(t[2]));
+    out.triangles.emplace_back(static_cast<openvdb::Index32>(t[0]), static_cast<openvdb::Index32>(t[1]),
+                               static_cast<openvdb::Index32>(t[2]));
   return out;
 }
 
@@ -128,8 +131,9 @@ VdbBand::VdbBand(const TriangleMesh& mesh, const VdbBandOptions& options) : impl
     h.grid = openvdb::tools::meshToUnsignedDistanceField<openvdb::FloatGrid>(*transform, vm.points, vm.triangles, {}, width);
   }
   if (!h.grid || h.grid->activeVoxelCount() == 0) {
-    throw InputError("OpenVDB produced an empty narrow band for this mesh and voxel size; the mesh may be degenerate "
-                     "(all faces flat or zero-area) or the voxel too large");
+    throw InputError(
+        "OpenVDB produced an empty narrow band for this mesh and voxel size; the mesh may be degenerate "
+        "(all faces flat or zero-area) or the voxel too large");
   }
 
   // Collect the active voxels (meshToVolume activates voxels only, never tiles) leaf by leaf
@@ -232,9 +236,7 @@ SurfacePoint VdbBand::query(const Vec3& x) const {
   const auto acc = impl_->grid->getConstAccessor();
   const Vec3 r = x - impl_->shift_world;
   const openvdb::Vec3d index = impl_->grid->transform().worldToIndex(openvdb::Vec3d(r[0], r[1], r[2]));
-  auto sample = [&](const openvdb::Vec3d& p) {
-    return static_cast<double>(openvdb::tools::BoxSampler::sample(acc, p));
-  };
+  auto sample = [&](const openvdb::Vec3d& p) { return static_cast<double>(openvdb::tools::BoxSampler::sample(acc, p)); };
   SurfacePoint sp;
   sp.s = sample(index);
   Vec3 gradient{};
@@ -260,8 +262,7 @@ std::vector<Vec3> VdbBand::normals() const {
       for (int k = 0; k < 3; ++k) {
         openvdb::Coord e(0);
         e[k] = 1;
-        gradient[static_cast<std::size_t>(k)] =
-            static_cast<double>(acc.getValue(ijk + e)) - static_cast<double>(acc.getValue(ijk - e));
+        gradient[static_cast<std::size_t>(k)] = static_cast<double>(acc.getValue(ijk + e)) - static_cast<double>(acc.getValue(ijk - e));
       }
       out[a] = normalized(gradient);
     }
@@ -275,8 +276,8 @@ BareVdbTiming time_bare_mesh_to_volume(const TriangleMesh& mesh, double voxel, d
   const auto start = std::chrono::steady_clock::now();
   const VdbMesh vm = to_vdb(mesh, {0.0, 0.0, 0.0});
   const auto transform = openvdb::math::Transform::createLinearTransform(voxel);
-  const auto grid = openvdb::tools::meshToLevelSet<openvdb::FloatGrid>(*transform, vm.points, vm.triangles,
-                                                                       static_cast<float>(half_width_voxels));
+  const auto grid =
+      openvdb::tools::meshToLevelSet<openvdb::FloatGrid>(*transform, vm.points, vm.triangles, static_cast<float>(half_width_voxels));
   const auto stop = std::chrono::steady_clock::now();
   return {std::chrono::duration<double>(stop - start).count(), static_cast<std::int64_t>(grid->activeVoxelCount())};
 }

@@ -44,7 +44,7 @@ void write_vdb(const std::filesystem::path& path, const ActiveSet& active, const
                            std::to_string(active.size()) + " nodes");
     if (field.integer) {
       grids.push_back(make_grid<openvdb::Int32Grid>(active, field, xform, 0,
-                                                     [](const double* v) { return static_cast<openvdb::Int32>(std::lround(*v)); }));
+                                                    [](const double* v) { return static_cast<openvdb::Int32>(std::lround(*v)); }));
     } else if (field.components == 3) {
       grids.push_back(make_grid<openvdb::Vec3SGrid>(active, field, xform, openvdb::Vec3s(0.0f), [](const double* v) {
         return openvdb::Vec3s(static_cast<float>(v[0]), static_cast<float>(v[1]), static_cast<float>(v[2]));
@@ -103,9 +103,7 @@ std::vector<double> read_vdb_values(const std::filesystem::path& path, const std
     throw InputError("cannot read " + path.string() + " as an OpenVDB file: " + e.what());
   }
   std::vector<double> out;
-  auto index_of = [&](const Vec3& p) {
-    return openvdb::Coord::round(base->transform().worldToIndex(openvdb::Vec3d(p[0], p[1], p[2])));
-  };
+  auto index_of = [&](const Vec3& p) { return openvdb::Coord::round(base->transform().worldToIndex(openvdb::Vec3d(p[0], p[1], p[2]))); };
   if (auto f = openvdb::gridPtrCast<openvdb::FloatGrid>(base)) {
     auto acc = f->getConstAccessor();
     for (const Vec3& p : world_points) out.push_back(static_cast<double>(acc.getValue(index_of(p))));

@@ -44,7 +44,6 @@ std::vector<VdbGridInfo> read_vdb_info(const std::filesystem::path& path);
 
 /// Reads grid `name` at world points (values at the voxels containing them; components per
 /// point = 1, or 3 for vector grids). @throw InputError for a missing file or grid.
-std::vector<double> read_vdb_values(const std::filesystem::path& path, const std::string& name,
-                                    const std::vector<Vec3>& world_points);
+std::vector<double> read_vdb_values(const std::filesystem::path& path, const std::string& name, const std::vector<Vec3>& world_points);
 
 }  // namespace nlgeo

@@ -27,8 +27,6 @@ inline Vec3 normalized(const Vec3& a) {
   const double n = norm(a);
   return n > 0.0 ? (1.0 / n) * a : a;
 }
-inline bool all_finite(const Vec3& a) {
-  return std::isfinite(a[0]) && std::isfinite(a[1]) && std::isfinite(a[2]);
-}
+inline bool all_finite(const Vec3& a) { return std::isfinite(a[0]) && std::isfinite(a[1]) && std::isfinite(a[2]); }
 
 }  // namespace nlgeo

@@ -89,18 +89,16 @@ void validate_grid(const fs::path& path, const UniformGrid& grid) {
   for (int axis = 0; axis < 3; ++axis) {
     if (grid.dims[static_cast<std::size_t>(axis)] < 1) {
       throw ParameterError("cannot write " + quoted(path) + ": grid dims[" + std::to_string(axis) +
-                           "] = " + std::to_string(grid.dims[static_cast<std::size_t>(axis)]) +
-                           "; every axis needs at least 1 node");
+                           "] = " + std::to_string(grid.dims[static_cast<std::size_t>(axis)]) + "; every axis needs at least 1 node");
     }
   }
   if (!(grid.spacing > 0.0) || !std::isfinite(grid.spacing)) {
-    throw ParameterError("cannot write " + quoted(path) + ": grid spacing = " +
-                         format_double(grid.spacing) + "; it must be positive and finite");
+    throw ParameterError("cannot write " + quoted(path) + ": grid spacing = " + format_double(grid.spacing) +
+                         "; it must be positive and finite");
   }
   if (!all_finite(grid.origin)) {
-    throw ParameterError("cannot write " + quoted(path) + ": grid origin (" +
-                         format_double(grid.origin[0]) + ", " + format_double(grid.origin[1]) +
-                         ", " + format_double(grid.origin[2]) + ") is not finite");
+    throw ParameterError("cannot write " + quoted(path) + ": grid origin (" + format_double(grid.origin[0]) + ", " +
+                         format_double(grid.origin[1]) + ", " + format_double(grid.origin[2]) + ") is not finite");
   }
 }
 
@@ -109,21 +107,18 @@ void validate_value(const fs::path& path, const DenseArray& array, std::size_t i
   const double v = array.values[index];
   // Built only on failure: this runs once per value of every Float32/Int32 array.
   const auto where = [&] {
-    return "cannot write " + quoted(path) + ": array '" + array.name + "' value " + format_double(v) + " at index " +
-           std::to_string(index);
+    return "cannot write " + quoted(path) + ": array '" + array.name + "' value " + format_double(v) + " at index " + std::to_string(index);
   };
   switch (array.kind) {
     case DenseArray::Kind::Float64:
       return;
     case DenseArray::Kind::Float32:
-      if (std::isfinite(v) &&
-          std::fabs(v) > static_cast<double>(std::numeric_limits<float>::max())) {
+      if (std::isfinite(v) && std::fabs(v) > static_cast<double>(std::numeric_limits<float>::max())) {
         throw ParameterError(where() + " exceeds the Float32 range; store the array as Float64");
       }
       return;
     case DenseArray::Kind::Int32:
-      if (!std::isfinite(v) || v != std::trunc(v) ||
-          v < static_cast<double>(std::numeric_limits<std::int32_t>::min()) ||
+      if (!std::isfinite(v) || v != std::trunc(v) || v < static_cast<double>(std::numeric_limits<std::int32_t>::min()) ||
           v > static_cast<double>(std::numeric_limits<std::int32_t>::max())) {
         throw ParameterError(where() +
                              " is not a 32-bit integer; store the array as Float64 or "
@@ -133,8 +128,7 @@ void validate_value(const fs::path& path, const DenseArray& array, std::size_t i
   }
 }
 
-void validate_arrays(const fs::path& path, const std::vector<DenseArray>& arrays,
-                     std::int64_t point_count, const char* point_word) {
+void validate_arrays(const fs::path& path, const std::vector<DenseArray>& arrays, std::int64_t point_count, const char* point_word) {
   std::set<std::string> names;
   for (const DenseArray& array : arrays) {
     if (array.name.empty()) {
@@ -143,20 +137,18 @@ void validate_arrays(const fs::path& path, const std::vector<DenseArray>& arrays
                            "array needs a name for ParaView to show it");
     }
     if (!names.insert(array.name).second) {
-      throw ParameterError("cannot write " + quoted(path) + ": two arrays are named '" +
-                           array.name + "'; array names must be unique within a file");
+      throw ParameterError("cannot write " + quoted(path) + ": two arrays are named '" + array.name +
+                           "'; array names must be unique within a file");
     }
     if (array.components < 1) {
-      throw ParameterError("cannot write " + quoted(path) + ": array '" + array.name + "' has " +
-                           std::to_string(array.components) + " components; it needs at least 1");
+      throw ParameterError("cannot write " + quoted(path) + ": array '" + array.name + "' has " + std::to_string(array.components) +
+                           " components; it needs at least 1");
     }
-    const auto expected =
-        static_cast<std::uint64_t>(point_count) * static_cast<std::uint64_t>(array.components);
+    const auto expected = static_cast<std::uint64_t>(point_count) * static_cast<std::uint64_t>(array.components);
     if (array.values.size() != expected) {
-      throw ParameterError("cannot write " + quoted(path) + ": array '" + array.name + "' has " +
-                           std::to_string(array.values.size()) + " values, expected " +
-                           std::to_string(expected) + " (" + std::to_string(point_count) + " " +
-                           point_word + " * " + std::to_string(array.components) + " components)");
+      throw ParameterError("cannot write " + quoted(path) + ": array '" + array.name + "' has " + std::to_string(array.values.size()) +
+                           " values, expected " + std::to_string(expected) + " (" + std::to_string(point_count) + " " + point_word + " * " +
+                           std::to_string(array.components) + " components)");
     }
     if (array.kind != DenseArray::Kind::Float64) {
       for (std::size_t i = 0; i < array.values.size(); ++i) validate_value(path, array, i);
@@ -206,8 +198,7 @@ void write_array_block(std::ostream& os, const DenseArray& array) {
       write_block<float>(os, v.size(), [&](std::size_t i) { return static_cast<float>(v[i]); });
       return;
     case DenseArray::Kind::Int32:
-      write_block<std::int32_t>(os, v.size(),
-                                [&](std::size_t i) { return static_cast<std::int32_t>(v[i]); });
+      write_block<std::int32_t>(os, v.size(), [&](std::size_t i) { return static_cast<std::int32_t>(v[i]); });
       return;
   }
 }
@@ -225,20 +216,16 @@ class OffsetCounter {
   std::uint64_t next_ = 0;
 };
 
-std::string data_array_tag(const char* type, const std::string& name, int components,
-                           std::uint64_t offset) {
-  return std::string("<DataArray type=\"") + type + "\" Name=\"" + xml_escape(name) +
-         "\" NumberOfComponents=\"" + std::to_string(components) +
-         "\" format=\"appended\" offset=\"" + std::to_string(offset) + "\"/>\n";
+std::string data_array_tag(const char* type, const std::string& name, int components, std::uint64_t offset) {
+  return std::string("<DataArray type=\"") + type + "\" Name=\"" + xml_escape(name) + "\" NumberOfComponents=\"" +
+         std::to_string(components) + "\" format=\"appended\" offset=\"" + std::to_string(offset) + "\"/>\n";
 }
 
-void write_point_data(std::ostream& xml, const std::vector<DenseArray>& arrays,
-                      OffsetCounter& offsets, const char* indent) {
+void write_point_data(std::ostream& xml, const std::vector<DenseArray>& arrays, OffsetCounter& offsets, const char* indent) {
   xml << indent << "<PointData>\n";
   for (const DenseArray& array : arrays) {
     const std::uint64_t offset = offsets.take(array.values.size() * bytes_per_value(array.kind));
-    xml << indent << "  "
-        << data_array_tag(vtk_type_name(array.kind), array.name, array.components, offset);
+    xml << indent << "  " << data_array_tag(vtk_type_name(array.kind), array.name, array.components, offset);
   }
   xml << indent << "</PointData>\n";
 }
@@ -253,8 +240,7 @@ void end_appended_data(std::ostream& os) { os << "\n  </AppendedData>\n</VTKFile
 
 }  // namespace
 
-void write_vti(const fs::path& path, const UniformGrid& grid,
-               const std::vector<DenseArray>& point_arrays) {
+void write_vti(const fs::path& path, const UniformGrid& grid, const std::vector<DenseArray>& point_arrays) {
   validate_grid(path, grid);
   validate_arrays(path, point_arrays, grid.node_count(), "nodes");
 
@@ -267,9 +253,8 @@ void write_vti(const fs::path& path, const UniformGrid& grid,
 
   std::ostringstream xml;
   xml << vtk_file_open("ImageData");
-  xml << "  <ImageData WholeExtent=\"" << extent << "\" Origin=\"" << format_double(grid.origin[0])
-      << ' ' << format_double(grid.origin[1]) << ' ' << format_double(grid.origin[2])
-      << "\" Spacing=\"" << h << ' ' << h << ' ' << h << "\">\n";
+  xml << "  <ImageData WholeExtent=\"" << extent << "\" Origin=\"" << format_double(grid.origin[0]) << ' ' << format_double(grid.origin[1])
+      << ' ' << format_double(grid.origin[2]) << "\" Spacing=\"" << h << ' ' << h << ' ' << h << "\">\n";
   xml << "    <Piece Extent=\"" << extent << "\">\n";
   OffsetCounter offsets;
   write_point_data(xml, point_arrays, offsets, "      ");
@@ -285,20 +270,17 @@ void write_vti(const fs::path& path, const UniformGrid& grid,
   file.commit();
 }
 
-void write_vti(const fs::path& path, const ActiveSet& active, const std::vector<GridField>& fields,
-               const std::vector<double>& fill) {
+void write_vti(const fs::path& path, const ActiveSet& active, const std::vector<GridField>& fields, const std::vector<double>& fill) {
   if (fill.size() != fields.size()) {
-    throw ParameterError("cannot write " + quoted(path) + ": " + std::to_string(fields.size()) +
-                         " fields but " + std::to_string(fill.size()) +
-                         " fill values; give one fill value per field");
+    throw ParameterError("cannot write " + quoted(path) + ": " + std::to_string(fields.size()) + " fields but " +
+                         std::to_string(fill.size()) + " fill values; give one fill value per field");
   }
   validate_grid(path, active.grid);
   const std::int64_t node_count = active.grid.node_count();
   for (std::size_t a = 0; a < active.size(); ++a) {
     if (active.nodes[a] < 0 || active.nodes[a] >= node_count) {
-      throw ParameterError("cannot write " + quoted(path) + ": active node " + std::to_string(a) +
-                           " has linear index " + std::to_string(active.nodes[a]) +
-                           ", outside the grid of " + std::to_string(node_count) + " nodes");
+      throw ParameterError("cannot write " + quoted(path) + ": active node " + std::to_string(a) + " has linear index " +
+                           std::to_string(active.nodes[a]) + ", outside the grid of " + std::to_string(node_count) + " nodes");
     }
   }
   std::vector<DenseArray> arrays;
@@ -306,15 +288,14 @@ void write_vti(const fs::path& path, const ActiveSet& active, const std::vector<
   for (std::size_t f = 0; f < fields.size(); ++f) {
     const GridField& field = fields[f];
     if (field.components < 1) {
-      throw ParameterError("cannot write " + quoted(path) + ": field '" + field.name + "' has " +
-                           std::to_string(field.components) + " components; it needs at least 1");
+      throw ParameterError("cannot write " + quoted(path) + ": field '" + field.name + "' has " + std::to_string(field.components) +
+                           " components; it needs at least 1");
     }
     const std::size_t expected = active.size() * static_cast<std::size_t>(field.components);
     if (field.values.size() != expected) {
-      throw ParameterError("cannot write " + quoted(path) + ": field '" + field.name + "' has " +
-                           std::to_string(field.values.size()) + " values, expected " +
-                           std::to_string(expected) + " (" + std::to_string(active.size()) +
-                           " active nodes * " + std::to_string(field.components) + " components)");
+      throw ParameterError("cannot write " + quoted(path) + ": field '" + field.name + "' has " + std::to_string(field.values.size()) +
+                           " values, expected " + std::to_string(expected) + " (" + std::to_string(active.size()) + " active nodes * " +
+                           std::to_string(field.components) + " components)");
     }
     arrays.push_back(DenseArray{
         .name = field.name,
@@ -326,13 +307,11 @@ void write_vti(const fs::path& path, const ActiveSet& active, const std::vector<
   write_vti(path, active.grid, arrays);
 }
 
-void write_vtp_points(const fs::path& path, const std::vector<Vec3>& points,
-                      const std::vector<DenseArray>& point_arrays) {
+void write_vtp_points(const fs::path& path, const std::vector<Vec3>& points, const std::vector<DenseArray>& point_arrays) {
   for (std::size_t p = 0; p < points.size(); ++p) {
     if (!all_finite(points[p])) {
-      throw ParameterError("cannot write " + quoted(path) + ": point " + std::to_string(p) + " (" +
-                           format_double(points[p][0]) + ", " + format_double(points[p][1]) + ", " +
-                           format_double(points[p][2]) + ") is not finite");
+      throw ParameterError("cannot write " + quoted(path) + ": point " + std::to_string(p) + " (" + format_double(points[p][0]) + ", " +
+                           format_double(points[p][1]) + ", " + format_double(points[p][2]) + ") is not finite");
     }
   }
   const auto point_count = static_cast<std::int64_t>(points.size());
@@ -348,12 +327,10 @@ void write_vtp_points(const fs::path& path, const std::vector<Vec3>& points,
   OffsetCounter offsets;
   write_point_data(xml, point_arrays, offsets, "      ");
   xml << "      <CellData>\n      </CellData>\n";
-  xml << "      <Points>\n        "
-      << data_array_tag("Float64", "Points", 3, offsets.take(points.size() * 3 * sizeof(double)))
+  xml << "      <Points>\n        " << data_array_tag("Float64", "Points", 3, offsets.take(points.size() * 3 * sizeof(double)))
       << "      </Points>\n";
   const std::uint64_t index_bytes = points.size() * sizeof(std::int64_t);
-  xml << "      <Verts>\n        "
-      << data_array_tag("Int64", "connectivity", 1, offsets.take(index_bytes)) << "        "
+  xml << "      <Verts>\n        " << data_array_tag("Int64", "connectivity", 1, offsets.take(index_bytes)) << "        "
       << data_array_tag("Int64", "offsets", 1, offsets.take(index_bytes)) << "      </Verts>\n";
   xml << "    </Piece>\n  </PolyData>\n";
 
@@ -364,16 +341,13 @@ void write_vtp_points(const fs::path& path, const std::vector<Vec3>& points,
   for (const DenseArray& array : point_arrays) write_array_block(os, array);
   write_block<double>(os, points.size() * 3, [&](std::size_t i) { return points[i / 3][i % 3]; });
   // Vertex cell c holds point c; VTK XML offsets are the end of each cell, without a leading 0.
-  write_block<std::int64_t>(os, points.size(),
-                            [](std::size_t i) { return static_cast<std::int64_t>(i); });
-  write_block<std::int64_t>(os, points.size(),
-                            [](std::size_t i) { return static_cast<std::int64_t>(i + 1); });
+  write_block<std::int64_t>(os, points.size(), [](std::size_t i) { return static_cast<std::int64_t>(i); });
+  write_block<std::int64_t>(os, points.size(), [](std::size_t i) { return static_cast<std::int64_t>(i + 1); });
   end_appended_data(os);
   file.commit();
 }
 
-void write_pvd(const fs::path& path,
-               const std::vector<std::pair<double, std::string>>& time_and_file) {
+void write_pvd(const fs::path& path, const std::vector<std::pair<double, std::string>>& time_and_file) {
   const fs::path pvd_dir = fs::absolute(path).parent_path();
   std::ostringstream xml;
   xml << "<?xml version=\"1.0\"?>\n"
@@ -382,18 +356,16 @@ void write_pvd(const fs::path& path,
   for (std::size_t i = 0; i < time_and_file.size(); ++i) {
     const auto& [time, file] = time_and_file[i];
     if (!std::isfinite(time)) {
-      throw ParameterError("cannot write " + quoted(path) + ": entry " + std::to_string(i) +
-                           " has time " + format_double(time) + "; times must be finite");
+      throw ParameterError("cannot write " + quoted(path) + ": entry " + std::to_string(i) + " has time " + format_double(time) +
+                           "; times must be finite");
     }
     if (file.empty()) {
-      throw ParameterError("cannot write " + quoted(path) + ": entry " + std::to_string(i) +
-                           " has an empty file name");
+      throw ParameterError("cannot write " + quoted(path) + ": entry " + std::to_string(i) + " has an empty file name");
     }
     fs::path name(file);
-    if (name.is_absolute())
-      name = name.lexically_normal().lexically_relative(pvd_dir.lexically_normal());
-    xml << "    <DataSet timestep=\"" << format_double(time) << "\" group=\"\" part=\"0\" file=\""
-        << xml_escape(name.generic_string()) << "\"/>\n";
+    if (name.is_absolute()) name = name.lexically_normal().lexically_relative(pvd_dir.lexically_normal());
+    xml << "    <DataSet timestep=\"" << format_double(time) << "\" group=\"\" part=\"0\" file=\"" << xml_escape(name.generic_string())
+        << "\"/>\n";
   }
   xml << "  </Collection>\n</VTKFile>\n";
 

@@ -49,8 +49,7 @@ struct DenseArray {
 ///        components < 1, the wrong number of values (the message names the array and both
 ///        counts), or a value its Kind cannot store. Nothing is written in that case.
 /// @throw OutputError when the file cannot be created or written (path and reason in the message).
-void write_vti(const std::filesystem::path& path, const UniformGrid& grid,
-               const std::vector<DenseArray>& point_arrays);
+void write_vti(const std::filesystem::path& path, const UniformGrid& grid, const std::vector<DenseArray>& point_arrays);
 
 /// Writes sparse fields over an ActiveSet as dense VTK ImageData (.vti) on active.grid.
 ///
@@ -65,8 +64,8 @@ void write_vti(const std::filesystem::path& path, const UniformGrid& grid,
 /// @throw ParameterError when fill.size() != fields.size(), a field has the wrong number of
 ///        values, an active node lies outside the grid, or for any reason of the overload above.
 /// @throw OutputError when the file cannot be created or written.
-void write_vti(const std::filesystem::path& path, const ActiveSet& active,
-               const std::vector<GridField>& fields, const std::vector<double>& fill);
+void write_vti(const std::filesystem::path& path, const ActiveSet& active, const std::vector<GridField>& fields,
+               const std::vector<double>& fill);
 
 /// Writes points and their arrays as VTK PolyData (.vtp) with one vertex cell per point, so
 /// ParaView renders them without a Glyph filter. Points are stored as Float64 (world space).
@@ -76,8 +75,7 @@ void write_vti(const std::filesystem::path& path, const ActiveSet& active,
 /// @param point_arrays  arrays of #P * components values, in the order of `points`.
 /// @throw ParameterError when a point is not finite or for any array reason of write_vti.
 /// @throw OutputError when the file cannot be created or written.
-void write_vtp_points(const std::filesystem::path& path, const std::vector<Vec3>& points,
-                      const std::vector<DenseArray>& point_arrays);
+void write_vtp_points(const std::filesystem::path& path, const std::vector<Vec3>& points, const std::vector<DenseArray>& point_arrays);
 
 /// Writes a ParaView collection (.pvd, ASCII XML) listing data files by time.
 ///
@@ -88,7 +86,6 @@ void write_vtp_points(const std::filesystem::path& path, const std::vector<Vec3>
 ///                       relative to that directory. The files need not exist yet.
 /// @throw ParameterError when a time is not finite or a file name is empty.
 /// @throw OutputError when the file cannot be created or written.
-void write_pvd(const std::filesystem::path& path,
-               const std::vector<std::pair<double, std::string>>& time_and_file);
+void write_pvd(const std::filesystem::path& path, const std::vector<std::pair<double, std::string>>& time_and_file);
 
 }  // namespace nlgeo

@@ -27,8 +27,7 @@ constexpr int kStackCapacity = 64;
 // product is accurate for far, small triangles, whereas b × c cancels badly there. Positive when q
 // sees the triangle's back side, i.e. q is inside an outward-oriented mesh. atan2 keeps q at a
 // corner finite (atan2(0, 0) = 0).
-double solid_angle(const Vec3& A, const Vec3& B, const Vec3& C, const Vec3& double_area_normal,
-                   const Vec3& q) {
+double solid_angle(const Vec3& A, const Vec3& B, const Vec3& C, const Vec3& double_area_normal, const Vec3& q) {
   const Vec3 a = A - q, b = B - q, c = C - q;
   const double la = norm(a), lb = norm(b), lc = norm(c);
   const double det = dot(a, double_area_normal);
@@ -45,8 +44,8 @@ constexpr std::size_t kSymmetricIndex[3][3] = {{0, 1, 2}, {1, 3, 4}, {2, 4, 5}};
 std::size_t cubic_monomial(std::size_t i, std::size_t j, std::size_t k) {
   std::size_t e[3] = {i, j, k};
   std::sort(e, e + 3);
-  constexpr std::size_t kSlot[3][3][3] = {{{0, 1, 2}, {0, 3, 4}, {0, 0, 5}}, {{0, 0, 0}, {0, 6, 7}, {0, 0, 8}},
-                                          {{0, 0, 0}, {0, 0, 0}, {0, 0, 9}}};
+  constexpr std::size_t kSlot[3][3][3] = {
+      {{0, 1, 2}, {0, 3, 4}, {0, 0, 5}}, {{0, 0, 0}, {0, 6, 7}, {0, 0, 8}}, {{0, 0, 0}, {0, 0, 0}, {0, 0, 9}}};
   return kSlot[e[0]][e[1]][e[2]];
 }
 
@@ -55,20 +54,19 @@ bool is_zero(const Vec3& v) { return v[0] == 0.0 && v[1] == 0.0 && v[2] == 0.0; 
 // Checks indices and coordinates once, so the evaluators can index without bounds checks.
 void validate_mesh(const TriangleMesh& mesh, const char* who) {
   if (mesh.triangles.empty()) {
-    throw InputError(std::string(who) + ": the mesh has no triangles (" +
-                     std::to_string(mesh.vertices.size()) +
+    throw InputError(std::string(who) + ": the mesh has no triangles (" + std::to_string(mesh.vertices.size()) +
                      " vertices); load or build a surface before asking for its winding number");
   }
   const auto vertex_count = mesh.vertices.size();
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
     for (int corner : mesh.triangles[t]) {
       if (corner < 0 || static_cast<std::size_t>(corner) >= vertex_count) {
-        throw InputError(std::string(who) + ": triangle " + std::to_string(t) + " has vertex index " +
-                         std::to_string(corner) + " outside [0, " + std::to_string(vertex_count) + ")");
+        throw InputError(std::string(who) + ": triangle " + std::to_string(t) + " has vertex index " + std::to_string(corner) +
+                         " outside [0, " + std::to_string(vertex_count) + ")");
       }
       if (!all_finite(mesh.vertices[static_cast<std::size_t>(corner)])) {
-        throw InputError(std::string(who) + ": vertex " + std::to_string(corner) + " of triangle " +
-                         std::to_string(t) + " has a non-finite coordinate");
+        throw InputError(std::string(who) + ": vertex " + std::to_string(corner) + " of triangle " + std::to_string(t) +
+                         " has a non-finite coordinate");
       }
     }
   }
@@ -87,8 +85,7 @@ WindingNumber::WindingNumber(const TriangleMesh& mesh, WindingNumberOptions opti
                          "the default is 2");
   }
   if (options.leaf_size < 1) {
-    throw ParameterError("WindingNumber: leaf_size = " + std::to_string(options.leaf_size) +
-                         " must be >= 1; the default is 8");
+    throw ParameterError("WindingNumber: leaf_size = " + std::to_string(options.leaf_size) + " must be >= 1; the default is 8");
   }
   if (options.expansion_order < 1 || options.expansion_order > 3) {
     throw ParameterError("WindingNumber: expansion_order = " + std::to_string(options.expansion_order) +
@@ -122,8 +119,7 @@ WindingNumber::WindingNumber(const TriangleMesh& mesh, WindingNumberOptions opti
   for (std::size_t i = 0; i < order.size(); ++i) triangles_[i] = kept[static_cast<std::size_t>(order[i])];
 }
 
-int WindingNumber::build(std::vector<int>& order, const std::vector<Vec3>& centroids, int begin, int end,
-                         int depth) {
+int WindingNumber::build(std::vector<int>& order, const std::vector<Vec3>& centroids, int begin, int end, int depth) {
   // Unreachable for int-sized meshes (see kStackCapacity); guards the fixed traversal stack.
   if (depth + 2 > kStackCapacity) throw std::logic_error("WindingNumber: tree deeper than the query stack");
   const int index = static_cast<int>(nodes_.size());
@@ -147,8 +143,8 @@ int WindingNumber::build(std::vector<int>& order, const std::vector<Vec3>& centr
   for (int i = begin; i < end; ++i) {
     const auto t = static_cast<std::size_t>(order[static_cast<std::size_t>(i)]);
     const Triangle& tri = triangles_[t];
-    radius_squared = std::max({radius_squared, squared_norm(tri.a - centroid), squared_norm(tri.b - centroid),
-                               squared_norm(tri.c - centroid)});
+    radius_squared =
+        std::max({radius_squared, squared_norm(tri.a - centroid), squared_norm(tri.b - centroid), squared_norm(tri.c - centroid)});
     const Vec3 offset = centroids[t] - centroid;
     for (std::size_t r = 0; r < 3; ++r) {
       for (std::size_t s = 0; s < 3; ++s) moment[3 * r + s] += 0.5 * tri.double_area_normal[r] * offset[s];
@@ -158,8 +154,8 @@ int WindingNumber::build(std::vector<int>& order, const std::vector<Vec3>& centr
     std::array<double, 6> second{};
     for (std::size_t p = 0; p < 6; ++p) {
       const std::size_t j = kSymmetricRow[p], k = kSymmetricColumn[p];
-      second[p] = offset[j] * offset[k] +
-                  (corners[0][j] * corners[0][k] + corners[1][j] * corners[1][k] + corners[2][j] * corners[2][k]) / 12.0;
+      second[p] =
+          offset[j] * offset[k] + (corners[0][j] * corners[0][k] + corners[1][j] * corners[1][k] + corners[2][j] * corners[2][k]) / 12.0;
     }
     for (std::size_t r = 0; r < 3; ++r) {
       for (std::size_t p = 0; p < 6; ++p) third[6 * r + p] += 0.5 * tri.double_area_normal[r] * second[p];
@@ -283,7 +279,6 @@ double winding_number_brute_force(const TriangleMesh& mesh, const Vec3& q) {
   }
   return omega * kInverseFourPi;
 }
-
 
 std::vector<int> buried_triangles(const TriangleMesh& mesh, const WindingNumber& winding) {
   // The step off the face: small against the part, large against round-off of w near the face

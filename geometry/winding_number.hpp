@@ -118,10 +118,9 @@ namespace nlgeo {
 
 /// Triangles buried inside the solid a self-intersecting (or overlapping) surface encloses: both
 /// sides of the triangle, a small step off its centroid and off its corners (pulled 5% towards
-/// the centroid) along its normal, have winding number above 1/2. Where two closed parts overlap, the faces of each inside the other are such
-/// triangles; a distance to them is a distance to no boundary at all (the union's boundary is
-/// the rest), so a solve removes them. Triangles that cross the other part (some corner outside it)
-/// are kept, as are zero-area ones.
+/// the centroid) along its normal, have winding number above 1/2. Where two closed parts overlap, the faces of each inside the other are
+/// such triangles; a distance to them is a distance to no boundary at all (the union's boundary is the rest), so a solve removes them.
+/// Triangles that cross the other part (some corner outside it) are kept, as are zero-area ones.
 ///
 /// @param mesh     the surface the winding number was built on (world space).
 /// @param winding  WindingNumber(mesh).

@@ -20,24 +20,30 @@ BandwidthProbe::BandwidthProbe(std::size_t array_bytes) : size_(array_bytes / si
   a_.reset(new double[size_]);
   b_.reset(new double[size_]);
   c_.reset(new double[size_]);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, size_), [&](const tbb::blocked_range<std::size_t>& r) {
-    for (std::size_t i = r.begin(); i != r.end(); ++i) {
-      a_[i] = 0.0;
-      b_[i] = 1.0;
-      c_[i] = 2.0;
-    }
-  }, tbb::static_partitioner());
+  tbb::parallel_for(
+      tbb::blocked_range<std::size_t>(0, size_),
+      [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t i = r.begin(); i != r.end(); ++i) {
+          a_[i] = 0.0;
+          b_[i] = 1.0;
+          c_[i] = 2.0;
+        }
+      },
+      tbb::static_partitioner());
 }
 
 double BandwidthProbe::triad() {
   const double s = 3.0;
   const auto t0 = std::chrono::steady_clock::now();
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, size_), [&](const tbb::blocked_range<std::size_t>& r) {
-    double* __restrict a = a_.get();
-    const double* __restrict b = b_.get();
-    const double* __restrict c = c_.get();
-    for (std::size_t i = r.begin(); i != r.end(); ++i) a[i] = b[i] + s * c[i];
-  }, tbb::static_partitioner());
+  tbb::parallel_for(
+      tbb::blocked_range<std::size_t>(0, size_),
+      [&](const tbb::blocked_range<std::size_t>& r) {
+        double* __restrict a = a_.get();
+        const double* __restrict b = b_.get();
+        const double* __restrict c = c_.get();
+        for (std::size_t i = r.begin(); i != r.end(); ++i) a[i] = b[i] + s * c[i];
+      },
+      tbb::static_partitioner());
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (a_[size_ / 2] != 7.0) throw ParameterError("the bandwidth probe computed a wrong triad; the measurement is void");
   return seconds;

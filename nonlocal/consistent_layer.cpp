@@ -95,7 +95,8 @@ int tangent_basis(const NearFaces& faces, std::size_t a, double radius, const Ve
   return m;
 }
 
-double lost_flux(const System& sys, std::size_t a, const std::vector<double>& v, const std::function<double(const Coord&, const Vec3&)>& outside) {
+double lost_flux(const System& sys, std::size_t a, const std::vector<double>& v,
+                 const std::function<double(const Coord&, const Vec3&)>& outside) {
   const UniformGrid& grid = sys.points.nodes.grid;
   const double cell = grid.cell_volume();
   const double ka = sys.kappa[a], ca = sys.layer_scale[a];
@@ -173,8 +174,7 @@ std::vector<double> lost_of_tangent_planes(const System& sys, const NearFaces& f
     for (std::size_t a = range.begin(); a != range.end(); ++a) {
       if (faces.count(a) < 2 || sys.fixed[a] || !independent_faces(faces, a, kept) || kept.size() < 2) continue;
       Vec3 m{0.0, 0.0, 0.0};
-      for (std::size_t k = 0; k < 3; ++k)
-        m[k] = lost_flux(sys, a, coordinate[k], [k](const Coord&, const Vec3& x) { return x[k]; });
+      for (std::size_t k = 0; k < 3; ++k) m[k] = lost_flux(sys, a, coordinate[k], [k](const Coord&, const Vec3& x) { return x[k]; });
       for (auto e = static_cast<std::size_t>(faces.begin[a]); e < static_cast<std::size_t>(faces.begin[a + 1]); ++e)
         lambda[e] = dot(faces.sample[e].normal, m);
     }
@@ -194,7 +194,7 @@ void split_layer_by_face(System& sys, const DistanceField& field, const NearFace
   for (std::size_t a = 0; a < n; ++a) {
     if (faces.count(a) == 0 || sys.fixed[a]) continue;
     if (!independent_faces(faces, a, kept)) continue;  // a thin wall: the point keeps the layer of s
-    if (!extensions && kept.size() < 2) continue;       // one patch: the layer of s has its curvature
+    if (!extensions && kept.size() < 2) continue;      // one patch: the layer of s has its curvature
     const auto k = static_cast<Eigen::Index>(kept.size());
     Eigen::MatrixXd gram(k, k);
     Eigen::VectorXd lam(k);

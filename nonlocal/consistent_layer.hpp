@@ -47,7 +47,8 @@ NearFaces near_faces(const DistanceField& field, const ActiveSet& nodes, const s
 
 /// The flux of v that row a loses, per unit κ (the file comment): v[j] at the points,
 /// `outside(c, x)` at a full-grid neighbour c (world position x) that is not a point.
-double lost_flux(const System& sys, std::size_t a, const std::vector<double>& v, const std::function<double(const Coord&, const Vec3&)>& outside);
+double lost_flux(const System& sys, std::size_t a, const std::vector<double>& v,
+                 const std::function<double(const Coord&, const Vec3&)>& outside);
 
 /// An orthonormal basis of the directions tangent to every face within `radius` of point a (the
 /// complement of the span of their normals), or of the plane normal to `fallback` when no face is

@@ -14,8 +14,7 @@ namespace {
 constexpr double pi = std::numbers::pi;
 
 void require_dimension(int dimension) {
-  if (dimension < 1 || dimension > 3)
-    throw ParameterError("dimension must be 1, 2 or 3, got " + std::to_string(dimension));
+  if (dimension < 1 || dimension > 3) throw ParameterError("dimension must be 1, 2 or 3, got " + std::to_string(dimension));
 }
 
 void require_radius(double r) {
@@ -56,8 +55,7 @@ double normalisation_constant(KernelKind kind, int dimension, const KernelOption
       // ∫_0^1 r^{d−1} e^{−r²/σ²} dr = σ^d γ(d/2, 1/σ²) / 2; minus the shift e^{−1/σ²} over B_1.
       const double sigma = options.gaussian_width;
       const double x = 1.0 / (sigma * sigma);
-      const double mass = sphere * integer_power(sigma, dimension) * lower_gamma_half_dimension(dimension, x) / 2.0 -
-                          ball * std::exp(-x);
+      const double mass = sphere * integer_power(sigma, dimension) * lower_gamma_half_dimension(dimension, x) / 2.0 - ball * std::exp(-x);
       return 1.0 / mass;
     }
     case KernelKind::quintic: {
@@ -81,8 +79,7 @@ void validate_options(KernelKind kind, int dimension, const KernelOptions& optio
   if (kind == KernelKind::gaussian) {
     const double sigma = options.gaussian_width;
     if (!(sigma >= 0.1 && sigma <= 2.0))
-      throw ParameterError("gaussian kernel width sigma must be in [0.1, 2] (units of delta), got " +
-                           std::to_string(sigma));
+      throw ParameterError("gaussian kernel width sigma must be in [0.1, 2] (units of delta), got " + std::to_string(sigma));
   }
   if (kind == KernelKind::sign_changing) {
     const double alpha = options.sign_change_alpha;
@@ -151,8 +148,7 @@ double radial_quadrature(const Kernel& kernel, int pieces, F f) {
     for (int p = 0; p < pieces; ++p) {
       const double a = edges[e] + p * width;
       double piece = 0.0;
-      for (std::size_t i = 0; i < rule.nodes.size(); ++i)
-        piece += rule.weights[i] * f(a + 0.5 * width * (rule.nodes[i] + 1.0));
+      for (std::size_t i = 0; i < rule.nodes.size(); ++i) piece += rule.weights[i] * f(a + 0.5 * width * (rule.nodes[i] + 1.0));
       sum += 0.5 * width * piece;
     }
   }
@@ -197,8 +193,7 @@ KernelKind parse_kernel_kind(const std::string& name) {
   if (name == "gaussian") return KernelKind::gaussian;
   if (name == "quintic") return KernelKind::quintic;
   if (name == "sign-changing") return KernelKind::sign_changing;
-  throw ParameterError("unknown interaction kernel '" + name +
-                       "'; use constant, linear, gaussian, quintic or sign-changing");
+  throw ParameterError("unknown interaction kernel '" + name + "'; use constant, linear, gaussian, quintic or sign-changing");
 }
 
 std::string to_string(KernelKind kind) {
@@ -251,9 +246,7 @@ double Kernel::scaled_value(double r, double delta) const {
   return value(r / delta) / integer_power(delta, dimension_);
 }
 
-bool Kernel::has_sph() const {
-  return kind_ == KernelKind::gaussian || kind_ == KernelKind::quintic || kind_ == KernelKind::linear;
-}
+bool Kernel::has_sph() const { return kind_ == KernelKind::gaussian || kind_ == KernelKind::quintic || kind_ == KernelKind::linear; }
 
 namespace {
 
@@ -327,8 +320,7 @@ Kernel make_kernel(const std::string& name, int dimension, const KernelOptions& 
 
 double interaction_mass(const Kernel& kernel) {
   const int d = kernel.dimension();
-  const double integral =
-      radial_quadrature(kernel, 8, [&](double r) { return kernel.value(r) * integer_power(r, d - 1); });
+  const double integral = radial_quadrature(kernel, 8, [&](double r) { return kernel.value(r) * integer_power(r, d - 1); });
   return unit_sphere_area(d) * integral;
 }
 

@@ -76,11 +76,16 @@ Formulation parse_formulation(const std::string& name) {
 
 std::string to_string(Formulation formulation) {
   switch (formulation) {
-    case Formulation::vc_local: return "vc-local";
-    case Formulation::vc_nonlocal: return "vc-nonlocal";
-    case Formulation::ddm: return "ddm";
-    case Formulation::csr_sph: return "csr-sph";
-    case Formulation::sph: return "sph";
+    case Formulation::vc_local:
+      return "vc-local";
+    case Formulation::vc_nonlocal:
+      return "vc-nonlocal";
+    case Formulation::ddm:
+      return "ddm";
+    case Formulation::csr_sph:
+      return "csr-sph";
+    case Formulation::sph:
+      return "sph";
   }
   return "?";
 }
@@ -131,7 +136,9 @@ UniformGrid covering_grid(const BoundingBox& bounds, int dimension, double h, do
     const auto cells = static_cast<std::int64_t>(std::ceil(extent / h - 1e-9));
     g.origin[a] = bounds.min[a] + (0.5 - pad) * h;
     const std::int64_t dims = cells + 2 * pad;
-    if (dims > 1 << 20) throw ParameterError("the grid would have " + std::to_string(dims) + " nodes along an axis; h = " + format(h) + " is too small for the part");
+    if (dims > 1 << 20)
+      throw ParameterError("the grid would have " + std::to_string(dims) + " nodes along an axis; h = " + format(h) +
+                           " is too small for the part");
     g.dims[a] = static_cast<int>(dims);
   }
   if (g.node_count() > 2'000'000'000LL)
@@ -158,7 +165,8 @@ void check_spec(const Domain& domain, const ProblemSpec& spec) {
         break;
       case BoundaryKind::robin:
         if (!(bc.alpha > 0.0) || !std::isfinite(bc.alpha))
-          throw ParameterError("Robin coefficient alpha must be positive, got " + format(bc.alpha) + " (use a flux condition for alpha = 0)");
+          throw ParameterError("Robin coefficient alpha must be positive, got " + format(bc.alpha) +
+                               " (use a flux condition for alpha = 0)");
         if (!bc.ambient) throw ParameterError("a Robin boundary condition has no ambient value u_inf");
         break;
       case BoundaryKind::value:
@@ -215,7 +223,8 @@ class SystemBuilder {
     sys.kernel = make_kernel(spec.kernel, d, spec.kernel_options);
     const bool needs_sph = spec.formulation == Formulation::csr_sph || spec.formulation == Formulation::sph;
     if (needs_sph && !sys.kernel.has_sph())
-      throw ParameterError("the " + to_string(spec.formulation) + " formulation needs an SPH kernel W (gaussian, quintic or linear), not '" + spec.kernel + "'");
+      throw ParameterError("the " + to_string(spec.formulation) +
+                           " formulation needs an SPH kernel W (gaussian, quintic or linear), not '" + spec.kernel + "'");
   }
 
   // Which points: Ω, plus value collars, or the formulation's extended domain; s, n, p and cut
@@ -248,7 +257,8 @@ class SystemBuilder {
     std::vector<char> keep(static_cast<std::size_t>(nodes), 0);
     std::atomic<std::int64_t> sampled{0};
     tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nodes, 4096), [&](const auto& range) {
-      if (progress) progress("sampling the geometry", static_cast<double>(sampled.fetch_add(range.size()) + range.size()) / static_cast<double>(nodes));
+      if (progress)
+        progress("sampling the geometry", static_cast<double>(sampled.fetch_add(range.size()) + range.size()) / static_cast<double>(nodes));
       for (std::int64_t i = range.begin(); i != range.end(); ++i) {
         const SurfacePoint q = domain.field->query(grid.position(grid.coord(i)));
         const auto a = static_cast<std::size_t>(i);
@@ -269,7 +279,8 @@ class SystemBuilder {
       if (keep[static_cast<std::size_t>(i)]) sys.points.nodes.nodes.push_back(i);
     const std::size_t n = sys.points.nodes.size();
     if (n == 0)
-      throw ParameterError("no grid node (spacing h = " + format(h) + ") lies inside the domain: h is larger than the part; use a smaller h");
+      throw ParameterError("no grid node (spacing h = " + format(h) +
+                           ") lies inside the domain: h is larger than the part; use a smaller h");
     sys.points.volume.assign(n, grid.cell_volume());
     sys.s.resize(n);
     sys.normal.resize(n);
@@ -301,14 +312,15 @@ class SystemBuilder {
   void check_sizes() {
     // Sizes against the part.
     if (!(sys.max_depth > 0.0))
-      throw ParameterError("no grid node (spacing h = " + format(h) + ") lies inside the domain: h is larger than the part; use a smaller h");
+      throw ParameterError("no grid node (spacing h = " + format(h) +
+                           ") lies inside the domain: h is larger than the part; use a smaller h");
     if (!(delta < sys.max_depth))
-      throw ParameterError("horizon delta = " + format(delta) + " is not smaller than the part's inradius on this grid (" + format(sys.max_depth) +
-                           "): the nonlocal interaction would span the whole part; use a smaller delta (and h)");
+      throw ParameterError("horizon delta = " + format(delta) + " is not smaller than the part's inradius on this grid (" +
+                           format(sys.max_depth) + "): the nonlocal interaction would span the whole part; use a smaller delta (and h)");
     const double layer_width = spec.layer == LayerChoice::kernel ? eps * spec.sigma : eps;
     if (!(layer_width < sys.max_depth))
-      throw ParameterError("the boundary layer width epsilon*sigma = " + format(layer_width) + " is not smaller than the part's inradius on this grid (" +
-                           format(sys.max_depth) + "); use a smaller epsilon");
+      throw ParameterError("the boundary layer width epsilon*sigma = " + format(layer_width) +
+                           " is not smaller than the part's inradius on this grid (" + format(sys.max_depth) + "); use a smaller epsilon");
   }
 
   void build_operator() {
@@ -319,8 +331,9 @@ class SystemBuilder {
       for (std::size_t a = 0; a < n; ++a) {
         const double k = spec.kappa(sys.points.nodes.position(a));
         if (!(k > 0.0) || !std::isfinite(k))
-          throw ParameterError("the diffusion coefficient kappa must be positive, got " + format(k) + " at (" + format(sys.points.nodes.position(a)[0]) +
-                               ", " + format(sys.points.nodes.position(a)[1]) + ", " + format(sys.points.nodes.position(a)[2]) + ")");
+          throw ParameterError("the diffusion coefficient kappa must be positive, got " + format(k) + " at (" +
+                               format(sys.points.nodes.position(a)[0]) + ", " + format(sys.points.nodes.position(a)[1]) + ", " +
+                               format(sys.points.nodes.position(a)[2]) + ")");
         sys.kappa[a] = k;
       }
     }
@@ -348,7 +361,7 @@ class SystemBuilder {
     // Faces of a piecewise-smooth Γ near each row (nonlocal/consistent_layer): the tangential correction
     // acts along every face a row sees, and the layer is split by face.
     split_by_face = spec.face_split && spec.formulation == Formulation::vc_local && spec.layer == LayerChoice::consistent && d == 3 &&
-                               domain.field->face_count() > 0;
+                    domain.field->face_count() > 0;
     face_reach = (spec.tangential_correction ? 2.0 : 1.0) * delta * (1.0 + 1e-12);
     faces = split_by_face ? near_faces(*domain.field, sys.points.nodes, sys.s, face_reach) : NearFaces{};
     sys.location = point_locations(sys, faces, delta * (1.0 + 1e-12));
@@ -363,15 +376,17 @@ class SystemBuilder {
   void correct_tangential_moments() {
     const std::size_t n = sys.size();
     sys.layer_scale.assign(n, 1.0);
-    if ((spec.formulation != Formulation::vc_local && spec.formulation != Formulation::vc_nonlocal) || spec.layer != LayerChoice::consistent ||
-        !spec.tangential_correction || d < 2)
+    if ((spec.formulation != Formulation::vc_local && spec.formulation != Formulation::vc_nonlocal) ||
+        spec.layer != LayerChoice::consistent || !spec.tangential_correction || d < 2)
       return;
     const Vec3 centre{0.5 * (domain.bounds.min[0] + domain.bounds.max[0]), 0.5 * (domain.bounds.min[1] + domain.bounds.max[1]),
                       0.5 * (domain.bounds.min[2] + domain.bounds.max[2])};
     std::array<std::vector<double>, 3> coord;
     for (int k = 0; k < d; ++k) {
       coord[static_cast<std::size_t>(k)].resize(n);
-      for (std::size_t a = 0; a < n; ++a) coord[static_cast<std::size_t>(k)][a] = sys.points.nodes.position(a)[static_cast<std::size_t>(k)] - centre[static_cast<std::size_t>(k)];
+      for (std::size_t a = 0; a < n; ++a)
+        coord[static_cast<std::size_t>(k)][a] =
+            sys.points.nodes.position(a)[static_cast<std::size_t>(k)] - centre[static_cast<std::size_t>(k)];
     }
     // M2_i(a) = Σ_j (a_i + a_j) W_ij dx dx^T (a = c, W_ij = w_o V_j/h^d, dx = x_j − x_i) is linear
     // in a: M2 = a_i S_i + T_i(a), with S_i = Σ_j W_ij dx dx^T and T_i = Σ_j a_j W_ij dx dx^T both
@@ -406,7 +421,8 @@ class SystemBuilder {
           auto& out = m[static_cast<std::size_t>(p)][static_cast<std::size_t>(q)];
           out.resize(n);
           for (std::size_t i = 0; i < n; ++i)
-            out[i] = paxx[i] - xp[i] * pax[static_cast<std::size_t>(q)][i] - xq[i] * pax[static_cast<std::size_t>(p)][i] + xp[i] * xq[i] * pa[i];
+            out[i] =
+                paxx[i] - xp[i] * pax[static_cast<std::size_t>(q)][i] - xq[i] * pax[static_cast<std::size_t>(p)][i] + xp[i] * xq[i] * pa[i];
         }
     };
     std::array<std::array<std::vector<double>, 3>, 3> geometry_moment, weighted_moment;  // S and T(a)
@@ -422,7 +438,7 @@ class SystemBuilder {
     std::vector<double> coefficient(n);
     for (int pass = 0; pass < kPasses; ++pass) {
       if (progress) progress("tangential correction", static_cast<double>(pass) / 20.0);  // typically 12–40 passes
-      for (std::size_t i = 0; i < n; ++i) coefficient[i] = sys.layer_scale[i];  // geometric: c does not depend on κ
+      for (std::size_t i = 0; i < n; ++i) coefficient[i] = sys.layer_scale[i];            // geometric: c does not depend on κ
       moment_tensor(coefficient, weighted_moment);
       bool changed = false;
       for (std::size_t i = 0; i < n; ++i) {
@@ -448,7 +464,8 @@ class SystemBuilder {
           if (dims == 0) continue;
           for (int k = 0; k < dims; ++k)
             for (int a = 0; a < d; ++a)
-              for (int b = 0; b < d; ++b) m_t += tangent[k][static_cast<std::size_t>(a)] * moment(a, b) * tangent[k][static_cast<std::size_t>(b)];
+              for (int b = 0; b < d; ++b)
+                m_t += tangent[k][static_cast<std::size_t>(a)] * moment(a, b) * tangent[k][static_cast<std::size_t>(b)];
           m_t /= 2.0 * dims;
         }
         const double update = std::clamp(1.0 / std::max(m_t, 1e-3), 1.0 / kMaxScale, kMaxScale);
@@ -473,8 +490,10 @@ class SystemBuilder {
     switch (spec.formulation) {
       case Formulation::vc_local:
       case Formulation::vc_nonlocal:
-        if (spec.layer == LayerChoice::consistent) consistent_layer();
-        else kernel_layer();
+        if (spec.layer == LayerChoice::consistent)
+          consistent_layer();
+        else
+          kernel_layer();
         break;
       case Formulation::ddm: {
         BoundaryLayerOptions lo;
@@ -516,7 +535,8 @@ class SystemBuilder {
     };
     std::atomic<std::size_t> layered{0};
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
-      if (progress) progress("boundary layer", static_cast<double>(layered.fetch_add(range.size()) + range.size()) / static_cast<double>(n));
+      if (progress)
+        progress("boundary layer", static_cast<double>(layered.fetch_add(range.size()) + range.size()) / static_cast<double>(n));
       for (std::size_t a = range.begin(); a != range.end(); ++a)
         if (!sys.fixed[a] && -sys.s[a] <= reach) sys.layer[a] = lost_flux(sys, a, sys.s, outside);
     });
@@ -551,7 +571,8 @@ class SystemBuilder {
           for (int k = 0; k < nz; ++k)
             for (int j = 0; j < ny; ++j)
               for (int i = 0; i < 4; ++i) {
-                const double wz = d >= 3 ? gw[static_cast<std::size_t>(k)] / 2 : 1.0, wy = d >= 2 ? gw[static_cast<std::size_t>(j)] / 2 : 1.0;
+                const double wz = d >= 3 ? gw[static_cast<std::size_t>(k)] / 2 : 1.0,
+                             wy = d >= 2 ? gw[static_cast<std::size_t>(j)] / 2 : 1.0;
                 const double w = gw[static_cast<std::size_t>(i)] / 2 * wy * wz;
                 const double off = 0.5 * h *
                                    (gx[static_cast<std::size_t>(i)] * nn[0] + (d >= 2 ? gx[static_cast<std::size_t>(j)] * nn[1] : 0.0) +
@@ -586,7 +607,8 @@ class SystemBuilder {
           (spec.formulation == Formulation::vc_local || spec.formulation == Formulation::vc_nonlocal))
         sys.reconstruction_depth[a] = -sys.s[a];
     }
-    std::erase_if(sys.face_terms, [&](const FaceTerm& term) { return sys.fixed[term.point] || sys.condition(term.region).kind == BoundaryKind::value; });
+    std::erase_if(sys.face_terms,
+                  [&](const FaceTerm& term) { return sys.fixed[term.point] || sys.condition(term.region).kind == BoundaryKind::value; });
     for (FaceTerm& term : sys.face_terms) {
       const BoundaryCondition& bc = sys.condition(term.region);
       sys.layer_sum += sys.points.volume[term.point] * term.layer;
@@ -604,7 +626,9 @@ class SystemBuilder {
     if (spec.formulation == Formulation::vc_nonlocal) {
       const double mu = spec.mu > 0.0 ? spec.mu : delta;
       const Kernel avg = make_kernel(spec.averaging_kernel, d);
-      if (!avg.has_sph()) throw ParameterError("the averaging kernel K must be an SPH kernel (gaussian, quintic or linear), not '" + spec.averaging_kernel + "'");
+      if (!avg.has_sph())
+        throw ParameterError("the averaging kernel K must be an SPH kernel (gaussian, quintic or linear), not '" + spec.averaging_kernel +
+                             "'");
       const int reach = static_cast<int>(std::floor(mu / h + 1e-9));
       const int rz = d >= 3 ? reach : 0, ry = d >= 2 ? reach : 0;
       sys.average_begin.assign(n + 1, 0);

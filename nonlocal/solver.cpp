@@ -61,7 +61,8 @@ struct Flux {
 // k, with the boundary value reconstructed over `depth`.
 Flux flux_of(const BoundaryCondition& bc, const Vec3& p, const Vec3& n, double k, double u, double t, double depth) {
   switch (bc.kind) {
-    case BoundaryKind::flux: return {bc.flux(p, n, t), 0.0};
+    case BoundaryKind::flux:
+      return {bc.flux(p, n, t), 0.0};
     case BoundaryKind::robin: {
       // u(p) = u + depth g/κ with g = −α (u(p) − u∞): g = −α (u − u∞) / (1 + α depth / κ).
       const double ae = bc.alpha / (1.0 + bc.alpha * depth / k);
@@ -79,7 +80,8 @@ Flux flux_of(const BoundaryCondition& bc, const Vec3& p, const Vec3& n, double k
       const double g = bc.nonlinear(p, n, up), gp = bc.nonlinear_derivative(p, n, up);
       return {g, gp / (1.0 - depth * gp / k)};
     }
-    case BoundaryKind::value: return {0.0, 0.0};
+    case BoundaryKind::value:
+      return {0.0, 0.0};
   }
   return {};
 }
@@ -171,7 +173,8 @@ double apply_neumann_correction(const System& sys, Vector& b) {
   const double total = sum(sys.size(), [&](std::size_t a) { return v[a] * b[a]; });
   if (!sys.spec.neumann_correction) return 0.0;
   if (!(sys.layer_sum > 0.0))
-    throw ParameterError("the pure Neumann problem has no boundary layer to carry the correction c (the layer sum is 0); check epsilon and h");
+    throw ParameterError(
+        "the pure Neumann problem has no boundary layer to carry the correction c (the layer sum is 0); check epsilon and h");
   const double c = total / sys.layer_sum;
   for_each(sys.size(), [&](std::size_t a) { b[a] -= c * sys.layer[a]; });
   for (const FaceTerm& term : sys.face_terms) b[term.point] -= c * term.layer;
@@ -292,9 +295,12 @@ TimeScheme parse_time_scheme(const std::string& name) {
 
 std::string to_string(TimeScheme scheme) {
   switch (scheme) {
-    case TimeScheme::explicit_euler: return "explicit";
-    case TimeScheme::implicit_euler: return "implicit";
-    case TimeScheme::crank_nicolson: return "crank-nicolson";
+    case TimeScheme::explicit_euler:
+      return "explicit";
+    case TimeScheme::implicit_euler:
+      return "implicit";
+    case TimeScheme::crank_nicolson:
+      return "crank-nicolson";
   }
   return "?";
 }
@@ -350,7 +356,9 @@ Solution solve_steady(const System& sys, const SolverOptions& options, double t)
       throw ConvergenceError("the nonlinear/nonlocal boundary iteration did not converge in " + std::to_string(max_outer) +
                              " iterations (last change " + format(change) + "); raise the limit or check that g is decreasing in u");
   }
-  sol.report.method = sys.has_nonlinear ? "newton + pcg-jacobi" : (sys.spec.formulation == Formulation::vc_nonlocal && sys.has_robin ? "picard + pcg-jacobi" : "pcg-jacobi");
+  sol.report.method = sys.has_nonlinear
+                          ? "newton + pcg-jacobi"
+                          : (sys.spec.formulation == Formulation::vc_nonlocal && sys.has_robin ? "picard + pcg-jacobi" : "pcg-jacobi");
   for_each(n, [&](std::size_t a) { sol.u[a] = sys.fixed[a] ? uc[a] : x[a]; });
   if (sys.pure_neumann) fix_constant(sys, sol.u, options);
   return sol;
@@ -423,9 +431,7 @@ TransientReport solve_transient(const System& sys, Vector& u, const TransientOpt
       const Vector b = rhs(t, u, lin);
       sys.op->apply(u, lu);
       const Vector uc_next = fixed_values(sys, t_next);
-      for_each(n, [&](std::size_t a) {
-        next[a] = sys.fixed[a] ? uc_next[a] : u[a] + dt * (lu[a] + b[a] - lin.diag[a] * u[a]);
-      });
+      for_each(n, [&](std::size_t a) { next[a] = sys.fixed[a] ? uc_next[a] : u[a] + dt * (lu[a] + b[a] - lin.diag[a] * u[a]); });
     } else {
       // θ-scheme: (I + θ dt A) u^{n+1} = u^n − (1 − θ) dt A u^n + dt [θ b^{n+1} + (1 − θ) b^n],
       // A u = −L u + D u on the free points, D and q linearised at u^n.
@@ -443,8 +449,9 @@ TransientReport solve_transient(const System& sys, Vector& u, const TransientOpt
         const Vector uc = fixed_values(sys, t);
         sys.op->apply(state, lu);
         for_each(n, [&](std::size_t a) {
-          b[a] = sys.fixed[a] ? 0.0
-                              : u[a] / dt - (1.0 - theta) * (-lu[a] + lin_next.diag[a] * u[a]) + theta * b_next[a] + (1.0 - theta) * b_now[a];
+          b[a] = sys.fixed[a]
+                     ? 0.0
+                     : u[a] / dt - (1.0 - theta) * (-lu[a] + lin_next.diag[a] * u[a]) + theta * b_next[a] + (1.0 - theta) * b_now[a];
         });
         // fixed values at both times enter through L u_c
         Vector mix(n);
@@ -468,7 +475,8 @@ TransientReport solve_transient(const System& sys, Vector& u, const TransientOpt
     if (!std::isfinite(size) || !std::isfinite(change) || size > blowup) {
       std::ostringstream msg;
       msg << "the solution blew up at step " << step << " (t = " << format(t_next) << "): "
-          << (std::isfinite(size) ? "max |u| = " + format(size) + " exceeds 1e10 times the initial scale" : std::string("non-finite values"))
+          << (std::isfinite(size) ? "max |u| = " + format(size) + " exceeds 1e10 times the initial scale"
+                                  : std::string("non-finite values"))
           << "; dt = " << format(dt) << ", stability limit " << format(rep.dt_limit) << " — use a smaller dt or an implicit scheme";
       throw ConvergenceError(msg.str());
     }
@@ -517,7 +525,8 @@ Diagnostics diagnose(const System& sys, const Vector& u, double t, double neuman
   return dg;
 }
 
-ErrorNorms error_norms(const System& sys, const Vector& u, const std::function<double(const Vec3&)>& exact, double shift, double min_depth) {
+ErrorNorms error_norms(const System& sys, const Vector& u, const std::function<double(const Vec3&)>& exact, double shift,
+                       double min_depth) {
   const std::size_t n = sys.size();
   const auto& v = sys.points.volume;
   std::vector<double> e(n, 0.0);

@@ -38,8 +38,8 @@ Stencil build_stencil(const StencilOptions& options, const std::function<double(
         s.second_moment += w * (i * h) * (i * h);
       }
   if (!(s.second_moment > 0.0))
-    throw ParameterError("the kernel's discrete second moment on this stencil is not positive (" +
-                         std::to_string(s.second_moment) + "); the operator would not be diffusive");
+    throw ParameterError("the kernel's discrete second moment on this stencil is not positive (" + std::to_string(s.second_moment) +
+                         "); the operator would not be diffusive");
   if (options.moment_correction) {
     for (StencilOffset& o : s.offsets) o.weight /= s.second_moment;
     s.moment_corrected = true;
@@ -47,8 +47,7 @@ Stencil build_stencil(const StencilOptions& options, const std::function<double(
   return s;
 }
 
-double apply_stencil(const Stencil& stencil, const std::function<double(const std::array<double, 3>&)>& u,
-                     const std::array<double, 3>& x) {
+double apply_stencil(const Stencil& stencil, const std::function<double(const std::array<double, 3>&)>& u, const std::array<double, 3>& x) {
   const double ux = u(x);
   double sum = 0.0;
   for (const StencilOffset& o : stencil.offsets) {

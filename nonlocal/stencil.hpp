@@ -53,7 +53,6 @@ Stencil build_stencil(const StencilOptions& options, const std::function<double(
 
 /// Applies the stencil with κ ≡ 1 (ψ = 2) to a function at world point x:
 /// Σ_o 2 (u(x + o h) − u(x)) w_o. For tests and interior rows of smooth data.
-double apply_stencil(const Stencil& stencil, const std::function<double(const std::array<double, 3>&)>& u,
-                     const std::array<double, 3>& x);
+double apply_stencil(const Stencil& stencil, const std::function<double(const std::array<double, 3>&)>& u, const std::array<double, 3>& x);
 
 }  // namespace nlgeo

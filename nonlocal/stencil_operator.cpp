@@ -268,7 +268,8 @@ void StencilOperator::window_indices(std::size_t r, const std::size_t* start, st
   std::fill(index, index + size, -1);
   const std::size_t lines = lines_.size();
   for (std::size_t l = 0; l < lines; ++l)
-    for (auto s = static_cast<std::size_t>(segment_begin_[r * lines + l]); s < static_cast<std::size_t>(segment_begin_[r * lines + l + 1]); ++s) {
+    for (auto s = static_cast<std::size_t>(segment_begin_[r * lines + l]); s < static_cast<std::size_t>(segment_begin_[r * lines + l + 1]);
+         ++s) {
       const Segment& seg = segments_[s];
       for (std::int32_t k = 0; k < seg.length; ++k) index[start[l] + static_cast<std::size_t>(seg.offset + k)] = seg.first + k;
     }
@@ -377,7 +378,8 @@ void StencilOperator::build() {
         for (std::int32_t k = 0; k < length; ++k) {
           const auto i = static_cast<std::size_t>(first + k);
           bool full = true;
-          for (std::size_t l = 0; l < lines && full; ++l) full = reach[start[l] + static_cast<std::size_t>(k)] > lines_[l].hi - lines_[l].lo;
+          for (std::size_t l = 0; l < lines && full; ++l)
+            full = reach[start[l] + static_cast<std::size_t>(k)] > lines_[l].hi - lines_[l].lo;
           interior[static_cast<std::size_t>(k)] = full ? 1 : 0;
           if (full && kappa_.empty()) {
             diagonal_[i] = full_diagonal;
@@ -388,7 +390,8 @@ void StencilOperator::build() {
           }
           double d = 0.0, abs_sum = 0.0;
           for (std::size_t t = 0; t < columns; ++t) {
-            const std::int32_t j = window[start[static_cast<std::size_t>(column_line_[t])] + static_cast<std::size_t>(k + column_shift_[t])];
+            const std::int32_t j =
+                window[start[static_cast<std::size_t>(column_line_[t])] + static_cast<std::size_t>(k + column_shift_[t])];
             if (j < 0) continue;
             const double a = coefficient(i, static_cast<std::size_t>(j), static_cast<std::size_t>(column_offset_[t]));
             d -= a;
@@ -407,7 +410,8 @@ void StencilOperator::build() {
           out.runs.push_back({first + k0, k1 - k0, interior[static_cast<std::size_t>(k0)]});
           for (std::size_t l = 0; l < lines; ++l) {
             std::int32_t segments = 0;
-            const std::size_t e0 = start[l] + static_cast<std::size_t>(k0), e1 = start[l] + static_cast<std::size_t>(k1 + lines_[l].hi - lines_[l].lo);
+            const std::size_t e0 = start[l] + static_cast<std::size_t>(k0),
+                              e1 = start[l] + static_cast<std::size_t>(k1 + lines_[l].hi - lines_[l].lo);
             for (std::size_t e = e0; e < e1;) {
               if (window[e] < 0) {
                 ++e;
@@ -465,7 +469,8 @@ void StencilOperator::apply_runs(const std::vector<double>& u, std::vector<doubl
         // One segment per line covers its window: read u (and κ) in place.
         for (std::size_t l = 0; l < lines; ++l) line_first[l] = segments_[static_cast<std::size_t>(begin[l])].first;
         for (std::size_t t = 0; t < columns; ++t) offset[t] = line_first[static_cast<std::size_t>(column_line_[t])] + column_shift_[t];
-        const RunRows x{u.data(), kappa_.data(), offset.data(), column_weight_.data(), columns, u.data(), kappa_.data(), diagonal_.data(), out.data()};
+        const RunRows x{u.data(),      kappa_.data(),    offset.data(), column_weight_.data(), columns, u.data(),
+                        kappa_.data(), diagonal_.data(), out.data()};
         run_rows<Variable>(x, first, length);
         continue;
       }
@@ -499,8 +504,8 @@ void StencilOperator::apply_runs(const std::vector<double>& u, std::vector<doubl
         own_diagonal[k] = k < length ? diagonal_[first + k] : 0.0;
         if constexpr (Variable) own_kappa[k] = k < length ? kappa_[first + k] : 0.0;
       }
-      const RunRows x{g1.data(), g2.data(), gather_offset_.data(), column_weight_.data(), columns, own_u.data(), own_kappa.data(),
-                      own_diagonal.data(), own_out.data()};
+      const RunRows x{g1.data(),    g2.data(),        gather_offset_.data(), column_weight_.data(), columns,
+                      own_u.data(), own_kappa.data(), own_diagonal.data(),   own_out.data()};
       run_rows<Variable>(x, 0, padded);
       std::copy(own_out.begin(), own_out.begin() + static_cast<std::ptrdiff_t>(length), out.begin() + static_cast<std::ptrdiff_t>(first));
     }
@@ -509,7 +514,8 @@ void StencilOperator::apply_runs(const std::vector<double>& u, std::vector<doubl
 
 void StencilOperator::apply(const std::vector<double>& u, std::vector<double>& out) const {
   const std::size_t n = points_.size();
-  if (u.size() != n) throw ParameterError("operator applied to " + std::to_string(u.size()) + " values for " + std::to_string(n) + " points");
+  if (u.size() != n)
+    throw ParameterError("operator applied to " + std::to_string(u.size()) + " values for " + std::to_string(n) + " points");
   if (&u == &out) throw ParameterError("operator applied in place (out is u); pass a separate output vector");
   out.resize(n);
   if (kappa_.empty())

@@ -2,7 +2,6 @@
 
 #include <chrono>
 #include <cmath>
-
 #include <filesystem>
 #include <functional>
 
@@ -107,7 +106,9 @@ std::vector<VerifyRecord> verify_example1(const std::vector<double>& epsilons, d
       auto u = [](const Vec3& x) { return x[0] - x[0] * x[0]; };
       const double interior = layer_depth + spec.horizon;
       const double shift = mean_difference(sys, sol.u, u, interior);
-      VerifyRecord r = base_record("example1", sys, "u", name == std::string("vc-local") ? "constant" : (spec.formulation == Formulation::csr_sph ? "gaussian W, cut at 3eps" : ""));
+      VerifyRecord r = base_record(
+          "example1", sys, "u",
+          name == std::string("vc-local") ? "constant" : (spec.formulation == Formulation::csr_sph ? "gaussian W, cut at 3eps" : ""));
       r.epsilon = eps;  // the paper's ε (for CSR: the Gaussian's width; its support is 3ε)
       set_norms(r, error_norms(sys, sol.u, u, shift));
       r.iterations = sol.report.iterations;
@@ -299,7 +300,8 @@ std::vector<VerifyRecord> verify_3d(const std::string& shape_name, const std::st
     const std::vector<double> ub = boundary_values(sys, sol.u, 0.0);
     double worst = 0.0;
     for (std::size_t a = 0; a < sys.size(); ++a)
-      if (sys.layer[a] != 0.0 && sys.inside[a] && -sys.s[a] < h) worst = std::max(worst, std::abs(ub[a] - shift - manufactured_u(sys.closest[a])));
+      if (sys.layer[a] != 0.0 && sys.inside[a] && -sys.s[a] < h)
+        worst = std::max(worst, std::abs(ub[a] - shift - manufactured_u(sys.closest[a])));
     r.linf_boundary = worst;
     r.iterations = sol.report.iterations;
     r.neumann_c = sol.report.neumann_c;

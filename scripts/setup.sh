@@ -3,6 +3,7 @@
 #   scripts/setup.sh run        install what is missing, build (Release), run the default job
 #   scripts/setup.sh test       install what is missing, build (Release, -Werror), run all tests
 #   scripts/setup.sh sanitize   the same tests under AddressSanitizer + UBSan (Debug-ish, -O1)
+#   scripts/setup.sh format     check that every C++ source is as the committed .clang-format lays it out
 #   scripts/setup.sh fuzz       build the libFuzzer targets with clang-14 (ASan + UBSan) in build-fuzz/ and
 #                               run each for NLGEO_FUZZ_SECONDS (default 60); fails on any finding
 # Idempotent: packages already installed are not touched, builds are incremental.
@@ -15,6 +16,7 @@ packages=(cmake g++ make libcgal-dev libgmp-dev libmpfr-dev libopenvdb-dev libbo
           libeigen3-dev libassimp-dev libgtest-dev libgmock-dev libmuparser-dev libtomlplusplus-dev libcli11-dev
           nlohmann-json3-dev python3-vtk9 python3-numpy python3-matplotlib)
 if [ "$mode" = fuzz ]; then packages+=(clang-14 libclang-rt-14-dev); fi
+if [ "$mode" = format ]; then packages=(clang-format); fi
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -48,6 +50,11 @@ case "$mode" in
     ASAN_OPTIONS=detect_leaks=1 LSAN_OPTIONS="suppressions=$root/tests/lsan.supp" UBSAN_OPTIONS=print_stacktrace=1 \
       ctest --test-dir build-asan --output-on-failure -j "$jobs"
     ;;
+  format)
+    # Debian's clang-format (14); fix a failure with: git ls-files '*.cpp' '*.hpp' | xargs clang-format -i
+    git ls-files '*.cpp' '*.hpp' | xargs clang-format --dry-run -Werror --style=file
+    echo "setup: every C++ source matches .clang-format"
+    ;;
   fuzz)
     # tests/fuzz/README.md: only the sources the targets reach are compiled, with libFuzzer + ASan + UBSan.
     CC=clang-14 CXX=clang++-14 cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1" \
@@ -56,7 +63,7 @@ case "$mode" in
     bash tests/fuzz/run.sh build-fuzz
     ;;
   *)
-    echo "usage: scripts/setup.sh run|test|sanitize|fuzz" >&2
+    echo "usage: scripts/setup.sh run|test|sanitize|format|fuzz" >&2
     exit 2
     ;;
 esac

@@ -37,9 +37,7 @@ struct Frame {
   double axial(const Vec3& x) const { return dot(x - c, a); }
   double radial(const Vec3& x) const { return norm((x - c) - axial(x) * a); }
   Vec3 radial_direction(const Vec3& x) const { return normalized((x - c) - axial(x) * a); }
-  Vec3 point(double rho, double phi, double t) const {
-    return c + (rho * std::cos(phi)) * u + (rho * std::sin(phi)) * v + t * a;
-  }
+  Vec3 point(double rho, double phi, double t) const { return c + (rho * std::cos(phi)) * u + (rho * std::sin(phi)) * v + t * a; }
 };
 
 /// Everything the generic checks need to know about one shape.
@@ -110,8 +108,7 @@ ShapeCase ball_case() {
     const double th = pi * i / n_theta;
     for (int j = 0; j < n_phi; ++j) {
       const double ph = 2.0 * pi * j / n_phi;
-      sc.surface_samples.push_back(
-          c + R * Vec3{std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th)});
+      sc.surface_samples.push_back(c + R * Vec3{std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th)});
     }
   }
   // Path along the parallel, then along the meridian, to the nearest sample.
@@ -181,8 +178,7 @@ ShapeCase cylinder_case() {
   auto smooth = [=](const Vec3& x, double m) {
     const double q_rho = f.radial(x) - r, q_t = std::abs(f.axial(x)) - h;
     if (std::max(q_rho, q_t) > m) return true;
-    return std::max(q_rho, q_t) < -m && std::abs(q_rho - q_t) > m && f.radial(x) > m &&
-           std::abs(f.axial(x)) > m;
+    return std::max(q_rho, q_t) < -m && std::abs(q_rho - q_t) > m && f.radial(x) > m && std::abs(f.axial(x)) > m;
   };
   sc.smooth = smooth;
   sc.closest_on_smooth_part = [=](const Vec3& x, double m) {
@@ -275,8 +271,7 @@ Vec3 unit(int k) {
 /// Central-difference gradient of s with step h.
 Vec3 fd_gradient(const AnalyticShape& shape, const Vec3& x, double h) {
   Vec3 g{};
-  for (int k = 0; k < 3; ++k)
-    g[k] = (s_at(shape, x + h * unit(k)) - s_at(shape, x - h * unit(k))) / (2.0 * h);
+  for (int k = 0; k < 3; ++k) g[k] = (s_at(shape, x + h * unit(k)) - s_at(shape, x - h * unit(k))) / (2.0 * h);
   return g;
 }
 
@@ -291,9 +286,8 @@ Mat3 fd_hessian(const AnalyticShape& shape, const Vec3& x, double h) {
     H[i][i] = (s_at(shape, x + ei) - 2.0 * s0 + s_at(shape, x - ei)) / (h * h);
     for (int j = i + 1; j < 3; ++j) {
       const Vec3 ej = h * unit(j);
-      H[i][j] = H[j][i] = (s_at(shape, x + ei + ej) - s_at(shape, x + ei - ej) - s_at(shape, x - ei + ej) +
-                           s_at(shape, x - ei - ej)) /
-                          (4.0 * h * h);
+      H[i][j] = H[j][i] =
+          (s_at(shape, x + ei + ej) - s_at(shape, x + ei - ej) - s_at(shape, x - ei + ej) + s_at(shape, x - ei - ej)) / (4.0 * h * h);
     }
   }
   return H;
@@ -428,27 +422,22 @@ TEST(AnalyticShapes, DegeneratePointsGiveValidUnitNormal) {
   };
   std::vector<Probe> probes;
   probes.push_back({make_interval(-1.0, 3.0), {{1.0, 0, 0}, {1.0 + tiny, 0, 0}}});
-  probes.push_back(
-      {make_disc({0.5, 0.5, 0}, 1.0), {{0.5, 0.5, 0}, {0.5 + tiny, 0.5, 2.0}, {0.5, 0.5 - tiny, 0}}});
+  probes.push_back({make_disc({0.5, 0.5, 0}, 1.0), {{0.5, 0.5, 0}, {0.5 + tiny, 0.5, 2.0}, {0.5, 0.5 - tiny, 0}}});
   probes.push_back({make_ball({1, 2, 3}, 1.0), {{1, 2, 3}, {1 + tiny, 2, 3 - tiny}, {1, 2 + 4.9e-324, 3}}});
-  probes.push_back(
-      {make_box({-1, -1, -1}, {1, 1, 1}),
-       {{0, 0, 0}, {0.5, 0.5, 0.5}, {0.5, 0.5, 0}, {0, 0.3, 0}, {1, 1, 1}, {1 + tiny, 1, 1}, {2, 2, 2}}});
+  probes.push_back({make_box({-1, -1, -1}, {1, 1, 1}),
+                    {{0, 0, 0}, {0.5, 0.5, 0.5}, {0.5, 0.5, 0}, {0, 0.3, 0}, {1, 1, 1}, {1 + tiny, 1, 1}, {2, 2, 2}}});
   probes.push_back({make_cylinder({0, 0, 0}, {0, 0, 1}, 1.0, 2.0),
                     {{0, 0, 0}, {0, 0, 1.5}, {0, 0, 1.0}, {tiny, 0, 0}, {0, 0, 3}, {1, 0, 2}, {2, 0, 3}}});
   probes.push_back({make_cylinder({0, 0, 0}, {0, 0, -1}, 1.0, 0.5), {{0, 0, 0}, {0.2, 0, 0}}});
-  probes.push_back({make_torus({0, 0, 0}, {0, 0, 1}, 2.0, 0.5),
-                    {{0, 0, 0}, {0, 0, 1}, {0, 0, -5}, {2, 0, 0}, {0, -2, 0}, {tiny, 0, 0}}});
+  probes.push_back({make_torus({0, 0, 0}, {0, 0, 1}, 2.0, 0.5), {{0, 0, 0}, {0, 0, 1}, {0, 0, -5}, {2, 0, 0}, {0, -2, 0}, {tiny, 0, 0}}});
   probes.push_back({make_torus({1, 1, 1}, {1, 1, 1}, 2.0, 0.5), {{1, 1, 1}, {3, 3, 3}}});
   for (const Probe& probe : probes) {
     for (const Vec3& x : probe.points) {
       const SurfacePoint sp = probe.shape->query(x);
       const auto kappa = probe.shape->principal_curvatures(x);
-      ASSERT_TRUE(std::isfinite(sp.s) && all_finite(sp.normal) && all_finite(sp.closest))
-          << probe.shape->name();
+      ASSERT_TRUE(std::isfinite(sp.s) && all_finite(sp.normal) && all_finite(sp.closest)) << probe.shape->name();
       ASSERT_TRUE(std::isfinite(kappa[0]) && std::isfinite(kappa[1])) << probe.shape->name();
-      EXPECT_NEAR(norm(sp.normal), 1.0, 1e-15)
-          << probe.shape->name() << " " << x[0] << " " << x[1] << " " << x[2];
+      EXPECT_NEAR(norm(sp.normal), 1.0, 1e-15) << probe.shape->name() << " " << x[0] << " " << x[1] << " " << x[2];
       EXPECT_LT(std::abs(probe.shape->query(sp.closest).s), 1e-14) << probe.shape->name();
       EXPECT_NEAR(norm(x - sp.closest), std::abs(sp.s), 1e-14) << probe.shape->name();
       EXPECT_LT(norm(x - sp.s * sp.normal - sp.closest), 1e-14) << probe.shape->name();
@@ -496,10 +485,8 @@ TEST(AnalyticShapes, CurvatureMatchesHessianOfDistance) {
       const auto kappa = shape.principal_curvatures(x);
       ASSERT_GE(kappa[0], kappa[1]) << sc.label;
       for (int k = 0; k < 2; ++k) {
-        const double kappa_fd =
-            lambda[static_cast<std::size_t>(k)] / (1.0 - sp.s * lambda[static_cast<std::size_t>(k)]);
-        worst_kappa =
-            std::max(worst_kappa, std::abs(kappa_fd - kappa[static_cast<std::size_t>(k)]) * sc.scale);
+        const double kappa_fd = lambda[static_cast<std::size_t>(k)] / (1.0 - sp.s * lambda[static_cast<std::size_t>(k)]);
+        worst_kappa = std::max(worst_kappa, std::abs(kappa_fd - kappa[static_cast<std::size_t>(k)]) * sc.scale);
       }
       const double trace = H[0][0] + H[1][1] + H[2][2];
       const double trace_expected = kappa[0] / (1.0 + sp.s * kappa[0]) + kappa[1] / (1.0 + sp.s * kappa[1]);
@@ -660,23 +647,21 @@ double max_edge_length(const TriangleMesh& mesh) {
   double longest = 0.0;
   for (const auto& tri : mesh.triangles)
     for (int k = 0; k < 3; ++k)
-      longest = std::max(
-          longest, norm(mesh.vertices[static_cast<std::size_t>(tri[static_cast<std::size_t>(k)])] -
-                        mesh.vertices[static_cast<std::size_t>(tri[static_cast<std::size_t>((k + 1) % 3)])]));
+      longest = std::max(longest, norm(mesh.vertices[static_cast<std::size_t>(tri[static_cast<std::size_t>(k)])] -
+                                       mesh.vertices[static_cast<std::size_t>(tri[static_cast<std::size_t>((k + 1) % 3)])]));
   return longest;
 }
 
 /// Observed orders log(e_i / e_{i+1}) / log(h_i / h_{i+1}) of consecutive resolutions.
 std::vector<double> observed_orders(const std::vector<double>& h, const std::vector<double>& e) {
   std::vector<double> orders;
-  for (std::size_t i = 0; i + 1 < h.size(); ++i)
-    orders.push_back(std::log(e[i] / e[i + 1]) / std::log(h[i] / h[i + 1]));
+  for (std::size_t i = 0; i + 1 < h.size(); ++i) orders.push_back(std::log(e[i] / e[i + 1]) / std::log(h[i] / h[i + 1]));
   return orders;
 }
 
 /// Both consecutive observed orders of the volume and area errors lie in [1.8, 2.2].
-void expect_second_order(const std::string& label, const std::vector<double>& h,
-                         const std::vector<double>& volume_error, const std::vector<double>& area_error) {
+void expect_second_order(const std::string& label, const std::vector<double>& h, const std::vector<double>& volume_error,
+                         const std::vector<double>& area_error) {
   for (const auto& [what, error] : {std::pair{"volume", &volume_error}, std::pair{"area", &area_error}}) {
     const std::vector<double> orders = observed_orders(h, *error);
     for (std::size_t i = 0; i < orders.size(); ++i) {
@@ -706,9 +691,9 @@ TEST(Tessellations, BallIsClosedOutwardAndOnSphere) {
     // Outward: every triangle's normal points away from the centre.
     for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
       const auto& tri = mesh.triangles[t];
-      const Vec3 centroid = (1.0 / 3.0) * (mesh.vertices[static_cast<std::size_t>(tri[0])] +
-                                           mesh.vertices[static_cast<std::size_t>(tri[1])] +
-                                           mesh.vertices[static_cast<std::size_t>(tri[2])]);
+      const Vec3 centroid =
+          (1.0 / 3.0) * (mesh.vertices[static_cast<std::size_t>(tri[0])] + mesh.vertices[static_cast<std::size_t>(tri[1])] +
+                         mesh.vertices[static_cast<std::size_t>(tri[2])]);
       ASSERT_GT(dot(triangle_area_normal(mesh, static_cast<int>(t)), centroid - c), 0.0);
     }
   }
@@ -742,9 +727,9 @@ TEST(Tessellations, TorusIsClosedOutwardAndOnSurface) {
     // Outward: each triangle's normal agrees with the torus normal at its centroid.
     for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
       const auto& tri = mesh.triangles[t];
-      const Vec3 centroid = (1.0 / 3.0) * (mesh.vertices[static_cast<std::size_t>(tri[0])] +
-                                           mesh.vertices[static_cast<std::size_t>(tri[1])] +
-                                           mesh.vertices[static_cast<std::size_t>(tri[2])]);
+      const Vec3 centroid =
+          (1.0 / 3.0) * (mesh.vertices[static_cast<std::size_t>(tri[0])] + mesh.vertices[static_cast<std::size_t>(tri[1])] +
+                         mesh.vertices[static_cast<std::size_t>(tri[2])]);
       if (n_major >= 16) {
         ASSERT_GT(dot(triangle_area_normal(mesh, static_cast<int>(t)), torus->query(centroid).normal), 0.0);
       }
@@ -780,8 +765,7 @@ TEST(Tessellations, BoxIsClosedAndExact) {
   EXPECT_NEAR(box->boundary_measure(), 2.0 * (1.2 * 0.6 + 0.6 * 0.8 + 0.8 * 1.2), 1e-15);
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
     const auto& tri = mesh.triangles[t];
-    const Vec3 centroid = (1.0 / 3.0) * (mesh.vertices[static_cast<std::size_t>(tri[0])] +
-                                         mesh.vertices[static_cast<std::size_t>(tri[1])] +
+    const Vec3 centroid = (1.0 / 3.0) * (mesh.vertices[static_cast<std::size_t>(tri[0])] + mesh.vertices[static_cast<std::size_t>(tri[1])] +
                                          mesh.vertices[static_cast<std::size_t>(tri[2])]);
     const Vec3 n = normalized(triangle_area_normal(mesh, static_cast<int>(t)));
     EXPECT_LT(norm(n - box->query(centroid).normal), 1e-14);

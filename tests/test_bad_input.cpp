@@ -11,11 +11,8 @@
 // its case fails, so a hang never stalls the suite. Each case's figures are recorded as test
 // properties (--gtest_output=json/xml) and printed as one "[ bad-input ]" line; a table of all
 // of them follows the last case.
-#include <gtest/gtest.h>
-
-#include <toml++/toml.h>
-
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/resource.h>
@@ -23,6 +20,7 @@
 #include <sys/time.h>
 #include <sys/types.h>
 #include <sys/wait.h>
+#include <toml++/toml.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -70,7 +68,7 @@ constexpr const char* kBuildKind = "plain";
 
 constexpr double kMaxSeconds = 2.0 * kSanitizerFactor;
 constexpr double kMaxRssMB = 300.0 * kSanitizerFactor;
-constexpr double kKillAfterSeconds = 10.0;  // never scaled: the suite must not hang
+constexpr double kKillAfterSeconds = 10.0;                     // never scaled: the suite must not hang
 constexpr double kKillAboveRssMB = 2048.0 * kSanitizerFactor;  // keeps a runaway allocation off the machine
 
 const fs::path& bad_dir() {
@@ -105,13 +103,9 @@ int exit_code_of(const std::string& klass) {
   return -1;
 }
 
-std::string where(const toml::node& n) {
-  return "manifest.toml:" + std::to_string(n.source().begin.line);
-}
+std::string where(const toml::node& n) { return "manifest.toml:" + std::to_string(n.source().begin.line); }
 
-[[noreturn]] void manifest_fail(const toml::node& n, const std::string& message) {
-  throw std::runtime_error(where(n) + ": " + message);
-}
+[[noreturn]] void manifest_fail(const toml::node& n, const std::string& message) { throw std::runtime_error(where(n) + ": " + message); }
 
 std::vector<std::string> strings_of(const toml::table& t, const std::string& key, bool required) {
   std::vector<std::string> out;
@@ -162,7 +156,8 @@ std::vector<Case> parse_manifest() {
         manifest_fail(v, "unknown key '" + std::string(k.str()) + "' (keys: name, args, class, words, setup, note)");
     Case c;
     c.name = string_of(*t, "name", true);
-    if (c.name.empty() || !std::all_of(c.name.begin(), c.name.end(), [](char ch) { return std::isalnum(static_cast<unsigned char>(ch)) || ch == '_'; }))
+    if (c.name.empty() ||
+        !std::all_of(c.name.begin(), c.name.end(), [](char ch) { return std::isalnum(static_cast<unsigned char>(ch)) || ch == '_'; }))
       manifest_fail(*t, "name '" + c.name + "' must be non-empty and of [A-Za-z0-9_] (it names the test)");
     if (!names.insert(c.name).second) manifest_fail(*t, "duplicate case name '" + c.name + "'");
     c.args = strings_of(*t, "args", true);
@@ -184,7 +179,8 @@ std::vector<Case> parse_manifest() {
         const bool has_dir = st->contains("dir"), has_file = st->contains("file");
         if (has_dir == has_file) manifest_fail(e, "a setup entry has exactly one of 'dir' and 'file'");
         for (auto&& [k, v] : *st)
-          if (k.str() != "dir" && k.str() != "file" && k.str() != "text") manifest_fail(v, "unknown setup key '" + std::string(k.str()) + "'");
+          if (k.str() != "dir" && k.str() != "file" && k.str() != "text")
+            manifest_fail(v, "unknown setup key '" + std::string(k.str()) + "'");
         entry.directory = has_dir;
         entry.path = string_of(*st, has_dir ? "dir" : "file", true);
         entry.text = string_of(*st, "text", false);
@@ -247,8 +243,8 @@ std::map<std::string, Entry> snapshot(const fs::path& root, bool with_bytes) {
 }
 
 /// Differences between two snapshots as readable lines (at most `limit`, then a count).
-std::vector<std::string> differences(const std::map<std::string, Entry>& before, const std::map<std::string, Entry>& after, bool compare_mtime,
-                                     std::size_t limit = 12) {
+std::vector<std::string> differences(const std::map<std::string, Entry>& before, const std::map<std::string, Entry>& after,
+                                     bool compare_mtime, std::size_t limit = 12) {
   std::vector<std::string> lines;
   std::size_t total = 0;
   auto add = [&](const std::string& line) {
@@ -257,7 +253,8 @@ std::vector<std::string> differences(const std::map<std::string, Entry>& before,
   for (const auto& [path, e] : after) {
     const auto it = before.find(path);
     if (it == before.end()) {
-      add("added " + std::string(e.directory ? "directory " : "file ") + path + (e.directory ? "" : " (" + std::to_string(e.size) + " bytes)"));
+      add("added " + std::string(e.directory ? "directory " : "file ") + path +
+          (e.directory ? "" : " (" + std::to_string(e.size) + " bytes)"));
     } else if (it->second.directory != e.directory) {
       add("changed type: " + path);
     } else if (!e.directory && it->second.size != e.size) {
@@ -427,7 +424,7 @@ ChildRun run_nlgeo(const fs::path& cwd, const std::vector<std::string>& args, co
   }
   r.seconds = std::chrono::duration<double>(Clock::now() - start).count();
   const double ru_maxrss_mb = static_cast<double>(usage.ru_maxrss) / 1024.0;  // ru_maxrss is in KiB on Linux
-  r.rss_polled = !(ru_maxrss_mb > own_peak_rss_mb());  // our peak now >= our peak at the exec
+  r.rss_polled = !(ru_maxrss_mb > own_peak_rss_mb());                         // our peak now >= our peak at the exec
   r.max_rss_mb = r.rss_polled ? polled_peak_mb : ru_maxrss_mb;
   r.exited = WIFEXITED(status);
   r.exit_code = r.exited ? WEXITSTATUS(status) : -1;
@@ -502,23 +499,24 @@ class SummaryPrinter : public ::testing::Environment {
     double max_s = 0.0, max_mb = 0.0;
     std::string slowest, fattest;
     int passed = 0, polled = 0;
-    std::printf("\n[ bad-input ] %zu cases, %s build, limits %.1f s and %.0f MB (factor %.1f)\n", rows().size(), kBuildKind, kMaxSeconds, kMaxRssMB,
-                kSanitizerFactor);
+    std::printf("\n[ bad-input ] %zu cases, %s build, limits %.1f s and %.0f MB (factor %.1f)\n", rows().size(), kBuildKind, kMaxSeconds,
+                kMaxRssMB, kSanitizerFactor);
     std::printf("[ bad-input ] %-36s %-9s %-6s %-16s %8s %9s\n", "case", "class", "wanted", "got", "seconds", "peak MB");
     for (const Row& r : rows()) {
-      std::printf("[ bad-input ] %-36s %-9s exit %-1d %-16s %8.3f %9.1f%s %s\n", r.name.c_str(), r.klass.c_str(), r.expected, r.outcome.c_str(),
-                  r.seconds, r.rss_mb, r.rss_polled ? "*" : " ", r.passed ? "pass" : "FAIL");
+      std::printf("[ bad-input ] %-36s %-9s exit %-1d %-16s %8.3f %9.1f%s %s\n", r.name.c_str(), r.klass.c_str(), r.expected,
+                  r.outcome.c_str(), r.seconds, r.rss_mb, r.rss_polled ? "*" : " ", r.passed ? "pass" : "FAIL");
       polled += r.rss_polled ? 1 : 0;
       passed += r.passed ? 1 : 0;
       if (r.seconds > max_s && r.outcome.rfind("killed", 0) != 0) max_s = r.seconds, slowest = r.name;
       if (r.rss_mb > max_mb) max_mb = r.rss_mb, fattest = r.name;
     }
     if (polled > 0)
-      std::printf("[ bad-input ] * %d peak RSS figures are the child's VmHWM polled every 0.5 ms (its wait4 ru_maxrss was masked by this "
-                  "process's own peak, %.1f MB)\n",
-                  polled, own_peak_rss_mb());
-    std::printf("[ bad-input ] %d of %zu pass; slowest completed run %.3f s (%s), largest peak RSS %.1f MB (%s)\n", passed, rows().size(), max_s,
-                slowest.c_str(), max_mb, fattest.c_str());
+      std::printf(
+          "[ bad-input ] * %d peak RSS figures are the child's VmHWM polled every 0.5 ms (its wait4 ru_maxrss was masked by this "
+          "process's own peak, %.1f MB)\n",
+          polled, own_peak_rss_mb());
+    std::printf("[ bad-input ] %d of %zu pass; slowest completed run %.3f s (%s), largest peak RSS %.1f MB (%s)\n", passed, rows().size(),
+                max_s, slowest.c_str(), max_mb, fattest.c_str());
     std::fflush(stdout);
   }
 };
@@ -577,8 +575,8 @@ TEST_P(BadInput, IsRefusedCleanly) {
   RecordProperty("wall_seconds", std::to_string(r.seconds));
   RecordProperty("peak_rss_mb", std::to_string(r.max_rss_mb));
   RecordProperty("peak_rss_source", r.rss_polled ? "VmHWM polled every 0.5 ms" : "wait4 ru_maxrss");
-  std::printf("[ bad-input ] %s: %s (want exit %d), %.3f s, %.1f MB%s\n", c.name.c_str(), outcome.c_str(), c.expected_exit, r.seconds, r.max_rss_mb,
-              r.rss_polled ? " (polled VmHWM)" : "");
+  std::printf("[ bad-input ] %s: %s (want exit %d), %.3f s, %.1f MB%s\n", c.name.c_str(), outcome.c_str(), c.expected_exit, r.seconds,
+              r.max_rss_mb, r.rss_polled ? " (polled VmHWM)" : "");
   std::fflush(stdout);
 
   // Every broken promise of the case, reported together with the run in one failure.
@@ -597,7 +595,8 @@ TEST_P(BadInput, IsRefusedCleanly) {
   else if (!r.exited)
     problems.push_back("killed by signal " + std::to_string(r.signal) + " (" + strsignal(r.signal) + ")");
   else if (r.exit_code != c.expected_exit)
-    problems.push_back("exit code " + std::to_string(r.exit_code) + ", want " + std::to_string(c.expected_exit) + " (class " + c.klass + ")");
+    problems.push_back("exit code " + std::to_string(r.exit_code) + ", want " + std::to_string(c.expected_exit) + " (class " + c.klass +
+                       ")");
 
   // Exactly one "nlgeo: error:" line, holding every word.
   std::vector<std::string> error_lines;
@@ -616,8 +615,7 @@ TEST_P(BadInput, IsRefusedCleanly) {
   }
 
   // Nothing written: the scratch directory as setup left it, the corpus unchanged.
-  for (const std::string& line : differences(scratch_before, snapshot(tmp, false), false))
-    problems.push_back("left in {tmp}: " + line);
+  for (const std::string& line : differences(scratch_before, snapshot(tmp, false), false)) problems.push_back("left in {tmp}: " + line);
   const auto corpus_after = snapshot(bad_dir(), false);
   const std::vector<std::string> corpus_changes = differences(corpus, corpus_after, true);
   if (!corpus_changes.empty()) {
@@ -634,7 +632,8 @@ TEST_P(BadInput, IsRefusedCleanly) {
   if (!problems.empty()) {
     std::string message = c.name + ":";
     for (const std::string& p : problems) message += "\n  - " + p;
-    message += "\n  $ " + command + "\n    (in " + tmp.string() + ")\n  stderr:\n" + first_lines(r.err) + "  stdout:\n" + first_lines(r.out, 3);
+    message +=
+        "\n  $ " + command + "\n    (in " + tmp.string() + ")\n  stderr:\n" + first_lines(r.err) + "  stdout:\n" + first_lines(r.out, 3);
     if (!c.note.empty()) message += "  note: " + c.note + "\n";
     ADD_FAILURE() << message;
   }

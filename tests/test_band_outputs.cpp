@@ -3,8 +3,6 @@
 // the same band computed in-process.
 #include <gtest/gtest.h>
 
-#include "tests/test_support.hpp"
-
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
@@ -18,6 +16,7 @@
 #include "geometry/mesh_io.hpp"
 #include "geometry/vdb_band.hpp"
 #include "geometry/vdb_writer.hpp"
+#include "tests/test_support.hpp"
 
 namespace nlgeo {
 namespace {
@@ -76,8 +75,8 @@ std::vector<std::int64_t> probe_nodes(const ActiveSet& active) {
 json read_vtk(const fs::path& file, const std::string& array, const std::vector<std::int64_t>& indices) {
   std::ostringstream list;
   for (std::size_t i = 0; i < indices.size(); ++i) list << (i ? "," : "") << indices[i];
-  const CommandResult r = run("/usr/bin/python3 " + std::string(NLGEO_SOURCE_DIR) + "/tests/read_vtk.py " + file.string() + " " + array +
-                    " " + list.str());
+  const CommandResult r =
+      run("/usr/bin/python3 " + std::string(NLGEO_SOURCE_DIR) + "/tests/read_vtk.py " + file.string() + " " + array + " " + list.str());
   if (r.status != 0) throw std::runtime_error("read_vtk.py failed: " + r.output);
   return json::parse(r.output);
 }

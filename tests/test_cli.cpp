@@ -2,20 +2,17 @@
 // bad-input contract of `nlgeo sdf` (docs/design.md section 8: non-zero exit, one "nlgeo: error:" line
 // naming the problem, no output or temporary file left behind), a successful run and --help.
 #include <gtest/gtest.h>
-
-#include "tests/test_support.hpp"
-
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
-#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -24,6 +21,8 @@
 #include <thread>
 #include <vector>
 
+#include "tests/test_support.hpp"
+
 extern char** environ;
 
 namespace {
@@ -31,14 +30,14 @@ namespace {
 namespace fs = std::filesystem;
 
 using nlgeo_test::bundled;
-using nlgeo_test::read_bytes;
-using nlgeo_test::write_bytes;
 using nlgeo_test::joined;
 using nlgeo_test::lines_of;
 using nlgeo_test::listing;
+using nlgeo_test::read_bytes;
 using nlgeo_test::run_nlgeo;
 using nlgeo_test::RunResult;
 using nlgeo_test::shell_quote;
+using nlgeo_test::write_bytes;
 
 /// A scratch area per test: `inputs/` for generated meshes, `out/` as the (initially empty)
 /// output directory whose listing proves nothing was left behind. Removed at scope exit.
@@ -72,8 +71,8 @@ constexpr int kInput = 1, kParameter = 3, kOutput = 4;
 /// "nlgeo: error:" line on stderr, last, containing every keyword; the only other stderr line
 /// allowed is the echo of the loaded mesh; and the output directory stays empty (no output, no
 /// report, no ".name.tmp.*" temporary).
-void expect_refusal(const Workspace& ws, const std::vector<std::string>& args, const std::vector<std::string>& keywords,
-                    Echo echo, int code = kInput) {
+void expect_refusal(const Workspace& ws, const std::vector<std::string>& args, const std::vector<std::string>& keywords, Echo echo,
+                    int code = kInput) {
   const RunResult r = ws.run(args);
   EXPECT_EQ(r.exit_code, code) << "stderr: " << r.err;
   const std::vector<std::string> lines = lines_of(r.err);
@@ -100,15 +99,14 @@ void expect_refusal(const Workspace& ws, const std::vector<std::string>& args, c
 void expect_mesh_refusal(const Workspace& ws, const fs::path& mesh, std::vector<std::string> keywords) {
   SCOPED_TRACE(mesh.string());
   keywords.push_back(mesh.string());
-  expect_refusal(ws,
-                 {"sdf", mesh.string(), "--voxel", "0.05", "--out", ws.out("field.vti").string(), "--report",
-                  ws.out("report.json").string()},
-                 keywords, Echo::forbidden);
+  expect_refusal(
+      ws, {"sdf", mesh.string(), "--voxel", "0.05", "--out", ws.out("field.vti").string(), "--report", ws.out("report.json").string()},
+      keywords, Echo::forbidden);
 }
 
 /// Refusal of bob_small.ply with these extra options (voxel, fields, output), --report in out/.
-void expect_option_refusal(const Workspace& ws, const std::vector<std::string>& options,
-                           const std::vector<std::string>& keywords, Echo echo, int code = kParameter) {
+void expect_option_refusal(const Workspace& ws, const std::vector<std::string>& options, const std::vector<std::string>& keywords,
+                           Echo echo, int code = kParameter) {
   std::vector<std::string> args{"sdf", bundled("bob_small.ply").string(), "--report", ws.out("report.json").string()};
   args.insert(args.end(), options.begin(), options.end());
   expect_refusal(ws, args, keywords, echo, code);
@@ -252,8 +250,8 @@ TEST(Cli, SdfRefusesNonMeshFile) {
 TEST(Cli, SdfRefusesNonOrientableMesh) {
   Workspace ws;
   expect_refusal(ws,
-                 {"sdf", bundled("moebius.obj").string(), "--voxel", "0.5", "--out", ws.out("moebius.vti").string(),
-                  "--report", ws.out("moebius.json").string()},
+                 {"sdf", bundled("moebius.obj").string(), "--voxel", "0.5", "--out", ws.out("moebius.vti").string(), "--report",
+                  ws.out("moebius.json").string()},
                  {"non-orientable"}, Echo::allowed);
 }
 
@@ -261,21 +259,18 @@ TEST(Cli, SdfRefusesNonOrientableMesh) {
 
 TEST(Cli, SdfRefusesZeroVoxel) {
   Workspace ws;
-  expect_option_refusal(ws, {"--voxel", "0", "--out", ws.out("field.vti").string()}, {"voxel size", "positive", "got 0"},
-                        Echo::allowed);
+  expect_option_refusal(ws, {"--voxel", "0", "--out", ws.out("field.vti").string()}, {"voxel size", "positive", "got 0"}, Echo::allowed);
 }
 
 TEST(Cli, SdfRefusesNegativeVoxel) {
   Workspace ws;
-  expect_option_refusal(ws, {"--voxel", "-1", "--out", ws.out("field.vti").string()}, {"voxel size", "positive", "got -1"},
-                        Echo::allowed);
+  expect_option_refusal(ws, {"--voxel", "-1", "--out", ws.out("field.vti").string()}, {"voxel size", "positive", "got -1"}, Echo::allowed);
 }
 
 TEST(Cli, SdfRefusesVoxelLargerThanTheMesh) {
   Workspace ws;
   // bob_small's largest extent is 1.856.
-  expect_option_refusal(ws, {"--voxel", "5", "--out", ws.out("field.vti").string()}, {"larger than the mesh", "units"},
-                        Echo::allowed);
+  expect_option_refusal(ws, {"--voxel", "5", "--out", ws.out("field.vti").string()}, {"larger than the mesh", "units"}, Echo::allowed);
 }
 
 TEST(Cli, SdfRefusesABandNarrowerThanTheHorizon) {
@@ -327,8 +322,8 @@ TEST(Cli, SdfReadsTheMeshAsItsSmoothSurfaceWhenAsked) {
 
 TEST(Cli, SdfRepairsADirtyMeshFirstWhenAsked) {
   Workspace ws;
-  const RunResult r = ws.run({"sdf", bundled("Spider_binary.stl").string(), "--voxel", "0.1", "--repair", "--fields", "sdf",
-                              "--quiet", "--report", ws.out("r.json").string()});
+  const RunResult r = ws.run({"sdf", bundled("Spider_binary.stl").string(), "--voxel", "0.1", "--repair", "--fields", "sdf", "--quiet",
+                              "--report", ws.out("r.json").string()});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   std::ifstream in(ws.out("r.json"));
   const nlohmann::json j = nlohmann::json::parse(in);
@@ -356,13 +351,13 @@ TEST(Cli, SdfRefusesOutputExtensionOtherThanVtiOrVdb) {
 TEST(Cli, SdfRefusesMissingOutputDirectory) {
   Workspace ws;
   const fs::path missing = ws.out("no_such_dir") / "field.vti";
-  expect_option_refusal(ws, {"--voxel", "0.05", "--out", missing.string()}, {"does not exist", "mkdir -p", "no_such_dir"},
-                        Echo::forbidden, kOutput);
+  expect_option_refusal(ws, {"--voxel", "0.05", "--out", missing.string()}, {"does not exist", "mkdir -p", "no_such_dir"}, Echo::forbidden,
+                        kOutput);
   // A missing report directory is refused the same way, and the field is not written either.
   const fs::path missing_report = ws.out("no_such_dir") / "report.json";
   expect_refusal(ws,
-                 {"sdf", bundled("bob_small.ply").string(), "--voxel", "0.05", "--out", ws.out("field.vti").string(),
-                  "--report", missing_report.string()},
+                 {"sdf", bundled("bob_small.ply").string(), "--voxel", "0.05", "--out", ws.out("field.vti").string(), "--report",
+                  missing_report.string()},
                  {"does not exist", "no_such_dir"}, Echo::forbidden, kOutput);
 }
 
@@ -490,7 +485,7 @@ TEST(Cli, SdfOrientsAnInwardWoundBoxAndSaysSo) {
     for (int t = 0; t < 12; ++t) {
       const bool in = inward_first8 && t < 8;
       text += "f " + std::to_string(base + f[t][0] + 1) + " " + std::to_string(base + f[t][in ? 2 : 1] + 1) + " " +
-             std::to_string(base + f[t][in ? 1 : 2] + 1) + "\n";
+              std::to_string(base + f[t][in ? 1 : 2] + 1) + "\n";
     }
   };
   box(obj, 0.0, 0, false);
@@ -529,7 +524,8 @@ TEST(Cli, SdfWarnsAboutWallsThinnerThanTheLayerAsSolveDoes) {
   const nlohmann::json j = nlohmann::json::parse(read_bytes(report));
   EXPECT_EQ(j["warnings"].size(), 2U) << j["warnings"].dump();
   // With epsilon below the half thickness the plate is resolved: no warning.
-  const RunResult fine = ws.run({"sdf", bundled("plate_holes.STL").string(), "--voxel", "2", "--epsilon", "4", "--report", report.string()});
+  const RunResult fine =
+      ws.run({"sdf", bundled("plate_holes.STL").string(), "--voxel", "2", "--epsilon", "4", "--report", report.string()});
   ASSERT_EQ(fine.exit_code, 0) << fine.err;
   EXPECT_EQ(fine.err.find("nlgeo: warning"), std::string::npos) << fine.err;
 }
@@ -537,14 +533,16 @@ TEST(Cli, SdfWarnsAboutWallsThinnerThanTheLayerAsSolveDoes) {
 TEST(Cli, SdfStoppedBySigtermExits143AndWritesNothing) {
   Workspace ws;
   const fs::path vti = ws.out("plate.vti"), report = ws.out("plate.json"), err = ws.out("../stderr.txt");
-  const std::string command = "exec " + nlgeo_test::shell_quote(NLGEO_BINARY) + " sdf " + nlgeo_test::shell_quote(bundled("plate_holes.STL").string()) +
-                              " --voxel 0.6 --out " + nlgeo_test::shell_quote(vti.string()) + " --report " + nlgeo_test::shell_quote(report.string()) +
-                              " 2>" + nlgeo_test::shell_quote(err.string());
+  const std::string command = "exec " + nlgeo_test::shell_quote(NLGEO_BINARY) + " sdf " +
+                              nlgeo_test::shell_quote(bundled("plate_holes.STL").string()) + " --voxel 0.6 --out " +
+                              nlgeo_test::shell_quote(vti.string()) + " --report " + nlgeo_test::shell_quote(report.string()) + " 2>" +
+                              nlgeo_test::shell_quote(err.string());
   const char* argv[] = {"/bin/sh", "-c", command.c_str(), nullptr};
   pid_t pid = 0;
   ASSERT_EQ(posix_spawn(&pid, "/bin/sh", nullptr, nullptr, const_cast<char* const*>(argv), environ), 0);
   const auto start = std::chrono::steady_clock::now();
-  while (read_bytes(err).find("triangles, voxel") == std::string::npos && std::chrono::steady_clock::now() - start < std::chrono::seconds(30))
+  while (read_bytes(err).find("triangles, voxel") == std::string::npos &&
+         std::chrono::steady_clock::now() - start < std::chrono::seconds(30))
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   std::this_thread::sleep_for(std::chrono::milliseconds(500));  // in the band or the exact distances
   ASSERT_EQ(::kill(pid, SIGTERM), 0);

@@ -42,11 +42,10 @@ TriangleMesh with_single_region(TriangleMesh mesh) {
 TriangleMesh icosphere(int level, double radius) {
   const double p = (1.0 + std::sqrt(5.0)) / 2.0;
   TriangleMesh m;
-  m.vertices = {{-1, p, 0}, {1, p, 0}, {-1, -p, 0}, {1, -p, 0}, {0, -1, p},  {0, 1, p},
-                {0, -1, -p}, {0, 1, -p}, {p, 0, -1}, {p, 0, 1}, {-p, 0, -1}, {-p, 0, 1}};
-  m.triangles = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11}, {1, 5, 9},  {5, 11, 4},
-                 {11, 10, 2}, {10, 7, 6}, {7, 1, 8},  {3, 9, 4},  {3, 4, 2},   {3, 2, 6},  {3, 6, 8},
-                 {3, 8, 9},  {4, 9, 5},  {2, 4, 11}, {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
+  m.vertices = {{-1, p, 0},  {1, p, 0},  {-1, -p, 0}, {1, -p, 0}, {0, -1, p},  {0, 1, p},
+                {0, -1, -p}, {0, 1, -p}, {p, 0, -1},  {p, 0, 1},  {-p, 0, -1}, {-p, 0, 1}};
+  m.triangles = {{0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
+                 {3, 9, 4},  {3, 4, 2}, {3, 2, 6}, {3, 6, 8},  {3, 8, 9},   {4, 9, 5}, {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
   for (auto& v : m.vertices) v = radius * normalized(v);
   for (int l = 0; l < level; ++l) {
     std::map<std::pair<int, int>, int> midpoint_of;
@@ -94,12 +93,8 @@ TriangleMesh torus_grid(int nu, int nv, double R, double r) {
 }
 
 double torus_theta(int vertex, int nv) { return 2.0 * kPi * (vertex % nv) / nv; }
-double torus_gaussian(double theta, double R, double r) {
-  return std::cos(theta) / (r * (R + r * std::cos(theta)));
-}
-double torus_mean(double theta, double R, double r) {
-  return 0.5 * (1.0 / r + std::cos(theta) / (R + r * std::cos(theta)));
-}
+double torus_gaussian(double theta, double R, double r) { return std::cos(theta) / (r * (R + r * std::cos(theta))); }
+double torus_mean(double theta, double R, double r) { return 0.5 * (1.0 / r + std::cos(theta) / (R + r * std::cos(theta))); }
 
 double longest_edge(const TriangleMesh& mesh) {
   double h = 0.0;
@@ -166,16 +161,14 @@ TEST(VertexCurvature, ConvergesToBallCurvatureAtSecondOrderOnIcospheres) {
     h.push_back(longest_edge(mesh));
     error_mean.push_back(em);
     error_gaussian.push_back(eg);
-    std::printf("icosphere level %d: V = %zu, h = %.4f, max rel error H = %.3e, K = %.3e\n", level,
-                mesh.vertices.size(), h.back(), em, eg);
+    std::printf("icosphere level %d: V = %zu, h = %.4f, max rel error H = %.3e, K = %.3e\n", level, mesh.vertices.size(), h.back(), em, eg);
   }
   // Loose absolute ceilings at the finest level, so a constant offset cannot pass on its order.
   EXPECT_LT(error_mean.back(), 1e-5);
   EXPECT_LT(error_gaussian.back(), 1e-3);
   for (std::size_t k = 1; k < h.size(); ++k) {
     const double order_mean = std::log(error_mean[k - 1] / error_mean[k]) / std::log(h[k - 1] / h[k]);
-    const double order_gaussian =
-        std::log(error_gaussian[k - 1] / error_gaussian[k]) / std::log(h[k - 1] / h[k]);
+    const double order_gaussian = std::log(error_gaussian[k - 1] / error_gaussian[k]) / std::log(h[k - 1] / h[k]);
     std::printf("observed order, levels %zu->%zu: H %.3f, K %.3f\n", k + 2, k + 3, order_mean, order_gaussian);
     EXPECT_GE(order_mean, 1.8);
     EXPECT_LE(order_mean, 2.3);
@@ -261,8 +254,7 @@ TEST(VertexCurvature, MatchesTorusCurvatureWithSaddleInside) {
   for (std::size_t v = 0; v < mesh.vertices.size(); ++v) {
     const double theta = torus_theta(static_cast<int>(v), nv);
     error_mean = std::max(error_mean, std::abs(c.mean[v] - torus_mean(theta, R, r)) / torus_mean(theta, R, r));
-    error_gaussian =
-        std::max(error_gaussian, std::abs(c.gaussian[v] - torus_gaussian(theta, R, r)) / max_abs_gaussian);
+    error_gaussian = std::max(error_gaussian, std::abs(c.gaussian[v] - torus_gaussian(theta, R, r)) / max_abs_gaussian);
   }
   std::printf("torus %d x %d: max rel error H = %.3e, K = %.3e\n", nu, nv, error_mean, error_gaussian);
   EXPECT_LT(error_mean, 5e-3);
@@ -275,8 +267,7 @@ TEST(VertexCurvature, MatchesTorusCurvatureWithSaddleInside) {
   for (std::size_t v = 0; v < finer.vertices.size(); ++v) {
     const double theta = torus_theta(static_cast<int>(v), 2 * nv);
     finer_mean = std::max(finer_mean, std::abs(cf.mean[v] - torus_mean(theta, R, r)) / torus_mean(theta, R, r));
-    finer_gaussian =
-        std::max(finer_gaussian, std::abs(cf.gaussian[v] - torus_gaussian(theta, R, r)) / max_abs_gaussian);
+    finer_gaussian = std::max(finer_gaussian, std::abs(cf.gaussian[v] - torus_gaussian(theta, R, r)) / max_abs_gaussian);
   }
   const double order_mean = std::log2(error_mean / finer_mean);
   const double order_gaussian = std::log2(error_gaussian / finer_gaussian);
@@ -303,7 +294,7 @@ TEST(LayerJacobian, IsSquaredRadiusRatioForBall) {
 
 TEST(LayerJacobian, IsClampedToSmallPositiveMinimumNearFocalSurface) {
   const double R = 2.0, H = 1.0 / R, K = 1.0 / (R * R);
-  EXPECT_EQ(layer_jacobian(H, K, -R), kMinLayerJacobian);               // the centre: exactly 0
+  EXPECT_EQ(layer_jacobian(H, K, -R), kMinLayerJacobian);                 // the centre: exactly 0
   EXPECT_EQ(layer_jacobian(H, K, -R * (1.0 - 1e-3)), kMinLayerJacobian);  // 1e-6 before clamping
   EXPECT_GT(layer_jacobian(H, K, -R * (1.0 - 0.1)), kMinLayerJacobian);   // 0.01: untouched
   EXPECT_NEAR(layer_jacobian(H, K, -R * (1.0 - 0.1)), 0.01, 1e-14);
@@ -320,12 +311,10 @@ TEST(LayerJacobian, MatchesBallFromInterpolatedMeshCurvature) {
   const VertexCurvature c = vertex_curvatures(mesh);
   for (int t = 0; t < static_cast<int>(mesh.triangles.size()); t += 97) {
     const auto& tri = mesh.triangles[idx(t)];
-    const Vec3 p = 0.2 * mesh.vertices[idx(tri[0])] + 0.3 * mesh.vertices[idx(tri[1])] +
-                   0.5 * mesh.vertices[idx(tri[2])];
+    const Vec3 p = 0.2 * mesh.vertices[idx(tri[0])] + 0.3 * mesh.vertices[idx(tri[1])] + 0.5 * mesh.vertices[idx(tri[2])];
     const CurvatureAt k = curvature_at(mesh, c, t, p);
     for (double r : {0.1, 0.5, 1.0}) {
-      EXPECT_NEAR(layer_jacobian(k.mean, k.gaussian, -r), (1.0 - r / R) * (1.0 - r / R), 1e-3)
-          << "triangle " << t << ", r = " << r;
+      EXPECT_NEAR(layer_jacobian(k.mean, k.gaussian, -r), (1.0 - r / R) * (1.0 - r / R), 1e-3) << "triangle " << t << ", r = " << r;
     }
   }
 }
@@ -498,8 +487,7 @@ TEST(VertexCurvature, CollapsedEdgeTrianglesGiveFiniteValues) {
   const VertexCurvature curvature = vertex_curvatures(mesh);
   EXPECT_TRUE(all_values_finite(curvature));
   // A lone zero-length-edge triangle and a collinear one: finite, all boundary, so zero.
-  const TriangleMesh lone =
-      with_single_region(TriangleMesh{{{0, 0, 0}, {0, 0, 0}, {1, 0, 0}, {2, 0, 0}}, {{0, 1, 2}, {1, 2, 3}}, {}, {}});
+  const TriangleMesh lone = with_single_region(TriangleMesh{{{0, 0, 0}, {0, 0, 0}, {1, 0, 0}, {2, 0, 0}}, {{0, 1, 2}, {1, 2, 3}}, {}, {}});
   const VertexCurvature lc = vertex_curvatures(lone);
   EXPECT_TRUE(all_values_finite(lc));
   for (std::size_t v = 0; v < lone.vertices.size(); ++v) {

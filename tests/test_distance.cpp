@@ -1,7 +1,6 @@
 // Signed distance backends against exact oracles: brute-force point–triangle distances, the
 // analytic ball and torus (tessellation error bounds), and closed references for open meshes.
 #include <gtest/gtest.h>
-#include "tests/test_support.hpp"
 #include <tbb/global_control.h>
 
 #include <algorithm>
@@ -16,6 +15,7 @@
 #include "geometry/mesh_io.hpp"
 #include "geometry/vdb_band.hpp"
 #include "geometry/winding_number.hpp"
+#include "tests/test_support.hpp"
 
 namespace nlgeo {
 namespace {
@@ -67,9 +67,9 @@ TEST(ExactDistance, AgreesWithBruteForceToRoundOffOnAClosedAndAnOpenMesh) {
       worst = std::max(worst, std::abs(std::abs(band.s[a]) - bf.distance));
       // The closest point lies on the reported triangle, at the reported distance.
       const auto& tri = mesh.triangles[static_cast<std::size_t>(band.triangle[a])];
-      const double on_triangle = std::sqrt(point_triangle_squared_distance(
-          x, mesh.vertices[static_cast<std::size_t>(tri[0])], mesh.vertices[static_cast<std::size_t>(tri[1])],
-          mesh.vertices[static_cast<std::size_t>(tri[2])], nullptr));
+      const double on_triangle = std::sqrt(point_triangle_squared_distance(x, mesh.vertices[static_cast<std::size_t>(tri[0])],
+                                                                           mesh.vertices[static_cast<std::size_t>(tri[1])],
+                                                                           mesh.vertices[static_cast<std::size_t>(tri[2])], nullptr));
       EXPECT_NEAR(on_triangle, bf.distance, 1e-12) << name << " node " << a;
       EXPECT_NEAR(norm(x - band.closest[a]), std::abs(band.s[a]), 1e-12);
       EXPECT_NEAR(norm(band.normal[a]), 1.0, 1e-12);
@@ -142,8 +142,8 @@ TEST(ExactDistance, MeshedBallIsWithinItsChordErrorAndConvergesAtSecondOrder) {
       if (std::abs(a.s) > 2.0 * bound) worst_angle = std::max(worst_angle, std::acos(std::clamp(dot(m.normal, a.normal), -1.0, 1.0)));
     }
     EXPECT_LE(worst, bound + 1e-12) << "level " << level;
-    RecordProperty("ball_level" + std::to_string(level), std::to_string(worst) + " <= " + std::to_string(bound) +
-                                                             ", normal angle " + std::to_string(worst_angle));
+    RecordProperty("ball_level" + std::to_string(level),
+                   std::to_string(worst) + " <= " + std::to_string(bound) + ", normal angle " + std::to_string(worst_angle));
     // The normal of the polyhedral distance is a face normal or lies between adjacent face
     // normals; each face normal is within asin(ρ/R) of the radial direction over its face.
     EXPECT_LE(worst_angle, 2.0 * std::asin(rho / R)) << "level " << level;
@@ -267,8 +267,8 @@ TEST(Sign, OpenMeshesGetTheRightSignAwayFromTheirHoles) {
     // Only nodes near the hole see the surface as partly enclosing them.
     EXPECT_GT(band.ambiguous_sign_nodes, 0) << name;
     EXPECT_LT(band.ambiguous_sign_nodes, static_cast<std::int64_t>(band.active.size() / 10)) << name;
-    RecordProperty(std::string(name) + "_ambiguous_sign_nodes", std::to_string(band.ambiguous_sign_nodes) + " of " +
-                                                                    std::to_string(band.active.size()));
+    RecordProperty(std::string(name) + "_ambiguous_sign_nodes",
+                   std::to_string(band.ambiguous_sign_nodes) + " of " + std::to_string(band.active.size()));
     const ExactDistance reference(closed);  // closed: its winding number is the exact indicator
     const DistanceBand closed_band = build_distance_band(closed, {.voxel = h, .half_width = 4.0 * h, .sign = SignSource::winding});
     EXPECT_EQ(closed_band.ambiguous_sign_nodes, 0) << name << " capped";
@@ -425,7 +425,7 @@ TEST(DistanceBand, RejectsVoxelsThatCannotWork) {
   const TriangleMesh mesh = load_mesh(mesh_path("bob_small.ply"));
   EXPECT_THROW(build_distance_band(mesh, {.voxel = 0.0, .half_width = 0.1}), ParameterError);
   EXPECT_THROW(build_distance_band(mesh, {.voxel = -0.1, .half_width = 0.1}), ParameterError);
-  EXPECT_THROW(build_distance_band(mesh, {.voxel = 5.0, .half_width = 10.0}), ParameterError);  // larger than the mesh
+  EXPECT_THROW(build_distance_band(mesh, {.voxel = 5.0, .half_width = 10.0}), ParameterError);   // larger than the mesh
   EXPECT_THROW(build_distance_band(mesh, {.voxel = 1e-7, .half_width = 1e-6}), ParameterError);  // billions of voxels
   EXPECT_THROW(build_distance_band(mesh, {.voxel = 0.05, .half_width = 0.0}), ParameterError);
 }

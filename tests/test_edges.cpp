@@ -3,7 +3,6 @@
 // box|cylinder|box-turned|cylinder-turned`; the faces the shapes report; and the default
 // treatment's definiteness for κ contrasts up to 1e6.
 #include <gtest/gtest.h>
-
 #include <tbb/global_control.h>
 
 #include <cmath>
@@ -82,7 +81,8 @@ TEST(MeshFaces, TheBoxMeshHasTheAnalyticBoxsFacesAndABallHasNone) {
   EXPECT_FALSE(faces.face_extensions());
   const auto box = make_box(lo, hi);
   for (int i = 0; i < 500; ++i) {
-    const Vec3 x{-0.55 + 1.1 * std::fmod(0.618034 * i, 1.0), -0.45 + 0.9 * std::fmod(0.754878 * i, 1.0), -0.4 + 0.8 * std::fmod(0.569840 * i, 1.0)};
+    const Vec3 x{-0.55 + 1.1 * std::fmod(0.618034 * i, 1.0), -0.45 + 0.9 * std::fmod(0.754878 * i, 1.0),
+                 -0.4 + 0.8 * std::fmod(0.569840 * i, 1.0)};
     std::vector<std::pair<int, FaceSample>> mesh_near, box_near;
     faces.faces_near(x, 0.2, mesh_near);
     box->faces_near(x, 0.2, box_near);

@@ -65,7 +65,9 @@ TEST(Expression, ManyThreadsGetTheSerialValues) {
   const Expression e("exp(-x*x) * cos(5*y) + t", kXyzt);
   const std::size_t n = 200000;
   std::vector<double> parallel(n), serial(n);
-  auto point = [](std::size_t i) { return std::array<double, 4>{1e-5 * static_cast<double>(i), 0.3 - 1e-6 * static_cast<double>(i), 0.0, 0.5}; };
+  auto point = [](std::size_t i) {
+    return std::array<double, 4>{1e-5 * static_cast<double>(i), 0.3 - 1e-6 * static_cast<double>(i), 0.0, 0.5};
+  };
   tbb::parallel_for(std::size_t{0}, n, [&](std::size_t i) {
     const auto p = point(i);
     parallel[i] = e(p);

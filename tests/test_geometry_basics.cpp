@@ -142,8 +142,7 @@ TEST(AreaIdentity, BallLayerSumHasThePredictedCurvatureBiasAndTheJacobianRemoves
     double m1, m2;  // ∫ ζ^b r dr, ∫ ζ^b r² dr on (0, 1)
     double quadrature_tolerance;
   };
-  const Case cases[] = {{LayerKernel::constant, 0.5, 1.0 / 3.0, 2e-3},
-                        {LayerKernel::smooth, 0.5, 1.0 / 3.0 - 1.0 / (2.0 * pi * pi), 1e-4}};
+  const Case cases[] = {{LayerKernel::constant, 0.5, 1.0 / 3.0, 2e-3}, {LayerKernel::smooth, 0.5, 1.0 / 3.0 - 1.0 / (2.0 * pi * pi), 1e-4}};
   for (const Case& c : cases) {
     const BoundaryLayerOptions o{.kernel = c.kernel, .epsilon = eps, .sigma = 1.0};
     const AreaIdentity a = area_identity(s, h * h * h, o, area, jac);

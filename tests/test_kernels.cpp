@@ -19,8 +19,8 @@ namespace nlgeo {
 namespace {
 
 constexpr double pi = std::numbers::pi;
-constexpr std::array<KernelKind, 5> kAllKinds{KernelKind::constant, KernelKind::linear, KernelKind::gaussian,
-                                              KernelKind::quintic, KernelKind::sign_changing};
+constexpr std::array<KernelKind, 5> kAllKinds{KernelKind::constant, KernelKind::linear, KernelKind::gaussian, KernelKind::quintic,
+                                              KernelKind::sign_changing};
 constexpr std::array<KernelKind, 3> kSphKinds{KernelKind::linear, KernelKind::gaussian, KernelKind::quintic};
 
 /// 16-point Gauss–Legendre rule on [−1, 1].
@@ -127,8 +127,7 @@ TEST(Kernels, InteractionKernelIsMinusRTimesTheSphDerivative) {
         EXPECT_NEAR(k.value(r), -r * k.sph_derivative(r), 1e-14 * std::abs(k.value(r))) << to_string(kind) << " " << r;
         const double step = 1e-5;
         const double fd = (k.sph(r + step) - k.sph(r - step)) / (2.0 * step);
-        EXPECT_NEAR(k.sph_derivative(r), fd, 1e-8 * std::abs(k.sph_derivative(0.5)))
-            << to_string(kind) << " d = " << d << " r = " << r;
+        EXPECT_NEAR(k.sph_derivative(r), fd, 1e-8 * std::abs(k.sph_derivative(0.5))) << to_string(kind) << " d = " << d << " r = " << r;
       }
     }
   }
@@ -176,8 +175,7 @@ TEST(Kernels, QuinticHasTheExactSplineConstantsForSupportThreeH) {
     const double hw = 0.01;
     for (const double r : {0.0, 0.004, 0.01, 0.013, 0.02, 0.027, 0.0299, 0.03, 0.05}) {
       const double expected = exact_h1[static_cast<std::size_t>(d - 1)] / std::pow(hw, d) * spline(r / hw);
-      EXPECT_NEAR(k.scaled_sph(r, 3.0 * hw), expected, 1e-12 * std::abs(expected) + 1e-9)
-          << "d = " << d << " r = " << r;
+      EXPECT_NEAR(k.scaled_sph(r, 3.0 * hw), expected, 1e-12 * std::abs(expected) + 1e-9) << "d = " << d << " r = " << r;
     }
   }
   EXPECT_EQ(Kernel(KernelKind::quintic, 1).breakpoints(), (std::vector<double>{1.0 / 3.0, 2.0 / 3.0}));
@@ -224,8 +222,7 @@ TEST(Kernels, SecondMomentIsOneForEveryNormalisedKernel) {
         for (int i = 0; i < n; ++i) angular += std::pow(std::cos(2.0 * pi * i / n), 2) * 2.0 * pi / n;
       }
       if (d == 3)
-        for (std::size_t i = 0; i < mu_rule.x.size(); ++i)
-          angular += 2.0 * pi * mu_rule.w[i] * mu_rule.x[i] * mu_rule.x[i];
+        for (std::size_t i = 0; i < mu_rule.x.size(); ++i) angular += 2.0 * pi * mu_rule.w[i] * mu_rule.x[i] * mu_rule.x[i];
       const double radial = integrate(cuts_of(k), 16, [&](double r) { return k.value(r) * std::pow(r, d - 1); });
       EXPECT_NEAR(angular * radial, 1.0, 1e-12) << to_string(kind) << " d = " << d;
     }
@@ -237,8 +234,7 @@ double symbol_oracle(const Kernel& k, double wave) {
   const int d = k.dimension();
   const std::vector<double> cuts = cuts_of(k);
   const int pieces = 16 + static_cast<int>(wave);
-  if (d == 1)
-    return 2.0 * integrate(cuts, pieces, [&](double r) { return k.value(r) * (1.0 - std::cos(wave * r)) / (r * r); });
+  if (d == 1) return 2.0 * integrate(cuts, pieces, [&](double r) { return k.value(r) * (1.0 - std::cos(wave * r)) / (r * r); });
   if (d == 2)
     return integrate(cuts, pieces, [&](double r) {
       const int n = 128 + 4 * static_cast<int>(wave);
@@ -248,8 +244,7 @@ double symbol_oracle(const Kernel& k, double wave) {
     });
   return integrate(cuts, pieces, [&](double r) {
     const std::vector<double> mu_cuts{-1.0, 1.0};
-    const double s =
-        integrate(mu_cuts, 2 + static_cast<int>(wave), [&](double mu) { return 1.0 - std::cos(wave * r * mu); });
+    const double s = integrate(mu_cuts, 2 + static_cast<int>(wave), [&](double mu) { return 1.0 - std::cos(wave * r * mu); });
     return 2.0 * pi * k.value(r) * s;
   });
 }
@@ -260,8 +255,7 @@ TEST(Kernels, FourierSymbolMatchesBruteForceAndTendsToHalfTheWavenumberSquared) 
       const Kernel k(kind, d);
       for (const double wave : {0.5, 3.0, 20.0}) {
         const double oracle = symbol_oracle(k, wave);
-        EXPECT_NEAR(fourier_symbol(k, wave), oracle, 1e-9 * std::abs(oracle))
-            << to_string(kind) << " d = " << d << " k = " << wave;
+        EXPECT_NEAR(fourier_symbol(k, wave), oracle, 1e-9 * std::abs(oracle)) << to_string(kind) << " d = " << d << " k = " << wave;
       }
       // λ = m₂ k²/2 + O(k⁴): the operator tends to Δ.
       const double wave = 1e-3;
@@ -301,8 +295,7 @@ TEST(Kernels, ScaledKernelsFollowEquation7c) {
         if (k.has_sph()) {
           EXPECT_DOUBLE_EQ(k.scaled_sph(r, delta), k.sph(r / delta) / std::pow(delta, d));
           // (7e): (x − y)·∇_x W^δ = r dW^δ/dr = −ζ_δ.
-          EXPECT_NEAR(r * k.scaled_sph_derivative(r, delta), -k.scaled_value(r, delta),
-                      1e-12 * k.scaled_value(0.1, delta));
+          EXPECT_NEAR(r * k.scaled_sph_derivative(r, delta), -k.scaled_value(r, delta), 1e-12 * k.scaled_value(0.1, delta));
         }
       }
       EXPECT_EQ(k.scaled_value(delta, delta), 0.0);
@@ -311,8 +304,8 @@ TEST(Kernels, ScaledKernelsFollowEquation7c) {
       std::vector<double> cuts{0.0};
       for (const double b : k.breakpoints()) cuts.push_back(b * delta);
       cuts.push_back(delta);
-      const double mass = unit_sphere_area(d) *
-                          integrate(cuts, 16, [&](double r) { return k.scaled_value(r, delta) * std::pow(r, d - 1); });
+      const double mass =
+          unit_sphere_area(d) * integrate(cuts, 16, [&](double r) { return k.scaled_value(r, delta) * std::pow(r, d - 1); });
       EXPECT_NEAR(mass, d, 1e-12 * d) << to_string(kind) << " d = " << d;
     }
   }

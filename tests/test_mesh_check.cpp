@@ -9,8 +9,6 @@
 // interpenetrating boxes, zero-area soups).
 #include <gtest/gtest.h>
 
-#include "tests/test_support.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -27,15 +25,14 @@
 #include "geometry/mesh_check.hpp"
 #include "geometry/mesh_io.hpp"
 #include "geometry/triangle_mesh.hpp"
+#include "tests/test_support.hpp"
 
 namespace nlgeo {
 namespace {
 
 constexpr double pi = std::numbers::pi;
 
-TriangleMesh load_bundled(const std::string& name) {
-  return load_mesh(std::filesystem::path(NLGEO_SOURCE_DIR) / "data" / "meshes" / name);
-}
+TriangleMesh load_bundled(const std::string& name) { return load_mesh(std::filesystem::path(NLGEO_SOURCE_DIR) / "data" / "meshes" / name); }
 
 // ---- Test-side oracles, written independently of mesh_check.cpp / triangle_mesh.cpp ------------
 
@@ -376,8 +373,8 @@ TEST(MeshCheck, InterpenetratingBoxesSelfIntersectAndDisjointBoxesDoNot) {
 }
 
 TEST(MeshCheck, SelfIntersectionCapStopsCountingAndSaysSo) {
-  const TriangleMesh overlapping = merge({tessellate_box({0.0, 0.0, 0.0}, {1.0, 1.0, 1.0}),
-                                          tessellate_box({0.5, 0.3, 0.4}, {1.5, 1.3, 1.4})});
+  const TriangleMesh overlapping =
+      merge({tessellate_box({0.0, 0.0, 0.0}, {1.0, 1.0, 1.0}), tessellate_box({0.5, 0.3, 0.4}, {1.5, 1.3, 1.4})});
   const MeshReport uncapped = check_mesh(overlapping);
   ASSERT_GT(uncapped.self_intersections, 1);  // otherwise the cap below would not bite
   const MeshReport capped = check_mesh(overlapping, {.self_intersection_cap = 1});
@@ -526,8 +523,8 @@ TEST(MeshRepair, StitchingClosesABallCutAlongASeam) {
 // ---- Orientation -------------------------------------------------------------------------------
 
 TEST(MeshOrientation, FindsExactlyTheRandomlyFlippedTrianglesPerComponent) {
-  const TriangleMesh clean = merge({tessellate_ball({0.0, 0.0, 0.0}, 1.0, 3),
-                                    tessellate_torus({4.0, 0.0, 0.0}, {0.0, 0.0, 1.0}, 1.0, 0.3, 32, 16)});
+  const TriangleMesh clean =
+      merge({tessellate_ball({0.0, 0.0, 0.0}, 1.0, 3), tessellate_torus({4.0, 0.0, 0.0}, {0.0, 0.0, 1.0}, 1.0, 0.3, 32, 16)});
   std::mt19937 rng(20240611);
   std::bernoulli_distribution coin(0.05);
   std::vector<bool> was_flipped(clean.triangles.size(), false);

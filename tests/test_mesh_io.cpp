@@ -4,12 +4,13 @@
 // and the assimp traps of section 9 (binary STL with a "solid" header, truncated binaries, BOMs,
 // NaN/inf coordinates, zero-area faces).
 #include <gtest/gtest.h>
-
-#include "tests/test_support.hpp"
+#include <sys/resource.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <array>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -24,13 +25,10 @@
 #include <tuple>
 #include <vector>
 
-#include <sys/resource.h>
-#include <unistd.h>
-#include <chrono>
-
 #include "geometry/errors.hpp"
 #include "geometry/mesh_io.hpp"
 #include "geometry/triangle_mesh.hpp"
+#include "tests/test_support.hpp"
 
 namespace nlgeo {
 namespace {
@@ -253,8 +251,7 @@ TEST(MeshIo, WeldedVertexCountsMatchEulerCharacteristicOfPublishedTopology) {
     long chi;
     long boundary_edges;
   };
-  for (const Row& row : {Row{"spot.obj", 2, 0}, Row{"bob_small.ply", 0, 0}, Row{"torus.obj", 0, 0},
-                         Row{"plate_holes.STL", -8, 0},
+  for (const Row& row : {Row{"spot.obj", 2, 0}, Row{"bob_small.ply", 0, 0}, Row{"torus.obj", 0, 0}, Row{"plate_holes.STL", -8, 0},
                          Row{"demosthenes-low-res.obj", 1, 67}}) {
     SCOPED_TRACE(row.file);
     const TriangleMesh mesh = load_mesh(bundled(row.file));
@@ -345,8 +342,7 @@ TEST(MeshIo, BinaryStlWhoseHeaderStartsWithSolidLoadsAsBinary) {
 
 TEST(MeshIo, MultiSolidAsciiStlKeepsEachSolidAsANamedRegion) {
   const std::string top = ascii_solid("top", {{"0 0 1", "1 0 1", "0 1 1"}, {"1 0 1", "1 1 1", "0 1 1"}});
-  const std::string bottom =
-      ascii_solid("bottom", {{"0 0 0", "0 1 0", "1 0 0"}, {"1 0 0", "0 1 0", "1 1 0"}, {"0 0 0", "1 0 0", "0 0 1"}});
+  const std::string bottom = ascii_solid("bottom", {{"0 0 0", "0 1 0", "1 0 0"}, {"1 0 0", "0 1 0", "1 1 0"}, {"0 0 0", "1 0 0", "0 0 1"}});
   TempDir dir;
   const TriangleMesh mesh = load_mesh(dir.write("two_solids.stl", top + bottom));
   EXPECT_EQ(mesh.triangles.size(), 5U);
@@ -366,7 +362,7 @@ TEST(MeshIo, MultiSolidAsciiStlKeepsEachSolidAsANamedRegion) {
 TEST(MeshIo, ObjGroupsKeepNamedRegionsAndQuadsAreFanTriangulated) {
   const std::string obj =
       "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\n"
-      "g a\nf 1 4 3 2\nf 1 2 5\n"   // a quad (2 triangles) and a triangle
+      "g a\nf 1 4 3 2\nf 1 2 5\n"  // a quad (2 triangles) and a triangle
       "g b\nf 2 6 5\n";
   TempDir dir;
   const TriangleMesh mesh = load_mesh(dir.write("groups.obj", obj));
@@ -407,9 +403,9 @@ TEST(MeshIo, AsciiPlyWrittenByTheTestLoadsWithQuadsTriangulated) {
 TEST(MeshIo, ScaleAndTranslateMapTheBoundingBoxExactly) {
   const BoundingBox file_box = bounding_box(load_mesh(bundled("spot.obj")));
   // x_world = scale * x_file + translate, evaluated the same way here, so bit-identical.
-  for (const MeshLoadOptions& options : {MeshLoadOptions{.scale = 0.5, .translate = {1.0, -2.0, 3.0}},
-                                         MeshLoadOptions{.scale = 0.001, .translate = {0.0, 0.0, 0.0}},
-                                         MeshLoadOptions{.scale = 25.4, .translate = {-10.0, 0.125, 1e3}}}) {
+  for (const MeshLoadOptions& options :
+       {MeshLoadOptions{.scale = 0.5, .translate = {1.0, -2.0, 3.0}}, MeshLoadOptions{.scale = 0.001, .translate = {0.0, 0.0, 0.0}},
+        MeshLoadOptions{.scale = 25.4, .translate = {-10.0, 0.125, 1e3}}}) {
     SCOPED_TRACE(options.scale);
     const TriangleMesh mesh = load_mesh(bundled("spot.obj"), options);
     const BoundingBox box = bounding_box(mesh);
@@ -459,8 +455,7 @@ TEST(MeshIo, TruncatedBinaryStlThrowsInputError) {
   TempDir dir;
   const std::string spider = read_bytes(bundled("Spider_binary.stl"));
   for (std::size_t keep : {std::size_t{84 + 50 * 10 + 17}, spider.size() - 1, std::size_t{100}})
-    expect_input_error(dir.write("spider_cut_" + std::to_string(keep) + ".stl", spider.substr(0, keep)), "truncated",
-                       "re-export");
+    expect_input_error(dir.write("spider_cut_" + std::to_string(keep) + ".stl", spider.substr(0, keep)), "truncated", "re-export");
   // The assimp trap: a truncated binary whose header starts with "solid" must not be read as ASCII.
   const std::string plate = read_bytes(bundled("plate_holes.STL"));
   expect_input_error(dir.write("plate_cut.stl", plate.substr(0, plate.size() / 2)), "truncated", "re-export");
@@ -487,12 +482,11 @@ TEST(MeshIo, NanCoordinatesThrowInputError) {
     const std::string n = nan;
     expect_input_error(dir.write("nan_" + n + ".stl", ascii_solid("s", {{"0 0 0", "1 0 0", "0 " + n + " 0"}})), "non-finite",
                        "fix or remove");
-    expect_input_error(dir.write("nan_" + n + ".obj", "v 0 0 0\nv 1 0 0\nv 0 1 " + n + "\nf 1 2 3\n"), "non-finite",
-                       "fix or remove");
+    expect_input_error(dir.write("nan_" + n + ".obj", "v 0 0 0\nv 1 0 0\nv 0 1 " + n + "\nf 1 2 3\n"), "non-finite", "fix or remove");
   }
   const float q = std::numeric_limits<float>::quiet_NaN();
-  expect_input_error(dir.write("nan_binary.stl", binary_stl("binary with nan", {{{{0, 0, 0}, {1, 0, 0}, {0, q, 0}}}})),
-                     "non-finite", "fix or remove");
+  expect_input_error(dir.write("nan_binary.stl", binary_stl("binary with nan", {{{{0, 0, 0}, {1, 0, 0}, {0, q, 0}}}})), "non-finite",
+                     "fix or remove");
 }
 
 TEST(MeshIo, InfiniteCoordinatesThrowInputError) {
@@ -504,25 +498,23 @@ TEST(MeshIo, InfiniteCoordinatesThrowInputError) {
   expect_input_error(dir.write("overflow.obj", "v 0 0 0\nv 1 0 0\nv 0 1e999 0\nf 1 2 3\n"), "line 3", "beyond single precision");
   expect_input_error(dir.write("overflow308.obj", "v 0 0 0\nv 1e308 0 0\nv 0 1 0\nf 1 2 3\n"), "line 2", "beyond single precision");
   const float inf = std::numeric_limits<float>::infinity();
-  expect_input_error(dir.write("inf_binary.stl", binary_stl("binary with inf", {{{{0, 0, 0}, {-inf, 0, 0}, {0, 1, 0}}}})),
-                     "non-finite", "fix or remove");
+  expect_input_error(dir.write("inf_binary.stl", binary_stl("binary with inf", {{{{0, 0, 0}, {-inf, 0, 0}, {0, 1, 0}}}})), "non-finite",
+                     "fix or remove");
 }
 
 TEST(MeshIo, OnlyZeroAreaFacesThrowInputError) {
   TempDir dir;
-  expect_input_error(dir.write("collinear.stl", ascii_solid("s", {{"0 0 0", "1 0 0", "2 0 0"}, {"0 0 0", "0 0 0", "0 1 0"}})),
-                     "zero-area", "check the export");
-  expect_input_error(dir.write("collapsed.obj", "v 0 0 0\nv 1 1 1\nv 2 2 2\nf 1 2 3\nf 1 1 2\n"), "zero-area",
+  expect_input_error(dir.write("collinear.stl", ascii_solid("s", {{"0 0 0", "1 0 0", "2 0 0"}, {"0 0 0", "0 0 0", "0 1 0"}})), "zero-area",
                      "check the export");
-  expect_input_error(dir.write("zero_binary.stl", binary_stl("zero area", {{{{1, 1, 1}, {1, 1, 1}, {1, 1, 1}}}})),
-                     "zero-area", "check the export");
+  expect_input_error(dir.write("collapsed.obj", "v 0 0 0\nv 1 1 1\nv 2 2 2\nf 1 2 3\nf 1 1 2\n"), "zero-area", "check the export");
+  expect_input_error(dir.write("zero_binary.stl", binary_stl("zero area", {{{{1, 1, 1}, {1, 1, 1}, {1, 1, 1}}}})), "zero-area",
+                     "check the export");
 }
 
 TEST(MeshIo, OneZeroAreaFaceAmongGoodOnesIsKept) {
   // Degenerate faces are a defect for the mesh check to report, not bad input (Spider has 56).
   TempDir dir;
-  const TriangleMesh mesh =
-      load_mesh(dir.write("mixed.stl", ascii_solid("s", {{"0 0 0", "1 0 0", "0 1 0"}, {"0 0 0", "1 0 0", "2 0 0"}})));
+  const TriangleMesh mesh = load_mesh(dir.write("mixed.stl", ascii_solid("s", {{"0 0 0", "1 0 0", "0 1 0"}, {"0 0 0", "1 0 0", "2 0 0"}})));
   EXPECT_EQ(mesh.triangles.size(), 2U);
 }
 
@@ -556,10 +548,8 @@ TEST(MeshIo, NonMeshFilesThrowInputError) {
 TEST(MeshIo, FaceIndexOutOfRangeThrowsInputError) {
   // assimp's OFF reader clamps such an index to the last vertex silently; the loader must not.
   TempDir dir;
-  expect_input_error(dir.write("bad_index.off", "OFF\n3 2 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n3 0 1 7\n"), "face index 7",
-                     "re-export");
-  expect_input_error(dir.write("negative_index.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 -1 2\n"), "face index -1",
-                     "re-export");
+  expect_input_error(dir.write("bad_index.off", "OFF\n3 2 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n3 0 1 7\n"), "face index 7", "re-export");
+  expect_input_error(dir.write("negative_index.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 -1 2\n"), "face index -1", "re-export");
   const std::string ply_header =
       "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
       "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n";
@@ -596,12 +586,15 @@ TEST(MeshIo, HeadersThatLieAboutTheirSizeAreRefusedBeforeAllocating) {
   // Enough room for the vertices, not for the faces.
   expect_refused_without_allocating(dir.write("lie_faces.off", "OFF\n3 100000000 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"),
                                     {"declares 3 vertices and 100000000 faces", "at most", "faces after 3 vertices"});
-  const std::string ply_props = "property float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n";
-  expect_refused_without_allocating(dir.write("lie_ascii.ply", "ply\nformat ascii 1.0\nelement vertex 1000000000\n" + ply_props + "0 0 0\n"),
-                                    {"declares 1000000000 vertex elements", "at most 1 vertex element "});
+  const std::string ply_props =
+      "property float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n";
+  expect_refused_without_allocating(
+      dir.write("lie_ascii.ply", "ply\nformat ascii 1.0\nelement vertex 1000000000\n" + ply_props + "0 0 0\n"),
+      {"declares 1000000000 vertex elements", "at most 1 vertex element "});
   std::string binary = "ply\nformat binary_little_endian 1.0\nelement vertex 1000000000\n" + ply_props;
   binary.append(36, '\0');  // three vertices of 12 bytes
-  expect_refused_without_allocating(dir.write("lie_binary.ply", binary), {"declares 1000000000 vertex elements", "at most 3 vertex elements"});
+  expect_refused_without_allocating(dir.write("lie_binary.ply", binary),
+                                    {"declares 1000000000 vertex elements", "at most 3 vertex elements"});
   std::string stl = binary_stl("lying", {{{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}}});
   const std::uint32_t claimed = 1000000000;
   std::memcpy(stl.data() + 80, &claimed, 4);
@@ -610,9 +603,11 @@ TEST(MeshIo, HeadersThatLieAboutTheirSizeAreRefusedBeforeAllocating) {
 
 TEST(MeshIo, TruncatedTextAndBinaryPlyAndOffSayWhereTheyEnd) {
   TempDir dir;
-  expect_input_error(dir.write("short.off", "OFF\n4 1 0\n0.0 0.0 0.0\n1.0 0.0 0.0\n0.0 1.0 0.0\n0.0 0.0 1.0\n"), "declares 1 faces but holds only 0 face lines", "re-export");
-  const std::string header = "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
-                             "element face 1\nproperty list uchar int vertex_indices\nend_header\n";
+  expect_input_error(dir.write("short.off", "OFF\n4 1 0\n0.0 0.0 0.0\n1.0 0.0 0.0\n0.0 1.0 0.0\n0.0 0.0 1.0\n"),
+                     "declares 1 faces but holds only 0 face lines", "re-export");
+  const std::string header =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+      "element face 1\nproperty list uchar int vertex_indices\nend_header\n";
   std::string ply = header;
   ply.append(36, '\0');
   ply.push_back('\3');  // a triangle whose three indices are missing
@@ -622,13 +617,15 @@ TEST(MeshIo, TruncatedTextAndBinaryPlyAndOffSayWhereTheyEnd) {
 TEST(MeshIo, NonNumericCoordinatesAreNamedWithTheirLine) {
   // assimp read 'v a b c' as nothing and then said "vertex index out of range".
   TempDir dir;
-  expect_input_error(dir.write("letters.obj", "v 0 0 0\nv a b c\nv 1 0 0\nv 0 1 0\nf 1 3 4\n"), "line 2: vertex coordinate 'a' is not a number",
+  expect_input_error(dir.write("letters.obj", "v 0 0 0\nv a b c\nv 1 0 0\nv 0 1 0\nf 1 3 4\n"),
+                     "line 2: vertex coordinate 'a' is not a number", "fix that line");
+  expect_input_error(dir.write("comma.off", "OFF\n3 1 0\n0 0 0\n1,5 0 0\n0 1 0\n3 0 1 2\n"), "line 4: vertex coordinate '1,5'",
                      "fix that line");
-  expect_input_error(dir.write("comma.off", "OFF\n3 1 0\n0 0 0\n1,5 0 0\n0 1 0\n3 0 1 2\n"), "line 4: vertex coordinate '1,5'", "fix that line");
   expect_input_error(dir.write("letters.stl", ascii_solid("s", {{"0 0 0", "1 zero 0", "0 1 0"}})), "line 5: vertex coordinate 'zero'",
                      "fix that line");
-  const std::string ply = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
-                          "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 x 0\n3 0 1 2\n";
+  const std::string ply =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+      "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 x 0\n3 0 1 2\n";
   expect_input_error(dir.write("letters.ply", ply), "line 12: vertex coordinate 'x'", "fix that line");
   // A group name that merely starts with "nan" or "inf" is no coordinate.
   const TriangleMesh ok = load_mesh(dir.write("names.obj", "g nan_part\nv 0 0 0\nv 1 0 0\nv 0 1 0\ng inflow\nf 1 2 3\n"));
@@ -662,8 +659,7 @@ TEST(MeshIo, NonPositiveOrNonFiniteScaleThrowsParameterError) {
     SCOPED_TRACE(scale);
     expect_error<ParameterError>(bundled("spot.obj"), {"scale", "positive"}, {.scale = scale});
   }
-  expect_error<ParameterError>(bundled("spot.obj"), {"translation"},
-                               {.translate = {0.0, std::numeric_limits<double>::infinity(), 0.0}});
+  expect_error<ParameterError>(bundled("spot.obj"), {"translation"}, {.translate = {0.0, std::numeric_limits<double>::infinity(), 0.0}});
   // Parameters are checked before the file: a bad scale on a missing file is still a ParameterError.
   expect_error<ParameterError>(bundled("no_such_file.obj"), {"scale"}, {.scale = 0.0});
 }
@@ -685,16 +681,16 @@ TEST(MeshIo, SavedMeshesReloadWithTheSameTrianglesAndRegions) {
     save_mesh(file, mesh);
     const TriangleMesh back = load_mesh(file);
     ASSERT_EQ(back.triangles.size(), mesh.triangles.size()) << name;
-    EXPECT_EQ(back.vertices.size(), mesh.vertices.size()) << name;  // welded again to the same vertices
+    EXPECT_EQ(back.vertices.size(), mesh.vertices.size()) << name;                           // welded again to the same vertices
     EXPECT_NEAR(surface_area(back), surface_area(mesh), 1e-6 * surface_area(mesh)) << name;  // float storage
     EXPECT_NEAR(signed_volume(back), signed_volume(mesh), 1e-6 * std::abs(signed_volume(mesh))) << name;
     if (std::string(name) == "bob.obj") {
       EXPECT_EQ(back.region_names, mesh.region_names);  // OBJ groups keep the regions
     }
   }
-  EXPECT_TRUE(std::none_of(fs::directory_iterator(dir.path()), fs::directory_iterator(),
-                           [](const fs::directory_entry& e) { return e.path().filename().string().rfind(".", 0) == 0; }))
-      << "a temporary file was left behind";
+  EXPECT_TRUE(std::none_of(fs::directory_iterator(dir.path()), fs::directory_iterator(), [](const fs::directory_entry& e) {
+    return e.path().filename().string().rfind(".", 0) == 0;
+  })) << "a temporary file was left behind";
 }
 
 TEST(MeshIo, SaveRefusesUnknownFormatsAndMissingDirectories) {

@@ -5,8 +5,6 @@
 // (1 inside a body, 0 outside, 0 in a cavity) and the boxes' own inside test.
 #include <gtest/gtest.h>
 
-#include "tests/test_support.hpp"
-
 #include <algorithm>
 #include <string>
 #include <vector>
@@ -18,6 +16,7 @@
 #include "geometry/mesh_orientation.hpp"
 #include "geometry/mesh_preparation.hpp"
 #include "geometry/winding_number.hpp"
+#include "tests/test_support.hpp"
 
 namespace nlgeo {
 namespace {
@@ -88,7 +87,8 @@ TEST(MeshOrientation, CavityOfAHollowBallFacesInwardWhateverTheFileSays) {
   for (const bool inner_outward : {true, false}) {
     SCOPED_TRACE(inner_outward ? "cavity written outward" : "both written inward");
     const TriangleMesh shell =
-        inner_outward ? merge({outer, inner}) : merge({reversed(outer, range(0, static_cast<int>(outer.triangles.size()))), reversed(inner, range(0, n_inner))});
+        inner_outward ? merge({outer, inner})
+                      : merge({reversed(outer, range(0, static_cast<int>(outer.triangles.size()))), reversed(inner, range(0, n_inner))});
     const OrientationFix fix = outward_orientation(shell);
     EXPECT_EQ(fix.cavities, 1);
     EXPECT_EQ(fix.reversed_closed_components, 1);
@@ -104,8 +104,9 @@ TEST(MeshOrientation, OverlappingPartsBothFaceOutwardAndNestedBodiesInACavityOut
   const TriangleMesh overlap = merge({tessellate_box({0.0, 0.0, 0.0}, {1.0, 1.0, 1.0}), tessellate_box({0.5, 0.3, 0.4}, {1.5, 1.3, 1.4})});
   EXPECT_FALSE(outward_orientation(overlap).changes_anything());
   // A solid ball inside the cavity of a hollow ball: depth 2, outward.
-  const TriangleMesh nested = merge({tessellate_ball({0.0, 0.0, 0.0}, 1.0, 2), reversed(tessellate_ball({0.0, 0.0, 0.0}, 0.7, 2), range(0, 320)),
-                                     tessellate_ball({0.0, 0.0, 0.0}, 0.3, 2)});
+  const TriangleMesh nested =
+      merge({tessellate_ball({0.0, 0.0, 0.0}, 1.0, 2), reversed(tessellate_ball({0.0, 0.0, 0.0}, 0.7, 2), range(0, 320)),
+             tessellate_ball({0.0, 0.0, 0.0}, 0.3, 2)});
   const OrientationFix fix = outward_orientation(nested);
   EXPECT_FALSE(fix.changes_anything());
   EXPECT_EQ(fix.cavities, 1);
@@ -153,7 +154,8 @@ TEST(EnclosesNothing, OneTriangleASheetAndFacesThatCancelAreRefusedByTheSameRule
       {"one triangle", from(square, {{0, 1, 2}})},
       {"a flat square", from(square, {{0, 1, 2}, {0, 2, 3}})},
       {"two copies of a square, opposite winding, one diagonal", from(square, {{0, 1, 2}, {0, 2, 3}, {2, 1, 0}, {3, 2, 0}})},
-      {"two copies of a square, opposite winding, other diagonals (closed, volume 0)", from(square, {{0, 1, 2}, {0, 2, 3}, {3, 1, 0}, {3, 2, 1}})},
+      {"two copies of a square, opposite winding, other diagonals (closed, volume 0)",
+       from(square, {{0, 1, 2}, {0, 2, 3}, {3, 1, 0}, {3, 2, 1}})},
       {"a tilted flat sheet", from({{0, 0, 0}, {1, 0, 1}, {1, 1, 1.5}, {0, 1, 0.5}}, {{0, 1, 2}, {0, 2, 3}})},
   };
   for (const auto& [what, mesh] : nothing) {
@@ -173,7 +175,8 @@ TEST(EnclosesNothing, OneTriangleASheetAndFacesThatCancelAreRefusedByTheSameRule
   for (std::size_t t = 0; t < bowl.triangles.size(); ++t) {
     const auto& tri = bowl.triangles[t];
     if (bowl.vertices[static_cast<std::size_t>(tri[0])][2] + bowl.vertices[static_cast<std::size_t>(tri[1])][2] +
-            bowl.vertices[static_cast<std::size_t>(tri[2])][2] < 0.0) {
+            bowl.vertices[static_cast<std::size_t>(tri[2])][2] <
+        0.0) {
       lower.triangles.push_back(tri);
       lower.triangle_region.push_back(0);
     }

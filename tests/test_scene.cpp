@@ -68,8 +68,7 @@ std::string input_error_of(const std::string& text) {
 
 bool has(const std::string& message, const std::string& part) { return message.find(part) != std::string::npos; }
 
-#define EXPECT_HAS(message, part) \
-  EXPECT_TRUE(has(message, part)) << "message: " << (message) << "\nexpected: " << (part)
+#define EXPECT_HAS(message, part) EXPECT_TRUE(has(message, part)) << "message: " << (message) << "\nexpected: " << (part)
 
 TEST(Scene, FullSceneLandsInTheStructsWithLengthsResolvedAndDefaultsFilled) {
   const std::string text = R"(# a ball with two regions
@@ -227,9 +226,7 @@ TEST(Scene, DefaultsOfAMinimalScene) {
 }
 
 TEST(Scene, LengthFormsInUnitsOfH) {
-  const auto delta = [](const std::string& text) {
-    return parse(kBall + "delta = " + text + "\n").discretization.delta;
-  };
+  const auto delta = [](const std::string& text) { return parse(kBall + "delta = " + text + "\n").discretization.delta; };
   EXPECT_DOUBLE_EQ(delta("\"h\""), 0.02);
   EXPECT_DOUBLE_EQ(delta("\"2.5h\""), 0.05);
   EXPECT_DOUBLE_EQ(delta("\"1.5 h\""), 0.03);
@@ -241,9 +238,7 @@ TEST(Scene, ShapesReadTheirOwnParameters) {
   const Scene interval = parse("[geometry]\nshape = \"interval\"\nmin = -1\nmax = 1.5\n[discretization]\nh = 0.1\n");
   EXPECT_EQ(interval.geometry.min[0], -1.0);
   EXPECT_EQ(interval.geometry.max[0], 1.5);
-  EXPECT_EQ(
-      parse("[geometry]\nshape = \"interval\"\nmin = [-2]\nmax = [3]\n[discretization]\nh = 0.1\n").geometry.min[0],
-      -2.0);
+  EXPECT_EQ(parse("[geometry]\nshape = \"interval\"\nmin = [-2]\nmax = [3]\n[discretization]\nh = 0.1\n").geometry.min[0], -2.0);
   EXPECT_HAS(error_of("[geometry]\nshape = \"interval\"\nmin = [0, 0, 0]\nmax = 1\n[discretization]\nh = 0.1\n"),
              "scene.toml:3: geometry.min: expected an array of 1 number, got 3 values");
   EXPECT_HAS(error_of("[geometry]\nshape = \"interval\"\nmin = 1\nmax = 1\n[discretization]\nh = 0.1\n"),
@@ -283,8 +278,7 @@ TEST(Scene, MeshPathIsRelativeToTheSceneDirectory) {
   EXPECT_EQ(t.output.dir, std::filesystem::path("out/case"));
 
   const std::string absolute = std::string(NLGEO_SOURCE_DIR "/data/meshes/spot.obj");
-  EXPECT_EQ(parse_scene("[geometry]\nmesh = \"" + absolute + "\"\n[discretization]\nh = 0.02\n", "x.toml", dir.path())
-                .geometry.mesh,
+  EXPECT_EQ(parse_scene("[geometry]\nmesh = \"" + absolute + "\"\n[discretization]\nh = 0.02\n", "x.toml", dir.path()).geometry.mesh,
             absolute);
 }
 
@@ -306,8 +300,7 @@ TEST(Scene, LoadSceneReadsTheFileAndResolvesMeshesNextToIt) {
   EXPECT_EQ(s.output.dir, std::filesystem::path("out/run"));
   EXPECT_THROW(load_scene(dir.path() / "missing.toml"), InputError);
   try {
-    (void)load_scene(
-        dir.write("bad.toml", "[geometry]\nshape = \"ball\"\nradius = 1\n[discretization]\nh = 0.1\nhh = 1\n"));
+    (void)load_scene(dir.write("bad.toml", "[geometry]\nshape = \"ball\"\nradius = 1\n[discretization]\nh = 0.1\nhh = 1\n"));
     FAIL() << "expected a SceneError";
   } catch (const SceneError& e) {
     EXPECT_HAS(std::string(e.what()), (dir.path() / "bad.toml").string() + ":6: discretization.hh: unknown key");
@@ -320,8 +313,7 @@ TEST(Scene, UnknownKeySuggestsTheClosestKeyAndGivesItsLine) {
   EXPECT_HAS(m, "(keys of [discretization]: h, delta, epsilon, kernel");
   const std::string far = error_of(kBall + "zzzzzz = 1\n");
   EXPECT_HAS(far, "scene.toml:8: discretization.zzzzzz: unknown key; remove it or fix the spelling (keys of");
-  EXPECT_HAS(error_of(kProblem + "alhpa = 1\n"),
-             "scene.toml:17: problem.boundary[0].alhpa: unknown key; did you mean 'alpha'?");
+  EXPECT_HAS(error_of(kProblem + "alhpa = 1\n"), "scene.toml:17: problem.boundary[0].alhpa: unknown key; did you mean 'alpha'?");
 }
 
 TEST(Scene, LineNumberIsTheLineOfTheOffendingKey) {
@@ -335,10 +327,8 @@ TEST(Scene, LineNumberIsTheLineOfTheOffendingKey) {
 }
 
 TEST(Scene, UnknownTableOrTopLevelKey) {
-  EXPECT_HAS(error_of(kBall + "[tiem]\nmode = \"steady\"\n"),
-             "scene.toml:8: tiem: unknown table; did you mean 'time'?");
-  EXPECT_HAS(error_of("h = 0.1\n" + kBall),
-             "scene.toml:1: h: unknown key at top level; 'h' is a key of [discretization]");
+  EXPECT_HAS(error_of(kBall + "[tiem]\nmode = \"steady\"\n"), "scene.toml:8: tiem: unknown table; did you mean 'time'?");
+  EXPECT_HAS(error_of("h = 0.1\n" + kBall), "scene.toml:1: h: unknown key at top level; 'h' is a key of [discretization]");
   EXPECT_HAS(error_of(kBall + "[discretization.extra]\nx = 1\n"), "discretization.extra: unknown table");
   EXPECT_HAS(error_of("time = 3\n" + kBall), "scene.toml:1: time: expected a table, got integer 3");
 }
@@ -368,16 +358,13 @@ TEST(Scene, MissingRequiredKeyTellsWhatToAdd) {
              "scene.toml:8: problem.boundary: required: at least one [[problem.boundary]] table");
   EXPECT_HAS(error_of(kBall + "[problem]\n[[problem.boundary]]\ntype = \"robin\"\n"),
              "scene.toml:9: problem.boundary[0].alpha: required key missing");
-  EXPECT_HAS(error_of(kBall + "[problem]\n[[problem.boundary]]\ntype = \"flux\"\n"),
-             "problem.boundary[0].g: required key missing");
+  EXPECT_HAS(error_of(kBall + "[problem]\n[[problem.boundary]]\ntype = \"flux\"\n"), "problem.boundary[0].g: required key missing");
   EXPECT_HAS(error_of(kBall + "[[geometry.region]]\nname = \"a\"\n"), "geometry.region[0].where: required key missing");
 }
 
 TEST(Scene, BadLengthSaysHowToWriteOne) {
   const std::string m = error_of(kBall + "delta = \"3k\"\n");
-  EXPECT_HAS(
-      m,
-      "scene.toml:8: discretization.delta: \"3k\" is not a length; write a number (world units) or \"3h\" (3 times h)");
+  EXPECT_HAS(m, "scene.toml:8: discretization.delta: \"3k\" is not a length; write a number (world units) or \"3h\" (3 times h)");
   EXPECT_HAS(error_of(kBall + "epsilon = \"-2h\"\n"), "discretization.epsilon: \"-2h\" is not a length");
   EXPECT_HAS(error_of(kBall + "epsilon = -0.1\n"), "discretization.epsilon: must be > 0, got -0.1");
   EXPECT_HAS(error_of(kBall + "mu = true\n"), "discretization.mu: expected a length");
@@ -419,16 +406,13 @@ TEST(Scene, ExpressionThatDoesNotParseNamesItsKeyAndLine) {
 TEST(Scene, KappaAndInitialStateMustNotReadTime) {
   EXPECT_HAS(error_of(kProblem.substr(0, kProblem.find("[[")) + "kappa = \"1 + t\"\n[[problem.boundary]]\ng = 0\n"),
              "scene.toml:13: problem.kappa: κ must not depend on time t");
-  EXPECT_HAS(error_of(kProblem + "[time]\nmode = \"transient\"\ninitial = \"x*t\"\n"),
-             "time.initial: the initial state is at t = 0");
-  EXPECT_EQ(parse(kProblem.substr(0, kProblem.find("[[")) + "kappa = \"1 + x\"\n[[problem.boundary]]\ng = \"t*u\"\n")
-                .problem.kappa.text,
+  EXPECT_HAS(error_of(kProblem + "[time]\nmode = \"transient\"\ninitial = \"x*t\"\n"), "time.initial: the initial state is at t = 0");
+  EXPECT_EQ(parse(kProblem.substr(0, kProblem.find("[[")) + "kappa = \"1 + x\"\n[[problem.boundary]]\ng = \"t*u\"\n").problem.kappa.text,
             "1 + x");
 }
 
 TEST(Scene, DgDuOnlyWhenGReadsU) {
-  EXPECT_HAS(error_of(kProblem + "dg_du = \"1\"\n"),
-             "scene.toml:17: problem.boundary[0].dg_du: dg_du is only used when g reads u");
+  EXPECT_HAS(error_of(kProblem + "dg_du = \"1\"\n"), "scene.toml:17: problem.boundary[0].dg_du: dg_du is only used when g reads u");
   const Scene s = parse(kBall + "[problem]\n[[problem.boundary]]\ng = \"u*u\"\ndg_du = \"2*u\"\n");
   EXPECT_EQ(s.problem.boundary[0].dg_du.text, "2*u");
 }
@@ -447,15 +431,11 @@ TEST(Scene, DuplicateRegionsAreAnError) {
   EXPECT_HAS(error_of(kProblem + "\n[[problem.boundary]]\ng = 0\n"),
              "scene.toml:18: problem.boundary[1].region: region \"*\" already has an entry (problem.boundary[0] at "
              "scene.toml:13)");
-  EXPECT_HAS(
-      error_of(kProblem + "[[problem.boundary]]\nregion = \"a\"\ng = 0\n[[problem.boundary]]\nregion = \"a\"\ng = 1\n"),
-      "problem.boundary[2].region: region \"a\" already has an entry");
-  EXPECT_HAS(
-      error_of(kBall +
-               "[[geometry.region]]\nname = \"a\"\nwhere = \"1\"\n[[geometry.region]]\nname = \"a\"\nwhere = \"x\"\n"),
-      "scene.toml:12: geometry.region[1].name: region \"a\" is defined twice (also at scene.toml:9)");
-  EXPECT_HAS(error_of(kBall + "[[geometry.region]]\nname = \"*\"\nwhere = \"1\"\n"),
-             "geometry.region[0].name: \"*\" is reserved");
+  EXPECT_HAS(error_of(kProblem + "[[problem.boundary]]\nregion = \"a\"\ng = 0\n[[problem.boundary]]\nregion = \"a\"\ng = 1\n"),
+             "problem.boundary[2].region: region \"a\" already has an entry");
+  EXPECT_HAS(error_of(kBall + "[[geometry.region]]\nname = \"a\"\nwhere = \"1\"\n[[geometry.region]]\nname = \"a\"\nwhere = \"x\"\n"),
+             "scene.toml:12: geometry.region[1].name: region \"a\" is defined twice (also at scene.toml:9)");
+  EXPECT_HAS(error_of(kBall + "[[geometry.region]]\nname = \"*\"\nwhere = \"1\"\n"), "geometry.region[0].name: \"*\" is reserved");
 }
 
 TEST(Scene, ExactlyOneOfMeshAndShape) {
@@ -483,14 +463,12 @@ TEST(Scene, OutputFieldsNeedWhatTheyShow) {
              "scene.toml:9: output.fields: \"solution\" needs a [problem]");
   EXPECT_HAS(error_of(kBall + "[output]\nfields = [\"kappa\"]\n"), "\"kappa\" needs a [problem]");
   EXPECT_HAS(error_of(kBall + "[output]\nfields = [\"sdf\", \"sdf\"]\n"), "\"sdf\" is listed twice");
-  const Scene s =
-      parse(kBall + "[output]\nfields = [\"sdf\", \"normal\", \"layer\", \"phase\", \"region\", \"closest\"]\n");
+  const Scene s = parse(kBall + "[output]\nfields = [\"sdf\", \"normal\", \"layer\", \"phase\", \"region\", \"closest\"]\n");
   EXPECT_EQ(s.output.fields.size(), 6u);
 }
 
 TEST(Scene, TransientNeedsAProblem) {
-  EXPECT_HAS(error_of(kBall + "[time]\nmode = \"transient\"\n"),
-             "scene.toml:9: time.mode: \"transient\" needs a [problem] to solve");
+  EXPECT_HAS(error_of(kBall + "[time]\nmode = \"transient\"\n"), "scene.toml:9: time.mode: \"transient\" needs a [problem] to solve");
   EXPECT_EQ(parse(kBall + "[time]\nmode = \"steady\"\n").time.mode, "steady");
 }
 
@@ -500,28 +478,26 @@ TEST(Scene, RangesOfSolverAndTimeValues) {
   EXPECT_HAS(error_of(problem + "tolerance = 1.5\n" + boundary), "problem.tolerance: must be < 1");
   EXPECT_HAS(error_of(problem + "tolerance = 0\n" + boundary), "problem.tolerance: must be > 0");
   EXPECT_HAS(error_of(problem + "max_iterations = -1\n" + boundary), "problem.max_iterations: must be >= 0, got -1");
-  EXPECT_HAS(error_of(kProblem + "[time]\ndt = \"fast\"\n"),
-             "time.dt: \"fast\" is not a time step; write a number > 0 or \"auto\"");
+  EXPECT_HAS(error_of(kProblem + "[time]\ndt = \"fast\"\n"), "time.dt: \"fast\" is not a time step; write a number > 0 or \"auto\"");
   EXPECT_HAS(error_of(kProblem + "[time]\ndt = -1\n"), "time.dt: must be > 0");
   EXPECT_HAS(error_of(kProblem + "[time]\nt_end = 0\n"), "time.t_end: must be > 0");
   EXPECT_HAS(error_of(kProblem + "[time]\nsteady_tolerance = -1\n"), "time.steady_tolerance: must be >= 0");
-  EXPECT_HAS(error_of(kProblem + "[time]\noutput_every = 1.0\n"),
-             "time.output_every: expected an integer, got float 1");
+  EXPECT_HAS(error_of(kProblem + "[time]\noutput_every = 1.0\n"), "time.output_every: expected an integer, got float 1");
   EXPECT_EQ(parse(kProblem + "[time]\ndt = 0.001\n").time.dt, 0.001);
   EXPECT_HAS(input_error_of(kBall + "h = 0\n"), "scene.toml:8: TOML syntax error");  // a duplicate key
   // A horizon below h gives no point a neighbour; one that overflows is no length.
   EXPECT_HAS(error_of(kBall + "delta = \"0.5h\"\n"), "discretization.delta: the horizon delta = 0.01 is smaller than h = 0.02");
-  EXPECT_HAS(error_of("[geometry]\nshape = \"ball\"\nradius = 1\n[discretization]\nh = 1e308\n"), "discretization.delta: \"3h\" is not finite");
+  EXPECT_HAS(error_of("[geometry]\nshape = \"ball\"\nradius = 1\n[discretization]\nh = 1e308\n"),
+             "discretization.delta: \"3h\" is not finite");
   EXPECT_HAS(error_of("[geometry]\nshape = \"ball\"\nradius = 1\n[discretization]\nh = -0.1\n"),
              "scene.toml:5: discretization.h: must be > 0, got -0.1");
-  EXPECT_HAS(error_of("[geometry]\nshape = \"ball\"\nradius = 1\n[discretization]\nh = inf\n"),
-             "discretization.h: must be finite");
+  EXPECT_HAS(error_of("[geometry]\nshape = \"ball\"\nradius = 1\n[discretization]\nh = inf\n"), "discretization.h: must be finite");
 }
 
 TEST(Override, NumbersStringsBooleansAndArrays) {
-  const Scene s = parse(kProblem, {"discretization.h=0.01", "discretization.delta=4h",
-                                   "discretization.kernel=\"linear\"", "discretization.cut_cells=false",
-                                   "geometry.center=[1, 2, 3]", "problem.source=x*y", "problem.boundary[0].g = -2.5"});
+  const Scene s = parse(
+      kProblem, {"discretization.h=0.01", "discretization.delta=4h", "discretization.kernel=\"linear\"", "discretization.cut_cells=false",
+                 "geometry.center=[1, 2, 3]", "problem.source=x*y", "problem.boundary[0].g = -2.5"});
   EXPECT_EQ(s.discretization.h, 0.01);
   EXPECT_DOUBLE_EQ(s.discretization.delta, 0.04);  // unquoted "4h" is not TOML: taken as a string
   EXPECT_EQ(s.discretization.kernel, "linear");
@@ -540,8 +516,7 @@ TEST(Override, ArrayOfTablesEntryByIndex) {
   EXPECT_EQ(parse(robin, {"problem.boundary[0].alpha=3"}).problem.boundary[0].alpha, 3.0);
   const std::string m = error_of(robin, {"problem.boundary[1].alpha=3"});
   EXPECT_HAS(m, "--set: problem.boundary[1]: index out of range: there is 1 [[problem.boundary]] table (index 0)");
-  EXPECT_HAS(error_of(kBall, {"problem.boundary[0].g=1"}),
-             "--set: problem.boundary: there is no [[problem.boundary]] table");
+  EXPECT_HAS(error_of(kBall, {"problem.boundary[0].g=1"}), "--set: problem.boundary: there is no [[problem.boundary]] table");
   EXPECT_HAS(error_of(robin, {"problem.boundary[x].alpha=3"}), "--set: \"problem.boundary[x].alpha\": bad index");
   EXPECT_HAS(error_of(robin, {"problem.boundary[0].alpha=0"}), "--set: problem.boundary[0].alpha: must be > 0");
 }
@@ -557,8 +532,7 @@ TEST(Override, CreatesMissingTables) {
 TEST(Override, ErrorsAreReportedAtSet) {
   EXPECT_HAS(error_of(kBall, {"discretization.hh=0.1"}), "--set: discretization.hh: unknown key; did you mean 'h'?");
   EXPECT_HAS(error_of(kBall, {"tme.mode=steady"}), "--set: tme: unknown table; did you mean 'time'?");
-  EXPECT_HAS(error_of(kBall, {"discretization.h=abc"}),
-             "--set: discretization.h: expected a number, got string \"abc\"");
+  EXPECT_HAS(error_of(kBall, {"discretization.h=abc"}), "--set: discretization.h: expected a number, got string \"abc\"");
   EXPECT_HAS(error_of(kBall, {"discretization.delta=3k"}), "--set: discretization.delta: \"3k\" is not a length");
   EXPECT_HAS(error_of(kBall, {"discretization.h"}), "--set: \"discretization.h\": expected key=value");
   EXPECT_HAS(error_of(kBall, {"discretization.h.x=1"}), "--set: discretization.h: is float 0.02, not a table");

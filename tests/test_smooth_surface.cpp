@@ -61,8 +61,8 @@ TEST(SmoothSurface, ACadTessellationDoesNotBulge) {
 }
 
 TEST(SmoothSurface, NeighbouringPatchesMeetWithoutCracks) {
-  for (const TriangleMesh& mesh : {tessellate_torus({0.0, 0.0, 0.0}, {0.0, 0.0, 1.0}, 1.0, 0.4, 48, 16), load_mesh(nlgeo_test::bundled("spot.obj")),
-                                   tessellate_cylinder({0.0, 0.0, 0.0}, 0.5, 0.6, 32)}) {
+  for (const TriangleMesh& mesh : {tessellate_torus({0.0, 0.0, 0.0}, {0.0, 0.0, 1.0}, 1.0, 0.4, 48, 16),
+                                   load_mesh(nlgeo_test::bundled("spot.obj")), tessellate_cylinder({0.0, 0.0, 0.0}, 0.5, 0.6, 32)}) {
     const ExactDistance exact(mesh);
     const SmoothSurface smooth(mesh, exact, 30.0);
     EXPECT_GT(smooth.max_deviation(), 1e-4);
@@ -97,7 +97,8 @@ TEST(SmoothSurface, NeighbouringPatchesMeetWithoutCracks) {
 // orders of its construction (distance 4 with exact normals, ≥ 3 with fitted ones; normals ≥ 2;
 // curvature 2; volume 4) where the polyhedron gives 2, 1, ≤ 1 and 2, and is far closer already.
 TEST(SmoothSurface, ConvergesToTheTrueShapeFasterThanThePolyhedron) {
-  for (const auto& [shape, coarse] : std::vector<std::pair<std::string, int>>{{"ball", 8}, {"ellipsoid", 8}, {"torus", 16}, {"cylinder", 8}}) {
+  for (const auto& [shape, coarse] :
+       std::vector<std::pair<std::string, int>>{{"ball", 8}, {"ellipsoid", 8}, {"torus", 16}, {"cylinder", 8}}) {
     const std::vector<SurfaceRecord> r = surface_study(shape, {coarse, 2 * coarse}, 8000);
     ASSERT_EQ(r.size(), 2U);
     const SurfaceErrors& flat = r[1].flat;
@@ -118,11 +119,11 @@ TEST(SmoothSurface, ConvergesToTheTrueShapeFasterThanThePolyhedron) {
 // surface with its own normals (u* exact for it): second order (measured 2.10 for the ellipsoid,
 // 1.71 and 2.23 for the cylinder, whose crease rims split the layer).
 TEST(SmoothSurface, AManufacturedProblemConvergesOnItAtSecondOrder) {
-  const auto ellipsoid = verify_mesh(tessellate_ellipsoid({0.0, 0.0, 0.0}, {0.5, 0.35, 0.25}, 16), "ellipsoid", "surface", "consistent",
-                                     {1.0 / 16, 1.0 / 24});
+  const auto ellipsoid =
+      verify_mesh(tessellate_ellipsoid({0.0, 0.0, 0.0}, {0.5, 0.35, 0.25}, 16), "ellipsoid", "surface", "consistent", {1.0 / 16, 1.0 / 24});
   EXPECT_GT(ellipsoid[1].order_l2, 1.7) << ellipsoid[0].l2 << " -> " << ellipsoid[1].l2;
-  const auto cylinder = verify_mesh(tessellate_cylinder({0.0, 0.0, 0.0}, 0.4, 0.4, 64), "cylinder", "surface", "consistent",
-                                    {1.0 / 16, 1.0 / 32});
+  const auto cylinder =
+      verify_mesh(tessellate_cylinder({0.0, 0.0, 0.0}, 0.4, 0.4, 64), "cylinder", "surface", "consistent", {1.0 / 16, 1.0 / 32});
   EXPECT_GT(cylinder[1].order_l2, 1.6) << cylinder[0].l2 << " -> " << cylinder[1].l2;
   EXPECT_LT(cylinder[1].l2, 3e-4);
 }

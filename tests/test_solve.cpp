@@ -4,9 +4,6 @@
 // "nlgeo: error:" line naming file, line and key; exit 1; nothing left in the output directory),
 // including an interrupted run.
 #include <gtest/gtest.h>
-
-#include "tests/test_support.hpp"
-
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -28,13 +25,13 @@
 #include "apps/scene.hpp"
 #include "geometry/analytic_shapes.hpp"
 #include "geometry/mesh_io.hpp"
+#include "tests/test_support.hpp"
 
 extern char** environ;
 
 namespace {
 
 namespace fs = std::filesystem;
-using nlohmann::json;
 using nlgeo_test::bundled;
 using nlgeo_test::joined;
 using nlgeo_test::lines_of;
@@ -43,6 +40,7 @@ using nlgeo_test::read_bytes;
 using nlgeo_test::run_nlgeo;
 using nlgeo_test::RunResult;
 using nlgeo_test::TempDir;
+using nlohmann::json;
 
 fs::path scene_file(const std::string& name) { return fs::path(NLGEO_SOURCE_DIR) / "data" / "scenes" / name; }
 
@@ -127,7 +125,7 @@ TEST(SolveScenes, ManufacturedSolutionOnAMeshConvergesUnderRefinement) {
     ASSERT_EQ(r.exit_code, 0) << r.err;
     const json rep = report_of(dir);
     l2.push_back(rep["errors"]["l2"].get<double>());
-    EXPECT_EQ(stage(rep, "closest-points")["status"], "run");  // g = ∇u*·n varies along Γ
+    EXPECT_EQ(stage(rep, "closest-points")["status"], "run");    // g = ∇u*·n varies along Γ
     EXPECT_LE(rep["solver"]["outer_iterations"].get<int>(), 3);  // g is linear in u: Newton is exact
   }
   const double order = std::log(l2[0] / l2[1]) / std::log(0.05 / 0.04);
@@ -156,7 +154,7 @@ TEST(SolveScenes, TwoRegionPartReportsBalancedFluxPerRegion) {
   }
   EXPECT_NEAR(outside, -0.01 * area_outside, 0.05 * 0.01 * area_outside);
   EXPECT_EQ(stage(rep, "closest-points")["status"], "run");  // data differ by region
-  EXPECT_GT(stage(rep, "points")["fixed"].get<long>(), 0);    // the collar inside the holes
+  EXPECT_GT(stage(rep, "points")["fixed"].get<long>(), 0);   // the collar inside the holes
   EXPECT_EQ(read_vtk(dir.path() / "out" / "solution.vti", "region")["array"]["data_type"], "int");
 }
 
@@ -212,16 +210,18 @@ TEST(SolveScenes, SmoothNormalsMakeMeshDataInsensitiveToHowTheGridMeetsTheFacets
   const TempDir dir("solve-normals");
   const fs::path mesh = dir.path() / "torus.obj";
   nlgeo::save_mesh(mesh, nlgeo::tessellate_torus({0.0, 0.0, 0.0}, {0.0, 1.0, 0.0}, 1.0, 0.25, 192, 48));
-  const fs::path scene = dir.write("torus.toml", "[geometry]\nmesh = \"" + mesh.string() +
-                                                     "\"\n[discretization]\nh = 0.04\n[problem]\n"
-                                                     "source = \"4*sin(2*x) + 9*z*cos(3*y)\"\nexact = \"sin(2*x) + z*cos(3*y) + x*y\"\n"
-                                                     "[[problem.boundary]]\ng = \"(2*cos(2*x) + y)*nx + (-3*z*sin(3*y) + x)*ny + cos(3*y)*nz\"\n");
+  const fs::path scene =
+      dir.write("torus.toml", "[geometry]\nmesh = \"" + mesh.string() +
+                                  "\"\n[discretization]\nh = 0.04\n[problem]\n"
+                                  "source = \"4*sin(2*x) + 9*z*cos(3*y)\"\nexact = \"sin(2*x) + z*cos(3*y) + x*y\"\n"
+                                  "[[problem.boundary]]\ng = \"(2*cos(2*x) + y)*nx + (-3*z*sin(3*y) + x)*ny + cos(3*y)*nz\"\n");
   std::vector<double> smooth, face;
   for (const char* shift : {"[0, 0, 0]", "[0.01, 0.01, 0.01]", "[0.02, 0, 0.02]"}) {
     for (const char* normals : {"smooth", "face"}) {
       const TempDir run("solve-normals-run");
-      const RunResult r = solve(run, scene, {"--set", std::string("geometry.translate=") + shift, "--set", std::string("geometry.normals=") + normals,
-                                             "--set", "geometry.surface=\"flat\""});  // the polyhedron's normals, both ways
+      const RunResult r = solve(run, scene,
+                                {"--set", std::string("geometry.translate=") + shift, "--set", std::string("geometry.normals=") + normals,
+                                 "--set", "geometry.surface=\"flat\""});  // the polyhedron's normals, both ways
       ASSERT_EQ(r.exit_code, 0) << r.err;
       (std::string(normals) == "smooth" ? smooth : face).push_back(report_of(run)["errors"]["l2"].get<double>());
     }
@@ -241,7 +241,8 @@ TEST(SolveScenes, SurfaceThatEnclosesNothingIsRefused) {
 
 TEST(SolveScenes, TransientRunWritesATimeSeries) {
   const TempDir dir("solve-transient");
-  const RunResult r = solve(dir, scene_file("transient_torus.toml"), {"--set", "discretization.h=0.06", "--set", "discretization.delta=2.5h"});
+  const RunResult r =
+      solve(dir, scene_file("transient_torus.toml"), {"--set", "discretization.h=0.06", "--set", "discretization.delta=2.5h"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json rep = report_of(dir);
   EXPECT_EQ(stage(rep, "time-series")["status"], "run");
@@ -272,7 +273,8 @@ TEST(SolveScenes, EveryBoundaryExpressionReadsTheNormal) {
   const std::string dn = "(2*cos(2*x) + y)*nx + (-3*z*sin(3*y) + x)*ny + cos(3*y)*nz";
   auto scene = [&](const std::string& u_inf) {
     return "[geometry]\nshape = \"ball\"\nradius = 0.5\n[discretization]\nh = 0.0625\n[problem]\nsource = \"4*sin(2*x) + 9*z*cos(3*y)\"\n"
-           "exact = \"" + ustar + "\"\n[[problem.boundary]]\ntype = \"robin\"\nalpha = 1\nu_inf = \"" + u_inf + "\"\n";
+           "exact = \"" +
+           ustar + "\"\n[[problem.boundary]]\ntype = \"robin\"\nalpha = 1\nu_inf = \"" + u_inf + "\"\n";
   };
   ASSERT_EQ(solve(dir, dir.write("normal.toml", scene(ustar + " + " + dn)), {}).exit_code, 0);
   const double l2 = report_of(dir)["errors"]["l2"];
@@ -281,8 +283,9 @@ TEST(SolveScenes, EveryBoundaryExpressionReadsTheNormal) {
   EXPECT_GT(report_of(dir)["errors"]["l2"].get<double>(), 20.0 * l2);
   // A fixed value may read the normal of its collar point's closest boundary point too.
   const TempDir value_dir("solve-normal-value");
-  const std::string value_scene = "[geometry]\nshape = \"ball\"\nradius = 0.5\n[discretization]\nh = 0.0625\n[problem]\n"
-                                  "[[problem.boundary]]\ntype = \"value\"\nvalue = \"nz > 0 ? 1 : 0\"\n[output]\nfields = [\"solution\"]\n";
+  const std::string value_scene =
+      "[geometry]\nshape = \"ball\"\nradius = 0.5\n[discretization]\nh = 0.0625\n[problem]\n"
+      "[[problem.boundary]]\ntype = \"value\"\nvalue = \"nz > 0 ? 1 : 0\"\n[output]\nfields = [\"solution\"]\n";
   ASSERT_EQ(solve(value_dir, value_dir.write("value.toml", value_scene), {}).exit_code, 0);
   const json sol = read_vtk(value_dir.path() / "out" / "solution.vti", "solution");
   EXPECT_LT(sol["array"]["min"].get<double>(), 0.1);
@@ -299,8 +302,9 @@ const std::string kBall = "[geometry]\nshape = \"ball\"\nradius = 0.5\n[discreti
 
 TEST(SolveScenes, FaceSplitIsASceneKeyAndOnByDefault) {
   // A box, Robin cooling: the layer is split by face near its edges unless the scene says not.
-  const std::string box = "[geometry]\nshape = \"box\"\nmin = [0, 0, 0]\nmax = [1, 0.8, 0.7]\n[discretization]\nh = 0.0625\n"
-                          "[problem]\nsource = 1\n[[problem.boundary]]\ntype = \"robin\"\nalpha = 1\n";
+  const std::string box =
+      "[geometry]\nshape = \"box\"\nmin = [0, 0, 0]\nmax = [1, 0.8, 0.7]\n[discretization]\nh = 0.0625\n"
+      "[problem]\nsource = 1\n[[problem.boundary]]\ntype = \"robin\"\nalpha = 1\n";
   std::vector<long> terms;
   for (const char* split : {"true", "false"}) {
     const TempDir dir("solve-face-split");
@@ -344,7 +348,8 @@ TEST(Planner, OutputsDecideWhatRunsNotTheProblemAlone) {
   const auto solution = nlgeo::app::make_plan(scene_text(kBall + problem));
   for (const auto& s : system_stages) EXPECT_TRUE(solution.stage(s).run) << s;
   for (const auto& s : solution_stages) EXPECT_TRUE(solution.stage(s).run) << s;
-  const auto transient = nlgeo::app::make_plan(scene_text(kBall + problem + "[time]\nmode = \"transient\"\n", {"output.fields=[\"kappa\"]"}));
+  const auto transient =
+      nlgeo::app::make_plan(scene_text(kBall + problem + "[time]\nmode = \"transient\"\n", {"output.fields=[\"kappa\"]"}));
   EXPECT_FALSE(transient.stage("time-stepping").run);
   EXPECT_FALSE(transient.stage("time-series").run);
 }
@@ -352,14 +357,15 @@ TEST(Planner, OutputsDecideWhatRunsNotTheProblemAlone) {
 TEST(SolveReport, ASceneAskedOnlyForTheDistanceRunsAsAGeometryOnlyScene) {
   const TempDir dir("solve-outputs");
   const std::string mesh = "[geometry]\nmesh = \"" + bundled("bob_small.ply").string() + "\"\n[discretization]\nh = 0.05\n";
-  const fs::path with_problem =
-      dir.write("p.toml", mesh + "[problem]\nsource = 1\n[[problem.boundary]]\ntype = \"robin\"\nalpha = 1\n[output]\nfields = [\"sdf\"]\n");
+  const fs::path with_problem = dir.write(
+      "p.toml", mesh + "[problem]\nsource = 1\n[[problem.boundary]]\ntype = \"robin\"\nalpha = 1\n[output]\nfields = [\"sdf\"]\n");
   ASSERT_EQ(solve(dir, with_problem, {}).exit_code, 0);
   const json a = report_of(dir);
   const fs::path geometry_only = dir.write("g.toml", mesh + "[output]\nfields = [\"sdf\"]\n");
   ASSERT_EQ(solve(dir, geometry_only, {}).exit_code, 0);
   const json b = report_of(dir);
-  for (std::size_t i = 0; i < a["stages"].size(); ++i) EXPECT_EQ(a["stages"][i]["status"], b["stages"][i]["status"]) << a["stages"][i].dump();
+  for (std::size_t i = 0; i < a["stages"].size(); ++i)
+    EXPECT_EQ(a["stages"][i]["status"], b["stages"][i]["status"]) << a["stages"][i].dump();
   EXPECT_EQ(stage(a, "signed-distance")["band_nodes"], stage(b, "signed-distance")["band_nodes"]);
   EXPECT_FALSE(a.contains("solver"));
   EXPECT_TRUE(fs::exists(dir.path() / "out" / "geometry.vti"));
@@ -406,9 +412,11 @@ TEST(Planner, BandIsAsWideAsItsWidestReaderPlusTwoVoxels) {
   EXPECT_NEAR(nlgeo::app::make_plan(scene_text(kBall + problem)).band_half_width, 8 * 0.05, 1e-12);
   EXPECT_NEAR(nlgeo::app::make_plan(scene_text(kBall + "tangential_correction = false\n" + problem)).band_half_width, 5 * 0.05, 1e-12);
   // A kernel layer of support εσ = 2 · 0.25 beyond δ.
-  EXPECT_NEAR(nlgeo::app::make_plan(scene_text(kBall + "layer = \"kernel\"\nepsilon = 0.25\nsigma = 2\n" + problem)).band_half_width, 0.5 + 0.1, 1e-12);
+  EXPECT_NEAR(nlgeo::app::make_plan(scene_text(kBall + "layer = \"kernel\"\nepsilon = 0.25\nsigma = 2\n" + problem)).band_half_width,
+              0.5 + 0.1, 1e-12);
   // vc-nonlocal: layer depth plus μ = δ.
-  EXPECT_NEAR(nlgeo::app::make_plan(scene_text(kBall + "tangential_correction = false\n" + problem, {"problem.formulation=vc-nonlocal"})).band_half_width,
+  EXPECT_NEAR(nlgeo::app::make_plan(scene_text(kBall + "tangential_correction = false\n" + problem, {"problem.formulation=vc-nonlocal"}))
+                  .band_half_width,
               0.3 + 0.1, 1e-12);
 }
 
@@ -456,7 +464,7 @@ TEST(SolveReport, PureNeumannBalanceIsZeroUpToTheSolvabilityConstant) {
   const json rep = report_of(dir);
   const double c = rep["neumann_c"], layer_sum = rep["layer_sum"];
   EXPECT_NEAR(c * layer_sum, rep["flux"]["*"].get<double>(), 1e-12 * layer_sum);  // c = Σζg / Σζ
-  EXPECT_NEAR(c, 1.0, 1e-12);                                                       // g ≡ 1
+  EXPECT_NEAR(c, 1.0, 1e-12);                                                     // g ≡ 1
   EXPECT_NEAR(rep["balance"]["net"].get<double>(), 0.0, 1e-12);
   EXPECT_NE(rep["balance"]["note"].get<std::string>().find("pure Neumann"), std::string::npos);
 }
@@ -465,7 +473,8 @@ TEST(SolveReport, ResultsDoNotDependOnTheThreadCount) {
   std::string vti[2];
   for (int threads : {1, 2}) {
     const TempDir dir("solve-threads");
-    const RunResult r = solve(dir, scene_file("spot_cooling.toml"), {"--set", "discretization.h=0.05", "--threads", std::to_string(threads)});
+    const RunResult r =
+        solve(dir, scene_file("spot_cooling.toml"), {"--set", "discretization.h=0.05", "--threads", std::to_string(threads)});
     ASSERT_EQ(r.exit_code, 0) << r.err;
     vti[threads - 1] = read_bytes(dir.path() / "out" / "solution.vti");
   }
@@ -521,8 +530,10 @@ TEST(SolveBadInput, SceneErrorsNameFileLineAndKeyAndWriteNothing) {
   const fs::path scene = dir.write("scene.toml", kBall);
   expect_refusal(dir, solve(dir, scene, {"--set", "discretization.hh=1"}), {"--set", "discretization.hh", "unknown key"});
   // The facets' normals on a surface that curves them: contradictory, refused with the way out.
-  expect_refusal(dir, solve(dir, scene_file("manufactured_torus.toml"), {"--set", "geometry.surface=\"smooth\"", "--set", "geometry.normals=\"face\""}),
-                 {"geometry.normals", "surface = \"flat\""});
+  expect_refusal(
+      dir,
+      solve(dir, scene_file("manufactured_torus.toml"), {"--set", "geometry.surface=\"smooth\"", "--set", "geometry.normals=\"face\""}),
+      {"geometry.normals", "surface = \"flat\""});
   // An error found after the output directory was made (the region names need the geometry)
   // removes the directory it created.
   const fs::path lid = dir.write("lid.toml", kBall + "[problem]\n[[problem.boundary]]\nregion = \"lid\"\ng = 0\n");
@@ -550,13 +561,15 @@ TEST(SolveBadInput, WallThinnerThanTheHorizonIsWarnedWithTheNumbers) {
     for (int k = 0; k < 8; ++k)
       obj += "v " + std::to_string(k & 1 ? x1 : x0) + " " + std::to_string(k & 2 ? y1 : y0) + " " + std::to_string(k & 4 ? z1 : z0) + "\n";
     const auto& f = nlgeo_test::kBoxTriangles;
-    for (const auto& t : f) obj += "f " + std::to_string(base + t[0] + 1) + " " + std::to_string(base + t[1] + 1) + " " + std::to_string(base + t[2] + 1) + "\n";
+    for (const auto& t : f)
+      obj += "f " + std::to_string(base + t[0] + 1) + " " + std::to_string(base + t[1] + 1) + " " + std::to_string(base + t[2] + 1) + "\n";
   };
   box(0, 0, 0, 1, 1, 1, 0);
   box(1.2, 0.2, 0.45, 2.0, 0.8, 0.55, 8);  // a separate fin, 0.1 thick
   const fs::path mesh = dir.write("fin.obj", obj);
-  const fs::path scene = dir.write("fin.toml", "[geometry]\nmesh = \"" + mesh.string() +
-                                                   "\"\n[discretization]\nh = 0.02\n[problem]\nsource = 1\n[[problem.boundary]]\ntype = \"robin\"\nalpha = 1\n");
+  const fs::path scene = dir.write(
+      "fin.toml", "[geometry]\nmesh = \"" + mesh.string() +
+                      "\"\n[discretization]\nh = 0.02\n[problem]\nsource = 1\n[[problem.boundary]]\ntype = \"robin\"\nalpha = 1\n");
   const RunResult r = solve(dir, scene, {});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json rep = report_of(dir);
@@ -573,9 +586,10 @@ TEST(SolveBadInput, LayerThatMissesTheSurfaceAreaIsWarnedWithTheNumbers) {
   // The paper's kernel layer of width ε = 3h on a tube of radius 0.25 without the Jacobian: its
   // mean depth ε/2 shrinks the area it carries by ~ε/(2r).
   const TempDir dir("solve-layer");
-  const fs::path scene = dir.write("torus.toml", "[geometry]\nshape = \"torus\"\nmajor_radius = 1\nminor_radius = 0.25\n"
-                                                     "[discretization]\nh = 0.04\nlayer = \"kernel\"\nlayer_kernel = \"smooth\"\n"
-                                                     "[problem]\nsource = 1\n[[problem.boundary]]\ntype = \"robin\"\nalpha = 1\n");
+  const fs::path scene = dir.write("torus.toml",
+                                   "[geometry]\nshape = \"torus\"\nmajor_radius = 1\nminor_radius = 0.25\n"
+                                   "[discretization]\nh = 0.04\nlayer = \"kernel\"\nlayer_kernel = \"smooth\"\n"
+                                   "[problem]\nsource = 1\n[[problem.boundary]]\ntype = \"robin\"\nalpha = 1\n");
   const RunResult r = solve(dir, scene, {});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json rep = report_of(dir);
@@ -587,9 +601,10 @@ TEST(SolveBadInput, LayerThatMissesTheSurfaceAreaIsWarnedWithTheNumbers) {
   EXPECT_LT(rel, -0.05);
   // The default layer carries the area to within a few percent: no warning.
   const TempDir quiet("solve-layer-default");
-  const fs::path plain = quiet.write("torus.toml", "[geometry]\nshape = \"torus\"\nmajor_radius = 1\nminor_radius = 0.25\n"
-                                                       "[discretization]\nh = 0.04\n[problem]\nsource = 1\n[[problem.boundary]]\n"
-                                                       "type = \"robin\"\nalpha = 1\n");
+  const fs::path plain = quiet.write("torus.toml",
+                                     "[geometry]\nshape = \"torus\"\nmajor_radius = 1\nminor_radius = 0.25\n"
+                                     "[discretization]\nh = 0.04\n[problem]\nsource = 1\n[[problem.boundary]]\n"
+                                     "type = \"robin\"\nalpha = 1\n");
   ASSERT_EQ(solve(quiet, plain, {}).exit_code, 0);
   EXPECT_TRUE(report_of(quiet)["warnings"].empty()) << report_of(quiet)["warnings"].dump();
 }
@@ -597,9 +612,10 @@ TEST(SolveBadInput, LayerThatMissesTheSurfaceAreaIsWarnedWithTheNumbers) {
 /// A run of Example 3 that steps until it is stopped (no steady stop, t_end far away), its
 /// stderr going to `err`; returns once it is stepping and has staged a few frames.
 pid_t start_endless_run(const fs::path& out, const fs::path& err) {
-  const std::string command = "exec " + nlgeo_test::shell_quote(NLGEO_BINARY) + " solve " + nlgeo_test::shell_quote(scene_file("paper_example3.toml").string()) +
-                              " --out " + nlgeo_test::shell_quote(out.string()) +
-                              " --set time.t_end=1e9 --set time.steady_tolerance=0 --set time.output_every=0 2>" + nlgeo_test::shell_quote(err.string());
+  const std::string command =
+      "exec " + nlgeo_test::shell_quote(NLGEO_BINARY) + " solve " + nlgeo_test::shell_quote(scene_file("paper_example3.toml").string()) +
+      " --out " + nlgeo_test::shell_quote(out.string()) +
+      " --set time.t_end=1e9 --set time.steady_tolerance=0 --set time.output_every=0 2>" + nlgeo_test::shell_quote(err.string());
   // exec, so that the signal reaches nlgeo itself, not only the shell
   const char* argv[] = {"/bin/sh", "-c", command.c_str(), nullptr};
   pid_t pid = 0;
@@ -613,7 +629,8 @@ pid_t start_endless_run(const fs::path& out, const fs::path& err) {
 
 TEST(SolveBadInput, InterruptedRunExitsNonZeroAndLeavesNothing) {
   // SIGTERM (a batch system's stop, `kill`) is handled like Ctrl-C; the exit code says which.
-  for (const auto& [signal, code, words] : {std::tuple{SIGINT, 130, "interrupted by Ctrl-C"}, std::tuple{SIGTERM, 143, "interrupted by SIGTERM"}}) {
+  for (const auto& [signal, code, words] :
+       {std::tuple{SIGINT, 130, "interrupted by Ctrl-C"}, std::tuple{SIGTERM, 143, "interrupted by SIGTERM"}}) {
     SCOPED_TRACE(words);
     const TempDir dir("solve-interrupt");
     const fs::path out = dir.path() / "out", err = dir.path() / "stderr.txt";

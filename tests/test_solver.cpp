@@ -25,7 +25,9 @@ BoundaryCondition robin_for_u_star(const AnalyticShape& shape, double alpha) {
   BoundaryCondition bc;
   bc.kind = BoundaryKind::robin;
   bc.alpha = alpha;
-  bc.ambient = [&shape, alpha](const Vec3& p, const Vec3&, double) { return u_star(p) + dot(grad_u_star(p), shape.query(p).normal) / alpha; };
+  bc.ambient = [&shape, alpha](const Vec3& p, const Vec3&, double) {
+    return u_star(p) + dot(grad_u_star(p), shape.query(p).normal) / alpha;
+  };
   return bc;
 }
 
@@ -191,9 +193,9 @@ TEST(Solver, PureNeumannReportsTheSolvabilityConstant) {
     previous_c = std::abs(sol.report.neumann_c);
     EXPECT_LT(l2_error(sys, sol.u, true), 3e-3);
     const Diagnostics dg = diagnose(sys, sol.u, 0.0, sol.report.neumann_c);
-    EXPECT_NEAR(dg.mass, 0.0, 1e-12);  // mean 0
+    EXPECT_NEAR(dg.mass, 0.0, 1e-12);                 // mean 0
     EXPECT_GT(std::abs(sol.report.neumann_c), 1e-8);  // a real correction, not round-off
-    EXPECT_NEAR(dg.balance, 0.0, 1e-12);  // sources + fluxes − c Σ ζ^b = 0 (each term is O(1))
+    EXPECT_NEAR(dg.balance, 0.0, 1e-12);              // sources + fluxes − c Σ ζ^b = 0 (each term is O(1))
     SolverOptions mass;
     mass.nullspace = NullspaceChoice::mass;
     mass.nullspace_value = 2.5;
@@ -336,7 +338,9 @@ TEST(Transient, ImplicitSchemesReachTheSteadyStateAndHaveTheirOrders) {
   ProblemSpec spec = disc_spec(1.0 / 16);
   const BoundaryCondition steady_bc = robin_for_u_star(*disc, 1.0);
   BoundaryCondition bc = steady_bc;
-  bc.ambient = [steady_bc](const Vec3& p, const Vec3& n, double t) { return (1.0 + 0.5 * std::sin(2.0 * t)) * steady_bc.ambient(p, n, 0.0); };
+  bc.ambient = [steady_bc](const Vec3& p, const Vec3& n, double t) {
+    return (1.0 + 0.5 * std::sin(2.0 * t)) * steady_bc.ambient(p, n, 0.0);
+  };
   spec.boundary = {bc};
   spec.source = [](const Vec3& x, double t) { return (1.0 + 0.5 * std::sin(2.0 * t)) * minus_laplacian_u_star(x, 0.0); };
   const System sys = build_system(analytic_domain(*disc), spec);

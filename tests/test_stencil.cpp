@@ -108,9 +108,12 @@ TEST(Stencil, EveryKernelsPlainQuadratureMissesTheDiffusionCoefficientAtDeltaThr
 }
 
 TEST(Stencil, RejectsAHorizonWithoutNeighbours) {
-  EXPECT_THROW(build_stencil({.dimension = 3, .spacing = 0.1, .horizon = 0.05, .moment_correction = true}, constant_zeta(3)), ParameterError);
-  EXPECT_THROW(build_stencil({.dimension = 4, .spacing = 0.1, .horizon = 0.3, .moment_correction = true}, constant_zeta(3)), ParameterError);
-  EXPECT_THROW(build_stencil({.dimension = 2, .spacing = 0.0, .horizon = 0.3, .moment_correction = true}, constant_zeta(2)), ParameterError);
+  EXPECT_THROW(build_stencil({.dimension = 3, .spacing = 0.1, .horizon = 0.05, .moment_correction = true}, constant_zeta(3)),
+               ParameterError);
+  EXPECT_THROW(build_stencil({.dimension = 4, .spacing = 0.1, .horizon = 0.3, .moment_correction = true}, constant_zeta(3)),
+               ParameterError);
+  EXPECT_THROW(build_stencil({.dimension = 2, .spacing = 0.0, .horizon = 0.3, .moment_correction = true}, constant_zeta(2)),
+               ParameterError);
 }
 
 }  // namespace

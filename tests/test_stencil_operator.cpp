@@ -354,8 +354,8 @@ TEST(StencilOperator, ConservesMassToRoundOffWithReducedVolumes) {
       EXPECT_LT(std::abs(op.mass_of_apply(u)), 1e-13 * scale) << "d = " << d << (variable ? ", variable kappa" : "");
       // diag(V) A is symmetric (A itself is not once volumes differ).
       const SparseRowMatrix a = op.assemble();
-      const SparseRowMatrix va = Eigen::Map<const Eigen::VectorXd>(b.points.volume.data(), static_cast<Eigen::Index>(b.points.size()))
-                                     .asDiagonal() * a;
+      const SparseRowMatrix va =
+          Eigen::Map<const Eigen::VectorXd>(b.points.volume.data(), static_cast<Eigen::Index>(b.points.size())).asDiagonal() * a;
       const SparseRowMatrix vat = va.transpose();
       EXPECT_LT((va - vat).norm(), 1e-14 * va.norm()) << "d = " << d;
     }
@@ -395,7 +395,8 @@ TEST(StencilOperator, DiagonalEqualsTheAssembledDiagonal) {
     const std::vector<double> d = op.diagonal();
     ASSERT_EQ(d.size(), b.points.size());
     std::int64_t mismatches = 0;
-    for (std::size_t i = 0; i < d.size(); ++i) mismatches += a.coeff(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(i)) == d[i] ? 0 : 1;
+    for (std::size_t i = 0; i < d.size(); ++i)
+      mismatches += a.coeff(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(i)) == d[i] ? 0 : 1;
     EXPECT_EQ(mismatches, 0) << (variable ? "variable kappa" : "kappa = 1");
     EXPECT_LT(*std::max_element(d.begin(), d.end()), 0.0);
   }

@@ -2,7 +2,6 @@
 #pragma once
 
 #include <gtest/gtest.h>
-
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -19,7 +18,8 @@
 namespace nlgeo_test {
 
 /// The 12 outward triangles of a box over its corners k = x + 2y + 4z (bit set: the max side).
-inline constexpr int kBoxTriangles[12][3] = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4}, {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
+inline constexpr int kBoxTriangles[12][3] = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
+                                             {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
 
 /// Concatenates meshes into one (one region "surface"), keeping each as its own component.
 inline nlgeo::TriangleMesh merge(const std::vector<nlgeo::TriangleMesh>& parts) {
@@ -37,9 +37,7 @@ inline nlgeo::TriangleMesh merge(const std::vector<nlgeo::TriangleMesh>& parts) 
 }
 
 /// A mesh of data/meshes/ (NLGEO_SOURCE_DIR is set by tests/CMakeLists.txt).
-inline std::filesystem::path bundled(const std::string& name) {
-  return std::filesystem::path(NLGEO_SOURCE_DIR) / "data" / "meshes" / name;
-}
+inline std::filesystem::path bundled(const std::string& name) { return std::filesystem::path(NLGEO_SOURCE_DIR) / "data" / "meshes" / name; }
 
 /// The whole file as bytes (empty when it cannot be read).
 inline std::string read_bytes(const std::filesystem::path& path) {
@@ -103,7 +101,8 @@ inline RunResult run_nlgeo(const std::filesystem::path& cwd, const std::vector<s
   const std::string tag = std::to_string(::getpid()) + "-" + std::to_string(counter.fetch_add(1));
   const std::filesystem::path out_file = std::filesystem::temp_directory_path() / ("nlgeo-stdout-" + tag);
   const std::filesystem::path err_file = std::filesystem::temp_directory_path() / ("nlgeo-stderr-" + tag);
-  command = "cd " + shell_quote(cwd.string()) + " && " + command + " >" + shell_quote(out_file.string()) + " 2>" + shell_quote(err_file.string());
+  command =
+      "cd " + shell_quote(cwd.string()) + " && " + command + " >" + shell_quote(out_file.string()) + " 2>" + shell_quote(err_file.string());
   const int status = std::system(command.c_str());
   RunResult r;
   r.exit_code = status != -1 && WIFEXITED(status) ? WEXITSTATUS(status) : 1000;

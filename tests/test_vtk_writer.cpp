@@ -223,14 +223,11 @@ struct ReaderRun {
 };
 
 /// Runs tests/read_vtk.py on `file` and returns its exit status, stdout and stderr.
-ReaderRun run_reader(const fs::path& file, const std::string& array,
-                     const std::string& indices = "") {
+ReaderRun run_reader(const fs::path& file, const std::string& array, const std::string& indices = "") {
   const fs::path script = fs::path(NLGEO_SOURCE_DIR) / "tests" / "read_vtk.py";
   if (!fs::exists(script)) throw std::runtime_error("read_vtk.py not found at " + script.string());
-  const fs::path err_file =
-      file.parent_path() / ("reader_stderr_" + std::to_string(::getpid()) + ".txt");
-  std::string command = "/usr/bin/python3 " + shell_quote(script.string()) + " " +
-                        shell_quote(file.string()) + " " + shell_quote(array);
+  const fs::path err_file = file.parent_path() / ("reader_stderr_" + std::to_string(::getpid()) + ".txt");
+  std::string command = "/usr/bin/python3 " + shell_quote(script.string()) + " " + shell_quote(file.string()) + " " + shell_quote(array);
   if (!indices.empty()) command += " " + shell_quote(indices);
   command += " 2>" + shell_quote(err_file.string());
   ReaderRun run;
@@ -250,8 +247,7 @@ ReaderRun run_reader(const fs::path& file, const std::string& array,
 Json read_back(const fs::path& file, const std::string& array, const std::string& indices = "") {
   const ReaderRun run = run_reader(file, array, indices);
   if (run.status != 0) {
-    throw std::runtime_error("read_vtk.py failed with status " + std::to_string(run.status) +
-                             " on " + file.string() + ": " + run.err +
+    throw std::runtime_error("read_vtk.py failed with status " + std::to_string(run.status) + " on " + file.string() + ": " + run.err +
                              " (is python3-vtk9 installed for /usr/bin/python3?)");
   }
   return JsonParser(run.out).parse();
@@ -265,8 +261,7 @@ void expect_array_matches(const Json& dataset, const DenseArray& written) {
   const Json& array = dataset["array"];
   EXPECT_EQ(array["name"].text, written.name);
   EXPECT_EQ(static_cast<int>(array["components"].num()), written.components);
-  EXPECT_EQ(static_cast<std::size_t>(array["tuples"].num()),
-            written.values.size() / static_cast<std::size_t>(written.components));
+  EXPECT_EQ(static_cast<std::size_t>(array["tuples"].num()), written.values.size() / static_cast<std::size_t>(written.components));
   EXPECT_TRUE(dataset["warnings"].items.empty());
   const char* expected_type = written.kind == DenseArray::Kind::Float64   ? "double"
                               : written.kind == DenseArray::Kind::Float32 ? "float"
@@ -275,8 +270,7 @@ void expect_array_matches(const Json& dataset, const DenseArray& written) {
   const std::vector<double> values = array["values"].numbers();
   ASSERT_EQ(values.size(), written.values.size());
   for (std::size_t i = 0; i < values.size(); ++i) {
-    const double expected =
-        written.kind == DenseArray::Kind::Float32 ? to_float(written.values[i]) : written.values[i];
+    const double expected = written.kind == DenseArray::Kind::Float32 ? to_float(written.values[i]) : written.values[i];
     if (std::isnan(expected)) {
       EXPECT_TRUE(std::isnan(values[i])) << "index " << i;
     } else {
@@ -306,8 +300,7 @@ class TempDirTest : public ::testing::Test {
  protected:
   void SetUp() override {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() / ("nlgeo_vtk_" + std::to_string(::getpid()) + "_" +
-                                        info->test_suite_name() + "_" + info->name());
+    dir_ = fs::temp_directory_path() / ("nlgeo_vtk_" + std::to_string(::getpid()) + "_" + info->test_suite_name() + "_" + info->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
@@ -317,8 +310,7 @@ class TempDirTest : public ::testing::Test {
   }
   std::vector<std::string> entries() const {
     std::vector<std::string> names;
-    for (const auto& e : fs::directory_iterator(dir_))
-      names.push_back(e.path().filename().string());
+    for (const auto& e : fs::directory_iterator(dir_)) names.push_back(e.path().filename().string());
     return names;
   }
   fs::path dir_;
@@ -343,26 +335,19 @@ using ReadVtkScript = TempDirTest;
 
 TEST_F(VtkWriter, ImageDataRoundTripsThroughVtkReader) {
   // Non-cubic dims, non-zero origin, a spacing with no exact decimal form.
-  const UniformGrid grid{
-      .dimension = 3, .origin = {-1.5, 0.25, 2.0}, .spacing = 0.1, .dims = {4, 3, 5}};
+  const UniformGrid grid{.dimension = 3, .origin = {-1.5, 0.25, 2.0}, .spacing = 0.1, .dims = {4, 3, 5}};
   const auto linear = [](const Vec3& x, int) { return x[0] + 2.0 * x[1] + 3.0 * x[2]; };
   const std::vector<DenseArray> arrays{
       {.name = "f", .components = 1, .values = sample(grid, 1, linear)},
       {.name = "velocity",
        .components = 3,
-       .values = sample(grid, 3,
-                        [](const Vec3& x, int c) {
-                          return c == 0 ? x[0] * x[1] : c == 1 ? std::sin(x[2]) : -x[2];
-                        })},
-      {.name = "f_single",
-       .components = 1,
-       .values = sample(grid, 1, linear),
-       .kind = DenseArray::Kind::Float32},
+       .values = sample(grid, 3, [](const Vec3& x, int c) { return c == 0   ? x[0] * x[1]
+                                                                   : c == 1 ? std::sin(x[2])
+                                                                            : -x[2]; })},
+      {.name = "f_single", .components = 1, .values = sample(grid, 1, linear), .kind = DenseArray::Kind::Float32},
       {.name = "region",
        .components = 1,
-       .values = sample(
-           grid, 1,
-           [&](const Vec3& x, int) { return std::round((x[0] - x[2]) / grid.spacing) - 7.0; }),
+       .values = sample(grid, 1, [&](const Vec3& x, int) { return std::round((x[0] - x[2]) / grid.spacing) - 7.0; }),
        .kind = DenseArray::Kind::Int32},
   };
   const fs::path file = dir_ / "grid3d.vti";
@@ -381,10 +366,8 @@ TEST_F(VtkWriter, ImageDataRoundTripsThroughVtkReader) {
 }
 
 TEST_F(VtkWriter, OneDimensionalGridHasSingleNodeOnUnusedAxes) {
-  const UniformGrid grid{
-      .dimension = 1, .origin = {3.5, 0.0, 0.0}, .spacing = 0.5, .dims = {7, 1, 1}};
-  const DenseArray f{.name = "x_squared",
-                     .values = sample(grid, 1, [](const Vec3& x, int) { return x[0] * x[0]; })};
+  const UniformGrid grid{.dimension = 1, .origin = {3.5, 0.0, 0.0}, .spacing = 0.5, .dims = {7, 1, 1}};
+  const DenseArray f{.name = "x_squared", .values = sample(grid, 1, [](const Vec3& x, int) { return x[0] * x[0]; })};
   const fs::path file = dir_ / "line.vti";
   write_vti(file, grid, {f});
   const Json dataset = read_back(file, f.name);
@@ -393,12 +376,9 @@ TEST_F(VtkWriter, OneDimensionalGridHasSingleNodeOnUnusedAxes) {
 }
 
 TEST_F(VtkWriter, TwoDimensionalGridRoundTripsFloat32AndInt32) {
-  const UniformGrid grid{
-      .dimension = 2, .origin = {-0.3, 1.7, 0.0}, .spacing = 1.0 / 3.0, .dims = {5, 8, 1}};
+  const UniformGrid grid{.dimension = 2, .origin = {-0.3, 1.7, 0.0}, .spacing = 1.0 / 3.0, .dims = {5, 8, 1}};
   const std::vector<DenseArray> arrays{
-      {.name = "f",
-       .values = sample(grid, 1, [](const Vec3& x, int) { return x[0] + 2.0 * x[1]; }),
-       .kind = DenseArray::Kind::Float32},
+      {.name = "f", .values = sample(grid, 1, [](const Vec3& x, int) { return x[0] + 2.0 * x[1]; }), .kind = DenseArray::Kind::Float32},
       {.name = "gradient",
        .components = 2,
        .values = sample(grid, 2, [](const Vec3&, int c) { return c + 1.0; }),
@@ -425,11 +405,8 @@ TEST_F(VtkWriter, TwoDimensionalGridRoundTripsFloat32AndInt32) {
 
 TEST_F(VtkWriter, LargeImageDataSummaryMatchesWrittenValues) {
   // 15000 nodes: beyond read_vtk.py's value listing, so count/min/max/sum and sampled indices.
-  const UniformGrid grid{
-      .dimension = 3, .origin = {0.5, -2.0, 1.0}, .spacing = 0.05, .dims = {30, 20, 25}};
-  const DenseArray f{.name = "f", .values = sample(grid, 1, [](const Vec3& x, int) {
-                                    return x[0] + 2.0 * x[1] + 3.0 * x[2];
-                                  })};
+  const UniformGrid grid{.dimension = 3, .origin = {0.5, -2.0, 1.0}, .spacing = 0.05, .dims = {30, 20, 25}};
+  const DenseArray f{.name = "f", .values = sample(grid, 1, [](const Vec3& x, int) { return x[0] + 2.0 * x[1] + 3.0 * x[2]; })};
   const fs::path file = dir_ / "large.vti";
   write_vti(file, grid, {f});
   const std::vector<std::size_t> probes{0, 1, 29, 30, 599, 600, 7777, 14999};
@@ -461,8 +438,7 @@ TEST_F(VtkWriter, LargeImageDataSummaryMatchesWrittenValues) {
 
 TEST_F(VtkWriter, SparseFieldsAreExpandedWithTheirFillValues) {
   ActiveSet active;
-  active.grid =
-      UniformGrid{.dimension = 2, .origin = {1.0, 2.0, 0.0}, .spacing = 0.25, .dims = {4, 3, 1}};
+  active.grid = UniformGrid{.dimension = 2, .origin = {1.0, 2.0, 0.0}, .spacing = 0.25, .dims = {4, 3, 1}};
   active.nodes = {1, 2, 5, 6, 11};
   std::vector<double> phi, grad;
   for (std::size_t a = 0; a < active.size(); ++a) {
@@ -480,10 +456,7 @@ TEST_F(VtkWriter, SparseFieldsAreExpandedWithTheirFillValues) {
   write_vti(file, active, fields, {nan, -1.0});
 
   DenseArray phi_dense{.name = "phi", .values = std::vector<double>(12, nan)};
-  DenseArray grad_dense{.name = "grad",
-                        .components = 2,
-                        .values = std::vector<double>(24, -1.0),
-                        .kind = DenseArray::Kind::Float32};
+  DenseArray grad_dense{.name = "grad", .components = 2, .values = std::vector<double>(24, -1.0), .kind = DenseArray::Kind::Float32};
   for (std::size_t a = 0; a < active.size(); ++a) {
     const auto n = static_cast<std::size_t>(active.nodes[a]);
     phi_dense.values[n] = phi[a];
@@ -497,8 +470,7 @@ TEST_F(VtkWriter, SparseFieldsAreExpandedWithTheirFillValues) {
 }
 
 TEST_F(VtkWriter, ArrayNamesWithXmlSpecialCharactersRoundTrip) {
-  const UniformGrid grid{
-      .dimension = 1, .origin = {0.0, 0.0, 0.0}, .spacing = 1.0, .dims = {3, 1, 1}};
+  const UniformGrid grid{.dimension = 1, .origin = {0.0, 0.0, 0.0}, .spacing = 1.0, .dims = {3, 1, 1}};
   const DenseArray f{.name = "a<b & \"c\" 'd'>", .values = {1.0, -2.0, 3.0}};
   const fs::path file = dir_ / "names.vti";
   write_vti(file, grid, {f});
@@ -508,8 +480,7 @@ TEST_F(VtkWriter, ArrayNamesWithXmlSpecialCharactersRoundTrip) {
 // ---- PolyData and collections ------------------------------------------------------------------
 
 TEST_F(VtkWriter, PointSetRoundTripsAsOneVertexCellPerPoint) {
-  const std::vector<Vec3> points{
-      {0.1, 0.2, 0.3}, {-1.0, 2.5, 1e-12}, {3.0, -4.0, 5.0}, {1.0 / 3.0, 0.0, -7.25}};
+  const std::vector<Vec3> points{{0.1, 0.2, 0.3}, {-1.0, 2.5, 1e-12}, {3.0, -4.0, 5.0}, {1.0 / 3.0, 0.0, -7.25}};
   std::vector<double> distance, normal;
   for (const Vec3& p : points) {
     distance.push_back(norm(p) - 1.0);
@@ -536,8 +507,7 @@ TEST_F(VtkWriter, PointSetRoundTripsAsOneVertexCellPerPoint) {
   EXPECT_EQ(dataset["points"]["data_type"].text, "double");
   const std::vector<double> xyz = dataset["points"]["values"].numbers();
   ASSERT_EQ(xyz.size(), 12u);
-  for (std::size_t i = 0; i < 12; ++i)
-    EXPECT_EQ(xyz[i], points[i / 3][i % 3]) << "coordinate " << i;
+  for (std::size_t i = 0; i < 12; ++i) EXPECT_EQ(xyz[i], points[i / 3][i % 3]) << "coordinate " << i;
   // VTK's in-memory offsets carry a leading 0: vertex c spans [c, c + 1) and holds point c.
   EXPECT_EQ(dataset["verts_connectivity"]["values"].numbers(), (std::vector<double>{0, 1, 2, 3}));
   EXPECT_EQ(dataset["verts_offsets"]["values"].numbers(), (std::vector<double>{0, 1, 2, 3, 4}));
@@ -552,16 +522,14 @@ TEST_F(VtkWriter, EmptyPointSetIsReadable) {
 }
 
 TEST_F(VtkWriter, CollectionListsEveryStepWithItsTime) {
-  const UniformGrid grid{
-      .dimension = 2, .origin = {0.0, -1.0, 0.0}, .spacing = 0.5, .dims = {3, 2, 1}};
+  const UniformGrid grid{.dimension = 2, .origin = {0.0, -1.0, 0.0}, .spacing = 0.5, .dims = {3, 2, 1}};
   const std::vector<double> times{0.0, 0.1, 0.25};
   std::vector<std::pair<double, std::string>> entries;
   std::vector<DenseArray> written;
   fs::create_directories(dir_ / "steps");
   for (std::size_t s = 0; s < times.size(); ++s) {
     const double t = times[s];
-    DenseArray u{.name = "u",
-                 .values = sample(grid, 1, [&](const Vec3& x, int) { return x[0] + t * x[1]; })};
+    DenseArray u{.name = "u", .values = sample(grid, 1, [&](const Vec3& x, int) { return x[0] + t * x[1]; })};
     const std::string name = "steps/u_" + std::to_string(s) + ".vti";
     write_vti(dir_ / name, grid, {u});
     // The last entry is given as an absolute path and must be written relative to the .pvd.
@@ -587,8 +555,7 @@ TEST_F(VtkWriter, CollectionListsEveryStepWithItsTime) {
 // ---- rejected input ----------------------------------------------------------------------------
 
 TEST_F(VtkWriter, SizeMismatchThrowsParameterErrorNamingTheArray) {
-  const UniformGrid grid{
-      .dimension = 2, .origin = {0.0, 0.0, 0.0}, .spacing = 1.0, .dims = {3, 2, 1}};
+  const UniformGrid grid{.dimension = 2, .origin = {0.0, 0.0, 0.0}, .spacing = 1.0, .dims = {3, 2, 1}};
   const fs::path file = dir_ / "bad.vti";
   try {
     write_vti(file, grid,
@@ -603,39 +570,24 @@ TEST_F(VtkWriter, SizeMismatchThrowsParameterErrorNamingTheArray) {
   }
   EXPECT_TRUE(entries().empty()) << "a rejected write must leave nothing behind";
 
-  EXPECT_THROW(
-      write_vtp_points(dir_ / "bad.vtp", {{0, 0, 0}, {1, 1, 1}}, {{.name = "d", .values = {1.0}}}),
-      ParameterError);
+  EXPECT_THROW(write_vtp_points(dir_ / "bad.vtp", {{0, 0, 0}, {1, 1, 1}}, {{.name = "d", .values = {1.0}}}), ParameterError);
   ActiveSet active;
   active.grid = grid;
   active.nodes = {0, 4};
   EXPECT_THROW(write_vti(file, active, {{.name = "phi", .values = {1.0}}}, {0.0}), ParameterError);
-  EXPECT_THROW(write_vti(file, active, {{.name = "phi", .values = {1.0, 2.0}}}, {}),
-               ParameterError);
+  EXPECT_THROW(write_vti(file, active, {{.name = "phi", .values = {1.0, 2.0}}}, {}), ParameterError);
   active.nodes = {0, 6};  // outside the 6-node grid
-  EXPECT_THROW(write_vti(file, active, {{.name = "phi", .values = {1.0, 2.0}}}, {0.0}),
-               ParameterError);
+  EXPECT_THROW(write_vti(file, active, {{.name = "phi", .values = {1.0, 2.0}}}, {0.0}), ParameterError);
   EXPECT_TRUE(entries().empty());
 }
 
 TEST_F(VtkWriter, ValuesTheStorageTypeCannotHoldThrowParameterError) {
-  const UniformGrid grid{
-      .dimension = 1, .origin = {0.0, 0.0, 0.0}, .spacing = 1.0, .dims = {2, 1, 1}};
+  const UniformGrid grid{.dimension = 1, .origin = {0.0, 0.0, 0.0}, .spacing = 1.0, .dims = {2, 1, 1}};
   const fs::path file = dir_ / "bad.vti";
-  EXPECT_THROW(write_vti(file, grid,
-                         {{.name = "id", .values = {1.0, 2.5}, .kind = DenseArray::Kind::Int32}}),
-               ParameterError);
-  EXPECT_THROW(write_vti(file, grid,
-                         {{.name = "id", .values = {1.0, 3e9}, .kind = DenseArray::Kind::Int32}}),
-               ParameterError);
-  EXPECT_THROW(
-      write_vti(file, grid,
-                {{.name = "f", .values = {1.0, 1e300}, .kind = DenseArray::Kind::Float32}}),
-      ParameterError);
-  EXPECT_THROW(
-      write_vti(file, grid,
-                {{.name = "f", .values = {1.0, 2.0}}, {.name = "f", .values = {1.0, 2.0}}}),
-      ParameterError);
+  EXPECT_THROW(write_vti(file, grid, {{.name = "id", .values = {1.0, 2.5}, .kind = DenseArray::Kind::Int32}}), ParameterError);
+  EXPECT_THROW(write_vti(file, grid, {{.name = "id", .values = {1.0, 3e9}, .kind = DenseArray::Kind::Int32}}), ParameterError);
+  EXPECT_THROW(write_vti(file, grid, {{.name = "f", .values = {1.0, 1e300}, .kind = DenseArray::Kind::Float32}}), ParameterError);
+  EXPECT_THROW(write_vti(file, grid, {{.name = "f", .values = {1.0, 2.0}}, {.name = "f", .values = {1.0, 2.0}}}), ParameterError);
   EXPECT_THROW(write_vti(file, grid, {{.name = "", .values = {1.0, 2.0}}}), ParameterError);
   UniformGrid bad = grid;
   bad.spacing = 0.0;
@@ -650,8 +602,7 @@ TEST_F(VtkWriter, ValuesTheStorageTypeCannotHoldThrowParameterError) {
 }
 
 TEST_F(VtkWriter, MissingDirectoryThrowsOutputErrorWithThePath) {
-  const UniformGrid grid{
-      .dimension = 1, .origin = {0.0, 0.0, 0.0}, .spacing = 1.0, .dims = {2, 1, 1}};
+  const UniformGrid grid{.dimension = 1, .origin = {0.0, 0.0, 0.0}, .spacing = 1.0, .dims = {2, 1, 1}};
   const fs::path file = dir_ / "no_such_dir" / "out.vti";
   try {
     write_vti(file, grid, {{.name = "f", .values = {1.0, 2.0}}});
@@ -743,8 +694,8 @@ TEST_F(AtomicFileTest, UnwritableDirectoryThrowsOutputErrorSayingPermissionDenie
   // attempt runs in a child process that has dropped to the unprivileged user 'nobody'.
   const fs::path locked = dir_ / "locked";
   fs::create_directories(locked);
-  fs::permissions(dir_, fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec | fs::perms::others_read |
-                            fs::perms::others_exec);
+  fs::permissions(dir_,
+                  fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec | fs::perms::others_read | fs::perms::others_exec);
   fs::permissions(locked, fs::perms::owner_read | fs::perms::owner_exec | fs::perms::group_read | fs::perms::group_exec |
                               fs::perms::others_read | fs::perms::others_exec);
   const fs::path target = locked / "x.vti";
@@ -791,8 +742,7 @@ TEST_F(AtomicFileTest, EnsureWritableTargetRejectsMissingDirectoryAndDirectoryTa
 // ---- the oracle itself can fail ----------------------------------------------------------------
 
 TEST_F(ReadVtkScript, ReportsMissingArrayAndCorruptFile) {
-  const UniformGrid grid{
-      .dimension = 3, .origin = {0.0, 0.0, 0.0}, .spacing = 1.0, .dims = {4, 4, 4}};
+  const UniformGrid grid{.dimension = 3, .origin = {0.0, 0.0, 0.0}, .spacing = 1.0, .dims = {4, 4, 4}};
   const fs::path file = dir_ / "g.vti";
   write_vti(file, grid, {{.name = "f", .values = std::vector<double>(64, 1.0)}});
   EXPECT_EQ(run_reader(file, "f").status, 0);

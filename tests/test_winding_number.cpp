@@ -43,11 +43,10 @@ TriangleMesh with_single_region(TriangleMesh mesh) {
 TriangleMesh icosphere(int subdivisions, double radius) {
   const double t = (1.0 + std::sqrt(5.0)) / 2.0;
   TriangleMesh mesh;
-  mesh.vertices = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                   {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
-  mesh.triangles = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
-                    {11, 10, 2}, {10, 7, 6}, {7, 1, 8},   {3, 9, 4},  {3, 4, 2},   {3, 2, 6}, {3, 6, 8},
-                    {3, 8, 9},  {4, 9, 5},  {2, 4, 11},  {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
+  mesh.vertices = {{-1, t, 0},  {1, t, 0},  {-1, -t, 0}, {1, -t, 0}, {0, -1, t},  {0, 1, t},
+                   {0, -1, -t}, {0, 1, -t}, {t, 0, -1},  {t, 0, 1},  {-t, 0, -1}, {-t, 0, 1}};
+  mesh.triangles = {{0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
+                    {3, 9, 4},  {3, 4, 2}, {3, 2, 6}, {3, 6, 8},  {3, 8, 9},   {4, 9, 5}, {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
   for (auto& v : mesh.vertices) v = normalized(v);
   for (int level = 0; level < subdivisions; ++level) {
     std::map<std::pair<int, int>, int> midpoint;
@@ -55,8 +54,7 @@ TriangleMesh icosphere(int subdivisions, double radius) {
       const auto key = std::minmax(i, j);
       auto [it, inserted] = midpoint.emplace(key, static_cast<int>(mesh.vertices.size()));
       if (inserted) {
-        mesh.vertices.push_back(normalized(mesh.vertices[static_cast<std::size_t>(i)] +
-                                           mesh.vertices[static_cast<std::size_t>(j)]));
+        mesh.vertices.push_back(normalized(mesh.vertices[static_cast<std::size_t>(i)] + mesh.vertices[static_cast<std::size_t>(j)]));
       }
       return it->second;
     };
@@ -227,8 +225,8 @@ TEST(WindingNumber, FastMatchesBruteForceOnClosedAndOpenMeshes) {
         EXPECT_EQ(fast.inside(q), exact > 0.5) << name << " at " << q[0] << " " << q[1] << " " << q[2];
       }
     }
-    std::cout << "[ info     ] " << name << " (" << mesh.triangles.size() << " triangles): max |fast - exact| = " << worst
-              << " over " << points.size() << " points; sign compared at " << compared << "\n";
+    std::cout << "[ info     ] " << name << " (" << mesh.triangles.size() << " triangles): max |fast - exact| = " << worst << " over "
+              << points.size() << " points; sign compared at " << compared << "\n";
     EXPECT_LT(worst, 1e-2) << name;
     EXPECT_GT(compared, 1500) << name;
   }
@@ -248,9 +246,9 @@ TEST(WindingNumber, ErrorShrinksWithBetaAndExpansionOrderAndVanishesForInfiniteB
   const double tiny_leaves = max_fast_error(mesh, points, exact, {.beta = 2.0, .leaf_size = 1});
   const double big_leaves = max_fast_error(mesh, points, exact, {.beta = 2.0, .leaf_size = 64});
   const double never = max_fast_error(mesh, points, exact, {.beta = std::numeric_limits<double>::infinity()});
-  std::cout << "[ info     ] open torus max error at beta 2: order 1 = " << order1 << ", order 2 = " << order2
-            << ", order 3 = " << order3 << "; beta 4: order 1 = " << order1_wide << ", order 3 = " << order3_wide
-            << "; leaf 1 = " << tiny_leaves << ", leaf 64 = " << big_leaves << "; beta inf = " << never << "\n";
+  std::cout << "[ info     ] open torus max error at beta 2: order 1 = " << order1 << ", order 2 = " << order2 << ", order 3 = " << order3
+            << "; beta 4: order 1 = " << order1_wide << ", order 3 = " << order3_wide << "; leaf 1 = " << tiny_leaves
+            << ", leaf 64 = " << big_leaves << "; beta inf = " << never << "\n";
   EXPECT_LT(order2, order1);
   EXPECT_LT(order3, 0.25 * order2);
   EXPECT_LT(order1_wide, 0.25 * order1);
@@ -313,8 +311,8 @@ TEST(WindingNumber, ZeroAreaTrianglesChangeNothingAndGiveNoNaN) {
   degenerate.vertices.push_back({0.5, 0.0, 0.0});
   degenerate.triangles.push_back({n, n + 1, n + 2});
   degenerate.triangles.push_back({n + 2, n, n + 1});
-  degenerate.triangles.push_back({0, 0, 5});   // repeated corner, on the surface
-  degenerate.triangles.push_back({7, 7, 7});   // a point
+  degenerate.triangles.push_back({0, 0, 5});  // repeated corner, on the surface
+  degenerate.triangles.push_back({7, 7, 7});  // a point
   degenerate.triangles.push_back({n, n, n + 2});
   degenerate = with_single_region(std::move(degenerate));
 
@@ -350,8 +348,8 @@ TEST(WindingNumber, QueriesOnTheSurfaceAreFinite) {
     const Vec3& a = mesh.vertices[static_cast<std::size_t>(tri[0])];
     const Vec3& b = mesh.vertices[static_cast<std::size_t>(tri[1])];
     const Vec3& c = mesh.vertices[static_cast<std::size_t>(tri[2])];
-    points.push_back(0.5 * (a + b));                 // edge midpoint
-    points.push_back((1.0 / 3.0) * (a + b + c));     // face centroid
+    points.push_back(0.5 * (a + b));              // edge midpoint
+    points.push_back((1.0 / 3.0) * (a + b + c));  // face centroid
   }
   for (const Vec3& q : points) {
     ASSERT_TRUE(std::isfinite(fast(q)));
@@ -431,8 +429,8 @@ TEST(WindingNumber, ReportsQueryRateAndAgreesWithBruteForceNearA20kTriangleSpher
   const double fast_rate = static_cast<double>(many.size()) / fast_seconds;
   const double brute_rate = static_cast<double>(few.size()) / brute_seconds;
   std::cout << "[ info     ] 20480-triangle sphere: build " << build_seconds << " s; fast " << fast_rate
-            << " points/s (1e5 points); brute force " << brute_rate << " points/s (1e3 points); speed-up "
-            << fast_rate / brute_rate << "x\n";
+            << " points/s (1e5 points); brute force " << brute_rate << " points/s (1e3 points); speed-up " << fast_rate / brute_rate
+            << "x\n";
 
   double worst = 0.0;
   for (std::size_t i = 0; i < few.size(); ++i) {
@@ -460,7 +458,8 @@ TEST(BuriedTriangles, AreTheFacesOfOnePartInsideAnotherAndNoCrossingFace) {
   ASSERT_EQ(buried.size(), 2U);
   for (int t : buried) {
     EXPECT_GE(t, 12);  // a triangle of B
-    for (int k = 0; k < 3; ++k) EXPECT_DOUBLE_EQ(a.vertices[static_cast<std::size_t>(a.triangles[static_cast<std::size_t>(t)][static_cast<std::size_t>(k)])][0], 0.5);
+    for (int k = 0; k < 3; ++k)
+      EXPECT_DOUBLE_EQ(a.vertices[static_cast<std::size_t>(a.triangles[static_cast<std::size_t>(t)][static_cast<std::size_t>(k)])][0], 0.5);
   }
   EXPECT_TRUE(buried_triangles(b, WindingNumber(b)).empty());  // a closed part alone buries nothing
 }

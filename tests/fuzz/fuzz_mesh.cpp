@@ -28,16 +28,15 @@ void check_loaded(const nlgeo::TriangleMesh& mesh, const std::string& format) {
   const std::string where = " (as " + format + ")";
   require(!mesh.triangles.empty(), kTarget, "load_mesh returned a mesh without triangles" + where);
   require(mesh.triangle_region.size() == mesh.triangles.size(), kTarget,
-          "triangle_region has " + std::to_string(mesh.triangle_region.size()) + " entries for " +
-              std::to_string(mesh.triangles.size()) + " triangles" + where);
+          "triangle_region has " + std::to_string(mesh.triangle_region.size()) + " entries for " + std::to_string(mesh.triangles.size()) +
+              " triangles" + where);
   require(!mesh.region_names.empty(), kTarget, "mesh without a region" + where);
   const auto vertices = static_cast<std::int64_t>(mesh.vertices.size());
   bool any_area = false;
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
     for (const int v : mesh.triangles[t])
       require(v >= 0 && v < vertices, kTarget,
-              "triangle " + std::to_string(t) + " has vertex index " + std::to_string(v) + " of " +
-                  std::to_string(vertices) + where);
+              "triangle " + std::to_string(t) + " has vertex index " + std::to_string(v) + " of " + std::to_string(vertices) + where);
     const int r = mesh.triangle_region[t];
     require(r >= 0 && static_cast<std::size_t>(r) < mesh.region_names.size(), kTarget,
             "triangle " + std::to_string(t) + " has region " + std::to_string(r) + where);
@@ -59,9 +58,9 @@ void check_report(const nlgeo::TriangleMesh& mesh, const nlgeo::MeshReport& r, c
   const auto triangles = static_cast<std::int64_t>(mesh.triangles.size());
   require(r.vertices == static_cast<std::int64_t>(mesh.vertices.size()) && r.triangles == triangles, kTarget,
           "report counts differ from the mesh" + where);
-  require(r.degenerate_faces >= 0 && r.degenerate_faces <= triangles && r.boundary_edges >= 0 &&
-              r.non_manifold_edges >= 0 && r.orientation_conflicts >= 0 && r.self_intersections >= 0 &&
-              r.components >= 1 && r.non_orientable_components >= 0 && r.non_orientable_components <= r.components,
+  require(r.degenerate_faces >= 0 && r.degenerate_faces <= triangles && r.boundary_edges >= 0 && r.non_manifold_edges >= 0 &&
+              r.orientation_conflicts >= 0 && r.self_intersections >= 0 && r.components >= 1 && r.non_orientable_components >= 0 &&
+              r.non_orientable_components <= r.components,
           kTarget, "a report count out of range" + where);
   require(r.closed == (r.boundary_edges == 0 && r.non_manifold_edges == 0), kTarget, "closed disagrees with edges" + where);
   require(r.usable_for_signed_distance == r.unusable_reason.empty(), kTarget,

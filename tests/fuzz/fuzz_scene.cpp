@@ -6,6 +6,8 @@
 // seed scenes validate to the end. A validated Scene or an nlgeo::Error (SceneError, InputError,
 // ...) is expected; any other exception, a validated scene that breaks what scene.hpp promises, a
 // crash, a sanitizer report or a leak is a bug.
+#include <unistd.h>
+
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -15,8 +17,6 @@
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include <unistd.h>
 
 #include "apps/scene.hpp"
 #include "geometry/errors.hpp"
@@ -116,8 +116,7 @@ void check_scene(const nlgeo::app::Scene& s) {
   const SceneDiscretization& d = s.discretization;
   require(positive_finite(d.h), kTarget, "discretization.h not positive and finite: " + std::to_string(d.h));
   require(positive_finite(d.delta), kTarget, "discretization.delta not positive and finite: " + std::to_string(d.delta));
-  require(positive_finite(d.epsilon), kTarget,
-          "discretization.epsilon not positive and finite: " + std::to_string(d.epsilon));
+  require(positive_finite(d.epsilon), kTarget, "discretization.epsilon not positive and finite: " + std::to_string(d.epsilon));
   require(std::isfinite(d.mu) && d.mu >= 0.0, kTarget, "discretization.mu not finite and >= 0: " + std::to_string(d.mu));
   if (s.has_problem) require(!s.problem.boundary.empty(), kTarget, "a problem without boundary entries");
   for (const std::string& f : s.output.fields) {
