@@ -275,12 +275,60 @@ void StencilOperator::window_indices(std::size_t r, const std::size_t* start, st
     }
 }
 
+// Per block of stretches: the runs, their segments per line, and the counts.
+struct StencilOperator::BlockResult {
+  std::vector<Run> runs;
+  std::vector<std::int32_t> count;  // segments per (run, line)
+  std::vector<Segment> segments;
+  std::int64_t neighbours = 0, interior = 0;
+  double bound = 0.0;
+};
+
+// Scratch of one stretch: its window (the array index of every node its rows can reach, per
+// stencil line, −1 where the node is not a point) and, per row, whether it is interior.
+struct StencilOperator::StretchWindow {
+  std::int32_t first = 0, length = 0;
+  std::vector<std::size_t> start;  // start of each stencil line's window
+  std::vector<std::int32_t> index, reach;
+  std::vector<std::uint8_t> interior;
+};
+
 void StencilOperator::build() {
-  const UniformGrid& g = points_.nodes.grid;
   const std::vector<std::int64_t>& nodes = points_.nodes.nodes;
   const std::size_t n = nodes.size();
+  const InteriorRow full = build_columns();
+  diagonal_.resize(n);
 
-  // 1. The stencil in column order: lines in (oz, oy) order, o_x ascending within a line.
+  // Stretches: maximal sets of consecutive points of one grid line.
+  std::vector<std::int32_t> stretch_begin;
+  for (std::size_t i = 0; i < n; ++i)
+    if (i == 0 || nodes[i] != nodes[i - 1] + 1 || nodes[i] % points_.nodes.grid.dims[0] == 0)
+      stretch_begin.push_back(static_cast<std::int32_t>(i));
+  stretch_begin.push_back(static_cast<std::int32_t>(n));
+  const std::size_t stretches = stretch_begin.size() - 1;
+
+  // Blocks of stretches in parallel, joined in block order: the runs do not depend on the thread
+  // count.
+  constexpr std::size_t kBlock = 64;
+  const std::size_t blocks = (stretches + kBlock - 1) / kBlock;
+  std::vector<BlockResult> results(blocks);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks), [&](const auto& range) {
+    StretchWindow w;
+    w.start.resize(lines_.size());
+    for (std::size_t block = range.begin(); block != range.end(); ++block)
+      for (std::size_t st = block * kBlock; st < std::min(stretches, (block + 1) * kBlock); ++st) {
+        w.first = stretch_begin[st];
+        w.length = stretch_begin[st + 1] - w.first;
+        fill_window(w);
+        row_sums(w, full, results[block]);
+        cut_runs(w, results[block]);
+      }
+  });
+  join_blocks(results);
+}
+
+StencilOperator::InteriorRow StencilOperator::build_columns() {
+  // The stencil in column order: lines in (oz, oy) order, o_x ascending within a line.
   std::map<std::tuple<int, int, int>, std::size_t> by_offset;  // (oz, oy, ox) → stencil offset
   std::map<std::pair<int, int>, std::pair<int, int>> extent;   // (oz, oy) → (lo, hi)
   for (std::size_t o = 0; o < stencil_.offsets.size(); ++o) {
@@ -302,133 +350,120 @@ void StencilOperator::build() {
     column_shift_.push_back(std::get<2>(key) - lines_[line].lo);
     column_weight_.push_back(kernel_factor * stencil_.offsets[o].weight);
   }
-  const std::size_t lines = lines_.size(), columns = column_offset_.size();
   int widest = 0;
   for (const Line& l : lines_) widest = std::max(widest, l.hi - l.lo);
   stride_ = static_cast<std::size_t>(kMaxRun + widest);
-  for (std::size_t t = 0; t < columns; ++t)
+  for (std::size_t t = 0; t < column_offset_.size(); ++t)
     gather_offset_.push_back(static_cast<std::int32_t>(static_cast<std::size_t>(column_line_[t]) * stride_) + column_shift_[t]);
 
   // Diagonal and absolute row sum of an interior row with κ ≡ 1 (all alike), summed in column
   // order like every other row.
-  double full_diagonal = 0.0, full_abs = 0.0;
-  for (std::size_t t = 0; t < columns; ++t) {
+  InteriorRow full;
+  for (std::size_t t = 0; t < column_offset_.size(); ++t) {
     const double c = 2.0 * stencil_.offsets[static_cast<std::size_t>(column_offset_[t])].weight;
-    full_diagonal -= c;
-    full_abs += std::abs(c);
+    full.diagonal -= c;
+    full.abs_sum += std::abs(c);
   }
-  diagonal_.resize(n);
+  return full;
+}
 
-  // 2. Stretches: maximal sets of consecutive points of one grid line.
-  std::vector<std::int32_t> stretch_begin;
-  for (std::size_t i = 0; i < n; ++i)
-    if (i == 0 || nodes[i] != nodes[i - 1] + 1 || nodes[i] % g.dims[0] == 0) stretch_begin.push_back(static_cast<std::int32_t>(i));
-  stretch_begin.push_back(static_cast<std::int32_t>(n));
-  const std::size_t stretches = stretch_begin.size() - 1;
-
-  // 3. Per stretch and stencil line, the segments of points on the neighbouring grid line within
-  // the stretch's window (one binary search, then a walk); each row's diagonal, absolute row sum,
-  // neighbour count and interior flag, in column order; then the stretch cut into runs of rows
-  // alike (interior or not, at most kMaxRun), each with its own segments. Blocks of stretches in
-  // parallel, joined in block order: the runs do not depend on the thread count.
-  constexpr std::size_t kBlock = 64;
-  const std::size_t blocks = (stretches + kBlock - 1) / kBlock;
-  struct BlockResult {
-    std::vector<Run> runs;
-    std::vector<std::int32_t> count;  // segments per (run, line)
-    std::vector<Segment> segments;
-    std::int64_t neighbours = 0, interior = 0;
-    double bound = 0.0;
-  };
-  std::vector<BlockResult> results(blocks);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks), [&](const auto& range) {
-    std::vector<std::size_t> start(lines);
-    std::vector<std::int32_t> window, reach;
-    std::vector<std::uint8_t> interior;
-    for (std::size_t block = range.begin(); block != range.end(); ++block) {
-      BlockResult& out = results[block];
-      for (std::size_t st = block * kBlock; st < std::min(stretches, (block + 1) * kBlock); ++st) {
-        const std::int32_t first = stretch_begin[st], length = stretch_begin[st + 1] - first;
-        const Coord c = g.coord(nodes[static_cast<std::size_t>(first)]);
-        const std::size_t size = window_starts(length, start.data());
-        window.assign(size, -1);
-        for (std::size_t l = 0; l < lines; ++l) {
-          const Line& line = lines_[l];
-          const int y = c[1] + line.oy, z = c[2] + line.oz;
-          const int wx0 = c[0] + line.lo, wx1 = c[0] + length - 1 + line.hi;
-          const int cx0 = std::max(wx0, 0), cx1 = std::min(wx1, g.dims[0] - 1);  // never wrap around an x edge
-          if (y < 0 || y >= g.dims[1] || z < 0 || z >= g.dims[2] || cx0 > cx1) continue;
-          const std::int64_t lin0 = g.linear_index({cx0, y, z}), lin1 = g.linear_index({cx1, y, z});
-          const std::size_t e0 = start[l] + static_cast<std::size_t>(cx0 - wx0);
-          for (auto q = static_cast<std::size_t>(std::lower_bound(nodes.begin(), nodes.end(), lin0) - nodes.begin());
-               q < n && nodes[q] <= lin1; ++q)
-            window[e0 + static_cast<std::size_t>(nodes[q] - lin0)] = static_cast<std::int32_t>(q);
-        }
-        // reach[e]: how many window entries from e on are points of full volume; a row is
-        // interior when every line's whole range is.
-        reach.assign(size, 0);
-        for (std::size_t l = 0; l < lines; ++l) {
-          const std::size_t end = l + 1 < lines ? start[l + 1] : size;
-          for (std::size_t e = end; e-- > start[l];) {
-            const bool full = window[e] >= 0 && (volume_factor_.empty() || volume_factor_[static_cast<std::size_t>(window[e])] == 1.0);
-            reach[e] = full ? 1 + (e + 1 < end ? reach[e + 1] : 0) : 0;
-          }
-        }
-        interior.assign(static_cast<std::size_t>(length), 0);
-        for (std::int32_t k = 0; k < length; ++k) {
-          const auto i = static_cast<std::size_t>(first + k);
-          bool full = true;
-          for (std::size_t l = 0; l < lines && full; ++l)
-            full = reach[start[l] + static_cast<std::size_t>(k)] > lines_[l].hi - lines_[l].lo;
-          interior[static_cast<std::size_t>(k)] = full ? 1 : 0;
-          if (full && kappa_.empty()) {
-            diagonal_[i] = full_diagonal;
-            out.bound = std::max(out.bound, std::abs(full_diagonal) + full_abs);
-            out.neighbours += static_cast<std::int64_t>(columns);
-            ++out.interior;
-            continue;
-          }
-          double d = 0.0, abs_sum = 0.0;
-          for (std::size_t t = 0; t < columns; ++t) {
-            const std::int32_t j =
-                window[start[static_cast<std::size_t>(column_line_[t])] + static_cast<std::size_t>(k + column_shift_[t])];
-            if (j < 0) continue;
-            const double a = coefficient(i, static_cast<std::size_t>(j), static_cast<std::size_t>(column_offset_[t]));
-            d -= a;
-            abs_sum += std::abs(a);
-            ++out.neighbours;
-          }
-          diagonal_[i] = d;
-          out.bound = std::max(out.bound, std::abs(d) + abs_sum);
-          out.interior += full ? 1 : 0;
-        }
-        // Runs, and the segments of each run's window (its rows k0 .. k1 − 1 see stretch window
-        // entries k0 .. k1 − 1 + hi − lo of every line).
-        for (std::int32_t k0 = 0; k0 < length;) {
-          std::int32_t k1 = k0 + 1;
-          while (k1 < length && k1 - k0 < kMaxRun && interior[static_cast<std::size_t>(k1)] == interior[static_cast<std::size_t>(k0)]) ++k1;
-          out.runs.push_back({first + k0, k1 - k0, interior[static_cast<std::size_t>(k0)]});
-          for (std::size_t l = 0; l < lines; ++l) {
-            std::int32_t segments = 0;
-            const std::size_t e0 = start[l] + static_cast<std::size_t>(k0),
-                              e1 = start[l] + static_cast<std::size_t>(k1 + lines_[l].hi - lines_[l].lo);
-            for (std::size_t e = e0; e < e1;) {
-              if (window[e] < 0) {
-                ++e;
-                continue;
-              }
-              Segment seg{static_cast<std::int32_t>(e - e0), 1, window[e]};
-              for (++e; e < e1 && window[e] == window[e - 1] + 1; ++e) ++seg.length;
-              out.segments.push_back(seg);
-              ++segments;
-            }
-            out.count.push_back(segments);
-          }
-          k0 = k1;
-        }
-      }
+void StencilOperator::fill_window(StretchWindow& w) const {
+  // Per stencil line, the points on the neighbouring grid line within the stretch's window (one
+  // binary search, then a walk).
+  const UniformGrid& g = points_.nodes.grid;
+  const std::vector<std::int64_t>& nodes = points_.nodes.nodes;
+  const std::size_t lines = lines_.size(), size = window_starts(w.length, w.start.data());
+  const Coord c = g.coord(nodes[static_cast<std::size_t>(w.first)]);
+  w.index.assign(size, -1);
+  for (std::size_t l = 0; l < lines; ++l) {
+    const Line& line = lines_[l];
+    const int y = c[1] + line.oy, z = c[2] + line.oz;
+    const int wx0 = c[0] + line.lo, wx1 = c[0] + w.length - 1 + line.hi;
+    const int cx0 = std::max(wx0, 0), cx1 = std::min(wx1, g.dims[0] - 1);  // never wrap around an x edge
+    if (y < 0 || y >= g.dims[1] || z < 0 || z >= g.dims[2] || cx0 > cx1) continue;
+    const std::int64_t lin0 = g.linear_index({cx0, y, z}), lin1 = g.linear_index({cx1, y, z});
+    const std::size_t e0 = w.start[l] + static_cast<std::size_t>(cx0 - wx0);
+    for (auto q = static_cast<std::size_t>(std::lower_bound(nodes.begin(), nodes.end(), lin0) - nodes.begin());
+         q < nodes.size() && nodes[q] <= lin1; ++q)
+      w.index[e0 + static_cast<std::size_t>(nodes[q] - lin0)] = static_cast<std::int32_t>(q);
+  }
+  // reach[e]: how many window entries from e on are points of full volume; a row is interior
+  // when every line's whole range is.
+  w.reach.assign(size, 0);
+  for (std::size_t l = 0; l < lines; ++l) {
+    const std::size_t end = l + 1 < lines ? w.start[l + 1] : size;
+    for (std::size_t e = end; e-- > w.start[l];) {
+      const bool full = w.index[e] >= 0 && (volume_factor_.empty() || volume_factor_[static_cast<std::size_t>(w.index[e])] == 1.0);
+      w.reach[e] = full ? 1 + (e + 1 < end ? w.reach[e + 1] : 0) : 0;
     }
-  });
+  }
+  w.interior.assign(static_cast<std::size_t>(w.length), 0);
+  for (std::int32_t k = 0; k < w.length; ++k) {
+    bool full = true;
+    for (std::size_t l = 0; l < lines && full; ++l) full = w.reach[w.start[l] + static_cast<std::size_t>(k)] > lines_[l].hi - lines_[l].lo;
+    w.interior[static_cast<std::size_t>(k)] = full ? 1 : 0;
+  }
+}
+
+void StencilOperator::row_sums(const StretchWindow& w, InteriorRow full, BlockResult& out) {
+  // Each row's diagonal, absolute row sum and neighbour count, in column order.
+  const std::size_t columns = column_offset_.size();
+  for (std::int32_t k = 0; k < w.length; ++k) {
+    const auto i = static_cast<std::size_t>(w.first + k);
+    const bool interior = w.interior[static_cast<std::size_t>(k)] != 0;
+    if (interior && kappa_.empty()) {
+      diagonal_[i] = full.diagonal;
+      out.bound = std::max(out.bound, std::abs(full.diagonal) + full.abs_sum);
+      out.neighbours += static_cast<std::int64_t>(columns);
+      ++out.interior;
+      continue;
+    }
+    double d = 0.0, abs_sum = 0.0;
+    for (std::size_t t = 0; t < columns; ++t) {
+      const std::int32_t j = w.index[w.start[static_cast<std::size_t>(column_line_[t])] + static_cast<std::size_t>(k + column_shift_[t])];
+      if (j < 0) continue;
+      const double a = coefficient(i, static_cast<std::size_t>(j), static_cast<std::size_t>(column_offset_[t]));
+      d -= a;
+      abs_sum += std::abs(a);
+      ++out.neighbours;
+    }
+    diagonal_[i] = d;
+    out.bound = std::max(out.bound, std::abs(d) + abs_sum);
+    out.interior += interior ? 1 : 0;
+  }
+}
+
+void StencilOperator::cut_runs(const StretchWindow& w, BlockResult& out) const {
+  // The stretch cut into runs of rows alike (interior or not, at most kMaxRun), each with the
+  // segments of its window (rows k0 .. k1 − 1 see window entries k0 .. k1 − 1 + hi − lo of every
+  // line).
+  const std::size_t lines = lines_.size();
+  for (std::int32_t k0 = 0; k0 < w.length;) {
+    std::int32_t k1 = k0 + 1;
+    while (k1 < w.length && k1 - k0 < kMaxRun && w.interior[static_cast<std::size_t>(k1)] == w.interior[static_cast<std::size_t>(k0)]) ++k1;
+    out.runs.push_back({w.first + k0, k1 - k0, w.interior[static_cast<std::size_t>(k0)]});
+    for (std::size_t l = 0; l < lines; ++l) {
+      std::int32_t segments = 0;
+      const std::size_t e0 = w.start[l] + static_cast<std::size_t>(k0),
+                        e1 = w.start[l] + static_cast<std::size_t>(k1 + lines_[l].hi - lines_[l].lo);
+      for (std::size_t e = e0; e < e1;) {
+        if (w.index[e] < 0) {
+          ++e;
+          continue;
+        }
+        Segment seg{static_cast<std::int32_t>(e - e0), 1, w.index[e]};
+        for (++e; e < e1 && w.index[e] == w.index[e - 1] + 1; ++e) ++seg.length;
+        out.segments.push_back(seg);
+        ++segments;
+      }
+      out.count.push_back(segments);
+    }
+    k0 = k1;
+  }
+}
+
+void StencilOperator::join_blocks(std::vector<BlockResult>& results) {
+  const std::size_t lines = lines_.size();
   std::size_t run_total = 0, segment_total = 0;
   for (const BlockResult& b : results) {
     run_total += b.runs.size();

@@ -142,7 +142,24 @@ class StencilOperator {
   /// Runs longer than this are split (at fixed places), so a run's buffer stays in L1.
   static constexpr std::int32_t kMaxRun = 128;
 
+  struct BlockResult;
+  struct StretchWindow;
+  /// Diagonal and absolute row sum of an interior row with κ ≡ 1.
+  struct InteriorRow {
+    double diagonal = 0.0, abs_sum = 0.0;
+  };
+  /// The run tables, in the stages below.
   void build();
+  /// The stencil in column order (lines_, column_*, gather_offset_).
+  InteriorRow build_columns();
+  /// A stretch's window and which of its rows are interior.
+  void fill_window(StretchWindow& w) const;
+  /// Each row's diagonal, absolute row sum and neighbour count.
+  void row_sums(const StretchWindow& w, InteriorRow full, BlockResult& out);
+  /// The stretch cut into runs with their segments.
+  void cut_runs(const StretchWindow& w, BlockResult& out) const;
+  /// The blocks' runs and counts, in block order.
+  void join_blocks(std::vector<BlockResult>& results);
   /// a_ij for the neighbour j of i through stencil offset o.
   double coefficient(std::size_t i, std::size_t j, std::size_t o) const;
   /// Window layout of a run of `length` rows: start of each stencil line's window in the buffer;
