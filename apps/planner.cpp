@@ -42,6 +42,32 @@ const PlannedStage& Plan::stage(const std::string& name) const {
   throw std::out_of_range("no stage named '" + name + "'");
 }
 
+ProblemSpec problem_spec(const Scene& scene) {
+  const SceneDiscretization& disc = scene.discretization;
+  ProblemSpec spec;
+  spec.formulation = parse_formulation(scene.problem.formulation);
+  spec.spacing = disc.h;
+  spec.horizon = disc.delta;
+  spec.kernel = disc.kernel;
+  spec.moment_correction = disc.moment_correction;
+  spec.layer = parse_layer_choice(disc.layer);
+  spec.layer_kernel = parse_layer_kernel(disc.layer_kernel);
+  spec.epsilon = disc.epsilon;
+  spec.sigma = disc.sigma;
+  spec.cell_average = disc.cell_average;
+  spec.cut_cells = disc.cut_cells;
+  spec.jacobian = disc.jacobian;
+  spec.tangential_correction = disc.tangential_correction;
+  spec.face_split = disc.face_split;
+  spec.reconstruct_boundary_value = disc.reconstruct_boundary_value;
+  spec.phase = parse_phase_field(disc.phase);
+  spec.source_weight_phase = disc.source_weight_phase;
+  spec.averaging_kernel = disc.averaging_kernel;
+  spec.mu = disc.mu;
+  spec.neumann_correction = scene.problem.neumann_correction;
+  return spec;
+}
+
 Plan make_plan(const Scene& scene, const MeshReport* mesh) {
   Plan plan;
   const SceneDiscretization& disc = scene.discretization;
@@ -90,56 +116,23 @@ Plan make_plan(const Scene& scene, const MeshReport* mesh) {
                       : "no output needs them";
   }
 
-  // The band: as far from Γ as anything reads s exactly, plus two voxels.
-  //   - the operator: δ (inside and, for value collars, outside); the consistent layer: δ, or 2δ
-  //     with the tangential correction;
-  //   - a kernel layer: its support εσ; DDM: ε (clamp) or 3ε (tanh, both sides); SPH: ε outside;
-  //   - vc-nonlocal averages g̃ over B_μ around layer points: layer depth + μ.
-  const double h = disc.h, delta = disc.delta, eps = disc.epsilon;
-  double layer = 0.0;
-  std::string layer_what;
-  auto kernel_layer_width = [&] {
-    BoundaryLayerOptions lo;
-    lo.kernel = parse_layer_kernel(disc.layer_kernel);
-    lo.epsilon = eps;
-    lo.sigma = disc.sigma;
-    layer = eps * layer_support(lo);
-    layer_what = "layer support eps*sigma";
-  };
+  // The band: as far from Γ as anything reads s exactly (nonlocal's band_reach, or a
+  // geometry-only scene's kernel layer for its `layer` field), plus two voxels.
+  BandReach reach;
   if (plan.system) {
-    const std::string& f = problem.formulation;
-    if (vc(f)) {
-      if (disc.layer == "kernel") {
-        kernel_layer_width();
-      } else if (disc.tangential_correction) {
-        // ζ^b_i, the flux of s a row loses: a truncated row (depth < δ) with its coefficient
-        // scaled reads s exactly at neighbours up to 2δ deep (deeper rows cancel exactly).
-        layer = 2.0 * delta;
-        layer_what = "consistent layer with the tangential correction (2 delta)";
-      } else {
-        layer = delta;
-        layer_what = "consistent layer (delta)";
-      }
-    } else if (f == "ddm") {
-      layer = disc.phase == "tanh" ? 3.0 * eps : eps;
-      layer_what = disc.phase == "tanh" ? "tanh phase field (3 eps)" : "phase field (eps)";
-    } else {
-      layer = eps;
-      layer_what = "SPH kernel support (eps)";
-    }
+    reach = band_reach(problem_spec(scene));
   } else {
-    kernel_layer_width();  // a geometry-only scene's `layer` field
+    ProblemSpec layer_only;
+    layer_only.layer = LayerChoice::kernel;
+    layer_only.layer_kernel = parse_layer_kernel(disc.layer_kernel);
+    layer_only.epsilon = disc.epsilon;
+    layer_only.sigma = disc.sigma;
+    layer_only.horizon = disc.delta;
+    reach = band_reach(layer_only);
   }
-  plan.band_reach = std::max(layer, delta);
-  plan.band_reason = layer >= delta ? layer_what : "horizon delta";
-  if (plan.nonlocal_average) {
-    const double mu = disc.mu > 0.0 ? disc.mu : delta;
-    if (layer + mu > plan.band_reach) {
-      plan.band_reach = layer + mu;
-      plan.band_reason = "layer depth + averaging support mu";
-    }
-  }
-  plan.band_half_width = plan.band_reach + 2.0 * h;
+  plan.band_reach = reach.depth;
+  plan.band_reason = reach.reason;
+  plan.band_half_width = plan.band_reach + 2.0 * disc.h;
 
   std::string fields;
   for (const std::string& f : scene.output.fields) fields += (fields.empty() ? "" : ", ") + f;

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "apps/scene.hpp"
+#include "nonlocal/problem.hpp"
 
 namespace nlgeo {
 struct MeshReport;
@@ -56,6 +57,12 @@ struct Plan {
   /// The stage called `name`. @throw std::out_of_range when there is none.
   const PlannedStage& stage(const std::string& name) const;
 };
+
+/// The scene's [problem] and [discretization] options as nonlocal's spec: formulation, h, δ,
+/// kernel, layer, ε, σ, the corrections, phase field and μ, parsed from the scene's strings. The
+/// data (κ, f, g, u*) and the boundary conditions are the solve job's (apps/solve_job.cpp).
+/// @throw ParameterError for a name no parser knows (the scene reader has checked them).
+ProblemSpec problem_spec(const Scene& scene);
 
 /// Stage names in pipeline order, as they appear in report.json.
 const std::vector<std::string>& stage_names();

@@ -15,6 +15,7 @@
 #include "geometry/errors.hpp"
 #include "geometry/exact_distance.hpp"
 #include "geometry/smooth_surface.hpp"
+#include "nonlocal/problem.hpp"
 
 namespace nlgeo::app {
 namespace {
@@ -24,8 +25,17 @@ double seconds_since(Clock::time_point start) { return std::chrono::duration<dou
 
 bool wants(const SdfSettings& s, const std::string& field) { return std::find(s.fields.begin(), s.fields.end(), field) != s.fields.end(); }
 
-/// What reads the distance farthest from Γ: the layer's support or the horizon.
-double reach(const SdfSettings& s) { return std::max(s.layer.epsilon * layer_support(s.layer), s.horizon); }
+/// What reads the distance farthest from Γ: the kernel layer's support or the horizon, as a
+/// vc-local problem with that layer would (nonlocal's band_reach).
+double reach(const SdfSettings& s) {
+  ProblemSpec spec;
+  spec.layer = LayerChoice::kernel;
+  spec.layer_kernel = s.layer.kernel;
+  spec.epsilon = s.layer.epsilon;
+  spec.sigma = s.layer.sigma;
+  spec.horizon = s.horizon;
+  return band_reach(spec).depth;
+}
 
 /// Fills the defaults and refuses what cannot work, before any work is done.
 void resolve(SdfSettings& s) {

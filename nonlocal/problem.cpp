@@ -675,6 +675,43 @@ class SystemBuilder {
 
 }  // namespace
 
+BandReach band_reach(const ProblemSpec& spec) {
+  const double delta = spec.horizon, eps = spec.epsilon > 0.0 ? spec.epsilon : delta;
+  BandReach layer;
+  switch (spec.formulation) {
+    case Formulation::vc_local:
+    case Formulation::vc_nonlocal:
+      if (spec.layer == LayerChoice::kernel) {
+        BoundaryLayerOptions lo;
+        lo.kernel = spec.layer_kernel;
+        lo.epsilon = eps;
+        lo.sigma = spec.sigma;
+        layer = {eps * layer_support(lo), "layer support eps*sigma"};
+      } else if (spec.tangential_correction) {
+        layer = {2.0 * delta, "consistent layer with the tangential correction (2 delta)"};
+      } else {
+        // Rows as far as δ deep, and cut-cell points up to half a cell diagonal outside Γ, whose
+        // neighbours lie up to δ further out.
+        const double outside = spec.cut_cells ? 0.5 * std::sqrt(3.0) * spec.spacing : 0.0;
+        layer = {delta + outside, spec.cut_cells ? "consistent layer (delta + half a cell diagonal)" : "consistent layer (delta)"};
+      }
+      break;
+    case Formulation::ddm:
+      layer = spec.phase == PhaseField::tanh ? BandReach{3.0 * eps, "tanh phase field (3 eps)"} : BandReach{eps, "phase field (eps)"};
+      break;
+    case Formulation::csr_sph:
+    case Formulation::sph:
+      layer = {eps, "SPH kernel support (eps)"};
+      break;
+  }
+  BandReach reach = layer.depth >= delta ? layer : BandReach{delta, "horizon delta"};
+  if (spec.formulation == Formulation::vc_nonlocal) {
+    const double mu = spec.mu > 0.0 ? spec.mu : delta;
+    if (layer.depth + mu > reach.depth) reach = {layer.depth + mu, "layer depth + averaging support mu"};
+  }
+  return reach;
+}
+
 System build_system(const Domain& domain, const ProblemSpec& spec, const BuildProgress& progress) {
   check_spec(domain, spec);
   return SystemBuilder(domain, spec, progress).build();

@@ -228,11 +228,6 @@ struct System {
   const BoundaryCondition& condition(int r) const;
 };
 
-/// Builds the discrete problem. The grid has nodes at cell centres aligned with bounds.min and
-/// covers the points the formulation needs (Ω, Ω's value collars, or {φ_ε > 0}, or Ω + ε).
-/// @throw ParameterError for h ≤ 0, δ < h, ε or δ not smaller than the part's inradius, h larger
-///        than the part, non-positive κ, a formulation/boundary combination that is not supported,
-///        or missing data functions.
 /// The grid build_system puts its points on: cell centres aligned with bounds.min (nodes at
 /// bounds.min + (i + ½)h), covering `bounds` grown by `margin` plus one cell, unused axes of extent 1.
 /// @throw ParameterError when the grid would be too large (per axis or in total) for h.
@@ -243,7 +238,26 @@ UniformGrid covering_grid(const BoundingBox& bounds, int dimension, double h, do
 /// (serialise what it does); an exception thrown from it cancels the build and propagates.
 using BuildProgress = std::function<void(const char* stage, double fraction)>;
 
+/// Builds the discrete problem. The grid has nodes at cell centres aligned with bounds.min and
+/// covers the points the formulation needs (Ω, Ω's value collars, or {φ_ε > 0}, or Ω + ε).
+/// @throw ParameterError for h ≤ 0, δ < h, ε or δ not smaller than the part's inradius, h larger
+///        than the part, non-positive κ, a formulation/boundary combination that is not supported,
+///        or missing data functions.
 System build_system(const Domain& domain, const ProblemSpec& spec, const BuildProgress& progress = {});
+
+/// How far from Γ a problem reads the signed distance exactly, and what sets it: the band a
+/// distance backend must cover (callers add their own margin of grid cells).
+struct BandReach {
+  double depth = 0.0;
+  std::string reason;
+};
+
+/// The band build_system reads for `spec` (formulation, layer, layer_kernel, epsilon, sigma,
+/// horizon, phase, tangential_correction, mu): the horizon δ; the consistent layer δ, or 2δ with
+/// the tangential correction (a truncated row with its coefficient scaled reads s exactly at
+/// neighbours up to 2δ deep); a kernel layer its support εσ; DDM ε (clamp) or 3ε (tanh, both
+/// sides); SPH ε; vc-nonlocal adds its averaging support μ to the layer's depth.
+BandReach band_reach(const ProblemSpec& spec);
 
 /// The domain of an analytic shape, with its exact principal curvatures (the shape must outlive it).
 Domain analytic_domain(const AnalyticShape& shape);

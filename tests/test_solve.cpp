@@ -408,16 +408,19 @@ TEST(Planner, CurvatureOnlyWithTheJacobianCorrection) {
 
 TEST(Planner, BandIsAsWideAsItsWidestReaderPlusTwoVoxels) {
   const std::string problem = "[problem]\n[[problem.boundary]]\ng = 0\n";
-  // Consistent layer with the tangential correction: 2δ = 6h; without it δ = 3h.
+  // Consistent layer with the tangential correction: 2δ = 6h; without it δ = 3h plus half a cell
+  // diagonal (cut-cell points outside Γ read neighbours δ further out; Problem.BandReach* pins it).
+  const double half_diagonal = 0.5 * std::sqrt(3.0) * 0.05;
   EXPECT_NEAR(nlgeo::app::make_plan(scene_text(kBall + problem)).band_half_width, 8 * 0.05, 1e-12);
-  EXPECT_NEAR(nlgeo::app::make_plan(scene_text(kBall + "tangential_correction = false\n" + problem)).band_half_width, 5 * 0.05, 1e-12);
+  EXPECT_NEAR(nlgeo::app::make_plan(scene_text(kBall + "tangential_correction = false\n" + problem)).band_half_width,
+              5 * 0.05 + half_diagonal, 1e-12);
   // A kernel layer of support εσ = 2 · 0.25 beyond δ.
   EXPECT_NEAR(nlgeo::app::make_plan(scene_text(kBall + "layer = \"kernel\"\nepsilon = 0.25\nsigma = 2\n" + problem)).band_half_width,
               0.5 + 0.1, 1e-12);
   // vc-nonlocal: layer depth plus μ = δ.
   EXPECT_NEAR(nlgeo::app::make_plan(scene_text(kBall + "tangential_correction = false\n" + problem, {"problem.formulation=vc-nonlocal"}))
                   .band_half_width,
-              0.3 + 0.1, 1e-12);
+              0.3 + half_diagonal + 0.1, 1e-12);
 }
 
 TEST(SolveReport, RecordsEveryStageAsRunOrSkippedWithSeconds) {

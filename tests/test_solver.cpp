@@ -150,6 +150,65 @@ TEST(Solver, BallRobinConvergesAtSecondOrder) {
   EXPECT_GT(std::log(errors[0] / errors[1]) / std::log(1.5), 1.5) << errors[0] << " " << errors[1];
 }
 
+// The ball's distance, made wrong (|s| × 1.25, the sign kept) deeper than `depth`.
+class DistortedBeyond final : public DistanceField {
+ public:
+  DistortedBeyond(const DistanceField& base, double depth) : base_(base), depth_(depth) {}
+  SurfacePoint query(const Vec3& x) const override {
+    SurfacePoint q = base_.query(x);
+    if (std::abs(q.s) > depth_) q.s *= 1.25;
+    return q;
+  }
+
+ private:
+  const DistanceField& base_;
+  double depth_;
+};
+
+TEST(Problem, BandReachIsAllTheSystemReads) {
+  // band_reach(spec) is what the planner sizes the narrow band by: distances deeper than it must
+  // not change the solution at all (bit for bit), and distances from 0.8 of it on must (so the
+  // reach is within 25% of what is read, and the test can fail; the deepest lattice neighbour is
+  // a little short of δ, so measured: changes of 1e-13 to 1e-7 appear at 0.85). Ball R = 1,
+  // h = 1/12, δ = 3h, Robin data.
+  const auto ball = make_ball({0, 0, 0}, 1.0);
+  const double h = 1.0 / 12;
+  auto spec_for = [&](const std::string& formulation, const std::string& variant) {
+    ProblemSpec spec = disc_spec(h);
+    spec.formulation = parse_formulation(formulation);
+    spec.boundary = {robin_for_u_star(*ball, 1.0)};
+    if (variant == "no-tangential") spec.tangential_correction = false;
+    if (variant == "kernel") spec.layer = LayerChoice::kernel;
+    if (variant == "tanh") spec.phase = PhaseField::tanh;
+    if (variant == "wide-eps") spec.epsilon = 1.5 * spec.horizon;
+    return spec;
+  };
+  const std::vector<std::pair<std::string, std::string>> cases = {{"vc-local", ""},       {"vc-local", "no-tangential"},
+                                                                  {"vc-local", "kernel"}, {"vc-nonlocal", ""},
+                                                                  {"ddm", "wide-eps"},    {"csr-sph", "wide-eps"}};
+  for (const auto& [formulation, variant] : cases) {
+    const ProblemSpec spec = spec_for(formulation, variant);
+    const BandReach reach = band_reach(spec);
+    const std::vector<double> exact = solve_steady(build_system(analytic_domain(*ball), spec)).u;
+    auto solve_distorted = [&](double depth) {
+      const DistortedBeyond field(*ball, depth);
+      Domain domain = analytic_domain(*ball);
+      domain.field = &field;
+      return solve_steady(build_system(domain, spec)).u;
+    };
+    const std::vector<double> beyond = solve_distorted(reach.depth * (1.0 + 1e-9));
+    const std::vector<double> within = solve_distorted(0.8 * reach.depth);
+    ASSERT_EQ(beyond.size(), exact.size()) << formulation << " " << variant;
+    double moved = 0.0;
+    for (std::size_t i = 0; i < exact.size(); ++i) {
+      ASSERT_EQ(beyond[i], exact[i]) << formulation << " " << variant << " (" << reach.reason << ") at point " << i;
+      if (i < within.size()) moved = std::max(moved, std::abs(within[i] - exact[i]));
+    }
+    EXPECT_TRUE(within.size() != exact.size() || moved > 0.0)
+        << formulation << " " << variant << ": reach " << reach.depth << " is not tight";
+  }
+}
+
 TEST(Solver, EveryFormulationSolvesTheDiscRobinProblem) {
   // 2D disc, Robin α = 1, u*: each formulation converges (error falls from h = 1/16 to 1/32) and
   // vc-local's consistent layer is the most accurate.
