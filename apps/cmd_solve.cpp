@@ -37,7 +37,9 @@ Command register_solve(CLI::App& app) {
   cmd->footer(
       "Example: nlgeo solve data/scenes/spot_cooling.toml --set discretization.h=0.03 --out out/spot\n"
       "Writes DIR/solution.vti (or solution.pvd + frames for transient runs), geometry.vti for geometry-only scenes, "
-      "and DIR/report.json. A failed or interrupted run writes nothing.");
+      "and DIR/report.json. A failed or interrupted run writes nothing.\n\nScene keys (defaults and meanings: the README's scene "
+      "reference):\n" +
+      scene_keys_summary());
   return [args]() {
     std::unique_ptr<tbb::global_control> threads;
     if (args->threads > 0) threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, args->threads);

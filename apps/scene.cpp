@@ -53,35 +53,6 @@ namespace {
 using Names = std::vector<std::string>;
 
 const Names kTables{"geometry", "discretization", "problem", "time", "output"};
-const Names kMeshKeys{"scale", "translate", "repair", "sign", "backend", "surface", "normals", "crease_angle"};
-const Names kShapeKeys{"center", "radius", "min", "max", "axis", "half_length", "major_radius", "minor_radius"};
-const Names kGeometryKeys{"mesh", "shape",       "region",       "center",       "radius",      "min",       "max",
-                          "axis", "half_length", "major_radius", "minor_radius", "scale",       "translate", "repair",
-                          "sign", "backend",     "surface",      "normals",      "crease_angle"};
-const Names kRegionKeys{"name", "where"};
-const Names kDiscretizationKeys{"h",
-                                "delta",
-                                "epsilon",
-                                "kernel",
-                                "moment_correction",
-                                "layer",
-                                "layer_kernel",
-                                "sigma",
-                                "cell_average",
-                                "cut_cells",
-                                "jacobian",
-                                "tangential_correction",
-                                "face_split",
-                                "reconstruct_boundary_value",
-                                "phase",
-                                "source_weight_phase",
-                                "averaging_kernel",
-                                "mu"};
-const Names kProblemKeys{"formulation",        "kappa",     "source",          "exact",     "boundary",
-                         "neumann_correction", "nullspace", "nullspace_value", "tolerance", "max_iterations"};
-const Names kBoundaryKeys{"region", "type", "g", "dg_du", "alpha", "u_inf", "value"};
-const Names kTimeKeys{"mode", "t_end", "dt", "scheme", "output_every", "initial", "steady_tolerance", "force"};
-const Names kOutputKeys{"dir", "fields"};
 /// Names nonlocal/kernels.cpp `parse_kernel_kind` accepts.
 const Names kKernels{"quintic", "constant", "linear", "gaussian", "sign-changing"};
 const Names kGeometryFields{"sdf", "normal", "closest", "region", "layer", "phase"};
@@ -407,6 +378,258 @@ const toml::table* table_of(const toml::table& root, const std::string& name) {
   return n != nullptr ? n->as_table() : nullptr;
 }
 
+// --- The keys: one table per section, the single place each key is spelled. -------------------
+// A Field is a key's name, its default as the reference shows it and its meaning; plain keys also
+// carry how they are read into their struct and rendered into resolved_json. Keys without a
+// `read` (lengths, expressions, the mesh and shape, boundary data) are read by the section's own
+// reader by name and rendered by render(); their rows still document them and make them known.
+
+template <class T>
+struct Field {
+  std::string key, fallback, meaning;
+  std::function<void(const Section&, T&)> read;
+  std::function<nlohmann::json(const T&)> render;
+  /// [geometry] only: "mesh" or "shape" for keys that belong to one kind of geometry.
+  std::string only_for;
+};
+
+template <class T>
+Field<T> flag(std::string key, bool T::*member, std::string meaning) {
+  return {key,
+          T{}.*member ? "true" : "false",
+          std::move(meaning),
+          [key, member](const Section& s, T& t) { t.*member = s.boolean(key, t.*member); },
+          [member](const T& t) { return nlohmann::json(t.*member); },
+          {}};
+}
+
+template <class T>
+Field<T> pick(std::string key, std::string T::*member, Names options, std::string what, std::string meaning) {
+  std::string list;
+  for (const std::string& o : options) list += (list.empty() ? "`" : ", `") + o + "`";
+  return {key,
+          "`" + in_quotes(T{}.*member) + "`",
+          std::move(meaning) + ": " + list,
+          [key, member, options, what](const Section& s, T& t) { t.*member = s.choice(key, t.*member, options, what); },
+          [member](const T& t) { return nlohmann::json(t.*member); },
+          {}};
+}
+
+template <class T>
+Field<T> real(std::string key, double T::*member, Bound bound, std::string meaning) {
+  return {key,
+          number_text(T{}.*member),
+          std::move(meaning),
+          [key, member, bound](const Section& s, T& t) { t.*member = s.number(key, t.*member, bound); },
+          [member](const T& t) { return nlohmann::json(t.*member); },
+          {}};
+}
+
+template <class T>
+Field<T> count(std::string key, int T::*member, int minimum, std::string meaning) {
+  return {key,
+          std::to_string(T{}.*member),
+          std::move(meaning),
+          [key, member, minimum](const Section& s, T& t) { t.*member = s.integer(key, t.*member, minimum); },
+          [member](const T& t) { return nlohmann::json(t.*member); },
+          {}};
+}
+
+/// A key its section reads and renders itself.
+template <class T>
+Field<T> own(std::string key, std::string fallback, std::string meaning, std::string only_for = {}) {
+  return {std::move(key), std::move(fallback), std::move(meaning), {}, {}, std::move(only_for)};
+}
+
+template <class T>
+Field<T> only(Field<T> field, std::string kind) {
+  field.only_for = std::move(kind);
+  return field;
+}
+
+const std::vector<Field<SceneGeometry>>& geometry_fields() {
+  using G = SceneGeometry;
+  static const std::vector<Field<G>> fields{
+      own<G>("mesh", "", "STL/OBJ/PLY/OFF file, relative to the scene file's directory", "mesh"),
+      only(real<G>("scale", &G::scale, Bound::positive, "file coordinates × scale + translate"), "mesh"),
+      own<G>("translate", "[0, 0, 0]", "added to the scaled file coordinates", "mesh"),
+      only(flag<G>("repair", &G::repair, "as `nlgeo check --repair` before solving"), "mesh"),
+      only(pick<G>("sign", &G::sign, {"auto", "vdb", "winding"}, "sign method",
+                   "inside test (`auto`: the exact pseudo-normal for closed meshes, the winding number for open ones)"),
+           "mesh"),
+      only(pick<G>("backend", &G::backend, {"exact", "vdb"}, "distance backend",
+                   "closest-point distances (`exact`) or OpenVDB's values (`vdb`)"),
+           "mesh"),
+      only(pick<G>("surface", &G::surface, {"auto", "smooth", "flat"}, "surface kind",
+                   "what the mesh stands for: the smooth surface through its vertices (s, n, p and curvature from it; edges "
+                   "sharper than `crease_angle` stay sharp, planar faces flat), the polyhedron itself, or `auto`: smooth for a "
+                   "closed, consistently oriented mesh with `backend = \"exact\"` and `normals = \"smooth\"` (report.json "
+                   "`surface` says which, with its area, volume and largest bulge)"),
+           "mesh"),
+      only(pick<G>("normals", &G::normals, {"smooth", "face"}, "normal kind",
+                   "flat surface: the normal the boundary data read, corner normals interpolated across each triangle with "
+                   "edges sharper than the crease angle kept, or the facet's own (refused with `surface = \"smooth\"`)"),
+           "mesh"),
+      only(real<G>("crease_angle", &G::crease_angle, Bound::positive,
+                   "degrees; sharper edges stay sharp in the normals, the smooth surface and the layer's crease patches"),
+           "mesh"),
+      own<G>("shape", "",
+             "`interval` (`min`, `max`), `disc` (`center` with z = 0, `radius`), `ball` (`center`, `radius`), `box` "
+             "(`min`, `max`), `cylinder` (`center`, `axis`, `radius`, `half_length`), `torus` (`center`, `axis`, "
+             "`major_radius`, `minor_radius`)",
+             "shape"),
+      own<G>("center", "[0, 0, 0]", "shape centre", "shape"),
+      own<G>("radius", "", "ball, disc and cylinder radius", "shape"),
+      own<G>("min", "", "interval end (a number) or box corner", "shape"),
+      own<G>("max", "", "interval end (a number) or box corner", "shape"),
+      own<G>("axis", "[0, 0, 1]", "cylinder and torus axis", "shape"),
+      own<G>("half_length", "", "half the cylinder's length", "shape"),
+      own<G>("major_radius", "", "torus: centre to tube centre", "shape"),
+      own<G>("minor_radius", "", "torus: tube radius (< major_radius)", "shape"),
+      own<G>("region", "", "[[geometry.region]] rules, below"),
+  };
+  return fields;
+}
+
+const std::vector<Field<SceneRegionRule>>& region_fields() {
+  using R = SceneRegionRule;
+  static const std::vector<Field<R>> fields{
+      own<R>("name", "", "the region's name, as [[problem.boundary]] `region` reads it"),
+      own<R>("where", "",
+             "expression of x, y, z, nx, ny, nz: the triangles (mesh: centroid and face normal) or closest points (shape) "
+             "where it is non-zero belong to the region; rules apply in order after the mesh's groups, a later one wins"),
+  };
+  return fields;
+}
+
+const std::vector<Field<SceneDiscretization>>& discretization_fields() {
+  using D = SceneDiscretization;
+  static const std::vector<Field<D>> fields{
+      own<D>("h", "required", "grid spacing; grid nodes of meshes sit at h·ijk, the band's lattice"),
+      own<D>("delta", "`\"3h\"`", "horizon δ: a length (world units) or a multiple of h (`\"3h\"`, `\"2.5 h\"`)"),
+      own<D>("epsilon", "δ", "interface width ε (DDM, CSR, SPH, the kernel layer); a length"),
+      pick<D>("kernel", &D::kernel, kKernels, "kernel", "interaction kernel"),
+      flag<D>("moment_correction", &D::moment_correction, "exact discrete second moment (asymptotic compatibility)"),
+      pick<D>("layer", &D::layer, {"consistent", "kernel"}, "layer",
+              "vc-local/vc-nonlocal boundary layer (consistent: the default treatment)"),
+      pick<D>("layer_kernel", &D::layer_kernel, {"constant", "smooth", "linear"}, "layer kernel", "the kernel layer's profile"),
+      real<D>("sigma", &D::sigma, Bound::positive, "the kernel layer's support, in units of ε"),
+      flag<D>("cell_average", &D::cell_average, "kernel layer averaged over each cell"),
+      flag<D>("cut_cells", &D::cut_cells, "part (2) of the default treatment: cut cells at Γ (Design)"),
+      flag<D>("jacobian", &D::jacobian, "kernel layer divided by the curvature Jacobian"),
+      flag<D>("tangential_correction", &D::tangential_correction, "part (3): truncated rows' tangential second moment made exact"),
+      flag<D>("face_split", &D::face_split,
+              "part (5): near edges and corners one layer weight per face, each with its own face's data; false keeps one "
+              "closest point per row"),
+      flag<D>("reconstruct_boundary_value", &D::reconstruct_boundary_value, "part (4): u(p) on Γ reconstructed for the data"),
+      pick<D>("phase", &D::phase, {"clamp", "tanh"}, "phase", "DDM phase field"),
+      flag<D>("source_weight_phase", &D::source_weight_phase, "DDM source weight φ (true) or 1"),
+      pick<D>("averaging_kernel", &D::averaging_kernel, {"quintic", "gaussian", "linear"}, "averaging kernel",
+              "vc-nonlocal averaging kernel K_μ"),
+      own<D>("mu", "0 (= δ)", "vc-nonlocal averaging support μ; a length"),
+  };
+  return fields;
+}
+
+const std::vector<Field<SceneProblem>>& problem_fields() {
+  using P = SceneProblem;
+  static const std::vector<Field<P>> fields{
+      pick<P>("formulation", &P::formulation, {"vc-local", "vc-nonlocal", "ddm", "csr-sph", "sph"}, "formulation",
+              "the paper's formulations: vc-local (11), vc-nonlocal (14b), ddm (18–20), csr-sph (16b), sph (8a)"),
+      own<P>("kappa", "1", "κ(x, y, z) > 0"),
+      own<P>("source", "0", "f(x, y, z, t)"),
+      own<P>("exact", "none", "u*(x, y, z, t): errors in the report, `error` field"),
+      own<P>("boundary", "", "[[problem.boundary]] tables, below; at least one"),
+      flag<P>("neumann_correction", &P::neumann_correction, "subtract c ζ^b (eq. 22b) for pure Neumann data"),
+      pick<P>("nullspace", &P::nullspace, {"mean", "mass"}, "nullspace rule", "pure Neumann: fix the mean or the mass of u"),
+      real<P>("nullspace_value", &P::nullspace_value, Bound::any, "the value of that mean or mass"),
+      own<P>("tolerance", "1e-10", "CG relative residual (< 1)"),
+      count<P>("max_iterations", &P::max_iterations, 0, "CG iteration limit (0: 20000)"),
+  };
+  return fields;
+}
+
+const std::vector<Field<SceneBoundary>>& boundary_fields() {
+  using B = SceneBoundary;
+  static const std::vector<Field<B>> fields{
+      own<B>("region", "`\"*\"`", "every region not named elsewhere, or a mesh group or rule name"),
+      own<B>("type", "`\"flux\"`", "`flux`, `robin` or `value`"),
+      own<B>("g", "", "flux: κ∂u/∂n = g(x, y, z, nx, ny, nz, t, u); a g that reads u is solved by Newton"),
+      own<B>("dg_du", "", "flux: ∂g/∂u when g reads u (else a central difference)"),
+      own<B>("alpha", "", "robin: α > 0 in κ∂u/∂n = −α(u − u∞)"),
+      own<B>("u_inf", "0", "robin: u∞(x, y, z, nx, ny, nz, t), e.g. a solar load by facing"),
+      own<B>("value", "", "value: u(x, y, z, nx, ny, nz, t) on the collar of grid points within δ outside the region"),
+  };
+  return fields;
+}
+
+const std::vector<Field<SceneTime>>& time_fields() {
+  using T = SceneTime;
+  static const std::vector<Field<T>> fields{
+      own<T>("mode", "`\"steady\"`", "`steady` or `transient`"),
+      real<T>("t_end", &T::t_end, Bound::positive, "end time"),
+      own<T>("dt", "`\"auto\"`", "time step; `auto` = 0.9 of the explicit stability limit (explicit scheme only)"),
+      pick<T>("scheme", &T::scheme, {"explicit", "implicit", "crank-nicolson"}, "time scheme", "time scheme"),
+      count<T>("output_every", &T::output_every, 0, "a frame every N steps (0: first and last)"),
+      own<T>("initial", "0", "u at t = 0 (x, y, z)"),
+      real<T>("steady_tolerance", &T::steady_tolerance, Bound::non_negative, "stop when max|Δu|/dt falls below it (0: never)"),
+      flag<T>("force", &T::force, "allow dt above the explicit stability limit"),
+  };
+  return fields;
+}
+
+const std::vector<Field<SceneOutput>>& output_fields() {
+  using O = SceneOutput;
+  static const std::vector<Field<O>> fields{
+      own<O>("dir", "`out/<scene name>`", "relative to the current directory; `--out` wins"),
+      own<O>("fields", "`[\"solution\"]` (`[\"sdf\"]` without [problem])",
+             "any of `sdf`, `normal`, `closest`, `region`, `layer`, `phase`, `kappa`, `solution`, `error`; they decide which "
+             "stages run"),
+  };
+  return fields;
+}
+
+/// The names of a table's keys (only_for: the geometry keys of one kind, "" for all).
+template <class T>
+Names keys_of(const std::vector<Field<T>>& fields, const std::string& only_for = {}) {
+  Names out;
+  for (const Field<T>& f : fields)
+    if (only_for.empty() || f.only_for == only_for) out.push_back(f.key);
+  return out;
+}
+
+const Names kGeometryKeys = keys_of(geometry_fields());
+const Names kMeshKeys = [] {
+  Names keys = keys_of(geometry_fields(), "mesh");
+  keys.erase(keys.begin());  // "mesh" itself
+  return keys;
+}();
+const Names kShapeKeys = [] {
+  Names keys = keys_of(geometry_fields(), "shape");
+  keys.erase(keys.begin());  // "shape" itself
+  return keys;
+}();
+const Names kRegionKeys = keys_of(region_fields());
+const Names kDiscretizationKeys = keys_of(discretization_fields());
+const Names kProblemKeys = keys_of(problem_fields());
+const Names kBoundaryKeys = keys_of(boundary_fields());
+const Names kTimeKeys = keys_of(time_fields());
+const Names kOutputKeys = keys_of(output_fields());
+
+/// Reads every key of the table that has a reader, in table order.
+template <class T>
+void read_plain(const Section& s, const std::vector<Field<T>>& fields, T& out) {
+  for (const Field<T>& f : fields)
+    if (f.read) f.read(s, out);
+}
+
+/// The keys with a renderer, into `j`.
+template <class T>
+void render_plain(const std::vector<Field<T>>& fields, const T& value, nlohmann::json& j) {
+  for (const Field<T>& f : fields)
+    if (f.render) j[f.key] = f.render(value);
+}
+
 /// Top-level keys: the five tables only; a key of some table written at top level says where it belongs.
 void check_tables(const Context& ctx, const toml::table& root) {
   std::vector<std::pair<std::uint32_t, std::string>> keys;
@@ -487,20 +710,14 @@ SceneGeometry read_geometry(const Context& ctx, const toml::table& root) {
       throw InputError(s.where("mesh") + ": " + s.key("mesh") + ": mesh file " + in_quotes(g.mesh.string()) +
                        " not found; check the path; it is relative to the scene file's directory (" +
                        (ctx.base.empty() ? std::string(".") : ctx.base.string()) + ")");
-    g.scale = s.number("scale", 1.0, Bound::positive);
     g.translate = s.vector("translate", g.translate, 3, 3);
-    g.repair = s.boolean("repair", false);
-    g.sign = s.choice("sign", "auto", {"auto", "vdb", "winding"}, "sign method");
-    g.backend = s.choice("backend", "exact", {"exact", "vdb"}, "distance backend");
-    g.surface = s.choice("surface", "auto", {"auto", "smooth", "flat"}, "surface kind");
-    g.normals = s.choice("normals", "smooth", {"smooth", "face"}, "normal kind");
+    read_plain(s, geometry_fields(), g);
     if (g.surface == "smooth" && g.normals == "face")
       s.fail("normals",
              "\"face\" reads the polyhedron's facets, but surface = \"smooth\" curves them; use surface = \"flat\" for the "
              "polyhedron, or drop normals to read the smooth surface's own");
     if (g.surface == "smooth" && g.backend == "vdb")
       s.fail("backend", "\"vdb\" has no closest triangles to move onto the smooth surface; use backend = \"exact\" or surface = \"flat\"");
-    g.crease_angle = s.number("crease_angle", 30.0, Bound::positive);
     if (g.crease_angle > 180.0) s.fail("crease_angle", "must be at most 180 degrees, got " + std::to_string(g.crease_angle));
   } else {
     static const std::map<std::string, Names> parameters{{"interval", {"min", "max"}},
@@ -585,20 +802,7 @@ SceneDiscretization read_discretization(const Context& ctx, const toml::table& r
     d.epsilon = d.delta;
     texts.epsilon = texts.delta;
   }
-  d.kernel = s.choice("kernel", d.kernel, kKernels, "kernel");
-  d.moment_correction = s.boolean("moment_correction", d.moment_correction);
-  d.layer = s.choice("layer", d.layer, {"consistent", "kernel"}, "layer");
-  d.layer_kernel = s.choice("layer_kernel", d.layer_kernel, {"constant", "smooth", "linear"}, "layer kernel");
-  d.sigma = s.number("sigma", d.sigma, Bound::positive);
-  d.cell_average = s.boolean("cell_average", d.cell_average);
-  d.cut_cells = s.boolean("cut_cells", d.cut_cells);
-  d.jacobian = s.boolean("jacobian", d.jacobian);
-  d.tangential_correction = s.boolean("tangential_correction", d.tangential_correction);
-  d.face_split = s.boolean("face_split", d.face_split);
-  d.reconstruct_boundary_value = s.boolean("reconstruct_boundary_value", d.reconstruct_boundary_value);
-  d.phase = s.choice("phase", d.phase, {"clamp", "tanh"}, "phase");
-  d.source_weight_phase = s.boolean("source_weight_phase", d.source_weight_phase);
-  d.averaging_kernel = s.choice("averaging_kernel", d.averaging_kernel, {"quintic", "gaussian", "linear"}, "averaging kernel");
+  read_plain(s, discretization_fields(), d);
   d.mu = read_length(s, "mu", "0", d.h, true, texts.mu);
   return d;
 }
@@ -638,18 +842,14 @@ SceneProblem read_problem(const Context& ctx, const toml::table* table) {
   const Section s(ctx, table, "problem", "[problem]", kProblemKeys);
   s.check_keys();
   SceneProblem p;
-  p.formulation = s.choice("formulation", p.formulation, {"vc-local", "vc-nonlocal", "ddm", "csr-sph", "sph"}, "formulation");
+  read_plain(s, problem_fields(), p);
   p.kappa = s.expression("kappa", volume_variables());
   if (reads(p.kappa, volume_variables(), "t"))
     s.fail("kappa", "κ must not depend on time t (the operator is assembled once); remove t from the expression");
   p.source = s.expression("source", volume_variables());
   p.exact = s.expression("exact", volume_variables());
-  p.neumann_correction = s.boolean("neumann_correction", p.neumann_correction);
-  p.nullspace = s.choice("nullspace", p.nullspace, {"mean", "mass"}, "nullspace rule");
-  p.nullspace_value = s.number("nullspace_value", p.nullspace_value, Bound::any);
   p.tolerance = s.number("tolerance", p.tolerance, Bound::positive);
   if (!(p.tolerance < 1.0)) s.fail("tolerance", "must be < 1 (a relative residual), got " + number_text(p.tolerance) + "; e.g. 1e-10");
-  p.max_iterations = s.integer("max_iterations", p.max_iterations, 0);
   const std::vector<const toml::table*> entries = s.tables("boundary");
   if (entries.empty())
     Context::fail(s.where("boundary"), "problem.boundary",
@@ -680,7 +880,7 @@ SceneTime read_time(const Context& ctx, const toml::table& root, bool has_proble
     s.fail("mode",
            "\"transient\" needs a [problem] to solve; add [problem] with a [[problem.boundary]] table, or set mode = "
            "\"steady\"");
-  t.t_end = s.number("t_end", t.t_end, Bound::positive);
+  read_plain(s, time_fields(), t);
   if (const toml::node* n = s.find("dt"); n != nullptr && n->is_string()) {
     if (*s.string("dt") != "auto") s.fail("dt", in_quotes(*s.string("dt")) + " is not a time step; write a number > 0 or \"auto\"");
     t.dt = 0.0;
@@ -689,13 +889,9 @@ SceneTime read_time(const Context& ctx, const toml::table& root, bool has_proble
   } else {
     t.dt = s.number("dt", 0.0, Bound::positive);
   }
-  t.scheme = s.choice("scheme", t.scheme, {"explicit", "implicit", "crank-nicolson"}, "time scheme");
-  t.output_every = s.integer("output_every", t.output_every, 0);
   t.initial = s.expression("initial", volume_variables());
   if (reads(t.initial, volume_variables(), "t"))
     s.fail("initial", "the initial state is at t = 0 and must not read t; remove t from the expression");
-  t.steady_tolerance = s.number("steady_tolerance", t.steady_tolerance, Bound::non_negative);
-  t.force = s.boolean("force", t.force);
   return t;
 }
 
@@ -755,37 +951,14 @@ std::string render(const Scene& s, const LengthTexts& texts) {
                    {"half_length", g.half_length},
                    {"major_radius", g.major_radius},
                    {"minor_radius", g.minor_radius},
-                   {"scale", g.scale},
                    {"translate", g.translate},
-                   {"repair", g.repair},
-                   {"sign", g.sign},
-                   {"backend", g.backend},
-                   {"surface", g.surface},
-                   {"normals", g.normals},
-                   {"crease_angle", g.crease_angle},
                    {"region", regions}};
+  render_plain(geometry_fields(), g, j["geometry"]);
   const SceneDiscretization& d = s.discretization;
-  j["discretization"] = {{"h", d.h},
-                         {"delta", d.delta},
-                         {"delta_text", texts.delta},
-                         {"epsilon", d.epsilon},
-                         {"epsilon_text", texts.epsilon},
-                         {"kernel", d.kernel},
-                         {"moment_correction", d.moment_correction},
-                         {"layer", d.layer},
-                         {"layer_kernel", d.layer_kernel},
-                         {"sigma", d.sigma},
-                         {"cell_average", d.cell_average},
-                         {"cut_cells", d.cut_cells},
-                         {"jacobian", d.jacobian},
-                         {"tangential_correction", d.tangential_correction},
-                         {"face_split", d.face_split},
-                         {"reconstruct_boundary_value", d.reconstruct_boundary_value},
-                         {"phase", d.phase},
-                         {"source_weight_phase", d.source_weight_phase},
-                         {"averaging_kernel", d.averaging_kernel},
-                         {"mu", d.mu},
-                         {"mu_text", texts.mu}};
+  j["discretization"] = {
+      {"h", d.h},   {"delta", d.delta},   {"delta_text", texts.delta}, {"epsilon", d.epsilon}, {"epsilon_text", texts.epsilon},
+      {"mu", d.mu}, {"mu_text", texts.mu}};
+  render_plain(discretization_fields(), d, j["discretization"]);
   j["has_problem"] = s.has_problem;
   if (s.has_problem) {
     const SceneProblem& p = s.problem;
@@ -797,28 +970,19 @@ std::string render(const Scene& s, const LengthTexts& texts) {
       if (b.type == "value") e["value"] = expression_json(b.value);
       boundary.push_back(std::move(e));
     }
-    j["problem"] = {{"formulation", p.formulation},
-                    {"kappa", expression_json(p.kappa, "1")},
+    j["problem"] = {{"kappa", expression_json(p.kappa, "1")},
                     {"source", expression_json(p.source, "0")},
                     {"exact", expression_json(p.exact)},
                     {"boundary", boundary},
-                    {"neumann_correction", p.neumann_correction},
-                    {"nullspace", p.nullspace},
-                    {"nullspace_value", p.nullspace_value},
-                    {"tolerance", p.tolerance},
-                    {"max_iterations", p.max_iterations}};
+                    {"tolerance", p.tolerance}};
+    render_plain(problem_fields(), p, j["problem"]);
   } else {
     j["problem"] = nullptr;
   }
   const SceneTime& t = s.time;
-  j["time"] = {{"mode", t.mode},
-               {"t_end", t.t_end},
-               {"dt", t.dt > 0.0 ? nlohmann::json(t.dt) : nlohmann::json("auto")},
-               {"scheme", t.scheme},
-               {"output_every", t.output_every},
-               {"initial", expression_json(t.initial, "0")},
-               {"steady_tolerance", t.steady_tolerance},
-               {"force", t.force}};
+  j["time"] = {
+      {"mode", t.mode}, {"dt", t.dt > 0.0 ? nlohmann::json(t.dt) : nlohmann::json("auto")}, {"initial", expression_json(t.initial, "0")}};
+  render_plain(time_fields(), t, j["time"]);
   j["output"] = {{"dir", s.output.dir.string()}, {"fields", s.output.fields}};
   return j.dump(2);
 }
@@ -889,6 +1053,23 @@ void apply_override(toml::table& root, const std::string& text, std::set<std::st
   }
 }
 
+/// Appends a table's keys to the reference.
+template <class T>
+void add_keys(std::vector<SceneKey>& out, const std::string& table, const std::vector<Field<T>>& fields) {
+  for (const Field<T>& f : fields) out.push_back({table, f.key, f.fallback, f.meaning});
+}
+
+/// Each table's header row in the reference: how it is written and what to know about it.
+const std::vector<std::pair<std::string, std::string>> kTableHeaders{
+    {"geometry", "**[geometry]** | | exactly one of `mesh` and `shape`; the mesh keys apply to meshes, the shape keys to shapes"},
+    {"geometry.region", "**[[geometry.region]]** | | region rules, any number, in order"},
+    {"discretization", "**[discretization]** | |"},
+    {"problem", "**[problem]** | | absent: a geometry-only scene"},
+    {"problem.boundary", "**[[problem.boundary]]** | | at least one; each `type` reads only its own keys"},
+    {"time", "**[time]** | |"},
+    {"output", "**[output]** | |"},
+};
+
 }  // namespace
 
 Scene parse_scene(std::string_view text, const std::string& name, const std::filesystem::path& base,
@@ -931,6 +1112,43 @@ Scene load_scene(const std::filesystem::path& file, const std::vector<std::strin
   Scene scene = parse_scene(text.str(), file.string(), file.parent_path(), overrides);
   scene.file = file;
   return scene;
+}
+
+const std::vector<SceneKey>& scene_keys() {
+  static const std::vector<SceneKey> keys = [] {
+    std::vector<SceneKey> out;
+    add_keys(out, "geometry", geometry_fields());
+    add_keys(out, "geometry.region", region_fields());
+    add_keys(out, "discretization", discretization_fields());
+    add_keys(out, "problem", problem_fields());
+    add_keys(out, "problem.boundary", boundary_fields());
+    add_keys(out, "time", time_fields());
+    add_keys(out, "output", output_fields());
+    return out;
+  }();
+  return keys;
+}
+
+std::string scene_reference_markdown() {
+  std::string out = "| key | default | meaning |\n|---|---|---|\n";
+  for (const auto& [table, header] : kTableHeaders) {
+    out += "| " + header + " |\n";
+    for (const SceneKey& k : scene_keys())
+      if (k.table == table) out += "| `" + k.key + "` | " + k.fallback + " | " + k.meaning + " |\n";
+  }
+  return out;
+}
+
+std::string scene_keys_summary() {
+  std::string out;
+  for (const auto& [table, header] : kTableHeaders) {
+    const bool array = header.rfind("**[[", 0) == 0;
+    std::string line = array ? "[[" + table + "]]" : "[" + table + "]";
+    for (const SceneKey& k : scene_keys())
+      if (k.table == table) line += (line.back() == ']' ? " " : ", ") + k.key;
+    out += line + "\n";
+  }
+  return out;
 }
 
 }  // namespace nlgeo::app

@@ -199,6 +199,28 @@ struct Scene {
 };
 
 /// Field names `output.fields` accepts.
+/// One key of a scene, as the reference documents it.
+struct SceneKey {
+  /// "geometry", "geometry.region", "discretization", "problem", "problem.boundary", "time", "output".
+  std::string table;
+  std::string key;
+  /// The default as the reference shows it ("\"3h\"", "true", "required"; empty when none).
+  std::string fallback;
+  std::string meaning;
+};
+
+/// Every key a scene accepts, table by table in reference order. The key tables in
+/// apps/scene.cpp are the one place a key is spelled: the reader, resolved_json, the unknown-key
+/// messages, the README's scene reference and `nlgeo solve --help` all come from them.
+const std::vector<SceneKey>& scene_keys();
+
+/// The scene reference as a Markdown table: the README's "Scene files" table is this text
+/// (test_scene checks it; NLGEO_UPDATE_README=1 build/tests/test_scene rewrites it).
+std::string scene_reference_markdown();
+
+/// One line per table, "[discretization] h, delta, ...": the keys for `nlgeo solve --help`.
+std::string scene_keys_summary();
+
 const std::vector<std::string>& scene_field_names();
 
 /// Reads, overrides and validates a scene file.

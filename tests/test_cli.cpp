@@ -21,6 +21,7 @@
 #include <thread>
 #include <vector>
 
+#include "apps/scene.hpp"
 #include "tests/test_support.hpp"
 
 extern char** environ;
@@ -589,3 +590,16 @@ TEST(Cli, TwoSolidStlWithFacesWoundAgainstTheirNeighboursIsOrientedNotRefused) {
 }
 
 }  // namespace
+
+TEST(Cli, SolveHelpListsEveryScenesKey) {
+  // `nlgeo solve --help` ends with the scene's keys, table by table, from the key tables.
+  Workspace ws;
+  const RunResult r = ws.run({"solve", "--help"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const nlgeo::app::SceneKey& k : nlgeo::app::scene_keys()) {
+    const std::size_t table = r.out.find("[" + k.table + "]");
+    ASSERT_NE(table, std::string::npos) << k.table << "\n" << r.out;
+    const std::string line = r.out.substr(table, r.out.find('\n', table) - table);
+    EXPECT_NE((line + ",").find(" " + k.key + ","), std::string::npos) << k.key << " missing from: " << line;
+  }
+}

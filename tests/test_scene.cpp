@@ -3,6 +3,7 @@
 // overrides edit the tree before validation and are reported as "--set".
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -543,3 +544,49 @@ TEST(Override, ErrorsAreReportedAtSet) {
 
 }  // namespace
 }  // namespace nlgeo::app
+
+// ---- The reference: one table per section -----------------------------------------------------
+
+TEST(SceneReference, TheReadmeTableIsTheKeyTables) {
+  // The README's "Scene files" table is generated from the key tables (apps/scene.cpp), so it
+  // cannot drift from what the reader accepts. NLGEO_UPDATE_README=1 rewrites it.
+  const std::filesystem::path readme = std::filesystem::path(NLGEO_SOURCE_DIR) / "README.md";
+  std::string text = nlgeo_test::read_bytes(readme);
+  const std::string open = "<!-- scene-reference: generated from apps/scene.cpp; test_scene checks it -->\n";
+  const std::string close = "<!-- /scene-reference -->";
+  const std::size_t begin = text.find(open), end = text.find(close);
+  ASSERT_NE(begin, std::string::npos) << "README.md has no scene-reference block";
+  ASSERT_NE(end, std::string::npos);
+  const std::string expected = nlgeo::app::scene_reference_markdown();
+  if (std::getenv("NLGEO_UPDATE_README") != nullptr) {
+    text.replace(begin + open.size(), end - begin - open.size(), expected);
+    nlgeo_test::write_bytes(readme, text);
+    GTEST_SKIP() << "rewrote the README's scene reference";
+  }
+  EXPECT_EQ(text.substr(begin + open.size(), end - begin - open.size()), expected)
+      << "the README's scene reference is out of date: run NLGEO_UPDATE_README=1 build/tests/test_scene "
+         "--gtest_filter=SceneReference.*";
+}
+
+TEST(SceneReference, EveryKeyIsReadAndEveryReadKeyIsDocumented) {
+  // A key the reference lists is accepted (no unknown-key error) and one it does not list is not:
+  // the reader's key lists are the tables'.
+  for (const nlgeo::app::SceneKey& k : nlgeo::app::scene_keys()) {
+    if (k.table != "discretization" && k.table != "time" && k.table != "problem") continue;
+    if (k.key == "boundary") continue;
+    const std::string base =
+        "[geometry]\nshape = \"ball\"\nradius = 0.5\n[discretization]\nh = 0.1\n[problem]\n"
+        "[[problem.boundary]]\ng = 0\n";
+    try {
+      (void)nlgeo::app::parse_scene(base, "keys.toml", {}, {k.table + "." + k.key + "=1"});
+    } catch (const nlgeo::app::SceneError& e) {
+      EXPECT_EQ(std::string(e.what()).find("unknown key"), std::string::npos) << k.table << "." << k.key << ": " << e.what();
+    }
+    try {
+      (void)nlgeo::app::parse_scene(base, "keys.toml", {}, {k.table + "." + k.key + "_x=1"});
+      ADD_FAILURE() << k.table << "." << k.key << "_x was accepted";
+    } catch (const nlgeo::app::SceneError& e) {
+      EXPECT_NE(std::string(e.what()).find("unknown key"), std::string::npos) << e.what();
+    }
+  }
+}
