@@ -43,20 +43,22 @@ if(NLGEO_BUILD_APPS OR NLGEO_BUILD_TESTS OR NLGEO_FUZZ)
 endif()
 
 include(cmake/warnings.cmake)
+if(NLGEO_BUILD_TESTS)
+  enable_testing()  # before apps/python, which registers its pytest files
+endif()
 
 add_subdirectory(geometry)
 add_subdirectory(nonlocal)
 if(NLGEO_BUILD_APPS OR NLGEO_BUILD_TESTS)
   add_subdirectory(apps)
 endif()
-if(NLGEO_BUILD_PYTHON AND (NLGEO_BUILD_APPS OR NLGEO_BUILD_TESTS) AND EXISTS ${PROJECT_SOURCE_DIR}/python/CMakeLists.txt)
-  add_subdirectory(python)
+if(NLGEO_BUILD_PYTHON AND (NLGEO_BUILD_APPS OR NLGEO_BUILD_TESTS))
+  add_subdirectory(apps/python)
 endif()
 
 include(cmake/package.cmake)
 
 if(NLGEO_BUILD_TESTS)
-  enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
 endif()

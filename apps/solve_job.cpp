@@ -569,6 +569,8 @@ class SolveRun {
   void diagnose();
   void measure_errors();
   SolveResult write_solution();
+  /// The points and the solution, moved out at the very end of a run that solved.
+  SolveFields take_fields() { return {std::move(sys_->points.nodes), std::move(u_), t_final_}; }
 
  private:
   void warn(const std::string& text) {
@@ -643,7 +645,7 @@ SolveResult SolveRun::finish() {
   write_json_file(staging_.path("report.json"), report_);
   InterruptGuard::check("the output");
   staging_.commit("report.json");
-  return {report_, staging_.names()};
+  return {report_, staging_.names(), std::nullopt};
 }
 
 void SolveRun::echo_options() {
@@ -1328,7 +1330,9 @@ SolveResult run_solve(const Scene& scene, const fs::path& out_dir, Progress& pro
   }
   run.diagnose();
   run.measure_errors();
-  return run.write_solution();
+  SolveResult result = run.write_solution();
+  result.fields = run.take_fields();
+  return result;
 }
 
 }  // namespace nlgeo::app

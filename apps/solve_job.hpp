@@ -4,13 +4,25 @@
 
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "apps/progress.hpp"
 #include "apps/scene.hpp"
+#include "geometry/uniform_grid.hpp"
 
 namespace nlgeo::app {
+
+/// The solution of a run as arrays, for callers that want values rather than files (the Python
+/// module). Moved out of the finished run: filling it costs no copy.
+struct SolveFields {
+  /// The discretisation's points: active nodes of the grid, point a at points.position(a).
+  ActiveSet points;
+  /// u at each point at time `time` (the values of solution.vti, or of the last frame).
+  std::vector<double> solution;
+  double time = 0.0;
+};
 
 /// What a finished run produced.
 struct SolveResult {
@@ -18,6 +30,8 @@ struct SolveResult {
   nlohmann::json report;
   /// Files written into the output directory, report.json last.
   std::vector<std::string> files;
+  /// The solution on the points; empty for a run that solves nothing (geometry or system only).
+  std::optional<SolveFields> fields;
 };
 
 /// Runs the scene and writes its outputs into `out_dir` (created when missing).

@@ -55,5 +55,5 @@ if(NOT NLGEO_SANITIZE)
   add_test(NAME package_consumer
            COMMAND ${CMAKE_COMMAND} -DBUILD=${PROJECT_BINARY_DIR} -DWORK=${CMAKE_CURRENT_BINARY_DIR}/consumer
                    -DCXX=${CMAKE_CXX_COMPILER} -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
-  set_tests_properties(package_consumer PROPERTIES LABELS package TIMEOUT 300)
+  set_tests_properties(package_consumer PROPERTIES LABELS package TIMEOUT 300 RESOURCE_LOCK cmake_install)
 endif()
