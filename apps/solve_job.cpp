@@ -905,26 +905,7 @@ SolveResult SolveRun::write_geometry_fields() {
 // --- The problem: options, data, boundary conditions. -----------------------------------------
 void SolveRun::compile_problem() {
   const SceneProblem& problem = scene_.problem;
-  spec_.formulation = parse_formulation(problem.formulation);
-  spec_.spacing = h_;
-  spec_.horizon = disc_.delta;
-  spec_.kernel = disc_.kernel;
-  spec_.moment_correction = disc_.moment_correction;
-  spec_.layer = parse_layer_choice(disc_.layer);
-  spec_.layer_kernel = parse_layer_kernel(disc_.layer_kernel);
-  spec_.epsilon = disc_.epsilon;
-  spec_.sigma = disc_.sigma;
-  spec_.cell_average = disc_.cell_average;
-  spec_.cut_cells = disc_.cut_cells;
-  spec_.jacobian = disc_.jacobian;
-  spec_.tangential_correction = disc_.tangential_correction;
-  spec_.face_split = disc_.face_split;
-  spec_.reconstruct_boundary_value = disc_.reconstruct_boundary_value;
-  spec_.phase = parse_phase_field(disc_.phase);
-  spec_.source_weight_phase = disc_.source_weight_phase;
-  spec_.averaging_kernel = disc_.averaging_kernel;
-  spec_.mu = disc_.mu;
-  spec_.neumann_correction = problem.neumann_correction;
+  spec_ = problem_spec(scene_);  // the options, as the planner read them; the data follow
   if (problem.kappa.given()) {
     auto k = data_.add(problem.kappa, volume_variables());
     volume_data_.push_back({&problem.kappa, k.get(), true});
