@@ -15,6 +15,7 @@
 #include "geometry/errors.hpp"
 #include "geometry/exact_distance.hpp"
 #include "geometry/smooth_surface.hpp"
+#include "geometry/surface_domain.hpp"
 #include "nonlocal/problem.hpp"
 
 namespace nlgeo::app {
@@ -79,25 +80,16 @@ void resolve(SdfSettings& s) {
 
 /// Mean curvature and the Jacobian |J| = 1 + 2Hs + Ks² at each band node's closest point: the
 /// smooth surface's where the band was moved onto it, else the mesh's vertex curvatures.
-void curvature_at_nodes(const TriangleMesh& mesh, const SmoothSurface* smooth, const DistanceBand& band, std::vector<double>& mean,
-                        std::vector<double>& jacobian) {
-  const VertexCurvature vc = smooth != nullptr ? VertexCurvature{} : vertex_curvatures(mesh);
+void curvature_at_nodes(const SurfaceDomain& domain, std::vector<double>& mean, std::vector<double>& jacobian) {
+  const DistanceBand& band = domain.band();
   const std::size_t n = band.active.size();
   mean.resize(n);
   jacobian.resize(n);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
     for (std::size_t a = range.begin(); a != range.end(); ++a) {
-      double h = 0.0, k = 0.0;
-      if (smooth != nullptr) {
-        const auto [u, v] = smooth->coordinates(band.triangle[a], band.closest[a]);
-        const SurfaceCurvature c = smooth->curvature(band.triangle[a], u, v);
-        h = c.mean, k = c.gaussian;
-      } else {
-        const CurvatureAt c = curvature_at(mesh, vc, band.triangle[a], band.closest[a]);
-        h = c.mean, k = c.gaussian;
-      }
-      mean[a] = h;
-      jacobian[a] = layer_jacobian(h, k, band.s[a]);
+      const CurvatureAt c = domain.curvature(band.triangle[a], band.closest[a]);
+      mean[a] = c.mean;
+      jacobian[a] = layer_jacobian(c.mean, c.gaussian, band.s[a]);
     }
   });
 }
@@ -210,32 +202,31 @@ SdfResult run_sdf(TriangleMesh mesh, SdfSettings settings) {
 
   poll("the signed distance");
   t0 = Clock::now();
-  const bool smooth = settings.surface == "smooth" || (settings.surface == "auto" && exact && is_closed_and_oriented(prepared));
   const bool need_closest = wants(settings, "normal") || wants(settings, "closest") || wants(settings, "region") ||
-                            wants(settings, "curvature") || (settings.curvature && exact) || smooth;
-  const DistanceBandOptions band_options{.voxel = settings.voxel,
-                                         .half_width = settings.band,
-                                         .backend = settings.backend,
-                                         .sign = settings.sign,
-                                         .closest_points = need_closest};
-  const std::unique_ptr<ExactDistance> exact_distance = exact ? std::make_unique<ExactDistance>(prepared) : nullptr;
-  result.band = build_distance_band(prepared, band_options, exact_distance.get(), [&](double) { poll("the exact distances"); });
+                            wants(settings, "curvature") || (settings.curvature && exact);
+  const SurfaceDomainOptions options{.band = {.voxel = settings.voxel,
+                                              .half_width = settings.band,
+                                              .backend = settings.backend,
+                                              .sign = settings.sign,
+                                              .closest_points = need_closest},
+                                     .surface = parse_surface_choice(settings.surface),
+                                     .smooth_normals = true,
+                                     .crease_angle = settings.crease_angle};
+  SurfaceDomain domain(prepared, options);  // a copy of the mesh: the result keeps the prepared one
+  domain.build_band([&](double) { poll("the exact distances"); });
   const double band_seconds = seconds_since(t0);
   stages.push_back({{"stage", "signed-distance"},
                     {"status", "run"},
                     {"seconds", band_seconds},
-                    {"substages", to_json(result.band.stages)},
-                    {"active_voxels", result.band.active.size()}});
+                    {"substages", to_json(domain.band().stages)},
+                    {"active_voxels", domain.band().active.size()}});
 
   poll("the smooth surface");
   t0 = Clock::now();
-  std::unique_ptr<SmoothSurface> surface;
-  if (smooth) {
-    surface = std::make_unique<SmoothSurface>(prepared, *exact_distance, settings.crease_angle);
-    project_band(*surface, prepared, result.band);
-  }
+  domain.build_smooth_surface();
+  const SmoothSurface* surface = domain.smooth_surface();
   nlohmann::json surface_stage = {
-      {"stage", "smooth-surface"}, {"status", smooth ? "run" : "skipped"}, {"seconds", smooth ? seconds_since(t0) : 0.0}};
+      {"stage", "smooth-surface"}, {"status", surface ? "run" : "skipped"}, {"seconds", surface ? seconds_since(t0) : 0.0}};
   if (surface)
     surface_stage.update({{"crease_edges", surface->crease_edges()},
                           {"straightened_triangles", surface->straightened()},
@@ -248,8 +239,12 @@ SdfResult run_sdf(TriangleMesh mesh, SdfSettings settings) {
   const bool curvature = exact && (settings.curvature || wants(settings, "curvature"));
   poll("the curvature");
   t0 = Clock::now();
-  if (curvature) curvature_at_nodes(prepared, surface.get(), result.band, mean_curvature, jacobian);
+  if (curvature) {
+    domain.build_curvature();
+    curvature_at_nodes(domain, mean_curvature, jacobian);
+  }
   stages.push_back({{"stage", "curvature"}, {"status", curvature ? "run" : "skipped"}, {"seconds", curvature ? seconds_since(t0) : 0.0}});
+  result.band = domain.release_band();
 
   t0 = Clock::now();
   result.fields = node_fields(settings, result.band, mean_curvature);

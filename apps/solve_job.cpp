@@ -36,6 +36,7 @@
 #include "geometry/mesh_preparation.hpp"
 #include "geometry/smooth_normals.hpp"
 #include "geometry/smooth_surface.hpp"
+#include "geometry/surface_domain.hpp"
 #include "geometry/vdb_band.hpp"
 #include "geometry/vtk_writer.hpp"
 #include "geometry/winding_number.hpp"
@@ -581,7 +582,6 @@ class SolveRun {
   void load_and_prepare_mesh();
   void apply_region_rules();
   void build_band();
-  bool wants_smooth_surface();
   void build_smooth_surface();
   void build_band_field();
   void check_feature_size();
@@ -589,6 +589,9 @@ class SolveRun {
   void build_static_arrays();
   std::vector<DenseArray> frame_arrays(const std::vector<double>& state, double t, double shift) const;
   SolveResult finish();
+  /// The mesh: ours until the band stage moves it into the surface domain.
+  const TriangleMesh& mesh() const { return surface_ ? surface_->mesh() : mesh_; }
+  const DistanceBand& band() const { return surface_->band(); }
 
   // The scene and where the run writes.
   const Scene& scene_;
@@ -611,17 +614,10 @@ class SolveRun {
   std::vector<std::unique_ptr<Expression>> rules_;
   std::vector<std::pair<int, const Expression*>> rule_ids_;
   std::vector<const SceneBoundary*> entry_of_;  // boundary entry of each region id (with a system)
-  DistanceBand band_;
-  std::unique_ptr<ExactDistance> exact_;
-  std::unique_ptr<SmoothSurface> smooth_surface_;
-  bool smooth_ = false, smooth_decided_ = false;
-  std::unique_ptr<BandField> band_field_;
-  std::unique_ptr<MeshFaces> mesh_faces_;
+  std::unique_ptr<SurfaceDomain> surface_;      // the mesh (moved in), its band, surface and field
   std::unique_ptr<RegionRuleField> shape_rules_;
   const DistanceField* field_ = nullptr;
   Domain domain_;
-  VertexCurvature vertex_curvature_;
-  std::vector<std::array<Vec3, 3>> smooth_corners_;
   // The problem, its system and its solution.
   CompiledData data_;
   ProblemSpec spec_;
@@ -726,17 +722,15 @@ void SolveRun::load_and_prepare_mesh() {
 void SolveRun::apply_region_rules() {
   if (rules_.empty()) return;
   const auto t0 = Clock::now();
-  for (std::size_t k = 0; k < rules_.size(); ++k) rule_ids_.emplace_back(region_id(geo_.regions[k].name), rules_[k].get());
-  for (std::size_t t = 0; t < mesh_.triangles.size(); ++t) {
-    const Vec3 c = triangle_centroid(mesh_, static_cast<int>(t));
-    const Vec3 an = triangle_area_normal(mesh_, static_cast<int>(t));
-    const Vec3 nn = norm(an) > 0.0 ? (1.0 / norm(an)) * an : Vec3{0.0, 0.0, 0.0};
-    for (const auto& [id, rule] : rule_ids_)
-      if ((*rule)({c[0], c[1], c[2], nn[0], nn[1], nn[2]}) != 0.0) mesh_.triangle_region[t] = id;
+  std::vector<TriangleRegionRule> rules;
+  for (std::size_t k = 0; k < rules_.size(); ++k) {
+    const Expression* rule = rules_[k].get();
+    rules.push_back({region_id(geo_.regions[k].name), [rule](const Vec3& c, const Vec3& n) {
+                       return (*rule)({c[0], c[1], c[2], n[0], n[1], n[2]}) != 0.0;
+                     }});
   }
   mesh_.region_names = region_names_;
-  std::vector<std::int64_t> count(region_names_.size(), 0);
-  for (int r : mesh_.triangle_region) ++count[static_cast<std::size_t>(r)];
+  const std::vector<std::int64_t> count = nlgeo::apply_region_rules(mesh_, rules);
   json counts = json::object();
   for (std::size_t r = 0; r < region_names_.size(); ++r) counts[region_names_[r]] = count[r];
   log_.ran("region-rules", seconds_since(t0), {{"triangles_per_region", counts}});
@@ -745,38 +739,33 @@ void SolveRun::apply_region_rules() {
 void SolveRun::build_band() {
   progress_.begin("signed distance");
   const auto t0 = Clock::now();
-  exact_ = std::make_unique<ExactDistance>(mesh_);
   const SignSource sign = geo_.sign == "vdb" ? SignSource::vdb : geo_.sign == "winding" ? SignSource::winding : SignSource::automatic;
-  const DistanceBandOptions options{.voxel = h_,
-                                    .half_width = plan_.band_half_width,
-                                    .backend = geo_.backend == "vdb" ? DistanceBackend::vdb : DistanceBackend::exact,
-                                    .sign = sign,
-                                    .closest_points = plan_.closest_points || wants_smooth_surface()};
-  band_ = build_distance_band(mesh_, options, exact_.get(), [&](double f) { worker_progress_("exact distances", f); });
-  json counts = {{"band_nodes", band_.active.size()},
+  SurfaceDomainOptions options{.band = {.voxel = h_,
+                                        .half_width = plan_.band_half_width,
+                                        .backend = geo_.backend == "vdb" ? DistanceBackend::vdb : DistanceBackend::exact,
+                                        .sign = sign,
+                                        .closest_points = plan_.closest_points},
+                               .surface = parse_surface_choice(geo_.surface),
+                               .smooth_normals = geo_.normals == "smooth",
+                               .crease_angle = geo_.crease_angle,
+                               .exact_queries = true};
+  surface_ = std::make_unique<SurfaceDomain>(std::move(mesh_), options);
+  surface_->build_band([&](double f) { worker_progress_("exact distances", f); });
+  const DistanceBand& built = band();
+  json counts = {{"band_nodes", built.active.size()},
                  {"half_width", plan_.band_half_width},
-                 {"sign_method", band_.sign_method},
-                 {"substages", to_json(band_.stages)}};
-  if (band_.sign_method == "winding-number") counts["ambiguous_sign_nodes"] = band_.ambiguous_sign_nodes;
+                 {"sign_method", band().sign_method},
+                 {"substages", to_json(built.stages)}};
+  if (built.sign_method == "winding-number") counts["ambiguous_sign_nodes"] = built.ambiguous_sign_nodes;
   log_.ran("signed-distance", seconds_since(t0), counts);
   if (plan_.closest_points)
     log_.ran("closest-points", 0.0, {{"note", "computed with the distances (same tree query); seconds included in signed-distance"}});
-  progress_.end(std::to_string(band_.active.size()) + " band nodes, sign by " + band_.sign_method);
+  progress_.end(std::to_string(built.active.size()) + " band nodes, sign by " + built.sign_method);
   InterruptGuard::check("the signed distance");
 }
 
-// geometry.surface: "auto" takes the mesh as a smooth part where it can (scene.hpp).
-bool SolveRun::wants_smooth_surface() {
-  if (!smooth_decided_) {  // once: the closedness test walks every edge
-    smooth_ = geo_.surface != "auto" ? geo_.surface == "smooth"
-                                     : geo_.backend == "exact" && geo_.normals == "smooth" && is_closed_and_oriented(mesh_);
-    smooth_decided_ = true;
-  }
-  return smooth_;
-}
-
 void SolveRun::build_smooth_surface() {
-  const bool smooth = wants_smooth_surface();
+  const bool smooth = surface_->smooth();  // geometry.surface: "auto" is smooth where it can be
   report_["surface"] = {{"kind", smooth ? "smooth" : "flat"}, {"asked", geo_.surface}};
   if (!smooth) {
     if (geo_.surface == "auto")
@@ -790,69 +779,47 @@ void SolveRun::build_smooth_surface() {
   }
   progress_.begin("smooth surface");
   const auto t0 = Clock::now();
-  smooth_surface_ = std::make_unique<SmoothSurface>(mesh_, *exact_, geo_.crease_angle);
-  project_band(*smooth_surface_, mesh_, band_);
-  const json counts = {{"crease_edges", smooth_surface_->crease_edges()},   {"straightened_triangles", smooth_surface_->straightened()},
-                       {"max_deviation", smooth_surface_->max_deviation()}, {"area", smooth_surface_->area()},
-                       {"enclosed_volume", smooth_surface_->volume()},      {"band_nodes", band_.active.size()}};
+  surface_->build_smooth_surface();
+  const SmoothSurface& surface = *surface_->smooth_surface();
+  const json counts = {{"crease_edges", surface.crease_edges()},   {"straightened_triangles", surface.straightened()},
+                       {"max_deviation", surface.max_deviation()}, {"area", surface.area()},
+                       {"enclosed_volume", surface.volume()},      {"band_nodes", band().active.size()}};
   report_["surface"].update(counts);
   log_.ran("smooth-surface", seconds_since(t0), counts);
-  if (smooth_surface_->straightened() > 0)
-    warn(std::to_string(smooth_surface_->straightened()) +
+  if (surface.straightened() > 0)
+    warn(std::to_string(surface.straightened()) +
          " triangles bend too sharply for a smooth patch and stay flat; refine the mesh "
          "there, or lower geometry.crease_angle to keep those edges sharp");
-  progress_.end(std::to_string(smooth_surface_->crease_edges()) + " crease edges kept sharp, largest bulge " +
-                std::to_string(smooth_surface_->max_deviation()));
+  progress_.end(std::to_string(surface.crease_edges()) + " crease edges kept sharp, largest bulge " +
+                std::to_string(surface.max_deviation()));
   InterruptGuard::check("the smooth surface");
 }
 
 void SolveRun::build_band_field() {
-  // Boundary data read the normal at the closest point: interpolated corner normals (creases
-  // above the crease angle stay sharp) instead of the facets' jumping face normals.
-  if (smooth_surface_) {  // s, n and p already on the smooth surface; off-lattice queries too
-    band_field_ = std::make_unique<BandField>(band_, smooth_surface_.get());
-  } else if (plan_.closest_points && geo_.normals == "smooth") {
-    smooth_corners_ = corner_normals(mesh_, geo_.crease_angle);
-    band_field_ = std::make_unique<BandField>(band_, exact_.get(),
-                                              [this](int t, const Vec3& p) { return interpolated_normal(mesh_, smooth_corners_, t, p); });
-  } else {
-    band_field_ = std::make_unique<BandField>(band_, exact_.get());
-  }
-  field_ = band_field_.get();
-  if (plan_.system) {  // the crease patches, for the layer near sharp edges (nonlocal/consistent_layer)
-    std::function<Vec3(int, const Vec3&)> normal;
-    if (!smooth_corners_.empty()) normal = [this](int t, const Vec3& p) { return interpolated_normal(mesh_, smooth_corners_, t, p); };
-    mesh_faces_ = std::make_unique<MeshFaces>(mesh_, *exact_, *band_field_, geo_.crease_angle, std::move(normal), smooth_surface_.get());
-    field_ = mesh_faces_.get();
-  }
-  domain_.bounds = band_field_->aligned_bounds(mesh_report_.bounds);
+  // The band with the normals the boundary data read, and with a system the crease patches of
+  // the layer near sharp edges (nonlocal/consistent_layer).
+  surface_->build_field(plan_.system);
+  field_ = &surface_->field();
+  domain_.bounds = surface_->band_field().aligned_bounds(mesh_report_.bounds);
   domain_.dimension = 3;
   if (!plan_.curvature) return;
   const auto t0 = Clock::now();
-  if (!smooth_surface_) vertex_curvature_ = vertex_curvatures(mesh_);
+  surface_->build_curvature();
   domain_.principal_curvatures = [this](const Vec3& x) -> std::array<double, 2> {
     const SurfacePoint q = field_->query(x);
     if (q.triangle < 0) return {0.0, 0.0};
-    double mean = 0.0, gaussian = 0.0;
-    if (smooth_surface_) {  // the patch's own curvature at the closest point
-      const auto [u, v] = smooth_surface_->coordinates(q.triangle, q.closest);
-      const SurfaceCurvature c = smooth_surface_->curvature(q.triangle, u, v);
-      mean = c.mean, gaussian = c.gaussian;
-    } else {
-      const CurvatureAt c = curvature_at(mesh_, vertex_curvature_, q.triangle, q.closest);
-      mean = c.mean, gaussian = c.gaussian;
-    }
-    const double root = std::sqrt(std::max(0.0, mean * mean - gaussian));
-    return {mean + root, mean - root};
+    const CurvatureAt c = surface_->curvature(q.triangle, q.closest);
+    const double root = std::sqrt(std::max(0.0, c.mean * c.mean - c.gaussian));
+    return {c.mean + root, c.mean - root};
   };
   log_.ran("curvature", seconds_since(t0),
-           {{"vertices", mesh_.vertices.size()}, {"from", smooth_surface_ ? "smooth-surface" : "mesh-vertices"}});
+           {{"vertices", mesh().vertices.size()}, {"from", surface_->smooth_surface() ? "smooth-surface" : "mesh-vertices"}});
 }
 
 void SolveRun::check_feature_size() {
   const auto t0 = Clock::now();
   const double widest = std::max(disc_.delta, disc_.epsilon);
-  const ThinFeature thin = thinnest_feature(band_, std::min(widest, plan_.band_reach));
+  const ThinFeature thin = thinnest_feature(band(), std::min(widest, plan_.band_reach));
   json thin_json = {{"ridge_nodes_below_width", thin.nodes}, {"inside_band_nodes", thin.inside_nodes}};
   if (thin.nodes > 0) {
     thin_json["half_thickness"] = thin.half_thickness;
@@ -892,7 +859,7 @@ SolveResult SolveRun::write_geometry_fields() {
   InterruptGuard::check("the output");
   const auto t0 = Clock::now();
   // The solver's grid for a shape, covering its box grown by the layer width.
-  const UniformGrid grid = plan_.mesh ? band_.active.grid : covering_grid(domain_.bounds, shape_->dimension(), h_, plan_.band_half_width);
+  const UniformGrid grid = plan_.mesh ? band().active.grid : covering_grid(domain_.bounds, shape_->dimension(), h_, plan_.band_half_width);
   if (grid.node_count() > 400'000'000)
     throw ParameterError("the output grid would have " + std::to_string(grid.node_count()) + " nodes; use a larger h");
   write_vti(staging_.path("geometry.vti"), grid, geometry_arrays(scene_, *field_, grid, true));
@@ -976,8 +943,8 @@ void SolveRun::log_system(const System& sys) {
             {"interior_rows", sys.op->interior_rows()},
             {"storage_bytes", sys.op->storage_bytes()},
             {"tangential_passes", sys.tangential_passes}});
-  const double area = plan_.mesh ? surface_area(mesh_) : shape_->boundary_measure();  // after buried faces went
-  std::size_t edge_points = 0, corner_points = 0;                                     // near two faces, near three or more
+  const double area = plan_.mesh ? surface_area(mesh()) : shape_->boundary_measure();  // after buried faces went
+  std::size_t edge_points = 0, corner_points = 0;                                      // near two faces, near three or more
   for (std::uint8_t where : sys.location) {
     edge_points += where == 2 ? 1 : 0;
     corner_points += where == 3 ? 1 : 0;
@@ -1007,7 +974,7 @@ void SolveRun::report_defects() {
   const System& sys = *sys_;
   double touched_weight = 0.0, total_weight = 0.0;
   std::size_t touched = 0, layer_points = 0;
-  std::vector<char> defect(mesh_.triangles.size(), 0);
+  std::vector<char> defect(mesh().triangles.size(), 0);
   for (int t : mesh_report_.defect_triangles) defect[static_cast<std::size_t>(t)] = 1;
   for (std::size_t a = 0; a < sys.size(); ++a) {
     if (sys.layer[a] == 0.0) continue;
@@ -1026,15 +993,15 @@ void SolveRun::report_defects() {
             {"self_intersections", mesh_report_.self_intersections},
             {"degenerate_faces", mesh_report_.degenerate_faces},
             {"orientation_conflicts", mesh_report_.orientation_conflicts},
-            {"sign_method", band_.sign_method},
+            {"sign_method", band().sign_method},
             {"layer_points_near_defects", touched},
             {"layer_points", layer_points},
             {"boundary_weight_near_defects", share}};
-  if (band_.sign_method == "winding-number") d["ambiguous_sign_nodes"] = band_.ambiguous_sign_nodes;
+  if (band().sign_method == "winding-number") d["ambiguous_sign_nodes"] = band().ambiguous_sign_nodes;
   report_["defects"] = d;
   warn("the mesh has defects (" + std::to_string(mesh_report_.boundary_edges) + " boundary edges, " +
        std::to_string(mesh_report_.self_intersections) + " self-intersecting pairs, " + std::to_string(mesh_report_.degenerate_faces) +
-       " zero-area faces); the domain is defined by the " + band_.sign_method + " sign. They touch " + std::to_string(touched) + " of " +
+       " zero-area faces); the domain is defined by the " + band().sign_method + " sign. They touch " + std::to_string(touched) + " of " +
        std::to_string(layer_points) + " boundary-layer points (" + short_number(100.0 * share) + "% of the boundary weight)");
 }
 

@@ -9,6 +9,7 @@ add_library(nlgeo_geometry
   band_field.cpp
   smooth_normals.cpp
   smooth_surface.cpp
+  surface_domain.cpp
   surface_study.cpp
   exact_distance.cpp
   mesh_check.cpp

@@ -14,6 +14,7 @@
 #include "geometry/exact_distance.hpp"
 #include "geometry/mesh_io.hpp"
 #include "geometry/smooth_surface.hpp"
+#include "geometry/surface_domain.hpp"
 #include "geometry/surface_study.hpp"
 #include "nonlocal/verification.hpp"
 #include "tests/test_support.hpp"
@@ -187,6 +188,52 @@ TEST(SmoothSurface, ABandMovesOntoItAsQueriesDoForAnyThreadCount) {
     ASSERT_NEAR(q.s, one.s[a], 1e-12);
     ASSERT_LT(norm(q.closest - one.closest[a]), 1e-10);
   }
+}
+
+TEST(SurfaceDomain, OneCallGivesTheSmoothBallItsDistanceNormalAndCurvature) {
+  // prepare_surface_domain on a closed ball mesh picks the smooth surface (auto), and the field a
+  // problem reads then has the ball's distance to the smooth surface's accuracy (5.7e-8 at n = 64
+  // in verify surface; an icosphere of 5 120 triangles here), its normal, and curvature 1/R at the closest point.
+  SurfaceDomainOptions options;
+  options.band = {.voxel = 0.05, .half_width = 0.2, .closest_points = true};
+  options.surface = SurfaceChoice::automatic;
+  const auto domain = prepare_surface_domain(tessellate_ball({0.0, 0.0, 0.0}, 1.0, 4), options, false, true);
+  ASSERT_TRUE(domain->smooth());
+  ASSERT_NE(domain->smooth_surface(), nullptr);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  double worst_s = 0.0, worst_n = 0.0, worst_h = 0.0;
+  for (int k = 0; k < 200; ++k) {
+    Vec3 d{u(rng), u(rng), u(rng)};
+    if (norm(d) < 1e-3) continue;
+    const Vec3 x = (1.0 + 0.15 * u(rng)) / norm(d) * d;
+    const SurfacePoint q = domain->field().query(x);
+    worst_s = std::max(worst_s, std::abs(q.s - (norm(x) - 1.0)));
+    worst_n = std::max(worst_n, norm(q.normal - (1.0 / norm(x)) * x));
+    worst_h = std::max(worst_h, std::abs(domain->curvature(q.triangle, q.closest).mean - 1.0));
+  }
+  EXPECT_LT(worst_s, 2e-5);  // measured 1.9e-6; the polyhedron is ~1e-3 off
+  EXPECT_LT(worst_n, 1e-3);  // 8.1e-5
+  EXPECT_LT(worst_h, 2e-2);  // 4.4e-3
+  // The same mesh opened (one triangle removed) is not closed: auto keeps the polyhedron.
+  TriangleMesh open = tessellate_ball({0.0, 0.0, 0.0}, 1.0, 2);
+  open.triangles.pop_back();
+  open.triangle_region.pop_back();
+  EXPECT_FALSE(SurfaceDomain(open, options).smooth());
+}
+
+TEST(SurfaceDomain, RegionRulesApplyInOrderAndALaterRuleWins) {
+  TriangleMesh box = tessellate_box({0.0, 0.0, 0.0}, {1.0, 1.0, 1.0});
+  box.region_names = {"rest", "top", "top-right"};
+  const std::vector<TriangleRegionRule> rules{{1, [](const Vec3&, const Vec3& n) { return n[2] > 0.9; }},
+                                              {2, [](const Vec3& c, const Vec3& n) { return n[2] > 0.9 && c[0] > 0.5; }}};
+  const std::vector<std::int64_t> count = apply_region_rules(box, rules);
+  const auto faces = static_cast<std::int64_t>(box.triangles.size());
+  ASSERT_EQ(count.size(), 3U);
+  EXPECT_EQ(count[1] + count[2], faces / 6);  // the top face
+  EXPECT_EQ(count[2], faces / 12);            // its right half
+  EXPECT_EQ(count[0], faces - faces / 6);
+  EXPECT_THROW(apply_region_rules(box, {{3, [](const Vec3&, const Vec3&) { return true; }}}), ParameterError);
 }
 
 }  // namespace

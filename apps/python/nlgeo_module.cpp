@@ -121,9 +121,16 @@ class SignalPoll {
   std::chrono::steady_clock::time_point last_{};
 };
 
-/// Interrupted → the Python exception the signal handler raised, else KeyboardInterrupt.
+/// Interrupted → the Python exception the signal handler raised (with the job's message added as
+/// a note: where it stopped, and that nothing was written), else KeyboardInterrupt.
 void raise_interrupted(const Interrupted& e) {
   if (pending_type != nullptr) {
+    PyErr_NormalizeException(&pending_type, &pending_value, &pending_traceback);
+    if (pending_value != nullptr && PyObject_HasAttrString(pending_value, "add_note") != 0) {
+      PyObject* noted = PyObject_CallMethod(pending_value, "add_note", "s", e.what());
+      if (noted == nullptr) PyErr_Clear();
+      Py_XDECREF(noted);
+    }
     PyErr_Restore(pending_type, pending_value, pending_traceback);
     pending_type = pending_value = pending_traceback = nullptr;
     return;

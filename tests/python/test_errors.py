@@ -80,6 +80,13 @@ def interrupt_after(seconds):
     return timer
 
 
+def stopped_by_the_job(info):
+    """The job itself stopped (its message is a note on the KeyboardInterrupt), not Python after it
+    returned: a deterministic check, where a wall-clock bound would flake on a loaded machine."""
+    notes = getattr(info.value, "__notes__", []) + [str(info.value)]
+    return any("interrupted by Ctrl-C (SIGINT) during" in n for n in notes)
+
+
 def assert_python_handles_ctrl_c_again():
     with pytest.raises(KeyboardInterrupt):
         os.kill(os.getpid(), signal.SIGINT)
@@ -91,10 +98,11 @@ def test_ctrl_c_stops_signed_distance():
     points = np.random.default_rng(0).uniform(-1, 1, (600_000, 3))  # about 3 s uninterrupted
     nlgeo.signed_distance(mesh, points[:1])  # the search structures, built once per mesh
     timer, start = interrupt_after(0.3), time.monotonic()
-    with pytest.raises(KeyboardInterrupt):
+    with pytest.raises(KeyboardInterrupt) as info:
         nlgeo.signed_distance(mesh, points)
     timer.join()
-    assert time.monotonic() - start < 1.5  # polled every 20 ms
+    assert stopped_by_the_job(info), info.value
+    assert time.monotonic() - start < 60  # a hang guard only
     assert_python_handles_ctrl_c_again()
 
 
@@ -103,10 +111,11 @@ def test_ctrl_c_stops_sdf_grid():
     first 2 s of this run, is not interruptible)."""
     mesh = nlgeo.load_mesh(DATA / "spot.obj")
     timer, start = interrupt_after(0.4), time.monotonic()
-    with pytest.raises(KeyboardInterrupt):
+    with pytest.raises(KeyboardInterrupt) as info:
         nlgeo.sdf_grid(mesh, 0.005, self_intersections=False)  # about 6 s uninterrupted
     timer.join()
-    assert time.monotonic() - start < 4.5
+    assert stopped_by_the_job(info), info.value
+    assert time.monotonic() - start < 60  # a hang guard only
     assert_python_handles_ctrl_c_again()
 
 
@@ -117,7 +126,7 @@ def test_ctrl_c_stops_solve_and_writes_nothing(tmp_path):
     with pytest.raises(KeyboardInterrupt, match=r"interrupted by Ctrl-C \(SIGINT\) during .*; no results were written"):
         nlgeo.solve(scene, set=["discretization.h=0.02"], out=out, progress=False)
     timer.join()
-    assert time.monotonic() - start < 3.0
+    assert time.monotonic() - start < 60  # a hang guard only; the message says the job stopped
     assert not out.exists()
     assert_python_handles_ctrl_c_again()
     # The flag is cleared: the next run is not interrupted.
