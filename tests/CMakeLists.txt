@@ -6,6 +6,7 @@ find_package(Python3 COMPONENTS Interpreter)
 
 function(nlgeo_test name)
   add_executable(${name} ${ARGN})
+  nlgeo_cxx(${name})
   target_link_libraries(${name} PRIVATE nlgeo_geometry nlgeo_nonlocal nlgeo_warnings GTest::gtest GTest::gtest_main
                                         nlohmann_json::nlohmann_json TBB::tbb)
   target_compile_definitions(${name} PRIVATE NLGEO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
