@@ -28,13 +28,24 @@ bool vc(const std::string& formulation) { return formulation == "vc-local" || fo
 
 }  // namespace
 
-const std::vector<std::string>& stage_names() {
+const std::vector<Stage>& all_stages() {
+  static const std::vector<Stage> stages = [] {
+    std::vector<Stage> out;
+    for (int k = 0; k <= static_cast<int>(Stage::output); ++k) out.push_back(static_cast<Stage>(k));
+    return out;
+  }();
+  return stages;
+}
+
+const std::string& to_string(Stage stage) {
   static const std::vector<std::string> names{"mesh-load",      "mesh-check",       "region-rules", "signed-distance", "smooth-surface",
                                               "closest-points", "curvature",        "feature-size", "points",          "operator",
                                               "boundary-layer", "nonlocal-average", "steady-solve", "time-stepping",   "time-series",
                                               "diagnostics",    "errors",           "output"};
-  return names;
+  return names.at(static_cast<std::size_t>(stage));
 }
+
+const PlannedStage& Plan::stage(Stage stage) const { return this->stage(to_string(stage)); }
 
 const PlannedStage& Plan::stage(const std::string& name) const {
   for (const PlannedStage& s : stages)
@@ -139,47 +150,48 @@ Plan make_plan(const Scene& scene, const MeshReport* mesh) {
   const std::string no_system =
       !plan.problem ? "no [problem]: a geometry-only scene" : "output.fields (" + fields + ") needs no solution, layer or kappa";
   const std::string no_solution = !plan.problem ? no_system : "output.fields (" + fields + ") shows no solution or error";
-  auto add = [&](const std::string& name, bool run, std::string reason) { plan.stages.push_back({name, run, std::move(reason)}); };
+  auto add = [&](Stage stage, bool run, std::string reason) { plan.stages.push_back({stage, to_string(stage), run, std::move(reason)}); };
   const bool defects_known = mesh != nullptr;
-  add("mesh-load", plan.mesh, plan.mesh ? "geometry.mesh" : "analytic shape '" + scene.geometry.shape + "'");
-  add("mesh-check", plan.mesh, plan.mesh ? "defects decide the sign method and are reported" : "analytic shape: exact by construction");
-  add("region-rules", !scene.geometry.regions.empty(),
+  add(Stage::mesh_load, plan.mesh, plan.mesh ? "geometry.mesh" : "analytic shape '" + scene.geometry.shape + "'");
+  add(Stage::mesh_check, plan.mesh,
+      plan.mesh ? "defects decide the sign method and are reported" : "analytic shape: exact by construction");
+  add(Stage::region_rules, !scene.geometry.regions.empty(),
       scene.geometry.regions.empty() ? "no [[geometry.region]] rules" : std::to_string(scene.geometry.regions.size()) + " rules");
-  add("signed-distance", plan.mesh,
+  add(Stage::signed_distance, plan.mesh,
       plan.mesh ? "narrow band of half width " + std::to_string(plan.band_half_width) + " (" + plan.band_reason + " + 2h)"
                 : "analytic shape: exact s, n, p at each query");
-  add("smooth-surface", plan.mesh && scene.geometry.surface != "flat",
+  add(Stage::smooth_surface, plan.mesh && scene.geometry.surface != "flat",
       !plan.mesh                         ? "analytic shape: exact by construction"
       : scene.geometry.surface == "flat" ? "geometry.surface = \"flat\": the polyhedron itself"
                                          : "geometry.surface = \"" + scene.geometry.surface + "\": the mesh read as a smooth part");
-  add("closest-points", plan.mesh && plan.closest_points, plan.mesh ? why : "analytic shape: part of each query");
-  add("curvature", plan.mesh && plan.curvature,
+  add(Stage::closest_points, plan.mesh && plan.closest_points, plan.mesh ? why : "analytic shape: part of each query");
+  add(Stage::curvature, plan.mesh && plan.curvature,
       plan.curvature ? (plan.mesh ? "Jacobian correction on" : "analytic shape: exact curvatures")
                      : (kernel_layer ? "discretization.jacobian is off" : "only the kernel layer's Jacobian correction reads curvature"));
-  add("feature-size", plan.mesh && plan.system,
+  add(Stage::feature_size, plan.mesh && plan.system,
       !plan.system ? no_system
       : plan.mesh  ? "checks delta and epsilon against the thinnest wall"
                    : "analytic shape: the inradius is checked");
   (void)defects_known;
-  add("points", plan.system, plan.system ? "grid points of the domain" : no_system);
-  add("operator", plan.system, plan.system ? "matrix-free nonlocal operator" : no_system);
-  add("boundary-layer", plan.system, plan.system ? "formulation " + problem.formulation : no_system);
-  add("nonlocal-average", plan.nonlocal_average,
+  add(Stage::points, plan.system, plan.system ? "grid points of the domain" : no_system);
+  add(Stage::op, plan.system, plan.system ? "matrix-free nonlocal operator" : no_system);
+  add(Stage::boundary_layer, plan.system, plan.system ? "formulation " + problem.formulation : no_system);
+  add(Stage::nonlocal_average, plan.nonlocal_average,
       plan.nonlocal_average ? "vc-nonlocal"
       : !plan.system        ? no_system
                             : "only vc-nonlocal averages the data");
-  add("steady-solve", plan.solve && !plan.transient,
+  add(Stage::steady_solve, plan.solve && !plan.transient,
       !plan.solve      ? no_solution
       : plan.transient ? "time.mode = transient"
                        : "time.mode = steady");
-  add("time-stepping", plan.transient, !plan.solve ? no_solution : plan.transient ? "scheme " + scene.time.scheme : "steady scene");
-  add("time-series", plan.time_series,
+  add(Stage::time_stepping, plan.transient, !plan.solve ? no_solution : plan.transient ? "scheme " + scene.time.scheme : "steady scene");
+  add(Stage::time_series, plan.time_series,
       plan.time_series ? "frames of the transient run (.pvd)"
       : !plan.solve    ? no_solution
                        : "steady scene: no time series allocated");
-  add("diagnostics", plan.solve, plan.solve ? "mass, flux per region, balance" : no_solution);
-  add("errors", plan.errors, plan.errors ? "problem.exact given" : !plan.solve && plan.problem ? no_solution : "no problem.exact");
-  add("output", true, "fields " + fields);
+  add(Stage::diagnostics, plan.solve, plan.solve ? "mass, flux per region, balance" : no_solution);
+  add(Stage::errors, plan.errors, plan.errors ? "problem.exact given" : !plan.solve && plan.problem ? no_solution : "no problem.exact");
+  add(Stage::output, true, "fields " + fields);
   return plan;
 }
 

@@ -14,9 +14,39 @@ struct MeshReport;
 
 namespace nlgeo::app {
 
+/// The stages of a run, in pipeline order (report.json's `stages` lists every one, run or
+/// skipped, with seconds and counts).
+enum class Stage {
+  mesh_load,
+  mesh_check,
+  region_rules,
+  signed_distance,
+  smooth_surface,
+  closest_points,
+  curvature,
+  feature_size,
+  points,
+  op,
+  boundary_layer,
+  nonlocal_average,
+  steady_solve,
+  time_stepping,
+  time_series,
+  diagnostics,
+  errors,
+  output,
+};
+
+/// Every stage, in pipeline order.
+const std::vector<Stage>& all_stages();
+
+/// The stage's name in report.json ("mesh-load", "signed-distance", ...): the one place it is spelled.
+const std::string& to_string(Stage stage);
+
 /// One stage of the pipeline, in pipeline order.
 struct PlannedStage {
-  std::string name;
+  Stage stage = Stage::mesh_load;
+  std::string name;  ///< to_string(stage)
   bool run = false;
   /// Why it runs or is skipped, in the user's words ("g is constant along the boundary").
   std::string reason;
@@ -54,7 +84,9 @@ struct Plan {
   std::string band_reason;
   std::vector<PlannedStage> stages;
 
-  /// The stage called `name`. @throw std::out_of_range when there is none.
+  /// The planned entry of `stage`. @throw std::out_of_range when there is none.
+  const PlannedStage& stage(Stage stage) const;
+  /// The same by report name ("curvature"). @throw std::out_of_range when there is none.
   const PlannedStage& stage(const std::string& name) const;
 };
 
@@ -63,9 +95,6 @@ struct Plan {
 /// data (κ, f, g, u*) and the boundary conditions are the solve job's (apps/solve_job.cpp).
 /// @throw ParameterError for a name no parser knows (the scene reader has checked them).
 ProblemSpec problem_spec(const Scene& scene);
-
-/// Stage names in pipeline order, as they appear in report.json.
-const std::vector<std::string>& stage_names();
 
 /// Plans a run. `mesh` (optional) refines it once the mesh is checked: a mesh with defects keeps
 /// its closest triangles so the report can say which points the defects touch.

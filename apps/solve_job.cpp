@@ -229,33 +229,33 @@ class StageLog {
   explicit StageLog(const Plan& plan) { reset(plan); }
   void reset(const Plan& plan) {
     for (const PlannedStage& s : plan.stages) {
-      json& e = entry(s.name);
+      json& e = entry(s.stage);
       if (e.contains("seconds") && e["status"] == "run") continue;  // already ran (before the plan was refined)
       e = {{"stage", s.name}, {"status", s.run ? "run" : "skipped"}, {"reason", s.reason}, {"seconds", 0.0}};
     }
   }
-  json& entry(const std::string& name) {
-    for (auto& [n, e] : entries_)
-      if (n == name) return e;
-    entries_.emplace_back(name, json::object());
+  json& entry(Stage stage) {
+    for (auto& [s, e] : entries_)
+      if (s == stage) return e;
+    entries_.emplace_back(stage, json::object());
     return entries_.back().second;
   }
-  void ran(const std::string& name, double seconds, const json& counts = json::object()) {
-    json& e = entry(name);
+  void ran(Stage stage, double seconds, const json& counts = json::object()) {
+    json& e = entry(stage);
     e["status"] = "run";
     e["seconds"] = e.value("seconds", 0.0) + seconds;
     for (auto it = counts.begin(); it != counts.end(); ++it) e[it.key()] = it.value();
   }
   json to_json() const {
     json a = json::array();
-    for (const std::string& name : stage_names())
-      for (const auto& [n, e] : entries_)
-        if (n == name) a.push_back(e);
+    for (Stage stage : all_stages())
+      for (const auto& [s, e] : entries_)
+        if (s == stage) a.push_back(e);
     return a;
   }
 
  private:
-  std::vector<std::pair<std::string, json>> entries_;
+  std::vector<std::pair<Stage, json>> entries_;
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -698,13 +698,13 @@ void SolveRun::load_and_prepare_mesh() {
   progress_.begin("mesh");
   auto t0 = Clock::now();
   mesh_ = load_mesh(geo_.mesh, MeshLoadOptions{.scale = geo_.scale, .translate = geo_.translate, .weld = true});
-  log_.ran("mesh-load", seconds_since(t0), {{"triangles", mesh_.triangles.size()}, {"vertices", mesh_.vertices.size()}});
+  log_.ran(Stage::mesh_load, seconds_since(t0), {{"triangles", mesh_.triangles.size()}, {"vertices", mesh_.vertices.size()}});
   InterruptGuard::check("the mesh check");
   t0 = Clock::now();
   PreparedMesh prepared = prepare_mesh(std::move(mesh_), geo_.mesh.string(), MeshPreparationOptions{.repair = geo_.repair});
   mesh_ = std::move(prepared.mesh);
   mesh_report_ = std::move(prepared.check);
-  log_.ran("mesh-check", seconds_since(t0),
+  log_.ran(Stage::mesh_check, seconds_since(t0),
            {{"defect_triangles", mesh_report_.defect_triangles.size()}, {"preparation", to_json(prepared.log)}});
   report_["mesh"] = to_json(mesh_report_);
   report_["mesh"]["preparation"] = to_json(prepared.log);
@@ -733,7 +733,7 @@ void SolveRun::apply_region_rules() {
   const std::vector<std::int64_t> count = nlgeo::apply_region_rules(mesh_, rules);
   json counts = json::object();
   for (std::size_t r = 0; r < region_names_.size(); ++r) counts[region_names_[r]] = count[r];
-  log_.ran("region-rules", seconds_since(t0), {{"triangles_per_region", counts}});
+  log_.ran(Stage::region_rules, seconds_since(t0), {{"triangles_per_region", counts}});
 }
 
 void SolveRun::build_band() {
@@ -757,9 +757,9 @@ void SolveRun::build_band() {
                  {"sign_method", band().sign_method},
                  {"substages", to_json(built.stages)}};
   if (built.sign_method == "winding-number") counts["ambiguous_sign_nodes"] = built.ambiguous_sign_nodes;
-  log_.ran("signed-distance", seconds_since(t0), counts);
+  log_.ran(Stage::signed_distance, seconds_since(t0), counts);
   if (plan_.closest_points)
-    log_.ran("closest-points", 0.0, {{"note", "computed with the distances (same tree query); seconds included in signed-distance"}});
+    log_.ran(Stage::closest_points, 0.0, {{"note", "computed with the distances (same tree query); seconds included in signed-distance"}});
   progress_.end(std::to_string(built.active.size()) + " band nodes, sign by " + built.sign_method);
   InterruptGuard::check("the signed distance");
 }
@@ -769,12 +769,12 @@ void SolveRun::build_smooth_surface() {
   report_["surface"] = {{"kind", smooth ? "smooth" : "flat"}, {"asked", geo_.surface}};
   if (!smooth) {
     if (geo_.surface == "auto")
-      log_.entry("smooth-surface") = {{"stage", "smooth-surface"},
-                                      {"status", "skipped"},
-                                      {"seconds", 0.0},
-                                      {"reason",
-                                       "geometry.surface = \"auto\": the polyhedron, because the mesh is open or not consistently "
-                                       "oriented, backend = \"vdb\", or normals = \"face\""}};
+      log_.entry(Stage::smooth_surface) = {{"stage", to_string(Stage::smooth_surface)},
+                                           {"status", "skipped"},
+                                           {"seconds", 0.0},
+                                           {"reason",
+                                            "geometry.surface = \"auto\": the polyhedron, because the mesh is open or not consistently "
+                                            "oriented, backend = \"vdb\", or normals = \"face\""}};
     return;
   }
   progress_.begin("smooth surface");
@@ -785,7 +785,7 @@ void SolveRun::build_smooth_surface() {
                        {"max_deviation", surface.max_deviation()}, {"area", surface.area()},
                        {"enclosed_volume", surface.volume()},      {"band_nodes", band().active.size()}};
   report_["surface"].update(counts);
-  log_.ran("smooth-surface", seconds_since(t0), counts);
+  log_.ran(Stage::smooth_surface, seconds_since(t0), counts);
   if (surface.straightened() > 0)
     warn(std::to_string(surface.straightened()) +
          " triangles bend too sharply for a smooth patch and stay flat; refine the mesh "
@@ -812,7 +812,7 @@ void SolveRun::build_band_field() {
     const double root = std::sqrt(std::max(0.0, c.mean * c.mean - c.gaussian));
     return {c.mean + root, c.mean - root};
   };
-  log_.ran("curvature", seconds_since(t0),
+  log_.ran(Stage::curvature, seconds_since(t0),
            {{"vertices", mesh().vertices.size()}, {"from", surface_->smooth_surface() ? "smooth-surface" : "mesh-vertices"}});
 }
 
@@ -830,7 +830,7 @@ void SolveRun::check_feature_size() {
   thin_json["warn_above_nodes"] = thin_wall_sheet_nodes(widest, h_);
   if (auto w = thin_wall_warning(thin, widest, h_, "the nonlocal interaction reaches across it there", {"delta and epsilon", "h"}))
     warn(*w);
-  log_.ran("feature-size", seconds_since(t0), thin_json);
+  log_.ran(Stage::feature_size, seconds_since(t0), thin_json);
 }
 
 void SolveRun::prepare_shape_geometry() {
@@ -840,7 +840,7 @@ void SolveRun::prepare_shape_geometry() {
   if (!rule_ids_.empty()) {
     shape_rules_ = std::make_unique<RegionRuleField>(*shape_, rule_ids_);
     field_ = shape_rules_.get();
-    log_.ran("region-rules", 0.0, {{"regions", region_names_}});
+    log_.ran(Stage::region_rules, 0.0, {{"regions", region_names_}});
   } else {
     field_ = shape_.get();
   }
@@ -865,7 +865,7 @@ SolveResult SolveRun::write_geometry_fields() {
   write_vti(staging_.path("geometry.vti"), grid, geometry_arrays(scene_, *field_, grid, true));
   const json out = {{"files", {"geometry.vti"}}, {"grid_nodes", grid.node_count()}};
   report_["outputs"] = out;
-  log_.ran("output", seconds_since(t0), out);
+  log_.ran(Stage::output, seconds_since(t0), out);
   return finish();
 }
 
@@ -916,7 +916,7 @@ void SolveRun::check_data() {
   const DataSites sites{
       .field = field_, .grid = &grid, .delta = disc_.delta, .entry_of = plan_.regions ? entry_of_ : std::vector<const SceneBoundary*>{}};
   check_scene_data(volume_data_, boundary, sites, 0.0);
-  log_.ran("points", seconds_since(t0), {{"data_checked", volume_data_.size() + boundary.size()}});
+  log_.ran(Stage::points, seconds_since(t0), {{"data_checked", volume_data_.size() + boundary.size()}});
 }
 
 // --- Points, operator and boundary layer. --------------------------------------------------------
@@ -935,9 +935,9 @@ void SolveRun::log_system(const System& sys) {
   std::size_t inside = 0, layer_points = 0;
   for (char c : sys.inside) inside += c ? 1 : 0;
   for (double z : sys.layer) layer_points += z != 0.0 ? 1 : 0;
-  log_.ran("points", sec["sample geometry"],
+  log_.ran(Stage::points, sec["sample geometry"],
            {{"points", sys.size()}, {"inside", inside}, {"fixed", sys.fixed_count}, {"grid_nodes", sys.points.nodes.grid.node_count()}});
-  log_.ran("operator", sec["operator"] + sec["tangential correction"],
+  log_.ran(Stage::op, sec["operator"] + sec["tangential correction"],
            {{"nonzeros", sys.op->neighbour_count() + static_cast<std::int64_t>(sys.size())},
             {"stencil_offsets", sys.stencil.offsets.size()},
             {"interior_rows", sys.op->interior_rows()},
@@ -949,7 +949,7 @@ void SolveRun::log_system(const System& sys) {
     edge_points += where == 2 ? 1 : 0;
     corner_points += where == 3 ? 1 : 0;
   }
-  log_.ran("boundary-layer", sec["boundary layer"],
+  log_.ran(Stage::boundary_layer, sec["boundary layer"],
            {{"layer_points", layer_points},
             {"layer_sum", sys.layer_sum},
             {"boundary_measure", area},
@@ -965,7 +965,7 @@ void SolveRun::log_system(const System& sys) {
                                : "Use a smaller h and delta";
   if (!sys.has_value)
     if (auto w = layer_area_warning(sys.layer_sum, area, hint)) warn(*w);
-  if (plan_.nonlocal_average) log_.ran("nonlocal-average", sec["nonlocal averaging"], {{"weights", sys.average_weight.size()}});
+  if (plan_.nonlocal_average) log_.ran(Stage::nonlocal_average, sec["nonlocal averaging"], {{"weights", sys.average_weight.size()}});
 }
 
 // Dirty meshes: how much of the layer the defects touch.
@@ -1040,7 +1040,7 @@ SolveResult SolveRun::write_system_fields() {
   report_["outputs"] = out;
   report_["points"] = sys_->size();
   report_["layer_sum"] = sys_->layer_sum;
-  log_.ran("output", seconds_since(t0), out);
+  log_.ran(Stage::output, seconds_since(t0), out);
   return finish();
 }
 
@@ -1071,7 +1071,7 @@ void SolveRun::solve_steady_state() {
   solver_ = {{"method", sol.report.method},     {"iterations", sol.report.iterations}, {"total_iterations", sol.report.total_iterations},
              {"residual", sol.report.residual}, {"converged", sol.report.converged},   {"outer_iterations", sol.report.outer_iterations},
              {"tolerance", problem.tolerance}};
-  log_.ran("steady-solve", seconds_since(t0), {{"iterations", sol.report.total_iterations}, {"residual", sol.report.residual}});
+  log_.ran(Stage::steady_solve, seconds_since(t0), {{"iterations", sol.report.total_iterations}, {"residual", sol.report.residual}});
   progress_.end(std::to_string(sol.report.total_iterations) + " CG iterations, residual " + short_number(sol.report.residual));
   InterruptGuard::check("the diagnostics");
   report_["solver"] = solver_;
@@ -1127,9 +1127,9 @@ void SolveRun::step_in_time() {
              {"linear_iterations", tr.linear_iterations},
              {"reached_steady", tr.reached_steady}};
   report_["mass"] = {{"initial", tr.mass_initial}, {"final", tr.mass_final}, {"change", tr.mass_final - tr.mass_initial}};
-  log_.ran("time-stepping", seconds_since(t0) - frame_seconds, {{"steps", tr.steps}, {"dt", tr.dt}, {"dt_limit", tr.dt_limit}});
+  log_.ran(Stage::time_stepping, seconds_since(t0) - frame_seconds, {{"steps", tr.steps}, {"dt", tr.dt}, {"dt_limit", tr.dt_limit}});
   write_pvd(staging_.path("solution.pvd"), frames_);
-  log_.ran("time-series", frame_seconds, {{"frames", frames_.size()}, {"file", "solution.pvd"}});
+  log_.ran(Stage::time_series, frame_seconds, {{"frames", frames_.size()}, {"file", "solution.pvd"}});
   progress_.end(std::to_string(tr.steps) + " steps of dt = " + short_number(tr.dt) + " to t = " + short_number(tr.t) + ", " +
                 std::to_string(frames_.size()) + " frames");
   InterruptGuard::check("the diagnostics");
@@ -1189,7 +1189,7 @@ void SolveRun::diagnose() {
   report_["layer_sum"] = sys.layer_sum;
   if (!report_.contains("mass")) report_["mass"] = {{"final", dg.mass}};
   report_["points"] = sys.size();
-  log_.ran("diagnostics", seconds_since(t0), {{"regions", per_entry.size()}});
+  log_.ran(Stage::diagnostics, seconds_since(t0), {{"regions", per_entry.size()}});
   std::ostringstream line;
   line << "  flux into the domain:";
   for (const auto& [name, q] : per_entry) line << " " << name << " " << short_number(q) << ";";
@@ -1219,7 +1219,7 @@ void SolveRun::measure_errors() {
         by_location[location_name(c)] = {{"points", where.points[k]}, {"rms", where.rms[k]}, {"share_of_l2_squared", where.share[k]}};
     }
     report_["errors"]["by_location"] = by_location;
-    log_.ran("errors", seconds_since(t0), {{"l2", e.l2}});
+    log_.ran(Stage::errors, seconds_since(t0), {{"l2", e.l2}});
     progress_.line("  error against problem.exact: L1 " + short_number(e.l1) + ", L2 " + short_number(e.l2) + ", Linf " +
                    short_number(e.linf));
   }
@@ -1247,7 +1247,7 @@ SolveResult SolveRun::write_solution() {
       {"files", files},
       {"grid", {{"origin", {g.origin[0], g.origin[1], g.origin[2]}}, {"spacing", g.spacing}, {"dims", {g.dims[0], g.dims[1], g.dims[2]}}}},
       {"note", "point arrays on the grid; nodes that are not points of the discretisation hold NaN"}};
-  log_.ran("output", seconds_since(t0), {{"files", files.size()}});
+  log_.ran(Stage::output, seconds_since(t0), {{"files", files.size()}});
   SolveResult result = finish();
   progress_.line("wrote " + std::to_string(files.size()) + " files to " + out_dir_.string() + " (" + short_number(seconds_since(start_)) +
                  " s)");

@@ -429,7 +429,7 @@ TEST(SolveReport, RecordsEveryStageAsRunOrSkippedWithSeconds) {
   const RunResult r = solve(dir, scene, {});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json rep = report_of(dir);
-  ASSERT_EQ(rep["stages"].size(), nlgeo::app::stage_names().size());
+  ASSERT_EQ(rep["stages"].size(), nlgeo::app::all_stages().size());
   for (const json& s : rep["stages"]) {
     EXPECT_TRUE(s["status"] == "run" || s["status"] == "skipped") << s.dump();
     EXPECT_GE(s["seconds"].get<double>(), 0.0);
