@@ -25,3 +25,16 @@ function(nlgeo_cxx target)
   target_compile_features(${target} PUBLIC cxx_std_20)
   set_target_properties(${target} PROPERTIES CXX_EXTENSIONS OFF)
 endfunction()
+
+# One of the installed libraries: nlgeo_library(nlgeo_geometry geometry) gives it the alias and
+# export name nlgeo::geometry, the version, C++20, the include folder (the source tree when
+# building, include/nlgeo when installed) and the warnings, privately.
+function(nlgeo_library target export_name)
+  add_library(nlgeo::${export_name} ALIAS ${target})
+  nlgeo_cxx(${target})
+  set_target_properties(${target} PROPERTIES EXPORT_NAME ${export_name} VERSION ${PROJECT_VERSION}
+                                             SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+  target_include_directories(${target} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+                                              $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/nlgeo>)
+  target_link_libraries(${target} PRIVATE $<BUILD_INTERFACE:nlgeo_warnings>)
+endfunction()

@@ -25,12 +25,6 @@ add_library(nlgeo_geometry
   vtk_writer.cpp
   winding_number.cpp
 )
-add_library(nlgeo::geometry ALIAS nlgeo_geometry)
-nlgeo_cxx(nlgeo_geometry)
-set_target_properties(nlgeo_geometry PROPERTIES EXPORT_NAME geometry VERSION ${PROJECT_VERSION}
-                                                SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
-target_include_directories(nlgeo_geometry PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
-                                                 $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/nlgeo>)
+nlgeo_library(nlgeo_geometry geometry)
 # CGAL, OpenVDB and assimp stay behind the .cpp files: no public header includes them.
-target_link_libraries(nlgeo_geometry
-  PRIVATE $<BUILD_INTERFACE:nlgeo_warnings> CGAL::CGAL OpenVDB::openvdb assimp::assimp TBB::tbb Eigen3::Eigen)
+target_link_libraries(nlgeo_geometry PRIVATE CGAL::CGAL OpenVDB::openvdb assimp::assimp TBB::tbb Eigen3::Eigen)

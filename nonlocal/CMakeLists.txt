@@ -9,11 +9,6 @@ add_library(nlgeo_nonlocal
   solver.cpp
   verification.cpp
 )
-add_library(nlgeo::nonlocal ALIAS nlgeo_nonlocal)
-nlgeo_cxx(nlgeo_nonlocal)
-set_target_properties(nlgeo_nonlocal PROPERTIES EXPORT_NAME nonlocal VERSION ${PROJECT_VERSION}
-                                                SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
-target_include_directories(nlgeo_nonlocal PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
-                                                 $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/nlgeo>)
+nlgeo_library(nlgeo_nonlocal nonlocal)
 # Eigen is public: stencil_operator.hpp returns an Eigen sparse matrix.
-target_link_libraries(nlgeo_nonlocal PUBLIC nlgeo_geometry Eigen3::Eigen PRIVATE $<BUILD_INTERFACE:nlgeo_warnings> TBB::tbb)
+target_link_libraries(nlgeo_nonlocal PUBLIC nlgeo_geometry Eigen3::Eigen PRIVATE TBB::tbb)
