@@ -11,7 +11,9 @@ option(NLGEO_BUILD_PYTHON "Build the Python module when pybind11 and NumPy are f
 option(NLGEO_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
 option(NLGEO_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(NLGEO_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; bash scripts/setup.sh fuzz)" OFF)
-option(BUILD_SHARED_LIBS "Build nlgeo's libraries as shared libraries" ON)
+option(NLGEO_SHARED_LIBS "Build nlgeo's libraries as shared libraries" ON)
+# Our own scope only: a parent project's BUILD_SHARED_LIBS (cache or not) is left as it was.
+set(BUILD_SHARED_LIBS ${NLGEO_SHARED_LIBS})
 # Debian's OpenVDB ships only a find module, FindOpenVDB.cmake, in this folder.
 set(NLGEO_OPENVDB_MODULE_DIR "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB"
     CACHE PATH "Folder holding FindOpenVDB.cmake")
