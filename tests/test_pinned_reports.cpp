@@ -87,8 +87,7 @@ TEST_P(PinnedReport, IsUnchanged) {
   const json now = pinned_part(nlgeo::app::run_solve(parsed, dir.path() / "out", progress).report);
   const fs::path file = source / "tests/data/pinned" / (scene.name + ".json");
   if (std::getenv("NLGEO_UPDATE_PINNED") != nullptr) {
-    std::ofstream(file) << now.dump(1) << '\n';
-    GTEST_SKIP() << "recorded " << file;
+    std::ofstream(file) << now.dump(1) << '\n';  // re-record, then compare with what was written
   }
   std::ifstream in(file);
   ASSERT_TRUE(in) << file << " is missing: record it with NLGEO_UPDATE_PINNED=1";

@@ -560,8 +560,7 @@ TEST(SceneReference, TheReadmeTableIsTheKeyTables) {
   const std::string expected = nlgeo::app::scene_reference_markdown();
   if (std::getenv("NLGEO_UPDATE_README") != nullptr) {
     text.replace(begin + open.size(), end - begin - open.size(), expected);
-    nlgeo_test::write_bytes(readme, text);
-    GTEST_SKIP() << "rewrote the README's scene reference";
+    nlgeo_test::write_bytes(readme, text);  // rewritten, then compared like any run
   }
   EXPECT_EQ(text.substr(begin + open.size(), end - begin - open.size()), expected)
       << "the README's scene reference is out of date: run NLGEO_UPDATE_README=1 build/tests/test_scene "
