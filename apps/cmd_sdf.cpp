@@ -172,7 +172,7 @@ int run_sdf_command(const SdfArgs& args) {
   settings.preparation = {.repair = args.repair, .self_intersections = !args.no_self_intersections};
   settings.name = args.mesh.path;
   InterruptGuard guard;  // Ctrl-C and SIGTERM stop the job cleanly: no output, exit 130 or 143
-  settings.interrupt_check = [](const std::string& where) { InterruptGuard::check(where); };
+  settings.progress = interrupt_on_signal;
   if (!args.quiet)
     std::cerr << "nlgeo sdf: " << args.mesh.path << ", " << mesh.triangles.size() << " triangles, voxel " << args.voxel << ", backend "
               << args.backend << '\n';

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <iomanip>
 #include <sstream>
+#include <utility>
 
 namespace nlgeo::app {
 namespace {
@@ -42,7 +43,27 @@ ProgressMode progress_mode(bool quiet) {
   return ::isatty(STDERR_FILENO) ? ProgressMode::live : ProgressMode::plain;
 }
 
-Progress::Progress(ProgressMode mode, std::ostream& out) : mode_(mode), out_(out) {}
+void interrupt_on_signal(const ProgressEvent& where) {
+  if (InterruptGuard::requested()) InterruptGuard::check(describe(where));
+}
+
+Progress::Progress(ProgressMode mode, std::ostream& out, ProgressFn interrupt)
+    : mode_(mode), out_(out), interrupt_(interrupt ? std::move(interrupt) : ProgressFn(interrupt_on_signal)) {}
+
+ProgressFn Progress::hook() {
+  return [this](const ProgressEvent& event) { report(event); };
+}
+
+void Progress::report(const ProgressEvent& event) {
+  interrupt_(event);
+  std::unique_lock<std::mutex> lock(draw_, std::try_to_lock);
+  if (!lock.owns_lock()) return;
+  if (event.stage != part_) {  // a new part of the stage: its own time left
+    part_ = std::string(event.stage);
+    restart();
+  }
+  if (due(event.fraction)) update(event.fraction, describe(event), static_cast<double>(event.done), std::string(event.unit));
+}
 
 void Progress::clear_bar() {
   if (bar_shown_) out_ << "\r\033[K" << std::flush;
@@ -51,6 +72,7 @@ void Progress::clear_bar() {
 
 void Progress::begin(const std::string& stage) {
   stage_ = stage;
+  part_.clear();
   stage_start_ = Clock::now();
   last_draw_ = stage_start_;
   last_fraction_ = 0.0;

@@ -3,10 +3,13 @@
 
 #include <atomic>
 #include <chrono>
+#include <mutex>
 #include <ostream>
 #include <string>
+#include <string_view>
 
 #include "geometry/errors.hpp"
+#include "geometry/progress.hpp"
 
 namespace nlgeo::app {
 
@@ -16,13 +19,27 @@ enum class ProgressMode { live, plain, quiet };
 /// live when stderr is a terminal, plain otherwise; quiet when asked.
 ProgressMode progress_mode(bool quiet);
 
-/// Stage lines and a throttled progress bar with rate and time left.
+/// Stops a run on SIGINT/SIGTERM (InterruptGuard::check naming the event): the default poll.
+void interrupt_on_signal(const ProgressEvent& where);
+
+/// Stage lines and a throttled progress bar with rate and time left, and the run's interruption
+/// poll: what the libraries' ProgressFn reports becomes a bar (`hook`), and `check` stops the run
+/// between stages.
 ///
 /// live: one line redrawn in place at most 10 times a second; plain: for stages that last more
 /// than 2 s, a line at every 10% (or every 30 s); quiet: nothing at all.
 class Progress {
  public:
-  Progress(ProgressMode mode, std::ostream& out);
+  /// `interrupt` is called at every report and check and throws to stop the run.
+  Progress(ProgressMode mode, std::ostream& out, ProgressFn interrupt = interrupt_on_signal);
+  Progress(const Progress&) = delete;
+  Progress& operator=(const Progress&) = delete;
+  /// The libraries' progress hook drawing on this bar: safe from worker threads (the interruption
+  /// poll runs on every call; drawing is serialised with a try-lock so a busy bar never blocks a
+  /// worker); a new event stage restarts the time-left estimate.
+  ProgressFn hook();
+  /// Between stages: stops the run (the interruption poll throws) if it was asked to stop.
+  void check(std::string_view where) const { interrupt_(ProgressEvent{where}); }
   /// A stage starts ("signed distance"): printed at once in live and plain modes.
   void begin(const std::string& stage);
   /// The running stage made progress: `fraction` of it is done (in [0, 1]; negative: unknown,
@@ -44,8 +61,12 @@ class Progress {
 
  private:
   void clear_bar();
+  void report(const ProgressEvent& event);
   ProgressMode mode_;
   std::ostream& out_;
+  ProgressFn interrupt_;
+  std::mutex draw_;
+  std::string part_;
   std::string stage_;
   std::chrono::steady_clock::time_point stage_start_{}, last_draw_{};
   double last_fraction_ = -1.0;

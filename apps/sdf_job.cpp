@@ -187,9 +187,7 @@ std::vector<std::string> default_sdf_fields(DistanceBackend backend) {
 
 SdfResult run_sdf(TriangleMesh mesh, SdfSettings settings) {
   resolve(settings);
-  const auto poll = [&](const std::string& where) {
-    if (settings.interrupt_check) settings.interrupt_check(where);
-  };
+  const auto poll = [&](const char* where) { report_progress(settings.progress, where); };
   const bool exact = settings.backend == DistanceBackend::exact;
   SdfResult result;
   nlohmann::json stages = nlohmann::json::array();
@@ -213,7 +211,7 @@ SdfResult run_sdf(TriangleMesh mesh, SdfSettings settings) {
                                      .smooth_normals = true,
                                      .crease_angle = settings.crease_angle};
   SurfaceDomain domain(prepared, options);  // a copy of the mesh: the result keeps the prepared one
-  domain.build_band([&](double) { poll("the exact distances"); });
+  domain.build_band(settings.progress);
   const double band_seconds = seconds_since(t0);
   stages.push_back({{"stage", "signed-distance"},
                     {"status", "run"},

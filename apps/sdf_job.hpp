@@ -39,9 +39,10 @@ struct SdfSettings {
   MeshPreparationOptions preparation{};
   /// The mesh as messages name it.
   std::string name = "mesh";
-  /// Called between stages and from the exact distances' workers with where the job is; throws
-  /// to stop the job (Ctrl-C, SIGTERM). Empty: never stopped.
-  std::function<void(const std::string& where)> interrupt_check;
+  /// Called between stages ("the signed distance", "the smooth surface", "the curvature") and from
+  /// the exact distances' workers with where the job is; throws to stop the job (Ctrl-C,
+  /// SIGTERM). Empty: never stopped.
+  ProgressFn progress;
 };
 
 /// The job's products.

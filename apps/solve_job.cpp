@@ -15,7 +15,6 @@
 #include <fstream>
 #include <map>
 #include <memory>
-#include <mutex>
 #include <optional>
 #include <sstream>
 
@@ -510,29 +509,6 @@ void refuse_frames_beyond_disk(const System& sys, const SceneTime& time, const s
       " GB free; write fewer frames (time.output_every = " + whole(every) + " or more fills at most half of it), or free space");
 }
 
-/// Progress from worker threads (the band's and build_system's parallel loops): Ctrl-C throws
-/// there (TBB cancels the loop and rethrows in the caller); drawing is serialised with a try-lock
-/// so a busy bar never blocks a worker.
-class WorkerProgress {
- public:
-  explicit WorkerProgress(Progress& progress) : progress_(progress) {}
-  void operator()(const std::string& where, double fraction) {
-    if (InterruptGuard::requested()) InterruptGuard::check(where);
-    std::unique_lock<std::mutex> lock(mutex_, std::try_to_lock);
-    if (!lock.owns_lock()) return;
-    if (where != part_) {  // a new part of the stage: its own time left
-      part_ = where;
-      progress_.restart();
-    }
-    if (progress_.due(fraction)) progress_.update(fraction, where);
-  }
-
- private:
-  Progress& progress_;
-  std::mutex mutex_;
-  std::string part_;
-};
-
 // ---------------------------------------------------------------------------------------------
 // One run of a scene: the state today's stages share, and each stage as a member function, called
 // in pipeline order by run_solve.
@@ -545,7 +521,6 @@ class SolveRun {
         h_(disc_.h),
         out_dir_(out_dir),
         progress_(progress),
-        worker_progress_(progress),
         staging_(out_dir, {scene.file, scene.geometry.mesh}),
         plan_(make_plan(scene)),
         log_(plan_) {
@@ -600,7 +575,6 @@ class SolveRun {
   const double h_;
   const fs::path out_dir_;
   Progress& progress_;
-  WorkerProgress worker_progress_;
   OutputStaging staging_;
   const Clock::time_point start_ = Clock::now();
   Plan plan_;
@@ -639,7 +613,7 @@ SolveResult SolveRun::finish() {
   report_["warnings"] = warnings_;
   report_["seconds"] = seconds_since(start_);
   write_json_file(staging_.path("report.json"), report_);
-  InterruptGuard::check("the output");
+  progress_.check("the output");
   staging_.commit("report.json");
   return {report_, staging_.names(), std::nullopt};
 }
@@ -699,7 +673,7 @@ void SolveRun::load_and_prepare_mesh() {
   auto t0 = Clock::now();
   mesh_ = load_mesh(geo_.mesh, MeshLoadOptions{.scale = geo_.scale, .translate = geo_.translate, .weld = true});
   log_.ran(Stage::mesh_load, seconds_since(t0), {{"triangles", mesh_.triangles.size()}, {"vertices", mesh_.vertices.size()}});
-  InterruptGuard::check("the mesh check");
+  progress_.check("the mesh check");
   t0 = Clock::now();
   PreparedMesh prepared = prepare_mesh(std::move(mesh_), geo_.mesh.string(), MeshPreparationOptions{.repair = geo_.repair});
   mesh_ = std::move(prepared.mesh);
@@ -750,7 +724,7 @@ void SolveRun::build_band() {
                                .crease_angle = geo_.crease_angle,
                                .exact_queries = true};
   surface_ = std::make_unique<SurfaceDomain>(std::move(mesh_), options);
-  surface_->build_band([&](double f) { worker_progress_("exact distances", f); });
+  surface_->build_band(progress_.hook());
   const DistanceBand& built = band();
   json counts = {{"band_nodes", built.active.size()},
                  {"half_width", plan_.band_half_width},
@@ -761,7 +735,7 @@ void SolveRun::build_band() {
   if (plan_.closest_points)
     log_.ran(Stage::closest_points, 0.0, {{"note", "computed with the distances (same tree query); seconds included in signed-distance"}});
   progress_.end(std::to_string(built.active.size()) + " band nodes, sign by " + built.sign_method);
-  InterruptGuard::check("the signed distance");
+  progress_.check("the signed distance");
 }
 
 void SolveRun::build_smooth_surface() {
@@ -792,7 +766,7 @@ void SolveRun::build_smooth_surface() {
          "there, or lower geometry.crease_angle to keep those edges sharp");
   progress_.end(std::to_string(surface.crease_edges()) + " crease edges kept sharp, largest bulge " +
                 std::to_string(surface.max_deviation()));
-  InterruptGuard::check("the smooth surface");
+  progress_.check("the smooth surface");
 }
 
 void SolveRun::build_band_field() {
@@ -856,7 +830,7 @@ void SolveRun::prepare_shape_geometry() {
 
 // Geometry-only outputs: fields on the band's box (mesh) or the shape's box.
 SolveResult SolveRun::write_geometry_fields() {
-  InterruptGuard::check("the output");
+  progress_.check("the output");
   const auto t0 = Clock::now();
   // The solver's grid for a shape, covering its box grown by the layer width.
   const UniformGrid grid = plan_.mesh ? band().active.grid : covering_grid(domain_.bounds, shape_->dimension(), h_, plan_.band_half_width);
@@ -922,11 +896,11 @@ void SolveRun::check_data() {
 // --- Points, operator and boundary layer. --------------------------------------------------------
 void SolveRun::build_the_system() {
   progress_.begin("points, operator and boundary layer");
-  sys_.emplace(build_system(domain_, spec_, [&](const char* stage, double f) { worker_progress_(stage, f); }));
+  sys_.emplace(build_system(domain_, spec_, progress_.hook()));
   log_system(*sys_);
   progress_.end(std::to_string(sys_->size()) + " points, " + short_number(static_cast<double>(sys_->op->neighbour_count())) +
                 " neighbour pairs");
-  InterruptGuard::check("the operator assembly");
+  progress_.check("the operator assembly");
 }
 
 void SolveRun::log_system(const System& sys) {
@@ -1031,7 +1005,7 @@ std::vector<DenseArray> SolveRun::frame_arrays(const std::vector<double>& state,
 
 // Outputs of the system alone (layer, kappa): no solution asked for.
 SolveResult SolveRun::write_system_fields() {
-  InterruptGuard::check("the output");
+  progress_.check("the output");
   const auto t0 = Clock::now();
   build_static_arrays();
   const UniformGrid& grid = sys_->points.nodes.grid;
@@ -1053,17 +1027,7 @@ void SolveRun::solve_steady_state() {
   so.max_iterations = problem.max_iterations;
   so.nullspace = problem.nullspace == "mass" ? NullspaceChoice::mass : NullspaceChoice::mean;
   so.nullspace_value = problem.nullspace_value;
-  const double target = std::log(problem.tolerance);
-  so.progress = [&](int it, double residual) {
-    if (InterruptGuard::requested()) InterruptGuard::check("the steady solve (CG iteration " + std::to_string(it) + ")");
-    // Progress in decades of the residual: CG's are roughly evenly spaced.
-    const double fraction = residual > 0.0 ? std::clamp(std::log(residual) / target, 0.0, 1.0) : 1.0;
-    if (progress_.due(fraction))
-      progress_.update(
-          fraction,
-          "iteration " + std::to_string(it) + ", residual " + short_number(residual) + " (target " + short_number(problem.tolerance) + ")",
-          it, "iterations");
-  };
+  so.progress = progress_.hook();
   const auto t0 = Clock::now();
   Solution sol = solve_steady(*sys_, so, 0.0);
   u_ = std::move(sol.u);
@@ -1073,7 +1037,7 @@ void SolveRun::solve_steady_state() {
              {"tolerance", problem.tolerance}};
   log_.ran(Stage::steady_solve, seconds_since(t0), {{"iterations", sol.report.total_iterations}, {"residual", sol.report.residual}});
   progress_.end(std::to_string(sol.report.total_iterations) + " CG iterations, residual " + short_number(sol.report.residual));
-  InterruptGuard::check("the diagnostics");
+  progress_.check("the diagnostics");
   report_["solver"] = solver_;
 }
 
@@ -1108,13 +1072,7 @@ void SolveRun::step_in_time() {
     frames_.emplace_back(t, name);
     frame_seconds += seconds_since(f0);
   };
-  to.progress = [&](long step, double t, long steps) {
-    if (InterruptGuard::requested()) InterruptGuard::check("time step " + std::to_string(step));
-    const double fraction = static_cast<double>(step) / static_cast<double>(std::max(1L, steps));
-    if (progress_.due(fraction))
-      progress_.update(fraction, "step " + std::to_string(step) + " of " + std::to_string(steps) + ", t = " + short_number(t),
-                       static_cast<double>(step), "steps");
-  };
+  to.progress = progress_.hook();
   progress_.begin("time stepping");
   const TransientReport tr = solve_transient(sys, u_, to);
   t_final_ = tr.t;
@@ -1132,7 +1090,7 @@ void SolveRun::step_in_time() {
   log_.ran(Stage::time_series, frame_seconds, {{"frames", frames_.size()}, {"file", "solution.pvd"}});
   progress_.end(std::to_string(tr.steps) + " steps of dt = " + short_number(tr.dt) + " to t = " + short_number(tr.t) + ", " +
                 std::to_string(frames_.size()) + " frames");
-  InterruptGuard::check("the diagnostics");
+  progress_.check("the diagnostics");
   report_["solver"] = solver_;
 }
 
@@ -1227,7 +1185,7 @@ void SolveRun::measure_errors() {
 }
 
 SolveResult SolveRun::write_solution() {
-  InterruptGuard::check("the output");
+  progress_.check("the output");
   const auto t0 = Clock::now();
   json files = json::array();
   if (plan_.transient) {

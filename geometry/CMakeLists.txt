@@ -18,6 +18,7 @@ add_library(nlgeo_geometry
   mesh_io.cpp
   mesh_orientation.cpp
   mesh_preparation.cpp
+  progress.cpp
   triangle_mesh.cpp
   uniform_grid.cpp
   vdb_band.cpp

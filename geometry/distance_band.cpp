@@ -42,7 +42,7 @@ bool is_closed_and_oriented(const TriangleMesh& mesh) {
 }
 
 DistanceBand build_distance_band(const TriangleMesh& mesh, const DistanceBandOptions& options, const ExactDistance* exact,
-                                 const std::function<void(double)>& progress) {
+                                 const ProgressFn& progress) {
   if (!(options.half_width > 0.0) || !std::isfinite(options.half_width)) {
     std::ostringstream msg;
     msg << "band half-width must be a positive number, got " << options.half_width << "; pass e.g. --band 0.05 (world units)";
@@ -109,7 +109,8 @@ DistanceBand build_distance_band(const TriangleMesh& mesh, const DistanceBandOpt
     std::atomic<std::size_t> chunks_done{0};
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks), [&](const auto& range) {
       for (std::size_t chunk = range.begin(); chunk != range.end(); ++chunk) {
-        if (progress) progress(static_cast<double>(chunks_done.fetch_add(1) + 1) / static_cast<double>(chunks));
+        if (progress)
+          report_progress(progress, "exact distances", static_cast<double>(chunks_done.fetch_add(1) + 1) / static_cast<double>(chunks));
         const std::size_t begin = chunk * kChunk, end = std::min(n, begin + kChunk);
         Vec3 hint{};
         int hint_triangle = -1;

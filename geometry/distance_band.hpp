@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include "geometry/progress.hpp"
 #include "geometry/triangle_mesh.hpp"
 #include "geometry/uniform_grid.hpp"
 
@@ -93,10 +94,10 @@ struct DistanceBand {
 /// @param exact an exact backend built on the same mesh, or null (one is built when needed).
 /// @throw ParameterError for a non-positive voxel or band, or a voxel larger than the mesh.
 /// @throw InputError when OpenVDB returns an empty band.
-/// @param progress called with the fraction of the exact distances done, from worker threads
-///        (serialise what it does); an exception thrown from it cancels the build and propagates.
+/// @param progress reports stage "exact distances" with its fraction, from worker threads; an
+///        exception thrown from it cancels the build and propagates (geometry/progress.hpp).
 DistanceBand build_distance_band(const TriangleMesh& mesh, const DistanceBandOptions& options, const ExactDistance* exact = nullptr,
-                                 const std::function<void(double fraction)>& progress = {});
+                                 const ProgressFn& progress = {});
 
 /// True when every edge is used by exactly two triangles traversing it in opposite directions.
 bool is_closed_and_oriented(const TriangleMesh& mesh);

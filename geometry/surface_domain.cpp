@@ -42,9 +42,7 @@ SurfaceDomain::SurfaceDomain(TriangleMesh mesh, SurfaceDomainOptions options) : 
   if (exact_backend || options_.exact_queries) exact_ = std::make_unique<ExactDistance>(mesh_);
 }
 
-void SurfaceDomain::build_band(const std::function<void(double)>& progress) {
-  band_ = build_distance_band(mesh_, options_.band, exact_.get(), progress);
-}
+void SurfaceDomain::build_band(const ProgressFn& progress) { band_ = build_distance_band(mesh_, options_.band, exact_.get(), progress); }
 
 void SurfaceDomain::build_smooth_surface() {
   if (!smooth_) return;
@@ -97,7 +95,7 @@ CurvatureAt SurfaceDomain::curvature(int t, const Vec3& p) const {
 }
 
 std::unique_ptr<SurfaceDomain> prepare_surface_domain(TriangleMesh mesh, const SurfaceDomainOptions& options, bool faces, bool curvature,
-                                                      const std::function<void(double)>& progress) {
+                                                      const ProgressFn& progress) {
   auto domain = std::make_unique<SurfaceDomain>(std::move(mesh), options);
   domain->build_band(progress);
   domain->build_smooth_surface();

@@ -63,7 +63,7 @@ class SurfaceDomain {
   SurfaceDomain& operator=(const SurfaceDomain&) = delete;
 
   /// The narrow band (distance_band.hpp); `progress` gets the exact distances' fraction.
-  void build_band(const std::function<void(double fraction)>& progress = {});
+  void build_band(const ProgressFn& progress = {});
   /// The smooth surface, and the band moved onto it; nothing for the polyhedron.
   void build_smooth_surface();
   /// The field a problem queries: the band (s, n, p from the smooth surface, or the polyhedron
@@ -111,6 +111,6 @@ class SurfaceDomain {
 /// All the stages in one call: band, smooth surface, field (with the patches when `faces`) and
 /// curvature when `curvature`.
 std::unique_ptr<SurfaceDomain> prepare_surface_domain(TriangleMesh mesh, const SurfaceDomainOptions& options, bool faces = false,
-                                                      bool curvature = false, const std::function<void(double)>& progress = {});
+                                                      bool curvature = false, const ProgressFn& progress = {});
 
 }  // namespace nlgeo

@@ -186,7 +186,7 @@ void check_spec(const Domain& domain, const ProblemSpec& spec) {
 // is built, the faces near each row, the DDM phase field).
 class SystemBuilder {
  public:
-  SystemBuilder(const Domain& the_domain, const ProblemSpec& the_spec, const BuildProgress& the_progress)
+  SystemBuilder(const Domain& the_domain, const ProblemSpec& the_spec, const ProgressFn& the_progress)
       : domain(the_domain), spec(the_spec), progress(the_progress), d(the_domain.dimension), h(the_spec.spacing), delta(the_spec.horizon) {}
 
   System build() {
@@ -258,7 +258,8 @@ class SystemBuilder {
     std::atomic<std::int64_t> sampled{0};
     tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nodes, 4096), [&](const auto& range) {
       if (progress)
-        progress("sampling the geometry", static_cast<double>(sampled.fetch_add(range.size()) + range.size()) / static_cast<double>(nodes));
+        report_progress(progress, "sampling the geometry",
+                        static_cast<double>(sampled.fetch_add(range.size()) + range.size()) / static_cast<double>(nodes));
       for (std::int64_t i = range.begin(); i != range.end(); ++i) {
         const SurfacePoint q = domain.field->query(grid.position(grid.coord(i)));
         const auto a = static_cast<std::size_t>(i);
@@ -437,8 +438,8 @@ class SystemBuilder {
     constexpr int kPasses = 40;
     std::vector<double> coefficient(n);
     for (int pass = 0; pass < kPasses; ++pass) {
-      if (progress) progress("tangential correction", static_cast<double>(pass) / 20.0);  // typically 12–40 passes
-      for (std::size_t i = 0; i < n; ++i) coefficient[i] = sys.layer_scale[i];            // geometric: c does not depend on κ
+      report_progress(progress, "tangential correction", std::min(1.0, static_cast<double>(pass) / 20.0));  // typically 12–40 passes
+      for (std::size_t i = 0; i < n; ++i) coefficient[i] = sys.layer_scale[i];  // geometric: c does not depend on κ
       moment_tensor(coefficient, weighted_moment);
       bool changed = false;
       for (std::size_t i = 0; i < n; ++i) {
@@ -536,7 +537,8 @@ class SystemBuilder {
     std::atomic<std::size_t> layered{0};
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
       if (progress)
-        progress("boundary layer", static_cast<double>(layered.fetch_add(range.size()) + range.size()) / static_cast<double>(n));
+        report_progress(progress, "boundary layer",
+                        static_cast<double>(layered.fetch_add(range.size()) + range.size()) / static_cast<double>(n));
       for (std::size_t a = range.begin(); a != range.end(); ++a)
         if (!sys.fixed[a] && -sys.s[a] <= reach) sys.layer[a] = lost_flux(sys, a, sys.s, outside);
     });
@@ -660,7 +662,7 @@ class SystemBuilder {
 
   const Domain& domain;
   const ProblemSpec& spec;
-  const BuildProgress& progress;
+  const ProgressFn& progress;
   const int d;
   const double h, delta;
   double eps = 0.0;
@@ -712,7 +714,7 @@ BandReach band_reach(const ProblemSpec& spec) {
   return reach;
 }
 
-System build_system(const Domain& domain, const ProblemSpec& spec, const BuildProgress& progress) {
+System build_system(const Domain& domain, const ProblemSpec& spec, const ProgressFn& progress) {
   check_spec(domain, spec);
   return SystemBuilder(domain, spec, progress).build();
 }

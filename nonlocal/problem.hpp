@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "geometry/boundary_layer.hpp"
+#include "geometry/progress.hpp"
 #include "geometry/surface_query.hpp"
 #include "geometry/triangle_mesh.hpp"
 #include "nonlocal/kernels.hpp"
@@ -233,17 +234,15 @@ struct System {
 /// @throw ParameterError when the grid would be too large (per axis or in total) for h.
 UniformGrid covering_grid(const BoundingBox& bounds, int dimension, double h, double margin);
 
-/// Progress of build_system's long loops: the stage ("sampling the geometry", "tangential
-/// correction", "boundary layer") and the fraction of it done. May be called from worker threads
-/// (serialise what it does); an exception thrown from it cancels the build and propagates.
-using BuildProgress = std::function<void(const char* stage, double fraction)>;
-
 /// Builds the discrete problem. The grid has nodes at cell centres aligned with bounds.min and
 /// covers the points the formulation needs (Ω, Ω's value collars, or {φ_ε > 0}, or Ω + ε).
 /// @throw ParameterError for h ≤ 0, δ < h, ε or δ not smaller than the part's inradius, h larger
 ///        than the part, non-positive κ, a formulation/boundary combination that is not supported,
 ///        or missing data functions.
-System build_system(const Domain& domain, const ProblemSpec& spec, const BuildProgress& progress = {});
+/// @param progress reports the long loops ("sampling the geometry", "tangential correction",
+///        "boundary layer") with their fractions, from worker threads; an exception thrown from it
+///        cancels the build and propagates (geometry/progress.hpp).
+System build_system(const Domain& domain, const ProblemSpec& spec, const ProgressFn& progress = {});
 
 /// How far from Γ a problem reads the signed distance exactly, and what sets it: the band a
 /// distance backend must cover (callers add their own margin of grid cells).

@@ -11,6 +11,14 @@ namespace nlgeo {
 
 namespace {
 
+/// One CG iteration reported: the fraction is the share of the decades from 1 to the tolerance
+/// that the relative residual has come down.
+void report_iteration(const SolverOptions& options, int iteration, double residual) {
+  const double target = std::log(options.tolerance);
+  const double fraction = residual > 0.0 && target < 0.0 ? std::clamp(std::log(residual) / target, 0.0, 1.0) : 1.0;
+  options.progress(ProgressEvent{"conjugate gradients", fraction, iteration, -1, "iterations", "residual", residual});
+}
+
 using Vector = std::vector<double>;
 constexpr std::size_t kGrain = 4096;
 
@@ -253,7 +261,7 @@ CgResult conjugate_gradients(const System& sys, double sigma, double tau, const 
     for_each(n, [&](std::size_t a) { p[a] = z[a] + beta * p[a]; });
     rnorm = std::sqrt(sum(n, [&](std::size_t a) { return r[a] * r[a]; }));
     ++it;
-    if (options.progress) options.progress(it, rnorm / norm_b);
+    if (options.progress) report_iteration(options, it, rnorm / norm_b);
   }
   result.iterations = it;
   result.residual = rnorm / norm_b;
@@ -483,7 +491,9 @@ TransientReport solve_transient(const System& sys, Vector& u, const TransientOpt
     u.swap(next);
     t = t_next;
     rep.steps = step;
-    if (options.progress) options.progress(step, t, steps);
+    if (options.progress)
+      options.progress(
+          ProgressEvent{"time stepping", static_cast<double>(step) / static_cast<double>(steps), step, steps, "steps", "t", t});
     const bool steady = options.steady_tolerance > 0.0 && change / dt < options.steady_tolerance;
     if (options.observer && ((options.output_every > 0 && step % options.output_every == 0) || step == steps || steady))
       options.observer(step, t, u);

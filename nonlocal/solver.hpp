@@ -43,9 +43,11 @@ struct SolverOptions {
   /// max |Δu| / (1 + max |u|).
   int max_outer_iterations = 50;
   double outer_tolerance = 1e-10;
-  /// Called after every CG iteration with the iteration and the relative residual (progress
-  /// display, interruption: an exception thrown from it propagates out of the solve). Optional.
-  std::function<void(int iteration, double relative_residual)> progress;
+  /// Called after every CG iteration: stage "conjugate gradients", the iterations done, the
+  /// relative residual ("residual") and as fraction the decades of it reached towards the
+  /// tolerance (CG's are roughly evenly spaced). An exception thrown from it propagates out of
+  /// the solve (interruption). Optional.
+  ProgressFn progress;
 };
 
 struct SolveReport {
@@ -91,9 +93,9 @@ struct TransientOptions {
   /// Call `observer` every this many steps (and at the first and last); 0: never.
   int output_every = 0;
   std::function<void(long step, double t, const std::vector<double>& u)> observer;
-  /// Called after every step with the step, the time and the step count planned (progress
-  /// display, interruption: an exception thrown from it propagates). Optional.
-  std::function<void(long step, double t, long steps)> progress;
+  /// Called after every step: stage "time stepping", the steps done of those planned and the time
+  /// ("t"). An exception thrown from it propagates (interruption). Optional.
+  ProgressFn progress;
   /// Linear solves of the implicit schemes.
   SolverOptions linear{};
 };

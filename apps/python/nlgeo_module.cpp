@@ -105,7 +105,7 @@ thread_local PyObject *pending_type = nullptr, *pending_value = nullptr, *pendin
 /// GIL briefly. A handler that raised stops the job with the CLI's Interrupted.
 class SignalPoll {
  public:
-  void operator()(const std::string& where) {
+  void operator()(const ProgressEvent& where) {
     if (std::this_thread::get_id() != owner_) return;
     const auto now = std::chrono::steady_clock::now();
     if (now - last_ < std::chrono::milliseconds(20)) return;
@@ -113,7 +113,7 @@ class SignalPoll {
     py::gil_scoped_acquire gil;
     if (PyErr_CheckSignals() == 0) return;
     PyErr_Fetch(&pending_type, &pending_value, &pending_traceback);
-    throw Interrupted("interrupted by Ctrl-C (SIGINT) during " + where + "; no results were written", SIGINT);
+    throw Interrupted("interrupted by Ctrl-C (SIGINT) during " + describe(where) + "; no results were written", SIGINT);
   }
 
  private:
@@ -136,31 +136,6 @@ void raise_interrupted(const Interrupted& e) {
     return;
   }
   PyErr_SetString(PyExc_KeyboardInterrupt, e.what());
-}
-
-/// The solve job polls the CLI's own flag (InterruptGuard), set by its SIGINT/SIGTERM handler:
-/// installed for a call from the main thread (where Python delivers Ctrl-C), one at a time, and
-/// Python's handlers restored afterwards; the flag is cleared again so that no later run sees it.
-class SolveInterrupts {
- public:
-  explicit SolveInterrupts(bool main_thread) {
-    if (main_thread) guard_.emplace();
-  }
-  ~SolveInterrupts() {
-    if (!guard_) return;
-    guard_.reset();
-    app::InterruptGuard clear;  // resets the flag; its destructor restores Python's handlers again
-  }
-  SolveInterrupts(const SolveInterrupts&) = delete;
-  SolveInterrupts& operator=(const SolveInterrupts&) = delete;
-
- private:
-  std::optional<app::InterruptGuard> guard_;
-};
-
-bool on_main_thread() {
-  py::module_ threading = py::module_::import("threading");
-  return threading.attr("current_thread")().is(threading.attr("main_thread")());
 }
 
 // --- Meshes --------------------------------------------------------------------------------------
@@ -275,7 +250,7 @@ py::tuple signed_distance(Mesh& m, const DoubleArray& points, int threads) {
     SignalPoll poll;
     const ExactDistance& field = m.distance();
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const tbb::blocked_range<std::size_t>& range) {
-      poll("the signed distances");
+      poll(ProgressEvent{"the signed distances"});
       for (std::size_t i = range.begin(); i < range.end(); ++i) {
         const SurfacePoint q = field.query({x[3 * i], x[3 * i + 1], x[3 * i + 2]});
         ps[i] = q.s;
@@ -374,7 +349,7 @@ py::object sdf_grid(Mesh& m, double voxel, const py::kwargs& options) {
     py::gil_scoped_release release;
     ThreadLimit limit(threads);
     SignalPoll poll;
-    s.interrupt_check = [&poll](const std::string& where) { poll(where); };
+    s.progress = [&poll](const ProgressEvent& where) { poll(where); };
     result.emplace(app::run_sdf(m.mesh, s));
   }
   return sdf_result(std::move(*result), m.name);
@@ -471,13 +446,12 @@ py::object solve(py::handle scene_arg, const std::vector<std::string>& overrides
     temporary = py::module_::import("tempfile").attr("TemporaryDirectory")(py::arg("prefix") = "nlgeo-solve-");
     out = std::filesystem::path(temporary.attr("name").cast<std::string>()) / "out";
   }
-  const bool main_thread = on_main_thread();
   std::optional<app::SolveResult> result;
   {
     py::gil_scoped_release release;
     ThreadLimit limit(threads);
-    SolveInterrupts interrupts(main_thread);
-    app::Progress bar(app::progress_mode(!progress), std::cerr);
+    SignalPoll poll;
+    app::Progress bar(app::progress_mode(!progress), std::cerr, [&poll](const ProgressEvent& where) { poll(where); });
     result.emplace(app::run_solve(scene, *out, bar));
   }
   py::dict values;

@@ -123,12 +123,14 @@ def test_ctrl_c_stops_solve_and_writes_nothing(tmp_path):
     scene = SOURCE / "data" / "scenes" / "spot_cooling.toml"
     out = tmp_path / "out"
     timer, start = interrupt_after(0.6), time.monotonic()
-    with pytest.raises(KeyboardInterrupt, match=r"interrupted by Ctrl-C \(SIGINT\) during .*; no results were written"):
+    with pytest.raises(KeyboardInterrupt) as info:
         nlgeo.solve(scene, set=["discretization.h=0.02"], out=out, progress=False)
     timer.join()
-    assert time.monotonic() - start < 60  # a hang guard only; the message says the job stopped
+    assert stopped_by_the_job(info), info.value
+    assert any("; no results were written" in n for n in info.value.__notes__)
+    assert time.monotonic() - start < 60  # a hang guard only
     assert not out.exists()
     assert_python_handles_ctrl_c_again()
-    # The flag is cleared: the next run is not interrupted.
+    # Nothing of the interruption is left: the next run is not interrupted.
     r = nlgeo.solve({"geometry": {"shape": "ball", "radius": 0.5}, "discretization": {"h": 0.1}}, progress=False)
     assert r.files == ["geometry.vti", "report.json"]
