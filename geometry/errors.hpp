@@ -4,6 +4,7 @@
 // the offending value and the fix. `apps/` catches them once and prints the message.
 #pragma once
 
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -32,5 +33,13 @@ class OutputError : public Error {
  public:
   using Error::Error;
 };
+
+/// A number as the libraries' messages show it: 6 significant digits ("0.0416667", "1e+06").
+inline std::string format_number(double v) {
+  std::ostringstream o;
+  o.precision(6);
+  o << v;
+  return o.str();
+}
 
 }  // namespace nlgeo

@@ -5,6 +5,7 @@ add_library(nlgeo_nonlocal
   stencil_operator.cpp
   bandwidth_probe.cpp
   problem.cpp
+  system_builder.cpp
   consistent_layer.cpp
   solver.cpp
   verification.cpp

@@ -22,13 +22,6 @@ void report_iteration(const SolverOptions& options, int iteration, double residu
 using Vector = std::vector<double>;
 constexpr std::size_t kGrain = 4096;
 
-std::string format(double v) {
-  std::ostringstream o;
-  o.precision(6);
-  o << v;
-  return o.str();
-}
-
 // Deterministic parallel sum of f(i) over [0, n): the split tree depends on n and the grain only,
 // not on the number of threads, so results are bitwise identical with 1 and 2 threads.
 template <class F>
@@ -333,7 +326,7 @@ Solution solve_steady(const System& sys, const SolverOptions& options, double t)
       const double scale = sum(n, [&](std::size_t a) { return v[a] * std::abs(b[a]); });
       if (!sys.spec.neumann_correction && std::abs(total) > 1e-10 * scale)
         throw ParameterError("the pure Neumann problem is singular and its discrete data are incompatible: the sources and fluxes sum to " +
-                             format(total) + " (of " + format(scale) +
+                             format_number(total) + " (of " + format_number(scale) +
                              " in absolute value) instead of 0; turn the Neumann correction c on (eq. 22b) or make the data balance");
       sol.report.neumann_c = apply_neumann_correction(sys, b);
     }
@@ -345,8 +338,8 @@ Solution solve_steady(const System& sys, const SolverOptions& options, double t)
     sol.report.residual = cg.residual;
     sol.report.outer_iterations = outer;
     if (!cg.converged) {
-      throw ConvergenceError("conjugate gradients did not converge: relative residual " + format(cg.residual) + " after " +
-                             std::to_string(cg.iterations) + " iterations (tolerance " + format(options.tolerance) +
+      throw ConvergenceError("conjugate gradients did not converge: relative residual " + format_number(cg.residual) + " after " +
+                             std::to_string(cg.iterations) + " iterations (tolerance " + format_number(options.tolerance) +
                              "); raise the iteration limit, loosen the tolerance, or check that the problem is well posed (a Robin or "
                              "value condition, or compatible Neumann data)");
     }
@@ -362,7 +355,7 @@ Solution solve_steady(const System& sys, const SolverOptions& options, double t)
     }
     if (outer == max_outer)
       throw ConvergenceError("the nonlinear/nonlocal boundary iteration did not converge in " + std::to_string(max_outer) +
-                             " iterations (last change " + format(change) + "); raise the limit or check that g is decreasing in u");
+                             " iterations (last change " + format_number(change) + "); raise the limit or check that g is decreasing in u");
   }
   sol.report.method = sys.has_nonlinear
                           ? "newton + pcg-jacobi"
@@ -396,8 +389,8 @@ TransientReport solve_transient(const System& sys, Vector& u, const TransientOpt
   if (options.scheme == TimeScheme::explicit_euler) {
     if (dt <= 0.0) dt = 0.9 * rep.dt_limit;
     if (dt > rep.dt_limit * (1.0 + 1e-12) && !options.force)
-      throw ParameterError("explicit time step dt = " + format(dt) + " is above the stability limit " + format(rep.dt_limit) +
-                           " (2 / Gershgorin bound of the spectrum); use dt <= " + format(rep.dt_limit) +
+      throw ParameterError("explicit time step dt = " + format_number(dt) + " is above the stability limit " + format_number(rep.dt_limit) +
+                           " (2 / Gershgorin bound of the spectrum); use dt <= " + format_number(rep.dt_limit) +
                            ", dt = auto, an implicit scheme, or force it");
   } else if (!(dt > 0.0)) {
     throw ParameterError("the implicit schemes need a time step dt > 0 (auto is only for explicit Euler)");
@@ -473,19 +466,20 @@ TransientReport solve_transient(const System& sys, Vector& u, const TransientOpt
       const CgResult cg = conjugate_gradients(sys, 1.0 / dt, theta, lin_next.diag, b, x, options.linear, false);
       rep.linear_iterations += cg.iterations;
       if (!cg.converged)
-        throw ConvergenceError("the linear solve of time step " + std::to_string(step) + " (t = " + format(t_next) +
-                               ") did not converge: relative residual " + format(cg.residual) + " after " + std::to_string(cg.iterations) +
-                               " iterations");
+        throw ConvergenceError("the linear solve of time step " + std::to_string(step) + " (t = " + format_number(t_next) +
+                               ") did not converge: relative residual " + format_number(cg.residual) + " after " +
+                               std::to_string(cg.iterations) + " iterations");
       for_each(n, [&](std::size_t a) { next[a] = sys.fixed[a] ? uc_next[a] : x[a]; });
     }
     change = max_of(n, [&](std::size_t a) { return std::abs(next[a] - u[a]); });
     const double size = max_of(n, [&](std::size_t a) { return std::isfinite(next[a]) ? std::abs(next[a]) : HUGE_VAL; });
     if (!std::isfinite(size) || !std::isfinite(change) || size > blowup) {
       std::ostringstream msg;
-      msg << "the solution blew up at step " << step << " (t = " << format(t_next) << "): "
-          << (std::isfinite(size) ? "max |u| = " + format(size) + " exceeds 1e10 times the initial scale"
+      msg << "the solution blew up at step " << step << " (t = " << format_number(t_next) << "): "
+          << (std::isfinite(size) ? "max |u| = " + format_number(size) + " exceeds 1e10 times the initial scale"
                                   : std::string("non-finite values"))
-          << "; dt = " << format(dt) << ", stability limit " << format(rep.dt_limit) << " — use a smaller dt or an implicit scheme";
+          << "; dt = " << format_number(dt) << ", stability limit " << format_number(rep.dt_limit)
+          << " — use a smaller dt or an implicit scheme";
       throw ConvergenceError(msg.str());
     }
     u.swap(next);
@@ -586,7 +580,7 @@ double mean_difference(const System& sys, const Vector& u, const std::function<d
   const auto& v = sys.points.volume;
   auto use = [&](std::size_t a) { return sys.inside[a] && -sys.s[a] >= min_depth; };
   const double vol = sum(n, [&](std::size_t a) { return use(a) ? v[a] : 0.0; });
-  if (!(vol > 0.0)) throw ParameterError("no point of the domain is deeper than " + format(min_depth));
+  if (!(vol > 0.0)) throw ParameterError("no point of the domain is deeper than " + format_number(min_depth));
   return sum(n, [&](std::size_t a) { return use(a) ? v[a] * (u[a] - exact(sys.points.nodes.position(a))) : 0.0; }) / vol;
 }
 

@@ -1,0 +1,598 @@
+// build_system's stages (nonlocal/system_builder.hpp): which points, the operator, where each
+// point lies, the tangential correction, the boundary layer per formulation and the nonlocal
+// average, each over the state the builder keeps between them.
+#include "nonlocal/system_builder.hpp"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <string>
+#include <utility>
+
+#include "geometry/errors.hpp"
+
+namespace nlgeo {
+
+namespace {
+
+double jacobian_from_curvatures(const std::array<double, 2>& k, int dimension, double s) {
+  double j = 1.0;
+  for (int c = 0; c < std::min(dimension - 1, 2); ++c) j *= 1.0 + s * k[static_cast<std::size_t>(c)];
+  return j;
+}
+
+// CDF of a sum of independent uniforms on [−a_k, a_k] (the distribution of n·ξ for ξ uniform in a
+// cell, a_k = h |n_k| / 2), evaluated at t. Axes with a_k ≈ 0 are dropped.
+double uniform_sum_cdf(std::array<double, 3> a, int dimension, double t, double h) {
+  std::array<double, 3> kept{};
+  int m = 0;
+  for (int k = 0; k < dimension; ++k)
+    if (a[static_cast<std::size_t>(k)] > 1e-4 * h) kept[static_cast<std::size_t>(m++)] = a[static_cast<std::size_t>(k)];
+  if (m == 0) return t >= 0.0 ? 1.0 : 0.0;
+  double total = 0.0, span = 0.0, denominator = 1.0, factorial = 1.0;
+  for (int k = 0; k < m; ++k) {
+    span += kept[static_cast<std::size_t>(k)];
+    denominator *= 2.0 * kept[static_cast<std::size_t>(k)];
+    factorial *= (k + 1);
+  }
+  if (t <= -span) return 0.0;
+  if (t >= span) return 1.0;
+  for (int mask = 0; mask < (1 << m); ++mask) {
+    double shift = t, sign = 1.0;
+    for (int k = 0; k < m; ++k) {
+      const bool plus = (mask >> k) & 1;
+      shift += plus ? kept[static_cast<std::size_t>(k)] : -kept[static_cast<std::size_t>(k)];
+      sign *= plus ? 1.0 : -1.0;
+    }
+    if (shift > 0.0) total += sign * std::pow(shift, m);
+  }
+  return std::clamp(total / (denominator * factorial), 0.0, 1.0);
+}
+
+void check_spec(const Domain& domain, const ProblemSpec& spec) {
+  if (domain.field == nullptr) throw ParameterError("the domain has no distance field");
+  const int d = domain.dimension;
+  if (d < 1 || d > 3) throw ParameterError("dimension must be 1, 2 or 3, got " + std::to_string(d));
+  const double h = spec.spacing, delta = spec.horizon;
+  if (!(h > 0.0) || !std::isfinite(h)) throw ParameterError("grid spacing h must be positive, got " + format_number(h));
+  if (!(delta >= h * (1.0 - 1e-12)) || !std::isfinite(delta))
+    throw ParameterError("horizon delta = " + format_number(delta) + " is smaller than the grid spacing h = " + format_number(h) +
+                         ": no point has a neighbour; use delta >= h (typically 3h)");
+  if (spec.boundary.empty()) throw ParameterError("no boundary condition given; give at least one (a zero flux for insulated walls)");
+  for (const BoundaryCondition& bc : spec.boundary) {
+    switch (bc.kind) {
+      case BoundaryKind::flux:
+        if (!bc.flux) throw ParameterError("a flux boundary condition has no flux function g");
+        break;
+      case BoundaryKind::robin:
+        if (!(bc.alpha > 0.0) || !std::isfinite(bc.alpha))
+          throw ParameterError("Robin coefficient alpha must be positive, got " + format_number(bc.alpha) +
+                               " (use a flux condition for alpha = 0)");
+        if (!bc.ambient) throw ParameterError("a Robin boundary condition has no ambient value u_inf");
+        break;
+      case BoundaryKind::value:
+        if (!bc.value) throw ParameterError("a value boundary condition has no value function");
+        if (spec.formulation == Formulation::ddm || spec.formulation == Formulation::sph)
+          throw ParameterError("fixed values are volume constraints on a collar outside Γ, which the " + to_string(spec.formulation) +
+                               " formulation's extended domain covers; use vc-local, vc-nonlocal or csr-sph");
+        break;
+      case BoundaryKind::nonlinear:
+        if (!bc.nonlinear || !bc.nonlinear_derivative) throw ParameterError("a nonlinear boundary condition needs g(u) and dg/du");
+        break;
+    }
+  }
+}
+
+}  // namespace
+
+SystemBuilder::SystemBuilder(const Domain& the_domain, const ProblemSpec& the_spec, ProgressFn the_progress)
+    : domain(the_domain),
+      spec(the_spec),
+      progress(std::move(the_progress)),
+      d(the_domain.dimension),
+      h(the_spec.spacing),
+      delta(the_spec.horizon) {
+  check_spec(domain, spec);
+}
+
+void SystemBuilder::advance(Step step, const char* name) {
+  if (step != next_)
+    throw ParameterError(std::string("SystemBuilder: ") + name +
+                         " was called out of order; call select_points, build_operator, "
+                         "locate_points, correct_tangential_moments, build_layer and average_nonlocally once each, in that order");
+  next_ = static_cast<Step>(static_cast<int>(step) + 1);
+}
+
+void SystemBuilder::select_points() {
+  advance(Step::select_points, "select_points");
+  start();
+  sample_points();
+  stage("sample geometry");
+  check_sizes();
+}
+
+void SystemBuilder::build_operator() {
+  advance(Step::build_operator, "build_operator");
+  make_operator();
+  stage("operator");
+}
+
+void SystemBuilder::correct_tangential_moments() {
+  advance(Step::correct_tangential_moments, "correct_tangential_moments");
+  scale_tangential_moments();
+}
+
+void SystemBuilder::build_layer() {
+  advance(Step::build_layer, "build_layer");
+  layer_per_formulation();
+  sample.clear();
+  sample.shrink_to_fit();
+  finish_layer();
+  stage("boundary layer");
+}
+
+System SystemBuilder::take() {
+  if (next_ != Step::done) throw ParameterError("SystemBuilder: take() before every stage ran; call average_nonlocally first");
+  next_ = Step::taken;
+  return std::move(sys);
+}
+
+void SystemBuilder::stage(const char* name) {
+  const auto now = std::chrono::steady_clock::now();
+  sys.stage_seconds.emplace_back(name, std::chrono::duration<double>(now - clock).count());
+  clock = now;
+}
+
+void SystemBuilder::start() {
+  sys.spec = spec;
+  sys.dimension = d;
+  sys.epsilon = spec.epsilon > 0.0 ? spec.epsilon : delta;
+  eps = sys.epsilon;
+  if (!std::isfinite(eps)) throw ParameterError("epsilon must be finite");
+  sys.kernel = make_kernel(spec.kernel, d, spec.kernel_options);
+  const bool needs_sph = spec.formulation == Formulation::csr_sph || spec.formulation == Formulation::sph;
+  if (needs_sph && !sys.kernel.has_sph())
+    throw ParameterError("the " + to_string(spec.formulation) + " formulation needs an SPH kernel W (gaussian, quintic or linear), not '" +
+                         spec.kernel + "'");
+}
+
+// Which points: Ω, plus value collars, or the formulation's extended domain; s, n, p and cut
+// volumes at each.
+void SystemBuilder::sample_points() {
+  bool has_value = false;
+  for (const BoundaryCondition& bc : spec.boundary) has_value = has_value || bc.kind == BoundaryKind::value;
+
+  // Which points: Ω, plus value collars, or the formulation's extended domain.
+  double keep_below = 0.0;  // points with s < keep_below (value collars handled per region)
+  if (spec.formulation == Formulation::sph) keep_below = eps;
+  if (spec.formulation == Formulation::ddm && spec.phase == PhaseField::tanh) keep_below = 3.0 * eps;
+  const double collar = has_value ? delta : 0.0;
+  const double margin = std::max(keep_below, collar) + h;
+  sys.points.nodes.grid = covering_grid(domain.bounds, d, h, margin);
+  const UniformGrid& grid = sys.points.nodes.grid;
+
+  clock = std::chrono::steady_clock::now();
+  // Cut cells: the fraction of node a's cell inside Ω with Γ planar across the cell.
+  const bool cut = spec.cut_cells && (spec.formulation == Formulation::vc_local || spec.formulation == Formulation::vc_nonlocal);
+  constexpr double kMinFraction = 1e-6;  // smaller slivers are dropped (their volume is below round-off of a sum)
+  auto cut_fraction = [&](const SurfacePoint& q) {
+    const std::array<double, 3> half{0.5 * h * std::abs(q.normal[0]), 0.5 * h * std::abs(q.normal[1]), 0.5 * h * std::abs(q.normal[2])};
+    return uniform_sum_cdf(half, d, -q.s, h);
+  };
+
+  // Sample s on every grid node (parallel), keep the points.
+  const std::int64_t nodes = grid.node_count();
+  sample.assign(static_cast<std::size_t>(nodes), SurfacePoint{});
+  std::vector<char> keep(static_cast<std::size_t>(nodes), 0);
+  std::atomic<std::int64_t> sampled{0};
+  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nodes, 4096), [&](const auto& range) {
+    if (progress)
+      report_progress(progress, "sampling the geometry",
+                      static_cast<double>(sampled.fetch_add(range.size()) + range.size()) / static_cast<double>(nodes));
+    for (std::int64_t i = range.begin(); i != range.end(); ++i) {
+      const SurfacePoint q = domain.field->query(grid.position(grid.coord(i)));
+      const auto a = static_cast<std::size_t>(i);
+      sample[a] = q;
+      bool k = q.s < keep_below;
+      if (!k && cut && q.s < 0.5 * h * (std::abs(q.normal[0]) + std::abs(q.normal[1]) + std::abs(q.normal[2]))) {
+        const BoundaryCondition& bc = spec.boundary[std::min(static_cast<std::size_t>(std::max(q.region, 0)), spec.boundary.size() - 1)];
+        k = bc.kind != BoundaryKind::value && cut_fraction(q) > kMinFraction;
+      }
+      if (!k && q.s < collar) {
+        const BoundaryCondition& bc = spec.boundary[std::min(static_cast<std::size_t>(std::max(q.region, 0)), spec.boundary.size() - 1)];
+        k = bc.kind == BoundaryKind::value;
+      }
+      keep[a] = k ? 1 : 0;
+    }
+  });
+  for (std::int64_t i = 0; i < nodes; ++i)
+    if (keep[static_cast<std::size_t>(i)]) sys.points.nodes.nodes.push_back(i);
+  const std::size_t n = sys.points.nodes.size();
+  if (n == 0)
+    throw ParameterError("no grid node (spacing h = " + format_number(h) +
+                         ") lies inside the domain: h is larger than the part; use a smaller h");
+  sys.points.volume.assign(n, grid.cell_volume());
+  sys.s.resize(n);
+  sys.normal.resize(n);
+  sys.closest.resize(n);
+  sys.region.resize(n);
+  sys.fixed.assign(n, 0);
+  sys.inside.assign(n, 0);
+  for (std::size_t a = 0; a < n; ++a) {
+    const SurfacePoint& q = sample[static_cast<std::size_t>(sys.points.nodes.nodes[a])];
+    sys.s[a] = q.s;
+    sys.normal[a] = q.normal;
+    sys.closest[a] = q.closest;
+    sys.region[a] = q.region;
+    sys.inside[a] = q.s < 0.0 ? 1 : 0;
+    if (cut && sys.condition(q.region).kind != BoundaryKind::value) {
+      const double fraction = cut_fraction(q);
+      if (fraction < 1.0) sys.points.volume[a] = grid.cell_volume() * fraction;
+      sys.inside[a] = fraction > kMinFraction ? 1 : 0;
+    }
+    sys.max_depth = std::max(sys.max_depth, -q.s);
+    if (q.s >= 0.0 && sys.condition(q.region).kind == BoundaryKind::value && spec.formulation != Formulation::sph &&
+        spec.formulation != Formulation::ddm) {
+      sys.fixed[a] = 1;
+      ++sys.fixed_count;
+    }
+  }
+}
+
+void SystemBuilder::check_sizes() {
+  // Sizes against the part.
+  if (!(sys.max_depth > 0.0))
+    throw ParameterError("no grid node (spacing h = " + format_number(h) +
+                         ") lies inside the domain: h is larger than the part; use a smaller h");
+  if (!(delta < sys.max_depth))
+    throw ParameterError("horizon delta = " + format_number(delta) + " is not smaller than the part's inradius on this grid (" +
+                         format_number(sys.max_depth) +
+                         "): the nonlocal interaction would span the whole part; use a smaller delta (and h)");
+  const double layer_width = spec.layer == LayerChoice::kernel ? eps * spec.sigma : eps;
+  if (!(layer_width < sys.max_depth))
+    throw ParameterError("the boundary layer width epsilon*sigma = " + format_number(layer_width) +
+                         " is not smaller than the part's inradius on this grid (" + format_number(sys.max_depth) +
+                         "); use a smaller epsilon");
+}
+
+void SystemBuilder::make_operator() {
+  const std::size_t n = sys.size();
+  // κ and ψ coefficient.
+  sys.kappa.assign(n, 1.0);
+  if (spec.kappa) {
+    for (std::size_t a = 0; a < n; ++a) {
+      const double k = spec.kappa(sys.points.nodes.position(a));
+      if (!(k > 0.0) || !std::isfinite(k))
+        throw ParameterError("the diffusion coefficient kappa must be positive, got " + format_number(k) + " at (" +
+                             format_number(sys.points.nodes.position(a)[0]) + ", " + format_number(sys.points.nodes.position(a)[1]) + ", " +
+                             format_number(sys.points.nodes.position(a)[2]) + ")");
+      sys.kappa[a] = k;
+    }
+  }
+  std::vector<double> psi_coefficient = sys.kappa;
+  if (spec.formulation == Formulation::ddm) {
+    phase.resize(n);
+    for (std::size_t a = 0; a < n; ++a) {
+      phase[a] = phase_field(spec.phase, eps, sys.s[a]);
+      psi_coefficient[a] *= phase[a];
+    }
+  }
+
+  StencilOptions so;
+  so.dimension = d;
+  so.spacing = h;
+  so.horizon = delta;
+  so.moment_correction = spec.moment_correction;
+  const Kernel kernel = sys.kernel;
+  sys.stencil = build_stencil(so, [&](double r) { return kernel.value(r); });
+  const bool uniform = !spec.kappa && spec.formulation != Formulation::ddm;
+  sys.op = std::make_unique<StencilOperator>(sys.points, sys.stencil, uniform ? std::vector<double>{} : psi_coefficient);
+}
+
+void SystemBuilder::locate_points() {
+  advance(Step::locate_points, "locate_points");
+  // Faces of a piecewise-smooth Γ near each row (nonlocal/consistent_layer): the tangential correction
+  // acts along every face a row sees, and the layer is split by face.
+  split_by_face = spec.face_split && spec.formulation == Formulation::vc_local && spec.layer == LayerChoice::consistent && d == 3 &&
+                  domain.field->face_count() > 0;
+  face_reach = (spec.tangential_correction ? 2.0 : 1.0) * delta * (1.0 + 1e-12);
+  faces = split_by_face ? near_faces(*domain.field, sys.points.nodes, sys.s, face_reach) : NearFaces{};
+  sys.location = point_locations(sys, faces, delta * (1.0 + 1e-12));
+}
+
+// Tangential moment correction (consistent layer, d ≥ 2): rows the volume constraint truncates
+// see only part of the ball, so their tangential second moment m_T < 1 and the layer diffuses
+// less along Γ than the interior: an O(δ) error of the effective boundary condition (∂ₙu = g −
+// O(δ) Δ_Γ u). Scaling the row's coefficient, ψ_ij = c_i κ_i + c_j κ_j with c_i ≈ 1 / m_T,i,
+// restores it and keeps the operator symmetric. m_T,i comes from the operator itself:
+// M2_i = L(x_a x_b) − x_a L(x_b) − x_b L(x_a) = Σ_j W_ij (x_j − x_i)_a (x_j − x_i)_b.
+void SystemBuilder::scale_tangential_moments() {
+  const std::size_t n = sys.size();
+  sys.layer_scale.assign(n, 1.0);
+  if ((spec.formulation != Formulation::vc_local && spec.formulation != Formulation::vc_nonlocal) ||
+      spec.layer != LayerChoice::consistent || !spec.tangential_correction || d < 2)
+    return;
+  const Vec3 centre{0.5 * (domain.bounds.min[0] + domain.bounds.max[0]), 0.5 * (domain.bounds.min[1] + domain.bounds.max[1]),
+                    0.5 * (domain.bounds.min[2] + domain.bounds.max[2])};
+  std::array<std::vector<double>, 3> coord;
+  for (int k = 0; k < d; ++k) {
+    coord[static_cast<std::size_t>(k)].resize(n);
+    for (std::size_t a = 0; a < n; ++a)
+      coord[static_cast<std::size_t>(k)][a] =
+          sys.points.nodes.position(a)[static_cast<std::size_t>(k)] - centre[static_cast<std::size_t>(k)];
+  }
+  // M2_i(a) = Σ_j (a_i + a_j) W_ij dx dx^T (a = c, W_ij = w_o V_j/h^d, dx = x_j − x_i) is linear
+  // in a: M2 = a_i S_i + T_i(a), with S_i = Σ_j W_ij dx dx^T and T_i = Σ_j a_j W_ij dx dx^T both
+  // from one geometric operator L₁ (ψ = 2): P v = Σ_j W_ij v_j = ½ L₁ v + v Σ_j W_ij, and
+  // T = P(a x_a x_b) − x_a P(a x_b) − x_b P(a x_a) + x_a x_b P(a). So a pass costs applies of
+  // L₁, not a rebuild of the operator.
+  const StencilOperator geometric(sys.points, sys.stencil);
+  const std::vector<double>& geometric_diagonal = geometric.diagonal();  // −2 Σ_j W_ij
+  std::vector<double> lp;
+  auto weighted_sum = [&](const std::vector<double>& v, std::vector<double>& out) {  // P v
+    geometric.apply(v, lp);
+    out.resize(n);
+    for (std::size_t i = 0; i < n; ++i) out[i] = 0.5 * lp[i] - 0.5 * geometric_diagonal[i] * v[i];
+  };
+  auto moment_tensor = [&](const std::vector<double>& a, std::array<std::array<std::vector<double>, 3>, 3>& m) {
+    // T(a): Σ_j a_j W_ij dx_a dx_b
+    std::vector<double> pa, tmp(n);
+    weighted_sum(a, pa);
+    std::array<std::vector<double>, 3> pax;
+    for (int k = 0; k < d; ++k) {
+      const auto& xk = coord[static_cast<std::size_t>(k)];
+      for (std::size_t i = 0; i < n; ++i) tmp[i] = a[i] * xk[i];
+      weighted_sum(tmp, pax[static_cast<std::size_t>(k)]);
+    }
+    std::vector<double> paxx;
+    for (int p = 0; p < d; ++p)
+      for (int q = p; q < d; ++q) {
+        const auto& xp = coord[static_cast<std::size_t>(p)];
+        const auto& xq = coord[static_cast<std::size_t>(q)];
+        for (std::size_t i = 0; i < n; ++i) tmp[i] = a[i] * xp[i] * xq[i];
+        weighted_sum(tmp, paxx);
+        auto& out = m[static_cast<std::size_t>(p)][static_cast<std::size_t>(q)];
+        out.resize(n);
+        for (std::size_t i = 0; i < n; ++i)
+          out[i] =
+              paxx[i] - xp[i] * pax[static_cast<std::size_t>(q)][i] - xq[i] * pax[static_cast<std::size_t>(p)][i] + xp[i] * xq[i] * pa[i];
+      }
+  };
+  std::array<std::array<std::vector<double>, 3>, 3> geometry_moment, weighted_moment;  // S and T(a)
+  moment_tensor(std::vector<double>(n, 1.0), geometry_moment);
+  // c_i ← c_i / m_T,i(c) to a fixed point (measured: 12–16 passes to 1e-6; stopping at 3 left
+  // the 3D errors 1.5–1.7× higher); at most 4 so the rows that see least of the ball stay sane,
+  // and at least 1/4: the rows just inside a scaled one see more than the full tangential moment
+  // through their scaled neighbours, and holding them at c = 1 left a first-order flux error
+  // (quadratic data on the box: 5.7e-4 at h = 1/96 on the faces' interiors, 2.1e-5 with c < 1;
+  // the ball's L2 at h = 1/48 went from 1.50e-4 to 6.2e-5).
+  constexpr double kMaxScale = 4.0;
+  constexpr int kPasses = 40;
+  std::vector<double> coefficient(n);
+  for (int pass = 0; pass < kPasses; ++pass) {
+    report_progress(progress, "tangential correction", std::min(1.0, static_cast<double>(pass) / 20.0));  // typically 12–40 passes
+    for (std::size_t i = 0; i < n; ++i) coefficient[i] = sys.layer_scale[i];  // geometric: c does not depend on κ
+    moment_tensor(coefficient, weighted_moment);
+    bool changed = false;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (sys.fixed[i] || -sys.s[i] > delta * (1.0 + 1e-12)) continue;
+      auto moment = [&](int a, int b) {
+        const auto p = static_cast<std::size_t>(std::min(a, b)), q = static_cast<std::size_t>(std::max(a, b));
+        return coefficient[i] * geometry_moment[p][q][i] + weighted_moment[p][q][i];
+      };
+      // Interior rows: M2 = 2 I (ψ = 2, exact second moment), so m_T = tangential part / 2.
+      double m_t = 0.0;
+      if (faces.empty() || faces.count(i) == 0) {
+        double trace = 0.0, normal = 0.0;
+        for (int a = 0; a < d; ++a)
+          for (int b = 0; b < d; ++b) {
+            const double m = moment(a, b);
+            if (a == b) trace += m;
+            normal += sys.normal[i][static_cast<std::size_t>(a)] * m * sys.normal[i][static_cast<std::size_t>(b)];
+          }
+        m_t = (trace - normal) / (2.0 * (d - 1));
+      } else {  // along every face within δ: an edge's direction, nothing at a corner
+        Vec3 tangent[3];
+        const int dims = tangent_basis(faces, i, delta * (1.0 + 1e-12), sys.normal[i], d, tangent);
+        if (dims == 0) continue;
+        for (int k = 0; k < dims; ++k)
+          for (int a = 0; a < d; ++a)
+            for (int b = 0; b < d; ++b)
+              m_t += tangent[k][static_cast<std::size_t>(a)] * moment(a, b) * tangent[k][static_cast<std::size_t>(b)];
+        m_t /= 2.0 * dims;
+      }
+      const double update = std::clamp(1.0 / std::max(m_t, 1e-3), 1.0 / kMaxScale, kMaxScale);
+      const double next = std::clamp(sys.layer_scale[i] * update, 1.0 / kMaxScale, kMaxScale);
+      changed = changed || std::abs(next - sys.layer_scale[i]) > 1e-6;
+      sys.layer_scale[i] = next;
+    }
+    sys.tangential_passes = pass + 1;
+    if (!changed) break;
+  }
+  for (std::size_t i = 0; i < n; ++i) coefficient[i] = sys.kappa[i] * sys.layer_scale[i];
+  sys.op = std::make_unique<StencilOperator>(sys.points, sys.stencil, coefficient);
+  stage("tangential correction");
+}
+
+// Boundary layer and source weight, per formulation.
+void SystemBuilder::layer_per_formulation() {
+  const std::size_t n = sys.size();
+  sys.layer.assign(n, 0.0);
+  sys.source_weight.assign(n, 1.0);
+  sys.reconstruction_depth.assign(n, 0.0);
+  switch (spec.formulation) {
+    case Formulation::vc_local:
+    case Formulation::vc_nonlocal:
+      if (spec.layer == LayerChoice::consistent)
+        consistent_layer();
+      else
+        kernel_layer();
+      break;
+    case Formulation::ddm: {
+      BoundaryLayerOptions lo;
+      lo.kernel = spec.phase == PhaseField::clamp ? LayerKernel::ddm_clamp : LayerKernel::ddm_tanh;
+      lo.epsilon = eps;
+      for (std::size_t a = 0; a < n; ++a) {
+        sys.layer[a] = boundary_layer(lo, sys.s[a]);
+        sys.source_weight[a] = spec.source_weight_phase ? phase[a] : (sys.inside[a] ? 1.0 : 0.0);
+      }
+      break;
+    }
+    case Formulation::csr_sph:
+      for (std::size_t a = 0; a < n; ++a)
+        if (!sys.fixed[a] && sys.s[a] < 0.0) sys.layer[a] = 2.0 * sph_marginal(sys.kernel, -sys.s[a] / eps) / eps;
+      break;
+    case Formulation::sph:
+      for (std::size_t a = 0; a < n; ++a) {
+        sys.layer[a] = sph_marginal(sys.kernel, std::abs(sys.s[a]) / eps) / eps;
+        sys.source_weight[a] = sys.inside[a] ? 1.0 : 0.0;
+      }
+      break;
+  }
+}
+
+void SystemBuilder::consistent_layer() {
+  const std::size_t n = sys.size();
+  const UniformGrid& grid = sys.points.nodes.grid;
+  // ζ^b_i: the flux of s row i loses to the volume constraint (its missing neighbours and
+  // the missing parts of cut cells) and to the tangential scaling (nonlocal/consistent_layer).
+  // For smooth Γ it is Δs − L s; with the tangential correction the rows within δ of a scaled
+  // row (depth up to 2δ) differ from the full grid too, by the scaling of their neighbours:
+  // they are kept, so that Σ V ζ^b stays the flux of s through Γ (without them it was 0.6% off
+  // with the linear kernel).
+  bool scaled = false;
+  for (double c : sys.layer_scale) scaled = scaled || c != 1.0;
+  const double reach = (scaled ? 2.0 : 1.0) * delta * (1.0 + 1e-12);
+  const auto outside = [&](const Coord& cj, const Vec3& xj) {
+    return grid.contains(cj) ? sample[static_cast<std::size_t>(grid.linear_index(cj))].s : domain.field->query(xj).s;
+  };
+  std::atomic<std::size_t> layered{0};
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
+    if (progress)
+      report_progress(progress, "boundary layer",
+                      static_cast<double>(layered.fetch_add(range.size()) + range.size()) / static_cast<double>(n));
+    for (std::size_t a = range.begin(); a != range.end(); ++a)
+      if (!sys.fixed[a] && -sys.s[a] <= reach) sys.layer[a] = lost_flux(sys, a, sys.s, outside);
+  });
+  if (split_by_face) split_layer_by_face(sys, *domain.field, faces, face_reach);
+}
+
+void SystemBuilder::kernel_layer() {
+  const std::size_t n = sys.size();
+  auto curvatures_at = [&](std::size_t a) -> std::array<double, 2> {
+    if (domain.principal_curvatures) return domain.principal_curvatures(sys.points.nodes.position(a));
+    return {0.0, 0.0};
+  };
+  BoundaryLayerOptions lo;
+  lo.kernel = spec.layer_kernel;
+  lo.epsilon = eps;
+  lo.sigma = spec.sigma;
+  const double support = layer_support(lo) * eps;
+  for (std::size_t a = 0; a < n; ++a) {
+    if (sys.fixed[a] || -sys.s[a] > support + h || sys.s[a] >= 0.0) continue;
+    double value = 0.0;
+    if (spec.cell_average) {
+      const Vec3& nn = sys.normal[a];
+      if (lo.kernel == LayerKernel::constant || lo.kernel == LayerKernel::ddm_clamp) {
+        const std::array<double, 3> half{0.5 * h * std::abs(nn[0]), 0.5 * h * std::abs(nn[1]), 0.5 * h * std::abs(nn[2])};
+        const double top = 0.0, bottom = -support;  // layer on bottom < s < top
+        const double fraction = uniform_sum_cdf(half, d, top - sys.s[a], h) - uniform_sum_cdf(half, d, bottom - sys.s[a], h);
+        value = fraction / support;
+      } else {  // smooth kernels: tensor Gauss over the cell with s linear across it
+        const std::array<double, 4> gx{-0.861136311594053, -0.339981043584856, 0.339981043584856, 0.861136311594053};
+        const std::array<double, 4> gw{0.347854845137454, 0.652145154862546, 0.652145154862546, 0.347854845137454};
+        const int nz = d >= 3 ? 4 : 1, ny = d >= 2 ? 4 : 1;
+        for (int k = 0; k < nz; ++k)
+          for (int j = 0; j < ny; ++j)
+            for (int i = 0; i < 4; ++i) {
+              const double wz = d >= 3 ? gw[static_cast<std::size_t>(k)] / 2 : 1.0, wy = d >= 2 ? gw[static_cast<std::size_t>(j)] / 2 : 1.0;
+              const double w = gw[static_cast<std::size_t>(i)] / 2 * wy * wz;
+              const double off = 0.5 * h *
+                                 (gx[static_cast<std::size_t>(i)] * nn[0] + (d >= 2 ? gx[static_cast<std::size_t>(j)] * nn[1] : 0.0) +
+                                  (d >= 3 ? gx[static_cast<std::size_t>(k)] * nn[2] : 0.0));
+              value += w * boundary_layer(lo, sys.s[a] + off);
+            }
+      }
+    } else {
+      value = boundary_layer(lo, sys.s[a]);
+    }
+    if (spec.jacobian && value != 0.0) value /= std::max(0.05, jacobian_from_curvatures(curvatures_at(a), d, sys.s[a]));
+    sys.layer[a] = value;
+  }
+}
+
+void SystemBuilder::finish_layer() {
+  const std::size_t n = sys.size();
+  // Value regions take no flux; fixed points take no source. Data kinds present.
+  for (std::size_t a = 0; a < n; ++a) {
+    const BoundaryCondition& bc = sys.condition(sys.region[a]);
+    if (sys.fixed[a]) {
+      sys.layer[a] = 0.0;
+      sys.source_weight[a] = 0.0;
+      continue;
+    }
+    if (bc.kind == BoundaryKind::value) sys.layer[a] = 0.0;
+    if (sys.layer[a] == 0.0) continue;
+    sys.layer_sum += sys.points.volume[a] * sys.layer[a];
+    if (bc.kind == BoundaryKind::robin) sys.has_robin = true;
+    if (bc.kind == BoundaryKind::nonlinear) sys.has_nonlinear = true;
+    if ((bc.kind == BoundaryKind::robin || bc.kind == BoundaryKind::nonlinear) && spec.reconstruct_boundary_value &&
+        (spec.formulation == Formulation::vc_local || spec.formulation == Formulation::vc_nonlocal))
+      sys.reconstruction_depth[a] = -sys.s[a];
+  }
+  std::erase_if(sys.face_terms,
+                [&](const FaceTerm& term) { return sys.fixed[term.point] || sys.condition(term.region).kind == BoundaryKind::value; });
+  for (FaceTerm& term : sys.face_terms) {
+    const BoundaryCondition& bc = sys.condition(term.region);
+    sys.layer_sum += sys.points.volume[term.point] * term.layer;
+    sys.has_robin = sys.has_robin || bc.kind == BoundaryKind::robin;
+    sys.has_nonlinear = sys.has_nonlinear || bc.kind == BoundaryKind::nonlinear;
+    if (!spec.reconstruct_boundary_value || (bc.kind != BoundaryKind::robin && bc.kind != BoundaryKind::nonlinear)) term.depth = 0.0;
+  }
+  sys.has_value = sys.fixed_count > 0;
+  sys.pure_neumann = !sys.has_robin && !sys.has_nonlinear && !sys.has_value;
+}
+
+void SystemBuilder::average_nonlocally() {
+  advance(Step::average_nonlocally, "average_nonlocally");
+  const std::size_t n = sys.size();
+  // vc-nonlocal: m_μ K_μ V_j weights of each layer point's average over Ω ∩ B_μ.
+  if (spec.formulation == Formulation::vc_nonlocal) {
+    const double mu = spec.mu > 0.0 ? spec.mu : delta;
+    const Kernel avg = make_kernel(spec.averaging_kernel, d);
+    if (!avg.has_sph())
+      throw ParameterError("the averaging kernel K must be an SPH kernel (gaussian, quintic or linear), not '" + spec.averaging_kernel +
+                           "'");
+    const int reach = static_cast<int>(std::floor(mu / h + 1e-9));
+    const int rz = d >= 3 ? reach : 0, ry = d >= 2 ? reach : 0;
+    sys.average_begin.assign(n + 1, 0);
+    for (std::size_t a = 0; a < n; ++a) {
+      sys.average_begin[a + 1] = sys.average_begin[a];
+      if (sys.layer[a] == 0.0) continue;
+      const Coord c = sys.points.nodes.coord(a);
+      double mass = 0.0;
+      const auto first = sys.average_index.size();
+      for (int k = -rz; k <= rz; ++k)
+        for (int j = -ry; j <= ry; ++j)
+          for (int i = -reach; i <= reach; ++i) {
+            const double r = h * std::sqrt(static_cast<double>(i * i + j * j + k * k));
+            if (r >= mu) continue;
+            const std::int64_t b = sys.points.nodes.find({c[0] + i, c[1] + j, c[2] + k});
+            if (b < 0 || !sys.inside[static_cast<std::size_t>(b)]) continue;
+            const double w = avg.sph(r / mu) * sys.points.volume[static_cast<std::size_t>(b)];
+            if (w <= 0.0) continue;
+            sys.average_index.push_back(static_cast<std::int32_t>(b));
+            sys.average_weight.push_back(w);
+            mass += w;
+          }
+      for (auto k = first; k < sys.average_weight.size(); ++k) sys.average_weight[k] /= mass;
+      sys.average_begin[a + 1] = static_cast<std::int64_t>(sys.average_index.size());
+    }
+    stage("nonlocal averaging");
+  }
+}
+
+}  // namespace nlgeo

@@ -1,0 +1,85 @@
+// build_system's stages as calls of their own: which points, the operator, where each point lies
+// (interior, face, edge, corner), the tangential moment correction, the boundary layer of the
+// formulation and the nonlocal average. build_system (nonlocal/problem) is these six calls in
+// order; a caller who wants to look at, time or test one stage calls them itself.
+#pragma once
+
+#include <chrono>
+#include <vector>
+
+#include "geometry/progress.hpp"
+#include "geometry/surface_query.hpp"
+#include "nonlocal/consistent_layer.hpp"
+#include "nonlocal/problem.hpp"
+
+namespace nlgeo {
+
+/// Builds a System stage by stage; each stage must run once, in the order declared. `system()`
+/// shows the state so far. Domain and spec must outlive the builder.
+class SystemBuilder {
+ public:
+  /// @throw ParameterError for the spec's problems build_system lists (h, δ, boundary data).
+  SystemBuilder(const Domain& domain, const ProblemSpec& spec, ProgressFn progress = {});
+
+  /// The points (Ω, plus value collars, or the formulation's extended domain), with s, n, p,
+  /// region, cut-cell volume and the fixed flags; the sizes checked against the part (h, δ, ε
+  /// smaller than its inradius).
+  void select_points();
+  /// κ at each point (and φ_ε for DDM), the stencil and the matrix-free operator.
+  void build_operator();
+  /// Each point's location (interior, face, edge, corner) and the faces near its row.
+  void locate_points();
+  /// vc formulations with the consistent layer: each row's coefficient scaled so that its
+  /// tangential second moment is the interior's (layer_scale), the operator rebuilt with it.
+  /// Other formulations: layer_scale = 1.
+  void correct_tangential_moments();
+  /// The boundary layer ζ and the source weight of the formulation; the per-node geometry
+  /// samples are released afterwards.
+  void build_layer();
+  /// vc-nonlocal: the averaging weights of the boundary data; nothing otherwise.
+  void average_nonlocally();
+  /// The finished system (after average_nonlocally); the builder is spent.
+  System take();
+
+  const System& system() const { return sys; }
+
+ private:
+  enum class Step {
+    select_points,
+    build_operator,
+    locate_points,
+    correct_tangential_moments,
+    build_layer,
+    average_nonlocally,
+    done,
+    taken
+  };
+  void advance(Step step, const char* name);
+  void stage(const char* name);
+  void start();
+  void sample_points();
+  void check_sizes();
+  void make_operator();
+  void scale_tangential_moments();
+  void layer_per_formulation();
+  void consistent_layer();
+  void kernel_layer();
+  void finish_layer();
+
+  const Domain& domain;
+  const ProblemSpec& spec;
+  const ProgressFn progress;
+  const int d;
+  const double h, delta;
+  double eps = 0.0;
+  System sys;
+  Step next_ = Step::select_points;
+  std::chrono::steady_clock::time_point clock;
+  std::vector<SurfacePoint> sample;  // every grid node's s, n, p, region, until the layer is built
+  std::vector<double> phase;         // DDM: φ_ε per point
+  bool split_by_face = false;
+  double face_reach = 0.0;
+  NearFaces faces;
+};
+
+}  // namespace nlgeo
