@@ -14,6 +14,7 @@
 #include "geometry/atomic_file.hpp"
 #include "geometry/errors.hpp"
 #include "geometry/mesh_check.hpp"
+#include "geometry/named_enum.hpp"
 #include "geometry/vdb_band.hpp"
 #include "geometry/vdb_writer.hpp"
 #include "geometry/vtk_writer.hpp"
@@ -159,10 +160,10 @@ int run_sdf_command(const SdfArgs& args) {
   settings.voxel = args.voxel;
   settings.band = args.band;
   settings.horizon = args.horizon;
-  settings.backend = args.backend == "vdb" ? DistanceBackend::vdb : DistanceBackend::exact;
-  settings.surface = args.surface;
+  settings.backend = parse_distance_backend(args.backend);
+  settings.surface = parse_surface_choice(args.surface);
   settings.crease_angle = args.crease_angle;
-  settings.sign = args.sign == "vdb" ? SignSource::vdb : args.sign == "winding" ? SignSource::winding : SignSource::automatic;
+  settings.sign = parse_sign_source(args.sign);
   settings.layer = {.kernel = parse_layer_kernel(args.kernel), .epsilon = args.epsilon, .sigma = args.sigma};
   settings.phase = parse_phase_field(args.phase);
   settings.fields = args.fields;
@@ -230,17 +231,17 @@ Command register_sdf(CLI::App& app) {
   cmd->add_option("--band", args->band, "band half-width, world units; default: max(epsilon x layer support, horizon) + 2 voxels");
   cmd->add_option("--horizon", args->horizon, "nonlocal horizon delta the band must cover, world units (default 0: none)");
   cmd->add_option("--backend", args->backend, "exact: exact closest-point distances in the OpenVDB band; vdb: OpenVDB values")
-      ->check(CLI::IsMember({"exact", "vdb"}))
+      ->check(CLI::IsMember(enum_names({DistanceBackend::exact, DistanceBackend::vdb})))
       ->capture_default_str();
   cmd->add_option("--surface", args->surface,
                   "flat: the distance to the mesh itself; smooth: to the smooth surface through its vertices (creases above "
                   "--crease-angle kept); auto: smooth for a closed, consistently oriented mesh")
-      ->check(CLI::IsMember({"flat", "smooth", "auto"}))
+      ->check(CLI::IsMember(enum_names({SurfaceChoice::flat, SurfaceChoice::smooth, SurfaceChoice::automatic})))
       ->capture_default_str();
   cmd->add_option("--crease-angle", args->crease_angle, "dihedral angle in degrees above which an edge stays sharp (--surface smooth)")
       ->capture_default_str();
   cmd->add_option("--sign", args->sign, "auto: flood fill for closed meshes, winding number for open ones")
-      ->check(CLI::IsMember({"auto", "vdb", "winding"}))
+      ->check(CLI::IsMember(enum_names({SignSource::automatic, SignSource::vdb, SignSource::winding})))
       ->capture_default_str();
   cmd->add_option("--epsilon", args->epsilon, "boundary-layer width epsilon, world units; default 3 voxels");
   cmd->add_option("--layer-kernel", args->kernel, "constant | smooth | ddm-clamp | ddm-tanh")->capture_default_str();

@@ -24,7 +24,7 @@ bool varies_along_boundary(const SceneExpression& e) {
   return false;
 }
 
-bool vc(const std::string& formulation) { return formulation == "vc-local" || formulation == "vc-nonlocal"; }
+bool vc(Formulation f) { return f == Formulation::vc_local || f == Formulation::vc_nonlocal; }
 
 }  // namespace
 
@@ -56,13 +56,13 @@ const PlannedStage& Plan::stage(const std::string& name) const {
 ProblemSpec problem_spec(const Scene& scene) {
   const SceneDiscretization& disc = scene.discretization;
   ProblemSpec spec;
-  spec.formulation = parse_formulation(scene.problem.formulation);
+  spec.formulation = scene.problem.formulation;
   spec.spacing = disc.h;
   spec.horizon = disc.delta;
   spec.kernel = disc.kernel;
   spec.moment_correction = disc.moment_correction;
-  spec.layer = parse_layer_choice(disc.layer);
-  spec.layer_kernel = parse_layer_kernel(disc.layer_kernel);
+  spec.layer = disc.layer;
+  spec.layer_kernel = disc.layer_kernel;
   spec.epsilon = disc.epsilon;
   spec.sigma = disc.sigma;
   spec.cell_average = disc.cell_average;
@@ -71,7 +71,7 @@ ProblemSpec problem_spec(const Scene& scene) {
   spec.tangential_correction = disc.tangential_correction;
   spec.face_split = disc.face_split;
   spec.reconstruct_boundary_value = disc.reconstruct_boundary_value;
-  spec.phase = parse_phase_field(disc.phase);
+  spec.phase = disc.phase;
   spec.source_weight_phase = disc.source_weight_phase;
   spec.averaging_kernel = disc.averaging_kernel;
   spec.mu = disc.mu;
@@ -87,17 +87,17 @@ Plan make_plan(const Scene& scene, const MeshReport* mesh) {
   plan.problem = scene.has_problem;
   plan.solve = plan.problem && (wants(scene, "solution") || wants(scene, "error"));
   plan.system = plan.solve || (plan.problem && (wants(scene, "layer") || wants(scene, "kappa")));
-  plan.transient = plan.solve && scene.time.mode == "transient";
+  plan.transient = plan.solve && scene.time.mode == TimeMode::transient;
   plan.time_series = plan.transient;
   plan.errors = plan.solve && problem.exact.given();
-  plan.nonlocal_average = plan.system && problem.formulation == "vc-nonlocal";
-  const bool kernel_layer = plan.system && vc(problem.formulation) && disc.layer == "kernel";
+  plan.nonlocal_average = plan.system && problem.formulation == Formulation::vc_nonlocal;
+  const bool kernel_layer = plan.system && vc(problem.formulation) && disc.layer == LayerChoice::kernel;
   plan.curvature = kernel_layer && disc.jacobian;
 
   // Closest points: data that vary along Γ, data that differ by region, outputs that show them.
   std::string why;
   bool data_vary = false;
-  if (plan.system && problem.formulation != "csr-sph") {  // CSR-SPH evaluates g at x itself
+  if (plan.system && problem.formulation != Formulation::csr_sph) {  // CSR-SPH evaluates g at x itself
     for (const SceneBoundary& b : problem.boundary) {
       if (varies_along_boundary(b.g) || varies_along_boundary(b.dg_du) || varies_along_boundary(b.u_inf)) {
         data_vary = true;
@@ -135,7 +135,7 @@ Plan make_plan(const Scene& scene, const MeshReport* mesh) {
   } else {
     ProblemSpec layer_only;
     layer_only.layer = LayerChoice::kernel;
-    layer_only.layer_kernel = parse_layer_kernel(disc.layer_kernel);
+    layer_only.layer_kernel = disc.layer_kernel;
     layer_only.epsilon = disc.epsilon;
     layer_only.sigma = disc.sigma;
     layer_only.horizon = disc.delta;
@@ -160,10 +160,11 @@ Plan make_plan(const Scene& scene, const MeshReport* mesh) {
   add(Stage::signed_distance, plan.mesh,
       plan.mesh ? "narrow band of half width " + std::to_string(plan.band_half_width) + " (" + plan.band_reason + " + 2h)"
                 : "analytic shape: exact s, n, p at each query");
-  add(Stage::smooth_surface, plan.mesh && scene.geometry.surface != "flat",
-      !plan.mesh                         ? "analytic shape: exact by construction"
-      : scene.geometry.surface == "flat" ? "geometry.surface = \"flat\": the polyhedron itself"
-                                         : "geometry.surface = \"" + scene.geometry.surface + "\": the mesh read as a smooth part");
+  add(Stage::smooth_surface, plan.mesh && scene.geometry.surface != SurfaceChoice::flat,
+      !plan.mesh ? "analytic shape: exact by construction"
+      : scene.geometry.surface == SurfaceChoice::flat
+          ? "geometry.surface = \"flat\": the polyhedron itself"
+          : "geometry.surface = \"" + to_string(scene.geometry.surface) + "\": the mesh read as a smooth part");
   add(Stage::closest_points, plan.mesh && plan.closest_points, plan.mesh ? why : "analytic shape: part of each query");
   add(Stage::curvature, plan.mesh && plan.curvature,
       plan.curvature ? (plan.mesh ? "Jacobian correction on" : "analytic shape: exact curvatures")
@@ -175,7 +176,7 @@ Plan make_plan(const Scene& scene, const MeshReport* mesh) {
   (void)defects_known;
   add(Stage::points, plan.system, plan.system ? "grid points of the domain" : no_system);
   add(Stage::op, plan.system, plan.system ? "matrix-free nonlocal operator" : no_system);
-  add(Stage::boundary_layer, plan.system, plan.system ? "formulation " + problem.formulation : no_system);
+  add(Stage::boundary_layer, plan.system, plan.system ? "formulation " + to_string(problem.formulation) : no_system);
   add(Stage::nonlocal_average, plan.nonlocal_average,
       plan.nonlocal_average ? "vc-nonlocal"
       : !plan.system        ? no_system
@@ -184,7 +185,10 @@ Plan make_plan(const Scene& scene, const MeshReport* mesh) {
       !plan.solve      ? no_solution
       : plan.transient ? "time.mode = transient"
                        : "time.mode = steady");
-  add(Stage::time_stepping, plan.transient, !plan.solve ? no_solution : plan.transient ? "scheme " + scene.time.scheme : "steady scene");
+  add(Stage::time_stepping, plan.transient,
+      !plan.solve      ? no_solution
+      : plan.transient ? "scheme " + to_string(scene.time.scheme)
+                       : "steady scene");
   add(Stage::time_series, plan.time_series,
       plan.time_series ? "frames of the transient run (.pvd)"
       : !plan.solve    ? no_solution

@@ -23,6 +23,8 @@
 
 namespace nlgeo::app {
 
+std::string to_string(TimeMode mode) { return mode == TimeMode::steady ? "steady" : "transient"; }
+
 const std::vector<std::string>& scene_field_names() {
   static const std::vector<std::string> names{"sdf", "normal", "closest", "region", "layer", "phase", "kappa", "solution", "error"};
   return names;
@@ -54,6 +56,13 @@ using Names = std::vector<std::string>;
 
 const Names kTables{"geometry", "discretization", "problem", "time", "output"};
 /// Names nonlocal/kernels.cpp `parse_kernel_kind` accepts.
+template <class E>
+Names names_of(const std::vector<E>& values) {
+  Names names;
+  for (E v : values) names.push_back(to_string(v));
+  return names;
+}
+
 const Names kKernels{"quintic", "constant", "linear", "gaussian", "sign-changing"};
 const Names kGeometryFields{"sdf", "normal", "closest", "region", "layer", "phase"};
 
@@ -290,6 +299,15 @@ class Section {
     return s;
   }
 
+  /// One of `values`, named by their to_string: choice() over those names.
+  template <class E>
+  E choose(const std::string& k, E fallback, const std::vector<E>& values, const std::string& what) const {
+    const std::string name = choice(k, to_string(fallback), names_of(values), what);
+    for (E v : values)
+      if (to_string(v) == name) return v;
+    return fallback;
+  }
+
   /// An array of `min_size` to `max_size` finite numbers; missing components are 0.
   Vec3 vector(const std::string& k, const Vec3& fallback, std::size_t min_size, std::size_t max_size) const {
     const toml::node* n = find(k);
@@ -415,6 +433,19 @@ Field<T> pick(std::string key, std::string T::*member, Names options, std::strin
           {}};
 }
 
+/// An option that is one of the libraries' enums, named by its to_string.
+template <class T, class E>
+Field<T> choose(std::string key, E T::*member, std::vector<E> values, std::string what, std::string meaning) {
+  std::string list;
+  for (const std::string& o : names_of(values)) list += (list.empty() ? "`" : ", `") + o + "`";
+  return {key,
+          "`" + in_quotes(to_string(T{}.*member)) + "`",
+          std::move(meaning) + ": " + list,
+          [key, member, values, what](const Section& s, T& t) { t.*member = s.choose(key, t.*member, values, what); },
+          [member](const T& t) { return nlohmann::json(to_string(t.*member)); },
+          {}};
+}
+
 template <class T>
 Field<T> real(std::string key, double T::*member, Bound bound, std::string meaning) {
   return {key,
@@ -454,21 +485,21 @@ const std::vector<Field<SceneGeometry>>& geometry_fields() {
       only(real<G>("scale", &G::scale, Bound::positive, "file coordinates × scale + translate"), "mesh"),
       own<G>("translate", "[0, 0, 0]", "added to the scaled file coordinates", "mesh"),
       only(flag<G>("repair", &G::repair, "as `nlgeo check --repair` before solving"), "mesh"),
-      only(pick<G>("sign", &G::sign, {"auto", "vdb", "winding"}, "sign method",
-                   "inside test (`auto`: the exact pseudo-normal for closed meshes, the winding number for open ones)"),
+      only(choose<G>("sign", &G::sign, {SignSource::automatic, SignSource::vdb, SignSource::winding}, "sign method",
+                     "inside test (`auto`: the exact pseudo-normal for closed meshes, the winding number for open ones)"),
            "mesh"),
-      only(pick<G>("backend", &G::backend, {"exact", "vdb"}, "distance backend",
-                   "closest-point distances (`exact`) or OpenVDB's values (`vdb`)"),
+      only(choose<G>("backend", &G::backend, {DistanceBackend::exact, DistanceBackend::vdb}, "distance backend",
+                     "closest-point distances (`exact`) or OpenVDB's values (`vdb`)"),
            "mesh"),
-      only(pick<G>("surface", &G::surface, {"auto", "smooth", "flat"}, "surface kind",
-                   "what the mesh stands for: the smooth surface through its vertices (s, n, p and curvature from it; edges "
-                   "sharper than `crease_angle` stay sharp, planar faces flat), the polyhedron itself, or `auto`: smooth for a "
-                   "closed, consistently oriented mesh with `backend = \"exact\"` and `normals = \"smooth\"` (report.json "
-                   "`surface` says which, with its area, volume and largest bulge)"),
+      only(choose<G>("surface", &G::surface, {SurfaceChoice::automatic, SurfaceChoice::smooth, SurfaceChoice::flat}, "surface kind",
+                     "what the mesh stands for: the smooth surface through its vertices (s, n, p and curvature from it; edges "
+                     "sharper than `crease_angle` stay sharp, planar faces flat), the polyhedron itself, or `auto`: smooth for a "
+                     "closed, consistently oriented mesh with `backend = \"exact\"` and `normals = \"smooth\"` (report.json "
+                     "`surface` says which, with its area, volume and largest bulge)"),
            "mesh"),
-      only(pick<G>("normals", &G::normals, {"smooth", "face"}, "normal kind",
-                   "flat surface: the normal the boundary data read, corner normals interpolated across each triangle with "
-                   "edges sharper than the crease angle kept, or the facet's own (refused with `surface = \"smooth\"`)"),
+      only(choose<G>("normals", &G::normals, {NormalChoice::smooth, NormalChoice::face}, "normal kind",
+                     "flat surface: the normal the boundary data read, corner normals interpolated across each triangle with "
+                     "edges sharper than the crease angle kept, or the facet's own (refused with `surface = \"smooth\"`)"),
            "mesh"),
       only(real<G>("crease_angle", &G::crease_angle, Bound::positive,
                    "degrees; sharper edges stay sharp in the normals, the smooth surface and the layer's crease patches"),
@@ -510,9 +541,10 @@ const std::vector<Field<SceneDiscretization>>& discretization_fields() {
       own<D>("epsilon", "δ", "interface width ε (DDM, CSR, SPH, the kernel layer); a length"),
       pick<D>("kernel", &D::kernel, kKernels, "kernel", "interaction kernel"),
       flag<D>("moment_correction", &D::moment_correction, "exact discrete second moment (asymptotic compatibility)"),
-      pick<D>("layer", &D::layer, {"consistent", "kernel"}, "layer",
-              "vc-local/vc-nonlocal boundary layer (consistent: the default treatment)"),
-      pick<D>("layer_kernel", &D::layer_kernel, {"constant", "smooth", "linear"}, "layer kernel", "the kernel layer's profile"),
+      choose<D>("layer", &D::layer, {LayerChoice::consistent, LayerChoice::kernel}, "layer",
+                "vc-local/vc-nonlocal boundary layer (consistent: the default treatment)"),
+      choose<D>("layer_kernel", &D::layer_kernel, {LayerKernel::constant, LayerKernel::smooth, LayerKernel::linear}, "layer kernel",
+                "the kernel layer's profile"),
       real<D>("sigma", &D::sigma, Bound::positive, "the kernel layer's support, in units of ε"),
       flag<D>("cell_average", &D::cell_average, "kernel layer averaged over each cell"),
       flag<D>("cut_cells", &D::cut_cells, "part (2) of the default treatment: cut cells at Γ (Design)"),
@@ -522,7 +554,7 @@ const std::vector<Field<SceneDiscretization>>& discretization_fields() {
               "part (5): near edges and corners one layer weight per face, each with its own face's data; false keeps one "
               "closest point per row"),
       flag<D>("reconstruct_boundary_value", &D::reconstruct_boundary_value, "part (4): u(p) on Γ reconstructed for the data"),
-      pick<D>("phase", &D::phase, {"clamp", "tanh"}, "phase", "DDM phase field"),
+      choose<D>("phase", &D::phase, {PhaseField::clamp, PhaseField::tanh}, "phase", "DDM phase field"),
       flag<D>("source_weight_phase", &D::source_weight_phase, "DDM source weight φ (true) or 1"),
       pick<D>("averaging_kernel", &D::averaging_kernel, {"quintic", "gaussian", "linear"}, "averaging kernel",
               "vc-nonlocal averaging kernel K_μ"),
@@ -534,14 +566,16 @@ const std::vector<Field<SceneDiscretization>>& discretization_fields() {
 const std::vector<Field<SceneProblem>>& problem_fields() {
   using P = SceneProblem;
   static const std::vector<Field<P>> fields{
-      pick<P>("formulation", &P::formulation, {"vc-local", "vc-nonlocal", "ddm", "csr-sph", "sph"}, "formulation",
-              "the paper's formulations: vc-local (11), vc-nonlocal (14b), ddm (18–20), csr-sph (16b), sph (8a)"),
+      choose<P>("formulation", &P::formulation,
+                {Formulation::vc_local, Formulation::vc_nonlocal, Formulation::ddm, Formulation::csr_sph, Formulation::sph}, "formulation",
+                "the paper's formulations: vc-local (11), vc-nonlocal (14b), ddm (18–20), csr-sph (16b), sph (8a)"),
       own<P>("kappa", "1", "κ(x, y, z) > 0"),
       own<P>("source", "0", "f(x, y, z, t)"),
       own<P>("exact", "none", "u*(x, y, z, t): errors in the report, `error` field"),
       own<P>("boundary", "", "[[problem.boundary]] tables, below; at least one"),
       flag<P>("neumann_correction", &P::neumann_correction, "subtract c ζ^b (eq. 22b) for pure Neumann data"),
-      pick<P>("nullspace", &P::nullspace, {"mean", "mass"}, "nullspace rule", "pure Neumann: fix the mean or the mass of u"),
+      choose<P>("nullspace", &P::nullspace, {NullspaceChoice::mean, NullspaceChoice::mass}, "nullspace rule",
+                "pure Neumann: fix the mean or the mass of u"),
       real<P>("nullspace_value", &P::nullspace_value, Bound::any, "the value of that mean or mass"),
       own<P>("tolerance", "1e-10", "CG relative residual (< 1)"),
       count<P>("max_iterations", &P::max_iterations, 0, "CG iteration limit (0: 20000)"),
@@ -569,7 +603,8 @@ const std::vector<Field<SceneTime>>& time_fields() {
       own<T>("mode", "`\"steady\"`", "`steady` or `transient`"),
       real<T>("t_end", &T::t_end, Bound::positive, "end time"),
       own<T>("dt", "`\"auto\"`", "time step; `auto` = 0.9 of the explicit stability limit (explicit scheme only)"),
-      pick<T>("scheme", &T::scheme, {"explicit", "implicit", "crank-nicolson"}, "time scheme", "time scheme"),
+      choose<T>("scheme", &T::scheme, {TimeScheme::explicit_euler, TimeScheme::implicit_euler, TimeScheme::crank_nicolson}, "time scheme",
+                "time scheme"),
       count<T>("output_every", &T::output_every, 0, "a frame every N steps (0: first and last)"),
       own<T>("initial", "0", "u at t = 0 (x, y, z)"),
       real<T>("steady_tolerance", &T::steady_tolerance, Bound::non_negative, "stop when max|Δu|/dt falls below it (0: never)"),
@@ -712,11 +747,11 @@ SceneGeometry read_geometry(const Context& ctx, const toml::table& root) {
                        (ctx.base.empty() ? std::string(".") : ctx.base.string()) + ")");
     g.translate = s.vector("translate", g.translate, 3, 3);
     read_plain(s, geometry_fields(), g);
-    if (g.surface == "smooth" && g.normals == "face")
+    if (g.surface == SurfaceChoice::smooth && g.normals == NormalChoice::face)
       s.fail("normals",
              "\"face\" reads the polyhedron's facets, but surface = \"smooth\" curves them; use surface = \"flat\" for the "
              "polyhedron, or drop normals to read the smooth surface's own");
-    if (g.surface == "smooth" && g.backend == "vdb")
+    if (g.surface == SurfaceChoice::smooth && g.backend == DistanceBackend::vdb)
       s.fail("backend", "\"vdb\" has no closest triangles to move onto the smooth surface; use backend = \"exact\" or surface = \"flat\"");
     if (g.crease_angle > 180.0) s.fail("crease_angle", "must be at most 180 degrees, got " + std::to_string(g.crease_angle));
   } else {
@@ -813,22 +848,22 @@ SceneBoundary read_boundary(const Context& ctx, const toml::table* table, std::s
   SceneBoundary out;
   out.where = b.location();
   if (b.find("region") != nullptr) out.region = b.required_string("region", "region = \"*\"");
-  out.type = b.choice("type", out.type, {"flux", "robin", "value"}, "boundary type");
+  out.type = b.choose("type", out.type, {BoundaryKind::flux, BoundaryKind::robin, BoundaryKind::value}, "boundary type");
   static const std::map<std::string, Names> own{{"flux", {"g", "dg_du"}}, {"robin", {"alpha", "u_inf"}}, {"value", {"value"}}};
   for (const auto& [type, keys] : own) {
-    if (type == out.type) continue;
+    if (type == to_string(out.type)) continue;
     for (const std::string& k : keys)
       if (b.find(k) != nullptr)
         b.fail(k, k + " is only for type = " + in_quotes(type) + "; remove it or set type = " + in_quotes(type) + " (keys of a " +
-                      out.type + " entry: region, type, " + joined(own.at(out.type)) + ")");
+                      to_string(out.type) + " entry: region, type, " + joined(own.at(to_string(out.type))) + ")");
   }
-  if (out.type == "flux") {
+  if (out.type == BoundaryKind::flux) {
     if (b.find("g") == nullptr) b.missing("g", "g = 0 (the flux κ ∂u/∂n)");
     out.g = b.expression("g", boundary_variables());
     out.dg_du = b.expression("dg_du", boundary_variables());
     if (out.dg_du.given() && !reads(out.g, boundary_variables(), "u"))
       b.fail("dg_du", "dg_du is only used when g reads u (a nonlinear flux); remove it or make g depend on u");
-  } else if (out.type == "robin") {
+  } else if (out.type == BoundaryKind::robin) {
     out.alpha = b.required("alpha", "alpha = 1.0", Bound::positive);
     out.u_inf = b.expression("u_inf", surface_variables());
   } else {
@@ -875,8 +910,8 @@ SceneTime read_time(const Context& ctx, const toml::table& root, bool has_proble
   const Section s(ctx, table_of(root, "time"), "time", "[time]", kTimeKeys);
   s.check_keys();
   SceneTime t;
-  t.mode = s.choice("mode", t.mode, {"steady", "transient"}, "time mode");
-  if (t.mode == "transient" && !has_problem)
+  t.mode = s.choose("mode", t.mode, {TimeMode::steady, TimeMode::transient}, "time mode");
+  if (t.mode == TimeMode::transient && !has_problem)
     s.fail("mode",
            "\"transient\" needs a [problem] to solve; add [problem] with a [[problem.boundary]] table, or set mode = "
            "\"steady\"");
@@ -964,10 +999,10 @@ std::string render(const Scene& s, const LengthTexts& texts) {
     const SceneProblem& p = s.problem;
     nlohmann::json boundary = nlohmann::json::array();
     for (const SceneBoundary& b : p.boundary) {
-      nlohmann::json e{{"region", b.region}, {"type", b.type}};
-      if (b.type == "flux") e.update({{"g", expression_json(b.g)}, {"dg_du", expression_json(b.dg_du)}});
-      if (b.type == "robin") e.update({{"alpha", b.alpha}, {"u_inf", expression_json(b.u_inf, "0")}});
-      if (b.type == "value") e["value"] = expression_json(b.value);
+      nlohmann::json e{{"region", b.region}, {"type", to_string(b.type)}};
+      if (b.type == BoundaryKind::flux) e.update({{"g", expression_json(b.g)}, {"dg_du", expression_json(b.dg_du)}});
+      if (b.type == BoundaryKind::robin) e.update({{"alpha", b.alpha}, {"u_inf", expression_json(b.u_inf, "0")}});
+      if (b.type == BoundaryKind::value) e["value"] = expression_json(b.value);
       boundary.push_back(std::move(e));
     }
     j["problem"] = {{"kappa", expression_json(p.kappa, "1")},
@@ -980,8 +1015,9 @@ std::string render(const Scene& s, const LengthTexts& texts) {
     j["problem"] = nullptr;
   }
   const SceneTime& t = s.time;
-  j["time"] = {
-      {"mode", t.mode}, {"dt", t.dt > 0.0 ? nlohmann::json(t.dt) : nlohmann::json("auto")}, {"initial", expression_json(t.initial, "0")}};
+  j["time"] = {{"mode", to_string(t.mode)},
+               {"dt", t.dt > 0.0 ? nlohmann::json(t.dt) : nlohmann::json("auto")},
+               {"initial", expression_json(t.initial, "0")}};
   render_plain(time_fields(), t, j["time"]);
   j["output"] = {{"dir", s.output.dir.string()}, {"fields", s.output.fields}};
   return j.dump(2);

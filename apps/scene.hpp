@@ -4,7 +4,9 @@
 // the problem (formulation, κ, source, boundary data per region, exact solution), the time mode
 // and the outputs. `load_scene` parses it with toml++, applies `--set key=value` overrides, checks
 // every key and type, resolves lengths written in units of h ("3h") and compiles every expression
-// once to check it; the result is a plain value the planner and the solve job read.
+// once to check it; the result is a plain value the planner and the solve job read. Options that
+// name a choice hold the libraries' own enums (SignSource, Formulation, TimeScheme, ...), parsed
+// from their names once here.
 #pragma once
 
 #include <filesystem>
@@ -12,8 +14,13 @@
 #include <string_view>
 #include <vector>
 
+#include "geometry/boundary_layer.hpp"
+#include "geometry/distance_band.hpp"
 #include "geometry/errors.hpp"
+#include "geometry/surface_domain.hpp"
 #include "geometry/vec3.hpp"
+#include "nonlocal/problem.hpp"
+#include "nonlocal/solver.hpp"
 
 namespace nlgeo::app {
 
@@ -65,20 +72,20 @@ struct SceneGeometry {
   double scale = 1.0;
   Vec3 translate{0.0, 0.0, 0.0};
   bool repair = false;
-  std::string sign = "auto";
-  std::string backend = "exact";
+  SignSource sign = SignSource::automatic;
+  DistanceBackend backend = DistanceBackend::exact;
   /// Mesh only: what the mesh stands for. "smooth": a curved surface through its vertices
   /// (geometry/smooth_surface; creases above `crease_angle` stay sharp, planar faces stay flat)
   /// that gives s, n, p and curvature; "flat": the polyhedron itself; "auto" (default): smooth
   /// for a closed, consistently oriented mesh read with the exact backend and normals = "smooth",
   /// flat otherwise.
-  std::string surface = "auto";
+  SurfaceChoice surface = SurfaceChoice::automatic;
   /// Mesh only, flat surface: the normal boundary data read at the closest point: "smooth" (per-corner normals
   /// interpolated across each triangle; edges sharper than `crease_angle` degrees stay sharp) or
   /// "face" (∇s: the facet's own normal wherever the closest point lies inside a facet, which
   /// makes a manufactured solution exact for the polyhedron but carries the facets' jumps into
   /// the data).
-  std::string normals = "smooth";
+  NormalChoice normals = NormalChoice::smooth;
   double crease_angle = 30.0;
   /// [[geometry.region]] tables, in file order.
   std::vector<SceneRegionRule> regions;
@@ -96,8 +103,8 @@ struct SceneDiscretization {
   bool moment_correction = true;
   /// Boundary layer of vc-local/vc-nonlocal: "consistent" | "kernel"; with "kernel", the layer
   /// kernel ("constant" | "smooth" | "linear") and its support σ in units of ε.
-  std::string layer = "consistent";
-  std::string layer_kernel = "constant";
+  LayerChoice layer = LayerChoice::consistent;
+  LayerKernel layer_kernel = LayerKernel::constant;
   double sigma = 1.0;
   bool cell_average = false;
   bool cut_cells = true;
@@ -108,7 +115,7 @@ struct SceneDiscretization {
   bool face_split = true;
   bool reconstruct_boundary_value = true;
   /// DDM phase field ("clamp" | "tanh") and source weight (φ when true, 1 when false).
-  std::string phase = "clamp";
+  PhaseField phase = PhaseField::clamp;
   bool source_weight_phase = true;
   /// vc-nonlocal averaging kernel and its support μ (0: μ = δ).
   std::string averaging_kernel = "quintic";
@@ -119,8 +126,8 @@ struct SceneDiscretization {
 struct SceneBoundary {
   /// "*" (every region not named by another entry), a mesh group name or a rule name.
   std::string region = "*";
-  /// "flux" | "robin" | "value".
-  std::string type = "flux";
+  /// flux, robin or value (a flux whose g reads u is made nonlinear by the solve job).
+  BoundaryKind type = BoundaryKind::flux;
   /// flux: g over x, y, z, nx, ny, nz, t, u (evaluated at the closest boundary point p with its
   /// outward normal); a g that reads u is nonlinear (Newton), its derivative `dg_du` (same
   /// variables) optional — a central difference is used without it.
@@ -139,8 +146,7 @@ struct SceneBoundary {
 
 /// [problem]; absent for a geometry-only scene (e.g. output.fields = ["sdf"]).
 struct SceneProblem {
-  /// "vc-local" | "vc-nonlocal" | "ddm" | "csr-sph" | "sph".
-  std::string formulation = "vc-local";
+  Formulation formulation = Formulation::vc_local;
   /// κ over x, y, z (default 1); source f over x, y, z, t (default 0); exact u* over x, y, z, t.
   SceneExpression kappa;
   SceneExpression source;
@@ -149,22 +155,25 @@ struct SceneProblem {
   /// Subtract c ζ^b (eq. 22b) for pure Neumann problems.
   bool neumann_correction = true;
   /// Pure Neumann: the constant is fixed by "mean" (mean of u = nullspace_value) or "mass".
-  std::string nullspace = "mean";
+  NullspaceChoice nullspace = NullspaceChoice::mean;
   double nullspace_value = 0.0;
   /// CG relative residual and iteration limit (0: solver default).
   double tolerance = 1e-10;
   int max_iterations = 0;
 };
 
+/// Whether a scene solves for the steady state or steps in time.
+enum class TimeMode { steady, transient };
+/// "steady" | "transient".
+std::string to_string(TimeMode mode);
+
 /// [time].
 struct SceneTime {
-  /// "steady" | "transient".
-  std::string mode = "steady";
+  TimeMode mode = TimeMode::steady;
   double t_end = 1.0;
   /// ≤ 0: "auto" (0.9 of the explicit limit; required > 0 for implicit schemes).
   double dt = 0.0;
-  /// "explicit" | "implicit" | "crank-nicolson".
-  std::string scheme = "explicit";
+  TimeScheme scheme = TimeScheme::explicit_euler;
   /// Write a frame every this many steps (and the first and last); 0: first and last only.
   int output_every = 0;
   /// Initial state over x, y, z (default 0).

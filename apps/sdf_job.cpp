@@ -63,9 +63,7 @@ void resolve(SdfSettings& s) {
         << "horizon = " << needed << "); use --band " << needed + 2.0 * s.voxel << " or more";
     throw ParameterError(msg.str());
   }
-  if (s.surface != "flat" && s.surface != "smooth" && s.surface != "auto")
-    throw ParameterError("--surface: unknown '" + s.surface + "'; use flat (the polyhedron), smooth or auto");
-  if (s.surface == "smooth" && s.backend != DistanceBackend::exact)
+  if (s.surface == SurfaceChoice::smooth && s.backend != DistanceBackend::exact)
     throw ParameterError("--surface smooth moves the exact closest points onto the smooth surface; use --backend exact or --surface flat");
   if (!(s.crease_angle > 0.0 && s.crease_angle <= 180.0))
     throw ParameterError("--crease-angle must be in (0, 180] degrees, got " + std::to_string(s.crease_angle));
@@ -146,7 +144,7 @@ nlohmann::json parameters_json(const SdfSettings& s, const DistanceBand& band) {
           {"band_half_width_voxels", s.band / s.voxel},
           {"horizon", s.horizon},
           {"openvdb_half_width_voxels", band.vdb_half_width_voxels},
-          {"backend", s.backend == DistanceBackend::exact ? "exact" : "vdb"},
+          {"backend", to_string(s.backend)},
           {"sign", band.sign_method},
           {"layer_kernel", to_string(s.layer.kernel)},
           {"epsilon", s.layer.epsilon},
@@ -207,8 +205,7 @@ SdfResult run_sdf(TriangleMesh mesh, SdfSettings settings) {
                                               .backend = settings.backend,
                                               .sign = settings.sign,
                                               .closest_points = need_closest},
-                                     .surface = parse_surface_choice(settings.surface),
-                                     .smooth_normals = true,
+                                     .surface = settings.surface,
                                      .crease_angle = settings.crease_angle};
   SurfaceDomain domain(prepared, options);  // a copy of the mesh: the result keeps the prepared one
   domain.build_band(settings.progress);

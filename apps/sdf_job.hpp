@@ -10,6 +10,7 @@
 #include "geometry/boundary_layer.hpp"
 #include "geometry/distance_band.hpp"
 #include "geometry/mesh_preparation.hpp"
+#include "geometry/surface_domain.hpp"
 #include "geometry/triangle_mesh.hpp"
 
 namespace nlgeo::app {
@@ -23,10 +24,10 @@ struct SdfSettings {
   double horizon = 0.0;
   DistanceBackend backend = DistanceBackend::exact;
   SignSource sign = SignSource::automatic;
-  /// What the mesh stands for: "flat" (the polyhedron: the distance to the mesh itself, the
-  /// default), "smooth" (the smooth surface through its vertices, geometry/smooth_surface) or
-  /// "auto" (smooth for a closed, consistently oriented mesh with the exact backend).
-  std::string surface = "flat";
+  /// What the mesh stands for: flat (the polyhedron: the distance to the mesh itself, the
+  /// default), smooth (the smooth surface through its vertices, geometry/smooth_surface) or
+  /// automatic (smooth for a closed, consistently oriented mesh with the exact backend).
+  SurfaceChoice surface = SurfaceChoice::flat;
   double crease_angle = 30.0;
   BoundaryLayerOptions layer{};
   PhaseField phase = PhaseField::clamp;

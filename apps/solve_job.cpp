@@ -326,7 +326,7 @@ struct CompiledData {
 
 BoundaryCondition make_condition(const SceneBoundary& b, CompiledData& data) {
   BoundaryCondition bc;
-  if (b.type == "flux") {
+  if (b.type == BoundaryKind::flux) {
     auto g = data.add(b.g, boundary_variables());
     if (g->uses("u")) {
       if (g->uses("t"))
@@ -351,7 +351,7 @@ BoundaryCondition make_condition(const SceneBoundary& b, CompiledData& data) {
       bc.flux_is_constant = g->is_constant();
       bc.flux = [g](const Vec3& p, const Vec3& n, double t) { return (*g)({p[0], p[1], p[2], n[0], n[1], n[2], t, 0.0}); };
     }
-  } else if (b.type == "robin") {
+  } else if (b.type == BoundaryKind::robin) {
     bc.kind = BoundaryKind::robin;
     bc.alpha = b.alpha;
     if (b.u_inf.given()) {
@@ -442,7 +442,7 @@ std::vector<DenseArray> geometry_arrays(const Scene& scene, const DistanceField&
   std::vector<DenseArray> out;
   if (layer) {
     BoundaryLayerOptions lo;
-    lo.kernel = parse_layer_kernel(d.layer_kernel);
+    lo.kernel = d.layer_kernel;
     lo.epsilon = d.epsilon;
     lo.sigma = d.sigma;
     std::vector<double> z(count);
@@ -450,7 +450,7 @@ std::vector<DenseArray> geometry_arrays(const Scene& scene, const DistanceField&
     out.push_back(dense("layer", 1, std::move(z), DenseArray::Kind::Float32));
   }
   if (phase) {
-    const PhaseField pf = parse_phase_field(d.phase);
+    const PhaseField pf = d.phase;
     std::vector<double> v(count);
     for (std::size_t a = 0; a < count; ++a) v[a] = phase_field(pf, d.epsilon, s[a]);
     out.push_back(dense("phase", 1, std::move(v), DenseArray::Kind::Float32));
@@ -624,8 +624,8 @@ void SolveRun::echo_options() {
        << ", h = " << short_number(h_) << ", delta = " << short_number(disc_.delta) << ", epsilon = " << short_number(disc_.epsilon)
        << ", kernel " << disc_.kernel;
   if (plan_.system)
-    echo << ", " << scene_.problem.formulation << ", " << scene_.time.mode
-         << (plan_.transient ? " (" + scene_.time.scheme + ", t_end = " + short_number(scene_.time.t_end) + ")" : "");
+    echo << ", " << to_string(scene_.problem.formulation) << ", " << to_string(scene_.time.mode)
+         << (plan_.transient ? " (" + to_string(scene_.time.scheme) + ", t_end = " + short_number(scene_.time.t_end) + ")" : "");
   echo << " -> " << out_dir_.string();
   progress_.line(echo.str());
   std::string skipped;
@@ -713,14 +713,13 @@ void SolveRun::apply_region_rules() {
 void SolveRun::build_band() {
   progress_.begin("signed distance");
   const auto t0 = Clock::now();
-  const SignSource sign = geo_.sign == "vdb" ? SignSource::vdb : geo_.sign == "winding" ? SignSource::winding : SignSource::automatic;
   SurfaceDomainOptions options{.band = {.voxel = h_,
                                         .half_width = plan_.band_half_width,
-                                        .backend = geo_.backend == "vdb" ? DistanceBackend::vdb : DistanceBackend::exact,
-                                        .sign = sign,
+                                        .backend = geo_.backend,
+                                        .sign = geo_.sign,
                                         .closest_points = plan_.closest_points},
-                               .surface = parse_surface_choice(geo_.surface),
-                               .smooth_normals = geo_.normals == "smooth",
+                               .surface = geo_.surface,
+                               .normals = geo_.normals,
                                .crease_angle = geo_.crease_angle,
                                .exact_queries = true};
   surface_ = std::make_unique<SurfaceDomain>(std::move(mesh_), options);
@@ -740,9 +739,9 @@ void SolveRun::build_band() {
 
 void SolveRun::build_smooth_surface() {
   const bool smooth = surface_->smooth();  // geometry.surface: "auto" is smooth where it can be
-  report_["surface"] = {{"kind", smooth ? "smooth" : "flat"}, {"asked", geo_.surface}};
+  report_["surface"] = {{"kind", smooth ? "smooth" : "flat"}, {"asked", to_string(geo_.surface)}};
   if (!smooth) {
-    if (geo_.surface == "auto")
+    if (geo_.surface == SurfaceChoice::automatic)
       log_.entry(Stage::smooth_surface) = {{"stage", to_string(Stage::smooth_surface)},
                                            {"status", "skipped"},
                                            {"seconds", 0.0},
@@ -934,7 +933,7 @@ void SolveRun::log_system(const System& sys) {
             {"corner_points", corner_points}});
   // The layer carries the boundary data into the volume: if it does not sum to the surface's area
   // (a wide kernel layer on a curved part without the Jacobian), every flux is off by it.
-  const std::string hint = disc_.layer == "kernel"
+  const std::string hint = disc_.layer == LayerChoice::kernel
                                ? "Use the default layer (discretization.layer = \"consistent\"), or jacobian = true, or a smaller epsilon"
                                : "Use a smaller h and delta";
   if (!sys.has_value)
@@ -1025,7 +1024,7 @@ void SolveRun::solve_steady_state() {
   SolverOptions so;
   so.tolerance = problem.tolerance;
   so.max_iterations = problem.max_iterations;
-  so.nullspace = problem.nullspace == "mass" ? NullspaceChoice::mass : NullspaceChoice::mean;
+  so.nullspace = problem.nullspace;
   so.nullspace_value = problem.nullspace_value;
   so.progress = progress_.hook();
   const auto t0 = Clock::now();
@@ -1045,7 +1044,7 @@ void SolveRun::step_in_time() {
   const System& sys = *sys_;
   const SceneTime& time = scene_.time;
   TransientOptions to;
-  to.scheme = parse_time_scheme(time.scheme);
+  to.scheme = time.scheme;
   to.dt = time.dt;
   to.t_end = time.t_end;
   to.force = time.force;
@@ -1077,7 +1076,7 @@ void SolveRun::step_in_time() {
   const TransientReport tr = solve_transient(sys, u_, to);
   t_final_ = tr.t;
   neumann_c_ = tr.neumann_c;
-  solver_ = {{"scheme", time.scheme},
+  solver_ = {{"scheme", to_string(time.scheme)},
              {"steps", tr.steps},
              {"t", tr.t},
              {"dt", tr.dt},
@@ -1107,7 +1106,7 @@ void SolveRun::diagnose() {
   double collar_total = 0.0;
   if (sys.has_value) {
     for (std::size_t r = 0; r < region_names_.size(); ++r) {
-      if (entry_of_[r] == nullptr || entry_of_[r]->type != "value") continue;
+      if (entry_of_[r] == nullptr || entry_of_[r]->type != BoundaryKind::value) continue;
       std::vector<char> chi(sys.size(), 0);
       bool any = false;
       for (std::size_t a = 0; a < sys.size(); ++a) {

@@ -10,10 +10,33 @@
 
 #include "geometry/errors.hpp"
 #include "geometry/exact_distance.hpp"
+#include "geometry/named_enum.hpp"
 #include "geometry/vdb_band.hpp"
 #include "geometry/winding_number.hpp"
 
 namespace nlgeo {
+
+std::string to_string(DistanceBackend backend) { return backend == DistanceBackend::exact ? "exact" : "vdb"; }
+
+DistanceBackend parse_distance_backend(const std::string& name) {
+  return parse_named_enum(name, {DistanceBackend::exact, DistanceBackend::vdb}, "distance backend");
+}
+
+std::string to_string(SignSource sign) {
+  switch (sign) {
+    case SignSource::automatic:
+      return "auto";
+    case SignSource::vdb:
+      return "vdb";
+    case SignSource::winding:
+      return "winding";
+  }
+  return "?";
+}
+
+SignSource parse_sign_source(const std::string& name) {
+  return parse_named_enum(name, {SignSource::automatic, SignSource::vdb, SignSource::winding}, "sign method");
+}
 namespace {
 
 using Clock = std::chrono::steady_clock;

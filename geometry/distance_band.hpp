@@ -36,6 +36,13 @@ enum class SignSource {
   winding,
 };
 
+/// "exact" | "vdb", and back. @throw ParameterError for another name.
+std::string to_string(DistanceBackend backend);
+DistanceBackend parse_distance_backend(const std::string& name);
+/// "auto" | "vdb" | "winding", and back. @throw ParameterError for another name.
+std::string to_string(SignSource sign);
+SignSource parse_sign_source(const std::string& name);
+
 /// Options of build_distance_band.
 struct DistanceBandOptions {
   /// Voxel size h, world units (voxel ijk is centred at h·ijk).

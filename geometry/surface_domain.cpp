@@ -1,15 +1,31 @@
 #include "geometry/surface_domain.hpp"
 
 #include "geometry/errors.hpp"
+#include "geometry/named_enum.hpp"
 #include "geometry/smooth_normals.hpp"
 
 namespace nlgeo {
 
+std::string to_string(SurfaceChoice choice) {
+  switch (choice) {
+    case SurfaceChoice::automatic:
+      return "auto";
+    case SurfaceChoice::smooth:
+      return "smooth";
+    case SurfaceChoice::flat:
+      return "flat";
+  }
+  return "?";
+}
+
 SurfaceChoice parse_surface_choice(const std::string& name) {
-  if (name == "auto") return SurfaceChoice::automatic;
-  if (name == "smooth") return SurfaceChoice::smooth;
-  if (name == "flat") return SurfaceChoice::flat;
-  throw ParameterError("unknown surface '" + name + "'; use auto, smooth or flat");
+  return parse_named_enum(name, {SurfaceChoice::automatic, SurfaceChoice::smooth, SurfaceChoice::flat}, "surface");
+}
+
+std::string to_string(NormalChoice choice) { return choice == NormalChoice::smooth ? "smooth" : "face"; }
+
+NormalChoice parse_normal_choice(const std::string& name) {
+  return parse_named_enum(name, {NormalChoice::smooth, NormalChoice::face}, "normal kind");
 }
 
 std::vector<std::int64_t> apply_region_rules(TriangleMesh& mesh, const std::vector<TriangleRegionRule>& rules) {
@@ -32,12 +48,12 @@ std::vector<std::int64_t> apply_region_rules(TriangleMesh& mesh, const std::vect
 
 SurfaceDomain::SurfaceDomain(TriangleMesh mesh, SurfaceDomainOptions options) : mesh_(std::move(mesh)), options_(std::move(options)) {
   const bool exact_backend = options_.band.backend == DistanceBackend::exact;
-  if (options_.surface == SurfaceChoice::smooth && !options_.smooth_normals)
+  if (options_.surface == SurfaceChoice::smooth && options_.normals != NormalChoice::smooth)
     throw ParameterError("a smooth surface has its own normals; use the polyhedron (surface flat) for the facets' normals");
   if (options_.surface == SurfaceChoice::smooth && !exact_backend)
     throw ParameterError("the OpenVDB backend has no closest triangles to move onto the smooth surface; use the exact backend");
-  smooth_ = options_.surface == SurfaceChoice::smooth ||
-            (options_.surface == SurfaceChoice::automatic && exact_backend && options_.smooth_normals && is_closed_and_oriented(mesh_));
+  smooth_ = options_.surface == SurfaceChoice::smooth || (options_.surface == SurfaceChoice::automatic && exact_backend &&
+                                                          options_.normals == NormalChoice::smooth && is_closed_and_oriented(mesh_));
   options_.band.closest_points = options_.band.closest_points || smooth_;
   if (exact_backend || options_.exact_queries) exact_ = std::make_unique<ExactDistance>(mesh_);
 }
@@ -56,7 +72,7 @@ void SurfaceDomain::build_field(bool faces) {
   std::function<Vec3(int, const Vec3&)> normal;
   if (surface_) {  // s, n and p already on the smooth surface; off-lattice queries too
     band_field_ = std::make_unique<BandField>(band_, surface_.get());
-  } else if (options_.band.closest_points && options_.smooth_normals) {
+  } else if (options_.band.closest_points && options_.normals == NormalChoice::smooth) {
     corner_normals_ = corner_normals(mesh_, options_.crease_angle);
     normal = [this](int t, const Vec3& p) { return interpolated_normal(mesh_, corner_normals_, t, p); };
     band_field_ = std::make_unique<BandField>(band_, exact_.get(), normal);

@@ -26,16 +26,24 @@ namespace nlgeo {
 /// normals, the polyhedron otherwise.
 enum class SurfaceChoice { automatic, smooth, flat };
 
-/// Parses "auto" | "smooth" | "flat". @throw ParameterError otherwise.
+/// "auto" | "smooth" | "flat", and back. @throw ParameterError for another name.
+std::string to_string(SurfaceChoice choice);
 SurfaceChoice parse_surface_choice(const std::string& name);
+
+/// The normals boundary data read on the polyhedron: corner normals interpolated across each
+/// triangle with creases kept (`smooth`), or the facets' own (`face`; a smooth surface is then
+/// refused).
+enum class NormalChoice { smooth, face };
+
+/// "smooth" | "face", and back. @throw ParameterError for another name.
+std::string to_string(NormalChoice choice);
+NormalChoice parse_normal_choice(const std::string& name);
 
 struct SurfaceDomainOptions {
   /// The band: voxel h, half width, backend, sign; closest points are added for a smooth surface.
   DistanceBandOptions band;
   SurfaceChoice surface = SurfaceChoice::flat;
-  /// Normals the boundary data read on the polyhedron: corner normals interpolated across each
-  /// triangle, creases kept (true), or the facets' own (false; a smooth surface is then refused).
-  bool smooth_normals = true;
+  NormalChoice normals = NormalChoice::smooth;
   /// Edges sharper than this (degrees) stay sharp: in the normals, the smooth surface, the patches.
   double crease_angle = 30.0;
   /// Build the exact distance even for the OpenVDB backend (off-band queries of a problem).

@@ -62,6 +62,20 @@ LayerChoice parse_layer_choice(const std::string& name) {
 
 std::string to_string(LayerChoice choice) { return choice == LayerChoice::kernel ? "kernel" : "consistent"; }
 
+std::string to_string(BoundaryKind kind) {
+  switch (kind) {
+    case BoundaryKind::flux:
+      return "flux";
+    case BoundaryKind::robin:
+      return "robin";
+    case BoundaryKind::value:
+      return "value";
+    case BoundaryKind::nonlinear:
+      return "nonlinear";
+  }
+  return "?";
+}
+
 Domain analytic_domain(const AnalyticShape& shape) {
   Domain dom;
   dom.field = &shape;

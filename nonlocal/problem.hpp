@@ -77,6 +77,9 @@ enum class BoundaryKind {
   nonlinear,
 };
 
+/// "flux" | "robin" | "value" | "nonlinear".
+std::string to_string(BoundaryKind kind);
+
 /// Boundary data on one region (index = region id of the DistanceField's SurfacePoint).
 struct BoundaryCondition {
   BoundaryKind kind = BoundaryKind::flux;

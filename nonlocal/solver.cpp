@@ -287,6 +287,14 @@ void add_fixed_contribution(const System& sys, const Vector& uc, Vector& b) {
 
 }  // namespace
 
+std::string to_string(NullspaceChoice choice) { return choice == NullspaceChoice::mean ? "mean" : "mass"; }
+
+NullspaceChoice parse_nullspace_choice(const std::string& name) {
+  if (name == "mean") return NullspaceChoice::mean;
+  if (name == "mass") return NullspaceChoice::mass;
+  throw ParameterError("unknown nullspace rule '" + name + "'; valid: mean, mass");
+}
+
 TimeScheme parse_time_scheme(const std::string& name) {
   if (name == "explicit" || name == "explicit-euler") return TimeScheme::explicit_euler;
   if (name == "implicit" || name == "implicit-euler") return TimeScheme::implicit_euler;

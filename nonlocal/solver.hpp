@@ -32,6 +32,10 @@ enum class NullspaceChoice {
   mass,
 };
 
+/// "mean" | "mass", and back. @throw ParameterError for another name.
+std::string to_string(NullspaceChoice choice);
+NullspaceChoice parse_nullspace_choice(const std::string& name);
+
 struct SolverOptions {
   /// Relative residual ‖r‖ / ‖V b‖ to reach.
   double tolerance = 1e-10;

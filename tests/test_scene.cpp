@@ -151,21 +151,21 @@ fields = ["solution", "error", "sdf"]
   EXPECT_FALSE(d.cut_cells);
   EXPECT_FALSE(d.face_split);
   EXPECT_TRUE(d.moment_correction);  // defaults
-  EXPECT_EQ(d.layer, "consistent");
+  EXPECT_EQ(d.layer, LayerChoice::consistent);
   EXPECT_EQ(d.sigma, 1.0);
 
   ASSERT_TRUE(s.has_problem);
   const SceneProblem& p = s.problem;
-  EXPECT_EQ(p.formulation, "vc-nonlocal");
+  EXPECT_EQ(p.formulation, Formulation::vc_nonlocal);
   EXPECT_EQ(p.kappa.text, "1 + x*x");
   EXPECT_EQ(p.source.text, "0");  // a TOML number becomes expression text
   EXPECT_EQ(p.exact.text, "x*y");
   EXPECT_EQ(p.max_iterations, 500);
   EXPECT_EQ(p.tolerance, 1e-10);
-  EXPECT_EQ(p.nullspace, "mean");
+  EXPECT_EQ(p.nullspace, NullspaceChoice::mean);
   ASSERT_EQ(p.boundary.size(), 3u);
   EXPECT_EQ(p.boundary[0].region, "hot");
-  EXPECT_EQ(p.boundary[0].type, "robin");
+  EXPECT_EQ(p.boundary[0].type, BoundaryKind::robin);
   EXPECT_EQ(p.boundary[0].alpha, 2.0);
   EXPECT_EQ(p.boundary[0].u_inf.text, "x");
   EXPECT_EQ(p.boundary[0].where, "scene.toml:31");
@@ -175,10 +175,10 @@ fields = ["solution", "error", "sdf"]
   EXPECT_EQ(p.boundary[1].g.key, "problem.boundary[1].g");
   EXPECT_EQ(p.boundary[2].value.text, "-1.5");
 
-  EXPECT_EQ(s.time.mode, "transient");
+  EXPECT_EQ(s.time.mode, TimeMode::transient);
   EXPECT_EQ(s.time.t_end, 0.5);
   EXPECT_EQ(s.time.dt, 0.0);
-  EXPECT_EQ(s.time.scheme, "implicit");
+  EXPECT_EQ(s.time.scheme, TimeScheme::implicit_euler);
   EXPECT_EQ(s.time.output_every, 10);
   EXPECT_FALSE(s.time.initial.given());  // absent: empty text, the default is the solver's
   EXPECT_EQ(s.output.dir, "runs/ball");
@@ -206,7 +206,7 @@ TEST(Scene, DefaultsOfAMinimalScene) {
   EXPECT_DOUBLE_EQ(s.discretization.epsilon, 0.06);
   EXPECT_EQ(s.discretization.mu, 0.0);
   EXPECT_EQ(s.discretization.kernel, "quintic");
-  EXPECT_EQ(s.time.mode, "steady");
+  EXPECT_EQ(s.time.mode, TimeMode::steady);
   EXPECT_EQ(s.output.fields, std::vector<std::string>{"sdf"});
   EXPECT_EQ(s.output.dir, std::filesystem::path("out/scene"));
   const nlohmann::json j = nlohmann::json::parse(s.resolved_json);
@@ -270,7 +270,7 @@ TEST(Scene, MeshPathIsRelativeToTheSceneDirectory) {
   EXPECT_EQ(s.geometry.mesh, kMeshes / "spot.obj");
   EXPECT_TRUE(s.geometry.shape.empty());
   EXPECT_EQ(s.geometry.scale, 2.0);
-  EXPECT_EQ(s.geometry.sign, "winding");
+  EXPECT_EQ(s.geometry.sign, SignSource::winding);
 
   nlgeo_test::TempDir dir("scene");
   dir.write("part.stl", "");
@@ -470,7 +470,7 @@ TEST(Scene, OutputFieldsNeedWhatTheyShow) {
 
 TEST(Scene, TransientNeedsAProblem) {
   EXPECT_HAS(error_of(kBall + "[time]\nmode = \"transient\"\n"), "scene.toml:9: time.mode: \"transient\" needs a [problem] to solve");
-  EXPECT_EQ(parse(kBall + "[time]\nmode = \"steady\"\n").time.mode, "steady");
+  EXPECT_EQ(parse(kBall + "[time]\nmode = \"steady\"\n").time.mode, TimeMode::steady);
 }
 
 TEST(Scene, RangesOfSolverAndTimeValues) {
@@ -524,7 +524,7 @@ TEST(Override, ArrayOfTablesEntryByIndex) {
 
 TEST(Override, CreatesMissingTables) {
   const Scene s = parse(kProblem, {"time.mode=transient", "time.t_end=2"});
-  EXPECT_EQ(s.time.mode, "transient");
+  EXPECT_EQ(s.time.mode, TimeMode::transient);
   EXPECT_EQ(s.time.t_end, 2.0);
   EXPECT_EQ(parse(kBall, {"output.dir=out/x"}).output.dir, std::filesystem::path("out/x"));
   EXPECT_HAS(error_of(kBall, {"time.mode=transient"}), "--set: time.mode: \"transient\" needs a [problem]");

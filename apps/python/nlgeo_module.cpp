@@ -267,12 +267,13 @@ py::tuple signed_distance(Mesh& m, const DoubleArray& points, int threads) {
 
 // --- The sdf job on a grid ---------------------------------------------------------------------------
 
+/// One of the libraries' enums by its name (to_string).
 template <class Enum>
-Enum choice(const std::string& key, const std::string& value, const std::vector<std::pair<std::string, Enum>>& options) {
+Enum choice(const std::string& key, const std::string& value, std::initializer_list<Enum> values) {
   std::string names;
-  for (const auto& [name, e] : options) {
-    if (name == value) return e;
-    names += (names.empty() ? "" : ", ") + name;
+  for (Enum e : values) {
+    if (to_string(e) == value) return e;
+    names += (names.empty() ? "" : ", ") + to_string(e);
   }
   throw ParameterError(key + ": '" + value + "' is not one of " + names);
 }
@@ -329,12 +330,10 @@ py::object sdf_grid(Mesh& m, double voxel, const py::kwargs& options) {
   };
   s.band = get("band", 0.0);
   s.horizon = get("horizon", 0.0);
-  s.backend = choice<DistanceBackend>("backend", get("backend", std::string("exact")),
-                                      {{"exact", DistanceBackend::exact}, {"vdb", DistanceBackend::vdb}});
-  s.sign = choice<SignSource>("sign", get("sign", std::string("auto")),
-                              {{"auto", SignSource::automatic}, {"vdb", SignSource::vdb}, {"winding", SignSource::winding}});
+  s.backend = choice("backend", get("backend", std::string("exact")), {DistanceBackend::exact, DistanceBackend::vdb});
+  s.sign = choice("sign", get("sign", std::string("auto")), {SignSource::automatic, SignSource::vdb, SignSource::winding});
   s.surface =
-      choice<std::string>("surface", get("surface", std::string("flat")), {{"flat", "flat"}, {"smooth", "smooth"}, {"auto", "auto"}});
+      choice("surface", get("surface", std::string("flat")), {SurfaceChoice::flat, SurfaceChoice::smooth, SurfaceChoice::automatic});
   s.crease_angle = get("crease_angle", 30.0);
   s.layer = {.kernel = parse_layer_kernel(get("layer_kernel", std::string("constant"))),
              .epsilon = get("epsilon", 0.0),

@@ -1,0 +1,34 @@
+// Options that are enums with names: one `to_string(E)` per enum spells them, and parse_named_enum
+// reads them back, so a name is written once however many readers (scenes, the command line,
+// Python) accept it.
+#pragma once
+
+#include <initializer_list>
+#include <string>
+#include <vector>
+
+#include "geometry/errors.hpp"
+
+namespace nlgeo {
+
+/// The names of `values`, by their to_string, in order.
+template <class E>
+std::vector<std::string> enum_names(std::initializer_list<E> values) {
+  std::vector<std::string> names;
+  for (E v : values) names.push_back(to_string(v));
+  return names;
+}
+
+/// The value among `values` whose to_string is `name`.
+/// @throw ParameterError "unknown WHAT 'NAME'; valid: a, b, c" otherwise.
+template <class E>
+E parse_named_enum(const std::string& name, std::initializer_list<E> values, const char* what) {
+  std::string valid;
+  for (E v : values) {
+    if (to_string(v) == name) return v;
+    valid += (valid.empty() ? "" : ", ") + to_string(v);
+  }
+  throw ParameterError("unknown " + std::string(what) + " '" + name + "'; valid: " + valid);
+}
+
+}  // namespace nlgeo
