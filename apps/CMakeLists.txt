@@ -6,6 +6,9 @@ add_library(nlgeo_app STATIC
   planner.cpp
   progress.cpp
   solve_job.cpp
+  output_staging.cpp
+  scene_data.cpp
+  grid_fields.cpp
   json_report.cpp
   geometry_warnings.cpp
   domain_checks.cpp

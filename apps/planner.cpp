@@ -10,11 +10,6 @@
 namespace nlgeo::app {
 namespace {
 
-bool wants(const Scene& scene, const std::string& field) {
-  const auto& f = scene.output.fields;
-  return std::find(f.begin(), f.end(), field) != f.end();
-}
-
 /// Whether an expression varies along Γ: reads a coordinate of the closest point or the normal.
 bool varies_along_boundary(const SceneExpression& e) {
   if (!e.given()) return false;
@@ -27,6 +22,11 @@ bool varies_along_boundary(const SceneExpression& e) {
 bool vc(Formulation f) { return f == Formulation::vc_local || f == Formulation::vc_nonlocal; }
 
 }  // namespace
+
+bool wants(const Scene& scene, const std::string& field) {
+  const auto& f = scene.output.fields;
+  return std::find(f.begin(), f.end(), field) != f.end();
+}
 
 const std::vector<Stage>& all_stages() {
   static const std::vector<Stage> stages = [] {

@@ -90,10 +90,12 @@ struct Plan {
   const PlannedStage& stage(const std::string& name) const;
 };
 
+/// Whether output.fields lists `field`.
+bool wants(const Scene& scene, const std::string& field);
+
 /// The scene's [problem] and [discretization] options as nonlocal's spec: formulation, h, δ,
-/// kernel, layer, ε, σ, the corrections, phase field and μ, parsed from the scene's strings. The
-/// data (κ, f, g, u*) and the boundary conditions are the solve job's (apps/solve_job.cpp).
-/// @throw ParameterError for a name no parser knows (the scene reader has checked them).
+/// kernel, layer, ε, σ, the corrections, phase field and μ (the scene holds them typed). The
+/// data (κ, f, g, u*) and the boundary conditions are the solve job's (apps/scene_data.hpp).
 ProblemSpec problem_spec(const Scene& scene);
 
 /// Plans a run. `mesh` (optional) refines it once the mesh is checked: a mesh with defects keeps

@@ -1,18 +1,8 @@
 #include "apps/solve_job.hpp"
 
-#include <fcntl.h>
-#include <sys/file.h>
-#include <sys/stat.h>
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-#include <unistd.h>
-
 #include <algorithm>
-#include <cerrno>
 #include <chrono>
 #include <cmath>
-#include <cstring>
-#include <fstream>
 #include <map>
 #include <memory>
 #include <optional>
@@ -21,8 +11,11 @@
 #include "apps/domain_checks.hpp"
 #include "apps/expression.hpp"
 #include "apps/geometry_warnings.hpp"
+#include "apps/grid_fields.hpp"
 #include "apps/json_report.hpp"
+#include "apps/output_staging.hpp"
 #include "apps/planner.hpp"
+#include "apps/scene_data.hpp"
 #include "geometry/analytic_shapes.hpp"
 #include "geometry/band_field.hpp"
 #include "geometry/boundary_layer.hpp"
@@ -50,176 +43,6 @@ using Clock = std::chrono::steady_clock;
 using nlohmann::json;
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-
-// ---------------------------------------------------------------------------------------------
-// Output staging: every file goes into DIR/.nlgeo-partial-<pid>/ and is moved into DIR only when
-// the run is complete; the destructor removes the staging directory of a failed run. One run at a
-// time owns DIR: an exclusive lock on DIR/.nlgeo-lock, so a second run into the same directory
-// refuses at once instead of mixing its files with the first one's.
-
-/// An exclusive, non-blocking flock on `path`, released (and the file removed) on destruction.
-class DirectoryLock {
- public:
-  explicit DirectoryLock(const fs::path& path) : path_(path) {
-    for (int attempt = 0; attempt < 8; ++attempt) {
-      fd_ = ::open(path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-      if (fd_ < 0)
-        throw OutputError("cannot create the lock file '" + path_.string() + "': " + std::strerror(errno) +
-                          "; choose a writable directory with --out DIR (or output.dir)");
-      if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
-        std::string owner;
-        std::ifstream(path_) >> owner;
-        ::close(fd_);
-        fd_ = -1;
-        throw OutputError("another nlgeo run" + (owner.empty() ? std::string() : " (process " + owner + ")") + " is writing into '" +
-                          path_.parent_path().string() +
-                          "'; wait for it to finish or choose another directory with --out DIR (or output.dir)");
-      }
-      // The holder before us may have removed the file after we opened it: lock the file that
-      // is there now, or two runs would each hold a lock on a different file.
-      struct stat held {
-      }, now{};
-      if (::fstat(fd_, &held) == 0 && ::stat(path_.c_str(), &now) == 0 && held.st_ino == now.st_ino && held.st_dev == now.st_dev) {
-        const std::string pid = std::to_string(::getpid()) + "\n";
-        if (::ftruncate(fd_, 0) == 0) {
-          const ssize_t written = ::write(fd_, pid.data(), pid.size());  // the pid is only for the message
-          (void)written;
-        }
-        return;
-      }
-      ::close(fd_);
-      fd_ = -1;
-    }
-    throw OutputError("cannot lock '" + path_.parent_path().string() +
-                      "': other runs keep replacing its lock; choose another directory with --out DIR (or output.dir)");
-  }
-  ~DirectoryLock() {
-    if (fd_ < 0) return;
-    ::unlink(path_.c_str());  // while still held: the next run creates a fresh one
-    ::close(fd_);
-  }
-  DirectoryLock(const DirectoryLock&) = delete;
-  DirectoryLock& operator=(const DirectoryLock&) = delete;
-
- private:
-  fs::path path_;
-  int fd_ = -1;
-};
-
-/// Refuses an output directory that holds one of the run's inputs: the results would be mixed
-/// with them, and the clean-up of stale frames (solution_*.vti, report.json) could remove a
-/// file of the user's.
-void refuse_input_directory(const fs::path& dir, const std::vector<fs::path>& inputs) {
-  std::error_code ec;
-  for (const fs::path& input : inputs) {
-    if (input.empty() || !fs::exists(dir, ec)) continue;
-    const fs::path parent = fs::absolute(input, ec).parent_path();
-    if (fs::equivalent(parent, dir, ec))
-      throw OutputError("the output directory '" + dir.string() + "' is the directory of the run's input '" + input.filename().string() +
-                        "': the results would be mixed with the inputs, and stale results there removed; choose another directory with "
-                        "--out DIR (or output.dir)");
-  }
-}
-
-class OutputStaging {
- public:
-  OutputStaging(fs::path dir, const std::vector<fs::path>& inputs) : dir_(std::move(dir)) {
-    std::error_code ec;
-    if (dir_.empty()) throw OutputError("the output directory is empty; pass --out DIR or set output.dir");
-    // The highest directory this run creates (removed again, with what it made below it, when
-    // the run fails), and no existing file in the way.
-    for (fs::path p = dir_; !p.empty(); p = p.parent_path()) {
-      if (fs::exists(p, ec)) {
-        if (!fs::is_directory(p, ec))
-          throw OutputError("the output directory '" + dir_.string() + "' cannot be made: '" + p.string() +
-                            "' is an existing file, not a directory; choose another directory with --out DIR (or output.dir)");
-        break;
-      }
-      first_created_ = p;
-      if (p == p.parent_path()) break;
-    }
-    refuse_input_directory(dir_, inputs);
-    created_ = fs::create_directories(dir_, ec);
-    if (ec || !fs::is_directory(dir_))
-      throw OutputError("cannot create the output directory '" + dir_.string() + "'" + (ec ? ": " + ec.message() : std::string()) +
-                        "; choose a writable directory with --out DIR (or output.dir)");
-    try {
-      lock_ = std::make_unique<DirectoryLock>(dir_ / ".nlgeo-lock");
-    } catch (...) {
-      remove_created();
-      throw;
-    }
-    staging_ = dir_ / (".nlgeo-partial-" + std::to_string(::getpid()));
-    fs::remove_all(staging_, ec);
-    fs::create_directory(staging_, ec);
-    if (ec)
-      throw OutputError("cannot write into the output directory '" + dir_.string() + "': " + ec.message() +
-                        "; choose a writable directory with --out DIR (or output.dir)");
-    // Directories can be listable but not writable: prove a file can be created.
-    const fs::path probe = staging_ / "probe";
-    {
-      std::ofstream out(probe);
-      if (!out)
-        throw OutputError("cannot write files in '" + dir_.string() + "'; choose a writable directory with --out DIR (or output.dir)");
-    }
-    fs::remove(probe, ec);
-  }
-  ~OutputStaging() {
-    std::error_code ec;
-    fs::remove_all(staging_, ec);  // empty after a commit
-    lock_.reset();
-    if (!committed_) remove_created();
-  }
-  OutputStaging(const OutputStaging&) = delete;
-  OutputStaging& operator=(const OutputStaging&) = delete;
-
-  /// Where to write `name` now.
-  fs::path path(const std::string& name) {
-    names_.push_back(name);
-    return staging_ / name;
-  }
-  /// Moves every staged file into the output directory, report last; removes files of an earlier
-  /// run with the same naming scheme that this run did not write (stale time-series frames).
-  void commit(const std::string& report_name) {
-    std::error_code ec;
-    for (const auto& entry : fs::directory_iterator(dir_, ec)) {
-      const std::string name = entry.path().filename().string();
-      const bool ours = name == "report.json" || name == "solution.vti" || name == "solution.pvd" || name == "geometry.vti" ||
-                        (name.rfind("solution_", 0) == 0 && entry.path().extension() == ".vti");
-      if (ours && std::find(names_.begin(), names_.end(), name) == names_.end()) fs::remove(entry.path(), ec);
-    }
-    std::vector<std::string> order = names_;
-    std::stable_partition(order.begin(), order.end(), [&](const std::string& n) { return n != report_name; });
-    for (const std::string& name : order) {
-      fs::rename(staging_ / name, dir_ / name, ec);
-      if (ec) throw OutputError("cannot move '" + name + "' into '" + dir_.string() + "': " + ec.message());
-    }
-    committed_ = true;
-  }
-  const std::vector<std::string>& names() const { return names_; }
-  /// Bytes free for this run on the output directory's file system.
-  std::uintmax_t available_bytes() const {
-    std::error_code ec;
-    const fs::space_info space = fs::space(dir_, ec);
-    return ec ? std::numeric_limits<std::uintmax_t>::max() : space.available;
-  }
-
- private:
-  /// A failed run leaves none of the directories it created behind (only empty ones are removed).
-  void remove_created() {
-    if (!created_ || first_created_.empty()) return;
-    std::error_code ec;
-    for (fs::path p = dir_;; p = p.parent_path()) {
-      if (!fs::is_empty(p, ec) || !fs::remove(p, ec)) return;
-      if (p == first_created_ || p == p.parent_path()) return;
-    }
-  }
-
-  fs::path dir_, staging_, first_created_;
-  std::unique_ptr<DirectoryLock> lock_;
-  std::vector<std::string> names_;
-  bool created_ = false, committed_ = false;
-};
 
 // ---------------------------------------------------------------------------------------------
 // Stage bookkeeping for report.json: planned stages, filled in as they run.
@@ -256,258 +79,6 @@ class StageLog {
  private:
   std::vector<std::pair<Stage, json>> entries_;
 };
-
-// ---------------------------------------------------------------------------------------------
-// Geometry: a mesh with its band, or an analytic shape; regions from groups and rules.
-
-/// A shape whose region comes from the scene's rules, evaluated at the closest point and normal.
-class RegionRuleField final : public DistanceField {
- public:
-  RegionRuleField(const DistanceField& base, const std::vector<std::pair<int, const Expression*>>& rules) : base_(base), rules_(rules) {}
-  SurfacePoint query(const Vec3& x) const override {
-    SurfacePoint q = base_.query(x);
-    q.region = region_at(q.closest, q.normal, q.region);
-    return q;
-  }
-  /// The shape's faces, each foot point with the region the rules give it.
-  int face_count() const override { return base_.face_count(); }
-  FaceSample face_query(int face, const Vec3& x) const override {
-    FaceSample f = base_.face_query(face, x);
-    f.region = region_at(f.closest, f.normal, f.region);
-    return f;
-  }
-
- private:
-  int region_at(const Vec3& p, const Vec3& n, int region) const {
-    for (const auto& [id, rule] : rules_)
-      if ((*rule)({p[0], p[1], p[2], n[0], n[1], n[2]}) != 0.0) region = id;
-    return region;
-  }
-
-  const DistanceField& base_;
-  std::vector<std::pair<int, const Expression*>> rules_;
-};
-
-std::unique_ptr<AnalyticShape> make_shape(const SceneGeometry& g) {
-  if (g.shape == "interval") return make_interval(g.min[0], g.max[0]);
-  if (g.shape == "disc") return make_disc(g.center, g.radius);
-  if (g.shape == "ball") return make_ball(g.center, g.radius);
-  if (g.shape == "box") return make_box(g.min, g.max);
-  if (g.shape == "cylinder") return make_cylinder(g.center, g.axis, g.radius, g.half_length);
-  if (g.shape == "torus") return make_torus(g.center, g.axis, g.major_radius, g.minor_radius);
-  throw SceneError("geometry.shape: unknown shape '" + g.shape + "'");
-}
-
-std::string names_list(const std::vector<std::string>& names) {
-  std::string s;
-  for (const std::string& n : names) s += (s.empty() ? "'" : ", '") + n + "'";
-  return s.empty() ? "(none)" : s;
-}
-
-// ---------------------------------------------------------------------------------------------
-// Boundary data from scene expressions.
-
-/// The scene's expressions, each compiled once (the data checks and the boundary conditions share
-/// them) and labelled with its key, so a value that is not finite later names where it came from.
-struct CompiledData {
-  std::map<const SceneExpression*, std::shared_ptr<Expression>> keep;  // shared with the std::functions that read them
-  std::shared_ptr<Expression> add(const SceneExpression& e, const std::vector<std::string>& vars) {
-    if (auto it = keep.find(&e); it != keep.end()) return it->second;
-    try {
-      auto p = std::make_shared<Expression>(e.text, vars);
-      p->set_label(e.where + ": " + e.key);
-      keep.emplace(&e, p);
-      return p;
-    } catch (const ParameterError& err) {
-      throw SceneError(e.where + ": " + e.key + ": " + err.what());
-    }
-  }
-};
-
-BoundaryCondition make_condition(const SceneBoundary& b, CompiledData& data) {
-  BoundaryCondition bc;
-  if (b.type == BoundaryKind::flux) {
-    auto g = data.add(b.g, boundary_variables());
-    if (g->uses("u")) {
-      if (g->uses("t"))
-        throw SceneError(b.g.where + ": " + b.g.key +
-                         ": a flux that depends on u cannot also depend on t (the Newton iteration is for steady data); drop t or u");
-      bc.kind = BoundaryKind::nonlinear;
-      bc.nonlinear = [g](const Vec3& p, const Vec3& n, double u) { return (*g)({p[0], p[1], p[2], n[0], n[1], n[2], 0.0, u}); };
-      if (b.dg_du.given()) {
-        auto d = data.add(b.dg_du, boundary_variables());
-        bc.nonlinear_derivative = [d](const Vec3& p, const Vec3& n, double u) {
-          return (*d)({p[0], p[1], p[2], n[0], n[1], n[2], 0.0, u});
-        };
-      } else {
-        bc.nonlinear_derivative = [g](const Vec3& p, const Vec3& n, double u) {
-          const double e = 1e-6 * (1.0 + std::abs(u));
-          return ((*g)({p[0], p[1], p[2], n[0], n[1], n[2], 0.0, u + e}) - (*g)({p[0], p[1], p[2], n[0], n[1], n[2], 0.0, u - e})) /
-                 (2.0 * e);
-        };
-      }
-    } else {
-      bc.kind = BoundaryKind::flux;
-      bc.flux_is_constant = g->is_constant();
-      bc.flux = [g](const Vec3& p, const Vec3& n, double t) { return (*g)({p[0], p[1], p[2], n[0], n[1], n[2], t, 0.0}); };
-    }
-  } else if (b.type == BoundaryKind::robin) {
-    bc.kind = BoundaryKind::robin;
-    bc.alpha = b.alpha;
-    if (b.u_inf.given()) {
-      auto a = data.add(b.u_inf, surface_variables());
-      bc.ambient = [a](const Vec3& p, const Vec3& n, double t) { return (*a)({p[0], p[1], p[2], n[0], n[1], n[2], t}); };
-    } else {
-      bc.ambient = [](const Vec3&, const Vec3&, double) { return 0.0; };
-    }
-  } else {
-    bc.kind = BoundaryKind::value;
-    auto v = data.add(b.value, surface_variables());
-    bc.value = [v](const Vec3& x, const Vec3& n, double t) { return (*v)({x[0], x[1], x[2], n[0], n[1], n[2], t}); };
-  }
-  return bc;
-}
-
-/// Matches [[problem.boundary]] entries to region ids: a named entry to its region, "*" to the
-/// rest. Regions that hold no triangle (`used` false) need no entry.
-/// @throw SceneError for a name no group or rule defines, or a used region without an entry.
-std::vector<const SceneBoundary*> match_boundary_entries(const Scene& scene, const std::vector<std::string>& region_names,
-                                                         const std::vector<bool>& used) {
-  const SceneProblem& problem = scene.problem;
-  const SceneBoundary* star = nullptr;
-  std::vector<const SceneBoundary*> entry_of(region_names.size(), nullptr);
-  for (std::size_t i = 0; i < problem.boundary.size(); ++i) {
-    const SceneBoundary& b = problem.boundary[i];
-    if (b.region == "*") {
-      star = &b;
-      continue;
-    }
-    auto it = std::find(region_names.begin(), region_names.end(), b.region);
-    if (it == region_names.end())
-      throw SceneError(b.where + ": problem.boundary[" + std::to_string(i) +
-                       "].region: no mesh group or [[geometry.region]] rule is named '" + b.region +
-                       "' (regions: " + names_list(region_names) + "); use one of them, \"*\", or add a rule");
-    entry_of[static_cast<std::size_t>(it - region_names.begin())] = &b;
-  }
-  for (std::size_t r = 0; r < region_names.size(); ++r) {
-    if (entry_of[r] == nullptr) entry_of[r] = star;
-    if (entry_of[r] == nullptr && used[r])
-      throw SceneError(scene.file.string() + ": problem.boundary: region '" + region_names[r] +
-                       "' has no boundary condition; add a [[problem.boundary]] with region = \"" + region_names[r] +
-                       "\" or region = \"*\" (e.g. an insulated wall: type = \"flux\", g = 0)");
-    if (entry_of[r] == nullptr) entry_of[r] = &problem.boundary.front();  // no node maps to it
-  }
-  return entry_of;
-}
-
-// ---------------------------------------------------------------------------------------------
-// Fields on the output grid.
-
-DenseArray dense(const std::string& name, int components, std::vector<double> values, DenseArray::Kind kind = DenseArray::Kind::Float64) {
-  DenseArray a;
-  a.name = name;
-  a.components = components;
-  a.values = std::move(values);
-  a.kind = kind;
-  return a;
-}
-
-bool wants(const Scene& scene, const std::string& field) {
-  const auto& f = scene.output.fields;
-  return std::find(f.begin(), f.end(), field) != f.end();
-}
-
-/// Geometry fields (sdf, normal, closest, region, phase, layer of a geometry-only scene) at every
-/// node of `grid`, from one query each.
-std::vector<DenseArray> geometry_arrays(const Scene& scene, const DistanceField& field, const UniformGrid& grid, bool with_layer) {
-  const std::int64_t nodes = grid.node_count();
-  const auto count = static_cast<std::size_t>(nodes);
-  const bool sdf = wants(scene, "sdf"), normal = wants(scene, "normal"), closest = wants(scene, "closest"), region = wants(scene, "region"),
-             phase = wants(scene, "phase"), layer = with_layer && wants(scene, "layer");
-  if (!(sdf || normal || closest || region || phase || layer)) return {};
-  std::vector<double> s(sdf || phase || layer ? count : 0), n(normal ? 3 * count : 0), p(closest ? 3 * count : 0), r(region ? count : 0);
-  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nodes, 4096), [&](const auto& range) {
-    for (std::int64_t i = range.begin(); i != range.end(); ++i) {
-      const SurfacePoint q = field.query(grid.position(grid.coord(i)));
-      const auto a = static_cast<std::size_t>(i);
-      if (!s.empty()) s[a] = q.s;
-      for (std::size_t k = 0; k < 3; ++k) {
-        if (normal) n[3 * a + k] = q.normal[k];
-        if (closest) p[3 * a + k] = q.closest[k];
-      }
-      if (region) r[a] = q.region;
-    }
-  });
-  const SceneDiscretization& d = scene.discretization;
-  std::vector<DenseArray> out;
-  if (layer) {
-    BoundaryLayerOptions lo;
-    lo.kernel = d.layer_kernel;
-    lo.epsilon = d.epsilon;
-    lo.sigma = d.sigma;
-    std::vector<double> z(count);
-    for (std::size_t a = 0; a < count; ++a) z[a] = boundary_layer(lo, s[a]);
-    out.push_back(dense("layer", 1, std::move(z), DenseArray::Kind::Float32));
-  }
-  if (phase) {
-    const PhaseField pf = d.phase;
-    std::vector<double> v(count);
-    for (std::size_t a = 0; a < count; ++a) v[a] = phase_field(pf, d.epsilon, s[a]);
-    out.push_back(dense("phase", 1, std::move(v), DenseArray::Kind::Float32));
-  }
-  if (normal) out.push_back(dense("normal", 3, std::move(n), DenseArray::Kind::Float32));
-  if (closest) out.push_back(dense("closest_point", 3, std::move(p)));
-  if (region) out.push_back(dense("region", 1, std::move(r), DenseArray::Kind::Int32));
-  if (sdf) out.push_back(dense("sdf", 1, std::move(s)));
-  return out;
-}
-
-/// A per-point field scattered onto the grid, NaN at nodes that are not points.
-std::vector<double> scatter(const System& sys, const std::vector<double>& values, const std::vector<char>* only = nullptr) {
-  std::vector<double> out(static_cast<std::size_t>(sys.points.nodes.grid.node_count()), std::numeric_limits<double>::quiet_NaN());
-  for (std::size_t a = 0; a < sys.size(); ++a)
-    if (only == nullptr || (*only)[a]) out[static_cast<std::size_t>(sys.points.nodes.nodes[a])] = values[a];
-  return out;
-}
-
-/// Σ_i V_i (L(χu) − u L(χ))_i over the free points: the flux from the value collar χ into Ω.
-double collar_flux(const System& sys, const std::vector<double>& u, const std::vector<char>& chi) {
-  const std::size_t n = sys.size();
-  std::vector<double> cu(n), c(n), lcu, lc;
-  for (std::size_t a = 0; a < n; ++a) {
-    c[a] = chi[a] ? 1.0 : 0.0;
-    cu[a] = chi[a] ? u[a] : 0.0;
-  }
-  sys.op->apply(cu, lcu);
-  sys.op->apply(c, lc);
-  double flux = 0.0;
-  for (std::size_t a = 0; a < n; ++a)
-    if (!sys.fixed[a]) flux += sys.points.volume[a] * (lcu[a] - u[a] * lc[a]);
-  return flux;
-}
-
-/// A transient run whose frames would not fit on the output's disk is refused before it steps
-/// (it would fail, or fill the disk, hours later): frames × (the arrays of a frame + header).
-void refuse_frames_beyond_disk(const System& sys, const SceneTime& time, const std::vector<DenseArray>& static_arrays, bool solution,
-                               bool error, std::uintmax_t available, const fs::path& dir) {
-  double dt = time.dt;
-  if (!(dt > 0.0)) dt = 0.9 * explicit_dt_limit(sys);
-  if (!(dt > 0.0)) return;
-  const double steps = std::ceil(time.t_end / dt);
-  const double frames = 2.0 + (time.output_every > 0 ? std::floor(steps / time.output_every) : 0.0);
-  const auto nodes = static_cast<double>(sys.points.nodes.grid.node_count());
-  double per_node = 8.0 * ((solution ? 1.0 : 0.0) + (error ? 1.0 : 0.0));
-  for (const DenseArray& a : static_arrays) per_node += a.components * (a.kind == DenseArray::Kind::Float64 ? 8.0 : 4.0);
-  const double bytes = frames * (nodes * per_node + 4096.0);
-  if (bytes <= 0.95 * static_cast<double>(available)) return;
-  const double fitting = std::max(1.0, 0.5 * static_cast<double>(available) / (nodes * per_node + 4096.0) - 2.0);
-  const double every = std::ceil(steps / fitting);
-  auto whole = [](double v) { return v < 1e15 ? std::to_string(static_cast<long long>(v)) : short_number(v); };
-  throw OutputError(
-      "the transient run would write " + whole(frames) + " frames of " + short_number((nodes * per_node + 4096.0) / 1e6) + " MB each (" +
-      short_number(bytes / 1e9) + " GB), but the disk of '" + dir.string() + "' has " + short_number(static_cast<double>(available) / 1e9) +
-      " GB free; write fewer frames (time.output_every = " + whole(every) + " or more fills at most half of it), or free space");
-}
 
 // ---------------------------------------------------------------------------------------------
 // One run of a scene: the state today's stages share, and each stage as a member function, called
@@ -1101,34 +672,19 @@ void SolveRun::diagnose() {
   auto entry_name = [](const SceneBoundary* b) { return b == nullptr ? std::string("*") : b->region; };
   std::map<std::string, double> per_entry;
   for (const SceneBoundary& b : scene_.problem.boundary) per_entry[b.region] = 0.0;
-  for (std::size_t r = 0; r < dg.region_flux.size(); ++r)
-    per_entry[entry_name(r < entry_of_.size() ? entry_of_[r] : entry_of_.back())] += dg.region_flux[r];
-  double collar_total = 0.0;
-  if (sys.has_value) {
-    for (std::size_t r = 0; r < region_names_.size(); ++r) {
-      if (entry_of_[r] == nullptr || entry_of_[r]->type != BoundaryKind::value) continue;
-      std::vector<char> chi(sys.size(), 0);
-      bool any = false;
-      for (std::size_t a = 0; a < sys.size(); ++a) {
-        chi[a] = sys.fixed[a] && (static_cast<std::size_t>(std::max(0, sys.region[a])) == r || !plan_.regions) ? 1 : 0;
-        any = any || chi[a];
-      }
-      if (!any) continue;
-      const double q = collar_flux(sys, u_, chi);
-      per_entry[entry_name(entry_of_[r])] += q;
-      collar_total += q;
-      if (!plan_.regions) break;
-    }
-  }
+  auto entry_of = [&](std::size_t r) { return entry_name(r < entry_of_.size() ? entry_of_[r] : entry_of_.back()); };
+  for (std::size_t r = 0; r < dg.region_flux.size(); ++r) per_entry[entry_of(r)] += dg.region_flux[r];
+  for (std::size_t r = 0; r < dg.collar_flux.size(); ++r)
+    if (dg.collar_flux[r] != 0.0) per_entry[entry_of(r)] += dg.collar_flux[r];
   json flux = json::object();
   double magnitude = std::abs(dg.source_total);
   for (const auto& [name, q] : per_entry) {
     flux[name] = q;
     magnitude += std::abs(q);
   }
-  const double balance = dg.balance + collar_total;
+  const double balance = dg.balance;
   json balance_json = {{"sources", dg.source_total},
-                       {"boundary_fluxes", dg.balance - dg.source_total - dg.correction_total + collar_total},
+                       {"boundary_fluxes", dg.balance - dg.source_total - dg.correction_total},
                        {"correction", dg.correction_total},
                        {"net", balance}};
   if (!plan_.transient) balance_json["relative"] = magnitude > 0.0 ? balance / magnitude : 0.0;

@@ -509,6 +509,36 @@ TransientReport solve_transient(const System& sys, Vector& u, const TransientOpt
   return rep;
 }
 
+namespace {
+
+/// Σ_{i free} V_i (L(χu) − u L(χ))_i for the collar χ of each region with fixed points.
+std::vector<double> collar_fluxes(const System& sys, const Vector& u, std::size_t regions) {
+  const std::size_t n = sys.size();
+  std::vector<double> flux(regions, 0.0);
+  if (sys.fixed_count == 0) return flux;
+  for (std::size_t a = 0; a < n; ++a)
+    if (sys.fixed[a] && static_cast<std::size_t>(std::max(0, sys.region[a])) >= flux.size())
+      flux.resize(static_cast<std::size_t>(sys.region[a]) + 1, 0.0);
+  Vector chi_u(n), chi(n), l_chi_u, l_chi;
+  for (std::size_t r = 0; r < flux.size(); ++r) {
+    bool any = false;
+    for (std::size_t a = 0; a < n; ++a) {
+      const bool in = sys.fixed[a] && static_cast<std::size_t>(std::max(0, sys.region[a])) == r;
+      chi[a] = in ? 1.0 : 0.0;
+      chi_u[a] = in ? u[a] : 0.0;
+      any = any || in;
+    }
+    if (!any) continue;
+    sys.op->apply(chi_u, l_chi_u);
+    sys.op->apply(chi, l_chi);
+    for (std::size_t a = 0; a < n; ++a)
+      if (!sys.fixed[a]) flux[r] += sys.points.volume[a] * (l_chi_u[a] - u[a] * l_chi[a]);
+  }
+  return flux;
+}
+
+}  // namespace
+
 Diagnostics diagnose(const System& sys, const Vector& u, double t, double neumann_c) {
   const std::size_t n = sys.size();
   const auto& v = sys.points.volume;
@@ -532,8 +562,10 @@ Diagnostics diagnose(const System& sys, const Vector& u, double t, double neuman
   dg.source_total = sum(n, [&](std::size_t a) { return v[a] * f[a]; });
   dg.layer_sum = sys.layer_sum;
   dg.correction_total = -neumann_c * sys.layer_sum;
+  dg.collar_flux = collar_fluxes(sys, u, dg.region_flux.size());
   dg.balance = dg.source_total + dg.correction_total;
   for (double r : dg.region_flux) dg.balance += r;
+  for (double r : dg.collar_flux) dg.balance += r;
   return dg;
 }
 

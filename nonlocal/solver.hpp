@@ -137,7 +137,11 @@ struct Diagnostics {
   double source_total = 0.0;
   /// −c Σ V ζ^b, the correction's contribution (0 unless pure Neumann with the correction on).
   double correction_total = 0.0;
-  /// source_total + Σ region_flux + correction_total: the net rate of change of mass.
+  /// Per region id, the flux from its fixed-value collar χ into Ω: Σ_{i free} V_i (L(χu) −
+  /// u L(χ))_i, which is Σ_{i free, j ∈ χ} V_i a_ij (u_j − u_i) (0 for regions without values).
+  std::vector<double> collar_flux;
+  /// source_total + correction_total + Σ region_flux + Σ collar_flux: the net rate of change of
+  /// mass (0 at a steady state, up to the solver tolerance).
   double balance = 0.0;
   /// Σ V ζ^b over the flux-carrying layer (≈ |Γ|).
   double layer_sum = 0.0;

@@ -209,6 +209,30 @@ TEST(Problem, BandReachIsAllTheSystemReads) {
   }
 }
 
+TEST(Solver, ValueCollarFluxClosesTheSteadyBalance) {
+  // With fixed values the flux enters through the collar: Σ_{i free, j fixed} V_i a_ij (u_j − u_i)
+  // balances the sources exactly at a steady state (the free–free terms cancel by symmetry), so
+  // the net is the solver's residual.
+  const auto ball = make_ball({0, 0, 0}, 0.5);
+  ProblemSpec spec = disc_spec(1.0 / 16);
+  spec.source = [](const Vec3&, double) { return 6.0; };  // u = (R² − |x|²) inside, heat made everywhere
+  BoundaryCondition value;
+  value.kind = BoundaryKind::value;
+  value.value = [](const Vec3& x, const Vec3&, double) { return u_star(x); };
+  spec.boundary = {value};
+  const System sys = build_system(analytic_domain(*ball), spec);
+  SolverOptions so;
+  so.tolerance = 1e-12;
+  const Solution sol = solve_steady(sys, so);
+  const Diagnostics dg = diagnose(sys, sol.u, 0.0);
+  double collar = 0.0;
+  for (double q : dg.collar_flux) collar += q;
+  ASSERT_GT(std::abs(dg.source_total), 0.1);
+  EXPECT_NEAR(collar, -dg.source_total, 1e-9 * std::abs(dg.source_total));
+  EXPECT_NEAR(dg.balance, 0.0, 1e-9 * std::abs(dg.source_total));
+  for (double q : dg.region_flux) EXPECT_EQ(q, 0.0) << "no layer carries a flux with fixed values only";
+}
+
 TEST(Solver, EveryFormulationSolvesTheDiscRobinProblem) {
   // 2D disc, Robin α = 1, u*: each formulation converges (error falls from h = 1/16 to 1/32) and
   // vc-local's consistent layer is the most accurate.

@@ -1,0 +1,75 @@
+#include "apps/grid_fields.hpp"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <limits>
+
+#include "apps/planner.hpp"
+#include "geometry/boundary_layer.hpp"
+
+namespace nlgeo::app {
+
+DenseArray dense(const std::string& name, int components, std::vector<double> values, DenseArray::Kind kind) {
+  DenseArray a;
+  a.name = name;
+  a.components = components;
+  a.values = std::move(values);
+  a.kind = kind;
+  return a;
+}
+
+/// Geometry fields (sdf, normal, closest, region, phase, layer of a geometry-only scene) at every
+/// node of `grid`, from one query each.
+std::vector<DenseArray> geometry_arrays(const Scene& scene, const DistanceField& field, const UniformGrid& grid, bool with_layer) {
+  const std::int64_t nodes = grid.node_count();
+  const auto count = static_cast<std::size_t>(nodes);
+  const bool sdf = wants(scene, "sdf"), normal = wants(scene, "normal"), closest = wants(scene, "closest"), region = wants(scene, "region"),
+             phase = wants(scene, "phase"), layer = with_layer && wants(scene, "layer");
+  if (!(sdf || normal || closest || region || phase || layer)) return {};
+  std::vector<double> s(sdf || phase || layer ? count : 0), n(normal ? 3 * count : 0), p(closest ? 3 * count : 0), r(region ? count : 0);
+  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nodes, 4096), [&](const auto& range) {
+    for (std::int64_t i = range.begin(); i != range.end(); ++i) {
+      const SurfacePoint q = field.query(grid.position(grid.coord(i)));
+      const auto a = static_cast<std::size_t>(i);
+      if (!s.empty()) s[a] = q.s;
+      for (std::size_t k = 0; k < 3; ++k) {
+        if (normal) n[3 * a + k] = q.normal[k];
+        if (closest) p[3 * a + k] = q.closest[k];
+      }
+      if (region) r[a] = q.region;
+    }
+  });
+  const SceneDiscretization& d = scene.discretization;
+  std::vector<DenseArray> out;
+  if (layer) {
+    BoundaryLayerOptions lo;
+    lo.kernel = d.layer_kernel;
+    lo.epsilon = d.epsilon;
+    lo.sigma = d.sigma;
+    std::vector<double> z(count);
+    for (std::size_t a = 0; a < count; ++a) z[a] = boundary_layer(lo, s[a]);
+    out.push_back(dense("layer", 1, std::move(z), DenseArray::Kind::Float32));
+  }
+  if (phase) {
+    const PhaseField pf = d.phase;
+    std::vector<double> v(count);
+    for (std::size_t a = 0; a < count; ++a) v[a] = phase_field(pf, d.epsilon, s[a]);
+    out.push_back(dense("phase", 1, std::move(v), DenseArray::Kind::Float32));
+  }
+  if (normal) out.push_back(dense("normal", 3, std::move(n), DenseArray::Kind::Float32));
+  if (closest) out.push_back(dense("closest_point", 3, std::move(p)));
+  if (region) out.push_back(dense("region", 1, std::move(r), DenseArray::Kind::Int32));
+  if (sdf) out.push_back(dense("sdf", 1, std::move(s)));
+  return out;
+}
+
+/// A per-point field scattered onto the grid, NaN at nodes that are not points.
+std::vector<double> scatter(const System& sys, const std::vector<double>& values, const std::vector<char>* only) {
+  std::vector<double> out(static_cast<std::size_t>(sys.points.nodes.grid.node_count()), std::numeric_limits<double>::quiet_NaN());
+  for (std::size_t a = 0; a < sys.size(); ++a)
+    if (only == nullptr || (*only)[a]) out[static_cast<std::size_t>(sys.points.nodes.nodes[a])] = values[a];
+  return out;
+}
+
+}  // namespace nlgeo::app
