@@ -43,11 +43,6 @@ struct ExactDistance::Impl {
   std::vector<Vec3> vertex_normal;
   std::unordered_map<std::uint64_t, Vec3> edge_normal;
 
-  static std::uint64_t edge_key(int a, int b) {
-    const auto lo = static_cast<std::uint64_t>(std::min(a, b)), hi = static_cast<std::uint64_t>(std::max(a, b));
-    return (lo << 32) | hi;
-  }
-
   void build_pseudonormals() {
     face_normal.resize(mesh.triangles.size());
     vertex_normal.assign(mesh.vertices.size(), Vec3{0.0, 0.0, 0.0});
@@ -146,7 +141,7 @@ bool ExactDistance::inside_closed(const Vec3& x, int triangle) const {
     normal = m.vertex_normal[static_cast<std::size_t>(tri[static_cast<std::size_t>(feature - 1)])];
   } else if (feature >= 4) {
     const std::size_t k = static_cast<std::size_t>(feature - 4);  // edge (k, k+1)
-    const auto it = m.edge_normal.find(Impl::edge_key(tri[k], tri[(k + 1) % 3]));
+    const auto it = m.edge_normal.find(edge_key(tri[k], tri[(k + 1) % 3]));
     if (it != m.edge_normal.end()) normal = it->second;
   }
   return dot(x - q, normal) < 0.0;

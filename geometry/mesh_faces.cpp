@@ -19,27 +19,6 @@ int find_root(std::vector<int>& parent, int a) {
   return a;
 }
 
-// The point of triangle (a, b, c) closest to x (Ericson, Real-Time Collision Detection, 5.1.5).
-Vec3 closest_on_triangle(const Vec3& x, const Vec3& a, const Vec3& b, const Vec3& c) {
-  const Vec3 ab = b - a, ac = c - a, ax = x - a;
-  const double d1 = dot(ab, ax), d2 = dot(ac, ax);
-  if (d1 <= 0.0 && d2 <= 0.0) return a;
-  const Vec3 bx = x - b;
-  const double d3 = dot(ab, bx), d4 = dot(ac, bx);
-  if (d3 >= 0.0 && d4 <= d3) return b;
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) return a + (d1 / (d1 - d3)) * ab;
-  const Vec3 cx = x - c;
-  const double d5 = dot(ab, cx), d6 = dot(ac, cx);
-  if (d6 >= 0.0 && d5 <= d6) return c;
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) return a + (d2 / (d2 - d6)) * ac;
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0.0 && d4 - d3 >= 0.0 && d5 - d6 >= 0.0) return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
-  const double denominator = 1.0 / (va + vb + vc);
-  return a + (vb * denominator) * ab + (vc * denominator) * ac;
-}
-
 }  // namespace
 
 int crease_patches(const TriangleMesh& mesh, double crease_degrees, std::vector<int>& patch_of_triangle) {
@@ -54,16 +33,7 @@ int crease_patches(const TriangleMesh& mesh, double crease_degrees, std::vector<
     usable[t] = 1;
   }
   // Edge → the triangles using it; an edge of exactly two usable triangles may join them.
-  std::unordered_map<std::uint64_t, std::vector<int>> users;
-  for (std::size_t t = 0; t < count; ++t) {
-    if (!usable[t]) continue;
-    const auto& tri = mesh.triangles[t];
-    for (int k = 0; k < 3; ++k) {
-      const auto lo = static_cast<std::uint64_t>(std::min(tri[static_cast<std::size_t>(k)], tri[static_cast<std::size_t>((k + 1) % 3)]));
-      const auto hi = static_cast<std::uint64_t>(std::max(tri[static_cast<std::size_t>(k)], tri[static_cast<std::size_t>((k + 1) % 3)]));
-      users[(lo << 32) | hi].push_back(static_cast<int>(t));
-    }
-  }
+  const auto users = edge_triangles(mesh, [&](int t) { return usable[static_cast<std::size_t>(t)] != 0; });
   std::vector<int> parent(count);
   std::iota(parent.begin(), parent.end(), 0);
   const double smooth = std::cos(crease_degrees * std::numbers::pi / 180.0);
@@ -97,8 +67,9 @@ MeshFaces::MeshFaces(const TriangleMesh& mesh, const ExactDistance& exact, const
 
 FaceSample MeshFaces::sample(int triangle, const Vec3& x) const {
   const auto& tri = mesh_.triangles[static_cast<std::size_t>(triangle)];
-  const Vec3 p = closest_on_triangle(x, mesh_.vertices[static_cast<std::size_t>(tri[0])], mesh_.vertices[static_cast<std::size_t>(tri[1])],
-                                     mesh_.vertices[static_cast<std::size_t>(tri[2])]);
+  Vec3 p;
+  point_triangle_squared_distance(x, mesh_.vertices[static_cast<std::size_t>(tri[0])], mesh_.vertices[static_cast<std::size_t>(tri[1])],
+                                  mesh_.vertices[static_cast<std::size_t>(tri[2])], &p);
   FaceSample f;
   f.region = mesh_.triangle_region.empty() ? 0 : mesh_.triangle_region[static_cast<std::size_t>(triangle)];
   if (smooth_ != nullptr) {

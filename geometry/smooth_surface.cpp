@@ -20,11 +20,6 @@ namespace nlgeo {
 
 namespace {
 
-std::uint64_t edge_key(int a, int b) {
-  const auto lo = static_cast<std::uint64_t>(std::min(a, b)), hi = static_cast<std::uint64_t>(std::max(a, b));
-  return (lo << 32) | hi;
-}
-
 // One patch: p(u, v) = w0 p0 + w1 p1 + w2 p2 + w0 w1 d01 + w1 w2 d12 + w2 w0 d20 with
 // (w0, w1, w2) = (1 − u − v, u, v); its second derivatives are constant.
 struct Patch {
@@ -295,9 +290,7 @@ struct EdgeBumps {
     for (int t = 0; t < static_cast<int>(mesh.triangles.size()); ++t)
       if (patch[static_cast<std::size_t>(t)] >= 0)
         for (int k = 0; k < 3; ++k) triangles_of[static_cast<std::size_t>(vertex(t, k))].push_back(t);
-    for (int t = 0; t < static_cast<int>(mesh.triangles.size()); ++t)
-      if (patch[static_cast<std::size_t>(t)] >= 0)
-        for (int k = 0; k < 3; ++k) users[edge_key(vertex(t, k), vertex(t, k + 1))].push_back(t);
+    users = edge_triangles(mesh, [&](int t) { return patch[static_cast<std::size_t>(t)] >= 0; });
     find_sectors();
     for (int t = 0; t < static_cast<int>(mesh.triangles.size()); ++t) {  // in triangle order: deterministic sums
       if (patch[static_cast<std::size_t>(t)] < 0) continue;

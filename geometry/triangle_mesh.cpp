@@ -89,6 +89,16 @@ TriangleMesh weld_identical_vertices(const TriangleMesh& mesh) {
   return out;
 }
 
+std::unordered_map<std::uint64_t, std::vector<int>> edge_triangles(const TriangleMesh& mesh, const std::function<bool(int)>& keep) {
+  std::unordered_map<std::uint64_t, std::vector<int>> users;
+  for (int t = 0; t < static_cast<int>(mesh.triangles.size()); ++t) {
+    if (keep && !keep(t)) continue;
+    const auto& tri = mesh.triangles[static_cast<std::size_t>(t)];
+    for (std::size_t k = 0; k < 3; ++k) users[edge_key(tri[k], tri[(k + 1) % 3])].push_back(t);
+  }
+  return users;
+}
+
 double point_triangle_squared_distance(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c, Vec3* closest, int* feature) {
   int f = 0;
   const Vec3 ab = b - a, ac = c - a, ap = p - a;

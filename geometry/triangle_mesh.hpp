@@ -1,8 +1,12 @@
 // The plain triangle-mesh value type every geometry stage works on.
 #pragma once
 
+#include <algorithm>
 #include <array>
+#include <cstdint>
+#include <functional>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "geometry/vec3.hpp"
@@ -54,6 +58,17 @@ double signed_volume(const TriangleMesh& mesh);
 /// Merges vertices with bit-identical coordinates (STL and split-normal exports store a copy per
 /// corner) and returns the welded mesh. Triangle order and regions are unchanged.
 TriangleMesh weld_identical_vertices(const TriangleMesh& mesh);
+
+/// The key of the undirected edge {a, b}: the same for (a, b) and (b, a).
+inline std::uint64_t edge_key(int a, int b) {
+  const auto lo = static_cast<std::uint64_t>(std::min(a, b)), hi = static_cast<std::uint64_t>(std::max(a, b));
+  return (lo << 32) | hi;
+}
+
+/// Edge (edge_key) → the triangles using it, in triangle order, for the triangles `keep` accepts
+/// (all when empty). Two per edge on a closed manifold mesh; one on a boundary; more where it is
+/// non-manifold.
+std::unordered_map<std::uint64_t, std::vector<int>> edge_triangles(const TriangleMesh& mesh, const std::function<bool(int)>& keep = {});
 
 /// Squared distance from x to triangle (a, b, c) and the closest point on it, by the exact
 /// region test of Ericson, "Real-Time Collision Detection", 5.1.5. Used as a brute-force oracle.

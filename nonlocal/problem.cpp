@@ -10,34 +10,15 @@
 
 #include "geometry/analytic_shapes.hpp"
 #include "geometry/errors.hpp"
+#include "geometry/named_enum.hpp"
 #include "nonlocal/consistent_layer.hpp"
 #include "nonlocal/system_builder.hpp"
 
 namespace nlgeo {
 
-namespace {
-
-template <class E>
-E parse_named(const std::string& name, std::initializer_list<std::pair<const char*, E>> names, const char* what) {
-  std::string valid;
-  for (const auto& [n, e] : names) {
-    if (name == n) return e;
-    valid += valid.empty() ? "" : ", ";
-    valid += n;
-  }
-  throw ParameterError("unknown " + std::string(what) + " '" + name + "'; valid: " + valid);
-}
-
-}  // namespace
-
 Formulation parse_formulation(const std::string& name) {
-  return parse_named<Formulation>(name,
-                                  {{"vc-local", Formulation::vc_local},
-                                   {"vc-nonlocal", Formulation::vc_nonlocal},
-                                   {"ddm", Formulation::ddm},
-                                   {"csr-sph", Formulation::csr_sph},
-                                   {"sph", Formulation::sph}},
-                                  "formulation");
+  return parse_named_enum(name, {Formulation::vc_local, Formulation::vc_nonlocal, Formulation::ddm, Formulation::csr_sph, Formulation::sph},
+                          "formulation");
 }
 
 std::string to_string(Formulation formulation) {
@@ -57,7 +38,7 @@ std::string to_string(Formulation formulation) {
 }
 
 LayerChoice parse_layer_choice(const std::string& name) {
-  return parse_named<LayerChoice>(name, {{"kernel", LayerChoice::kernel}, {"consistent", LayerChoice::consistent}}, "layer");
+  return parse_named_enum(name, {LayerChoice::consistent, LayerChoice::kernel}, "layer");
 }
 
 std::string to_string(LayerChoice choice) { return choice == LayerChoice::kernel ? "kernel" : "consistent"; }
