@@ -27,10 +27,11 @@ add_executable(nlgeo
   cmd_sdf.cpp
   cmd_bench.cpp
   bench_solve.cpp
+  bench_accuracy.cpp
   cmd_verify.cpp
   cmd_solve.cpp
 )
 target_link_libraries(nlgeo PRIVATE nlgeo_app nlgeo_geometry nlgeo_nonlocal nlgeo_warnings CLI11::CLI11
                                     nlohmann_json::nlohmann_json TBB::tbb)
 nlgeo_cxx(nlgeo)
-target_compile_definitions(nlgeo PRIVATE NLGEO_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+target_compile_definitions(nlgeo PRIVATE NLGEO_DATA_DIR="${PROJECT_SOURCE_DIR}/data" NLGEO_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts")

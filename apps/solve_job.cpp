@@ -722,7 +722,9 @@ void SolveRun::measure_errors() {
         "volume-weighted over the points inside the domain" +
         std::string(
             sys_->pure_neumann ? "; pure Neumann data fix u up to a constant: errors are modulo the shift that makes the means agree" : "");
-    report_["errors"] = {{"l1", e.l1}, {"l2", e.l2}, {"linf", e.linf}, {"shift", shift_}, {"points", e.points}, {"note", note}};
+    report_["errors"] = {
+        {"l1", e.l1},      {"l2", e.l2},         {"linf", e.linf}, {"l2_relative", e.l2_relative}, {"exact_l2", e.exact_l2},
+        {"shift", shift_}, {"points", e.points}, {"note", note}};
     // Where the error lives: no Γ within δ, one face, an edge, a corner (faces are known for shapes).
     const ErrorByLocation where = error_by_location(*sys_, u_, exact_at, shift_);
     nlohmann::json by_location = nlohmann::json::object();

@@ -573,19 +573,22 @@ ErrorNorms error_norms(const System& sys, const Vector& u, const std::function<d
                        double min_depth) {
   const std::size_t n = sys.size();
   const auto& v = sys.points.volume;
-  std::vector<double> e(n, 0.0);
+  std::vector<double> e(n, 0.0), star(n, 0.0);
   std::vector<char> use(n, 0);
   for_each(n, [&](std::size_t a) {
     if (!sys.inside[a] || -sys.s[a] < min_depth) return;
     use[a] = 1;
-    e[a] = u[a] - exact(sys.points.nodes.position(a)) - shift;
+    star[a] = exact(sys.points.nodes.position(a));
+    e[a] = u[a] - star[a] - shift;
   });
   ErrorNorms out;
+  out.exact_l2 = std::sqrt(sum(n, [&](std::size_t a) { return use[a] ? v[a] * star[a] * star[a] : 0.0; }));
   out.shift = shift;
   out.l1 = sum(n, [&](std::size_t a) { return use[a] ? v[a] * std::abs(e[a]) : 0.0; });
   out.l2 = std::sqrt(sum(n, [&](std::size_t a) { return use[a] ? v[a] * e[a] * e[a] : 0.0; }));
   out.linf = max_of(n, [&](std::size_t a) { return use[a] ? std::abs(e[a]) : 0.0; });
   for (std::size_t a = 0; a < n; ++a) out.points += use[a];
+  out.l2_relative = out.exact_l2 > 0.0 ? out.l2 / out.exact_l2 : 0.0;
   return out;
 }
 

@@ -152,6 +152,8 @@ Diagnostics diagnose(const System& system, const std::vector<double>& u, double 
 /// e = u − u* − shift.
 struct ErrorNorms {
   double l1 = 0.0, l2 = 0.0, linf = 0.0;
+  /// (∫u*²)^½ over the same points, and l2 / exact_l2 (0 when u* vanishes there).
+  double exact_l2 = 0.0, l2_relative = 0.0;
   double shift = 0.0;
   std::size_t points = 0;
 };
