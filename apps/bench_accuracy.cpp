@@ -351,6 +351,33 @@ void write_time_to_error(const std::vector<Record>& records, const fs::path& fil
   out.commit();
 }
 
+/// nlgeo's default (vc-local, δ = 3h) against each peer: the ratio of their times to each error.
+void print_peer_ratios(const std::vector<Record>& records) {
+  const auto all = sweeps(records);
+  bool header = false;
+  for (const auto& [key, sweep] : all) {
+    const std::string case_name = key.substr(0, key.find(' '));
+    const auto ours = all.find(case_name + " vc-local d/h=3");
+    if (key.find(" fem-p") == std::string::npos || ours == all.end()) continue;
+    if (!header) {
+      std::printf("\ntime-to-error ratio, nlgeo (vc-local, delta = 3h) / the finite-element peer (wall; < 1: nlgeo is faster):\n");
+      std::printf("%-20s", "");
+      for (double t : kTargets) std::printf(" %9.0e", t);
+      std::printf("\n");
+      header = true;
+    }
+    std::printf("%-20s", key.c_str());
+    for (double t : kTargets) {
+      const double a = time_to(ours->second, t, true), b = time_to(sweep, t, true);
+      if (a > 0.0 && b > 0.0)
+        std::printf(" %9.3g", a / b);
+      else
+        std::printf(" %9s", "-");
+    }
+    std::printf("\n");
+  }
+}
+
 void write_records(const std::vector<Record>& records, const fs::path& dir) {
   AtomicFile csv(dir / "accuracy.csv");
   csv.stream() << "case,method,formulation,delta_over_h,h,threads,scaling,ok,points,nonzeros,bytes_per_point,iterations,compute_seconds,"
@@ -396,14 +423,45 @@ void write_records(const std::vector<Record>& records, const fs::path& dir) {
 }
 
 void print_record(const Record& r) {
+  const std::string ratio = r.ratio > 0.0 ? "d/h=" + format_number(r.ratio) : "";
   if (!r.ok) {
-    std::printf("  %-9s %-26s d/h=%-3g h=%-9.4g FAILED: %s\n", r.case_name.c_str(), r.method.c_str(), r.ratio, r.h, r.message.c_str());
+    std::printf("  %-9s %-26s %-7s h=%-9.4g FAILED: %s\n", r.case_name.c_str(), r.method.c_str(), ratio.c_str(), r.h, r.message.c_str());
     return;
   }
-  std::printf("  %-9s %-26s d/h=%-3g h=%-9.4g %9.0f pts %5.0f it  rel L2 %9.3e  flux err %9.2e  %7.2f s (%6.2f compute) %7.0f MB\n",
-              r.case_name.c_str(), r.method.c_str(), r.ratio, r.h, r.points, r.iterations, r.l2_relative, r.flux_error, r.wall, r.compute,
-              r.peak_rss_kb / 1024.0);
+  std::printf("  %-9s %-26s %-7s h=%-9.4g %9.0f pts %5.0f it  rel L2 %9.3e  flux err %9.2e  %7.2f s (%6.2f compute) %7.0f MB\n",
+              r.case_name.c_str(), r.method.c_str(), ratio.c_str(), r.h, r.points, r.iterations, r.l2_relative, r.flux_error, r.wall,
+              r.compute, r.peak_rss_kb / 1024.0);
   std::fflush(stdout);
+}
+
+/// What each route delivers on the bundled dirty meshes: nlgeo solves a cooling problem and says
+/// what it repaired or worked around; the peer's mesher refuses (or not) with its message.
+void dirty_meshes(const AccuracyBenchOptions& o) {
+  std::printf("\ndirty meshes (a cooling problem: source 1, Robin alpha = 1 to 0): what each route delivers\n");
+  for (const char* file : {"sphereWithHole.stl", "Spider_binary.stl", "moebius.obj"}) {
+    const fs::path dir = fs::path(o.out) / "runs" / (std::string("dirty-") + file);
+    fs::create_directories(dir);
+    const double h = bounding_box(load_mesh(mesh_dir() + file)).diagonal() / 60.0;
+    std::ofstream(dir / "scene.toml") << "[geometry]\nmesh = \"" << mesh_dir() << file << "\"\n\n[discretization]\nh = " << format_number(h)
+                                      << "\n\n[problem]\nsource = 1\n\n[[problem.boundary]]\ntype = \"robin\"\nalpha = 1\n";
+    const ChildResult ours = run_child({o.nlgeo, "solve", (dir / "scene.toml").string(), "--out", (dir / "out").string(), "--quiet"},
+                                       dir / "nlgeo.txt", o.timeout_seconds);
+    std::string said = ours.exit_code == 0 ? "solved" : "exit " + std::to_string(ours.exit_code) + ": " + last_line(dir / "nlgeo.txt");
+    if (ours.exit_code == 0) {
+      std::ifstream in(dir / "out" / "report.json");
+      const json report = json::parse(in);
+      said += " (" + format_number(report.value("points", 0.0)) + " points, " + std::to_string(report["warnings"].size()) + " warnings";
+      said += report["warnings"].empty() ? ")" : ": " + report["warnings"][0].get<std::string>().substr(0, 100) + "...)";
+    }
+    const ChildResult peer = run_child(
+        {"/usr/bin/python3", o.peer_script, "--mesh", mesh_dir() + file, "--h", format_number(h), "--json", (dir / "peer.json").string()},
+        dir / "peer.txt", o.timeout_seconds);
+    json pj;
+    if (std::ifstream in(dir / "peer.json"); in) pj = json::parse(in, nullptr, false);
+    const std::string fem = peer.exit_code == 0 ? "solved" : pj.is_object() ? pj.value("error", std::string("failed")) : "failed";
+    std::printf("  %-20s nlgeo: %s\n  %-20s FEM:   %s\n", file, said.c_str(), "", fem.c_str());
+    fs::remove_all(dir / "out");
+  }
 }
 
 void plot(const AccuracyBenchOptions& o) {
@@ -467,6 +525,8 @@ int bench_accuracy(const AccuracyBenchOptions& given) {
   }
   write_records(records, o.out);
   write_time_to_error(records, fs::path(o.out) / "time_to_error.csv");
+  print_peer_ratios(records);
+  if (o.peer) dirty_meshes(o);
   std::printf("\nwrote %s/accuracy.csv, accuracy.json, time_to_error.csv\n", o.out.c_str());
   plot(o);
   const bool any = std::any_of(records.begin(), records.end(), [](const Record& r) { return r.ok; });

@@ -501,7 +501,9 @@ void SolveRun::log_system(const System& sys) {
             {"faces", domain_.field->face_count()},
             {"face_terms", sys.face_terms.size()},
             {"edge_points", edge_points},
-            {"corner_points", corner_points}});
+            {"corner_points", corner_points},
+            {"negative_robin_points", sys.negative_layer_points},
+            {"negative_robin_weight", sys.negative_layer_weight}});
   // The layer carries the boundary data into the volume: if it does not sum to the surface's area
   // (a wide kernel layer on a curved part without the Jacobian), every flux is off by it.
   const std::string hint = disc_.layer == LayerChoice::kernel

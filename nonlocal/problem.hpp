@@ -221,6 +221,10 @@ struct System {
   std::vector<FaceTerm> face_terms;
   /// Σ_i V_i ζ^b_i over the free points, face terms included (≈ |Γ| of the Neumann/Robin part).
   double layer_sum = 0.0;
+  /// Robin and nonlinear rows whose layer weight came out negative (Γ unresolved by δ: walls
+  /// thinner than the horizon, slivers): their count and Σ V |ζ|, before they were set to 0.
+  std::size_t negative_layer_points = 0;
+  double negative_layer_weight = 0.0;
   /// Depth of the deepest point (the part's inradius on the grid).
   double max_depth = 0.0;
 

@@ -3,6 +3,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -10,6 +11,27 @@
 namespace nlgeo {
 
 namespace {
+
+/// The extreme eigenvalues of CG's Lanczos tridiagonal T (T_00 = 1/α_0, T_kk = 1/α_k +
+/// β_{k−1}/α_{k−1}, T_{k,k+1} = √β_k / α_k): Ritz values of the preconditioned operator.
+SpectrumEstimate lanczos_extremes(const std::vector<double>& alpha, const std::vector<double>& beta) {
+  SpectrumEstimate out;
+  const auto m = static_cast<Eigen::Index>(alpha.size());
+  if (m == 0) return out;
+  Eigen::VectorXd diagonal(m), off(std::max<Eigen::Index>(m - 1, 0));
+  for (Eigen::Index k = 0; k < m; ++k) {
+    const auto j = static_cast<std::size_t>(k);
+    diagonal[k] = 1.0 / alpha[j] + (k > 0 ? beta[j - 1] / alpha[j - 1] : 0.0);
+    if (k + 1 < m) off[k] = std::sqrt(beta[j]) / alpha[j];
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> solver;
+  solver.computeFromTridiagonal(diagonal, off, Eigen::EigenvaluesOnly);
+  out.lambda_min = solver.eigenvalues()[0];
+  out.lambda_max = solver.eigenvalues()[m - 1];
+  out.condition = out.lambda_min > 0.0 ? out.lambda_max / out.lambda_min : std::numeric_limits<double>::infinity();
+  out.ritz_values = static_cast<int>(m);
+  return out;
+}
 
 /// One CG iteration reported: the fraction is the share of the decades from 1 to the tolerance
 /// that the relative residual has come down.
@@ -65,11 +87,17 @@ Flux flux_of(const BoundaryCondition& bc, const Vec3& p, const Vec3& n, double k
     case BoundaryKind::flux:
       return {bc.flux(p, n, t), 0.0};
     case BoundaryKind::robin: {
-      // u(p) = u + depth g/κ with g = −α (u(p) − u∞): g = −α (u − u∞) / (1 + α depth / κ).
-      const double ae = bc.alpha / (1.0 + bc.alpha * depth / k);
+      // u(p) = u + depth g/κ with g = −α (u(p) − u∞): g = −α (u − u∞) / (1 + α depth / κ). A point
+      // outside Γ (depth < 0: a cut cell, a face seen from beyond its edge) extrapolates outwards;
+      // where α |depth| / κ nears 1 that is meaningless and flips the sign of the Robin term
+      // (an indefinite system), so the extrapolation stops at half of it: α |depth| / κ ≤ ½.
+      const double ae = bc.alpha / (1.0 + bc.alpha * std::max(depth, -0.5 * k / bc.alpha) / k);
       return {-ae * (u - bc.ambient(p, n, t)), -ae};
     }
     case BoundaryKind::nonlinear: {
+      // As for Robin: the outward extrapolation stops where |depth g'(u)| / κ reaches ½.
+      const double slope = std::abs(bc.nonlinear_derivative(p, n, u));
+      if (depth < 0.0 && slope > 0.0) depth = std::max(depth, -0.5 * k / slope);
       double up = u;
       for (int it = 0; it < 50 && depth != 0.0; ++it) {  // up − u − depth g(up)/κ = 0
         const double r = up - u - depth * bc.nonlinear(p, n, up) / k;
@@ -186,7 +214,24 @@ struct CgResult {
   int iterations = 0;
   double residual = 0.0;
   bool converged = false;
+  /// p·Mp ≤ 0 met: M is not positive definite on the Krylov space (not a slow convergence).
+  bool breakdown = false;
+  /// CG's step lengths α_k and β_k: the Lanczos tridiagonal of the preconditioned operator.
+  std::vector<double> alpha, beta;
 };
+
+/// The error for a CG breakdown: the system is not positive definite. With the consistent layer
+/// that happens where the geometry is not resolved by δ (walls thinner than the horizon): rows
+/// whose layer weight is negative make a Robin condition pull the wrong way.
+ConvergenceError indefinite_system(const System& sys, const CgResult& cg) {
+  std::string why =
+      "the discrete system is not positive definite (conjugate gradients broke down at iteration " + std::to_string(cg.iterations) + ")";
+  if (sys.negative_layer_points > 0 && sys.layer_sum > 0.0)
+    why += ": " + std::to_string(sys.negative_layer_points) + " Robin boundary-layer weights are negative, summing to " +
+           format_number(100.0 * sys.negative_layer_weight / sys.layer_sum) +
+           "% of the layer, where the horizon delta does not resolve the part (walls thinner than delta, slivers, unresolved defects)";
+  return ConvergenceError(why + "; use a smaller h and delta (the thin-wall warning names the thinnest wall), or repair the mesh");
+}
 
 // Solves V (σ x + τ (−L x + D x)) = V b on the free points by Jacobi-preconditioned CG, starting
 // from x (fixed entries of x are ignored and returned as 0). `project` removes the constant mode
@@ -240,8 +285,12 @@ CgResult conjugate_gradients(const System& sys, double sigma, double tau, const 
   while (rnorm > options.tolerance * norm_b && it < max_it) {
     apply_m(p, q);
     const double pq = sum(n, [&](std::size_t a) { return p[a] * q[a]; });
-    if (!(pq > 0.0)) break;  // breakdown: M not positive on p (reported as non-convergence)
+    if (!(pq > 0.0)) {  // breakdown: M not positive on p
+      result.breakdown = true;
+      break;
+    }
     const double alpha = rz / pq;
+    result.alpha.push_back(alpha);
     for_each(n, [&](std::size_t a) {
       x[a] += alpha * p[a];
       r[a] -= alpha * q[a];
@@ -250,6 +299,7 @@ CgResult conjugate_gradients(const System& sys, double sigma, double tau, const 
     for_each(n, [&](std::size_t a) { z[a] = inv[a] * r[a]; });
     const double rz_new = sum(n, [&](std::size_t a) { return r[a] * z[a]; });
     const double beta = rz_new / rz;
+    result.beta.push_back(beta);
     rz = rz_new;
     for_each(n, [&](std::size_t a) { p[a] = z[a] + beta * p[a]; });
     rnorm = std::sqrt(sum(n, [&](std::size_t a) { return r[a] * r[a]; }));
@@ -343,8 +393,10 @@ Solution solve_steady(const System& sys, const SolverOptions& options, double t)
     const CgResult cg = conjugate_gradients(sys, 0.0, 1.0, lin.diag, b, x, options, sys.pure_neumann);
     sol.report.iterations = cg.iterations;
     sol.report.total_iterations += cg.iterations;
+    if (options.estimate_spectrum) sol.report.spectrum = lanczos_extremes(cg.alpha, cg.beta);
     sol.report.residual = cg.residual;
     sol.report.outer_iterations = outer;
+    if (!cg.converged && cg.breakdown) throw indefinite_system(sys, cg);
     if (!cg.converged) {
       throw ConvergenceError("conjugate gradients did not converge: relative residual " + format_number(cg.residual) + " after " +
                              std::to_string(cg.iterations) + " iterations (tolerance " + format_number(options.tolerance) +

@@ -52,6 +52,18 @@ struct SolverOptions {
   /// tolerance (CG's are roughly evenly spaced). An exception thrown from it propagates out of
   /// the solve (interruption). Optional.
   ProgressFn progress;
+  /// Estimate the preconditioned operator's extreme eigenvalues from CG's coefficients (a
+  /// tridiagonal eigenproblem of the iteration count's size after the solve).
+  bool estimate_spectrum = false;
+};
+
+/// Extreme eigenvalues of the Jacobi-preconditioned operator, estimated from CG's own coefficients
+/// (the Lanczos tridiagonal, at no extra operator applies): λ_max is accurate after a few
+/// iterations, λ_min once CG has converged; their ratio estimates the condition number.
+struct SpectrumEstimate {
+  double lambda_min = 0.0, lambda_max = 0.0, condition = 0.0;
+  /// Iterations the estimate comes from (0: none).
+  int ritz_values = 0;
 };
 
 struct SolveReport {
@@ -66,6 +78,8 @@ struct SolveReport {
   /// The solvability constant c of eq. (22b) subtracted from g̃ (0 unless pure Neumann).
   double neumann_c = 0.0;
   std::string method = "pcg-jacobi";
+  /// With SolverOptions::estimate_spectrum, from the last linear solve.
+  SpectrumEstimate spectrum;
 };
 
 struct Solution {

@@ -535,6 +535,10 @@ void SystemBuilder::finish_layer() {
       continue;
     }
     if (bc.kind == BoundaryKind::value) sys.layer[a] = 0.0;
+    if (sys.layer[a] < 0.0 && (bc.kind == BoundaryKind::robin || bc.kind == BoundaryKind::nonlinear)) {
+      ++sys.negative_layer_points;
+      sys.negative_layer_weight += sys.points.volume[a] * -sys.layer[a];
+    }
     if (sys.layer[a] == 0.0) continue;
     sys.layer_sum += sys.points.volume[a] * sys.layer[a];
     if (bc.kind == BoundaryKind::robin) sys.has_robin = true;

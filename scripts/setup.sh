@@ -4,6 +4,9 @@
 #   scripts/setup.sh test       install what is missing, build (Release, -Werror), run all tests
 #   scripts/setup.sh sanitize   the same tests under AddressSanitizer + UBSan (Debug-ish, -O1)
 #   scripts/setup.sh format     check that every C++ source is as the committed .clang-format lays it out
+#   scripts/setup.sh peer       also install the finite-element peer of `nlgeo bench accuracy --peer` (gmsh +
+#                               DOLFINx 0.5 with PETSc/hypre: 195 packages, 847 MB, about 2 minutes), build, and
+#                               run the peer once on the ball (which fills its JIT cache)
 #   scripts/setup.sh fuzz       build the libFuzzer targets with clang-14 (ASan + UBSan) in build-fuzz/ and
 #                               run each for NLGEO_FUZZ_SECONDS (default 60); fails on any finding
 # Idempotent: packages already installed are not touched, builds are incremental.
@@ -18,6 +21,7 @@ packages=(cmake g++ make libcgal-dev libgmp-dev libmpfr-dev libopenvdb-dev libbo
           python3-dev python3-pybind11 pybind11-dev python3-pytest)
 if [ "$mode" = fuzz ]; then packages+=(clang-14 libclang-rt-14-dev); fi
 if [ "$mode" = format ]; then packages=(clang-format); fi
+if [ "$mode" = peer ]; then packages+=(python3-dolfinx gmsh python3-gmsh); fi
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -50,6 +54,13 @@ case "$mode" in
     cmake --build build-asan -j "$jobs"
     ASAN_OPTIONS=detect_leaks=1 LSAN_OPTIONS="suppressions=$root/tests/lsan.supp" UBSAN_OPTIONS=print_stacktrace=1 \
       ctest --test-dir build-asan --output-on-failure -j "$jobs"
+    ;;
+  peer)
+    cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DNLGEO_BUILD_TESTS=OFF >/dev/null
+    cmake --build build --target nlgeo -j "$jobs"
+    /usr/bin/python3 scripts/peer_fem.py --shape ball --h 0.1 --degree 2 --json /tmp/nlgeo-peer-check.json >/dev/null
+    echo "setup: the peer works ($(/usr/bin/python3 -c 'import dolfinx; print("DOLFINx", dolfinx.__version__)')); run"
+    echo "       ./build/apps/nlgeo bench accuracy --peer"
     ;;
   format)
     # Debian's clang-format (14); fix a failure with: git ls-files '*.cpp' '*.hpp' | xargs clang-format -i

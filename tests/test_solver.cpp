@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
+#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <map>
 
@@ -231,6 +232,70 @@ TEST(Solver, ValueCollarFluxClosesTheSteadyBalance) {
   EXPECT_NEAR(collar, -dg.source_total, 1e-9 * std::abs(dg.source_total));
   EXPECT_NEAR(dg.balance, 0.0, 1e-9 * std::abs(dg.source_total));
   for (double q : dg.region_flux) EXPECT_EQ(q, 0.0) << "no layer carries a flux with fixed values only";
+}
+
+TEST(Solver, SpectrumFromCgCoefficientsMatchesTheDenseEigenvalues) {
+  // The Lanczos tridiagonal of CG's α, β has the preconditioned operator's extreme eigenvalues as
+  // Ritz values: against P^{-1/2} M P^{-1/2}, M = V(−L + D), P = diag(M), from a dense solver.
+  const auto ball = make_ball({0, 0, 0}, 0.5);
+  ProblemSpec spec = disc_spec(1.0 / 10);
+  spec.horizon = 2.0 / 10;                  // δ = 2h: a small dense problem (about 600 points)
+  spec.reconstruct_boundary_value = false;  // D = α ζ exactly
+  spec.boundary = {robin_for_u_star(*ball, 1.0)};
+  // A source that excites every mode: the Krylov space of smooth, odd data misses the even ones
+  // (u*'s Robin data and source integrate to 0 on the ball, so the lowest, near-constant mode).
+  spec.source = [](const Vec3& x, double) {
+    const double v = std::sin(12.9898 * x[0] + 78.233 * x[1] + 37.719 * x[2]) * 43758.5453;
+    return v - std::floor(v);
+  };
+  const System sys = build_system(analytic_domain(*ball), spec);
+  SolverOptions so;
+  so.tolerance = 1e-13;
+  so.estimate_spectrum = true;
+  const SpectrumEstimate est = solve_steady(sys, so).report.spectrum;
+  const auto n = static_cast<Eigen::Index>(sys.size());
+  const Eigen::MatrixXd a = Eigen::MatrixXd(sys.op->assemble());
+  Eigen::MatrixXd m(n, n);
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (Eigen::Index j = 0; j < n; ++j) {
+      const auto k = static_cast<std::size_t>(i);
+      m(i, j) = sys.points.volume[k] * (-a(i, j) + (i == j ? sys.layer[k] : 0.0));
+    }
+  Eigen::VectorXd scale = m.diagonal().cwiseSqrt().cwiseInverse();
+  const Eigen::MatrixXd pmp = scale.asDiagonal() * (0.5 * (m + m.transpose())) * scale.asDiagonal();
+  const Eigen::VectorXd exact = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(pmp, Eigen::EigenvaluesOnly).eigenvalues();
+  ASSERT_LT((m - m.transpose()).norm(), 1e-12 * m.norm()) << "V(−L + D) should be symmetric";
+  EXPECT_GT(est.ritz_values, 10);
+  EXPECT_NEAR(est.lambda_max, exact[n - 1], 1e-8 * exact[n - 1]);
+  EXPECT_NEAR(est.lambda_min, exact[0], 1e-6 * exact[0]);
+  EXPECT_NEAR(est.condition, exact[n - 1] / exact[0], 1e-6 * exact[n - 1] / exact[0]);
+}
+
+TEST(Solver, StiffRobinStaysDefiniteAndConverges) {
+  // A large heat-transfer coefficient α: cut-cell points outside Γ extrapolate u(p) outwards by
+  // their depth, and with α |depth| / κ > 1 that flipped the sign of their Robin term (CG broke
+  // down from α ≈ 30 at h = 1/25). Limited to α |depth| / κ ≤ ½, the solve converges; the
+  // limited rows lose the reconstruction's order where α h ≫ κ (measured: orders 1.34 at α = 100
+  // and 0.5 at 10⁴ from h = 1/16 to 1/24, errors 3.3e-4 and 6.2e-4 against 7.6e-4 at α = 1).
+  const auto ball = make_ball({0, 0, 0}, 0.5);
+  for (double alpha : {100.0, 1e4}) {
+    std::vector<double> error;
+    for (double h : {1.0 / 16, 1.0 / 24}) {
+      ProblemSpec spec = disc_spec(h);
+      BoundaryCondition bc = robin_for_u_star(*ball, alpha);
+      spec.boundary = {bc};
+      const System sys = build_system(analytic_domain(*ball), spec);
+      const Solution sol = solve_steady(sys);
+      ASSERT_TRUE(sol.report.converged) << "alpha " << alpha;
+      error.push_back(l2_error(sys, sol.u));
+    }
+    const double order = std::log(error[0] / error[1]) / std::log(1.5);
+    if (alpha <= 100.0) {
+      EXPECT_GT(order, 1.2) << "alpha " << alpha << ": " << error[0] << " → " << error[1];
+    }
+    EXPECT_GT(order, 0.3) << "alpha " << alpha << ": " << error[0] << " → " << error[1];
+    EXPECT_LT(error[1], 1e-3) << "alpha " << alpha;
+  }
 }
 
 TEST(Solver, EveryFormulationSolvesTheDiscRobinProblem) {
