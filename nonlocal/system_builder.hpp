@@ -15,7 +15,8 @@
 namespace nlgeo {
 
 /// Builds a System stage by stage; each stage must run once, in the order declared. `system()`
-/// shows the state so far. Domain and spec must outlive the builder.
+/// shows the state so far. The builder keeps copies of the domain and the spec; the distance
+/// field the domain points to must outlive it.
 class SystemBuilder {
  public:
   /// @throw ParameterError for the spec's problems build_system lists (h, δ, boundary data).
@@ -66,8 +67,8 @@ class SystemBuilder {
   void kernel_layer();
   void finish_layer();
 
-  const Domain& domain;
-  const ProblemSpec& spec;
+  const Domain domain;
+  const ProblemSpec spec;
   const ProgressFn progress;
   const int d;
   const double h, delta;
