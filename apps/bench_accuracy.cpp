@@ -114,6 +114,8 @@ struct ChildResult {
 };
 
 ChildResult run_child(const std::vector<std::string>& argv, const fs::path& log, double timeout) {
+  std::fflush(stdout);  // or the child inherits the unwritten buffer and writes it again
+  std::fflush(stderr);
   const auto t0 = Clock::now();
   const pid_t pid = ::fork();
   if (pid < 0) throw OutputError("bench accuracy: cannot start a run (fork failed)");

@@ -28,8 +28,12 @@ def accuracy_plot(rows, out):
         key = (r["case"], r["method"] + ("" if r["method"].startswith("fem") else " δ/h=" + r["delta_over_h"]))
         sweeps[key].append((float(r["wall_seconds"]), float(r["l2_relative"]), float(r["h"])))
     cases = sorted({c for c, _ in sweeps})
-    fig, axes = plt.subplots(1, len(cases), figsize=(5.5 * len(cases), 4.8), squeeze=False)
-    for ax, case in zip(axes[0], cases):
+    columns = min(3, len(cases))
+    rows_of_panels = (len(cases) + columns - 1) // columns
+    fig, axes = plt.subplots(rows_of_panels, columns, figsize=(5.5 * columns, 4.6 * rows_of_panels), squeeze=False)
+    for ax in axes.flat[len(cases):]:
+        ax.axis("off")
+    for ax, case in zip(axes.flat, cases):
         for (c, label), points in sorted(sweeps.items()):
             if c != case or not points:
                 continue
@@ -42,7 +46,7 @@ def accuracy_plot(rows, out):
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=6)
     fig.tight_layout()
-    fig.savefig(out, dpi=130)
+    fig.savefig(out, dpi=90)
 
 
 def scaling_plot(rows, out):
@@ -62,7 +66,7 @@ def scaling_plot(rows, out):
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()
     fig.tight_layout()
-    fig.savefig(out, dpi=130)
+    fig.savefig(out, dpi=90)
     return True
 
 
