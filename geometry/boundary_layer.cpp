@@ -36,29 +36,11 @@ LayerKernel parse_layer_kernel(const std::string& name) {
   throw ParameterError("unknown boundary-layer kernel '" + name + "'; use constant, smooth, linear, ddm-clamp or ddm-tanh");
 }
 
-std::string to_string(LayerKernel kernel) {
-  switch (kernel) {
-    case LayerKernel::constant:
-      return "constant";
-    case LayerKernel::smooth:
-      return "smooth";
-    case LayerKernel::linear:
-      return "linear";
-    case LayerKernel::ddm_clamp:
-      return "ddm-clamp";
-    case LayerKernel::ddm_tanh:
-      return "ddm-tanh";
-  }
-  return "?";
-}
-
 PhaseField parse_phase_field(const std::string& name) {
   if (name == "clamp") return PhaseField::clamp;
   if (name == "tanh") return PhaseField::tanh;
   throw ParameterError("unknown phase field '" + name + "'; use clamp or tanh");
 }
-
-std::string to_string(PhaseField phase) { return phase == PhaseField::clamp ? "clamp" : "tanh"; }
 
 double layer_support(const BoundaryLayerOptions& options) {
   switch (options.kernel) {

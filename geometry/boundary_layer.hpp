@@ -35,10 +35,24 @@ enum class PhaseField {
 
 /// Parses "constant" | "smooth" | "linear" | "ddm-clamp" | "ddm-tanh". @throw ParameterError otherwise.
 LayerKernel parse_layer_kernel(const std::string& name);
-std::string to_string(LayerKernel kernel);
+inline std::string to_string(LayerKernel kernel) {
+  switch (kernel) {
+    case LayerKernel::constant:
+      return "constant";
+    case LayerKernel::smooth:
+      return "smooth";
+    case LayerKernel::linear:
+      return "linear";
+    case LayerKernel::ddm_clamp:
+      return "ddm-clamp";
+    case LayerKernel::ddm_tanh:
+      return "ddm-tanh";
+  }
+  return "?";
+}
 /// Parses "clamp" | "tanh". @throw ParameterError otherwise.
 PhaseField parse_phase_field(const std::string& name);
-std::string to_string(PhaseField phase);
+inline std::string to_string(PhaseField phase) { return phase == PhaseField::clamp ? "clamp" : "tanh"; }
 
 /// Layer parameters.
 struct BoundaryLayerOptions {

@@ -16,22 +16,8 @@
 
 namespace nlgeo {
 
-std::string to_string(DistanceBackend backend) { return backend == DistanceBackend::exact ? "exact" : "vdb"; }
-
 DistanceBackend parse_distance_backend(const std::string& name) {
   return parse_named_enum(name, {DistanceBackend::exact, DistanceBackend::vdb}, "distance backend");
-}
-
-std::string to_string(SignSource sign) {
-  switch (sign) {
-    case SignSource::automatic:
-      return "auto";
-    case SignSource::vdb:
-      return "vdb";
-    case SignSource::winding:
-      return "winding";
-  }
-  return "?";
 }
 
 SignSource parse_sign_source(const std::string& name) {

@@ -37,10 +37,20 @@ enum class SignSource {
 };
 
 /// "exact" | "vdb", and back. @throw ParameterError for another name.
-std::string to_string(DistanceBackend backend);
+inline std::string to_string(DistanceBackend backend) { return backend == DistanceBackend::exact ? "exact" : "vdb"; }
 DistanceBackend parse_distance_backend(const std::string& name);
 /// "auto" | "vdb" | "winding", and back. @throw ParameterError for another name.
-std::string to_string(SignSource sign);
+inline std::string to_string(SignSource sign) {
+  switch (sign) {
+    case SignSource::automatic:
+      return "auto";
+    case SignSource::vdb:
+      return "vdb";
+    case SignSource::winding:
+      return "winding";
+  }
+  return "?";
+}
 SignSource parse_sign_source(const std::string& name);
 
 /// Options of build_distance_band.

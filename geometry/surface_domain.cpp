@@ -6,23 +6,9 @@
 
 namespace nlgeo {
 
-std::string to_string(SurfaceChoice choice) {
-  switch (choice) {
-    case SurfaceChoice::automatic:
-      return "auto";
-    case SurfaceChoice::smooth:
-      return "smooth";
-    case SurfaceChoice::flat:
-      return "flat";
-  }
-  return "?";
-}
-
 SurfaceChoice parse_surface_choice(const std::string& name) {
   return parse_named_enum(name, {SurfaceChoice::automatic, SurfaceChoice::smooth, SurfaceChoice::flat}, "surface");
 }
-
-std::string to_string(NormalChoice choice) { return choice == NormalChoice::smooth ? "smooth" : "face"; }
 
 NormalChoice parse_normal_choice(const std::string& name) {
   return parse_named_enum(name, {NormalChoice::smooth, NormalChoice::face}, "normal kind");

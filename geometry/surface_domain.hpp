@@ -27,7 +27,17 @@ namespace nlgeo {
 enum class SurfaceChoice { automatic, smooth, flat };
 
 /// "auto" | "smooth" | "flat", and back. @throw ParameterError for another name.
-std::string to_string(SurfaceChoice choice);
+inline std::string to_string(SurfaceChoice choice) {
+  switch (choice) {
+    case SurfaceChoice::automatic:
+      return "auto";
+    case SurfaceChoice::smooth:
+      return "smooth";
+    case SurfaceChoice::flat:
+      return "flat";
+  }
+  return "?";
+}
 SurfaceChoice parse_surface_choice(const std::string& name);
 
 /// The normals boundary data read on the polyhedron: corner normals interpolated across each
@@ -36,7 +46,7 @@ SurfaceChoice parse_surface_choice(const std::string& name);
 enum class NormalChoice { smooth, face };
 
 /// "smooth" | "face", and back. @throw ParameterError for another name.
-std::string to_string(NormalChoice choice);
+inline std::string to_string(NormalChoice choice) { return choice == NormalChoice::smooth ? "smooth" : "face"; }
 NormalChoice parse_normal_choice(const std::string& name);
 
 struct SurfaceDomainOptions {

@@ -21,40 +21,8 @@ Formulation parse_formulation(const std::string& name) {
                           "formulation");
 }
 
-std::string to_string(Formulation formulation) {
-  switch (formulation) {
-    case Formulation::vc_local:
-      return "vc-local";
-    case Formulation::vc_nonlocal:
-      return "vc-nonlocal";
-    case Formulation::ddm:
-      return "ddm";
-    case Formulation::csr_sph:
-      return "csr-sph";
-    case Formulation::sph:
-      return "sph";
-  }
-  return "?";
-}
-
 LayerChoice parse_layer_choice(const std::string& name) {
   return parse_named_enum(name, {LayerChoice::consistent, LayerChoice::kernel}, "layer");
-}
-
-std::string to_string(LayerChoice choice) { return choice == LayerChoice::kernel ? "kernel" : "consistent"; }
-
-std::string to_string(BoundaryKind kind) {
-  switch (kind) {
-    case BoundaryKind::flux:
-      return "flux";
-    case BoundaryKind::robin:
-      return "robin";
-    case BoundaryKind::value:
-      return "value";
-    case BoundaryKind::nonlinear:
-      return "nonlinear";
-  }
-  return "?";
 }
 
 Domain analytic_domain(const AnalyticShape& shape) {

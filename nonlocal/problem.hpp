@@ -46,7 +46,21 @@ enum class Formulation {
 
 /// Parses "vc-local" | "vc-nonlocal" | "ddm" | "csr-sph" | "sph". @throw ParameterError otherwise.
 Formulation parse_formulation(const std::string& name);
-std::string to_string(Formulation formulation);
+inline std::string to_string(Formulation formulation) {
+  switch (formulation) {
+    case Formulation::vc_local:
+      return "vc-local";
+    case Formulation::vc_nonlocal:
+      return "vc-nonlocal";
+    case Formulation::ddm:
+      return "ddm";
+    case Formulation::csr_sph:
+      return "csr-sph";
+    case Formulation::sph:
+      return "sph";
+  }
+  return "?";
+}
 
 /// Boundary layer ζ^b of the vc-local and vc-nonlocal formulations.
 enum class LayerChoice {
@@ -63,7 +77,7 @@ enum class LayerChoice {
 };
 
 LayerChoice parse_layer_choice(const std::string& name);
-std::string to_string(LayerChoice choice);
+inline std::string to_string(LayerChoice choice) { return choice == LayerChoice::kernel ? "kernel" : "consistent"; }
 
 /// Kind of boundary condition on a region of Γ (paper eq. 3, docs/design.md section 2: κ ∂u/∂n = g).
 enum class BoundaryKind {
@@ -78,7 +92,19 @@ enum class BoundaryKind {
 };
 
 /// "flux" | "robin" | "value" | "nonlinear".
-std::string to_string(BoundaryKind kind);
+inline std::string to_string(BoundaryKind kind) {
+  switch (kind) {
+    case BoundaryKind::flux:
+      return "flux";
+    case BoundaryKind::robin:
+      return "robin";
+    case BoundaryKind::value:
+      return "value";
+    case BoundaryKind::nonlinear:
+      return "nonlinear";
+  }
+  return "?";
+}
 
 /// Boundary data on one region (index = region id of the DistanceField's SurfacePoint).
 struct BoundaryCondition {

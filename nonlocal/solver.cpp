@@ -337,8 +337,6 @@ void add_fixed_contribution(const System& sys, const Vector& uc, Vector& b) {
 
 }  // namespace
 
-std::string to_string(NullspaceChoice choice) { return choice == NullspaceChoice::mean ? "mean" : "mass"; }
-
 NullspaceChoice parse_nullspace_choice(const std::string& name) {
   if (name == "mean") return NullspaceChoice::mean;
   if (name == "mass") return NullspaceChoice::mass;
@@ -350,18 +348,6 @@ TimeScheme parse_time_scheme(const std::string& name) {
   if (name == "implicit" || name == "implicit-euler") return TimeScheme::implicit_euler;
   if (name == "crank-nicolson" || name == "cn") return TimeScheme::crank_nicolson;
   throw ParameterError("unknown time scheme '" + name + "'; valid: explicit, implicit, crank-nicolson");
-}
-
-std::string to_string(TimeScheme scheme) {
-  switch (scheme) {
-    case TimeScheme::explicit_euler:
-      return "explicit";
-    case TimeScheme::implicit_euler:
-      return "implicit";
-    case TimeScheme::crank_nicolson:
-      return "crank-nicolson";
-  }
-  return "?";
 }
 
 Solution solve_steady(const System& sys, const SolverOptions& options, double t) {

@@ -33,7 +33,7 @@ enum class NullspaceChoice {
 };
 
 /// "mean" | "mass", and back. @throw ParameterError for another name.
-std::string to_string(NullspaceChoice choice);
+inline std::string to_string(NullspaceChoice choice) { return choice == NullspaceChoice::mean ? "mean" : "mass"; }
 NullspaceChoice parse_nullspace_choice(const std::string& name);
 
 struct SolverOptions {
@@ -95,7 +95,17 @@ Solution solve_steady(const System& system, const SolverOptions& options = {}, d
 
 enum class TimeScheme { explicit_euler, implicit_euler, crank_nicolson };
 TimeScheme parse_time_scheme(const std::string& name);
-std::string to_string(TimeScheme scheme);
+inline std::string to_string(TimeScheme scheme) {
+  switch (scheme) {
+    case TimeScheme::explicit_euler:
+      return "explicit";
+    case TimeScheme::implicit_euler:
+      return "implicit";
+    case TimeScheme::crank_nicolson:
+      return "crank-nicolson";
+  }
+  return "?";
+}
 
 struct TransientOptions {
   TimeScheme scheme = TimeScheme::explicit_euler;

@@ -41,7 +41,7 @@ if(NLGEO_FUZZ)
   target_compile_options(nlgeo_fuzz_app PUBLIC ${fuzz_compile})
   target_compile_definitions(nlgeo_fuzz_app PRIVATE TOML_HEADER_ONLY=1)
   target_compile_options(nlgeo_fuzz_app PRIVATE -include ${CMAKE_CURRENT_SOURCE_DIR}/toml_config.hpp)
-  target_link_libraries(nlgeo_fuzz_app PUBLIC muparser::muparser nlohmann_json::nlohmann_json TBB::tbb)
+  target_link_libraries(nlgeo_fuzz_app PUBLIC muparser::muparser nlohmann_json::nlohmann_json TBB::tbb Eigen3::Eigen)
 
   foreach(name ${fuzz_targets})
     add_executable(fuzz_${name} fuzz_${name}.cpp)
