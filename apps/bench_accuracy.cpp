@@ -251,7 +251,7 @@ Record run_nlgeo(const AccuracyBenchOptions& o, const Case& c, const Method& m, 
 // --- The finite-element peer. -----------------------------------------------------------------------
 bool peer_available() { return std::system("/usr/bin/python3 -c 'import dolfinx, gmsh' >/dev/null 2>&1") == 0; }
 
-Record run_peer(const AccuracyBenchOptions& o, const Case& c, int degree, double h, const std::pair<double, double>& flux_star) {
+Record run_peer(const AccuracyBenchOptions& o, const Case& c, int degree, double h) {
   Record r;
   r.case_name = c.name, r.method = "fem-p" + std::to_string(degree), r.formulation = "fem", r.h = h;
   char tag[96];
@@ -280,7 +280,6 @@ Record run_peer(const AccuracyBenchOptions& o, const Case& c, int degree, double
   r.linf = peer.value("linf", 0.0);
   r.l2_relative = peer.value("l2_relative", 0.0);
   r.flux_error = peer.value("flux_relative_error", 0.0);
-  (void)flux_star;
   return r;
 }
 
@@ -512,7 +511,7 @@ int bench_accuracy(const AccuracyBenchOptions& given) {
         for (double h : hs) print_record(records.emplace_back(run_nlgeo(o, *c, *m, h, ratio, o.threads, flux_star)));
     if (o.peer && !c->peer.empty())
       for (int degree : {1, 2})
-        for (double h : hs) print_record(records.emplace_back(run_peer(o, *c, degree, degree == 1 ? h : 2.0 * h, flux_star)));
+        for (double h : hs) print_record(records.emplace_back(run_peer(o, *c, degree, degree == 1 ? h : 2.0 * h)));
   }
   if (o.scaling_points > 0.0) {
     const Case& ball = cases().front();
