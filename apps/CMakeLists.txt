@@ -28,6 +28,7 @@ add_executable(nlgeo
   cmd_bench.cpp
   bench_solve.cpp
   bench_accuracy.cpp
+  bench_stress.cpp
   cmd_verify.cpp
   cmd_solve.cpp
 )

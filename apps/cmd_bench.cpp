@@ -20,6 +20,7 @@
 
 #include "apps/bench_accuracy.hpp"
 #include "apps/bench_solve.hpp"
+#include "apps/bench_stress.hpp"
 #include "apps/commands.hpp"
 #include "geometry/atomic_file.hpp"
 #include "geometry/distance_band.hpp"
@@ -65,6 +66,8 @@ struct BenchArgs {
   double delta_over_h = 3.0;
   // accuracy suite
   AccuracyBenchOptions accuracy;
+  // stress suite
+  StressOptions stress;
 };
 
 int bench_sdf(const BenchArgs& args) {
@@ -299,9 +302,9 @@ Command register_bench(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("bench", "benchmarks: run time against a baseline measured in the same run");
   cmd->add_option("SUITE", args->suite,
                   "benchmark suite: sdf (signed distance vs OpenVDB), operator (nonlocal operator, "
-                  "matrix-free vs assembled), solve (CG iterations, a 1e6-point steady solve) or accuracy (run time against "
-                  "error for every formulation, with a finite-element peer)")
-      ->check(CLI::IsMember({"sdf", "operator", "solve", "accuracy"}))
+                  "matrix-free vs assembled), solve (CG iterations, a 1e6-point steady solve), accuracy (run time against "
+                  "error for every formulation, with a finite-element peer) or stress (numerical stability, one row per case)")
+      ->check(CLI::IsMember({"sdf", "operator", "solve", "accuracy", "stress"}))
       ->capture_default_str();
   cmd->add_option("--data", args->data, "sdf: directory of meshes to benchmark")->capture_default_str();
   cmd->add_option("--resolutions", args->resolutions, "sdf: voxels across the largest extent")->delimiter(',')->capture_default_str();
@@ -311,18 +314,22 @@ Command register_bench(CLI::App& app) {
   cmd->add_option("--kernel", args->kernel, "operator: interaction kernel (constant, linear, gaussian, quintic, sign-changing)")
       ->capture_default_str();
   cmd->add_option("--delta-over-h", args->delta_over_h, "operator: horizon delta in grid spacings")->capture_default_str();
-  cmd->add_option(
-      "--out", args->out,
-      "directory for bench_sdf.csv, bench_operator.csv or bench_solve.csv; accuracy: for its CSV, JSON and plots (default bench-accuracy)");
+  cmd->add_option("--out", args->out,
+                  "directory for bench_sdf.csv, bench_operator.csv or bench_solve.csv; accuracy: for its CSV, JSON and plots (default "
+                  "bench-accuracy); stress: for stress.csv and stress.json (default bench-stress)");
   cmd->add_option("--threads", args->threads, "worker threads (default: all cores)");
   AccuracyBenchOptions& acc = args->accuracy;
   cmd->add_option("--cases", acc.cases, "accuracy: cases (default all)")->delimiter(',')->check(CLI::IsMember(accuracy_cases()));
   cmd->add_option("--methods", acc.methods, "accuracy: methods (default all)")->delimiter(',')->check(CLI::IsMember(accuracy_methods()));
-  cmd->add_flag("--quick", acc.quick, "accuracy: the coarse end only (two h per case, delta = 3h)");
+  cmd->add_flag("--quick", acc.quick, "accuracy: the coarse end only (two h per case, delta = 3h); stress: a few cases per family");
+  cmd->add_option("--families", args->stress.families, "stress: families (default all)")
+      ->delimiter(',')
+      ->check(CLI::IsMember(stress_families()));
   cmd->add_flag("--peer", acc.peer, "accuracy: also the finite-element peer (gmsh + DOLFINx; scripts/setup.sh peer installs it)");
   cmd->add_option("--scaling-points", acc.scaling_points, "accuracy: time per point against points on the ball up to this many (0: skip)")
       ->capture_default_str();
-  cmd->add_option("--timeout", acc.timeout_seconds, "accuracy: seconds after which a run is stopped")->capture_default_str();
+  cmd->add_option("--timeout", acc.timeout_seconds, "accuracy, stress: seconds after which a run (a case) is stopped")
+      ->capture_default_str();
   return [args] {
     std::unique_ptr<tbb::global_control> threads;
     if (args->threads > 0)
@@ -333,6 +340,13 @@ Command register_bench(CLI::App& app) {
       o.threads = args->threads;
       if (!args->out.empty()) o.out = args->out;
       return bench_accuracy(o);
+    }
+    if (args->suite == "stress") {
+      StressOptions o = args->stress;
+      o.quick = args->accuracy.quick;
+      o.timeout_seconds = args->accuracy.timeout_seconds;
+      if (!args->out.empty()) o.out = args->out;
+      return bench_stress(o);
     }
     if (args->suite == "solve")
       return bench_solve(static_cast<double>(args->points),

@@ -25,6 +25,19 @@ std::optional<std::string> thin_wall_warning(const ThinFeature& thin, double wid
          ") to resolve it";
 }
 
+std::optional<std::string> gap_warning(const ThinFeature& gap, double delta, double h, const Knobs& knobs) {
+  if (gap.nodes == 0 || static_cast<double>(gap.nodes) < thin_wall_sheet_nodes(0.5 * delta, h)) return std::nullopt;
+  const Vec3& p = gap.where;
+  const double width = 2.0 * gap.half_thickness;
+  return "two parts of the surface face each other across gaps narrower than the horizon " + short_number(delta) +
+         ": the narrowest is about " + short_number(width) + " wide near (" + short_number(p[0]) + ", " + short_number(p[1]) + ", " +
+         short_number(p[2]) + "), " + std::to_string(gap.nodes) +
+         " nodes; the nonlocal interaction reaches across the gap there, so the solution flows through it as if it were part of the "
+         "domain. Use " +
+         knobs.widths + " below " + short_number(width) + " (with " + knobs.spacing + " below " + short_number(width / 3.0) +
+         ") to resolve it";
+}
+
 std::optional<std::string> layer_area_warning(double layer_sum, double area, const std::string& hint) {
   const double error = area > 0.0 ? (layer_sum - area) / area : 0.0;
   if (!(std::abs(error) > 0.05)) return std::nullopt;

@@ -23,6 +23,11 @@ struct Knobs {
 std::optional<std::string> thin_wall_warning(const ThinFeature& thin, double width, double h, const std::string& effect,
                                              const Knobs& knobs);
 
+/// A warning when two parts of Γ face each other across a gap of the outside narrower than the
+/// horizon δ (`gap` from thinnest_feature(band, δ/2, FeatureSide::outside)) over at least a patch
+/// one horizon across ((δ/h)² ridge nodes): the nonlocal interaction reaches across the gap there.
+std::optional<std::string> gap_warning(const ThinFeature& gap, double delta, double h, const Knobs& knobs);
+
 /// The ridge nodes above which thin_wall_warning warns: (2 width / h)².
 double thin_wall_sheet_nodes(double width, double h);
 

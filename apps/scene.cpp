@@ -828,9 +828,9 @@ SceneDiscretization read_discretization(const Context& ctx, const toml::table& r
   SceneDiscretization d;
   d.h = s.required("h", "h = 0.02", Bound::positive);
   d.delta = read_length(s, "delta", "3h", d.h, false, texts.delta);
-  if (d.delta < d.h)
-    s.fail("delta", "the horizon delta = " + number_text(d.delta) + " is smaller than h = " + number_text(d.h) +
-                        ": no point would have a neighbour; use delta >= h (typically \"3h\")");
+  if (!(d.delta > d.h * (1.0 + 1e-12)))
+    s.fail("delta", "the horizon delta = " + number_text(d.delta) + " is not larger than h = " + number_text(d.h) +
+                        ": every kernel vanishes at the horizon, so no point would have a neighbour; use delta > h (typically \"3h\")");
   if (s.find("epsilon") != nullptr) {
     d.epsilon = read_length(s, "epsilon", "", d.h, false, texts.epsilon);
   } else {

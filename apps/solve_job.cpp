@@ -374,6 +374,14 @@ void SolveRun::check_feature_size() {
   thin_json["warn_above_nodes"] = thin_wall_sheet_nodes(widest, h_);
   if (auto w = thin_wall_warning(thin, widest, h_, "the nonlocal interaction reaches across it there", {"delta and epsilon", "h"}))
     warn(*w);
+  // Gaps of the outside narrower than δ: points on both sides interact across them.
+  const ThinFeature gap = thinnest_feature(band(), std::min(0.5 * disc_.delta, plan_.band_reach), FeatureSide::outside);
+  thin_json["gap_ridge_nodes_below_horizon"] = gap.nodes;
+  if (gap.nodes > 0) {
+    thin_json["gap_width"] = 2.0 * gap.half_thickness;
+    thin_json["gap_where"] = {gap.where[0], gap.where[1], gap.where[2]};
+  }
+  if (auto w = gap_warning(gap, disc_.delta, h_, {"delta", "h"})) warn(*w);
   log_.ran(Stage::feature_size, seconds_since(t0), thin_json);
 }
 
@@ -654,6 +662,7 @@ void SolveRun::step_in_time() {
              {"t", tr.t},
              {"dt", tr.dt},
              {"dt_limit", tr.dt_limit},
+             {"dt_limit_gershgorin", tr.dt_limit_gershgorin},
              {"linear_iterations", tr.linear_iterations},
              {"reached_steady", tr.reached_steady}};
   report_["mass"] = {{"initial", tr.mass_initial}, {"final", tr.mass_final}, {"change", tr.mass_final - tr.mass_initial}};

@@ -106,24 +106,37 @@ BoundingBox BandField::aligned_bounds(const BoundingBox& bounds) const {
   return b;
 }
 
-ThinFeature thinnest_feature(const DistanceBand& band, double below) {
+ThinFeature thinnest_feature(const DistanceBand& band, double below, FeatureSide side) {
   ThinFeature result;
   const ActiveSet& act = band.active;
   const std::size_t n = act.size();
+  const double sign = side == FeatureSide::inside ? -1.0 : 1.0;
   for (std::size_t a = 0; a < n; ++a) {
-    const double depth = -band.s[a];
+    const double depth = sign * band.s[a];
     if (depth > 0.0) ++result.inside_nodes;
     if (!(depth > 0.0) || depth >= below) continue;
     const Coord c = act.coord(a);
-    bool ridge = true;
-    for (int k = 0; k < 3 && ridge; ++k)
-      for (int sgn = -1; sgn <= 1 && ridge; sgn += 2) {
+    // On the ridge: every neighbour in the band and, along some axis, both neighbours no deeper
+    // with their gradients facing apart (more than 120°: the two sides of a wall or a gap, not the
+    // 90° of a convex edge). A wall's depth is flat along it, a gap between round bodies widens
+    // away from its narrowest: neither needs the node to be deepest along every axis.
+    bool in_band = true, crest = false;
+    for (int k = 0; k < 3 && in_band; ++k) {
+      std::int64_t across[2] = {-1, -1};
+      for (int e = 0; e < 2; ++e) {
         Coord nb = c;
-        nb[static_cast<std::size_t>(k)] += sgn;
-        const std::int64_t j = act.find(nb);
-        ridge = j >= 0 && -band.s[static_cast<std::size_t>(j)] <= depth;
+        nb[static_cast<std::size_t>(k)] += e == 0 ? -1 : 1;
+        across[e] = act.find(nb);
       }
-    if (!ridge || norm(band_gradient(band, a)) >= 0.6) continue;
+      in_band = across[0] >= 0 && across[1] >= 0;
+      if (!in_band || crest) continue;
+      const auto lo = static_cast<std::size_t>(across[0]), hi = static_cast<std::size_t>(across[1]);
+      if (sign * band.s[lo] > depth || sign * band.s[hi] > depth) continue;
+      const Vec3 g0 = band_gradient(band, lo), g1 = band_gradient(band, hi);
+      const double n0 = norm(g0), n1 = norm(g1);
+      crest = n0 > 0.0 && n1 > 0.0 && dot(g0, g1) < -0.5 * n0 * n1;
+    }
+    if (!in_band || !crest || norm(band_gradient(band, a)) >= 0.6) continue;
     ++result.nodes;
     if (depth < result.half_thickness) {
       result.half_thickness = depth;

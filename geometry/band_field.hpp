@@ -59,11 +59,18 @@ struct ThinFeature {
   std::int64_t inside_nodes = 0;
 };
 
+/// Which side of Γ a thin feature is measured on: Ω's own walls, or the gaps of the outside
+/// between two parts of Γ that face each other (slots, nearly touching bodies).
+enum class FeatureSide { inside, outside };
+
 /// Finds ridge nodes of the depth inside Ω within the band: inside nodes whose six neighbours are
-/// in the band, no deeper, and whose central-difference gradient |∇s| < 0.6: between opposite
+/// in the band, with the two along some axis no deeper and their gradients more than 120° apart,
+/// and whose central-difference gradient |∇s| < 0.6: between opposite
 /// walls the difference across the ridge is at most 1/2 on the grid, at a right-angled convex edge
 /// (where the depth also has a ridge, but the part is not thin) it is about 0.71.
 /// Detects plates, fins and walls thinner than 2·below; the band must be at least `below` wide.
-ThinFeature thinnest_feature(const DistanceBand& band, double below);
+/// With `side` outside, the same on the distance s > 0: gaps narrower than 2·below, with
+/// half_thickness half the gap's width and inside_nodes counting the band's outside nodes.
+ThinFeature thinnest_feature(const DistanceBand& band, double below, FeatureSide side = FeatureSide::inside);
 
 }  // namespace nlgeo

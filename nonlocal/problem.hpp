@@ -127,7 +127,7 @@ struct BoundaryCondition {
 /// Everything that defines the continuous model and its discretisation.
 struct ProblemSpec {
   Formulation formulation = Formulation::vc_local;
-  /// Grid spacing h and horizon δ, world units (δ ≥ h).
+  /// Grid spacing h and horizon δ, world units (δ > h).
   double spacing = 0.0;
   double horizon = 0.0;
   /// Interaction kernel ζ (nonlocal/kernels names) and its options.
@@ -269,7 +269,7 @@ UniformGrid covering_grid(const BoundingBox& bounds, int dimension, double h, do
 
 /// Builds the discrete problem. The grid has nodes at cell centres aligned with bounds.min and
 /// covers the points the formulation needs (Ω, Ω's value collars, or {φ_ε > 0}, or Ω + ε).
-/// @throw ParameterError for h ≤ 0, δ < h, ε or δ not smaller than the part's inradius, h larger
+/// @throw ParameterError for h ≤ 0, δ ≤ h, ε or δ not smaller than the part's inradius, h larger
 ///        than the part, non-positive κ, a formulation/boundary combination that is not supported,
 ///        or missing data functions.
 /// @param progress reports the long loops ("sampling the geometry", "tangential correction",

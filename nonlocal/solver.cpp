@@ -413,16 +413,70 @@ Solution solve_steady(const System& sys, const SolverOptions& options, double t)
 
 namespace {
 
-// 2 / (Gershgorin bound of −L + D), D linearised at state u and time t.
-double dt_limit_at(const System& sys, const Vector& u, double t) {
+/// The largest eigenvalue of A = −L + D on the free points, from `steps` Lanczos steps in the V
+/// inner product (A is self-adjoint in it) from a fixed start with every mode in it: the largest
+/// Ritz value θ plus its residual bound |β_k s_k| (an eigenvalue lies within it of θ), plus 1% of θ.
+/// Ritz values approach λ_max from below; the margin covers what 40 steps leave.
+double lanczos_lambda_max(const System& sys, const Vector& diag, int steps) {
+  const std::size_t n = sys.size();
+  const auto& v = sys.points.volume;
+  auto dot_v = [&](const Vector& a, const Vector& b) { return sum(n, [&](std::size_t i) { return v[i] * a[i] * b[i]; }); };
+  Vector q(n, 0.0), previous(n, 0.0), w(n), lq;
+  std::uint64_t x = 0x9E3779B97F4A7C15ull;
+  for (std::size_t i = 0; i < n; ++i) {
+    x ^= x << 13, x ^= x >> 7, x ^= x << 17;
+    q[i] = sys.fixed[i] ? 0.0 : static_cast<double>(x >> 11) / 9007199254740992.0 - 0.5;
+  }
+  const double q_norm = std::sqrt(dot_v(q, q));
+  if (!(q_norm > 0.0)) return 0.0;
+  for (double& e : q) e /= q_norm;
+  std::vector<double> alpha, beta;
+  double b_prev = 0.0;
+  for (int k = 0; k < steps; ++k) {
+    sys.op->apply(q, lq);
+    for_each(n, [&](std::size_t i) { w[i] = sys.fixed[i] ? 0.0 : -lq[i] + diag[i] * q[i] - b_prev * previous[i]; });
+    const double a = dot_v(w, q);
+    for_each(n, [&](std::size_t i) { w[i] -= a * q[i]; });
+    const double b = std::sqrt(dot_v(w, w));
+    alpha.push_back(a);
+    beta.push_back(b);
+    if (!(b > 1e-12 * std::abs(a))) break;  // an invariant subspace: T's spectrum is exact
+    previous.swap(q);
+    for_each(n, [&](std::size_t i) { q[i] = w[i] / b; });
+    b_prev = b;
+  }
+  const auto m = static_cast<Eigen::Index>(alpha.size());
+  Eigen::VectorXd diagonal = Eigen::Map<Eigen::VectorXd>(alpha.data(), m), off(std::max<Eigen::Index>(m - 1, 0));
+  for (Eigen::Index k = 0; k + 1 < m; ++k) off[k] = beta[static_cast<std::size_t>(k)];
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> tri;
+  tri.computeFromTridiagonal(diagonal, off, Eigen::ComputeEigenvectors);
+  const double theta = tri.eigenvalues()[m - 1];
+  const double residual = std::abs(beta.back() * tri.eigenvectors()(m - 1, m - 1));
+  return theta + residual + 0.01 * std::abs(theta);
+}
+
+/// Explicit Euler's stability limits at state u and time t (D linearised there): 2 / Gershgorin's
+/// bound of −L + D (guaranteed, often 1.5–2× too small), and 2 / the Lanczos estimate when that is
+/// the smaller bound.
+struct DtLimits {
+  double gershgorin = 0.0, estimate = 0.0;
+  double lambda_max = 0.0;
+};
+DtLimits dt_limits_at(const System& sys, const Vector& u, double t) {
   const Linearisation lin = linearise(sys, u, t);
   const double dmax = max_of(sys.size(), [&](std::size_t a) { return lin.diag[a]; });
-  return 2.0 / (sys.op->row_sum_bound() + dmax);
+  DtLimits out;
+  const double bound = sys.op->row_sum_bound() + dmax;
+  out.lambda_max = std::min(bound, lanczos_lambda_max(sys, lin.diag, 40));
+  if (!(out.lambda_max > 0.0)) out.lambda_max = bound;
+  out.gershgorin = 2.0 / bound;
+  out.estimate = 2.0 / out.lambda_max;
+  return out;
 }
 
 }  // namespace
 
-double explicit_dt_limit(const System& sys) { return dt_limit_at(sys, Vector(sys.size(), 0.0), 0.0); }
+double explicit_dt_limit(const System& sys) { return dt_limits_at(sys, Vector(sys.size(), 0.0), 0.0).estimate; }
 
 TransientReport solve_transient(const System& sys, Vector& u, const TransientOptions& options) {
   const std::size_t n = sys.size();
@@ -430,13 +484,15 @@ TransientReport solve_transient(const System& sys, Vector& u, const TransientOpt
   if (!(options.t_end > options.t_start)) throw ParameterError("t_end must be after t_start");
   TransientReport rep;
   const auto& v = sys.points.volume;
-  rep.dt_limit = dt_limit_at(sys, u, options.t_start);
+  const DtLimits limits = dt_limits_at(sys, u, options.t_start);
+  rep.dt_limit = limits.estimate;
+  rep.dt_limit_gershgorin = limits.gershgorin;
   double dt = options.dt;
   if (options.scheme == TimeScheme::explicit_euler) {
     if (dt <= 0.0) dt = 0.9 * rep.dt_limit;
     if (dt > rep.dt_limit * (1.0 + 1e-12) && !options.force)
       throw ParameterError("explicit time step dt = " + format_number(dt) + " is above the stability limit " + format_number(rep.dt_limit) +
-                           " (2 / Gershgorin bound of the spectrum); use dt <= " + format_number(rep.dt_limit) +
+                           " (2 / the largest eigenvalue of the operator, estimated by Lanczos); use dt <= " + format_number(rep.dt_limit) +
                            ", dt = auto, an implicit scheme, or force it");
   } else if (!(dt > 0.0)) {
     throw ParameterError("the implicit schemes need a time step dt > 0 (auto is only for explicit Euler)");

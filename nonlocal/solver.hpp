@@ -132,8 +132,10 @@ struct TransientReport {
   long steps = 0;
   double t = 0.0;
   double dt = 0.0;
-  /// 2 / (Gershgorin bound of the spectrum of −L + D): explicit Euler is stable below it.
+  /// 2 / λ̄, λ̄ ≥ λ_max(−L + D) estimated by Lanczos (explicit_dt_limit): explicit Euler is stable
+  /// below it. And 2 / Gershgorin's bound, the guaranteed but pessimistic limit (1.5–2× smaller).
   double dt_limit = 0.0;
+  double dt_limit_gershgorin = 0.0;
   double mass_initial = 0.0;
   double mass_final = 0.0;
   long linear_iterations = 0;
@@ -142,7 +144,10 @@ struct TransientReport {
   double neumann_c = 0.0;
 };
 
-/// The explicit Euler stability limit 2 / λ̄, λ̄ ≥ λ_max(−L + D) from Gershgorin's theorem.
+/// The explicit Euler stability limit 2 / λ̄ at u = 0, t = 0: λ̄ the largest Ritz value of 40
+/// Lanczos steps on −L + D (V inner product, a fixed start) plus its residual bound and 1%, or
+/// Gershgorin's bound when that is smaller. Gershgorin alone is 1.5–2× pessimistic (bench stress
+/// measures both against the dense spectrum); the blow-up detector still guards every run.
 double explicit_dt_limit(const System& system);
 
 /// Advances u (one value per point; fixed points are overwritten by their values) from t_start to

@@ -13,10 +13,10 @@ Stencil build_stencil(const StencilOptions& options, const std::function<double(
   const double h = options.spacing, delta = options.horizon;
   if (d < 1 || d > 3) throw ParameterError("stencil dimension must be 1, 2 or 3, got " + std::to_string(d));
   if (!(h > 0.0) || !std::isfinite(h)) throw ParameterError("grid spacing h must be positive, got " + std::to_string(h));
-  if (!(delta >= h) || !std::isfinite(delta)) {
+  if (!(delta > h) || !std::isfinite(delta)) {
     std::ostringstream msg;
-    msg << "horizon delta = " << delta << " is smaller than the grid spacing h = " << h
-        << ": no point has a neighbour; use delta >= h (typically 3h)";
+    msg << "horizon delta = " << delta << " is not larger than the grid spacing h = " << h
+        << ": every kernel vanishes at the horizon, so no point has a neighbour; use delta > h (typically 3h)";
     throw ParameterError(msg.str());
   }
   Stencil s;

@@ -47,7 +47,7 @@ struct StencilOptions {
 
 /// Builds the stencil for the interaction kernel `zeta` on the unit ball (ζ(r), r in [0, 1),
 /// normalised so ∫_{B_1 ⊂ R^d} ζ = d), scaled as ζ_δ(r) = δ^{−d} ζ(r/δ).
-/// @throw ParameterError for d ∉ {1,2,3}, h ≤ 0, δ < h (no neighbours), or a kernel whose
+/// @throw ParameterError for d ∉ {1,2,3}, h ≤ 0, δ ≤ h (no neighbours: every kernel vanishes at r = δ), or a kernel whose
 ///        discrete second moment is not positive.
 Stencil build_stencil(const StencilOptions& options, const std::function<double(double)>& zeta);
 

@@ -58,9 +58,9 @@ void check_spec(const Domain& domain, const ProblemSpec& spec) {
   if (d < 1 || d > 3) throw ParameterError("dimension must be 1, 2 or 3, got " + std::to_string(d));
   const double h = spec.spacing, delta = spec.horizon;
   if (!(h > 0.0) || !std::isfinite(h)) throw ParameterError("grid spacing h must be positive, got " + format_number(h));
-  if (!(delta >= h * (1.0 - 1e-12)) || !std::isfinite(delta))
-    throw ParameterError("horizon delta = " + format_number(delta) + " is smaller than the grid spacing h = " + format_number(h) +
-                         ": no point has a neighbour; use delta >= h (typically 3h)");
+  if (!(delta > h * (1.0 + 1e-12)) || !std::isfinite(delta))
+    throw ParameterError("horizon delta = " + format_number(delta) + " is not larger than the grid spacing h = " + format_number(h) +
+                         ": every kernel vanishes at the horizon, so no point has a neighbour; use delta > h (typically 3h)");
   if (spec.boundary.empty()) throw ParameterError("no boundary condition given; give at least one (a zero flux for insulated walls)");
   for (const BoundaryCondition& bc : spec.boundary) {
     switch (bc.kind) {

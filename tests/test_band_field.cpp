@@ -77,6 +77,27 @@ TEST(ThinFeature, FindsAPlateAndItsHalfThicknessButNotACube) {
   EXPECT_EQ(thinnest_feature(build_distance_band(cube, {.voxel = h, .half_width = 0.1}), 0.08).nodes, 0);
 }
 
+TEST(ThinFeature, FindsTheGapBetweenTwoFacingBlocksButNoneOutsideOne) {
+  const double h = 0.02;
+  TriangleMesh slot = tessellate_box({0.0, 0.0, 0.0}, {1.0, 1.0, 0.4});
+  const TriangleMesh upper = tessellate_box({0.0, 0.0, 0.46}, {1.0, 1.0, 0.86});
+  const int offset = static_cast<int>(slot.vertices.size());
+  slot.vertices.insert(slot.vertices.end(), upper.vertices.begin(), upper.vertices.end());
+  for (auto t : upper.triangles) {
+    for (auto& v : t) v += offset;
+    slot.triangles.push_back(t);
+  }
+  slot.triangle_region.resize(slot.triangles.size(), 0);
+  const DistanceBand band = build_distance_band(slot, {.voxel = h, .half_width = 0.1});
+  const ThinFeature gap = thinnest_feature(band, 0.08, FeatureSide::outside);
+  EXPECT_GT(gap.nodes, 1000);                           // the slot's mid-plane sheet
+  EXPECT_NEAR(gap.half_thickness, 0.03, h / 2 + 1e-9);  // nodes straddling the mid-plane see h/2 less
+  EXPECT_NEAR(gap.where[2], 0.43, h);
+  EXPECT_EQ(thinnest_feature(band, 0.08).nodes, 0);  // the blocks themselves are 0.4 thick
+  const TriangleMesh cube = tessellate_box({0.0, 0.0, 0.0}, {1.0, 1.0, 1.0});
+  EXPECT_EQ(thinnest_feature(build_distance_band(cube, {.voxel = h, .half_width = 0.1}), 0.08, FeatureSide::outside).nodes, 0);
+}
+
 TEST(SmoothNormals, InterpolatedNormalsOfASphereAreFarCloserToRadialThanFaceNormals) {
   // Angle-weighted vertex normals of the (irregular) icosphere are not exactly radial, so the
   // interpolated normal does not converge at a clean order here; it is 7-20x closer than the face's.

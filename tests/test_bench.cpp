@@ -1,6 +1,7 @@
 // The benchmarks' reduced runs, so that they cannot rot: `nlgeo bench accuracy --quick` on a few
 // cases and methods (each run a real `nlgeo solve` process), checked for complete tables, the
-// order of convergence theory gives, exact flux conservation and the plot.
+// order of convergence theory gives, exact flux conservation and the plot; `nlgeo bench stress
+// --quick`, every family, each row passing the check theory gives it.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -78,6 +79,42 @@ TEST(BenchAccuracy, UnknownCaseIsRefusedWithTheValidOnes) {
   const auto r = run_nlgeo(dir.path(), {"bench", "accuracy", "--cases", "sphere"});
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("ball"), std::string::npos) << r.err;
+}
+
+TEST(BenchStress, QuickRunPassesEveryCaseOfEveryFamily) {
+  const TempDir dir("bench-stress");
+  const fs::path out = dir.path() / "out";
+  const auto r = run_nlgeo(dir.path(), {"bench", "stress", "--quick", "--out", out.string(), "--timeout", "120"});
+  EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
+  std::ifstream js(out / "stress.json");
+  const nlohmann::json rows = nlohmann::json::parse(js);
+  std::map<std::string, int> per_family;
+  std::map<std::string, nlohmann::json> by_case;
+  for (const auto& row : rows) {
+    ++per_family[row["family"].get<std::string>()];
+    by_case[row["case"].get<std::string>()] = row;
+    EXPECT_TRUE(row["pass"].get<bool>()) << row.dump();
+    for (const char* key : {"value", "bound", "relative_l2", "seconds"}) EXPECT_TRUE(row[key].is_number()) << key << ": " << row.dump();
+  }
+  for (const char* family : {"explicit-dt", "long-run", "horizon", "epsilon", "kernels", "contrast", "geometry", "neumann", "condition"})
+    EXPECT_GE(per_family[family], 1) << family;
+  // The figures the README quotes, at the coarse end: the Lanczos limit within 5% of 2/λ_max
+  // (never above), Gershgorin's well below; mass to round-off over 10⁴ steps; a gap narrower
+  // than δ is found and warned about.
+  EXPECT_LE(by_case["Lanczos limit / (2/lambda_max)"]["value"].get<double>(), 1.0);
+  EXPECT_GE(by_case["Lanczos limit / (2/lambda_max)"]["value"].get<double>(), 0.95);
+  EXPECT_LT(by_case["Gershgorin limit / (2/lambda_max)"]["value"].get<double>(), 0.8);
+  EXPECT_LT(by_case["10000 explicit steps, insulated"]["value"].get<double>(), 1e-12);
+  EXPECT_NE(by_case["balls 0.05 apart, delta = 0.12"]["outcome"].get<std::string>().find("warned"), std::string::npos);
+  const auto csv = read_csv(out / "stress.csv");
+  EXPECT_EQ(csv.size(), rows.size());
+}
+
+TEST(BenchStress, UnknownFamilyIsRefused) {
+  const TempDir dir("bench-stress-bad");
+  const auto r = run_nlgeo(dir.path(), {"bench", "stress", "--families", "wobble"});
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("explicit-dt"), std::string::npos) << r.err;
 }
 
 }  // namespace

@@ -228,7 +228,8 @@ TEST(Scene, DefaultsOfAMinimalScene) {
 
 TEST(Scene, LengthFormsInUnitsOfH) {
   const auto delta = [](const std::string& text) { return parse(kBall + "delta = " + text + "\n").discretization.delta; };
-  EXPECT_DOUBLE_EQ(delta("\"h\""), 0.02);
+  const auto epsilon = [](const std::string& text) { return parse(kBall + "epsilon = " + text + "\n").discretization.epsilon; };
+  EXPECT_DOUBLE_EQ(epsilon("\"h\""), 0.02);  // δ = h is refused (no neighbour), ε = h is not
   EXPECT_DOUBLE_EQ(delta("\"2.5h\""), 0.05);
   EXPECT_DOUBLE_EQ(delta("\"1.5 h\""), 0.03);
   EXPECT_DOUBLE_EQ(delta("0.07"), 0.07);
@@ -487,7 +488,8 @@ TEST(Scene, RangesOfSolverAndTimeValues) {
   EXPECT_EQ(parse(kProblem + "[time]\ndt = 0.001\n").time.dt, 0.001);
   EXPECT_HAS(input_error_of(kBall + "h = 0\n"), "scene.toml:8: TOML syntax error");  // a duplicate key
   // A horizon below h gives no point a neighbour; one that overflows is no length.
-  EXPECT_HAS(error_of(kBall + "delta = \"0.5h\"\n"), "discretization.delta: the horizon delta = 0.01 is smaller than h = 0.02");
+  EXPECT_HAS(error_of(kBall + "delta = \"0.5h\"\n"), "discretization.delta: the horizon delta = 0.01 is not larger than h = 0.02");
+  EXPECT_HAS(error_of(kBall + "delta = \"1h\"\n"), "discretization.delta: the horizon delta = 0.02 is not larger than h = 0.02");
   EXPECT_HAS(error_of("[geometry]\nshape = \"ball\"\nradius = 1\n[discretization]\nh = 1e308\n"),
              "discretization.delta: \"3h\" is not finite");
   EXPECT_HAS(error_of("[geometry]\nshape = \"ball\"\nradius = 1\n[discretization]\nh = -0.1\n"),

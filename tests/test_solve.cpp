@@ -583,6 +583,36 @@ TEST(SolveBadInput, WallThinnerThanTheHorizonIsWarnedWithTheNumbers) {
   EXPECT_NE(warning.find("0.12"), std::string::npos) << warning;  // 2 max(δ, ε)
   EXPECT_NE(warning.find("0.1 thick"), std::string::npos) << warning;
   EXPECT_NEAR(stage(rep, "feature-size")["half_thickness"].get<double>(), 0.05, 0.011);
+  // The fin is 0.2 from the cube, beyond δ: no gap warning.
+  for (const json& w : rep["warnings"]) EXPECT_EQ(w.get<std::string>().find("gap"), std::string::npos) << w;
+}
+
+TEST(SolveBadInput, GapNarrowerThanTheHorizonIsWarnedWithTheNumbers) {
+  // Two blocks 0.04 apart: at h = 0.02, δ = 0.06 reaches across the slot between them.
+  const TempDir dir("solve-gap");
+  std::string obj;
+  auto box = [&](double x0, double y0, double z0, double x1, double y1, double z1, int base) {
+    for (int k = 0; k < 8; ++k)
+      obj += "v " + std::to_string(k & 1 ? x1 : x0) + " " + std::to_string(k & 2 ? y1 : y0) + " " + std::to_string(k & 4 ? z1 : z0) + "\n";
+    for (const auto& t : nlgeo_test::kBoxTriangles)
+      obj += "f " + std::to_string(base + t[0] + 1) + " " + std::to_string(base + t[1] + 1) + " " + std::to_string(base + t[2] + 1) + "\n";
+  };
+  box(0, 0, 0, 0.6, 0.6, 0.3, 0);
+  box(0, 0, 0.34, 0.6, 0.6, 0.64, 8);
+  const fs::path mesh = dir.write("slot.obj", obj);
+  const fs::path scene = dir.write(
+      "slot.toml", "[geometry]\nmesh = \"" + mesh.string() +
+                       "\"\n[discretization]\nh = 0.02\n[problem]\nsource = 1\n[[problem.boundary]]\ntype = \"robin\"\nalpha = 1\n");
+  const RunResult r = solve(dir, scene, {});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json rep = report_of(dir);
+  std::string warning;
+  for (const json& w : rep["warnings"])
+    if (w.get<std::string>().find("gaps narrower than the horizon 0.06") != std::string::npos) warning = w;
+  ASSERT_FALSE(warning.empty()) << rep["warnings"].dump();
+  EXPECT_NE(warning.find("about 0.04 wide"), std::string::npos) << warning;
+  EXPECT_NE(warning.find("delta below 0.04"), std::string::npos) << warning;
+  EXPECT_NEAR(stage(rep, "feature-size")["gap_width"].get<double>(), 0.04, 0.021);
 }
 
 TEST(SolveBadInput, LayerThatMissesTheSurfaceAreaIsWarnedWithTheNumbers) {

@@ -606,7 +606,9 @@ TEST(BadInput, EachCaseNamesTheProblemAndTheFix) {
   };
   ProblemSpec s = disc_spec(1.0 / 16);
   s.horizon = 0.5 / 16;
-  expect_error(s, "smaller than the grid spacing");  // δ < h
+  expect_error(s, "is not larger than the grid spacing");  // δ < h
+  s.horizon = 1.0 / 16;
+  expect_error(s, "is not larger than the grid spacing");  // δ = h: every kernel vanishes at r = δ, no neighbour
   s = disc_spec(1.0 / 16);
   s.horizon = 0.6;
   expect_error(s, "inradius");  // δ larger than the part
