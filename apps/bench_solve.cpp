@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 
 #include "geometry/analytic_shapes.hpp"
 #include "geometry/atomic_file.hpp"
@@ -29,7 +30,7 @@ struct Run {
   int tangential_passes = 0;
 };
 
-Run robin_ball(double h, double delta) {
+Run robin_ball(double h, double delta, PreconditionerChoice preconditioner = PreconditionerChoice::jacobi) {
   const auto ball = make_ball({0, 0, 0}, 0.5);
   const Domain dom = analytic_domain(*ball);
   const AnalyticShape* shape = ball.get();
@@ -48,7 +49,9 @@ Run robin_ball(double h, double delta) {
   const auto t0 = Clock::now();
   const System sys = build_system(dom, spec);
   const auto t1 = Clock::now();
-  const Solution sol = solve_steady(sys);
+  SolverOptions options;
+  options.preconditioner = preconditioner;
+  const Solution sol = solve_steady(sys, options);
   const auto t2 = Clock::now();
   run.points = sys.size();
   run.iterations = sol.report.iterations;
@@ -70,9 +73,26 @@ double peak_rss_gib() {
 
 int bench_solve(double target_points, const std::string& csv) {
   std::FILE* out = stdout;
-  std::printf("CG iterations (Jacobi-preconditioned, relative residual 1e-10) for a steady Robin problem on a ball of radius 0.5\n");
+  std::printf(
+      "CG iterations to a relative residual of 1e-10 against h at fixed delta/h, steady Robin problem on the ball R = 0.5,\n"
+      "Jacobi and multigrid preconditioners side by side (solve seconds include the multigrid's set-up)\n");
+  std::printf("%8s %10s %10s | %8s %8s %10s | %8s %8s %10s\n", "delta/h", "h", "points", "jacobi", "s", "L2", "multigrid", "s", "L2");
+  std::string rows, preconditioner_rows;
+  for (double ratio : {2.0, 3.0, 4.0})
+    for (double inv_h : {16.0, 24.0, 32.0, 48.0, 64.0}) {
+      const double h = 1.0 / inv_h;
+      const Run j = robin_ball(h, ratio * h, PreconditionerChoice::jacobi);
+      const Run m = robin_ball(h, ratio * h, PreconditionerChoice::multigrid);
+      std::printf("%8.1f %10.5f %10zu | %8d %8.3f %10.3e | %8d %8.3f %10.3e\n", ratio, h, j.points, j.iterations, j.solve, j.l2,
+                  m.iterations, m.solve, m.l2);
+      std::fflush(stdout);
+      char line[256];
+      std::snprintf(line, sizeof line, "%g,%g,%g,%zu,%d,%g,%g,%d,%g,%g\n", ratio, ratio * h, h, j.points, j.iterations, j.solve, j.l2,
+                    m.iterations, m.solve, m.l2);
+      preconditioner_rows += line;
+    }
+  std::printf("\nCG iterations (Jacobi) against delta and h\n");
   std::printf("%8s %10s %8s %10s %10s %10s\n", "delta", "h", "delta/h", "points", "CG iters", "L2 error");
-  std::string rows;
   for (double delta : {0.15, 0.075}) {
     for (double ratio : {3.0, 4.0, 6.0}) {
       const Run r = robin_ball(delta / ratio, delta);
@@ -101,6 +121,13 @@ int bench_solve(double target_points, const std::string& csv) {
     AtomicFile file(csv);
     file.stream() << "kind,delta,h,points,iterations,seconds,peak_gib,l2\n" << rows;
     file.commit();
+    std::filesystem::path side(csv);
+    side.replace_filename(side.stem().string() + "_preconditioners.csv");
+    AtomicFile table(side);
+    table.stream() << "delta_over_h,delta,h,points,jacobi_iterations,jacobi_solve_s,jacobi_l2,multigrid_iterations,multigrid_solve_s,"
+                      "multigrid_l2\n"
+                   << preconditioner_rows;
+    table.commit();
   }
   return 0;
 }

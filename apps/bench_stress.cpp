@@ -362,9 +362,12 @@ void long_run(Suite& suite) {
 }
 
 /// One steady manufactured Robin solve on the ball: converged, its error and CG's spectrum.
-void steady_robin_row(Row& r, const ProgressFn& hook, const ProblemSpec& spec, double error_bound) {
+void steady_robin_row(Row& r, const ProgressFn& hook, const ProblemSpec& spec, double error_bound,
+                      PreconditionerChoice preconditioner = SolverOptions{}.preconditioner) {
   const System sys = build_system(analytic_domain(ball()), spec, hook);
-  const Solution sol = solve_steady(sys, solver(hook, true));
+  SolverOptions options = solver(hook, true);
+  options.preconditioner = preconditioner;
+  const Solution sol = solve_steady(sys, options);
   r.iterations = sol.report.iterations;
   r.error = relative_error(sys, sol.u);
   r.watched = "condition (Lanczos)";
@@ -671,8 +674,9 @@ void neumann(Suite& suite) {
                 });
 }
 
-/// Condition numbers of the Jacobi-preconditioned system from CG's Lanczos coefficients, against
-/// δ at fixed h and against h at fixed δ/h: both should grow as δ⁻².
+/// Condition numbers of the preconditioned system from CG's Lanczos coefficients, against δ at
+/// fixed h and against h at fixed δ/h: with Jacobi they grow as δ⁻², with the multigrid cycle
+/// they stay bounded (its iterations do not grow with 1/h).
 void condition(Suite& suite) {
   struct Series {
     std::string name;
@@ -685,23 +689,26 @@ void condition(Suite& suite) {
     series.push_back({"h, delta = 3h", {{1.0 / 12, 3}, {1.0 / 16, 3}, {1.0 / 24, 3}, {1.0 / 32, 3}}});
     series.push_back({"delta, h = 1/32", {{1.0 / 32, 2}, {1.0 / 32, 3}, {1.0 / 32, 4}, {1.0 / 32, 6}}});
   }
-  for (const Series& s : series) {
-    std::vector<double> deltas, conditions;
-    for (auto [h, c] : s.h_ratio)
-      suite.run("condition", "delta = " + fixed(c) + "h, h = 1/" + fixed(1.0 / h), [&](Row& r, const ProgressFn& hook) {
-        steady_robin_row(r, hook, robin_spec(h, c), 0.05);
-        deltas.push_back(c * h);
-        conditions.push_back(r.value);
+  for (const PreconditionerChoice choice : {PreconditionerChoice::jacobi, PreconditionerChoice::multigrid})
+    for (const Series& s : series) {
+      const std::string name = to_string(choice);
+      std::vector<double> deltas, conditions;
+      for (auto [h, c] : s.h_ratio)
+        suite.run("condition", name + ", delta = " + fixed(c) + "h, h = 1/" + fixed(1.0 / h), [&](Row& r, const ProgressFn& hook) {
+          steady_robin_row(r, hook, robin_spec(h, c), 0.05, choice);
+          deltas.push_back(c * h);
+          conditions.push_back(r.value);
+        });
+      const bool jacobi = choice == PreconditionerChoice::jacobi;
+      suite.run("condition", name + ", slope against " + s.name, [&](Row& r, const ProgressFn&) {
+        r.expected = jacobi ? "slope -2 (delta^-2)" : "bounded (slope ~ 0)";
+        r.watched = "d log cond / d log delta";
+        r.value = deltas.size() >= 2 ? fitted_slope(deltas, conditions) : 0.0;
+        r.bound = jacobi ? -2.0 : 0.0;
+        r.outcome = "slope " + fixed(r.value) + ", largest " + fixed(*std::max_element(conditions.begin(), conditions.end()));
+        r.pass = deltas.size() == s.h_ratio.size() && std::abs(r.value - r.bound) < 0.5;
       });
-    suite.run("condition", "slope against " + s.name, [&](Row& r, const ProgressFn&) {
-      r.expected = "slope -2 (delta^-2)";
-      r.watched = "d log cond / d log delta";
-      r.value = deltas.size() >= 2 ? fitted_slope(deltas, conditions) : 0.0;
-      r.bound = -2.0;
-      r.outcome = "slope " + fixed(r.value);
-      r.pass = deltas.size() == s.h_ratio.size() && std::abs(r.value + 2.0) < 0.5;
-    });
-  }
+    }
 }
 
 struct Family {

@@ -348,6 +348,7 @@ Command register_bench(CLI::App& app) {
       if (!args->out.empty()) o.out = args->out;
       return bench_stress(o);
     }
+    if (args->suite == "solve" && !args->out.empty()) std::filesystem::create_directories(args->out);
     if (args->suite == "solve")
       return bench_solve(static_cast<double>(args->points),
                          args->out.empty() ? std::string() : (std::filesystem::path(args->out) / "bench_solve.csv").string());

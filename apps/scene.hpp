@@ -160,6 +160,8 @@ struct SceneProblem {
   /// CG relative residual and iteration limit (0: solver default).
   double tolerance = 1e-10;
   int max_iterations = 0;
+  /// CG's preconditioner.
+  PreconditionerChoice preconditioner = PreconditionerChoice::multigrid;
 };
 
 /// Whether a scene solves for the steady state or steps in time.

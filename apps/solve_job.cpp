@@ -607,6 +607,7 @@ void SolveRun::solve_steady_state() {
   so.max_iterations = problem.max_iterations;
   so.nullspace = problem.nullspace;
   so.nullspace_value = problem.nullspace_value;
+  so.preconditioner = problem.preconditioner;
   so.progress = progress_.hook();
   const auto t0 = Clock::now();
   Solution sol = solve_steady(*sys_, so, 0.0);
@@ -633,6 +634,7 @@ void SolveRun::step_in_time() {
   to.output_every = time.output_every > 0 ? time.output_every : std::numeric_limits<int>::max();
   to.linear.tolerance = scene_.problem.tolerance;
   to.linear.max_iterations = scene_.problem.max_iterations;
+  to.linear.preconditioner = scene_.problem.preconditioner;
   u_.assign(sys.size(), 0.0);
   if (initial_)
     for (std::size_t a = 0; a < sys.size(); ++a) {

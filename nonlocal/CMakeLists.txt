@@ -8,6 +8,7 @@ add_library(nlgeo_nonlocal
   system_builder.cpp
   consistent_layer.cpp
   solver.cpp
+  multigrid.cpp
   verification.cpp
 )
 nlgeo_library(nlgeo_nonlocal nonlocal)

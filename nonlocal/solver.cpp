@@ -1,12 +1,13 @@
 #include "nonlocal/solver.hpp"
 
-#include <tbb/parallel_for.h>
-#include <tbb/parallel_reduce.h>
-
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+
+#include "nonlocal/krylov.hpp"
+#include "nonlocal/multigrid.hpp"
+#include "nonlocal/parallel.hpp"
 
 namespace nlgeo {
 
@@ -42,38 +43,9 @@ void report_iteration(const SolverOptions& options, int iteration, double residu
 }
 
 using Vector = std::vector<double>;
-constexpr std::size_t kGrain = 4096;
-
-// Deterministic parallel sum of f(i) over [0, n): the split tree depends on n and the grain only,
-// not on the number of threads, so results are bitwise identical with 1 and 2 threads.
-template <class F>
-double sum(std::size_t n, F&& f) {
-  return tbb::parallel_deterministic_reduce(
-      tbb::blocked_range<std::size_t>(0, n, kGrain), 0.0,
-      [&](const tbb::blocked_range<std::size_t>& r, double acc) {
-        for (std::size_t i = r.begin(); i != r.end(); ++i) acc += f(i);
-        return acc;
-      },
-      [](double a, double b) { return a + b; });
-}
-
-template <class F>
-double max_of(std::size_t n, F&& f) {
-  return tbb::parallel_deterministic_reduce(
-      tbb::blocked_range<std::size_t>(0, n, kGrain), 0.0,
-      [&](const tbb::blocked_range<std::size_t>& r, double acc) {
-        for (std::size_t i = r.begin(); i != r.end(); ++i) acc = std::max(acc, f(i));
-        return acc;
-      },
-      [](double a, double b) { return std::max(a, b); });
-}
-
-template <class F>
-void for_each(std::size_t n, F&& f) {
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, kGrain), [&](const auto& r) {
-    for (std::size_t i = r.begin(); i != r.end(); ++i) f(i);
-  });
-}
+using detail::for_each;
+using detail::max_of;
+using detail::sum;
 
 struct Flux {
   double g = 0.0;
@@ -237,14 +209,22 @@ ConvergenceError indefinite_system(const System& sys, const CgResult& cg) {
 // from x (fixed entries of x are ignored and returned as 0). `project` removes the constant mode
 // (pure Neumann, σ = 0).
 CgResult conjugate_gradients(const System& sys, double sigma, double tau, const Vector& diag, const Vector& b, Vector& x,
-                             const SolverOptions& options, bool project) {
+                             const SolverOptions& options, bool project, const MultigridPreconditioner* multigrid = nullptr) {
   const std::size_t n = sys.size();
   const auto& v = sys.points.volume;
   const Vector& ldiag = sys.op->diagonal();
   Vector inv(n, 0.0);
-  for_each(n, [&](std::size_t a) {
-    if (!sys.fixed[a]) inv[a] = 1.0 / (v[a] * (sigma + tau * (-ldiag[a] + diag[a])));
-  });
+  std::unique_ptr<MultigridPreconditioner> own;
+  if (options.preconditioner == PreconditionerChoice::multigrid && multigrid == nullptr)
+    multigrid = (own = std::make_unique<MultigridPreconditioner>(sys, sigma, tau, diag)).get();
+  else if (options.preconditioner == PreconditionerChoice::jacobi)
+    for_each(n, [&](std::size_t a) {
+      if (!sys.fixed[a]) inv[a] = 1.0 / (v[a] * (sigma + tau * (-ldiag[a] + diag[a])));
+    });
+  auto precondition = [&](const Vector& r, Vector& z) {
+    if (options.preconditioner == PreconditionerChoice::multigrid) return multigrid->apply(r, z);
+    for_each(n, [&](std::size_t a) { z[a] = inv[a] * r[a]; });
+  };
   Vector lx;
   auto apply_m = [&](const Vector& in, Vector& out) {
     sys.op->apply(in, lx);
@@ -277,7 +257,7 @@ CgResult conjugate_gradients(const System& sys, double sigma, double tau, const 
   apply_m(x, q);
   for_each(n, [&](std::size_t a) { r[a] = rhs[a] - q[a]; });
   remove_mean(r);
-  for_each(n, [&](std::size_t a) { z[a] = inv[a] * r[a]; });
+  precondition(r, z);
   p = z;
   double rz = sum(n, [&](std::size_t a) { return r[a] * z[a]; });
   double rnorm = std::sqrt(sum(n, [&](std::size_t a) { return r[a] * r[a]; }));
@@ -296,7 +276,7 @@ CgResult conjugate_gradients(const System& sys, double sigma, double tau, const 
       r[a] -= alpha * q[a];
     });
     remove_mean(r);
-    for_each(n, [&](std::size_t a) { z[a] = inv[a] * r[a]; });
+    precondition(r, z);
     const double rz_new = sum(n, [&](std::size_t a) { return r[a] * z[a]; });
     const double beta = rz_new / rz;
     result.beta.push_back(beta);
@@ -403,9 +383,9 @@ Solution solve_steady(const System& sys, const SolverOptions& options, double t)
       throw ConvergenceError("the nonlinear/nonlocal boundary iteration did not converge in " + std::to_string(max_outer) +
                              " iterations (last change " + format_number(change) + "); raise the limit or check that g is decreasing in u");
   }
-  sol.report.method = sys.has_nonlinear
-                          ? "newton + pcg-jacobi"
-                          : (sys.spec.formulation == Formulation::vc_nonlocal && sys.has_robin ? "picard + pcg-jacobi" : "pcg-jacobi");
+  const std::string pcg = "pcg-" + to_string(options.preconditioner);
+  sol.report.method =
+      sys.has_nonlinear ? "newton + " + pcg : (sys.spec.formulation == Formulation::vc_nonlocal && sys.has_robin ? "picard + " + pcg : pcg);
   for_each(n, [&](std::size_t a) { sol.u[a] = sys.fixed[a] ? uc[a] : x[a]; });
   if (sys.pure_neumann) fix_constant(sys, sol.u, options);
   return sol;
@@ -414,45 +394,20 @@ Solution solve_steady(const System& sys, const SolverOptions& options, double t)
 namespace {
 
 /// The largest eigenvalue of A = −L + D on the free points, from `steps` Lanczos steps in the V
-/// inner product (A is self-adjoint in it) from a fixed start with every mode in it: the largest
-/// Ritz value θ plus its residual bound |β_k s_k| (an eigenvalue lies within it of θ), plus 1% of θ.
-/// Ritz values approach λ_max from below; the margin covers what 40 steps leave.
+/// inner product (A is self-adjoint in it): the largest Ritz value θ plus its residual bound,
+/// plus 1% of θ. Ritz values approach λ_max from below; the margin covers what 40 steps leave.
 double lanczos_lambda_max(const System& sys, const Vector& diag, int steps) {
   const std::size_t n = sys.size();
-  const auto& v = sys.points.volume;
-  auto dot_v = [&](const Vector& a, const Vector& b) { return sum(n, [&](std::size_t i) { return v[i] * a[i] * b[i]; }); };
-  Vector q(n, 0.0), previous(n, 0.0), w(n), lq;
-  std::uint64_t x = 0x9E3779B97F4A7C15ull;
-  for (std::size_t i = 0; i < n; ++i) {
-    x ^= x << 13, x ^= x >> 7, x ^= x << 17;
-    q[i] = sys.fixed[i] ? 0.0 : static_cast<double>(x >> 11) / 9007199254740992.0 - 0.5;
-  }
-  const double q_norm = std::sqrt(dot_v(q, q));
-  if (!(q_norm > 0.0)) return 0.0;
-  for (double& e : q) e /= q_norm;
-  std::vector<double> alpha, beta;
-  double b_prev = 0.0;
-  for (int k = 0; k < steps; ++k) {
-    sys.op->apply(q, lq);
-    for_each(n, [&](std::size_t i) { w[i] = sys.fixed[i] ? 0.0 : -lq[i] + diag[i] * q[i] - b_prev * previous[i]; });
-    const double a = dot_v(w, q);
-    for_each(n, [&](std::size_t i) { w[i] -= a * q[i]; });
-    const double b = std::sqrt(dot_v(w, w));
-    alpha.push_back(a);
-    beta.push_back(b);
-    if (!(b > 1e-12 * std::abs(a))) break;  // an invariant subspace: T's spectrum is exact
-    previous.swap(q);
-    for_each(n, [&](std::size_t i) { q[i] = w[i] / b; });
-    b_prev = b;
-  }
-  const auto m = static_cast<Eigen::Index>(alpha.size());
-  Eigen::VectorXd diagonal = Eigen::Map<Eigen::VectorXd>(alpha.data(), m), off(std::max<Eigen::Index>(m - 1, 0));
-  for (Eigen::Index k = 0; k + 1 < m; ++k) off[k] = beta[static_cast<std::size_t>(k)];
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> tri;
-  tri.computeFromTridiagonal(diagonal, off, Eigen::ComputeEigenvectors);
-  const double theta = tri.eigenvalues()[m - 1];
-  const double residual = std::abs(beta.back() * tri.eigenvectors()(m - 1, m - 1));
-  return theta + residual + 0.01 * std::abs(theta);
+  Vector weight(n), lq;
+  for_each(n, [&](std::size_t i) { weight[i] = sys.fixed[i] ? 0.0 : sys.points.volume[i]; });
+  const detail::RitzValue top = detail::lanczos_largest(
+      n,
+      [&](const Vector& q, Vector& w) {
+        sys.op->apply(q, lq);
+        for_each(n, [&](std::size_t i) { w[i] = sys.fixed[i] ? 0.0 : -lq[i] + diag[i] * q[i]; });
+      },
+      weight, steps);
+  return top.theta + top.residual + 0.01 * std::abs(top.theta);
 }
 
 /// Explicit Euler's stability limits at state u and time t (D linearised there): 2 / Gershgorin's
@@ -525,6 +480,7 @@ TransientReport solve_transient(const System& sys, Vector& u, const TransientOpt
   };
 
   Vector lu, next(n), x(n);
+  std::unique_ptr<MultigridPreconditioner> multigrid;
   double t = options.t_start;
   for (long step = 1; step <= steps; ++step) {
     const double t_next = options.t_start + dt * static_cast<double>(step);
@@ -565,7 +521,10 @@ TransientReport solve_transient(const System& sys, Vector& u, const TransientOpt
         add_fixed_contribution(sys, uc_next, b);
       }
       x = u;
-      const CgResult cg = conjugate_gradients(sys, 1.0 / dt, theta, lin_next.diag, b, x, options.linear, false);
+      // One multigrid hierarchy for the run while D does not depend on u (linear data).
+      if (options.linear.preconditioner == PreconditionerChoice::multigrid && (!multigrid || !lin_next.exact))
+        multigrid = std::make_unique<MultigridPreconditioner>(sys, 1.0 / dt, theta, lin_next.diag);
+      const CgResult cg = conjugate_gradients(sys, 1.0 / dt, theta, lin_next.diag, b, x, options.linear, false, multigrid.get());
       rep.linear_iterations += cg.iterations;
       if (!cg.converged)
         throw ConvergenceError("the linear solve of time step " + std::to_string(step) + " (t = " + format_number(t_next) +

@@ -36,9 +36,19 @@ enum class NullspaceChoice {
 inline std::string to_string(NullspaceChoice choice) { return choice == NullspaceChoice::mean ? "mean" : "mass"; }
 NullspaceChoice parse_nullspace_choice(const std::string& name);
 
+/// The preconditioner of every conjugate-gradient solve.
+enum class PreconditionerChoice {
+  /// The diagonal of M: cheap per iteration, iterations ∝ 1/h (the condition number ∝ δ⁻²).
+  jacobi,
+  /// A geometric multigrid V-cycle (nonlocal/multigrid.hpp): iterations independent of h.
+  multigrid,
+};
+inline std::string to_string(PreconditionerChoice choice) { return choice == PreconditionerChoice::jacobi ? "jacobi" : "multigrid"; }
+
 struct SolverOptions {
   /// Relative residual ‖r‖ / ‖V b‖ to reach.
   double tolerance = 1e-10;
+  PreconditionerChoice preconditioner = PreconditionerChoice::multigrid;
   /// CG iteration limit (0: 20 000).
   int max_iterations = 0;
   NullspaceChoice nullspace = NullspaceChoice::mean;
@@ -57,7 +67,8 @@ struct SolverOptions {
   bool estimate_spectrum = false;
 };
 
-/// Extreme eigenvalues of the Jacobi-preconditioned operator, estimated from CG's own coefficients
+/// Extreme eigenvalues of the preconditioned operator (B M, B the Jacobi or multigrid
+/// preconditioner), estimated from CG's own coefficients
 /// (the Lanczos tridiagonal, at no extra operator applies): λ_max is accurate after a few
 /// iterations, λ_min once CG has converged; their ratio estimates the condition number.
 struct SpectrumEstimate {

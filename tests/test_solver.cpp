@@ -252,6 +252,7 @@ TEST(Solver, SpectrumFromCgCoefficientsMatchesTheDenseEigenvalues) {
   SolverOptions so;
   so.tolerance = 1e-13;
   so.estimate_spectrum = true;
+  so.preconditioner = PreconditionerChoice::jacobi;  // compared with the dense D⁻¹M below
   const SpectrumEstimate est = solve_steady(sys, so).report.spectrum;
   const auto n = static_cast<Eigen::Index>(sys.size());
   const Eigen::MatrixXd a = Eigen::MatrixXd(sys.op->assemble());

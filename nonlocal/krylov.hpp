@@ -1,0 +1,67 @@
+// Lanczos estimate of the largest eigenvalue of an operator self-adjoint in a weighted inner
+// product (internal to nonlocal/): the explicit time-step limit and the multigrid smoother's
+// Chebyshev interval both need it.
+#pragma once
+
+#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "nonlocal/parallel.hpp"
+
+namespace nlgeo::detail {
+
+/// A deterministic start with every mode in it: values in [−½, ½) from a hash of the index,
+/// 0 where `keep` is 0.
+inline std::vector<double> lanczos_start(std::size_t n, const std::vector<double>& keep) {
+  std::vector<double> q(n);
+  std::uint64_t x = 0x9E3779B97F4A7C15ull;
+  for (std::size_t i = 0; i < n; ++i) {
+    x ^= x << 13, x ^= x >> 7, x ^= x << 17;
+    q[i] = keep[i] != 0.0 ? static_cast<double>(x >> 11) / 9007199254740992.0 - 0.5 : 0.0;
+  }
+  return q;
+}
+
+/// The largest Ritz value θ and its residual bound |β_k s_k| (an eigenvalue lies within it of θ).
+struct RitzValue {
+  double theta = 0.0, residual = 0.0;
+};
+
+/// The largest Ritz value of `steps` Lanczos steps on A (apply(q, out): out = A q), A self-adjoint
+/// in ⟨a, b⟩ = Σ weight_i a_i b_i, from lanczos_start(n, weight). Ritz values approach λ_max
+/// from below; callers add their own margin. Zero when the start vanishes (no weight anywhere).
+template <class Apply>
+RitzValue lanczos_largest(std::size_t n, Apply&& apply, const std::vector<double>& weight, int steps) {
+  auto dot_w = [&](const std::vector<double>& a, const std::vector<double>& b) {
+    return sum(n, [&](std::size_t i) { return weight[i] * a[i] * b[i]; });
+  };
+  std::vector<double> q = lanczos_start(n, weight), previous(n, 0.0), w(n);
+  const double q_norm = std::sqrt(dot_w(q, q));
+  if (!(q_norm > 0.0)) return {};
+  for (double& e : q) e /= q_norm;
+  std::vector<double> alpha, beta;
+  double b_prev = 0.0;
+  for (int k = 0; k < steps; ++k) {
+    apply(q, w);
+    for_each(n, [&](std::size_t i) { w[i] -= b_prev * previous[i]; });
+    const double a = dot_w(w, q);
+    for_each(n, [&](std::size_t i) { w[i] -= a * q[i]; });
+    const double b = std::sqrt(dot_w(w, w));
+    alpha.push_back(a);
+    beta.push_back(b);
+    if (!(b > 1e-12 * std::abs(a))) break;  // an invariant subspace: T's spectrum is exact
+    previous.swap(q);
+    for_each(n, [&](std::size_t i) { q[i] = w[i] / b; });
+    b_prev = b;
+  }
+  const auto m = static_cast<Eigen::Index>(alpha.size());
+  Eigen::VectorXd diagonal = Eigen::Map<Eigen::VectorXd>(alpha.data(), m), off(std::max<Eigen::Index>(m - 1, 0));
+  for (Eigen::Index k = 0; k + 1 < m; ++k) off[k] = beta[static_cast<std::size_t>(k)];
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> tri;
+  tri.computeFromTridiagonal(diagonal, off, Eigen::ComputeEigenvectors);
+  return {tri.eigenvalues()[m - 1], std::abs(beta.back() * tri.eigenvectors()(m - 1, m - 1))};
+}
+
+}  // namespace nlgeo::detail
