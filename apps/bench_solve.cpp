@@ -30,7 +30,7 @@ struct Run {
   int tangential_passes = 0;
 };
 
-Run robin_ball(double h, double delta, PreconditionerChoice preconditioner = PreconditionerChoice::jacobi) {
+Run robin_ball(double h, double delta, PreconditionerChoice preconditioner = SolverOptions{}.preconditioner) {
   const auto ball = make_ball({0, 0, 0}, 0.5);
   const Domain dom = analytic_domain(*ball);
   const AnalyticShape* shape = ball.get();
@@ -95,7 +95,7 @@ int bench_solve(double target_points, const std::string& csv) {
   std::printf("%8s %10s %8s %10s %10s %10s\n", "delta", "h", "delta/h", "points", "CG iters", "L2 error");
   for (double delta : {0.15, 0.075}) {
     for (double ratio : {3.0, 4.0, 6.0}) {
-      const Run r = robin_ball(delta / ratio, delta);
+      const Run r = robin_ball(delta / ratio, delta, PreconditionerChoice::jacobi);
       std::fprintf(out, "%8.4f %10.5f %8.1f %10zu %10d %10.3e\n", delta, delta / ratio, ratio, r.points, r.iterations, r.l2);
       char line[256];
       std::snprintf(line, sizeof line, "iterations,%g,%g,%zu,%d,%g,,%g\n", delta, delta / ratio, r.points, r.iterations, r.build + r.solve,
@@ -105,7 +105,7 @@ int bench_solve(double target_points, const std::string& csv) {
   }
   // about target_points points inside the ball: (4/3)π R³ / h³ = N
   const double h = std::cbrt(4.0 / 3.0 * M_PI * 0.125 / target_points);
-  std::printf("\nSteady Robin solve on the ball, delta = 3h, h = %.5f (default formulation: consistent layer, cut cells)\n", h);
+  std::printf("\nSteady Robin solve on the ball, delta = 3h, h = %.5f (default formulation: consistent layer, cut cells; %s-preconditioned CG)\n", h, to_string(SolverOptions{}.preconditioner).c_str());
   const Run big = robin_ball(h, 3.0 * h);
   for (const auto& [name, seconds] : big.stages)
     std::printf("  %-24s %8.2f s%s\n", name.c_str(), seconds,
