@@ -556,20 +556,26 @@ TEST(SolveBadInput, UnwritableOutputDirectoryIsRefusedBeforeAnyWork) {
   EXPECT_NE(r.err.find("--out"), std::string::npos) << r.err;
 }
 
+/// An OBJ of axis-aligned boxes {x0, y0, z0, x1, y1, z1}, each closed and outward-oriented.
+std::string boxes_obj(const std::vector<std::array<double, 6>>& boxes) {
+  std::string obj;
+  int base = 0;
+  for (const auto& b : boxes) {
+    for (int k = 0; k < 8; ++k)
+      obj += "v " + std::to_string(k & 1 ? b[3] : b[0]) + " " + std::to_string(k & 2 ? b[4] : b[1]) + " " +
+             std::to_string(k & 4 ? b[5] : b[2]) + "\n";
+    for (const auto& t : nlgeo_test::kBoxTriangles)
+      obj += "f " + std::to_string(base + t[0] + 1) + " " + std::to_string(base + t[1] + 1) + " " + std::to_string(base + t[2] + 1) + "\n";
+    base += 8;
+  }
+  return obj;
+}
+
 TEST(SolveBadInput, WallThinnerThanTheHorizonIsWarnedWithTheNumbers) {
   // A unit cube and a plate 0.1 thick: at h = 0.02, δ = 0.06 reaches across the plate.
   const TempDir dir("solve-thin");
-  std::string obj;
-  auto box = [&](double x0, double y0, double z0, double x1, double y1, double z1, int base) {
-    for (int k = 0; k < 8; ++k)
-      obj += "v " + std::to_string(k & 1 ? x1 : x0) + " " + std::to_string(k & 2 ? y1 : y0) + " " + std::to_string(k & 4 ? z1 : z0) + "\n";
-    const auto& f = nlgeo_test::kBoxTriangles;
-    for (const auto& t : f)
-      obj += "f " + std::to_string(base + t[0] + 1) + " " + std::to_string(base + t[1] + 1) + " " + std::to_string(base + t[2] + 1) + "\n";
-  };
-  box(0, 0, 0, 1, 1, 1, 0);
-  box(1.2, 0.2, 0.45, 2.0, 0.8, 0.55, 8);  // a separate fin, 0.1 thick
-  const fs::path mesh = dir.write("fin.obj", obj);
+  // a unit cube and a separate fin, 0.1 thick
+  const fs::path mesh = dir.write("fin.obj", boxes_obj({{0, 0, 0, 1, 1, 1}, {1.2, 0.2, 0.45, 2.0, 0.8, 0.55}}));
   const fs::path scene = dir.write(
       "fin.toml", "[geometry]\nmesh = \"" + mesh.string() +
                       "\"\n[discretization]\nh = 0.02\n[problem]\nsource = 1\n[[problem.boundary]]\ntype = \"robin\"\nalpha = 1\n");
@@ -590,16 +596,7 @@ TEST(SolveBadInput, WallThinnerThanTheHorizonIsWarnedWithTheNumbers) {
 TEST(SolveBadInput, GapNarrowerThanTheHorizonIsWarnedWithTheNumbers) {
   // Two blocks 0.04 apart: at h = 0.02, δ = 0.06 reaches across the slot between them.
   const TempDir dir("solve-gap");
-  std::string obj;
-  auto box = [&](double x0, double y0, double z0, double x1, double y1, double z1, int base) {
-    for (int k = 0; k < 8; ++k)
-      obj += "v " + std::to_string(k & 1 ? x1 : x0) + " " + std::to_string(k & 2 ? y1 : y0) + " " + std::to_string(k & 4 ? z1 : z0) + "\n";
-    for (const auto& t : nlgeo_test::kBoxTriangles)
-      obj += "f " + std::to_string(base + t[0] + 1) + " " + std::to_string(base + t[1] + 1) + " " + std::to_string(base + t[2] + 1) + "\n";
-  };
-  box(0, 0, 0, 0.6, 0.6, 0.3, 0);
-  box(0, 0, 0.34, 0.6, 0.6, 0.64, 8);
-  const fs::path mesh = dir.write("slot.obj", obj);
+  const fs::path mesh = dir.write("slot.obj", boxes_obj({{0, 0, 0, 0.6, 0.6, 0.3}, {0, 0, 0.34, 0.6, 0.6, 0.64}}));
   const fs::path scene = dir.write(
       "slot.toml", "[geometry]\nmesh = \"" + mesh.string() +
                        "\"\n[discretization]\nh = 0.02\n[problem]\nsource = 1\n[[problem.boundary]]\ntype = \"robin\"\nalpha = 1\n");
