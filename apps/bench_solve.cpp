@@ -105,7 +105,9 @@ int bench_solve(double target_points, const std::string& csv) {
   }
   // about target_points points inside the ball: (4/3)π R³ / h³ = N
   const double h = std::cbrt(4.0 / 3.0 * M_PI * 0.125 / target_points);
-  std::printf("\nSteady Robin solve on the ball, delta = 3h, h = %.5f (default formulation: consistent layer, cut cells; %s-preconditioned CG)\n", h, to_string(SolverOptions{}.preconditioner).c_str());
+  std::printf(
+      "\nSteady Robin solve on the ball, delta = 3h, h = %.5f (default formulation: consistent layer, cut cells; %s-preconditioned CG)\n",
+      h, to_string(SolverOptions{}.preconditioner).c_str());
   const Run big = robin_ball(h, 3.0 * h);
   for (const auto& [name, seconds] : big.stages)
     std::printf("  %-24s %8.2f s%s\n", name.c_str(), seconds,

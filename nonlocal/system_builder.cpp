@@ -13,6 +13,7 @@
 #include <utility>
 
 #include "geometry/errors.hpp"
+#include "nonlocal/parallel.hpp"
 
 namespace nlgeo {
 
@@ -317,34 +318,48 @@ void SystemBuilder::scale_tangential_moments() {
     return;
   const Vec3 centre{0.5 * (domain.bounds.min[0] + domain.bounds.max[0]), 0.5 * (domain.bounds.min[1] + domain.bounds.max[1]),
                     0.5 * (domain.bounds.min[2] + domain.bounds.max[2])};
+  // Only rows within δ of Γ are scaled, and their sums read neighbours within 2δ: the passes run
+  // on that shell alone (its own rows deeper than δ are truncated by the shell, never read).
+  std::vector<std::size_t> shell;
+  for (std::size_t i = 0; i < n; ++i)
+    if (-sys.s[i] <= 2.0 * delta * (1.0 + 1e-12)) shell.push_back(i);
+  const std::size_t m = shell.size();
+  PointSet shell_points;
+  shell_points.nodes.grid = sys.points.nodes.grid;
+  shell_points.nodes.nodes.resize(m);
+  shell_points.volume.resize(m);
+  for (std::size_t k = 0; k < m; ++k) {
+    shell_points.nodes.nodes[k] = sys.points.nodes.nodes[shell[k]];
+    shell_points.volume[k] = sys.points.volume[shell[k]];
+  }
   std::array<std::vector<double>, 3> coord;
   for (int k = 0; k < d; ++k) {
-    coord[static_cast<std::size_t>(k)].resize(n);
-    for (std::size_t a = 0; a < n; ++a)
+    coord[static_cast<std::size_t>(k)].resize(m);
+    for (std::size_t a = 0; a < m; ++a)
       coord[static_cast<std::size_t>(k)][a] =
-          sys.points.nodes.position(a)[static_cast<std::size_t>(k)] - centre[static_cast<std::size_t>(k)];
+          shell_points.nodes.position(a)[static_cast<std::size_t>(k)] - centre[static_cast<std::size_t>(k)];
   }
   // M2_i(a) = Σ_j (a_i + a_j) W_ij dx dx^T (a = c, W_ij = w_o V_j/h^d, dx = x_j − x_i) is linear
   // in a: M2 = a_i S_i + T_i(a), with S_i = Σ_j W_ij dx dx^T and T_i = Σ_j a_j W_ij dx dx^T both
   // from one geometric operator L₁ (ψ = 2): P v = Σ_j W_ij v_j = ½ L₁ v + v Σ_j W_ij, and
   // T = P(a x_a x_b) − x_a P(a x_b) − x_b P(a x_a) + x_a x_b P(a). So a pass costs applies of
   // L₁, not a rebuild of the operator.
-  const StencilOperator geometric(sys.points, sys.stencil);
+  const StencilOperator geometric(shell_points, sys.stencil);
   const std::vector<double>& geometric_diagonal = geometric.diagonal();  // −2 Σ_j W_ij
   std::vector<double> lp;
   auto weighted_sum = [&](const std::vector<double>& v, std::vector<double>& out) {  // P v
     geometric.apply(v, lp);
-    out.resize(n);
-    for (std::size_t i = 0; i < n; ++i) out[i] = 0.5 * lp[i] - 0.5 * geometric_diagonal[i] * v[i];
+    out.resize(m);
+    detail::for_each(m, [&](std::size_t i) { out[i] = 0.5 * lp[i] - 0.5 * geometric_diagonal[i] * v[i]; });
   };
-  auto moment_tensor = [&](const std::vector<double>& a, std::array<std::array<std::vector<double>, 3>, 3>& m) {
+  auto moment_tensor = [&](const std::vector<double>& a, std::array<std::array<std::vector<double>, 3>, 3>& tensor) {
     // T(a): Σ_j a_j W_ij dx_a dx_b
-    std::vector<double> pa, tmp(n);
+    std::vector<double> pa, tmp(m);
     weighted_sum(a, pa);
     std::array<std::vector<double>, 3> pax;
     for (int k = 0; k < d; ++k) {
       const auto& xk = coord[static_cast<std::size_t>(k)];
-      for (std::size_t i = 0; i < n; ++i) tmp[i] = a[i] * xk[i];
+      detail::for_each(m, [&](std::size_t i) { tmp[i] = a[i] * xk[i]; });
       weighted_sum(tmp, pax[static_cast<std::size_t>(k)]);
     }
     std::vector<double> paxx;
@@ -352,17 +367,18 @@ void SystemBuilder::scale_tangential_moments() {
       for (int q = p; q < d; ++q) {
         const auto& xp = coord[static_cast<std::size_t>(p)];
         const auto& xq = coord[static_cast<std::size_t>(q)];
-        for (std::size_t i = 0; i < n; ++i) tmp[i] = a[i] * xp[i] * xq[i];
+        detail::for_each(m, [&](std::size_t i) { tmp[i] = a[i] * xp[i] * xq[i]; });
         weighted_sum(tmp, paxx);
-        auto& out = m[static_cast<std::size_t>(p)][static_cast<std::size_t>(q)];
-        out.resize(n);
-        for (std::size_t i = 0; i < n; ++i)
+        auto& out = tensor[static_cast<std::size_t>(p)][static_cast<std::size_t>(q)];
+        out.resize(m);
+        detail::for_each(m, [&](std::size_t i) {
           out[i] =
               paxx[i] - xp[i] * pax[static_cast<std::size_t>(q)][i] - xq[i] * pax[static_cast<std::size_t>(p)][i] + xp[i] * xq[i] * pa[i];
+        });
       }
   };
   std::array<std::array<std::vector<double>, 3>, 3> geometry_moment, weighted_moment;  // S and T(a)
-  moment_tensor(std::vector<double>(n, 1.0), geometry_moment);
+  moment_tensor(std::vector<double>(m, 1.0), geometry_moment);
   // c_i ← c_i / m_T,i(c) to a fixed point (measured: 12–16 passes to 1e-6; stopping at 3 left
   // the 3D errors 1.5–1.7× higher); at most 4 so the rows that see least of the ball stay sane,
   // and at least 1/4: the rows just inside a scaled one see more than the full tangential moment
@@ -371,17 +387,18 @@ void SystemBuilder::scale_tangential_moments() {
   // the ball's L2 at h = 1/48 went from 1.50e-4 to 6.2e-5).
   constexpr double kMaxScale = 4.0;
   constexpr int kPasses = 40;
-  std::vector<double> coefficient(n);
+  std::vector<double> coefficient(m);
   for (int pass = 0; pass < kPasses; ++pass) {
     report_progress(progress, "tangential correction", std::min(1.0, static_cast<double>(pass) / 20.0));  // typically 12–40 passes
-    for (std::size_t i = 0; i < n; ++i) coefficient[i] = sys.layer_scale[i];  // geometric: c does not depend on κ
+    for (std::size_t k = 0; k < m; ++k) coefficient[k] = sys.layer_scale[shell[k]];  // geometric: c does not depend on κ
     moment_tensor(coefficient, weighted_moment);
     bool changed = false;
-    for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t row = 0; row < m; ++row) {
+      const std::size_t i = shell[row];
       if (sys.fixed[i] || -sys.s[i] > delta * (1.0 + 1e-12)) continue;
       auto moment = [&](int a, int b) {
         const auto p = static_cast<std::size_t>(std::min(a, b)), q = static_cast<std::size_t>(std::max(a, b));
-        return coefficient[i] * geometry_moment[p][q][i] + weighted_moment[p][q][i];
+        return coefficient[row] * geometry_moment[p][q][row] + weighted_moment[p][q][row];
       };
       // Interior rows: M2 = 2 I (ψ = 2, exact second moment), so m_T = tangential part / 2.
       double m_t = 0.0;
@@ -389,9 +406,9 @@ void SystemBuilder::scale_tangential_moments() {
         double trace = 0.0, normal = 0.0;
         for (int a = 0; a < d; ++a)
           for (int b = 0; b < d; ++b) {
-            const double m = moment(a, b);
-            if (a == b) trace += m;
-            normal += sys.normal[i][static_cast<std::size_t>(a)] * m * sys.normal[i][static_cast<std::size_t>(b)];
+            const double mab = moment(a, b);
+            if (a == b) trace += mab;
+            normal += sys.normal[i][static_cast<std::size_t>(a)] * mab * sys.normal[i][static_cast<std::size_t>(b)];
           }
         m_t = (trace - normal) / (2.0 * (d - 1));
       } else {  // along every face within δ: an edge's direction, nothing at a corner
@@ -412,8 +429,9 @@ void SystemBuilder::scale_tangential_moments() {
     sys.tangential_passes = pass + 1;
     if (!changed) break;
   }
-  for (std::size_t i = 0; i < n; ++i) coefficient[i] = sys.kappa[i] * sys.layer_scale[i];
-  sys.op = std::make_unique<StencilOperator>(sys.points, sys.stencil, coefficient);
+  std::vector<double> scaled(n);
+  for (std::size_t i = 0; i < n; ++i) scaled[i] = sys.kappa[i] * sys.layer_scale[i];
+  sys.op = std::make_unique<StencilOperator>(sys.points, sys.stencil, scaled);
   stage("tangential correction");
 }
 
