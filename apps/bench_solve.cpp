@@ -63,6 +63,37 @@ Run robin_ball(double h, double delta, PreconditionerChoice preconditioner = Sol
   return run;
 }
 
+/// CG iterations (per solve; per step for the time schemes, 5 steps of dt = 0.01) of the
+/// manufactured problem on the ball with pure Neumann or fixed-value data, of Robin time steps,
+/// and of a Robin plate 1 × 1 × 0.15 (aspect ratio 1:6.7), δ = 3h.
+double iterations_for(const std::string& problem, double h, PreconditionerChoice preconditioner) {
+  const auto shape = problem == "plate" ? make_box({-0.5, -0.5, -0.075}, {0.5, 0.5, 0.075}) : make_ball({0, 0, 0}, 0.5);
+  ProblemSpec spec = manufactured_robin_spec(h);
+  BoundaryCondition bc;
+  if (problem == "neumann") {
+    bc.kind = BoundaryKind::flux;
+    bc.flux = [](const Vec3& p, const Vec3& n, double) { return dot(manufactured_gradient(p), n); };
+    spec.boundary = {bc};
+  } else if (problem == "value") {
+    bc.kind = BoundaryKind::value;
+    bc.value = [](const Vec3& x, const Vec3&, double) { return manufactured_u(x); };
+    spec.boundary = {bc};
+  }
+  const System sys = build_system(analytic_domain(*shape), spec);
+  if (problem == "implicit" || problem == "crank-nicolson") {
+    TransientOptions o;
+    o.scheme = problem == "implicit" ? TimeScheme::implicit_euler : TimeScheme::crank_nicolson;
+    o.dt = 0.01;
+    o.t_end = 0.05;
+    o.linear.preconditioner = preconditioner;
+    std::vector<double> u(sys.size(), 0.0);
+    return static_cast<double>(solve_transient(sys, u, o).linear_iterations) / 5.0;
+  }
+  SolverOptions options;
+  options.preconditioner = preconditioner;
+  return solve_steady(sys, options).report.iterations;
+}
+
 double peak_rss_gib() {
   rusage usage{};
   getrusage(RUSAGE_SELF, &usage);
@@ -77,7 +108,7 @@ int bench_solve(double target_points, const std::string& csv) {
       "CG iterations to a relative residual of 1e-10 against h at fixed delta/h, steady Robin problem on the ball R = 0.5,\n"
       "Jacobi and multigrid preconditioners side by side (solve seconds include the multigrid's set-up)\n");
   std::printf("%8s %10s %10s | %8s %8s %10s | %8s %8s %10s\n", "delta/h", "h", "points", "jacobi", "s", "L2", "multigrid", "s", "L2");
-  std::string rows, preconditioner_rows;
+  std::string rows, preconditioner_rows, problem_rows;
   for (double ratio : {2.0, 3.0, 4.0})
     for (double inv_h : {16.0, 24.0, 32.0, 48.0, 64.0}) {
       const double h = 1.0 / inv_h;
@@ -91,6 +122,24 @@ int bench_solve(double target_points, const std::string& csv) {
                     m.iterations, m.solve, m.l2);
       preconditioner_rows += line;
     }
+  std::printf(
+      "\nThe same for other data and time steps, delta = 3h: Jacobi | multigrid iterations at h = 1/16, 1/32, 1/48\n"
+      "(the plate, 0.15 thick: at h = 1/48, 1/96, 1/144)\n");
+  for (const char* problem : {"neumann", "value", "implicit", "crank-nicolson", "plate"}) {
+    std::printf("  %-16s", problem);
+    const double scale = std::string(problem) == "plate" ? 3.0 : 1.0;
+    for (const PreconditionerChoice choice : {PreconditionerChoice::jacobi, PreconditionerChoice::multigrid}) {
+      for (double inv_h : {16.0, 32.0, 48.0}) {
+        const double its = iterations_for(problem, 1.0 / (scale * inv_h), choice);
+        std::printf(" %7.1f", its);
+        char line[160];
+        std::snprintf(line, sizeof line, "%s,%s,%g,%g\n", problem, to_string(choice).c_str(), 1.0 / (scale * inv_h), its);
+        problem_rows += line;
+      }
+      std::printf("%s", choice == PreconditionerChoice::jacobi ? "  |" : "\n");
+      std::fflush(stdout);
+    }
+  }
   std::printf("\nCG iterations (Jacobi) against delta and h\n");
   std::printf("%8s %10s %8s %10s %10s %10s\n", "delta", "h", "delta/h", "points", "CG iters", "L2 error");
   for (double delta : {0.15, 0.075}) {
@@ -130,6 +179,10 @@ int bench_solve(double target_points, const std::string& csv) {
                       "multigrid_l2\n"
                    << preconditioner_rows;
     table.commit();
+    side.replace_filename(std::filesystem::path(csv).stem().string() + "_problems.csv");
+    AtomicFile problems(side);
+    problems.stream() << "problem,preconditioner,h,iterations_per_solve\n" << problem_rows;
+    problems.commit();
   }
   return 0;
 }
