@@ -13,9 +13,15 @@
 #include "geometry/analytic_shapes.hpp"
 #include "geometry/atomic_file.hpp"
 #include "geometry/errors.hpp"
+#include "geometry/exact_distance.hpp"
+#include "geometry/mesh_io.hpp"
 #include "nonlocal/problem.hpp"
 #include "nonlocal/solver.hpp"
 #include "nonlocal/verification.hpp"
+
+#ifndef NLGEO_DATA_DIR
+#define NLGEO_DATA_DIR "data"
+#endif
 
 namespace nlgeo::app {
 namespace {
@@ -63,10 +69,33 @@ Run robin_ball(double h, double delta, PreconditionerChoice preconditioner = Sol
   return run;
 }
 
+/// The default scene's problem on its mesh (data/meshes/spot.obj, exact distances): f = 10,
+/// Robin α = 1 towards u∞ = 0, δ = 3h. Its CG iterations.
+double spot_iterations(double h, PreconditionerChoice preconditioner) {
+  const TriangleMesh mesh = load_mesh(std::string(NLGEO_DATA_DIR) + "/meshes/spot.obj");
+  const ExactDistance exact(mesh);
+  Domain dom;
+  dom.field = &exact;
+  dom.bounds = bounding_box(mesh);
+  ProblemSpec spec;
+  spec.spacing = h;
+  spec.horizon = 3.0 * h;
+  spec.source = [](const Vec3&, double) { return 10.0; };
+  BoundaryCondition bc;
+  bc.kind = BoundaryKind::robin;
+  bc.alpha = 1.0;
+  bc.ambient = [](const Vec3&, const Vec3&, double) { return 0.0; };
+  spec.boundary = {bc};
+  SolverOptions options;
+  options.preconditioner = preconditioner;
+  return solve_steady(build_system(dom, spec), options).report.iterations;
+}
+
 /// CG iterations (per solve; per step for the time schemes, 5 steps of dt = 0.01) of the
 /// manufactured problem on the ball with pure Neumann or fixed-value data, of Robin time steps,
-/// and of a Robin plate 1 × 1 × 0.15 (aspect ratio 1:6.7), δ = 3h.
+/// of a Robin plate 1 × 1 × 0.15 (aspect ratio 1:6.7), and of the default scene's mesh, δ = 3h.
 double iterations_for(const std::string& problem, double h, PreconditionerChoice preconditioner) {
+  if (problem == "spot") return spot_iterations(h, preconditioner);
   const auto shape = problem == "plate" ? make_box({-0.5, -0.5, -0.075}, {0.5, 0.5, 0.075}) : make_ball({0, 0, 0}, 0.5);
   ProblemSpec spec = manufactured_robin_spec(h);
   BoundaryCondition bc;
@@ -124,16 +153,19 @@ int bench_solve(double target_points, const std::string& csv) {
     }
   std::printf(
       "\nThe same for other data and time steps, delta = 3h: Jacobi | multigrid iterations at h = 1/16, 1/32, 1/48\n"
-      "(the plate, 0.15 thick: at h = 1/48, 1/96, 1/144)\n");
-  for (const char* problem : {"neumann", "value", "implicit", "crank-nicolson", "plate"}) {
+      "(the plate, 0.15 thick: at h = 1/48, 1/96, 1/144; the default scene's cow, 1.7 tall: at h = 0.06, 0.03, 0.02)\n");
+  for (const char* problem : {"neumann", "value", "implicit", "crank-nicolson", "plate", "spot"}) {
     std::printf("  %-16s", problem);
-    const double scale = std::string(problem) == "plate" ? 3.0 : 1.0;
+    const std::string name = problem;
+    const std::vector<double> spacings = name == "spot"    ? std::vector<double>{0.06, 0.03, 0.02}
+                                         : name == "plate" ? std::vector<double>{1.0 / 48, 1.0 / 96, 1.0 / 144}
+                                                           : std::vector<double>{1.0 / 16, 1.0 / 32, 1.0 / 48};
     for (const PreconditionerChoice choice : {PreconditionerChoice::jacobi, PreconditionerChoice::multigrid}) {
-      for (double inv_h : {16.0, 32.0, 48.0}) {
-        const double its = iterations_for(problem, 1.0 / (scale * inv_h), choice);
+      for (double h : spacings) {
+        const double its = iterations_for(problem, h, choice);
         std::printf(" %7.1f", its);
         char line[160];
-        std::snprintf(line, sizeof line, "%s,%s,%g,%g\n", problem, to_string(choice).c_str(), 1.0 / (scale * inv_h), its);
+        std::snprintf(line, sizeof line, "%s,%s,%g,%g\n", problem, to_string(choice).c_str(), h, its);
         problem_rows += line;
       }
       std::printf("%s", choice == PreconditionerChoice::jacobi ? "  |" : "\n");
