@@ -571,41 +571,41 @@ std::string boxes_obj(const std::vector<std::array<double, 6>>& boxes) {
   return obj;
 }
 
-TEST(SolveBadInput, WallThinnerThanTheHorizonIsWarnedWithTheNumbers) {
-  // A unit cube and a plate 0.1 thick: at h = 0.02, δ = 0.06 reaches across the plate.
-  const TempDir dir("solve-thin");
-  // a unit cube and a separate fin, 0.1 thick
-  const fs::path mesh = dir.write("fin.obj", boxes_obj({{0, 0, 0, 1, 1, 1}, {1.2, 0.2, 0.45, 2.0, 0.8, 0.55}}));
+/// Solves a Robin cooling problem (f = 1, α = 1) at h = 0.02 on `boxes` and returns its report.
+json solve_boxes(const TempDir& dir, const std::vector<std::array<double, 6>>& boxes) {
+  const fs::path mesh = dir.write("boxes.obj", boxes_obj(boxes));
   const fs::path scene = dir.write(
-      "fin.toml", "[geometry]\nmesh = \"" + mesh.string() +
-                      "\"\n[discretization]\nh = 0.02\n[problem]\nsource = 1\n[[problem.boundary]]\ntype = \"robin\"\nalpha = 1\n");
+      "boxes.toml", "[geometry]\nmesh = \"" + mesh.string() +
+                        "\"\n[discretization]\nh = 0.02\n[problem]\nsource = 1\n[[problem.boundary]]\ntype = \"robin\"\nalpha = 1\n");
   const RunResult r = solve(dir, scene, {});
-  ASSERT_EQ(r.exit_code, 0) << r.err;
-  const json rep = report_of(dir);
-  std::string warning;
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  return report_of(dir);
+}
+
+/// The report's warning that contains `needle` (empty when none does).
+std::string warning_with(const json& rep, const std::string& needle) {
   for (const json& w : rep["warnings"])
-    if (w.get<std::string>().find("thinner") != std::string::npos) warning = w;
+    if (w.get<std::string>().find(needle) != std::string::npos) return w;
+  return {};
+}
+
+TEST(SolveBadInput, WallThinnerThanTheHorizonIsWarnedWithTheNumbers) {
+  // A unit cube and a separate fin 0.1 thick: at h = 0.02, δ = 0.06 reaches across the fin.
+  const TempDir dir("solve-thin");
+  const json rep = solve_boxes(dir, {{0, 0, 0, 1, 1, 1}, {1.2, 0.2, 0.45, 2.0, 0.8, 0.55}});
+  const std::string warning = warning_with(rep, "thinner");
   ASSERT_FALSE(warning.empty()) << rep["warnings"].dump();
   EXPECT_NE(warning.find("0.12"), std::string::npos) << warning;  // 2 max(δ, ε)
   EXPECT_NE(warning.find("0.1 thick"), std::string::npos) << warning;
   EXPECT_NEAR(stage(rep, "feature-size")["half_thickness"].get<double>(), 0.05, 0.011);
-  // The fin is 0.2 from the cube, beyond δ: no gap warning.
-  for (const json& w : rep["warnings"]) EXPECT_EQ(w.get<std::string>().find("gap"), std::string::npos) << w;
+  EXPECT_EQ(warning_with(rep, "gap"), "") << "the fin is 0.2 from the cube, beyond delta: no gap warning";
 }
 
 TEST(SolveBadInput, GapNarrowerThanTheHorizonIsWarnedWithTheNumbers) {
   // Two blocks 0.04 apart: at h = 0.02, δ = 0.06 reaches across the slot between them.
   const TempDir dir("solve-gap");
-  const fs::path mesh = dir.write("slot.obj", boxes_obj({{0, 0, 0, 0.6, 0.6, 0.3}, {0, 0, 0.34, 0.6, 0.6, 0.64}}));
-  const fs::path scene = dir.write(
-      "slot.toml", "[geometry]\nmesh = \"" + mesh.string() +
-                       "\"\n[discretization]\nh = 0.02\n[problem]\nsource = 1\n[[problem.boundary]]\ntype = \"robin\"\nalpha = 1\n");
-  const RunResult r = solve(dir, scene, {});
-  ASSERT_EQ(r.exit_code, 0) << r.err;
-  const json rep = report_of(dir);
-  std::string warning;
-  for (const json& w : rep["warnings"])
-    if (w.get<std::string>().find("gaps narrower than the horizon 0.06") != std::string::npos) warning = w;
+  const json rep = solve_boxes(dir, {{0, 0, 0, 0.6, 0.6, 0.3}, {0, 0, 0.34, 0.6, 0.6, 0.64}});
+  const std::string warning = warning_with(rep, "gaps narrower than the horizon 0.06");
   ASSERT_FALSE(warning.empty()) << rep["warnings"].dump();
   EXPECT_NE(warning.find("about 0.04 wide"), std::string::npos) << warning;
   EXPECT_NE(warning.find("delta below 0.04"), std::string::npos) << warning;
