@@ -11,6 +11,7 @@
 #include "nonlocal/krylov.hpp"
 #include "nonlocal/parallel.hpp"
 #include "nonlocal/solver.hpp"
+#include "nonlocal/system_matrix.hpp"
 
 namespace nlgeo {
 
@@ -228,20 +229,11 @@ struct MultigridPreconditioner::Impl {
   Impl(const System& s, double sg, double t, const Vector& dd) : sys(s), sigma(sg), tau(t), diag_d(dd) {}
 
   /// out = M in on the free points (0 on fixed).
-  void apply_m(const Vector& in, Vector& out) const {
-    sys.op->apply(in, lx);
-    const auto& v = sys.points.volume;
-    for_each(sys.size(), [&](std::size_t a) { out[a] = sys.fixed[a] ? 0.0 : v[a] * (sigma * in[a] + tau * (-lx[a] + diag_d[a] * in[a])); });
-  }
+  void apply_m(const Vector& in, Vector& out) const { detail::apply_system_matrix(sys, sigma, tau, diag_d, in, out, lx); }
 
   void build_level0() {
     const std::size_t n = sys.size();
-    const auto& v = sys.points.volume;
-    const Vector& ldiag = sys.op->diagonal();
-    inv.assign(n, 0.0);
-    for_each(n, [&](std::size_t a) {
-      if (!sys.fixed[a]) inv[a] = 1.0 / (v[a] * (sigma + tau * (-ldiag[a] + diag_d[a])));
-    });
+    inv = detail::system_inverse_diagonal(sys, sigma, tau, diag_d);
     // λ_max(D⁻¹M): D⁻¹M is self-adjoint in the D inner product, D = 1/inv.
     Vector weight(n, 0.0);
     for_each(n, [&](std::size_t a) { weight[a] = inv[a] > 0.0 ? 1.0 / inv[a] : 0.0; });

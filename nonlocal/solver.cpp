@@ -8,6 +8,7 @@
 #include "nonlocal/krylov.hpp"
 #include "nonlocal/multigrid.hpp"
 #include "nonlocal/parallel.hpp"
+#include "nonlocal/system_matrix.hpp"
 
 namespace nlgeo {
 
@@ -212,25 +213,18 @@ CgResult conjugate_gradients(const System& sys, double sigma, double tau, const 
                              const SolverOptions& options, bool project, const MultigridPreconditioner* multigrid = nullptr) {
   const std::size_t n = sys.size();
   const auto& v = sys.points.volume;
-  const Vector& ldiag = sys.op->diagonal();
-  Vector inv(n, 0.0);
+  Vector inv;
   std::unique_ptr<MultigridPreconditioner> own;
   if (options.preconditioner == PreconditionerChoice::multigrid && multigrid == nullptr)
     multigrid = (own = std::make_unique<MultigridPreconditioner>(sys, sigma, tau, diag)).get();
   else if (options.preconditioner == PreconditionerChoice::jacobi)
-    for_each(n, [&](std::size_t a) {
-      if (!sys.fixed[a]) inv[a] = 1.0 / (v[a] * (sigma + tau * (-ldiag[a] + diag[a])));
-    });
+    inv = detail::system_inverse_diagonal(sys, sigma, tau, diag);
   auto precondition = [&](const Vector& r, Vector& z) {
     if (options.preconditioner == PreconditionerChoice::multigrid) return multigrid->apply(r, z);
     for_each(n, [&](std::size_t a) { z[a] = inv[a] * r[a]; });
   };
   Vector lx;
-  auto apply_m = [&](const Vector& in, Vector& out) {
-    sys.op->apply(in, lx);
-    out.resize(n);
-    for_each(n, [&](std::size_t a) { out[a] = sys.fixed[a] ? 0.0 : v[a] * (sigma * in[a] + tau * (-lx[a] + diag[a] * in[a])); });
-  };
+  auto apply_m = [&](const Vector& in, Vector& out) { detail::apply_system_matrix(sys, sigma, tau, diag, in, out, lx); };
   const double count_free = static_cast<double>(n - sys.fixed_count);
   auto remove_mean = [&](Vector& r) {  // Euclidean: the range of M is ⊥ to the constants
     if (!project) return;
