@@ -60,6 +60,10 @@ struct ActiveSet {
   Vec3 position(std::size_t a) const { return grid.position(coord(a)); }
   /// Active entry of node c, or −1 when c is inactive or outside the grid (binary search).
   std::int64_t find(const Coord& c) const;
+  /// As find, for a node near active entry `from` (a neighbour of it): the search runs only over
+  /// the entries between the two linear indices (nodes are sorted and distinct), so it stays in
+  /// the cache lines the neighbouring rows read. @param from an active entry (< size()).
+  std::int64_t find_near(const Coord& c, std::size_t from) const;
 };
 
 /// A named field over the active nodes of an ActiveSet: `components` values per node (1 scalar,

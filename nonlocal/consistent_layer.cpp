@@ -104,7 +104,7 @@ double lost_flux(const System& sys, std::size_t a, const std::vector<double>& v,
   double lost = 0.0;
   for (const StencilOffset& o : sys.stencil.offsets) {
     const Coord cj{c[0] + o.offset[0], c[1] + o.offset[1], c[2] + o.offset[2]};
-    const std::int64_t j = sys.points.nodes.find(cj);
+    const std::int64_t j = sys.points.nodes.find_near(cj, a);
     if (j >= 0) {
       const auto b = static_cast<std::size_t>(j);
       const double kb = sys.kappa[b];

@@ -4,6 +4,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -153,6 +154,39 @@ void run_rows(const RunRows& x, std::size_t first, std::size_t length) {
   if (avx2) return run_rows_avx2<Variable>(x, first, length);
 #endif
   run_rows_baseline<Variable>(x, first, length);
+}
+
+/// Second moments of a block of four rows: sum[c] = Σ_t factor[6t + c] values[base[t] + lane],
+/// t in column order (one order for every build, as in the apply kernel).
+[[gnu::always_inline]] inline void moment_block(const double* values, const std::size_t* base, const double* factor, std::size_t columns,
+                                                double* out) {
+  Vec4 sum[6] = {};
+  for (std::size_t t = 0; t < columns; ++t) {
+    Vec4 v;
+    std::memcpy(&v, values + base[t], sizeof v);
+    for (std::size_t c = 0; c < 6; ++c) sum[c] += factor[t * 6 + c] * v;
+  }
+  std::memcpy(out, sum, sizeof sum);
+}
+
+void moment_block_baseline(const double* values, const std::size_t* base, const double* factor, std::size_t columns, double* out) {
+  moment_block(values, base, factor, columns, out);
+}
+
+#ifdef NLGEO_HAVE_AVX2_KERNEL
+[[gnu::target("avx2")]] void moment_block_avx2(const double* values, const std::size_t* base, const double* factor, std::size_t columns,
+                                               double* out) {
+  moment_block(values, base, factor, columns, out);
+}
+#endif
+
+/// moment_block with the widest vectors the processor has (the same bits either way).
+void moment_block_best(const double* values, const std::size_t* base, const double* factor, std::size_t columns, double* out) {
+#ifdef NLGEO_HAVE_AVX2_KERNEL
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+  if (avx2) return moment_block_avx2(values, base, factor, columns, out);
+#endif
+  moment_block_baseline(values, base, factor, columns, out);
 }
 
 /// Asks the kernel for transparent huge pages on a large fresh array (fewer page faults when it is
@@ -557,6 +591,54 @@ void StencilOperator::apply(const std::vector<double>& u, std::vector<double>& o
     volume_factor_.empty() ? apply_runs<false, false>(u, out) : apply_runs<false, true>(u, out);
   else
     volume_factor_.empty() ? apply_runs<true, false>(u, out) : apply_runs<true, true>(u, out);
+}
+
+void StencilOperator::second_moments(const std::vector<double>& a, const std::vector<std::uint8_t>& wanted,
+                                     std::array<std::vector<double>, 6>& out) const {
+  const std::size_t n = points_.size(), lines = lines_.size(), columns = column_offset_.size();
+  if (a.size() != n || (!wanted.empty() && wanted.size() != n))
+    throw ParameterError("second moments of " + std::to_string(a.size()) + " values (" + std::to_string(wanted.size()) +
+                         " row flags) for " + std::to_string(n) + " points");
+  // Per column: w_o h² o_p o_q in the order xx, xy, xz, yy, yz, zz.
+  constexpr int kPairs[6][2] = {{0, 0}, {0, 1}, {0, 2}, {1, 1}, {1, 2}, {2, 2}};
+  const double h2 = points_.nodes.grid.spacing * points_.nodes.grid.spacing;
+  std::vector<double> factor(columns * 6);
+  for (std::size_t t = 0; t < columns; ++t) {
+    const StencilOffset& o = stencil_.offsets[static_cast<std::size_t>(column_offset_[t])];
+    for (std::size_t c = 0; c < 6; ++c) factor[t * 6 + c] = o.weight * h2 * o.offset[kPairs[c][0]] * o.offset[kPairs[c][1]];
+  }
+  for (auto& component : out) component.assign(n, 0.0);
+  auto is_wanted = [&](std::size_t i, std::size_t count) {
+    return wanted.empty() || std::any_of(wanted.begin() + static_cast<std::ptrdiff_t>(i),
+                                         wanted.begin() + static_cast<std::ptrdiff_t>(i + count), [](std::uint8_t w) { return w != 0; });
+  };
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, runs_.size(), 8), [&](const auto& range) {
+    std::vector<std::size_t> start(lines), base(columns);
+    std::vector<std::int32_t> window;
+    std::vector<double> values;
+    double sum[6][4];
+    for (std::size_t r = range.begin(); r != range.end(); ++r) {
+      const Run& run = runs_[r];
+      const auto first = static_cast<std::size_t>(run.first), length = static_cast<std::size_t>(run.length);
+      if (!is_wanted(first, length)) continue;
+      const std::size_t size = window_starts(run.length, start.data());
+      window.resize(size);
+      window_indices(r, start.data(), size, window.data());
+      values.assign(size + 4, 0.0);  // a_j V_j/h^d, 0 where the node is not a point; padded for the last block of 4 rows
+      for (std::size_t e = 0; e < size; ++e)
+        if (const std::int32_t j = window[e]; j >= 0)
+          values[e] = a[static_cast<std::size_t>(j)] * (volume_factor_.empty() ? 1.0 : volume_factor_[static_cast<std::size_t>(j)]);
+      for (std::size_t t = 0; t < columns; ++t)
+        base[t] = start[static_cast<std::size_t>(column_line_[t])] + static_cast<std::size_t>(column_shift_[t]);
+      for (std::size_t k = 0; k < length; k += 4) {
+        const std::size_t rows = std::min<std::size_t>(4, length - k);
+        if (!is_wanted(first + k, rows)) continue;
+        moment_block_best(values.data() + k, base.data(), factor.data(), columns, &sum[0][0]);
+        for (std::size_t c = 0; c < 6; ++c)
+          for (std::size_t lane = 0; lane < rows; ++lane) out[c][first + k + lane] = sum[c][lane];
+      }
+    }
+  });
 }
 
 void StencilOperator::assemble(SparseRowMatrix& a) const {

@@ -25,6 +25,7 @@
 #pragma once
 
 #include <Eigen/SparseCore>
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <vector>
@@ -85,6 +86,17 @@ class StencilOperator {
   /// at construction: results do not depend on the thread count. u has one value per point.
   /// @throw ParameterError when u has the wrong size or out is u.
   void apply(const std::vector<double>& u, std::vector<double>& out) const;
+
+  /// The weighted second moments of each row's neighbourhood, M_i(a) = Σ_j a_j w_{j−i} (V_j/h^d)
+  /// Δx Δxᵀ with Δx = x_j − x_i (the geometric weights: κ is not read), as the six components
+  /// xx, xy, xz, yy, yz, zz, each one value per point (units of a). One sweep over the
+  /// neighbours, summed in column order: results do not depend on the thread count. The
+  /// tangential moment correction reads it (a row's moment along its surface's tangents).
+  /// @param wanted per point, non-zero where the moments are needed (rows in a block of four
+  ///               without one are left 0), or empty for every row
+  /// @param out    the six components, resized (its storage reused across calls)
+  /// @throw ParameterError when a or wanted has the wrong size.
+  void second_moments(const std::vector<double>& a, const std::vector<std::uint8_t>& wanted, std::array<std::vector<double>, 6>& out) const;
 
   /// Σ_i V_i (L u)_i, which is zero to round-off because ψ_ij w_{j−i} V_i V_j is symmetric.
   double mass_of_apply(const std::vector<double>& u) const;

@@ -290,7 +290,13 @@ void SystemBuilder::make_operator() {
   const Kernel kernel = sys.kernel;
   sys.stencil = build_stencil(so, [&](double r) { return kernel.value(r); });
   const bool uniform = !spec.kappa && spec.formulation != Formulation::ddm;
-  sys.op = std::make_unique<StencilOperator>(sys.points, sys.stencil, uniform ? std::vector<double>{} : psi_coefficient);
+  if (!scales_rows())  // else built once, with the scaled coefficient, by the tangential correction
+    sys.op = std::make_unique<StencilOperator>(sys.points, sys.stencil, uniform ? std::vector<double>{} : psi_coefficient);
+}
+
+bool SystemBuilder::scales_rows() const {
+  return (spec.formulation == Formulation::vc_local || spec.formulation == Formulation::vc_nonlocal) &&
+         spec.layer == LayerChoice::consistent && spec.tangential_correction && d >= 2;
 }
 
 void SystemBuilder::locate_points() {
@@ -308,16 +314,12 @@ void SystemBuilder::locate_points() {
 // see only part of the ball, so their tangential second moment m_T < 1 and the layer diffuses
 // less along Γ than the interior: an O(δ) error of the effective boundary condition (∂ₙu = g −
 // O(δ) Δ_Γ u). Scaling the row's coefficient, ψ_ij = c_i κ_i + c_j κ_j with c_i ≈ 1 / m_T,i,
-// restores it and keeps the operator symmetric. m_T,i comes from the operator itself:
-// M2_i = L(x_a x_b) − x_a L(x_b) − x_b L(x_a) = Σ_j W_ij (x_j − x_i)_a (x_j − x_i)_b.
+// restores it and keeps the operator symmetric. m_T,i comes from the operator's own neighbours:
+// M2_i = Σ_j W_ij (x_j − x_i)_a (x_j − x_i)_b.
 void SystemBuilder::scale_tangential_moments() {
   const std::size_t n = sys.size();
   sys.layer_scale.assign(n, 1.0);
-  if ((spec.formulation != Formulation::vc_local && spec.formulation != Formulation::vc_nonlocal) ||
-      spec.layer != LayerChoice::consistent || !spec.tangential_correction || d < 2)
-    return;
-  const Vec3 centre{0.5 * (domain.bounds.min[0] + domain.bounds.max[0]), 0.5 * (domain.bounds.min[1] + domain.bounds.max[1]),
-                    0.5 * (domain.bounds.min[2] + domain.bounds.max[2])};
+  if (!scales_rows()) return;
   // Only rows within δ of Γ are scaled, and their sums read neighbours within 2δ: the passes run
   // on that shell alone (its own rows deeper than δ are truncated by the shell, never read).
   std::vector<std::size_t> shell;
@@ -332,53 +334,14 @@ void SystemBuilder::scale_tangential_moments() {
     shell_points.nodes.nodes[k] = sys.points.nodes.nodes[shell[k]];
     shell_points.volume[k] = sys.points.volume[shell[k]];
   }
-  std::array<std::vector<double>, 3> coord;
-  for (int k = 0; k < d; ++k) {
-    coord[static_cast<std::size_t>(k)].resize(m);
-    for (std::size_t a = 0; a < m; ++a)
-      coord[static_cast<std::size_t>(k)][a] =
-          shell_points.nodes.position(a)[static_cast<std::size_t>(k)] - centre[static_cast<std::size_t>(k)];
-  }
-  // M2_i(a) = Σ_j (a_i + a_j) W_ij dx dx^T (a = c, W_ij = w_o V_j/h^d, dx = x_j − x_i) is linear
-  // in a: M2 = a_i S_i + T_i(a), with S_i = Σ_j W_ij dx dx^T and T_i = Σ_j a_j W_ij dx dx^T both
-  // from one geometric operator L₁ (ψ = 2): P v = Σ_j W_ij v_j = ½ L₁ v + v Σ_j W_ij, and
-  // T = P(a x_a x_b) − x_a P(a x_b) − x_b P(a x_a) + x_a x_b P(a). So a pass costs applies of
-  // L₁, not a rebuild of the operator.
+  // M2_i(a) = Σ_j (a_i + a_j) W_ij dx dxᵀ (a = c, W_ij = w_o V_j/h^d, dx = x_j − x_i) is linear
+  // in a: M2 = a_i S_i + T_i(a), with S_i = T_i(1) and T_i(a) = Σ_j a_j W_ij dx dxᵀ, one sweep of
+  // the shell's neighbours per pass (StencilOperator::second_moments).
   const StencilOperator geometric(shell_points, sys.stencil);
-  const std::vector<double>& geometric_diagonal = geometric.diagonal();  // −2 Σ_j W_ij
-  std::vector<double> lp;
-  auto weighted_sum = [&](const std::vector<double>& v, std::vector<double>& out) {  // P v
-    geometric.apply(v, lp);
-    out.resize(m);
-    detail::for_each(m, [&](std::size_t i) { out[i] = 0.5 * lp[i] - 0.5 * geometric_diagonal[i] * v[i]; });
-  };
-  auto moment_tensor = [&](const std::vector<double>& a, std::array<std::array<std::vector<double>, 3>, 3>& tensor) {
-    // T(a): Σ_j a_j W_ij dx_a dx_b
-    std::vector<double> pa, tmp(m);
-    weighted_sum(a, pa);
-    std::array<std::vector<double>, 3> pax;
-    for (int k = 0; k < d; ++k) {
-      const auto& xk = coord[static_cast<std::size_t>(k)];
-      detail::for_each(m, [&](std::size_t i) { tmp[i] = a[i] * xk[i]; });
-      weighted_sum(tmp, pax[static_cast<std::size_t>(k)]);
-    }
-    std::vector<double> paxx;
-    for (int p = 0; p < d; ++p)
-      for (int q = p; q < d; ++q) {
-        const auto& xp = coord[static_cast<std::size_t>(p)];
-        const auto& xq = coord[static_cast<std::size_t>(q)];
-        detail::for_each(m, [&](std::size_t i) { tmp[i] = a[i] * xp[i] * xq[i]; });
-        weighted_sum(tmp, paxx);
-        auto& out = tensor[static_cast<std::size_t>(p)][static_cast<std::size_t>(q)];
-        out.resize(m);
-        detail::for_each(m, [&](std::size_t i) {
-          out[i] =
-              paxx[i] - xp[i] * pax[static_cast<std::size_t>(q)][i] - xq[i] * pax[static_cast<std::size_t>(p)][i] + xp[i] * xq[i] * pa[i];
-        });
-      }
-  };
-  std::array<std::array<std::vector<double>, 3>, 3> geometry_moment, weighted_moment;  // S and T(a)
-  moment_tensor(std::vector<double>(m, 1.0), geometry_moment);
+  std::vector<std::uint8_t> scaled_row(m);  // the rows the passes scale
+  for (std::size_t k = 0; k < m; ++k) scaled_row[k] = !sys.fixed[shell[k]] && -sys.s[shell[k]] <= delta * (1.0 + 1e-12) ? 1 : 0;
+  std::array<std::vector<double>, 6> geometry_moment, weighted_moment;
+  geometric.second_moments(std::vector<double>(m, 1.0), scaled_row, geometry_moment);
   // c_i ← c_i / m_T,i(c) to a fixed point (measured: 12–16 passes to 1e-6; stopping at 3 left
   // the 3D errors 1.5–1.7× higher); at most 4 so the rows that see least of the ball stay sane,
   // and at least 1/4: the rows just inside a scaled one see more than the full tangential moment
@@ -391,14 +354,15 @@ void SystemBuilder::scale_tangential_moments() {
   for (int pass = 0; pass < kPasses; ++pass) {
     report_progress(progress, "tangential correction", std::min(1.0, static_cast<double>(pass) / 20.0));  // typically 12–40 passes
     for (std::size_t k = 0; k < m; ++k) coefficient[k] = sys.layer_scale[shell[k]];  // geometric: c does not depend on κ
-    moment_tensor(coefficient, weighted_moment);
+    geometric.second_moments(coefficient, scaled_row, weighted_moment);
     bool changed = false;
     for (std::size_t row = 0; row < m; ++row) {
       const std::size_t i = shell[row];
-      if (sys.fixed[i] || -sys.s[i] > delta * (1.0 + 1e-12)) continue;
+      if (scaled_row[row] == 0) continue;
       auto moment = [&](int a, int b) {
-        const auto p = static_cast<std::size_t>(std::min(a, b)), q = static_cast<std::size_t>(std::max(a, b));
-        return coefficient[row] * geometry_moment[p][q][row] + weighted_moment[p][q][row];
+        const int p = std::min(a, b), q = std::max(a, b);
+        const auto c = static_cast<std::size_t>(p == 0 ? q : p == 1 ? 2 + q : 5);  // xx, xy, xz, yy, yz, zz
+        return coefficient[row] * geometry_moment[c][row] + weighted_moment[c][row];
       };
       // Interior rows: M2 = 2 I (ψ = 2, exact second moment), so m_T = tangential part / 2.
       double m_t = 0.0;
@@ -602,7 +566,7 @@ void SystemBuilder::average_nonlocally() {
           for (int i = -reach; i <= reach; ++i) {
             const double r = h * std::sqrt(static_cast<double>(i * i + j * j + k * k));
             if (r >= mu) continue;
-            const std::int64_t b = sys.points.nodes.find({c[0] + i, c[1] + j, c[2] + k});
+            const std::int64_t b = sys.points.nodes.find_near({c[0] + i, c[1] + j, c[2] + k}, a);
             if (b < 0 || !sys.inside[static_cast<std::size_t>(b)]) continue;
             const double w = avg.sph(r / mu) * sys.points.volume[static_cast<std::size_t>(b)];
             if (w <= 0.0) continue;

@@ -26,12 +26,14 @@ class SystemBuilder {
   /// region, cut-cell volume and the fixed flags; the sizes checked against the part (h, δ, ε
   /// smaller than its inradius).
   void select_points();
-  /// κ at each point (and φ_ε for DDM), the stencil and the matrix-free operator.
+  /// κ at each point (and φ_ε for DDM), the stencil and the matrix-free operator; where the
+  /// tangential correction scales rows (vc formulations, consistent layer, d ≥ 2), the operator
+  /// is built once by correct_tangential_moments instead, with the scaled coefficient.
   void build_operator();
   /// Each point's location (interior, face, edge, corner) and the faces near its row.
   void locate_points();
   /// vc formulations with the consistent layer: each row's coefficient scaled so that its
-  /// tangential second moment is the interior's (layer_scale), the operator rebuilt with it.
+  /// tangential second moment is the interior's (layer_scale), and the operator built with it.
   /// Other formulations: layer_scale = 1.
   void correct_tangential_moments();
   /// The boundary layer ζ and the source weight of the formulation; the per-node geometry
@@ -62,6 +64,8 @@ class SystemBuilder {
   void check_sizes();
   void make_operator();
   void scale_tangential_moments();
+  /// Whether the tangential correction scales rows (and so builds the operator).
+  bool scales_rows() const;
   void layer_per_formulation();
   void consistent_layer();
   void kernel_layer();

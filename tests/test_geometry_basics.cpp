@@ -39,6 +39,11 @@ TEST(UniformGrid, ActiveSetFindsExactlyItsNodes) {
   for (std::size_t a = 0; a < active.size(); ++a) EXPECT_EQ(active.find(active.coord(a)), static_cast<std::int64_t>(a));
   EXPECT_EQ(active.find({0, 0, 0}), -1);
   EXPECT_EQ(active.find({4, 0, 0}), -1);  // outside the grid
+  // find_near agrees with find for every node of the grid (and a few outside), from every entry.
+  for (std::size_t from = 0; from < active.size(); ++from)
+    for (int z = -1; z <= 4; ++z)
+      for (int y = -1; y <= 4; ++y)
+        for (int x = -1; x <= 4; ++x) ASSERT_EQ(active.find_near({x, y, z}, from), active.find({x, y, z})) << x << ' ' << y << ' ' << z;
   const GridField f{.name = "f", .components = 1, .values = {1.0, 2.0, 3.0, 4.0}, .single_precision = false};
   const std::vector<double> dense = expand_to_dense(active, f, -9.0);
   ASSERT_EQ(dense.size(), 64u);

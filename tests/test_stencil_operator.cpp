@@ -316,6 +316,45 @@ TEST(StencilOperator, MatrixFreeAndAssembledAgreeWithBruteForceOnRandomPointSets
     }
 }
 
+TEST(StencilOperator, SecondMomentsEqualBruteForceSumsOnRandomPointSets) {
+  // M_i(a) = Σ_j a_j w_o (V_j/h^d) Δx Δxᵀ over the neighbours a lookup of every offset finds
+  // (κ is not read); rows a block of four leaves unwanted stay 0, wanted ones are exact.
+  for (int d = 1; d <= 3; ++d) {
+    const PointSet p = random_points(d, 60 + static_cast<std::uint64_t>(d));
+    const Stencil stencil = quintic_stencil(d, p.nodes.grid.spacing);
+    const StencilOperator op(p, stencil, random_values(p.size(), 0.5, 2.0, 5));
+    const std::vector<double> a = random_values(p.size(), -1.0, 1.0, 13);
+    std::vector<std::uint8_t> wanted(p.size());
+    for (std::size_t i = 0; i < p.size(); ++i) wanted[i] = i % 7 == 0 ? 1 : 0;
+    std::array<std::vector<double>, 6> all, some;
+    op.second_moments(a, {}, all);
+    op.second_moments(a, wanted, some);
+    const double h = p.nodes.grid.spacing, cell = p.nodes.grid.cell_volume();
+    constexpr int kPairs[6][2] = {{0, 0}, {0, 1}, {0, 2}, {1, 1}, {1, 2}, {2, 2}};
+    double worst = 0.0, scale = 0.0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const Coord c = p.nodes.coord(i);
+      double m[6] = {};
+      for (const StencilOffset& o : stencil.offsets) {
+        const std::int64_t j = p.nodes.find({c[0] + o.offset[0], c[1] + o.offset[1], c[2] + o.offset[2]});
+        if (j < 0) continue;
+        const auto uj = static_cast<std::size_t>(j);
+        for (int k = 0; k < 6; ++k)
+          m[k] += a[uj] * o.weight * (p.volume[uj] / cell) * h * h * o.offset[kPairs[k][0]] * o.offset[kPairs[k][1]];
+      }
+      for (std::size_t k = 0; k < 6; ++k) {
+        scale = std::max(scale, std::abs(m[k]));
+        worst = std::max(worst, std::abs(all[k][i] - m[k]));
+        if (wanted[i]) {
+          ASSERT_EQ(some[k][i], all[k][i]) << "a wanted row differs from the full sweep";
+        }
+      }
+    }
+    EXPECT_GT(scale, 0.1) << "d = " << d;
+    EXPECT_LT(worst, 1e-14 * scale) << "d = " << d;
+  }
+}
+
 TEST(StencilOperator, MatrixFreeEqualsAssembledWithVariableKappaAndReducedVolumes) {
   for (int d = 1; d <= 3; ++d) {
     Ball b = make_ball(d == 3 ? 1.0 / 20.0 : 1.0 / 64.0, d);

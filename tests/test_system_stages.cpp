@@ -49,20 +49,20 @@ double inside_volume(const System& sys) {
 
 /// Each row's tangential second moment m_T from the operator itself: M2 = L(x_a x_b) − x_a L(x_b)
 /// − x_b L(x_a) = Σ_j ψ_ij W_ij dx dxᵀ, which is 2 I in the interior (ψ = 2 for κ = 1).
-std::vector<double> tangential_moments(const System& sys) {
+std::vector<double> tangential_moments(const System& sys, const StencilOperator& op) {
   const std::size_t n = sys.size();
   std::array<std::vector<double>, 3> x, lx;
   for (std::size_t k = 0; k < 3; ++k) {
     x[k].resize(n);
     for (std::size_t a = 0; a < n; ++a) x[k][a] = sys.points.nodes.position(a)[k];
-    sys.op->apply(x[k], lx[k]);
+    op.apply(x[k], lx[k]);
   }
   std::array<std::array<std::vector<double>, 3>, 3> m;
   std::vector<double> xx(n), lxx;
   for (std::size_t p = 0; p < 3; ++p)
     for (std::size_t q = p; q < 3; ++q) {
       for (std::size_t a = 0; a < n; ++a) xx[a] = x[p][a] * x[q][a];
-      sys.op->apply(xx, lxx);
+      op.apply(xx, lxx);
       m[p][q].resize(n);
       for (std::size_t a = 0; a < n; ++a) m[p][q][a] = lxx[a] - x[p][a] * lx[q][a] - x[q][a] * lx[p][a];
     }
@@ -147,6 +147,7 @@ TEST(SystemStages, BuildOperatorConservesAndIsExactForQuadraticsInside) {
   const Domain domain = analytic_domain(*ball);
   ProblemSpec spec = spec_at(1.0 / 16);
   spec.kappa = [](const Vec3&) { return 2.5; };
+  spec.tangential_correction = false;  // with it, the correction stage builds the operator
   SystemBuilder b(domain, spec);
   b.select_points();
   b.build_operator();
@@ -205,10 +206,12 @@ TEST(SystemStages, TangentialCorrectionMakesEveryBoundaryRowsMomentTheInteriors)
   const ProblemSpec spec = spec_at(1.0 / 16);
   SystemBuilder b(domain, spec);
   run_stages(b, 3);
-  const std::vector<double> before = tangential_moments(b.system());
+  // The correction builds the operator, with the scaled coefficient; before it, there is none.
+  ASSERT_FALSE(b.system().op) << "build_operator built an operator the tangential correction replaces";
+  const std::vector<double> before = tangential_moments(b.system(), StencilOperator(b.system().points, b.system().stencil));
   b.correct_tangential_moments();
   const System& sys = b.system();
-  const std::vector<double> after = tangential_moments(sys);
+  const std::vector<double> after = tangential_moments(sys, *sys.op);
   EXPECT_LT(sys.tangential_passes, 40) << "the fixed point did not settle";
   double lowest_before = 1.0, worst_after = 0.0;
   int rows = 0;
