@@ -129,8 +129,8 @@ void SystemBuilder::correct_tangential_moments() {
 void SystemBuilder::build_layer() {
   advance(Step::build_layer, "build_layer");
   layer_per_formulation();
-  sample.clear();
-  sample.shrink_to_fit();
+  outside_nodes = {};
+  outside_s = {};
   finish_layer();
   stage("boundary layer");
 }
@@ -165,8 +165,6 @@ void SystemBuilder::start() {
 void SystemBuilder::sample_points() {
   bool has_value = false;
   for (const BoundaryCondition& bc : spec.boundary) has_value = has_value || bc.kind == BoundaryKind::value;
-
-  // Which points: Ω, plus value collars, or the formulation's extended domain.
   double keep_below = 0.0;  // points with s < keep_below (value collars handled per region)
   if (spec.formulation == Formulation::sph) keep_below = eps;
   if (spec.formulation == Formulation::ddm && spec.phase == PhaseField::tanh) keep_below = 3.0 * eps;
@@ -183,64 +181,116 @@ void SystemBuilder::sample_points() {
     const std::array<double, 3> half{0.5 * h * std::abs(q.normal[0]), 0.5 * h * std::abs(q.normal[1]), 0.5 * h * std::abs(q.normal[2])};
     return uniform_sum_cdf(half, d, -q.s, h);
   };
-
-  // Sample s on every grid node (parallel), keep the points.
-  const std::int64_t nodes = grid.node_count();
-  sample.assign(static_cast<std::size_t>(nodes), SurfacePoint{});
-  std::vector<char> keep(static_cast<std::size_t>(nodes), 0);
-  std::atomic<std::int64_t> sampled{0};
-  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nodes, 4096), [&](const auto& range) {
-    if (progress)
-      report_progress(progress, "sampling the geometry",
-                      static_cast<double>(sampled.fetch_add(range.size()) + range.size()) / static_cast<double>(nodes));
-    for (std::int64_t i = range.begin(); i != range.end(); ++i) {
-      const SurfacePoint q = domain.field->query(grid.position(grid.coord(i)));
-      const auto a = static_cast<std::size_t>(i);
-      sample[a] = q;
-      bool k = q.s < keep_below;
-      if (!k && cut && q.s < 0.5 * h * (std::abs(q.normal[0]) + std::abs(q.normal[1]) + std::abs(q.normal[2]))) {
-        const BoundaryCondition& bc = spec.boundary[std::min(static_cast<std::size_t>(std::max(q.region, 0)), spec.boundary.size() - 1)];
-        k = bc.kind != BoundaryKind::value && cut_fraction(q) > kMinFraction;
-      }
-      if (!k && q.s < collar) {
-        const BoundaryCondition& bc = spec.boundary[std::min(static_cast<std::size_t>(std::max(q.region, 0)), spec.boundary.size() - 1)];
-        k = bc.kind == BoundaryKind::value;
-      }
-      keep[a] = k ? 1 : 0;
-    }
-  });
-  for (std::int64_t i = 0; i < nodes; ++i)
-    if (keep[static_cast<std::size_t>(i)]) sys.points.nodes.nodes.push_back(i);
+  auto kept = [&](const SurfacePoint& q) {
+    if (q.s < keep_below) return true;
+    const BoundaryCondition& bc = spec.boundary[std::min(static_cast<std::size_t>(std::max(q.region, 0)), spec.boundary.size() - 1)];
+    if (cut && q.s < 0.5 * h * (std::abs(q.normal[0]) + std::abs(q.normal[1]) + std::abs(q.normal[2])) && bc.kind != BoundaryKind::value &&
+        cut_fraction(q) > kMinFraction)
+      return true;
+    return q.s < collar && bc.kind == BoundaryKind::value;
+  };
+  // The consistent layer reads s at the nodes just outside the points (within δ of one): those
+  // are kept too, sparse, so nothing is stored per node of the box.
+  const double outside_reach = std::max({keep_below, collar, 0.5 * h * d}) + delta + 2.0 * h;
+  std::vector<SampledLines> blocks = sample_lines(kept, outside_reach);
+  join_samples(blocks);
   const std::size_t n = sys.points.nodes.size();
   if (n == 0)
     throw ParameterError("no grid node (spacing h = " + format_number(h) +
                          ") lies inside the domain: h is larger than the part; use a smaller h");
-  sys.points.volume.assign(n, grid.cell_volume());
-  sys.s.resize(n);
-  sys.normal.resize(n);
-  sys.closest.resize(n);
-  sys.region.resize(n);
-  sys.fixed.assign(n, 0);
-  sys.inside.assign(n, 0);
   for (std::size_t a = 0; a < n; ++a) {
-    const SurfacePoint& q = sample[static_cast<std::size_t>(sys.points.nodes.nodes[a])];
-    sys.s[a] = q.s;
-    sys.normal[a] = q.normal;
-    sys.closest[a] = q.closest;
-    sys.region[a] = q.region;
-    sys.inside[a] = q.s < 0.0 ? 1 : 0;
-    if (cut && sys.condition(q.region).kind != BoundaryKind::value) {
-      const double fraction = cut_fraction(q);
+    const int region = sys.region[a];
+    const double s_a = sys.s[a];
+    if (cut && sys.condition(region).kind != BoundaryKind::value) {
+      const double fraction = cut_fraction({.s = s_a, .normal = sys.normal[a]});
       if (fraction < 1.0) sys.points.volume[a] = grid.cell_volume() * fraction;
       sys.inside[a] = fraction > kMinFraction ? 1 : 0;
     }
-    sys.max_depth = std::max(sys.max_depth, -q.s);
-    if (q.s >= 0.0 && sys.condition(q.region).kind == BoundaryKind::value && spec.formulation != Formulation::sph &&
+    sys.max_depth = std::max(sys.max_depth, -s_a);
+    if (s_a >= 0.0 && sys.condition(region).kind == BoundaryKind::value && spec.formulation != Formulation::sph &&
         spec.formulation != Formulation::ddm) {
       sys.fixed[a] = 1;
       ++sys.fixed_count;
     }
   }
+}
+
+// Every node of the box queried once, in blocks of grid lines in parallel: each block keeps its
+// points' samples and the s of its nodes within `outside_reach` of Ω that are not points.
+std::vector<SystemBuilder::SampledLines> SystemBuilder::sample_lines(const std::function<bool(const SurfacePoint&)>& kept,
+                                                                     double outside_reach) const {
+  const UniformGrid& grid = sys.points.nodes.grid;
+  const std::int64_t nodes = grid.node_count(), per_block = 64 * static_cast<std::int64_t>(grid.dims[0]);
+  std::vector<SampledLines> blocks(static_cast<std::size_t>((nodes + per_block - 1) / per_block));
+  std::atomic<std::int64_t> sampled{0};
+  tbb::parallel_for(std::size_t{0}, blocks.size(), [&](std::size_t b) {
+    const std::int64_t begin = static_cast<std::int64_t>(b) * per_block, end = std::min(nodes, begin + per_block);
+    SampledLines& out = blocks[b];
+    for (std::int64_t i = begin; i < end; ++i) {
+      const SurfacePoint q = domain.field->query(grid.position(grid.coord(i)));
+      if (kept(q)) {
+        out.nodes.push_back(i);
+        out.samples.push_back(q);
+      } else if (q.s < outside_reach) {
+        out.outside_nodes.push_back(i);
+        out.outside_s.push_back(q.s);
+      }
+    }
+    if (progress)
+      report_progress(progress, "sampling the geometry",
+                      static_cast<double>(sampled.fetch_add(end - begin) + (end - begin)) / static_cast<double>(nodes));
+  });
+  return blocks;
+}
+
+// The blocks' samples in block (= node) order into the points' arrays, each block released once
+// copied.
+void SystemBuilder::join_samples(std::vector<SampledLines>& blocks) {
+  std::size_t n = 0, outside = 0;
+  std::vector<std::size_t> first(blocks.size()), outside_first(blocks.size());
+  for (std::size_t b = 0; b < blocks.size(); ++b) {
+    first[b] = n;
+    outside_first[b] = outside;
+    n += blocks[b].nodes.size();
+    outside += blocks[b].outside_nodes.size();
+  }
+  sys.points.nodes.nodes.resize(n);
+  sys.points.volume.assign(n, sys.points.nodes.grid.cell_volume());
+  sys.s.resize(n);
+  sys.normal.resize(n);
+  sys.closest.resize(n);
+  sys.region.resize(n);
+  sys.fixed.assign(n, 0);
+  sys.inside.resize(n);
+  outside_nodes.resize(outside);
+  outside_s.resize(outside);
+  tbb::parallel_for(std::size_t{0}, blocks.size(), [&](std::size_t b) {
+    SampledLines& block = blocks[b];
+    for (std::size_t k = 0; k < block.nodes.size(); ++k) {
+      const std::size_t a = first[b] + k;
+      const SurfacePoint& q = block.samples[k];
+      sys.points.nodes.nodes[a] = block.nodes[k];
+      sys.s[a] = q.s;
+      sys.normal[a] = q.normal;
+      sys.closest[a] = q.closest;
+      sys.region[a] = q.region;
+      sys.inside[a] = q.s < 0.0 ? 1 : 0;
+    }
+    std::copy(block.outside_nodes.begin(), block.outside_nodes.end(),
+              outside_nodes.begin() + static_cast<std::ptrdiff_t>(outside_first[b]));
+    std::copy(block.outside_s.begin(), block.outside_s.end(), outside_s.begin() + static_cast<std::ptrdiff_t>(outside_first[b]));
+    block = SampledLines{};
+  });
+}
+
+double SystemBuilder::outside_distance(const Coord& c, const Vec3& x) const {
+  const UniformGrid& grid = sys.points.nodes.grid;
+  if (grid.contains(c)) {
+    const std::int64_t key = grid.linear_index(c);
+    const auto it = std::lower_bound(outside_nodes.begin(), outside_nodes.end(), key);
+    if (it != outside_nodes.end() && *it == key) return outside_s[static_cast<std::size_t>(it - outside_nodes.begin())];
+  }
+  return domain.field->query(x).s;  // beyond the sampled reach: rare, exact
 }
 
 void SystemBuilder::check_sizes() {
@@ -438,7 +488,6 @@ void SystemBuilder::layer_per_formulation() {
 
 void SystemBuilder::consistent_layer() {
   const std::size_t n = sys.size();
-  const UniformGrid& grid = sys.points.nodes.grid;
   // ζ^b_i: the flux of s row i loses to the volume constraint (its missing neighbours and
   // the missing parts of cut cells) and to the tangential scaling (nonlocal/consistent_layer).
   // For smooth Γ it is Δs − L s; with the tangential correction the rows within δ of a scaled
@@ -448,9 +497,7 @@ void SystemBuilder::consistent_layer() {
   bool scaled = false;
   for (double c : sys.layer_scale) scaled = scaled || c != 1.0;
   const double reach = (scaled ? 2.0 : 1.0) * delta * (1.0 + 1e-12);
-  const auto outside = [&](const Coord& cj, const Vec3& xj) {
-    return grid.contains(cj) ? sample[static_cast<std::size_t>(grid.linear_index(cj))].s : domain.field->query(xj).s;
-  };
+  const auto outside = [&](const Coord& cj, const Vec3& xj) { return outside_distance(cj, xj); };
   std::atomic<std::size_t> layered{0};
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
     if (progress)

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <chrono>
+#include <functional>
 #include <vector>
 
 #include "geometry/progress.hpp"
@@ -61,6 +62,18 @@ class SystemBuilder {
   void stage(const char* name);
   void start();
   void sample_points();
+  /// The samples of a block of grid lines: its points' nodes and samples, and its nodes within
+  /// reach of Ω that are not points with their s.
+  struct SampledLines {
+    std::vector<std::int64_t> nodes;
+    std::vector<SurfacePoint> samples;
+    std::vector<std::int64_t> outside_nodes;
+    std::vector<double> outside_s;
+  };
+  std::vector<SampledLines> sample_lines(const std::function<bool(const SurfacePoint&)>& kept, double outside_reach) const;
+  void join_samples(std::vector<SampledLines>& blocks);
+  /// s at grid node c (world position x) that is not a point: sampled, or queried when beyond reach.
+  double outside_distance(const Coord& c, const Vec3& x) const;
   void check_sizes();
   void make_operator();
   void scale_tangential_moments();
@@ -80,8 +93,11 @@ class SystemBuilder {
   System sys;
   Step next_ = Step::select_points;
   std::chrono::steady_clock::time_point clock;
-  std::vector<SurfacePoint> sample;  // every grid node's s, n, p, region, until the layer is built
-  std::vector<double> phase;         // DDM: φ_ε per point
+  /// The nodes within reach of the points that are not points, sorted, and their s, until the
+  /// layer is built (the consistent layer reads them; no array per node of the box).
+  std::vector<std::int64_t> outside_nodes;
+  std::vector<double> outside_s;
+  std::vector<double> phase;  // DDM: φ_ε per point
   bool split_by_face = false;
   double face_reach = 0.0;
   NearFaces faces;
