@@ -72,4 +72,50 @@ std::vector<double> scatter(const System& sys, const std::vector<double>& values
   return out;
 }
 
+FieldLayout field_layout(const Scene& scene, const System& sys) {
+  const std::string& f = scene.output.format;
+  const std::int64_t nodes = sys.points.nodes.grid.node_count();
+  const bool sparse = nodes > kDenseOutputNodes && nodes > 4 * static_cast<std::int64_t>(sys.size());  // large and mostly NaN
+  return {&sys, f == "vtp" || (f == "auto" && sparse)};
+}
+
+std::vector<double> FieldLayout::place(const std::vector<double>& values, const std::vector<char>* only) const {
+  if (!points) return scatter(*sys, values, only);
+  std::vector<double> out = values;
+  if (only != nullptr)
+    for (std::size_t a = 0; a < out.size(); ++a)
+      if (!(*only)[a]) out[a] = std::numeric_limits<double>::quiet_NaN();
+  return out;
+}
+
+std::vector<DenseArray> FieldLayout::geometry(const Scene& scene, const DistanceField& field) const {
+  if (!points) return geometry_arrays(scene, field, sys->points.nodes.grid, false);
+  const std::size_t n = sys->size();
+  std::vector<DenseArray> out;
+  if (wants(scene, "phase")) {
+    std::vector<double> v(n);
+    for (std::size_t a = 0; a < n; ++a) v[a] = phase_field(scene.discretization.phase, scene.discretization.epsilon, sys->s[a]);
+    out.push_back(dense("phase", 1, std::move(v), DenseArray::Kind::Float32));
+  }
+  auto vectors = [&](const std::vector<Vec3>& v) {
+    std::vector<double> flat(3 * n);
+    for (std::size_t a = 0; a < n; ++a)
+      for (std::size_t k = 0; k < 3; ++k) flat[3 * a + k] = v[a][k];
+    return flat;
+  };
+  if (wants(scene, "normal")) out.push_back(dense("normal", 3, vectors(sys->normal), DenseArray::Kind::Float32));
+  if (wants(scene, "closest")) out.push_back(dense("closest_point", 3, vectors(sys->closest)));
+  if (wants(scene, "region"))
+    out.push_back(dense("region", 1, std::vector<double>(sys->region.begin(), sys->region.end()), DenseArray::Kind::Int32));
+  if (wants(scene, "sdf")) out.push_back(dense("sdf", 1, sys->s));
+  return out;
+}
+
+void FieldLayout::write(const std::filesystem::path& file, const std::vector<DenseArray>& arrays) const {
+  if (!points) return write_vti(file, sys->points.nodes.grid, arrays);
+  std::vector<Vec3> positions(sys->size());
+  for (std::size_t a = 0; a < positions.size(); ++a) positions[a] = sys->points.nodes.position(a);
+  write_vtp_points(file, positions, arrays);
+}
+
 }  // namespace nlgeo::app

@@ -72,7 +72,7 @@ class DirectoryLock {
 namespace {
 
 /// Refuses an output directory that holds one of the run's inputs: the results would be mixed
-/// with them, and the clean-up of stale frames (solution_*.vti, report.json) could remove a
+/// with them, and the clean-up of stale frames (solution_*.vti or .vtp, report.json) could remove a
 /// file of the user's.
 void refuse_input_directory(const fs::path& dir, const std::vector<fs::path>& inputs) {
   std::error_code ec;
@@ -146,8 +146,10 @@ void OutputStaging::commit(const std::string& report_name) {
   std::error_code ec;
   for (const auto& entry : fs::directory_iterator(dir_, ec)) {
     const std::string name = entry.path().filename().string();
-    const bool ours = name == "report.json" || name == "solution.vti" || name == "solution.pvd" || name == "geometry.vti" ||
-                      (name.rfind("solution_", 0) == 0 && entry.path().extension() == ".vti");
+    const auto ext = entry.path().extension();
+    const bool ours = name == "report.json" || name == "solution.vti" || name == "solution.vtp" || name == "solution.pvd" ||
+                      name == "geometry.vti" || name == "geometry.vtp" ||
+                      (name.rfind("solution_", 0) == 0 && (ext == ".vti" || ext == ".vtp"));
     if (ours && std::find(names_.begin(), names_.end(), name) == names_.end()) fs::remove(entry.path(), ec);
   }
   std::vector<std::string> order = names_;
@@ -174,15 +176,16 @@ void OutputStaging::remove_created() {
   }
 }
 
-void refuse_frames_beyond_disk(const System& sys, const SceneTime& time, const std::vector<DenseArray>& static_arrays, bool solution,
-                               bool error, std::uintmax_t available, const fs::path& dir) {
+void refuse_frames_beyond_disk(const System& sys, bool points, const SceneTime& time, const std::vector<DenseArray>& static_arrays,
+                               bool solution, bool error, std::uintmax_t available, const fs::path& dir) {
   double dt = time.dt;
   if (!(dt > 0.0)) dt = 0.9 * explicit_dt_limit(sys);
   if (!(dt > 0.0)) return;
   const double steps = std::ceil(time.t_end / dt);
   const double frames = 2.0 + (time.output_every > 0 ? std::floor(steps / time.output_every) : 0.0);
-  const auto nodes = static_cast<double>(sys.points.nodes.grid.node_count());
-  double per_node = 8.0 * ((solution ? 1.0 : 0.0) + (error ? 1.0 : 0.0));
+  // A frame holds a value per box node (vti) or per point plus its position (vtp).
+  const auto nodes = static_cast<double>(points ? sys.size() : sys.points.nodes.grid.node_count());
+  double per_node = 8.0 * ((solution ? 1.0 : 0.0) + (error ? 1.0 : 0.0)) + (points ? 24.0 + 8.0 : 0.0);
   for (const DenseArray& a : static_arrays) per_node += a.components * (a.kind == DenseArray::Kind::Float64 ? 8.0 : 4.0);
   const double bytes = frames * (nodes * per_node + 4096.0);
   if (bytes <= 0.95 * static_cast<double>(available)) return;

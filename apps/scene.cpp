@@ -622,6 +622,9 @@ const std::vector<Field<SceneOutput>>& output_fields() {
       own<O>("fields", "`[\"solution\"]` (`[\"sdf\"]` without [problem])",
              "any of `sdf`, `normal`, `closest`, `region`, `layer`, `phase`, `kappa`, `solution`, `error`; they decide which "
              "stages run"),
+      pick<O>("format", &O::format, {"auto", "vti", "vtp"}, "output format",
+              "solve fields on the grid's box (`vti`, NaN off the points) or at the points alone (`vtp`, VTK PolyData); "
+              "`auto`: vtp when the box has more than 2²¹ nodes and more than 4 per point (a dense file large and mostly NaN), else vti"),
   };
   return fields;
 }
@@ -938,6 +941,7 @@ SceneOutput read_output(const Context& ctx, const toml::table& root, const Scene
   SceneOutput o;
   o.dir = s.string("dir").value_or((std::filesystem::path("out") / std::filesystem::path(ctx.file).stem()).string());
   if (o.dir.empty()) s.fail("dir", "must not be empty; write e.g. dir = \"out/run1\" or remove the key");
+  o.format = s.choice("format", o.format, {"auto", "vti", "vtp"}, "output format");
   const toml::node* n = s.find("fields");
   if (n == nullptr) {
     o.fields = {scene.has_problem ? "solution" : "sdf"};
@@ -1021,7 +1025,7 @@ std::string render(const Scene& s, const LengthTexts& texts) {
                {"dt", t.dt > 0.0 ? nlohmann::json(t.dt) : nlohmann::json("auto")},
                {"initial", expression_json(t.initial, "0")}};
   render_plain(time_fields(), t, j["time"]);
-  j["output"] = {{"dir", s.output.dir.string()}, {"fields", s.output.fields}};
+  j["output"] = {{"dir", s.output.dir.string()}, {"fields", s.output.fields}, {"format", s.output.format}};
   return j.dump(2);
 }
 

@@ -9,6 +9,7 @@
 // from their names once here.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <string_view>
@@ -193,7 +194,15 @@ struct SceneOutput {
   /// Any of "sdf", "normal", "closest", "region", "layer", "phase", "kappa", "solution", "error".
   /// Default ["solution"] with a [problem], ["sdf"] without.
   std::vector<std::string> fields;
+  /// "auto", "vti" (the grid's box, NaN off the points) or "vtp" (the points only). auto: vtp
+  /// when the box has more than kDenseOutputNodes nodes and more than 4 per point, else vti.
+  std::string format = "auto";
 };
+
+/// Boxes up to 2^21 nodes (16 MB per Float64 field) are written dense by output.format = "auto"
+/// whatever their shape; a larger box with more than 4 nodes per point (a dense file mostly NaN)
+/// is written as the points (.vtp), whose size follows the points.
+inline constexpr std::int64_t kDenseOutputNodes = std::int64_t{1} << 21;
 
 struct Scene {
   /// The scene file as given.

@@ -562,23 +562,25 @@ void SolveRun::report_defects() {
 // --- Output arrays. --------------------------------------------------------------------------
 void SolveRun::build_static_arrays() {
   const System& sys = *sys_;
-  static_arrays_ = geometry_arrays(scene_, *field_, sys.points.nodes.grid, false);
-  if (wants(scene_, "layer")) static_arrays_.push_back(dense("layer", 1, scatter(sys, sys.layer), DenseArray::Kind::Float32));
-  if (wants(scene_, "kappa")) static_arrays_.push_back(dense("kappa", 1, scatter(sys, sys.kappa)));
+  const FieldLayout layout = field_layout(scene_, sys);
+  static_arrays_ = layout.geometry(scene_, *field_);
+  if (wants(scene_, "layer")) static_arrays_.push_back(dense("layer", 1, layout.place(sys.layer), DenseArray::Kind::Float32));
+  if (wants(scene_, "kappa")) static_arrays_.push_back(dense("kappa", 1, layout.place(sys.kappa)));
 }
 
 // A frame: the static arrays plus the solution (and its error) at time t.
 std::vector<DenseArray> SolveRun::frame_arrays(const std::vector<double>& state, double t, double shift) const {
   const System& sys = *sys_;
+  const FieldLayout layout = field_layout(scene_, sys);
   std::vector<DenseArray> arrays = static_arrays_;
-  if (wants(scene_, "solution")) arrays.push_back(dense("solution", 1, scatter(sys, state)));
+  if (wants(scene_, "solution")) arrays.push_back(dense("solution", 1, layout.place(state)));
   if (wants(scene_, "error") && exact_solution_ != nullptr) {
     std::vector<double> e(sys.size());
     for (std::size_t a = 0; a < sys.size(); ++a) {
       const Vec3 x = sys.points.nodes.position(a);
       e[a] = state[a] - (*exact_solution_)({x[0], x[1], x[2], t}) - shift;
     }
-    arrays.push_back(dense("error", 1, scatter(sys, e, &sys.inside)));
+    arrays.push_back(dense("error", 1, layout.place(e, &sys.inside)));
   }
   return arrays;
 }
@@ -589,8 +591,10 @@ SolveResult SolveRun::write_system_fields() {
   const auto t0 = Clock::now();
   build_static_arrays();
   const UniformGrid& grid = sys_->points.nodes.grid;
-  write_vti(staging_.path("geometry.vti"), grid, static_arrays_);
-  const json out = {{"files", {"geometry.vti"}}, {"grid_nodes", grid.node_count()}, {"points", sys_->size()}};
+  const FieldLayout layout = field_layout(scene_, *sys_);
+  const std::string file = layout.name("geometry");
+  layout.write(staging_.path(file), static_arrays_);
+  const json out = {{"files", {file}}, {"grid_nodes", grid.node_count()}, {"points", sys_->size()}};
   report_["outputs"] = out;
   report_["points"] = sys_->size();
   report_["layer_sum"] = sys_->layer_sum;
@@ -643,14 +647,16 @@ void SolveRun::step_in_time() {
     }
   const auto t0 = Clock::now();
   build_static_arrays();
-  refuse_frames_beyond_disk(sys, time, static_arrays_, wants(scene_, "solution"), wants(scene_, "error") && exact_solution_ != nullptr,
-                            staging_.available_bytes(), out_dir_);
+  const FieldLayout layout = field_layout(scene_, sys);
+  refuse_frames_beyond_disk(sys, layout.points, time, static_arrays_, wants(scene_, "solution"),
+                            wants(scene_, "error") && exact_solution_ != nullptr, staging_.available_bytes(), out_dir_);
   double frame_seconds = 0.0;
   to.observer = [&](long, double t, const std::vector<double>& state) {
     const auto f0 = Clock::now();
-    char name[64];
-    std::snprintf(name, sizeof name, "solution_%06d.vti", static_cast<int>(frames_.size()));
-    write_vti(staging_.path(name), sys.points.nodes.grid, frame_arrays(state, t, 0.0));
+    char stem[64];
+    std::snprintf(stem, sizeof stem, "solution_%06d", static_cast<int>(frames_.size()));
+    const std::string name = layout.name(stem);
+    layout.write(staging_.path(name), frame_arrays(state, t, 0.0));
     frames_.emplace_back(t, name);
     frame_seconds += seconds_since(f0);
   };
@@ -765,8 +771,9 @@ SolveResult SolveRun::write_solution() {
     build_static_arrays();
     const std::vector<DenseArray> arrays = frame_arrays(u_, t_final_, shift_);
     if (!arrays.empty()) {
-      write_vti(staging_.path("solution.vti"), sys_->points.nodes.grid, arrays);
-      files.push_back("solution.vti");
+      const FieldLayout layout = field_layout(scene_, *sys_);
+      layout.write(staging_.path(layout.name("solution")), arrays);
+      files.push_back(layout.name("solution"));
     }
   }
   files.push_back("report.json");
@@ -774,7 +781,9 @@ SolveResult SolveRun::write_solution() {
   report_["outputs"] = {
       {"files", files},
       {"grid", {{"origin", {g.origin[0], g.origin[1], g.origin[2]}}, {"spacing", g.spacing}, {"dims", {g.dims[0], g.dims[1], g.dims[2]}}}},
-      {"note", "point arrays on the grid; nodes that are not points of the discretisation hold NaN"}};
+      {"format", field_layout(scene_, *sys_).points ? "vtp" : "vti"},
+      {"note", field_layout(scene_, *sys_).points ? "point arrays at the points of the discretisation (VTK PolyData, one vertex each)"
+                                                  : "point arrays on the grid; nodes that are not points of the discretisation hold NaN"}};
   log_.ran(Stage::output, seconds_since(t0), {{"files", files.size()}});
   SolveResult result = finish();
   progress_.line("wrote " + std::to_string(files.size()) + " files to " + out_dir_.string() + " (" + short_number(seconds_since(start_)) +

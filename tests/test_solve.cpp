@@ -263,6 +263,49 @@ TEST(SolveScenes, TransientRunWritesATimeSeries) {
   EXPECT_GT(rep["mass"]["final"].get<double>(), rep["mass"]["initial"].get<double>());
 }
 
+TEST(SolveScenes, PointOutputHoldsTheGridOutputsValuesAtThePointsAlone) {
+  // output.format = "vtp": the same solve writes its fields at the points (VTK PolyData, one
+  // vertex each), no array over the box; solution and layer are the .vti's non-NaN values.
+  const TempDir grid_dir("solve-format-vti"), point_dir("solve-format-vtp");
+  const std::vector<std::string> set{"--set", "discretization.h=0.05", "--set", "output.fields=[\"solution\", \"layer\", \"sdf\"]"};
+  ASSERT_EQ(solve(grid_dir, scene_file("manufactured_torus.toml"), set).exit_code, 0);
+  std::vector<std::string> as_points = set;
+  as_points.insert(as_points.end(), {"--set", "output.format=\"vtp\""});
+  const RunResult r = solve(point_dir, scene_file("manufactured_torus.toml"), as_points);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(listing(point_dir.path() / "out"), (std::vector<std::string>{"report.json", "solution.vtp"}));
+  const json rep = report_of(point_dir);
+  EXPECT_EQ(rep["outputs"]["format"], "vtp");
+  EXPECT_EQ(report_of(grid_dir)["outputs"]["format"], "vti");  // auto: the torus's box is small
+  // sdf: the points' own (every cell meets Ω: s < h √3 / 2); the .vti has it at every box node.
+  const json sdf = read_vtk(point_dir.path() / "out" / "solution.vtp", "sdf");
+  EXPECT_EQ(sdf["array"]["tuples"].get<long>(), rep["points"].get<long>());
+  EXPECT_LT(sdf["array"]["max"].get<double>(), 0.5 * std::sqrt(3.0) * 0.05);
+  for (const char* name : {"solution", "layer"}) {
+    const json vtp = read_vtk(point_dir.path() / "out" / "solution.vtp", name);
+    const json vti = read_vtk(grid_dir.path() / "out" / "solution.vti", name);
+    EXPECT_EQ(vtp["type"], "PolyData");
+    EXPECT_EQ(vtp["number_of_points"].get<long>(), rep["points"].get<long>()) << name;
+    EXPECT_EQ(vtp["number_of_verts"].get<long>(), rep["points"].get<long>()) << name;
+    EXPECT_EQ(vtp["array"]["nan_count"].get<long>(), 0) << name;
+    EXPECT_EQ(vtp["array"]["min"], vti["array"]["min"]) << name;
+    EXPECT_EQ(vtp["array"]["max"], vti["array"]["max"]) << name;
+    EXPECT_NEAR(vtp["array"]["sum"].get<double>(), vti["array"]["sum"].get<double>(), 1e-12 * std::abs(vti["array"]["sum"].get<double>()))
+        << name;
+  }
+}
+
+TEST(SolveScenes, TransientPointOutputWritesAPolyDataSeries) {
+  const TempDir dir("solve-transient-vtp");
+  const RunResult r = solve(dir, scene_file("transient_torus.toml"),
+                            {"--set", "discretization.h=0.06", "--set", "discretization.delta=2.5h", "--set", "output.format=\"vtp\""});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json pvd = read_vtk(dir.path() / "out" / "solution.pvd", "solution");
+  ASSERT_EQ(pvd["datasets"].size(), 11U);
+  EXPECT_EQ(pvd["datasets"][10]["type"], "PolyData");
+  EXPECT_EQ(pvd["datasets"][10]["number_of_points"].get<long>(), report_of(dir)["points"].get<long>());
+}
+
 TEST(SolveScenes, EveryBoundaryExpressionReadsTheNormal) {
   // u_inf could read only x, y, z, t: a Robin condition whose ambient depends on the facing (a
   // solar load, or a manufactured u∞ = u* + ∂u*/∂n) had to be written as a flux reading u. On
