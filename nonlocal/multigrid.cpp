@@ -224,7 +224,7 @@ struct MultigridPreconditioner::Impl {
   double bound = 2.0;
   std::vector<std::unique_ptr<CoarseLevel>> levels;
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> coarsest;
-  mutable Vector r, d, ax, lx, res;
+  mutable Vector r, d, ax, lx;
 
   Impl(const System& s, double sg, double t, const Vector& dd) : sys(s), sigma(sg), tau(t), diag_d(dd) {}
 
@@ -247,7 +247,12 @@ struct MultigridPreconditioner::Impl {
         weight, 12);
     const double lambda = top.theta + top.residual;
     bound = lambda > 0.0 ? 1.1 * lambda : 2.0;
-    for (Vector* w : {&r, &d, &ax, &lx, &res}) w->assign(n, 0.0);
+  }
+
+  /// Level 0's work vectors, allocated once the hierarchy is built (so they never coincide with
+  /// its temporaries).
+  void allocate_work() {
+    for (Vector* w : {&r, &d, &ax, &lx}) w->assign(sys.size(), 0.0);
   }
 
   /// The 7-point surrogate of M on the points, as the first aggregation reads it.
@@ -368,6 +373,7 @@ MultigridPreconditioner::MultigridPreconditioner(const System& system, double si
     impl_->levels.push_back(std::move(next));
   }
   impl_->build_coarsest();
+  impl_->allocate_work();
 }
 
 MultigridPreconditioner::~MultigridPreconditioner() = default;
@@ -379,8 +385,10 @@ void MultigridPreconditioner::apply(const std::vector<double>& r, std::vector<do
   auto apply_m = [&m](const Vector& in, Vector& out) { m.apply_m(in, out); };
   chebyshev(n, apply_m, m.inv, m.bound, r, z, true, m.r, m.d, m.ax);
   m.apply_m(z, m.ax);
-  for_each(n, [&](std::size_t a) { m.res[a] = m.sys.fixed[a] ? 0.0 : r[a] - m.ax[a]; });
-  m.descend(m.res, 1);
+  // The residual after pre-smoothing, in m.r (the smoother's own residual is not read again: the
+  // post-smoother recomputes it).
+  for_each(n, [&](std::size_t a) { m.r[a] = m.sys.fixed[a] ? 0.0 : r[a] - m.ax[a]; });
+  m.descend(m.r, 1);
   m.cycle(1);
   m.ascend(z, 1);
   chebyshev(n, apply_m, m.inv, m.bound, r, z, false, m.r, m.d, m.ax);

@@ -250,6 +250,7 @@ CgResult conjugate_gradients(const System& sys, double sigma, double tau, const 
   Vector r(n), z(n), p(n), q(n);
   apply_m(x, q);
   for_each(n, [&](std::size_t a) { r[a] = rhs[a] - q[a]; });
+  rhs = Vector{};  // read once: its memory goes before the iterations
   remove_mean(r);
   precondition(r, z);
   p = z;
@@ -327,15 +328,17 @@ TimeScheme parse_time_scheme(const std::string& name) {
 Solution solve_steady(const System& sys, const SolverOptions& options, double t) {
   const std::size_t n = sys.size();
   Solution sol;
-  sol.u.assign(n, 0.0);
   const Vector uc = fixed_values(sys, t);
   const Vector f = volume_source(sys, t);
   const int max_outer = std::max(1, options.max_outer_iterations);
   Vector x(n, 0.0);
+  auto with_fixed = [&](const Vector& free) {  // u: x on the free points, the data on the fixed
+    Vector u(n);
+    for_each(n, [&](std::size_t a) { u[a] = sys.fixed[a] ? uc[a] : free[a]; });
+    return u;
+  };
   for (int outer = 1; outer <= max_outer; ++outer) {
-    Vector current(n);
-    for_each(n, [&](std::size_t a) { current[a] = sys.fixed[a] ? uc[a] : x[a]; });
-    const Linearisation lin = linearise(sys, current, t);
+    const Linearisation lin = linearise(sys, with_fixed(x), t);
     Vector b(n);
     for_each(n, [&](std::size_t a) { b[a] = sys.fixed[a] ? 0.0 : lin.q[a] + f[a]; });
     if (sys.pure_neumann) {
@@ -349,7 +352,7 @@ Solution solve_steady(const System& sys, const SolverOptions& options, double t)
       sol.report.neumann_c = apply_neumann_correction(sys, b);
     }
     add_fixed_contribution(sys, uc, b);
-    Vector previous = x;
+    const Vector previous = lin.exact ? Vector{} : x;  // the outer iteration's change (not needed when linear)
     const CgResult cg = conjugate_gradients(sys, 0.0, 1.0, lin.diag, b, x, options, sys.pure_neumann);
     sol.report.iterations = cg.iterations;
     sol.report.total_iterations += cg.iterations;
@@ -380,7 +383,7 @@ Solution solve_steady(const System& sys, const SolverOptions& options, double t)
   const std::string pcg = "pcg-" + to_string(options.preconditioner);
   sol.report.method =
       sys.has_nonlinear ? "newton + " + pcg : (sys.spec.formulation == Formulation::vc_nonlocal && sys.has_robin ? "picard + " + pcg : pcg);
-  for_each(n, [&](std::size_t a) { sol.u[a] = sys.fixed[a] ? uc[a] : x[a]; });
+  sol.u = with_fixed(x);
   if (sys.pure_neumann) fix_constant(sys, sol.u, options);
   return sol;
 }
