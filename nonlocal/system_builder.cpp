@@ -198,7 +198,7 @@ void SystemBuilder::sample_points() {
   if (n == 0)
     throw ParameterError("no grid node (spacing h = " + format_number(h) +
                          ") lies inside the domain: h is larger than the part; use a smaller h");
-  for (std::size_t a = 0; a < n; ++a) {
+  detail::for_each(n, [&](std::size_t a) {
     const int region = sys.region[a];
     const double s_a = sys.s[a];
     if (cut && sys.condition(region).kind != BoundaryKind::value) {
@@ -206,13 +206,12 @@ void SystemBuilder::sample_points() {
       if (fraction < 1.0) sys.points.volume[a] = grid.cell_volume() * fraction;
       sys.inside[a] = fraction > kMinFraction ? 1 : 0;
     }
-    sys.max_depth = std::max(sys.max_depth, -s_a);
     if (s_a >= 0.0 && sys.condition(region).kind == BoundaryKind::value && spec.formulation != Formulation::sph &&
-        spec.formulation != Formulation::ddm) {
+        spec.formulation != Formulation::ddm)
       sys.fixed[a] = 1;
-      ++sys.fixed_count;
-    }
-  }
+  });
+  sys.max_depth = std::max(0.0, detail::max_of(n, [&](std::size_t a) { return -sys.s[a]; }));
+  sys.fixed_count = static_cast<std::size_t>(std::count(sys.fixed.begin(), sys.fixed.end(), 1));
 }
 
 // Every node of the box queried once, in blocks of grid lines in parallel: each block keeps its
@@ -283,12 +282,17 @@ void SystemBuilder::join_samples(std::vector<SampledLines>& blocks) {
   });
 }
 
-double SystemBuilder::outside_distance(const Coord& c, const Vec3& x) const {
+double SystemBuilder::outside_distance(const Coord& c, const Vec3& x, std::size_t near) const {
   const UniformGrid& grid = sys.points.nodes.grid;
-  if (grid.contains(c)) {
-    const std::int64_t key = grid.linear_index(c);
-    const auto it = std::lower_bound(outside_nodes.begin(), outside_nodes.end(), key);
-    if (it != outside_nodes.end() && *it == key) return outside_s[static_cast<std::size_t>(it - outside_nodes.begin())];
+  if (grid.contains(c) && !outside_nodes.empty()) {
+    // Keys are sorted and distinct: key's entry lies within |key − at| entries of near.
+    const std::int64_t key = grid.linear_index(c), at = outside_nodes[std::min(near, outside_nodes.size() - 1)];
+    const auto reach = static_cast<std::size_t>(key >= at ? key - at : at - key) + 1;
+    const std::size_t lo = near > reach ? near - reach : 0, hi = std::min(outside_nodes.size(), near + reach + 1);
+    const auto it = std::lower_bound(outside_nodes.begin() + static_cast<std::ptrdiff_t>(lo),
+                                     outside_nodes.begin() + static_cast<std::ptrdiff_t>(hi), key);
+    if (it != outside_nodes.begin() + static_cast<std::ptrdiff_t>(hi) && *it == key)
+      return outside_s[static_cast<std::size_t>(it - outside_nodes.begin())];
   }
   return domain.field->query(x).s;  // beyond the sampled reach: rare, exact
 }
@@ -497,14 +501,20 @@ void SystemBuilder::consistent_layer() {
   bool scaled = false;
   for (double c : sys.layer_scale) scaled = scaled || c != 1.0;
   const double reach = (scaled ? 2.0 : 1.0) * delta * (1.0 + 1e-12);
-  const auto outside = [&](const Coord& cj, const Vec3& xj) { return outside_distance(cj, xj); };
   std::atomic<std::size_t> layered{0};
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
     if (progress)
       report_progress(progress, "boundary layer",
                       static_cast<double>(layered.fetch_add(range.size()) + range.size()) / static_cast<double>(n));
-    for (std::size_t a = range.begin(); a != range.end(); ++a)
-      if (!sys.fixed[a] && -sys.s[a] <= reach) sys.layer[a] = lost_flux(sys, a, sys.s, outside);
+    for (std::size_t a = range.begin(); a != range.end(); ++a) {
+      if (sys.fixed[a] || -sys.s[a] > reach) continue;
+      // Row a's missing neighbours lie within the stencil's reach of its own node: their sampled s
+      // is searched from where that node would sit among the outside nodes.
+      const auto near = static_cast<std::size_t>(std::lower_bound(outside_nodes.begin(), outside_nodes.end(), sys.points.nodes.nodes[a]) -
+                                                 outside_nodes.begin());
+      const auto outside = [&](const Coord& cj, const Vec3& xj) { return outside_distance(cj, xj, near); };
+      sys.layer[a] = lost_flux(sys, a, sys.s, outside);
+    }
   });
   if (split_by_face) split_layer_by_face(sys, *domain.field, faces, face_reach);
 }

@@ -72,8 +72,9 @@ class SystemBuilder {
   };
   std::vector<SampledLines> sample_lines(const std::function<bool(const SurfacePoint&)>& kept, double outside_reach) const;
   void join_samples(std::vector<SampledLines>& blocks);
-  /// s at grid node c (world position x) that is not a point: sampled, or queried when beyond reach.
-  double outside_distance(const Coord& c, const Vec3& x) const;
+  /// s at grid node c (world position x) that is not a point: sampled, or queried when beyond
+  /// reach. `near`: where a node near c sits among outside_nodes (the search starts there).
+  double outside_distance(const Coord& c, const Vec3& x, std::size_t near) const;
   void check_sizes();
   void make_operator();
   void scale_tangential_moments();
