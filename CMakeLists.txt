@@ -12,6 +12,24 @@ option(NLGEO_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
 option(NLGEO_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(NLGEO_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; bash scripts/setup.sh fuzz)" OFF)
 option(NLGEO_SHARED_LIBS "Build nlgeo's libraries as shared libraries" ON)
+# hypre BoomerAMG through PETSc as a third preconditioner (nonlocal/amg_preconditioner): on by
+# default when pkg-config finds PETSc (Debian: libpetsc-real-dev), off otherwise.
+find_package(PkgConfig QUIET)
+if(PkgConfig_FOUND)
+  pkg_check_modules(PETSC QUIET IMPORTED_TARGET PETSc)
+  # Debian's PETSc.pc does not name MPI's headers, which petscsys.h includes.
+  pkg_check_modules(PETSC_MPI QUIET IMPORTED_TARGET mpi-c)
+endif()
+if(PETSC_FOUND AND PETSC_MPI_FOUND)
+  set(nlgeo_petsc_default ON)
+else()
+  set(nlgeo_petsc_default OFF)
+endif()
+option(NLGEO_WITH_PETSC "Build the BoomerAMG preconditioner (needs PETSc with hypre, found by pkg-config)" ${nlgeo_petsc_default})
+if(NLGEO_WITH_PETSC AND NOT (PETSC_FOUND AND PETSC_MPI_FOUND))
+  message(FATAL_ERROR "NLGEO_WITH_PETSC is ON but pkg-config finds no PETSc (PETSc.pc) or MPI (mpi-c.pc): "
+                      "apt-get install libpetsc-real-dev, or configure with -DNLGEO_WITH_PETSC=OFF")
+endif()
 # Our own scope only: a parent project's BUILD_SHARED_LIBS (cache or not) is left as it was.
 set(BUILD_SHARED_LIBS ${NLGEO_SHARED_LIBS})
 # Debian's OpenVDB ships only a find module, FindOpenVDB.cmake, in this folder.
