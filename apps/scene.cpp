@@ -579,8 +579,13 @@ const std::vector<Field<SceneProblem>>& problem_fields() {
       real<P>("nullspace_value", &P::nullspace_value, Bound::any, "the value of that mean or mass"),
       own<P>("tolerance", "1e-10", "CG relative residual (< 1)"),
       count<P>("max_iterations", &P::max_iterations, 0, "CG iteration limit (0: 20000)"),
-      choose<P>("preconditioner", &P::preconditioner, {PreconditionerChoice::multigrid, PreconditionerChoice::jacobi}, "preconditioner",
-                "CG's preconditioner: multigrid (iterations independent of h) or jacobi (the diagonal)"),
+      choose<P>(
+          "preconditioner", &P::preconditioner,
+          {PreconditionerChoice::multigrid, PreconditionerChoice::jacobi, PreconditionerChoice::amg, PreconditionerChoice::amg_surrogate},
+          "preconditioner",
+          "CG's preconditioner: multigrid (iterations independent of h), jacobi (the diagonal), amg (hypre BoomerAMG on the "
+          "assembled nonlocal matrix; builds with PETSc only) or amg-surrogate (BoomerAMG on the 7-point surrogate; builds with "
+          "PETSc only)"),
   };
   return fields;
 }

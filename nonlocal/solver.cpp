@@ -2,9 +2,11 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <sstream>
 
+#include "nonlocal/amg_preconditioner.hpp"
 #include "nonlocal/krylov.hpp"
 #include "nonlocal/multigrid.hpp"
 #include "nonlocal/parallel.hpp"
@@ -183,7 +185,44 @@ double apply_neumann_correction(const System& sys, Vector& b) {
   return c;
 }
 
+/// The preconditioner of a CG solve: Jacobi's diagonal or one of the hierarchies, built once.
+class Preconditioner {
+ public:
+  Preconditioner(const System& sys, double sigma, double tau, const Vector& diag, PreconditionerChoice choice) {
+    const auto start = std::chrono::steady_clock::now();
+    switch (choice) {
+      case PreconditionerChoice::jacobi:
+        inv_ = detail::system_inverse_diagonal(sys, sigma, tau, diag);
+        break;
+      case PreconditionerChoice::multigrid:
+        multigrid_ = std::make_unique<MultigridPreconditioner>(sys, sigma, tau, diag);
+        break;
+      case PreconditionerChoice::amg:
+      case PreconditionerChoice::amg_surrogate:
+        amg_ = std::make_unique<AmgPreconditioner>(sys, sigma, tau, diag,
+                                                   choice == PreconditionerChoice::amg ? AmgMatrix::full : AmgMatrix::surrogate);
+        break;
+    }
+    seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  }
+  void apply(const Vector& r, Vector& z) const {
+    if (multigrid_) return multigrid_->apply(r, z);
+    if (amg_) return amg_->apply(r, z);
+    for_each(r.size(), [&](std::size_t a) { z[a] = inv_[a] * r[a]; });
+  }
+  /// Its set-up time.
+  double seconds() const { return seconds_; }
+
+ private:
+  Vector inv_;
+  std::unique_ptr<MultigridPreconditioner> multigrid_;
+  std::unique_ptr<AmgPreconditioner> amg_;
+  double seconds_ = 0.0;
+};
+
 struct CgResult {
+  /// Seconds the preconditioner's set-up took (0 when it was given).
+  double setup_seconds = 0.0;
   int iterations = 0;
   double residual = 0.0;
   bool converged = false;
@@ -206,23 +245,16 @@ ConvergenceError indefinite_system(const System& sys, const CgResult& cg) {
   return ConvergenceError(why + "; use a smaller h and delta (the thin-wall warning names the thinnest wall), or repair the mesh");
 }
 
-// Solves V (σ x + τ (−L x + D x)) = V b on the free points by Jacobi-preconditioned CG, starting
-// from x (fixed entries of x are ignored and returned as 0). `project` removes the constant mode
-// (pure Neumann, σ = 0).
+// Solves V (σ x + τ (−L x + D x)) = V b on the free points by preconditioned CG (options'
+// choice, or `given` when it is set up already), starting from x (fixed entries of x are ignored
+// and returned as 0). `project` removes the constant mode (pure Neumann, σ = 0).
 CgResult conjugate_gradients(const System& sys, double sigma, double tau, const Vector& diag, const Vector& b, Vector& x,
-                             const SolverOptions& options, bool project, const MultigridPreconditioner* multigrid = nullptr) {
+                             const SolverOptions& options, bool project, const Preconditioner* given = nullptr) {
   const std::size_t n = sys.size();
   const auto& v = sys.points.volume;
-  Vector inv;
-  std::unique_ptr<MultigridPreconditioner> own;
-  if (options.preconditioner == PreconditionerChoice::multigrid && multigrid == nullptr)
-    multigrid = (own = std::make_unique<MultigridPreconditioner>(sys, sigma, tau, diag)).get();
-  else if (options.preconditioner == PreconditionerChoice::jacobi)
-    inv = detail::system_inverse_diagonal(sys, sigma, tau, diag);
-  auto precondition = [&](const Vector& r, Vector& z) {
-    if (options.preconditioner == PreconditionerChoice::multigrid) return multigrid->apply(r, z);
-    for_each(n, [&](std::size_t a) { z[a] = inv[a] * r[a]; });
-  };
+  std::unique_ptr<Preconditioner> own;
+  if (given == nullptr) given = (own = std::make_unique<Preconditioner>(sys, sigma, tau, diag, options.preconditioner)).get();
+  auto precondition = [given](const Vector& r, Vector& z) { given->apply(r, z); };
   Vector lx;
   auto apply_m = [&](const Vector& in, Vector& out) { detail::apply_system_matrix(sys, sigma, tau, diag, in, out, lx); };
   const double count_free = static_cast<double>(n - sys.fixed_count);
@@ -241,6 +273,7 @@ CgResult conjugate_gradients(const System& sys, double sigma, double tau, const 
   remove_mean(rhs);
   const double norm_b = std::sqrt(sum(n, [&](std::size_t a) { return rhs[a] * rhs[a]; }));
   CgResult result;
+  result.setup_seconds = own ? own->seconds() : 0.0;
   if (norm_b == 0.0) {
     std::fill(x.begin(), x.end(), 0.0);
     result.converged = true;
@@ -317,6 +350,14 @@ NullspaceChoice parse_nullspace_choice(const std::string& name) {
   throw ParameterError("unknown nullspace rule '" + name + "'; valid: mean, mass");
 }
 
+PreconditionerChoice parse_preconditioner_choice(const std::string& name) {
+  for (const PreconditionerChoice choice :
+       {PreconditionerChoice::jacobi, PreconditionerChoice::multigrid, PreconditionerChoice::amg, PreconditionerChoice::amg_surrogate})
+    if (name == to_string(choice)) return choice;
+  throw ParameterError("unknown preconditioner '" + name +
+                       "'; valid: jacobi, multigrid, amg, amg-surrogate (the amg ones build with PETSc only)");
+}
+
 TimeScheme parse_time_scheme(const std::string& name) {
   if (name == "explicit" || name == "explicit-euler") return TimeScheme::explicit_euler;
   if (name == "implicit" || name == "implicit-euler") return TimeScheme::implicit_euler;
@@ -353,6 +394,7 @@ Solution solve_steady(const System& sys, const SolverOptions& options, double t)
     const CgResult cg = conjugate_gradients(sys, 0.0, 1.0, lin.diag, b, x, options, sys.pure_neumann);
     sol.report.iterations = cg.iterations;
     sol.report.total_iterations += cg.iterations;
+    sol.report.setup_seconds += cg.setup_seconds;
     if (options.estimate_spectrum) sol.report.spectrum = lanczos_extremes(cg.alpha, cg.beta);
     sol.report.residual = cg.residual;
     sol.report.outer_iterations = outer;
@@ -474,7 +516,7 @@ TransientReport solve_transient(const System& sys, Vector& u, const TransientOpt
   };
 
   Vector lu, next(n), x(n);
-  std::unique_ptr<MultigridPreconditioner> multigrid;
+  std::unique_ptr<Preconditioner> hierarchy;
   double t = options.t_start;
   for (long step = 1; step <= steps; ++step) {
     const double t_next = options.t_start + dt * static_cast<double>(step);
@@ -515,10 +557,10 @@ TransientReport solve_transient(const System& sys, Vector& u, const TransientOpt
         add_fixed_contribution(sys, uc_next, b);
       }
       x = u;
-      // One multigrid hierarchy for the run while D does not depend on u (linear data).
-      if (options.linear.preconditioner == PreconditionerChoice::multigrid && (!multigrid || !lin_next.exact))
-        multigrid = std::make_unique<MultigridPreconditioner>(sys, 1.0 / dt, theta, lin_next.diag);
-      const CgResult cg = conjugate_gradients(sys, 1.0 / dt, theta, lin_next.diag, b, x, options.linear, false, multigrid.get());
+      // One multigrid or AMG hierarchy for the run while D does not depend on u (linear data).
+      if (options.linear.preconditioner != PreconditionerChoice::jacobi && (!hierarchy || !lin_next.exact))
+        hierarchy = std::make_unique<Preconditioner>(sys, 1.0 / dt, theta, lin_next.diag, options.linear.preconditioner);
+      const CgResult cg = conjugate_gradients(sys, 1.0 / dt, theta, lin_next.diag, b, x, options.linear, false, hierarchy.get());
       rep.linear_iterations += cg.iterations;
       if (!cg.converged)
         throw ConvergenceError("the linear solve of time step " + std::to_string(step) + " (t = " + format_number(t_next) +

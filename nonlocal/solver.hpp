@@ -42,8 +42,27 @@ enum class PreconditionerChoice {
   jacobi,
   /// A geometric multigrid V-cycle (nonlocal/multigrid.hpp): iterations independent of h.
   multigrid,
+  /// hypre BoomerAMG (nonlocal/amg_preconditioner.hpp) on the assembled nonlocal matrix. Builds
+  /// with PETSc only (ParameterError otherwise).
+  amg,
+  /// hypre BoomerAMG on the 7-point surrogate the multigrid aggregates. Builds with PETSc only.
+  amg_surrogate,
 };
-inline std::string to_string(PreconditionerChoice choice) { return choice == PreconditionerChoice::jacobi ? "jacobi" : "multigrid"; }
+/// "jacobi" | "multigrid" | "amg" | "amg-surrogate", and back. @throw ParameterError for another name.
+inline std::string to_string(PreconditionerChoice choice) {
+  switch (choice) {
+    case PreconditionerChoice::jacobi:
+      return "jacobi";
+    case PreconditionerChoice::multigrid:
+      return "multigrid";
+    case PreconditionerChoice::amg:
+      return "amg";
+    case PreconditionerChoice::amg_surrogate:
+      return "amg-surrogate";
+  }
+  return "?";
+}
+PreconditionerChoice parse_preconditioner_choice(const std::string& name);
 
 struct SolverOptions {
   /// Relative residual ‖r‖ / ‖V b‖ to reach.
@@ -86,6 +105,9 @@ struct SolveReport {
   bool converged = false;
   /// Newton/Picard iterations (1 for a linear local problem).
   int outer_iterations = 0;
+  /// Seconds spent setting the preconditioner up (multigrid hierarchy, BoomerAMG), summed over
+  /// the outer iterations; included in the solve's time.
+  double setup_seconds = 0.0;
   /// The solvability constant c of eq. (22b) subtracted from g̃ (0 unless pure Neumann).
   double neumann_c = 0.0;
   std::string method = "pcg-jacobi";
