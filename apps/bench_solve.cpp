@@ -3,18 +3,22 @@
 // about --points points with δ = 3h: wall time per stage and peak memory.
 #include "apps/bench_solve.hpp"
 
+#include <malloc.h>
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 
 #include "geometry/analytic_shapes.hpp"
 #include "geometry/atomic_file.hpp"
 #include "geometry/errors.hpp"
 #include "geometry/exact_distance.hpp"
 #include "geometry/mesh_io.hpp"
+#include "nonlocal/amg_preconditioner.hpp"
 #include "nonlocal/problem.hpp"
 #include "nonlocal/solver.hpp"
 #include "nonlocal/verification.hpp"
@@ -129,7 +133,109 @@ double peak_rss_gib() {
   return static_cast<double>(usage.ru_maxrss) / (1024.0 * 1024.0);  // ru_maxrss is in KiB on Linux
 }
 
+/// Resident memory now and its peak since the last reset, GiB (/proc/self/status).
+struct Resident {
+  double now = 0.0, peak = 0.0;
+};
+Resident resident() {
+  std::ifstream status("/proc/self/status");
+  Resident r;
+  std::string key;
+  double kib = 0.0;
+  while (status >> key) {
+    if (key == "VmRSS:" && status >> kib) r.now = kib / (1024.0 * 1024.0);
+    if (key == "VmHWM:" && status >> kib) r.peak = kib / (1024.0 * 1024.0);
+  }
+  return r;
+}
+/// The peak starts again from the resident memory now (freed heap handed back first).
+void reset_peak() {
+  malloc_trim(0);
+  std::ofstream("/proc/self/clear_refs") << "5";
+}
+
+/// One steady Robin solve on the ball with one preconditioner, its memory measured.
+struct AmgRun {
+  std::size_t points = 0;
+  double neighbours = 0.0;  // off-diagonal entries per row of the operator
+  int iterations = 0;
+  double setup = 0.0, solve = 0.0, l2 = 0.0;
+  double before = 0.0, peak = 0.0;  // resident GiB before the solve and at its peak
+};
+AmgRun amg_run(const System& sys, PreconditionerChoice choice) {
+  AmgRun run;
+  run.points = sys.size();
+  run.neighbours = static_cast<double>(sys.op->neighbour_count()) / static_cast<double>(sys.size());
+  reset_peak();
+  run.before = resident().now;
+  SolverOptions options;
+  options.preconditioner = choice;
+  const auto t0 = Clock::now();
+  const Solution sol = solve_steady(sys, options);
+  const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  run.peak = resident().peak;
+  run.iterations = sol.report.iterations;
+  run.setup = sol.report.setup_seconds;
+  run.solve = seconds - run.setup;
+  run.l2 = error_norms(sys, sol.u, manufactured_u).l2;
+  return run;
+}
+
+/// The solve's own memory (preconditioner, CG vectors) in bytes per point.
+double extra_bytes_per_point(const AmgRun& r) { return (r.peak - r.before) * 1024.0 * 1024.0 * 1024.0 / static_cast<double>(r.points); }
+
+/// One row of the comparison: every preconditioner on the same system.
+std::string amg_row(double ratio, double h) {
+  ProblemSpec spec = manufactured_robin_spec(h);
+  spec.horizon = spec.epsilon = ratio * h;
+  const auto ball = make_ball({0, 0, 0}, 0.5);
+  reset_peak();
+  const System sys = build_system(analytic_domain(*ball), spec);
+  const double build_peak = resident().peak;
+  std::vector<PreconditionerChoice> choices{PreconditionerChoice::multigrid};
+  if (amg_available()) choices.insert(choices.end(), {PreconditionerChoice::amg, PreconditionerChoice::amg_surrogate});
+  std::printf("%6.1f %9.6f %9zu %6.1f %7.2f |", ratio, h, sys.size(),
+              static_cast<double>(sys.op->neighbour_count()) / static_cast<double>(sys.size()), build_peak);
+  std::string csv;
+  for (const PreconditionerChoice choice : choices) {
+    const AmgRun r = amg_run(sys, choice);
+    std::printf(" %4d %7.3f %7.3f %6.2f %5.0f %9.2e |", r.iterations, r.setup, r.solve, r.peak, extra_bytes_per_point(r), r.l2);
+    std::fflush(stdout);
+    char line[256];
+    std::snprintf(line, sizeof line, "%g,%g,%zu,%g,%s,%d,%g,%g,%g,%g,%g,%g\n", ratio, h, r.points, r.neighbours, to_string(choice).c_str(),
+                  r.iterations, r.setup, r.solve, build_peak, r.peak, extra_bytes_per_point(r), r.l2);
+    csv += line;
+  }
+  std::printf("\n");
+  return csv;
+}
+
 }  // namespace
+
+int bench_solve_amg(double target_points, const std::vector<int>& inverse_spacings, const std::string& csv) {
+  std::printf(
+      "Preconditioners of CG to a relative residual of 1e-10, steady Robin problem on the ball R = 0.5 (manufactured data):\n"
+      "multigrid (geometric), amg (BoomerAMG on the assembled nonlocal M), amg-surrogate (BoomerAMG on the 7-point surrogate)%s.\n"
+      "Per preconditioner: iterations, set-up s, solve s (CG, set-up excluded), peak resident GiB during the solve, and the\n"
+      "solve's own peak memory in bytes per point (preconditioner + CG vectors); 'build' is the system's peak GiB.\n",
+      amg_available() ? "" : " [amg: not built with PETSc]");
+  std::printf("%6s %9s %9s %6s %7s | %s\n", "d/h", "h", "points", "nb/row", "build",
+              "multigrid: it set-up solve GiB B/pt L2 | amg: ... | amg-surrogate: ...");
+  std::string rows;
+  for (double ratio : {2.0, 3.0, 4.0})
+    for (int inv_h : inverse_spacings) rows += amg_row(ratio, 1.0 / inv_h);
+  if (target_points > 0.0 && std::find(inverse_spacings.begin(), inverse_spacings.end(), 64) == inverse_spacings.end())
+    rows += amg_row(3.0, 1.0 / 64);
+  if (target_points > 0.0) rows += amg_row(3.0, std::cbrt(4.0 / 3.0 * M_PI * 0.125 / target_points));
+  if (!csv.empty()) {
+    AtomicFile file(csv);
+    file.stream() << "delta_over_h,h,points,neighbours_per_row,preconditioner,iterations,setup_s,solve_s,build_peak_gib,solve_peak_gib,"
+                     "solve_bytes_per_point,l2\n"
+                  << rows;
+    file.commit();
+  }
+  return 0;
+}
 
 int bench_solve(double target_points, const std::string& csv) {
   std::FILE* out = stdout;

@@ -3,10 +3,17 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 namespace nlgeo::app {
 
 /// Prints the tables; writes them as CSV to `csv` when it is not empty. Returns the exit code.
 int bench_solve(double target_points, const std::string& csv);
+
+/// The preconditioner comparison of issue 13 (`nlgeo bench solve --amg`): the steady Robin ball
+/// at δ/h = 2, 3, 4 and h = 1 / each of `inverse_spacings` (and 1/64 at δ = 3h), then at about
+/// `target_points` points (0: skip), δ = 3h, with multigrid, amg and amg-surrogate: CG iterations,
+/// set-up and solve seconds, peak memory of the solve. Needs PETSc for the amg columns.
+int bench_solve_amg(double target_points, const std::vector<int>& inverse_spacings, const std::string& csv);
 
 }  // namespace nlgeo::app

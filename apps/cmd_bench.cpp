@@ -64,6 +64,9 @@ struct BenchArgs {
   std::int64_t points = 1000000;
   std::string kernel = "quintic";
   double delta_over_h = 3.0;
+  // solve suite: the preconditioner comparison instead of the Jacobi tables
+  bool amg = false;
+  std::vector<int> amg_inverse_spacings{16, 32, 48};
   // accuracy suite
   AccuracyBenchOptions accuracy;
   // stress suite
@@ -311,6 +314,12 @@ Command register_bench(CLI::App& app) {
   cmd->add_option("--repeat", args->repeat, "repetitions per timing, best kept (operator: 5x as many interleaved rounds of the products)")
       ->capture_default_str();
   cmd->add_option("--points", args->points, "operator, solve: grid points inside the ball of radius 0.5 (sets h)")->capture_default_str();
+  cmd->add_flag("--amg", args->amg,
+                "solve: compare multigrid with BoomerAMG (amg, amg-surrogate; builds with PETSc) instead of the Jacobi tables; "
+                "--points 0 skips the large ball");
+  cmd->add_option("--amg-inverse-h", args->amg_inverse_spacings, "solve --amg: the spacings h = 1/N of the table")
+      ->delimiter(',')
+      ->capture_default_str();
   cmd->add_option("--kernel", args->kernel, "operator: interaction kernel (constant, linear, gaussian, quintic, sign-changing)")
       ->capture_default_str();
   cmd->add_option("--delta-over-h", args->delta_over_h, "operator: horizon delta in grid spacings")->capture_default_str();
@@ -349,6 +358,9 @@ Command register_bench(CLI::App& app) {
       return bench_stress(o);
     }
     if (args->suite == "solve" && !args->out.empty()) std::filesystem::create_directories(args->out);
+    if (args->suite == "solve" && args->amg)
+      return bench_solve_amg(static_cast<double>(args->points), args->amg_inverse_spacings,
+                             args->out.empty() ? std::string() : (std::filesystem::path(args->out) / "bench_solve_amg.csv").string());
     if (args->suite == "solve")
       return bench_solve(static_cast<double>(args->points),
                          args->out.empty() ? std::string() : (std::filesystem::path(args->out) / "bench_solve.csv").string());
