@@ -218,7 +218,7 @@ int bench_solve_amg(double target_points, const std::vector<int>& inverse_spacin
       "multigrid (geometric), amg (BoomerAMG on the assembled nonlocal M), amg-surrogate (BoomerAMG on the 7-point surrogate)%s.\n"
       "Per preconditioner: iterations, set-up s, solve s (CG, set-up excluded), peak resident GiB during the solve, and the\n"
       "solve's own peak memory in bytes per point (preconditioner + CG vectors); 'build' is the system's peak GiB.\n",
-      amg_available() ? "" : " [amg: not built with PETSc]");
+      amg_available() ? "" : " [amg: unavailable, nlgeo is built without PETSc]");
   std::printf("%6s %9s %9s %6s %7s | %s\n", "d/h", "h", "points", "nb/row", "build",
               "multigrid: it set-up solve GiB B/pt L2 | amg: ... | amg-surrogate: ...");
   std::string rows;

@@ -15,8 +15,20 @@ add_library(nlgeo_nonlocal
 nlgeo_library(nlgeo_nonlocal nonlocal)
 # Eigen is public: stencil_operator.hpp returns an Eigen sparse matrix.
 target_link_libraries(nlgeo_nonlocal PUBLIC nlgeo_geometry Eigen3::Eigen PRIVATE TBB::tbb)
-# PETSc (BoomerAMG) only inside amg_preconditioner.cpp; without it the class throws the fix.
+# PETSc (BoomerAMG) only inside amg_petsc.cpp. With shared libraries it is the module
+# libnlgeo_amg.so, loaded on first use (nonlocal/amg_backend.hpp), so that no other program loads
+# PETSc and MPI; without PETSc AmgPreconditioner throws the fix.
 if(NLGEO_WITH_PETSC)
   target_compile_definitions(nlgeo_nonlocal PRIVATE NLGEO_HAVE_PETSC)
-  target_link_libraries(nlgeo_nonlocal PRIVATE $<BUILD_INTERFACE:PkgConfig::PETSC> $<BUILD_INTERFACE:PkgConfig::PETSC_MPI>)
+  if(NLGEO_SHARED_LIBS)
+    add_library(nlgeo_amg MODULE amg_petsc.cpp)
+    nlgeo_cxx(nlgeo_amg)
+    target_link_libraries(nlgeo_amg PRIVATE nlgeo_nonlocal nlgeo_warnings PkgConfig::PETSC PkgConfig::PETSC_MPI TBB::tbb)
+    target_compile_definitions(nlgeo_nonlocal PRIVATE NLGEO_AMG_MODULE="$<TARGET_FILE_NAME:nlgeo_amg>")
+    target_link_libraries(nlgeo_nonlocal PRIVATE ${CMAKE_DL_LIBS})
+    install(TARGETS nlgeo_amg LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  else()
+    target_sources(nlgeo_nonlocal PRIVATE amg_petsc.cpp)
+    target_link_libraries(nlgeo_nonlocal PRIVATE $<BUILD_INTERFACE:PkgConfig::PETSC> $<BUILD_INTERFACE:PkgConfig::PETSC_MPI>)
+  endif()
 endif()

@@ -1,297 +1,90 @@
 #include "nonlocal/amg_preconditioner.hpp"
 
+#include <cstring>
+
 #include "geometry/errors.hpp"
-#include "nonlocal/solver.hpp"
+#include "nonlocal/amg_backend.hpp"
 
-#ifdef NLGEO_HAVE_PETSC
-#include <petscksp.h>
+#ifdef NLGEO_AMG_MODULE
+#include <dlfcn.h>
 
-#include <algorithm>
-#include <cmath>
-#include <mutex>
-#include <utility>
-
-#include "nonlocal/parallel.hpp"
-#include "nonlocal/stencil_operator.hpp"
+#include <filesystem>
 #endif
 
 namespace nlgeo {
 
-#ifndef NLGEO_HAVE_PETSC
-
-bool amg_available() { return false; }
-
-struct AmgPreconditioner::Impl {};
-
-AmgPreconditioner::AmgPreconditioner(const System&, double, double, const std::vector<double>&, AmgMatrix) {
-  throw ParameterError(
-      "the amg preconditioners (hypre BoomerAMG) need nlgeo built with PETSc: install Debian's libpetsc-real-dev and reconfigure "
-      "with -DNLGEO_WITH_PETSC=ON (on by default when pkg-config finds PETSc), or use preconditioner = \"multigrid\"");
-}
-AmgPreconditioner::~AmgPreconditioner() = default;
-void AmgPreconditioner::apply(const std::vector<double>&, std::vector<double>&) const {}
-std::int64_t AmgPreconditioner::matrix_nonzeros() const { return 0; }
-std::string AmgPreconditioner::type() const { return "none"; }
-
-#else
-
 namespace {
 
-using detail::for_each;
-using Vector = std::vector<double>;
+using Create = detail::AmgBackend* (*)(const System&, double, double, const std::vector<double>&, bool);
 
-constexpr const char* kPrefix = "nlgeo_amg_";
-
-/// BoomerAMG's settings unless the user set them (PETSC_OPTIONS, prefix nlgeo_amg_): HMIS
-/// coarsening, ext+i interpolation truncated to 4 entries per row, strong threshold 0.25 and one
-/// level of aggressive coarsening. Chosen by measurement (`nlgeo bench solve --amg`, ball,
-/// h = 1/48, δ = 3h, CG iterations and set-up + solve seconds, full | surrogate): hypre's 3D
-/// advice (threshold 0.5, no aggressive coarsening) 12 it 2.35 s | 27 it 0.61 s; threshold 0.25
-/// 10 it 1.54 s | 27 it 0.54 s; with agg_nl 1 (this) 14 it 1.15 s | 27 it 0.36 s, and the least
-/// memory; Falgout coarsening with classical interpolation (PETSc's defaults) 6 it 1.44 s |
-/// 25 it 1.30 s.
-constexpr std::pair<const char*, const char*> kDefaults[] = {
-    {"pc_hypre_boomeramg_coarsen_type", "HMIS"},
-    {"pc_hypre_boomeramg_interp_type", "ext+i"},
-    {"pc_hypre_boomeramg_P_max", "4"},
-    {"pc_hypre_boomeramg_strong_threshold", "0.25"},
-    {"pc_hypre_boomeramg_agg_nl", "1"},
+/// The backend's constructor, or why there is none.
+struct Factory {
+  Create create = nullptr;
+  std::string error;
 };
 
-void check(PetscErrorCode code, const char* what) {
-  if (code != 0) throw ConvergenceError(std::string("amg: PETSc failed in ") + what + " (PETSc error " + std::to_string(code) + ")");
-}
+[[maybe_unused]] const std::string kRebuild =
+    "install Debian's libpetsc-real-dev and reconfigure with -DNLGEO_WITH_PETSC=ON (on by default when pkg-config finds PETSc), "
+    "or use preconditioner = \"multigrid\"";
 
-/// PETSc once per process: errors returned, not printed; no signal handlers of its own.
-void initialise_petsc() {
-  static std::once_flag once;
-  static PetscErrorCode status = 0;
-  std::call_once(once, [] {
-    PetscBool ready = PETSC_FALSE;
-    PetscInitialized(&ready);
-    if (!ready) status = PetscInitializeNoArguments();
-    if (status == 0) status = PetscPushErrorHandler(PetscReturnErrorHandler, nullptr);
-    if (status == 0 && !ready) status = PetscPopSignalHandler();
-    for (const auto& [name, value] : kDefaults) {
-      const std::string option = std::string("-") + kPrefix + name;
-      PetscBool set = PETSC_FALSE;
-      if (status == 0) status = PetscOptionsHasName(nullptr, nullptr, option.c_str(), &set);
-      if (status == 0 && !set) status = PetscOptionsSetValue(nullptr, option.c_str(), value);
-    }
-  });
-  check(status, "PetscInitialize");
-}
+#ifdef NLGEO_AMG_MODULE
+/// Any object of this library: dladdr finds the library's file by it.
+const char kAnchor = 0;
 
-/// A CSR matrix on the free points, in PETSc's index type.
-struct Csr {
-  std::vector<PetscInt> begin, column;
-  std::vector<PetscScalar> value;
-};
-
-/// The free points' indices among the free points (−1 for fixed ones).
-std::vector<PetscInt> free_index(const System& sys, PetscInt& count) {
-  std::vector<PetscInt> index(sys.size(), -1);
-  count = 0;
-  for (std::size_t a = 0; a < sys.size(); ++a)
-    if (!sys.fixed[a]) index[a] = count++;
-  return index;
-}
-
-/// Row starts from per-row counts (count[i] in begin[i + 1] on entry).
-void prefix_sum(std::vector<PetscInt>& begin) {
-  for (std::size_t i = 1; i < begin.size(); ++i) begin[i] += begin[i - 1];
-}
-
-/// M = V (σ + τ (−L + D)) on the free rows and columns, from the operator's assembled L:
-/// V_i a_ij is symmetric, so M is.
-Csr full_matrix(const System& sys, double sigma, double tau, const Vector& diag) {
-  PetscInt m = 0;
-  const std::vector<PetscInt> index = free_index(sys, m);
-  const SparseRowMatrix l = sys.op->assemble();
-  const auto& v = sys.points.volume;
-  const Vector& ldiag = sys.op->diagonal();
-  const std::int64_t* outer = l.outerIndexPtr();
-  const std::int64_t* inner = l.innerIndexPtr();
-  const double* a = l.valuePtr();
-  Csr out;
-  out.begin.assign(static_cast<std::size_t>(m) + 1, 0);
-  for_each(sys.size(), [&](std::size_t i) {
-    if (index[i] < 0) return;
-    PetscInt c = 1;  // the diagonal, present or not
-    for (auto k = outer[i]; k < outer[i + 1]; ++k)
-      if (index[static_cast<std::size_t>(inner[k])] >= 0 && inner[k] != static_cast<std::int64_t>(i)) ++c;
-    out.begin[static_cast<std::size_t>(index[i]) + 1] = c;
-  });
-  prefix_sum(out.begin);
-  out.column.resize(static_cast<std::size_t>(out.begin.back()));
-  out.value.resize(out.column.size());
-  for_each(sys.size(), [&](std::size_t i) {
-    if (index[i] < 0) return;
-    auto e = static_cast<std::size_t>(out.begin[static_cast<std::size_t>(index[i])]);
-    bool diagonal_done = false;
-    auto put_diagonal = [&] {
-      out.column[e] = index[i];
-      out.value[e++] = v[i] * (sigma + tau * (-ldiag[i] + diag[i]));
-      diagonal_done = true;
-    };
-    for (auto k = outer[i]; k < outer[i + 1]; ++k) {
-      const auto j = static_cast<std::size_t>(inner[k]);
-      if (j == i || index[j] < 0) continue;
-      if (!diagonal_done && j > i) put_diagonal();
-      out.column[e] = index[j];
-      out.value[e++] = -v[i] * tau * a[k];
-    }
-    if (!diagonal_done) put_diagonal();
-  });
+/// The module next to this library (the build tree and the install prefix keep them together),
+/// loaded globally: Open MPI loads plugins of its own that look for its symbols there.
+Factory load_module() {
+  Factory out;
+  std::filesystem::path path = NLGEO_AMG_MODULE;
+  Dl_info info{};
+  if (dladdr(&kAnchor, &info) != 0 && info.dli_fname != nullptr) path = std::filesystem::path(info.dli_fname).parent_path() / path;
+  void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_GLOBAL);
+  void* symbol = handle != nullptr ? dlsym(handle, "nlgeo_amg_create") : nullptr;
+  if (symbol == nullptr) {
+    const char* why = dlerror();
+    out.error = "the amg preconditioners could not load their PETSc module " + path.string() + " (" + (why != nullptr ? why : "?") + "); " +
+                kRebuild;
+    return out;
+  }
+  std::memcpy(&out.create, &symbol, sizeof out.create);  // dlsym's object pointer to a function pointer
   return out;
 }
+#endif
 
-/// The 7-point (2D: 5, 1D: 3) surrogate of M the geometric multigrid aggregates
-/// (MultigridPreconditioner's first level): face weights τ h^(d−2) ½(κ_a + κ_b) min(V_a, V_b)/h^d
-/// between point neighbours, a fixed neighbour's weight and V (σ + τ D) on the diagonal.
-Csr surrogate_matrix(const System& sys, double sigma, double tau, const Vector& diag) {
-  PetscInt m = 0;
-  const std::vector<PetscInt> index = free_index(sys, m);
-  const ActiveSet& act = sys.points.nodes;
-  const int dim = sys.dimension;
-  const double h = act.grid.spacing, cell = std::pow(h, dim), face = tau * std::pow(h, dim - 2);
-  const auto& v = sys.points.volume;
-  const auto& kappa = sys.kappa;
-  const auto rows = static_cast<std::size_t>(m);
-  constexpr std::size_t kSlots = 7;  // −z, −y, −x, self, +x, +y, +z: ascending linear index
-  Csr full;
-  full.begin.assign(rows + 1, 0);
-  full.column.assign(rows * kSlots, -1);
-  full.value.assign(rows * kSlots, 0.0);
-  for_each(sys.size(), [&](std::size_t a) {
-    if (index[a] < 0) return;
-    const std::size_t row = static_cast<std::size_t>(index[a]) * kSlots;
-    double centre = v[a] * (sigma + tau * diag[a]);
-    const Coord c = act.coord(a);
-    for (int k = 0; k < dim; ++k)
-      for (int side : {-1, 1}) {
-        Coord nb = c;
-        nb[static_cast<std::size_t>(k)] += side;
-        if (nb[static_cast<std::size_t>(k)] < 0 || nb[static_cast<std::size_t>(k)] >= act.grid.dims[static_cast<std::size_t>(k)]) continue;
-        const std::int64_t j = act.find_near(nb, a);
-        if (j < 0) continue;  // outside Ω: no flux (the Neumann side)
-        const auto b = static_cast<std::size_t>(j);
-        const double w = face * 0.5 * (kappa[a] + kappa[b]) * std::min(v[a], v[b]) / cell;
-        centre += w;
-        if (index[b] < 0) continue;  // a fixed neighbour: its value is data
-        const std::size_t slot = static_cast<std::size_t>(3 + side * (k + 1));
-        full.column[row + slot] = index[b];
-        full.value[row + slot] = -w;
-      }
-    full.column[row + 3] = index[a];
-    full.value[row + 3] = centre;
-  });
-  Csr out;  // the empty slots squeezed out
-  out.begin.assign(rows + 1, 0);
-  for (std::size_t i = 0; i < rows; ++i)
-    for (std::size_t s = 0; s < kSlots; ++s)
-      if (full.column[i * kSlots + s] >= 0) {
-        out.column.push_back(full.column[i * kSlots + s]);
-        out.value.push_back(full.value[i * kSlots + s]);
-        ++out.begin[i + 1];
-      }
-  prefix_sum(out.begin);
-  return out;
+const Factory& factory() {
+  static const Factory f = [] {
+#if defined(NLGEO_AMG_MODULE)
+    return load_module();
+#elif defined(NLGEO_HAVE_PETSC)
+    return Factory{&nlgeo_amg_create, {}};
+#else
+    return Factory{nullptr, "the amg preconditioners (hypre BoomerAMG) need nlgeo built with PETSc: " + kRebuild};
+#endif
+  }();
+  return f;
 }
 
 }  // namespace
 
-bool amg_available() { return true; }
+bool amg_available() { return factory().create != nullptr; }
 
 struct AmgPreconditioner::Impl {
-  const System& sys;
-  std::vector<PetscInt> index;  // free index per point (−1: fixed)
-  Csr csr;                      // held while the Mat (which wraps it) lives
-  Mat mat = nullptr;
-  PC pc = nullptr;
-  Vec rv = nullptr, zv = nullptr;  // the residual and the correction on the free points
-
-  explicit Impl(const System& s) : sys(s) {}
-  ~Impl() {
-    VecDestroy(&rv);
-    VecDestroy(&zv);
-    PCDestroy(&pc);
-    MatDestroy(&mat);
-  }
-
-  /// A pure Neumann M (σ = 0, no Robin diagonal, no fixed values) is singular: a shift of 10⁻¹⁰
-  /// of its largest diagonal keeps BoomerAMG's coarsest elimination regular.
-  void shift_if_singular(double sigma, const Vector& diag) {
-    if (sigma > 0.0 || sys.fixed_count > 0 || std::any_of(diag.begin(), diag.end(), [](double d) { return d > 0.0; })) return;
-    const auto m = index.empty() ? std::size_t{0} : csr.begin.size() - 1;
-    double top = 0.0;
-    for (std::size_t i = 0; i < m; ++i)
-      for (auto k = csr.begin[i]; k < csr.begin[i + 1]; ++k)
-        if (csr.column[static_cast<std::size_t>(k)] == static_cast<PetscInt>(i))
-          top = std::max(top, csr.value[static_cast<std::size_t>(k)]);
-    for (std::size_t i = 0; i < m; ++i)
-      for (auto k = csr.begin[i]; k < csr.begin[i + 1]; ++k)
-        if (csr.column[static_cast<std::size_t>(k)] == static_cast<PetscInt>(i)) csr.value[static_cast<std::size_t>(k)] += 1e-10 * top;
-  }
-
-  void set_up() {
-    const PetscInt m = static_cast<PetscInt>(csr.begin.size() - 1);
-    check(MatCreateSeqAIJWithArrays(PETSC_COMM_SELF, m, m, csr.begin.data(), csr.column.data(), csr.value.data(), &mat),
-          "MatCreateSeqAIJWithArrays");
-    check(MatSetOption(mat, MAT_SYMMETRIC, PETSC_TRUE), "MatSetOption");
-    check(MatSetOption(mat, MAT_SPD, PETSC_TRUE), "MatSetOption");
-    check(PCCreate(PETSC_COMM_SELF, &pc), "PCCreate");
-    check(PCSetOptionsPrefix(pc, kPrefix), "PCSetOptionsPrefix");
-    check(PCSetType(pc, PCHYPRE), "PCSetType");
-    check(PCHYPRESetType(pc, "boomeramg"), "PCHYPRESetType");
-    check(PCSetOperators(pc, mat, mat), "PCSetOperators");
-    check(PCSetFromOptions(pc), "PCSetFromOptions");
-    check(PCSetUp(pc), "PCSetUp (BoomerAMG set-up)");
-    check(VecCreateSeq(PETSC_COMM_SELF, m, &rv), "VecCreateSeq");
-    check(VecDuplicate(rv, &zv), "VecDuplicate");
-  }
+  std::unique_ptr<detail::AmgBackend> backend;
 };
 
 AmgPreconditioner::AmgPreconditioner(const System& system, double sigma, double tau, const std::vector<double>& diag, AmgMatrix which)
-    : impl_(std::make_unique<Impl>(system)) {
-  if (!(tau > 0.0) || !(sigma >= 0.0)) throw ParameterError("amg: needs tau > 0 and sigma >= 0");
-  if (diag.size() != system.size()) throw ParameterError("amg: the diagonal has the wrong size");
-  if (system.fixed_count == system.size()) throw ParameterError("amg: every point is fixed");
-  initialise_petsc();
-  PetscInt m = 0;
-  impl_->index = free_index(system, m);
-  impl_->csr = which == AmgMatrix::full ? full_matrix(system, sigma, tau, diag) : surrogate_matrix(system, sigma, tau, diag);
-  impl_->shift_if_singular(sigma, diag);
-  impl_->set_up();
+    : impl_(std::make_unique<Impl>()) {
+  const Factory& f = factory();
+  if (f.create == nullptr) throw ParameterError(f.error);
+  impl_->backend.reset(f.create(system, sigma, tau, diag, which == AmgMatrix::surrogate));
 }
 
 AmgPreconditioner::~AmgPreconditioner() = default;
 
-void AmgPreconditioner::apply(const std::vector<double>& r, std::vector<double>& z) const {
-  const Impl& m = *impl_;
-  const std::size_t n = m.sys.size();
-  PetscScalar* in = nullptr;
-  check(VecGetArray(m.rv, &in), "VecGetArray");
-  for_each(n, [&](std::size_t a) {
-    if (m.index[a] >= 0) in[m.index[a]] = r[a];
-  });
-  check(VecRestoreArray(m.rv, &in), "VecRestoreArray");
-  check(PCApply(m.pc, m.rv, m.zv), "PCApply");
-  const PetscScalar* out = nullptr;
-  check(VecGetArrayRead(m.zv, &out), "VecGetArrayRead");
-  z.resize(n);
-  for_each(n, [&](std::size_t a) { z[a] = m.index[a] >= 0 ? out[m.index[a]] : 0.0; });
-  check(VecRestoreArrayRead(m.zv, &out), "VecRestoreArrayRead");
-}
+void AmgPreconditioner::apply(const std::vector<double>& r, std::vector<double>& z) const { impl_->backend->apply(r, z); }
 
-std::int64_t AmgPreconditioner::matrix_nonzeros() const { return static_cast<std::int64_t>(impl_->csr.column.size()); }
+std::int64_t AmgPreconditioner::matrix_nonzeros() const { return impl_->backend->nonzeros(); }
 
-std::string AmgPreconditioner::type() const {
-  PCType name = nullptr;
-  PCGetType(impl_->pc, &name);
-  return name != nullptr ? name : "";
-}
-
-#endif
+std::string AmgPreconditioner::type() const { return impl_->backend->type(); }
 
 }  // namespace nlgeo

@@ -11,7 +11,9 @@
 // the diagonal). Built only with PETSc (CMake option NLGEO_WITH_PETSC, on when pkg-config finds
 // PETSc); without it the constructor throws ParameterError naming the fix.
 //
-// PETSc is initialised once per process, on the first construction (never finalised). Its
+// With shared libraries PETSc lives in the module libnlgeo_amg.so next to libnlgeo_nonlocal,
+// loaded on the first construction (other programs never load PETSc and MPI); PETSc is
+// initialised then, once per process, and never finalised. Its
 // options carry the prefix "nlgeo_amg_": the defaults below are set only where the user has not
 // set the option (PETSC_OPTIONS="-nlgeo_amg_pc_hypre_boomeramg_strong_threshold 0.25" overrides
 // one; "-nlgeo_amg_pc_type gamg" swaps in PETSc's own smoothed-aggregation AMG).
@@ -34,7 +36,7 @@ enum class AmgMatrix {
   surrogate,
 };
 
-/// True when nlgeo was built with PETSc (the AMG preconditioners exist).
+/// True when nlgeo was built with PETSc and its module loads (the AMG preconditioners exist).
 bool amg_available();
 
 class AmgPreconditioner {
