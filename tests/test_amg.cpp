@@ -12,6 +12,15 @@
 #include "nonlocal/solver.hpp"
 #include "nonlocal/verification.hpp"
 
+#if defined(__SANITIZE_ADDRESS__)
+// Open MPI (started by PetscInitialize) never frees what MPI_Init allocated, and its stacks are
+// complete only with the slow unwinder: third-party leaks, suppressed in this suite alone.
+extern "C" const char* __asan_default_options() { return "fast_unwind_on_malloc=0"; }
+extern "C" const char* __lsan_default_suppressions() {
+  return "leak:libmpi.so\nleak:libopen-pal.so\nleak:libopen-rte.so\nleak:libpmix.so\nleak:libhwloc.so\nleak:libpetsc_real.so\n";
+}
+#endif
+
 namespace nlgeo {
 namespace {
 
