@@ -394,6 +394,7 @@ void SystemBuilder::scale_tangential_moments() {
   const StencilOperator geometric(shell_points, sys.stencil);
   std::vector<std::uint8_t> scaled_row(m);  // the rows the passes scale
   for (std::size_t k = 0; k < m; ++k) scaled_row[k] = !sys.fixed[shell[k]] && -sys.s[shell[k]] <= delta * (1.0 + 1e-12) ? 1 : 0;
+  const std::vector<std::array<double, 6>> projector = tangential_projectors(shell, scaled_row);
   std::array<std::vector<double>, 6> geometry_moment, weighted_moment;
   geometric.second_moments(std::vector<double>(m, 1.0), scaled_row, geometry_moment);
   // c_i ← c_i / m_T,i(c) to a fixed point (measured: 12–16 passes to 1e-6; stopping at 3 left
@@ -413,32 +414,8 @@ void SystemBuilder::scale_tangential_moments() {
     for (std::size_t row = 0; row < m; ++row) {
       const std::size_t i = shell[row];
       if (scaled_row[row] == 0) continue;
-      auto moment = [&](int a, int b) {
-        const int p = std::min(a, b), q = std::max(a, b);
-        const auto c = static_cast<std::size_t>(p == 0 ? q : p == 1 ? 2 + q : 5);  // xx, xy, xz, yy, yz, zz
-        return coefficient[row] * geometry_moment[c][row] + weighted_moment[c][row];
-      };
-      // Interior rows: M2 = 2 I (ψ = 2, exact second moment), so m_T = tangential part / 2.
-      double m_t = 0.0;
-      if (faces.empty() || faces.count(i) == 0) {
-        double trace = 0.0, normal = 0.0;
-        for (int a = 0; a < d; ++a)
-          for (int b = 0; b < d; ++b) {
-            const double mab = moment(a, b);
-            if (a == b) trace += mab;
-            normal += sys.normal[i][static_cast<std::size_t>(a)] * mab * sys.normal[i][static_cast<std::size_t>(b)];
-          }
-        m_t = (trace - normal) / (2.0 * (d - 1));
-      } else {  // along every face within δ: an edge's direction, nothing at a corner
-        Vec3 tangent[3];
-        const int dims = tangent_basis(faces, i, delta * (1.0 + 1e-12), sys.normal[i], d, tangent);
-        if (dims == 0) continue;
-        for (int k = 0; k < dims; ++k)
-          for (int a = 0; a < d; ++a)
-            for (int b = 0; b < d; ++b)
-              m_t += tangent[k][static_cast<std::size_t>(a)] * moment(a, b) * tangent[k][static_cast<std::size_t>(b)];
-        m_t /= 2.0 * dims;
-      }
+      double m_t = 0.0;  // Σ_pq P_pq M2_pq, the tangential part of the row's second moment
+      for (std::size_t c = 0; c < 6; ++c) m_t += projector[row][c] * (coefficient[row] * geometry_moment[c][row] + weighted_moment[c][row]);
       const double update = std::clamp(1.0 / std::max(m_t, 1e-3), 1.0 / kMaxScale, kMaxScale);
       const double next = std::clamp(sys.layer_scale[i] * update, 1.0 / kMaxScale, kMaxScale);
       changed = changed || std::abs(next - sys.layer_scale[i]) > 1e-6;
@@ -451,6 +428,43 @@ void SystemBuilder::scale_tangential_moments() {
   for (std::size_t i = 0; i < n; ++i) scaled[i] = sys.kappa[i] * sys.layer_scale[i];
   sys.op = std::make_unique<StencilOperator>(sys.points, sys.stencil, scaled);
   stage("tangential correction");
+}
+
+// Per scaled shell row, the weights P (xx, xy, xz, yy, yz, zz; off-diagonals doubled) with
+// m_T = Σ P_pq M2_pq: interior rows (M2 = 2 I there, ψ = 2) take (I − n nᵀ) / 2(d − 1); rows near
+// faces, Σ_k t_k t_kᵀ / 2k over the directions tangent to every face within δ (an edge's
+// direction, none at a corner: such rows are not scaled). Fixed over the passes.
+std::vector<std::array<double, 6>> SystemBuilder::tangential_projectors(const std::vector<std::size_t>& shell,
+                                                                        std::vector<std::uint8_t>& scaled_row) const {
+  constexpr int kPairs[6][2] = {{0, 0}, {0, 1}, {0, 2}, {1, 1}, {1, 2}, {2, 2}};
+  std::vector<std::array<double, 6>> out(shell.size(), std::array<double, 6>{});
+  detail::for_each(shell.size(), [&](std::size_t row) {
+    if (scaled_row[row] == 0) return;
+    const std::size_t i = shell[row];
+    double p[3][3] = {};
+    if (faces.empty() || faces.count(i) == 0) {
+      const Vec3& nrm = sys.normal[i];
+      for (int a = 0; a < d; ++a)
+        for (int b = 0; b < d; ++b)
+          p[a][b] = ((a == b ? 1.0 : 0.0) - nrm[static_cast<std::size_t>(a)] * nrm[static_cast<std::size_t>(b)]) / (2.0 * (d - 1));
+    } else {
+      Vec3 tangent[3];
+      const int dims = tangent_basis(faces, i, delta * (1.0 + 1e-12), sys.normal[i], d, tangent);
+      if (dims == 0) {
+        scaled_row[row] = 0;
+        return;
+      }
+      for (int k = 0; k < dims; ++k)
+        for (int a = 0; a < d; ++a)
+          for (int b = 0; b < d; ++b)
+            p[a][b] += tangent[k][static_cast<std::size_t>(a)] * tangent[k][static_cast<std::size_t>(b)] / (2.0 * dims);
+    }
+    for (std::size_t c = 0; c < 6; ++c) {
+      const int a = kPairs[c][0], b = kPairs[c][1];
+      out[row][c] = a == b ? p[a][b] : 2.0 * p[a][b];
+    }
+  });
+  return out;
 }
 
 // Boundary layer and source weight, per formulation.

@@ -4,7 +4,9 @@
 // order; a caller who wants to look at, time or test one stage calls them itself.
 #pragma once
 
+#include <array>
 #include <chrono>
+#include <cstdint>
 #include <functional>
 #include <vector>
 
@@ -78,6 +80,8 @@ class SystemBuilder {
   void check_sizes();
   void make_operator();
   void scale_tangential_moments();
+  std::vector<std::array<double, 6>> tangential_projectors(const std::vector<std::size_t>& shell,
+                                                           std::vector<std::uint8_t>& scaled_row) const;
   /// Whether the tangential correction scales rows (and so builds the operator).
   bool scales_rows() const;
   void layer_per_formulation();
