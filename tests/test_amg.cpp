@@ -11,6 +11,7 @@
 #include "nonlocal/problem.hpp"
 #include "nonlocal/solver.hpp"
 #include "nonlocal/verification.hpp"
+#include "tests/preconditioner_cases.hpp"
 
 #if defined(__SANITIZE_ADDRESS__)
 // Open MPI (started by PetscInitialize) never frees what MPI_Init allocated, and its stacks are
@@ -24,40 +25,11 @@ extern "C" const char* __lsan_default_suppressions() {
 namespace nlgeo {
 namespace {
 
-const AnalyticShape& ball() {
-  static const auto shape = make_ball({0, 0, 0}, 0.5);
-  return *shape;
-}
-
-enum class Data { robin, neumann, value };
-
-ProblemSpec spec_for(Data data, double h, double ratio = 3.0) {
-  ProblemSpec spec = manufactured_robin_spec(h);
-  spec.horizon = spec.epsilon = ratio * h;
-  BoundaryCondition bc;
-  if (data == Data::neumann) {
-    bc.kind = BoundaryKind::flux;
-    bc.flux = [](const Vec3& p, const Vec3& n, double) { return dot(manufactured_gradient(p), n); };
-    spec.boundary = {bc};
-  } else if (data == Data::value) {
-    bc.kind = BoundaryKind::value;
-    bc.value = [](const Vec3& x, const Vec3&, double) { return manufactured_u(x); };
-    spec.boundary = {bc};
-  }
-  return spec;
-}
-
-Solution solve_with(const System& sys, PreconditionerChoice choice) {
-  SolverOptions o;
-  o.preconditioner = choice;
-  return solve_steady(sys, o);
-}
-
-double max_difference(const std::vector<double>& a, const std::vector<double>& b) {
-  double worst = 0.0;
-  for (std::size_t i = 0; i < a.size(); ++i) worst = std::max(worst, std::abs(a[i] - b[i]));
-  return worst;
-}
+using nlgeo_test::ball;
+using nlgeo_test::Data;
+using nlgeo_test::max_difference;
+using nlgeo_test::solve_with;
+using nlgeo_test::spec_for;
 
 constexpr PreconditionerChoice kAmg[] = {PreconditionerChoice::amg, PreconditionerChoice::amg_surrogate};
 
