@@ -176,10 +176,9 @@ void OutputStaging::remove_created() {
   }
 }
 
-void refuse_frames_beyond_disk(const System& sys, bool points, const SceneTime& time, const std::vector<DenseArray>& static_arrays,
-                               bool solution, bool error, std::uintmax_t available, const fs::path& dir) {
-  double dt = time.dt;
-  if (!(dt > 0.0)) dt = 0.9 * explicit_dt_limit(sys);
+void refuse_frames_beyond_disk(const System& sys, bool points, double dt, const SceneTime& time,
+                               const std::vector<DenseArray>& static_arrays, bool solution, bool error, std::uintmax_t available,
+                               const fs::path& dir) {
   if (!(dt > 0.0)) return;
   const double steps = std::ceil(time.t_end / dt);
   const double frames = 2.0 + (time.output_every > 0 ? std::floor(steps / time.output_every) : 0.0);

@@ -52,9 +52,11 @@ class OutputStaging {
 
 /// A transient run whose frames would not fit on the output's disk is refused before it steps
 /// (it would fail, or fill the disk, hours later): frames × (the arrays of a frame + header).
-/// `points`: frames at the points (.vtp), else on the grid's box (.vti).
+/// `points`: frames at the points (.vtp), else on the grid's box (.vti); `dt`: the step the run
+/// will take (time.dt, or the auto step).
 /// @throw OutputError naming the frames, their size, the space free and the output_every that fits.
-void refuse_frames_beyond_disk(const System& sys, bool points, const SceneTime& time, const std::vector<DenseArray>& static_arrays,
-                               bool solution, bool error, std::uintmax_t available, const std::filesystem::path& dir);
+void refuse_frames_beyond_disk(const System& sys, bool points, double dt, const SceneTime& time,
+                               const std::vector<DenseArray>& static_arrays, bool solution, bool error, std::uintmax_t available,
+                               const std::filesystem::path& dir);
 
 }  // namespace nlgeo::app

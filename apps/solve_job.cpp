@@ -648,7 +648,9 @@ void SolveRun::step_in_time() {
   const auto t0 = Clock::now();
   build_static_arrays();
   const FieldLayout layout = field_layout(scene_, sys);
-  refuse_frames_beyond_disk(sys, layout.points, time, static_arrays_, wants(scene_, "solution"),
+  to.limits = explicit_dt_limits(sys, u_, to.t_start);  // once: the frame count and the solver read them
+  const double dt = to.dt > 0.0 ? to.dt : 0.9 * to.limits->estimate;
+  refuse_frames_beyond_disk(sys, layout.points, dt, time, static_arrays_, wants(scene_, "solution"),
                             wants(scene_, "error") && exact_solution_ != nullptr, staging_.available_bytes(), out_dir_);
   double frame_seconds = 0.0;
   to.observer = [&](long, double t, const std::vector<double>& state) {

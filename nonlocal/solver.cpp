@@ -472,13 +472,20 @@ DtLimits dt_limits_at(const System& sys, const Vector& u, double t) {
 
 double explicit_dt_limit(const System& sys) { return dt_limits_at(sys, Vector(sys.size(), 0.0), 0.0).estimate; }
 
+ExplicitDtLimits explicit_dt_limits(const System& sys, const std::vector<double>& u, double t) {
+  if (u.size() != sys.size())
+    throw ParameterError("state has " + std::to_string(u.size()) + " values for " + std::to_string(sys.size()) + " points");
+  const DtLimits limits = dt_limits_at(sys, u, t);
+  return {limits.estimate, limits.gershgorin};
+}
+
 TransientReport solve_transient(const System& sys, Vector& u, const TransientOptions& options) {
   const std::size_t n = sys.size();
   if (u.size() != n) throw ParameterError("initial state has " + std::to_string(u.size()) + " values for " + std::to_string(n) + " points");
   if (!(options.t_end > options.t_start)) throw ParameterError("t_end must be after t_start");
   TransientReport rep;
   const auto& v = sys.points.volume;
-  const DtLimits limits = dt_limits_at(sys, u, options.t_start);
+  const ExplicitDtLimits limits = options.limits ? *options.limits : explicit_dt_limits(sys, u, options.t_start);
   rep.dt_limit = limits.estimate;
   rep.dt_limit_gershgorin = limits.gershgorin;
   double dt = options.dt;

@@ -10,6 +10,7 @@
 
 #include <array>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -140,6 +141,17 @@ inline std::string to_string(TimeScheme scheme) {
   return "?";
 }
 
+/// Explicit Euler's stability limits at a state: 2 / λ̄ with λ̄ ≥ λ_max(−L + D) from 40 Lanczos
+/// steps (the limit the solver enforces), and 2 / Gershgorin's bound (guaranteed, 1.5–2× smaller).
+struct ExplicitDtLimits {
+  double estimate = 0.0;
+  double gershgorin = 0.0;
+};
+
+/// The limits at state u and time t (D linearised there). Costs 40 operator applies.
+/// @throw ParameterError when u has the wrong size.
+ExplicitDtLimits explicit_dt_limits(const System& system, const std::vector<double>& u, double t);
+
 struct TransientOptions {
   TimeScheme scheme = TimeScheme::explicit_euler;
   /// Time step; ≤ 0: "auto" (0.9 of the explicit stability limit for explicit Euler; required > 0
@@ -159,6 +171,9 @@ struct TransientOptions {
   ProgressFn progress;
   /// Linear solves of the implicit schemes.
   SolverOptions linear{};
+  /// explicit_dt_limits at the initial state and t_start, when the caller has them already (the
+  /// frame count of an auto dt): not estimated again. Empty: solve_transient estimates them.
+  std::optional<ExplicitDtLimits> limits{};
 };
 
 struct TransientReport {

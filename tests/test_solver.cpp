@@ -579,6 +579,34 @@ TEST(Transient, UnstableExplicitStepIsRefusedAndBlowUpDetected) {
   EXPECT_NO_THROW((void)solve_transient(sys, w, to));
 }
 
+TEST(Transient, GivenLimitsAreTheOnesEnforcedAndMatchTheEstimate) {
+  // The caller's explicit_dt_limits at (u0, t_start) are what solve_transient reports and
+  // enforces (it does not estimate them again): a dt between the given limit and the true one is
+  // refused, and the estimate at u0 equals what the solver reports without them.
+  const auto disc = make_disc({0, 0, 0}, 0.5);
+  ProblemSpec spec = disc_spec(1.0 / 16);
+  spec.boundary = {robin_for_u_star(*disc, 1.0)};
+  const System sys = build_system(analytic_domain(*disc), spec);
+  std::vector<double> u(sys.size(), 1.0);
+  const ExplicitDtLimits limits = explicit_dt_limits(sys, u, 0.0);
+  EXPECT_GT(limits.estimate, limits.gershgorin);
+  TransientOptions to;
+  to.t_end = 5 * limits.estimate;
+  std::vector<double> w = u;
+  const TransientReport own = solve_transient(sys, w, to);
+  EXPECT_EQ(own.dt_limit, limits.estimate);
+  EXPECT_EQ(own.dt_limit_gershgorin, limits.gershgorin);
+  to.limits = ExplicitDtLimits{0.5 * limits.estimate, 0.5 * limits.gershgorin};
+  to.dt = 0.75 * limits.estimate;  // stable, but above the limit given
+  w = u;
+  EXPECT_THROW((void)solve_transient(sys, w, to), ParameterError);
+  to.dt = 0.0;  // auto: 0.9 of the given limit
+  w = u;
+  const TransientReport given = solve_transient(sys, w, to);
+  EXPECT_EQ(given.dt_limit, 0.5 * limits.estimate);
+  EXPECT_LE(given.dt, 0.9 * 0.5 * limits.estimate * (1.0 + 1e-12));
+}
+
 TEST(Solver, ResultsDoNotDependOnTheThreadCount) {
   const auto ball = make_ball({0, 0, 0}, 0.5);
   ProblemSpec spec = disc_spec(1.0 / 16);
