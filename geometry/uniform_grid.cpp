@@ -15,16 +15,20 @@ std::int64_t ActiveSet::find(const Coord& c) const {
   return it - nodes.begin();
 }
 
-std::int64_t ActiveSet::find_near(const Coord& c, std::size_t from) const {
-  if (!grid.contains(c)) return -1;
-  const std::int64_t key = grid.linear_index(c), at = nodes[from];
-  // Distinct sorted keys: key's entry, if any, lies within |key − at| entries of from.
+std::int64_t find_sorted_near(const std::vector<std::int64_t>& keys, std::int64_t key, std::size_t near) {
+  if (keys.empty()) return -1;
+  near = std::min(near, keys.size() - 1);
+  const std::int64_t at = keys[near];
   const auto reach = static_cast<std::size_t>(key >= at ? key - at : at - key);
-  const auto lo = nodes.begin() + static_cast<std::ptrdiff_t>(key >= at ? from : (from > reach ? from - reach : 0));
-  const auto hi = nodes.begin() + static_cast<std::ptrdiff_t>(key >= at ? std::min(nodes.size(), from + reach + 1) : from + 1);
-  const auto it = std::lower_bound(lo, hi, key);
-  if (it == hi || *it != key) return -1;
-  return it - nodes.begin();
+  const std::size_t lo = key >= at ? near : (near > reach ? near - reach : 0);
+  const std::size_t hi = key >= at ? std::min(keys.size(), near + reach + 1) : near + 1;
+  const auto end = keys.begin() + static_cast<std::ptrdiff_t>(hi);
+  const auto it = std::lower_bound(keys.begin() + static_cast<std::ptrdiff_t>(lo), end, key);
+  return it == end || *it != key ? -1 : it - keys.begin();
+}
+
+std::int64_t ActiveSet::find_near(const Coord& c, std::size_t from) const {
+  return grid.contains(c) ? find_sorted_near(nodes, grid.linear_index(c), from) : -1;
 }
 
 std::vector<double> expand_to_dense(const ActiveSet& active, const GridField& field, double fill) {

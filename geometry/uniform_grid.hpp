@@ -66,6 +66,11 @@ struct ActiveSet {
   std::int64_t find_near(const Coord& c, std::size_t from) const;
 };
 
+/// The index of `key` in sorted, distinct `keys`, or −1, searching only the entries it can lie
+/// in given a nearby entry: |index − near| ≤ |key − keys[near]| (near is clamped to the last
+/// entry). Local, cache-friendly lookups of grid neighbours.
+std::int64_t find_sorted_near(const std::vector<std::int64_t>& keys, std::int64_t key, std::size_t near);
+
 /// A named field over the active nodes of an ActiveSet: `components` values per node (1 scalar,
 /// 3 vector), node-major. `single_precision` asks writers to store Float32.
 struct GridField {

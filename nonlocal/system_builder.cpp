@@ -284,16 +284,9 @@ void SystemBuilder::join_samples(std::vector<SampledLines>& blocks) {
 
 double SystemBuilder::outside_distance(const Coord& c, const Vec3& x, std::size_t near) const {
   const UniformGrid& grid = sys.points.nodes.grid;
-  if (grid.contains(c) && !outside_nodes.empty()) {
-    // Keys are sorted and distinct: key's entry lies within |key − at| entries of near.
-    const std::int64_t key = grid.linear_index(c), at = outside_nodes[std::min(near, outside_nodes.size() - 1)];
-    const auto reach = static_cast<std::size_t>(key >= at ? key - at : at - key) + 1;
-    const std::size_t lo = near > reach ? near - reach : 0, hi = std::min(outside_nodes.size(), near + reach + 1);
-    const auto it = std::lower_bound(outside_nodes.begin() + static_cast<std::ptrdiff_t>(lo),
-                                     outside_nodes.begin() + static_cast<std::ptrdiff_t>(hi), key);
-    if (it != outside_nodes.begin() + static_cast<std::ptrdiff_t>(hi) && *it == key)
-      return outside_s[static_cast<std::size_t>(it - outside_nodes.begin())];
-  }
+  if (grid.contains(c))
+    if (const std::int64_t e = find_sorted_near(outside_nodes, grid.linear_index(c), near); e >= 0)
+      return outside_s[static_cast<std::size_t>(e)];
   return domain.field->query(x).s;  // beyond the sampled reach: rare, exact
 }
 
