@@ -46,9 +46,14 @@ using Vec4 = double __attribute__((vector_size(32)));
 // Every row sums its neighbours in the same order, whichever code path or instruction set takes
 // it: four partial sums over t mod 4 (t in column order; they break the chain of dependent
 // additions), combined as (a0 + a1) + (a2 + a3):
-//   κ ≡ 1:    (L u)_i = Σ_t (2 w_t) f_j u_j + d_i u_i
-//   variable: (L u)_i = κ_i Σ_t w_t f_j u_j + Σ_t w_t κ_j f_j u_j + d_i u_i
-// so results depend neither on the thread count nor on how rows are grouped into blocks.
+//   unit (κ ≡ 1):               (L u)_i = Σ_t (2 w_t) f_j u_j + d_i u_i
+//   uniform (κ_j = κ_i on the   (L u)_i = κ_i Σ_t (2 w_t) u_j + d_i u_i
+//     whole window, interior)
+//   variable:                   (L u)_i = κ_i Σ_t w_t f_j u_j + Σ_t w_t κ_j f_j u_j + d_i u_i
+// Which form a row takes is fixed at construction, so results depend neither on the thread count
+// nor on how rows are grouped into blocks. With κ = 1 the three give the same bits (doubling is
+// exact), so an operator whose κ is 1 away from Γ reads κ only near Γ.
+enum class Coefficient { unit, uniform, variable };
 
 /// Calls term(t, t mod 4) for t = 0 .. count − 1 in column order: the one summation order every
 /// code path shares (the vector blocks and the single rows).
@@ -67,7 +72,7 @@ template <typename Term>
 }
 
 /// Rows i0 + r .. i0 + r + Vectors × lanes(V) − 1, side by side in registers.
-template <typename V, int Vectors, bool Variable>
+template <typename V, int Vectors, Coefficient C>
 [[gnu::always_inline]] inline void block_rows(const RunRows& x, std::size_t i0, std::size_t r) {
   constexpr int kLanes = static_cast<int>(sizeof(V) / sizeof(double));
   V a[4][Vectors], b[4][Vectors];
@@ -81,7 +86,7 @@ template <typename V, int Vectors, bool Variable>
       V value;
       std::memcpy(&value, x.value + e + kLanes * v, sizeof value);
       a[lane][v] += w * value;
-      if constexpr (Variable) {
+      if constexpr (C == Coefficient::variable) {
         V k;
         std::memcpy(&k, x.kappa_of + e + kLanes * v, sizeof k);
         b[lane][v] += w * (k * value);
@@ -92,10 +97,11 @@ template <typename V, int Vectors, bool Variable>
   for (int v = 0; v < Vectors; ++v) {
     const std::size_t i = i0 + r + static_cast<std::size_t>(kLanes * v);
     V sum = (a[0][v] + a[1][v]) + (a[2][v] + a[3][v]), d, ui;
-    if constexpr (Variable) {
+    if constexpr (C != Coefficient::unit) {
       V k;
       std::memcpy(&k, x.kappa + i, sizeof k);
-      sum = k * sum + ((b[0][v] + b[1][v]) + (b[2][v] + b[3][v]));
+      sum = k * sum;
+      if constexpr (C == Coefficient::variable) sum += (b[0][v] + b[1][v]) + (b[2][v] + b[3][v]);
     }
     std::memcpy(&d, x.diagonal + i, sizeof d);
     std::memcpy(&ui, x.u + i, sizeof ui);
@@ -105,55 +111,56 @@ template <typename V, int Vectors, bool Variable>
 }
 
 /// Row i0 + r alone, in the same order.
-template <bool Variable>
+template <Coefficient C>
 [[gnu::always_inline]] inline void single_row(const RunRows& x, std::size_t i0, std::size_t r) {
   double a[4] = {}, b[4] = {};
   auto term = [&](std::size_t t, int lane) {
     const std::size_t e = static_cast<std::size_t>(x.offset[t]) + r;
     const double value = x.value[e];
     a[lane] += x.weight[t] * value;
-    if constexpr (Variable) b[lane] += x.weight[t] * (x.kappa_of[e] * value);
+    if constexpr (C == Coefficient::variable) b[lane] += x.weight[t] * (x.kappa_of[e] * value);
   };
   in_summation_order(x.count, term);
   const std::size_t i = i0 + r;
   double sum = (a[0] + a[1]) + (a[2] + a[3]);
-  if constexpr (Variable) sum = x.kappa[i] * sum + ((b[0] + b[1]) + (b[2] + b[3]));
+  if constexpr (C != Coefficient::unit) sum = x.kappa[i] * sum;
+  if constexpr (C == Coefficient::variable) sum += (b[0] + b[1]) + (b[2] + b[3]);
   x.out[i] = sum + x.diagonal[i] * x.u[i];
 }
 
 /// All rows of a run: register blocks of Big × lanes(V) rows, then of 4 rows, then single rows.
-template <typename V, int Big, bool Variable>
+template <typename V, int Big, Coefficient C>
 [[gnu::always_inline]] inline void run_rows_in_blocks(const RunRows& x, std::size_t first, std::size_t length) {
   constexpr std::size_t kRows = Big * sizeof(V) / sizeof(double);
   std::size_t r = 0;
-  for (; r + kRows <= length; r += kRows) block_rows<V, Big, Variable>(x, first, r);
-  for (; r + 4 <= length; r += 4) block_rows<Vec4, 1, Variable>(x, first, r);
-  for (; r < length; ++r) single_row<Variable>(x, first, r);
+  for (; r + kRows <= length; r += kRows) block_rows<V, Big, C>(x, first, r);
+  for (; r + 4 <= length; r += 4) block_rows<Vec4, 1, C>(x, first, r);
+  for (; r < length; ++r) single_row<C>(x, first, r);
 }
 
 // Accumulators (4 partial sums × vectors, twice with variable κ): 8 SSE2 registers for 4 rows
 // (16 with variable κ), 8 AVX2 registers for 8 rows (4 with variable κ).
-template <bool Variable>
+template <Coefficient C>
 void run_rows_baseline(const RunRows& x, std::size_t first, std::size_t length) {
-  run_rows_in_blocks<Vec4, 1, Variable>(x, first, length);
+  run_rows_in_blocks<Vec4, 1, C>(x, first, length);
 }
 
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 #define NLGEO_HAVE_AVX2_KERNEL 1
-template <bool Variable>
+template <Coefficient C>
 [[gnu::target("avx2")]] void run_rows_avx2(const RunRows& x, std::size_t first, std::size_t length) {
-  run_rows_in_blocks<Vec4, Variable ? 1 : 2, Variable>(x, first, length);
+  run_rows_in_blocks<Vec4, C == Coefficient::variable ? 1 : 2, C>(x, first, length);
 }
 #endif
 
 /// The rows of one run, with the widest vectors the processor has (the same bits either way).
-template <bool Variable>
+template <Coefficient C>
 void run_rows(const RunRows& x, std::size_t first, std::size_t length) {
 #ifdef NLGEO_HAVE_AVX2_KERNEL
   static const bool avx2 = __builtin_cpu_supports("avx2");
-  if (avx2) return run_rows_avx2<Variable>(x, first, length);
+  if (avx2) return run_rows_avx2<C>(x, first, length);
 #endif
-  run_rows_baseline<Variable>(x, first, length);
+  run_rows_baseline<C>(x, first, length);
 }
 
 /// Second moments of a block of four rows: sum[c] = Σ_t factor[6t + c] values[base[t] + lane],
@@ -383,6 +390,7 @@ StencilOperator::InteriorRow StencilOperator::build_columns() {
     column_line_.push_back(static_cast<std::int32_t>(line));
     column_shift_.push_back(std::get<2>(key) - lines_[line].lo);
     column_weight_.push_back(kernel_factor * stencil_.offsets[o].weight);
+    if (!kappa_.empty()) unit_weight_.push_back(2.0 * stencil_.offsets[o].weight);
   }
   int widest = 0;
   for (const Line& l : lines_) widest = std::max(widest, l.hi - l.lo);
@@ -431,12 +439,24 @@ void StencilOperator::fill_window(StretchWindow& w) const {
       w.reach[e] = full ? 1 + (e + 1 < end ? w.reach[e + 1] : 0) : 0;
     }
   }
-  w.interior.assign(static_cast<std::size_t>(w.length), 0);
+  w.interior.assign(static_cast<std::size_t>(w.length), kGathered);
   for (std::int32_t k = 0; k < w.length; ++k) {
     bool full = true;
     for (std::size_t l = 0; l < lines && full; ++l) full = w.reach[w.start[l] + static_cast<std::size_t>(k)] > lines_[l].hi - lines_[l].lo;
-    w.interior[static_cast<std::size_t>(k)] = full ? 1 : 0;
+    if (full) w.interior[static_cast<std::size_t>(k)] = uniform_window(w, k) ? kInPlaceUniform : kInPlace;
   }
+}
+
+bool StencilOperator::uniform_window(const StretchWindow& w, std::int32_t k) const {
+  // Every node of row k's window (all points: the row is interior) has the row's own κ.
+  if (kappa_.empty()) return false;
+  const double own = kappa_[static_cast<std::size_t>(w.first + k)];
+  for (std::size_t l = 0; l < lines_.size(); ++l) {
+    const std::size_t e0 = w.start[l] + static_cast<std::size_t>(k), e1 = e0 + static_cast<std::size_t>(lines_[l].hi - lines_[l].lo);
+    for (std::size_t e = e0; e <= e1; ++e)
+      if (kappa_[static_cast<std::size_t>(w.index[e])] != own) return false;
+  }
+  return true;
 }
 
 void StencilOperator::row_sums(const StretchWindow& w, InteriorRow full, BlockResult& out) {
@@ -444,8 +464,9 @@ void StencilOperator::row_sums(const StretchWindow& w, InteriorRow full, BlockRe
   const std::size_t columns = column_offset_.size();
   for (std::int32_t k = 0; k < w.length; ++k) {
     const auto i = static_cast<std::size_t>(w.first + k);
-    const bool interior = w.interior[static_cast<std::size_t>(k)] != 0;
-    if (interior && kappa_.empty()) {
+    const std::uint8_t kind = w.interior[static_cast<std::size_t>(k)];
+    const bool interior = kind != kGathered;
+    if ((interior && kappa_.empty()) || (kind == kInPlaceUniform && kappa_[i] == 1.0)) {
       diagonal_[i] = full.diagonal;
       out.bound = std::max(out.bound, std::abs(full.diagonal) + full.abs_sum);
       out.neighbours += static_cast<std::int64_t>(columns);
@@ -534,13 +555,18 @@ void StencilOperator::apply_runs(const std::vector<double>& u, std::vector<doubl
       const Run& run = runs_[r];
       const auto first = static_cast<std::size_t>(run.first), length = static_cast<std::size_t>(run.length);
       const std::int32_t* begin = &segment_begin_[r * lines];
-      if (run.interior) {
+      if (run.interior != kGathered) {
         // One segment per line covers its window: read u (and κ) in place.
         for (std::size_t l = 0; l < lines; ++l) line_first[l] = segments_[static_cast<std::size_t>(begin[l])].first;
         for (std::size_t t = 0; t < columns; ++t) offset[t] = line_first[static_cast<std::size_t>(column_line_[t])] + column_shift_[t];
-        const RunRows x{u.data(),      kappa_.data(),    offset.data(), column_weight_.data(), columns, u.data(),
-                        kappa_.data(), diagonal_.data(), out.data()};
-        run_rows<Variable>(x, first, length);
+        const bool uniform = Variable && run.interior == kInPlaceUniform;
+        const RunRows x{u.data(),  kappa_.data(), offset.data(), uniform ? unit_weight_.data() : column_weight_.data(),
+                        columns,   u.data(),      kappa_.data(), diagonal_.data(),
+                        out.data()};
+        if (uniform)
+          run_rows<Coefficient::uniform>(x, first, length);
+        else
+          run_rows<Variable ? Coefficient::variable : Coefficient::unit>(x, first, length);
         continue;
       }
       // Gather the neighbour lines, 0 where the node is not a point (runs here are short: a few
@@ -575,7 +601,7 @@ void StencilOperator::apply_runs(const std::vector<double>& u, std::vector<doubl
       }
       const RunRows x{g1.data(),    g2.data(),        gather_offset_.data(), column_weight_.data(), columns,
                       own_u.data(), own_kappa.data(), own_diagonal.data(),   own_out.data()};
-      run_rows<Variable>(x, 0, padded);
+      run_rows<Variable ? Coefficient::variable : Coefficient::unit>(x, 0, padded);
       std::copy(own_out.begin(), own_out.begin() + static_cast<std::ptrdiff_t>(length), out.begin() + static_cast<std::ptrdiff_t>(first));
     }
   });

@@ -142,10 +142,12 @@ class StencilOperator {
   struct Run {
     std::int32_t first = 0;   ///< array index of the run's first point
     std::int32_t length = 0;  ///< points in the run (consecutive array entries, consecutive x)
-    /// 1 when every row is interior: then each stencil line has one segment covering its whole
-    /// window, and apply() reads the neighbours straight from u.
+    /// kInPlace or kInPlaceUniform when every row is interior: then each stencil line has one
+    /// segment covering its whole window, and apply() reads the neighbours straight from u;
+    /// kInPlaceUniform when, besides, every node of each row's window has the row's own κ.
     std::int32_t interior = 0;
   };
+  static constexpr std::uint8_t kGathered = 0, kInPlace = 1, kInPlaceUniform = 2;
   /// Points first .. first + length − 1 of a neighbouring grid line, at window entries offset ..
   /// (window entry e of stencil line l of a run starting at grid x0 is the node at x0 + lo_l + e).
   struct Segment {
@@ -166,6 +168,8 @@ class StencilOperator {
   InteriorRow build_columns();
   /// A stretch's window and which of its rows are interior.
   void fill_window(StretchWindow& w) const;
+  /// Whether every node of interior row k's window has the row's own κ.
+  bool uniform_window(const StretchWindow& w, std::int32_t k) const;
   /// Each row's diagonal, absolute row sum and neighbour count.
   void row_sums(const StretchWindow& w, InteriorRow full, BlockResult& out);
   /// The stretch cut into runs with their segments.
@@ -196,6 +200,7 @@ class StencilOperator {
   std::vector<std::int32_t> column_line_;
   std::vector<std::int32_t> column_shift_;   // o_x − lo of its line
   std::vector<double> column_weight_;        // the kernel weight of apply: 2 w_o for κ ≡ 1, else w_o
+  std::vector<double> unit_weight_;          // 2 w_o, for the uniform-κ rows of a variable-κ operator
   std::size_t stride_ = 0;                   // gather buffer: stencil line l's window starts at l × stride_
   std::vector<std::int32_t> gather_offset_;  // column t's entry for a run's first row in the gather buffer
 

@@ -286,6 +286,37 @@ TEST(StencilOperator, OneAndTwoThreadsGiveIdenticalResults) {
   }
 }
 
+TEST(StencilOperator, PiecewiseConstantKappaTakesTheUniformRowsExactly) {
+  // Rows whose whole window has one κ take the uniform form κ_i Σ (2w) u (no κ_j loads): they must
+  // be the same operator as the assembled matrix, and with κ ≡ 1 the same bits as the κ-free one.
+  Ball b = make_ball(1.0 / 32.0, 3);
+  reduce_volumes_near_boundary(b.points, 5);
+  const std::vector<double> u = random_values(b.points.size(), -1.0, 1.0, 17);
+  const std::vector<double> noise = random_values(b.points.size(), 0.5, 2.0, 19);
+  std::vector<double> kappa(b.points.size());
+  for (std::size_t i = 0; i < kappa.size(); ++i) {
+    const Vec3 x = b.points.nodes.position(i);
+    kappa[i] = norm(x) > 0.4 ? noise[i] : x[0] > 0.05 ? 2.5 : 1.0;  // two plateaus, a random shell
+  }
+  const StencilOperator op(b.points, b.stencil, kappa);
+  std::vector<double> lu;
+  op.apply(u, lu);
+  const SparseRowMatrix a = op.assemble();
+  const Eigen::VectorXd au = a * Eigen::Map<const Eigen::VectorXd>(u.data(), static_cast<Eigen::Index>(u.size()));
+  EXPECT_LT(relative_difference(lu, au), 1e-13);
+  std::int64_t mismatches = 0;
+  for (std::size_t i = 0; i < kappa.size(); ++i)
+    mismatches += op.diagonal()[i] != a.coeff(static_cast<std::int64_t>(i), static_cast<std::int64_t>(i));
+  EXPECT_EQ(mismatches, 0);
+
+  const StencilOperator ones(b.points, b.stencil, std::vector<double>(b.points.size(), 1.0)), free(b.points, b.stencil);
+  std::vector<double> l1, l0;
+  ones.apply(u, l1);
+  free.apply(u, l0);
+  EXPECT_EQ(l1, l0);
+  EXPECT_EQ(ones.diagonal(), free.diagonal());
+}
+
 TEST(StencilOperator, MatrixFreeAndAssembledAgreeWithBruteForceOnRandomPointSets) {
   // Holes and grid edges give rows with several segments per stencil line and short runs: the
   // run tables must find exactly the neighbours a lookup of every offset finds.
