@@ -11,6 +11,7 @@
 #include <map>
 #include <sstream>
 #include <tuple>
+#include <type_traits>
 #include <utility>
 
 #ifdef __linux__
@@ -493,10 +494,21 @@ void StencilOperator::cut_runs(const StretchWindow& w, BlockResult& out) const {
   // segments of its window (rows k0 .. k1 − 1 see window entries k0 .. k1 − 1 + hi − lo of every
   // line).
   const std::size_t lines = lines_.size();
+  auto kind = [&](std::int32_t k) { return w.interior[static_cast<std::size_t>(k)]; };
   for (std::int32_t k0 = 0; k0 < w.length;) {
+    const bool interior = kind(k0) != kGathered;
     std::int32_t k1 = k0 + 1;
-    while (k1 < w.length && k1 - k0 < kMaxRun && w.interior[static_cast<std::size_t>(k1)] == w.interior[static_cast<std::size_t>(k0)]) ++k1;
-    out.runs.push_back({w.first + k0, k1 - k0, w.interior[static_cast<std::size_t>(k0)]});
+    while (k1 < w.length && k1 - k0 < kMaxRun && (kind(k1) != kGathered) == interior) ++k1;
+    Run run{w.first + k0, k1 - k0, interior ? 1 : 0};
+    if (interior) {  // its uniform rows: one range per run (a second one starts the next run)
+      std::int32_t u0 = k0, u1, next;
+      while (u0 < k1 && kind(u0) != kInPlaceUniform) ++u0;
+      for (u1 = u0; u1 < k1 && kind(u1) == kInPlaceUniform;) ++u1;
+      for (next = u1; next < k1 && kind(next) != kInPlaceUniform;) ++next;
+      k1 = next;
+      run = {w.first + k0, k1 - k0, 1, u0 - k0, u1 - k0};
+    }
+    out.runs.push_back(run);
     for (std::size_t l = 0; l < lines; ++l) {
       std::int32_t segments = 0;
       const std::size_t e0 = w.start[l] + static_cast<std::size_t>(k0),
@@ -555,18 +567,28 @@ void StencilOperator::apply_runs(const std::vector<double>& u, std::vector<doubl
       const Run& run = runs_[r];
       const auto first = static_cast<std::size_t>(run.first), length = static_cast<std::size_t>(run.length);
       const std::int32_t* begin = &segment_begin_[r * lines];
-      if (run.interior != kGathered) {
-        // One segment per line covers its window: read u (and κ) in place.
+      if (run.interior) {
+        // One segment per line covers its window: read u (and κ) in place, rows a .. b − 1 of
+        // the run at a time (the uniform range, and the variable rows on either side).
         for (std::size_t l = 0; l < lines; ++l) line_first[l] = segments_[static_cast<std::size_t>(begin[l])].first;
-        for (std::size_t t = 0; t < columns; ++t) offset[t] = line_first[static_cast<std::size_t>(column_line_[t])] + column_shift_[t];
-        const bool uniform = Variable && run.interior == kInPlaceUniform;
-        const RunRows x{u.data(),  kappa_.data(), offset.data(), uniform ? unit_weight_.data() : column_weight_.data(),
-                        columns,   u.data(),      kappa_.data(), diagonal_.data(),
-                        out.data()};
-        if (uniform)
-          run_rows<Coefficient::uniform>(x, first, length);
-        else
-          run_rows<Variable ? Coefficient::variable : Coefficient::unit>(x, first, length);
+        auto rows = [&](std::int32_t a, std::int32_t b, auto form) {
+          if (a >= b) return;
+          for (std::size_t t = 0; t < columns; ++t)
+            offset[t] = line_first[static_cast<std::size_t>(column_line_[t])] + column_shift_[t] + a;
+          constexpr Coefficient C = decltype(form)::value;
+          const RunRows x{u.data(),  kappa_.data(), offset.data(), C == Coefficient::uniform ? unit_weight_.data() : column_weight_.data(),
+                          columns,   u.data(),      kappa_.data(), diagonal_.data(),
+                          out.data()};
+          run_rows<C>(x, first + static_cast<std::size_t>(a), static_cast<std::size_t>(b - a));
+        };
+        using Own = std::integral_constant<Coefficient, Variable ? Coefficient::variable : Coefficient::unit>;
+        if constexpr (Variable) {
+          rows(0, run.uniform_begin, Own{});
+          rows(run.uniform_begin, run.uniform_end, std::integral_constant<Coefficient, Coefficient::uniform>{});
+          rows(run.uniform_end, run.length, Own{});
+        } else {
+          rows(0, run.length, Own{});
+        }
         continue;
       }
       // Gather the neighbour lines, 0 where the node is not a point (runs here are short: a few

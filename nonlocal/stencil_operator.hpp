@@ -142,11 +142,14 @@ class StencilOperator {
   struct Run {
     std::int32_t first = 0;   ///< array index of the run's first point
     std::int32_t length = 0;  ///< points in the run (consecutive array entries, consecutive x)
-    /// kInPlace or kInPlaceUniform when every row is interior: then each stencil line has one
-    /// segment covering its whole window, and apply() reads the neighbours straight from u;
-    /// kInPlaceUniform when, besides, every node of each row's window has the row's own κ.
+    /// 1 when every row is interior: then each stencil line has one segment covering its whole
+    /// window, and apply() reads the neighbours straight from u.
     std::int32_t interior = 0;
+    /// Rows first + uniform_begin .. first + uniform_end − 1 (of an interior run, with variable
+    /// κ) see only their own κ on their whole window: apply() reads no κ_j for them.
+    std::int32_t uniform_begin = 0, uniform_end = 0;
   };
+  /// A row's kind while the runs are cut (StretchWindow::interior).
   static constexpr std::uint8_t kGathered = 0, kInPlace = 1, kInPlaceUniform = 2;
   /// Points first .. first + length − 1 of a neighbouring grid line, at window entries offset ..
   /// (window entry e of stencil line l of a run starting at grid x0 is the node at x0 + lo_l + e).
