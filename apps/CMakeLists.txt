@@ -35,7 +35,7 @@ add_executable(nlgeo
 target_link_libraries(nlgeo PRIVATE nlgeo_app nlgeo_geometry nlgeo_nonlocal nlgeo_warnings CLI11::CLI11
                                     nlohmann_json::nlohmann_json TBB::tbb)
 nlgeo_cxx(nlgeo)
-if(TARGET nlgeo_amg)  # loaded at run time by problem.preconditioner = "amg"
-  add_dependencies(nlgeo nlgeo_amg)
+if(TARGET nlgeo_petsc)  # loaded at run time by problem.preconditioner = "amg"
+  add_dependencies(nlgeo nlgeo_petsc)
 endif()
 target_compile_definitions(nlgeo PRIVATE NLGEO_DATA_DIR="${PROJECT_SOURCE_DIR}/data" NLGEO_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts")

@@ -9,6 +9,7 @@
 #include "apps/progress.hpp"
 #include "apps/scene.hpp"
 #include "apps/solve_job.hpp"
+#include "nonlocal/distributed.hpp"
 
 namespace nlgeo::app {
 namespace {
@@ -46,7 +47,8 @@ Command register_solve(CLI::App& app) {
     InterruptGuard guard;
     const Scene scene = load_scene(args->scene, args->set);
     const std::filesystem::path out = args->out.empty() ? scene.output.dir : std::filesystem::path(args->out);
-    Progress progress(progress_mode(args->quiet), std::cerr);
+    const MpiSession* mpi = MpiSession::current();
+    Progress progress(progress_mode(args->quiet || (mpi != nullptr && mpi->rank() > 0)), std::cerr);  // rank 0 speaks for an MPI run
     run_solve(scene, out, progress);
     return 0;
   };

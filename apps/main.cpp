@@ -5,13 +5,18 @@
 //   nlgeo solve SCENE [--set k=v]...    a scene file to VTK fields and report.json
 //   nlgeo bench sdf                      run time against OpenVDB's bare meshToVolume
 //   nlgeo verify [example|all]          refinement studies against exact solutions
+//   mpirun -n P nlgeo solve SCENE [-- PETSC_OPTIONS]   the same on P MPI ranks (nonlocal/distributed)
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <cstring>
 #include <iostream>
+#include <string>
+#include <vector>
 
 #include "apps/commands.hpp"
 #include "apps/progress.hpp"
 #include "geometry/errors.hpp"
+#include "nonlocal/distributed.hpp"
 
 namespace {
 
@@ -32,6 +37,41 @@ int exit_code_of(const nlgeo::Error& e) {
   return input_error;
 }
 
+/// The arguments after the first "--": PETSc's options of an MPI run (-ksp_monitor, -log_view).
+/// argc is cut there.
+std::vector<std::string> petsc_options(int& argc, char** argv) {
+  std::vector<std::string> out;
+  for (int i = 1; i < argc; ++i)
+    if (std::strcmp(argv[i], "--") == 0) {
+      out.assign(argv + i + 1, argv + argc);
+      argc = i;
+      break;
+    }
+  return out;
+}
+
+/// An MPI run's session for `nlgeo solve` under an MPI launcher; nothing otherwise. PETSc
+/// options without a launcher, or another subcommand under one, are a wrong command line.
+bool start_mpi(int argc, char** argv, const std::vector<std::string>& options) {
+  const bool solve = argc >= 2 && std::strcmp(argv[1], "solve") == 0;
+  if (!nlgeo::launched_by_mpi()) {
+    if (!options.empty())
+      throw nlgeo::ParameterError("options after -- (" + options.front() +
+                                  " ...) are PETSc's and apply to MPI runs only: mpirun -n P nlgeo solve SCENE -- " + options.front());
+    return false;
+  }
+  if (!solve) throw nlgeo::ParameterError("only 'nlgeo solve' runs on several MPI ranks; run the other subcommands without mpirun");
+  nlgeo::MpiSession::start(options);
+  return true;
+}
+
+/// An error's line: on rank 0 as always, on the other ranks of an MPI run with their rank.
+std::string error_prefix() {
+  const nlgeo::MpiSession* mpi = nlgeo::MpiSession::current();
+  if (mpi == nullptr || mpi->rank() == 0) return "nlgeo: ";
+  return "nlgeo (rank " + std::to_string(mpi->rank()) + " of " + std::to_string(mpi->size()) + "): ";
+}
+
 /// A command-line error as one line, like every other refusal.
 std::string usage_message(const CLI::App* app, const CLI::Error& e) {
   std::string where = "nlgeo";
@@ -41,12 +81,15 @@ std::string usage_message(const CLI::App* app, const CLI::Error& e) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+namespace {
+
+int run(int argc, char** argv) {
   CLI::App app{"nlgeo: signed distance fields, boundary layers and nonlocal diffusion on meshes"};
   app.require_subcommand(1);
   app.failure_message(usage_message);
   app.footer(
       "Example: nlgeo sdf part.stl --voxel 0.01 --out part.vti --report part.json\n"
+      "MPI: mpirun -n P nlgeo solve SCENE [-- PETSc options, e.g. -ksp_monitor -log_view]\n"
       "Run 'nlgeo SUBCOMMAND --help' for the options of each subcommand.\n"
       "Exit codes: 0 done, 1 an input file cannot be used, 2 a wrong command line, 3 a value out of range,\n"
       "4 an output cannot be written, 130/143 interrupted by Ctrl-C/SIGTERM, 70 an internal error.");
@@ -73,18 +116,29 @@ int main(int argc, char** argv) {
     const bool value = dynamic_cast<const CLI::ValidationError*>(&e) != nullptr || dynamic_cast<const CLI::ConversionError*>(&e) != nullptr;
     return value ? parameter_error : usage_error;
   }
-  try {
-    if (app.got_subcommand("check")) return check();
-    if (app.got_subcommand("sdf")) return sdf();
-    if (app.got_subcommand("bench")) return bench();
-    if (app.got_subcommand("verify")) return verify();
-    if (app.got_subcommand("solve")) return solve();
-  } catch (const nlgeo::Error& e) {
-    std::cerr << "nlgeo: error: " << e.what() << '\n';
-    return exit_code_of(e);
-  } catch (const std::exception& e) {
-    std::cerr << "nlgeo: internal error: " << e.what() << " (please report this with the input that caused it)\n";
-    return internal_error;
-  }
+  if (app.got_subcommand("check")) return check();
+  if (app.got_subcommand("sdf")) return sdf();
+  if (app.got_subcommand("bench")) return bench();
+  if (app.got_subcommand("verify")) return verify();
+  if (app.got_subcommand("solve")) return solve();
   return usage_error;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int code = 0;
+  try {
+    const std::vector<std::string> petsc = petsc_options(argc, argv);
+    start_mpi(argc, argv, petsc);
+    code = run(argc, argv);
+  } catch (const nlgeo::Error& e) {
+    std::cerr << error_prefix() << "error: " << e.what() << '\n';
+    code = exit_code_of(e);
+  } catch (const std::exception& e) {
+    std::cerr << error_prefix() << "internal error: " << e.what() << " (please report this with the input that caused it)\n";
+    code = internal_error;
+  }
+  nlgeo::MpiSession::finish(code);
+  return code;
 }

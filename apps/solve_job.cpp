@@ -32,6 +32,7 @@
 #include "geometry/vdb_band.hpp"
 #include "geometry/vtk_writer.hpp"
 #include "geometry/winding_number.hpp"
+#include "nonlocal/distributed.hpp"
 #include "nonlocal/problem.hpp"
 #include "nonlocal/solver.hpp"
 
@@ -80,6 +81,12 @@ class StageLog {
   std::vector<std::pair<Stage, json>> entries_;
 };
 
+/// The writer's output directory, staged and locked; none for the other ranks of an MPI run.
+std::optional<OutputStaging> stage_outputs(bool writer, const fs::path& dir, const std::vector<fs::path>& inputs) {
+  if (!writer) return std::nullopt;
+  return std::optional<OutputStaging>(std::in_place, dir, inputs);
+}
+
 // ---------------------------------------------------------------------------------------------
 // One run of a scene: the state today's stages share, and each stage as a member function, called
 // in pipeline order by run_solve.
@@ -92,7 +99,9 @@ class SolveRun {
         h_(disc_.h),
         out_dir_(out_dir),
         progress_(progress),
-        staging_(out_dir, {scene.file, scene.geometry.mesh}),
+        mpi_(MpiSession::current()),
+        writer_(mpi_ == nullptr || mpi_->rank() == 0),
+        staging_(stage_outputs(writer_, out_dir, {scene.file, scene.geometry.mesh})),
         plan_(make_plan(scene)),
         log_(plan_) {
     report_["nlgeo"] = "0.1.0";
@@ -101,6 +110,9 @@ class SolveRun {
   }
 
   const Plan& plan() const { return plan_; }
+  /// Whether this process writes the outputs: every run but the ranks after 0 of an MPI run,
+  /// which stop after the solve (each rank holds the whole solution).
+  bool writer() const { return writer_; }
   void echo_options();
   void compile_region_rules();
   void prepare_mesh_geometry();
@@ -146,7 +158,9 @@ class SolveRun {
   const double h_;
   const fs::path out_dir_;
   Progress& progress_;
-  OutputStaging staging_;
+  MpiSession* const mpi_;  // the MPI run this process is a rank of, or nullptr
+  const bool writer_;
+  std::optional<OutputStaging> staging_;  // the writer's
   const Clock::time_point start_ = Clock::now();
   Plan plan_;
   StageLog log_;
@@ -183,10 +197,10 @@ SolveResult SolveRun::finish() {
   report_["stages"] = log_.to_json();
   report_["warnings"] = warnings_;
   report_["seconds"] = seconds_since(start_);
-  write_json_file(staging_.path("report.json"), report_);
+  write_json_file(staging_->path("report.json"), report_);
   progress_.check("the output");
-  staging_.commit("report.json");
-  return {report_, staging_.names(), std::nullopt};
+  staging_->commit("report.json");
+  return {report_, staging_->names(), std::nullopt};
 }
 
 void SolveRun::echo_options() {
@@ -414,7 +428,7 @@ SolveResult SolveRun::write_geometry_fields() {
   const UniformGrid grid = plan_.mesh ? band().active.grid : covering_grid(domain_.bounds, shape_->dimension(), h_, plan_.band_half_width);
   if (grid.node_count() > 400'000'000)
     throw ParameterError("the output grid would have " + std::to_string(grid.node_count()) + " nodes; use a larger h");
-  write_vti(staging_.path("geometry.vti"), grid, geometry_arrays(scene_, *field_, grid, true));
+  write_vti(staging_->path("geometry.vti"), grid, geometry_arrays(scene_, *field_, grid, true));
   const json out = {{"files", {"geometry.vti"}}, {"grid_nodes", grid.node_count()}};
   report_["outputs"] = out;
   log_.ran(Stage::output, seconds_since(t0), out);
@@ -593,7 +607,7 @@ SolveResult SolveRun::write_system_fields() {
   const UniformGrid& grid = sys_->points.nodes.grid;
   const FieldLayout layout = field_layout(scene_, *sys_);
   const std::string file = layout.name("geometry");
-  layout.write(staging_.path(file), static_arrays_);
+  layout.write(staging_->path(file), static_arrays_);
   const json out = {{"files", {file}}, {"grid_nodes", grid.node_count()}, {"points", sys_->size()}};
   report_["outputs"] = out;
   report_["points"] = sys_->size();
@@ -613,6 +627,7 @@ void SolveRun::solve_steady_state() {
   so.nullspace_value = problem.nullspace_value;
   so.preconditioner = problem.preconditioner;
   so.progress = progress_.hook();
+  if (mpi_ != nullptr) so.linear_solver = mpi_->slab_solver(*sys_, problem.preconditioner);
   const auto t0 = Clock::now();
   Solution sol = solve_steady(*sys_, so, 0.0);
   u_ = std::move(sol.u);
@@ -620,6 +635,7 @@ void SolveRun::solve_steady_state() {
   solver_ = {{"method", sol.report.method},     {"iterations", sol.report.iterations}, {"total_iterations", sol.report.total_iterations},
              {"residual", sol.report.residual}, {"converged", sol.report.converged},   {"outer_iterations", sol.report.outer_iterations},
              {"tolerance", problem.tolerance}};
+  if (mpi_ != nullptr) solver_["ranks"] = mpi_->size();
   log_.ran(Stage::steady_solve, seconds_since(t0), {{"iterations", sol.report.total_iterations}, {"residual", sol.report.residual}});
   progress_.end(std::to_string(sol.report.total_iterations) + " CG iterations, residual " + short_number(sol.report.residual));
   progress_.check("the diagnostics");
@@ -639,6 +655,7 @@ void SolveRun::step_in_time() {
   to.linear.tolerance = scene_.problem.tolerance;
   to.linear.max_iterations = scene_.problem.max_iterations;
   to.linear.preconditioner = scene_.problem.preconditioner;
+  if (mpi_ != nullptr) to.linear.linear_solver = mpi_->slab_solver(sys, scene_.problem.preconditioner);
   u_.assign(sys.size(), 0.0);
   if (initial_)
     for (std::size_t a = 0; a < sys.size(); ++a) {
@@ -650,15 +667,17 @@ void SolveRun::step_in_time() {
   const FieldLayout layout = field_layout(scene_, sys);
   to.limits = explicit_dt_limits(sys, u_, to.t_start);  // once: the frame count and the solver read them
   const double dt = to.dt > 0.0 ? to.dt : 0.9 * to.limits->estimate;
-  refuse_frames_beyond_disk(sys, layout.points, dt, time, static_arrays_, wants(scene_, "solution"),
-                            wants(scene_, "error") && exact_solution_ != nullptr, staging_.available_bytes(), out_dir_);
+  if (writer_)
+    refuse_frames_beyond_disk(sys, layout.points, dt, time, static_arrays_, wants(scene_, "solution"),
+                              wants(scene_, "error") && exact_solution_ != nullptr, staging_->available_bytes(), out_dir_);
   double frame_seconds = 0.0;
   to.observer = [&](long, double t, const std::vector<double>& state) {
+    if (!writer_) return;
     const auto f0 = Clock::now();
     char stem[64];
     std::snprintf(stem, sizeof stem, "solution_%06d", static_cast<int>(frames_.size()));
     const std::string name = layout.name(stem);
-    layout.write(staging_.path(name), frame_arrays(state, t, 0.0));
+    layout.write(staging_->path(name), frame_arrays(state, t, 0.0));
     frames_.emplace_back(t, name);
     frame_seconds += seconds_since(f0);
   };
@@ -677,7 +696,7 @@ void SolveRun::step_in_time() {
              {"reached_steady", tr.reached_steady}};
   report_["mass"] = {{"initial", tr.mass_initial}, {"final", tr.mass_final}, {"change", tr.mass_final - tr.mass_initial}};
   log_.ran(Stage::time_stepping, seconds_since(t0) - frame_seconds, {{"steps", tr.steps}, {"dt", tr.dt}, {"dt_limit", tr.dt_limit}});
-  write_pvd(staging_.path("solution.pvd"), frames_);
+  if (writer_) write_pvd(staging_->path("solution.pvd"), frames_);
   log_.ran(Stage::time_series, frame_seconds, {{"frames", frames_.size()}, {"file", "solution.pvd"}});
   progress_.end(std::to_string(tr.steps) + " steps of dt = " + short_number(tr.dt) + " to t = " + short_number(tr.t) + ", " +
                 std::to_string(frames_.size()) + " frames");
@@ -774,7 +793,7 @@ SolveResult SolveRun::write_solution() {
     const std::vector<DenseArray> arrays = frame_arrays(u_, t_final_, shift_);
     if (!arrays.empty()) {
       const FieldLayout layout = field_layout(scene_, *sys_);
-      layout.write(staging_.path(layout.name("solution")), arrays);
+      layout.write(staging_->path(layout.name("solution")), arrays);
       files.push_back(layout.name("solution"));
     }
   }
@@ -804,17 +823,18 @@ SolveResult run_solve(const Scene& scene, const fs::path& out_dir, Progress& pro
   } else {
     run.prepare_shape_geometry();
   }
-  if (!run.plan().system) return run.write_geometry_fields();
+  if (!run.plan().system) return run.writer() ? run.write_geometry_fields() : SolveResult{};
   run.compile_problem();
   run.check_data();
   run.build_the_system();
   run.report_defects();
-  if (!run.plan().solve) return run.write_system_fields();
+  if (!run.plan().solve) return run.writer() ? run.write_system_fields() : SolveResult{};
   if (run.plan().transient) {
     run.step_in_time();
   } else {
     run.solve_steady_state();
   }
+  if (!run.writer()) return {};
   run.diagnose();
   run.measure_errors();
   SolveResult result = run.write_solution();

@@ -15,20 +15,21 @@ add_library(nlgeo_nonlocal
 nlgeo_library(nlgeo_nonlocal nonlocal)
 # Eigen is public: stencil_operator.hpp returns an Eigen sparse matrix.
 target_link_libraries(nlgeo_nonlocal PUBLIC nlgeo_geometry Eigen3::Eigen PRIVATE TBB::tbb)
-# PETSc (BoomerAMG) only inside amg_petsc.cpp. With shared libraries it is the module
-# libnlgeo_amg.so, loaded on first use (nonlocal/amg_backend.hpp), so that no other program loads
-# PETSc and MPI; without PETSc AmgPreconditioner throws the fix.
+# PETSc only inside amg_petsc.cpp (BoomerAMG) and mpi_petsc.cpp (the MPI runs' KSP). With shared
+# libraries they are the module libnlgeo_petsc.so, loaded on first use (nonlocal/petsc_module.hpp),
+# so that no other program loads PETSc and MPI; without PETSc both throw the fix.
+target_sources(nlgeo_nonlocal PRIVATE petsc_module.cpp distributed.cpp)
 if(NLGEO_WITH_PETSC)
   target_compile_definitions(nlgeo_nonlocal PRIVATE NLGEO_HAVE_PETSC)
   if(NLGEO_SHARED_LIBS)
-    add_library(nlgeo_amg MODULE amg_petsc.cpp)
-    nlgeo_cxx(nlgeo_amg)
-    target_link_libraries(nlgeo_amg PRIVATE nlgeo_nonlocal nlgeo_warnings PkgConfig::PETSC PkgConfig::PETSC_MPI TBB::tbb)
-    target_compile_definitions(nlgeo_nonlocal PRIVATE NLGEO_AMG_MODULE="$<TARGET_FILE_NAME:nlgeo_amg>")
+    add_library(nlgeo_petsc MODULE amg_petsc.cpp mpi_petsc.cpp)
+    nlgeo_cxx(nlgeo_petsc)
+    target_link_libraries(nlgeo_petsc PRIVATE nlgeo_nonlocal nlgeo_warnings PkgConfig::PETSC PkgConfig::PETSC_MPI TBB::tbb)
+    target_compile_definitions(nlgeo_nonlocal PRIVATE NLGEO_PETSC_MODULE="$<TARGET_FILE_NAME:nlgeo_petsc>")
     target_link_libraries(nlgeo_nonlocal PRIVATE ${CMAKE_DL_LIBS})
-    install(TARGETS nlgeo_amg LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+    install(TARGETS nlgeo_petsc LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
   else()
-    target_sources(nlgeo_nonlocal PRIVATE amg_petsc.cpp)
+    target_sources(nlgeo_nonlocal PRIVATE amg_petsc.cpp mpi_petsc.cpp)
     target_link_libraries(nlgeo_nonlocal PRIVATE $<BUILD_INTERFACE:PkgConfig::PETSC> $<BUILD_INTERFACE:PkgConfig::PETSC_MPI>)
   endif()
 endif()

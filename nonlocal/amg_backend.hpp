@@ -1,5 +1,5 @@
 // The seam between AmgPreconditioner (in nlgeo_nonlocal) and its PETSc implementation (internal
-// to nonlocal/). With shared libraries the implementation is the module libnlgeo_amg.so, loaded
+// to nonlocal/). With shared libraries the implementation is the module libnlgeo_petsc.so, loaded
 // on first use, so that programs which never ask for AMG do not load PETSc, MPI and their ~90
 // libraries at start-up (about 0.1 s per process); with static libraries it is linked in.
 #pragma once

@@ -1,7 +1,6 @@
 // BoomerAMG through PETSc: the implementation behind AmgPreconditioner (nonlocal/amg_backend.hpp),
-// the one file that includes PETSc. With shared libraries it is the module libnlgeo_amg.so.
-#include <petscksp.h>
-
+// and PETSc's set-up and the matrices the module's files share (nonlocal/petsc_support.hpp). With
+// shared libraries it is part of the module libnlgeo_petsc.so.
 #include <algorithm>
 #include <cmath>
 #include <mutex>
@@ -10,73 +9,80 @@
 #include "geometry/errors.hpp"
 #include "nonlocal/amg_backend.hpp"
 #include "nonlocal/parallel.hpp"
+#include "nonlocal/petsc_support.hpp"
 #include "nonlocal/solver.hpp"
 #include "nonlocal/stencil_operator.hpp"
 
 namespace nlgeo {
 
+namespace detail {
+
 namespace {
 
-using detail::for_each;
 using Vector = std::vector<double>;
 
-constexpr const char* kPrefix = "nlgeo_amg_";
-
-/// BoomerAMG's settings unless the user set them (PETSC_OPTIONS, prefix nlgeo_amg_): HMIS
-/// coarsening, ext+i interpolation truncated to 4 entries per row, strong threshold 0.25 and one
-/// level of aggressive coarsening. Chosen by measurement (`nlgeo bench solve --amg`, ball,
-/// h = 1/48, δ = 3h, CG iterations and set-up + solve seconds, full | surrogate): hypre's 3D
-/// advice (threshold 0.5, no aggressive coarsening) 12 it 2.35 s | 27 it 0.61 s; threshold 0.25
-/// 10 it 1.54 s | 27 it 0.54 s; with agg_nl 1 (this) 14 it 1.15 s | 27 it 0.36 s, and the least
-/// memory; Falgout coarsening with classical interpolation (PETSc's defaults) 6 it 1.44 s |
+/// BoomerAMG's settings unless the user set them (PETSC_OPTIONS or the MPI run's command line):
+/// HMIS coarsening, ext+i interpolation truncated to 4 entries per row, strong threshold 0.25
+/// and one level of aggressive coarsening. Chosen by measurement (`nlgeo bench solve --amg`,
+/// ball, h = 1/48, δ = 3h, CG iterations and set-up + solve seconds, full | surrogate): hypre's
+/// 3D advice (threshold 0.5, no aggressive coarsening) 12 it 2.35 s | 27 it 0.61 s; threshold
+/// 0.25 10 it 1.54 s | 27 it 0.54 s; with agg_nl 1 (this) 14 it 1.15 s | 27 it 0.36 s, and the
+/// least memory; Falgout coarsening with classical interpolation (PETSc's defaults) 6 it 1.44 s |
 /// 25 it 1.30 s.
-constexpr std::pair<const char*, const char*> kDefaults[] = {
+constexpr std::pair<const char*, const char*> kBoomerAmgDefaults[] = {
     {"pc_hypre_boomeramg_coarsen_type", "HMIS"},     {"pc_hypre_boomeramg_interp_type", "ext+i"}, {"pc_hypre_boomeramg_P_max", "4"},
     {"pc_hypre_boomeramg_strong_threshold", "0.25"}, {"pc_hypre_boomeramg_agg_nl", "1"},
 };
 
-void check(PetscErrorCode code, const char* what) {
-  if (code != 0) throw ConvergenceError(std::string("amg: PETSc failed in ") + what + " (PETSc error " + std::to_string(code) + ")");
+/// The option prefixes the defaults are set for: the single-process preconditioner's and the
+/// MPI run's KSP (none).
+constexpr const char* kPrefixes[] = {"nlgeo_amg_", ""};
+
+/// Row starts from per-row counts (count[i] in begin[i + 1] on entry).
+void prefix_sum(std::vector<PetscInt>& begin) {
+  for (std::size_t i = 1; i < begin.size(); ++i) begin[i] += begin[i - 1];
 }
 
-/// PETSc once per process: errors returned, not printed; no signal handlers of its own.
-void initialise_petsc() {
+}  // namespace
+
+void check(PetscErrorCode code, const char* who, const char* what) {
+  if (code != 0) throw ConvergenceError(std::string(who) + ": PETSc failed in " + what + " (PETSc error " + std::to_string(code) + ")");
+}
+
+void initialise_petsc(const std::vector<std::string>& options) {
   static std::once_flag once;
   static PetscErrorCode status = 0;
-  std::call_once(once, [] {
+  static std::vector<std::string> args;  // PETSc keeps argv
+  static std::vector<char*> argv;
+  std::call_once(once, [&] {
+    args.push_back("nlgeo");
+    args.insert(args.end(), options.begin(), options.end());
+    for (std::string& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    int argc = static_cast<int>(args.size());
+    char** pointer = argv.data();
     PetscBool ready = PETSC_FALSE;
     PetscInitialized(&ready);
-    if (!ready) status = PetscInitializeNoArguments();
+    if (!ready) status = PetscInitialize(&argc, &pointer, nullptr, nullptr);
     if (status == 0) status = PetscPushErrorHandler(PetscReturnErrorHandler, nullptr);
     if (status == 0 && !ready) status = PetscPopSignalHandler();
-    for (const auto& [name, value] : kDefaults) {
-      const std::string option = std::string("-") + kPrefix + name;
-      PetscBool set = PETSC_FALSE;
-      if (status == 0) status = PetscOptionsHasName(nullptr, nullptr, option.c_str(), &set);
-      if (status == 0 && !set) status = PetscOptionsSetValue(nullptr, option.c_str(), value);
-    }
+    for (const char* prefix : kPrefixes)
+      for (const auto& [name, value] : kBoomerAmgDefaults) {
+        const std::string option = std::string("-") + prefix + name;
+        PetscBool set = PETSC_FALSE;
+        if (status == 0) status = PetscOptionsHasName(nullptr, nullptr, option.c_str(), &set);
+        if (status == 0 && !set) status = PetscOptionsSetValue(nullptr, option.c_str(), value);
+      }
   });
-  check(status, "PetscInitialize");
+  check(status, "petsc", "PetscInitialize");
 }
 
-/// A CSR matrix on the free points, in PETSc's index type.
-struct Csr {
-  std::vector<PetscInt> begin, column;
-  std::vector<PetscScalar> value;
-};
-
-/// The free points' indices among the free points (−1 for fixed ones).
 std::vector<PetscInt> free_index(const System& sys, PetscInt& count) {
   std::vector<PetscInt> index(sys.size(), -1);
   count = 0;
   for (std::size_t a = 0; a < sys.size(); ++a)
     if (!sys.fixed[a]) index[a] = count++;
   return index;
-}
-
-/// Row starts from per-row counts (count[i] in begin[i + 1] on entry).
-void prefix_sum(std::vector<PetscInt>& begin) {
-  for (std::size_t i = 1; i < begin.size(); ++i) begin[i] += begin[i - 1];
 }
 
 /// M = V (σ + τ (−L + D)) on the free rows and columns, from the operator's assembled L:
@@ -126,9 +132,12 @@ Csr full_matrix(const System& sys, double sigma, double tau, const Vector& diag)
 /// The 7-point (2D: 5, 1D: 3) surrogate of M the geometric multigrid aggregates
 /// (MultigridPreconditioner's first level): face weights τ h^(d−2) ½(κ_a + κ_b) min(V_a, V_b)/h^d
 /// between point neighbours, a fixed neighbour's weight and V (σ + τ D) on the diagonal.
-Csr surrogate_matrix(const System& sys, double sigma, double tau, const Vector& diag) {
-  PetscInt m = 0;
-  const std::vector<PetscInt> index = free_index(sys, m);
+Csr surrogate_matrix(const System& sys, double sigma, double tau, const Vector& diag, const std::vector<PetscInt>& index, std::size_t first,
+                     std::size_t last) {
+  // The free rows of first .. last − 1, in order: rows index[a] − row0.
+  PetscInt row0 = 0, m = 0;
+  for (std::size_t a = 0; a < first; ++a) row0 += index[a] >= 0 ? 1 : 0;
+  for (std::size_t a = first; a < last; ++a) m += index[a] >= 0 ? 1 : 0;
   const ActiveSet& act = sys.points.nodes;
   const int dim = sys.dimension;
   const double h = act.grid.spacing, cell = std::pow(h, dim), face = tau * std::pow(h, dim - 2);
@@ -140,9 +149,10 @@ Csr surrogate_matrix(const System& sys, double sigma, double tau, const Vector& 
   full.begin.assign(rows + 1, 0);
   full.column.assign(rows * kSlots, -1);
   full.value.assign(rows * kSlots, 0.0);
-  for_each(sys.size(), [&](std::size_t a) {
+  for_each(last - first, [&](std::size_t offset) {
+    const std::size_t a = first + offset;
     if (index[a] < 0) return;
-    const std::size_t row = static_cast<std::size_t>(index[a]) * kSlots;
+    const std::size_t row = static_cast<std::size_t>(index[a] - row0) * kSlots;
     double centre = v[a] * (sigma + tau * diag[a]);
     const Coord c = act.coord(a);
     for (int k = 0; k < dim; ++k)
@@ -176,6 +186,18 @@ Csr surrogate_matrix(const System& sys, double sigma, double tau, const Vector& 
   return out;
 }
 
+}  // namespace detail
+
+namespace {
+
+using detail::Csr;
+using detail::for_each;
+using Vector = std::vector<double>;
+
+constexpr const char* kPrefix = "nlgeo_amg_";
+
+void check(PetscErrorCode code, const char* what) { detail::check(code, "amg", what); }
+
 }  // namespace
 
 /// BoomerAMG set up on the full or the surrogate matrix; PCApply on the free points.
@@ -185,10 +207,10 @@ class PetscAmg final : public detail::AmgBackend {
     if (!(tau > 0.0) || !(sigma >= 0.0)) throw ParameterError("amg: needs tau > 0 and sigma >= 0");
     if (diag.size() != s.size()) throw ParameterError("amg: the diagonal has the wrong size");
     if (s.fixed_count == s.size()) throw ParameterError("amg: every point is fixed");
-    initialise_petsc();
+    detail::initialise_petsc();
     PetscInt m = 0;
-    index_ = free_index(s, m);
-    csr_ = surrogate ? surrogate_matrix(s, sigma, tau, diag) : full_matrix(s, sigma, tau, diag);
+    index_ = detail::free_index(s, m);
+    csr_ = surrogate ? detail::surrogate_matrix(s, sigma, tau, diag, index_, 0, s.size()) : detail::full_matrix(s, sigma, tau, diag);
     shift_if_singular(sigma, diag);
     set_up();
   }

@@ -4,12 +4,7 @@
 
 #include "geometry/errors.hpp"
 #include "nonlocal/amg_backend.hpp"
-
-#ifdef NLGEO_AMG_MODULE
-#include <dlfcn.h>
-
-#include <filesystem>
-#endif
+#include "nonlocal/petsc_module.hpp"
 
 namespace nlgeo {
 
@@ -23,43 +18,15 @@ struct Factory {
   std::string error;
 };
 
-[[maybe_unused]] const std::string kRebuild =
-    "install Debian's libpetsc-real-dev and reconfigure with -DNLGEO_WITH_PETSC=ON (on by default when pkg-config finds PETSc), "
-    "or use preconditioner = \"multigrid\"";
-
-#ifdef NLGEO_AMG_MODULE
-/// Any object of this library: dladdr finds the library's file by it.
-const char kAnchor = 0;
-
-/// The module next to this library (the build tree and the install prefix keep them together),
-/// loaded globally: Open MPI loads plugins of its own that look for its symbols there.
-Factory load_module() {
-  Factory out;
-  std::filesystem::path path = NLGEO_AMG_MODULE;
-  Dl_info info{};
-  if (dladdr(&kAnchor, &info) != 0 && info.dli_fname != nullptr) path = std::filesystem::path(info.dli_fname).parent_path() / path;
-  void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_GLOBAL);
-  void* symbol = handle != nullptr ? dlsym(handle, "nlgeo_amg_create") : nullptr;
-  if (symbol == nullptr) {
-    const char* why = dlerror();
-    out.error = "the amg preconditioners could not load their PETSc module " + path.string() + " (" + (why != nullptr ? why : "?") + "); " +
-                kRebuild;
-    return out;
-  }
-  std::memcpy(&out.create, &symbol, sizeof out.create);  // dlsym's object pointer to a function pointer
-  return out;
-}
-#endif
-
 const Factory& factory() {
   static const Factory f = [] {
-#if defined(NLGEO_AMG_MODULE)
-    return load_module();
-#elif defined(NLGEO_HAVE_PETSC)
-    return Factory{&nlgeo_amg_create, {}};
-#else
-    return Factory{nullptr, "the amg preconditioners (hypre BoomerAMG) need nlgeo built with PETSc: " + kRebuild};
-#endif
+    Factory out;
+    void* entry = detail::petsc_entry("nlgeo_amg_create", out.error);
+    if (entry != nullptr)
+      std::memcpy(&out.create, &entry, sizeof out.create);  // dlsym's object pointer to a function pointer
+    else
+      out.error = "the amg preconditioners (hypre BoomerAMG) are not available: " + out.error + "; or use preconditioner = \"multigrid\"";
+    return out;
   }();
   return f;
 }

@@ -11,7 +11,7 @@
 // the diagonal). Built only with PETSc (CMake option NLGEO_WITH_PETSC, on when pkg-config finds
 // PETSc); without it the constructor throws ParameterError naming the fix.
 //
-// With shared libraries PETSc lives in the module libnlgeo_amg.so next to libnlgeo_nonlocal,
+// With shared libraries PETSc lives in the module libnlgeo_petsc.so next to libnlgeo_nonlocal,
 // loaded on the first construction (other programs never load PETSc and MPI); PETSc is
 // initialised then, once per process, and never finalised. Its
 // options carry the prefix "nlgeo_amg_": the defaults below are set only where the user has not

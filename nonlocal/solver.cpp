@@ -250,6 +250,16 @@ ConvergenceError indefinite_system(const System& sys, const CgResult& cg) {
 // and returned as 0). `project` removes the constant mode (pure Neumann, σ = 0).
 CgResult conjugate_gradients(const System& sys, double sigma, double tau, const Vector& diag, const Vector& b, Vector& x,
                              const SolverOptions& options, bool project, const Preconditioner* given = nullptr) {
+  if (options.linear_solver) {
+    const LinearSolveResult r = options.linear_solver->solve(sys, {sigma, tau, &diag, project}, b, x, options);
+    CgResult out;
+    out.setup_seconds = r.setup_seconds;
+    out.iterations = r.iterations;
+    out.residual = r.residual;
+    out.converged = r.converged;
+    out.breakdown = r.breakdown;
+    return out;
+  }
   const std::size_t n = sys.size();
   const auto& v = sys.points.volume;
   std::unique_ptr<Preconditioner> own;
@@ -422,7 +432,7 @@ Solution solve_steady(const System& sys, const SolverOptions& options, double t)
       throw ConvergenceError("the nonlinear/nonlocal boundary iteration did not converge in " + std::to_string(max_outer) +
                              " iterations (last change " + format_number(change) + "); raise the limit or check that g is decreasing in u");
   }
-  const std::string pcg = "pcg-" + to_string(options.preconditioner);
+  const std::string pcg = options.linear_solver ? options.linear_solver->method() : "pcg-" + to_string(options.preconditioner);
   sol.report.method =
       sys.has_nonlinear ? "newton + " + pcg : (sys.spec.formulation == Formulation::vc_nonlocal && sys.has_robin ? "picard + " + pcg : pcg);
   sol.u = with_fixed(x);
@@ -568,7 +578,7 @@ TransientReport solve_transient(const System& sys, Vector& u, const TransientOpt
       }
       x = u;
       // One multigrid or AMG hierarchy for the run while D does not depend on u (linear data).
-      if (options.linear.preconditioner != PreconditionerChoice::jacobi && (!hierarchy || !lin_next.exact))
+      if (!options.linear.linear_solver && options.linear.preconditioner != PreconditionerChoice::jacobi && (!hierarchy || !lin_next.exact))
         hierarchy = std::make_unique<Preconditioner>(sys, 1.0 / dt, theta, lin_next.diag, options.linear.preconditioner);
       const CgResult cg = conjugate_gradients(sys, 1.0 / dt, theta, lin_next.diag, b, x, options.linear, false, hierarchy.get());
       rep.linear_iterations += cg.iterations;

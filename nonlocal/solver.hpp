@@ -10,6 +10,7 @@
 
 #include <array>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -65,6 +66,42 @@ inline std::string to_string(PreconditionerChoice choice) {
 }
 PreconditionerChoice parse_preconditioner_choice(const std::string& name);
 
+struct SolverOptions;
+
+/// The matrix of one linear solve, M = V (σ + τ (−L + D)) on the free points.
+struct LinearSystem {
+  double sigma = 0.0, tau = 1.0;
+  /// D per point (the implicit Robin/Newton diagonal).
+  const std::vector<double>* diag = nullptr;
+  /// Solve on the mean-zero subspace (pure Neumann: M is singular, its kernel the constants).
+  bool project = false;
+};
+
+struct LinearSolveResult {
+  int iterations = 0;
+  /// ‖r‖ / ‖V b‖ reached.
+  double residual = 0.0;
+  bool converged = false;
+  /// M was found not positive definite on the Krylov space.
+  bool breakdown = false;
+  /// Seconds of preconditioner set-up this solve spent (0 when reused).
+  double setup_seconds = 0.0;
+};
+
+/// An engine that carries out the linear solves instead of the built-in CG: the MPI runs' PETSc
+/// KSP (nonlocal/distributed.hpp). Every process of such a run calls solve with the same system
+/// and data and receives the whole solution.
+class LinearSolver {
+ public:
+  virtual ~LinearSolver() = default;
+  /// Solves M x = V b for the free entries of x, starting from x; fixed entries of b are ignored
+  /// and those of x returned as 0. options: tolerance, max_iterations, progress.
+  virtual LinearSolveResult solve(const System& sys, const LinearSystem& m, const std::vector<double>& b, std::vector<double>& x,
+                                  const SolverOptions& options) = 0;
+  /// What it runs, for the report (e.g. "ksp-cg + hypre").
+  virtual std::string method() const = 0;
+};
+
 struct SolverOptions {
   /// Relative residual ‖r‖ / ‖V b‖ to reach.
   double tolerance = 1e-10;
@@ -85,6 +122,8 @@ struct SolverOptions {
   /// Estimate the preconditioned operator's extreme eigenvalues from CG's coefficients (a
   /// tridiagonal eigenproblem of the iteration count's size after the solve).
   bool estimate_spectrum = false;
+  /// When set, every linear solve goes to it (and `preconditioner` is its business).
+  std::shared_ptr<LinearSolver> linear_solver;
 };
 
 /// Extreme eigenvalues of the preconditioned operator (B M, B the Jacobi or multigrid

@@ -555,9 +555,9 @@ void StencilOperator::join_blocks(std::vector<BlockResult>& results) {
 }
 
 template <bool Variable, bool Volumes>
-void StencilOperator::apply_runs(const std::vector<double>& u, std::vector<double>& out) const {
+void StencilOperator::apply_runs(const std::vector<double>& u, std::vector<double>& out, std::size_t run_begin, std::size_t run_end) const {
   const std::size_t lines = lines_.size(), columns = column_offset_.size();
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, runs_.size(), 8), [&](const auto& range) {
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(run_begin, run_end, 8), [&](const auto& range) {
     // Other runs work in local buffers: the gathered neighbour lines (stencil line l's window at
     // l × stride_), and the rows' own u, d, κ and results, padded to whole blocks of 4 rows.
     std::vector<double> g1(lines * stride_), g2(Variable ? lines * stride_ : 0);
@@ -629,16 +629,29 @@ void StencilOperator::apply_runs(const std::vector<double>& u, std::vector<doubl
   });
 }
 
-void StencilOperator::apply(const std::vector<double>& u, std::vector<double>& out) const {
+void StencilOperator::apply(const std::vector<double>& u, std::vector<double>& out) const { apply_rows(u, out, 0, points_.size()); }
+
+void StencilOperator::apply_rows(const std::vector<double>& u, std::vector<double>& out, std::size_t first, std::size_t last) const {
   const std::size_t n = points_.size();
   if (u.size() != n)
     throw ParameterError("operator applied to " + std::to_string(u.size()) + " values for " + std::to_string(n) + " points");
   if (&u == &out) throw ParameterError("operator applied in place (out is u); pass a separate output vector");
+  // Runs never cross a grid line, so rows that begin a line begin a run.
+  auto run_at = [&](std::size_t row) {
+    const auto it = std::lower_bound(runs_.begin(), runs_.end(), row,
+                                     [](const Run& run, std::size_t r) { return static_cast<std::size_t>(run.first) < r; });
+    if (row > n || (row < n && (it == runs_.end() || static_cast<std::size_t>(it->first) != row)))
+      throw ParameterError("operator rows from " + std::to_string(first) + " to " + std::to_string(last) +
+                           ": a bound is not the first point of a grid line (or beyond the " + std::to_string(n) + " points)");
+    return static_cast<std::size_t>(it - runs_.begin());
+  };
+  const std::size_t r0 = run_at(first), r1 = run_at(last);
+  if (first > last) throw ParameterError("operator rows from " + std::to_string(first) + " to " + std::to_string(last) + ": empty range");
   out.resize(n);
   if (kappa_.empty())
-    volume_factor_.empty() ? apply_runs<false, false>(u, out) : apply_runs<false, true>(u, out);
+    volume_factor_.empty() ? apply_runs<false, false>(u, out, r0, r1) : apply_runs<false, true>(u, out, r0, r1);
   else
-    volume_factor_.empty() ? apply_runs<true, false>(u, out) : apply_runs<true, true>(u, out);
+    volume_factor_.empty() ? apply_runs<true, false>(u, out, r0, r1) : apply_runs<true, true>(u, out, r0, r1);
 }
 
 void StencilOperator::second_moments(const std::vector<double>& a, const std::vector<std::uint8_t>& wanted,

@@ -86,6 +86,12 @@ class StencilOperator {
   /// at construction: results do not depend on the thread count. u has one value per point.
   /// @throw ParameterError when u has the wrong size or out is u.
   void apply(const std::vector<double>& u, std::vector<double>& out) const;
+  /// Rows first .. last − 1 of L u into the same entries of out (out is resized to one value per
+  /// point; its other entries are left as they were), with the same bits as apply. The rows read
+  /// u only within their horizon: a process that owns a slab of z-planes needs u on its slab and
+  /// the planes within δ of it. first and last must each begin a grid line (or be the point count).
+  /// @throw ParameterError as apply, or when a bound does not begin a grid line.
+  void apply_rows(const std::vector<double>& u, std::vector<double>& out, std::size_t first, std::size_t last) const;
 
   /// The weighted second moments of each row's neighbourhood, M_i(a) = Σ_j a_j w_{j−i} (V_j/h^d)
   /// Δx Δxᵀ with Δx = x_j − x_i (the geometric weights: κ is not read), as the six components
@@ -187,7 +193,7 @@ class StencilOperator {
   /// The array index of every window entry of run r (−1 where the node is not a point).
   void window_indices(std::size_t r, const std::size_t* start, std::size_t size, std::int32_t* index) const;
   template <bool Variable, bool Volumes>
-  void apply_runs(const std::vector<double>& u, std::vector<double>& out) const;
+  void apply_runs(const std::vector<double>& u, std::vector<double>& out, std::size_t run_begin, std::size_t run_end) const;
 
   PointSet points_;
   Stencil stencil_;

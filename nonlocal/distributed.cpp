@@ -1,0 +1,89 @@
+#include "nonlocal/distributed.hpp"
+
+#include <algorithm>
+#include <cstdlib>
+#include <cstring>
+
+#include "geometry/errors.hpp"
+#include "nonlocal/mpi_backend.hpp"
+#include "nonlocal/petsc_module.hpp"
+
+namespace nlgeo {
+
+namespace {
+
+std::unique_ptr<MpiSession>& session_slot() {
+  static std::unique_ptr<MpiSession> session;
+  return session;
+}
+
+}  // namespace
+
+bool launched_by_mpi() {
+  for (const char* name : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK"})
+    if (std::getenv(name) != nullptr) return true;
+  return false;
+}
+
+std::vector<std::size_t> slab_starts(const PointSet& points, int ranks) {
+  if (ranks < 1) throw ParameterError("slabs for " + std::to_string(ranks) + " ranks: need at least one");
+  const std::vector<std::int64_t>& nodes = points.nodes.nodes;
+  const std::size_t n = nodes.size();
+  const std::int64_t plane = static_cast<std::int64_t>(points.nodes.grid.dims[0]) * points.nodes.grid.dims[1];
+  // The first point of every z-plane that holds points, and n.
+  std::vector<std::size_t> plane_start;
+  for (std::size_t a = 0; a < n; ++a)
+    if (a == 0 || nodes[a] / plane != nodes[a - 1] / plane) plane_start.push_back(a);
+  plane_start.push_back(n);
+  std::vector<std::size_t> starts(static_cast<std::size_t>(ranks) + 1, n);
+  starts[0] = 0;
+  for (int k = 1; k < ranks; ++k) {
+    const double target = static_cast<double>(k) * static_cast<double>(n) / ranks;
+    auto it = std::lower_bound(plane_start.begin(), plane_start.end(), static_cast<std::size_t>(target));
+    if (it != plane_start.begin() &&
+        (it == plane_start.end() || static_cast<double>(*it) - target > target - static_cast<double>(*(it - 1))))
+      --it;
+    starts[static_cast<std::size_t>(k)] = std::max(starts[static_cast<std::size_t>(k) - 1], *it);
+  }
+  return starts;
+}
+
+int halo_planes(const Stencil& stencil) {
+  int reach = 0;
+  for (const StencilOffset& o : stencil.offsets) reach = std::max(reach, std::abs(o.offset[2]));
+  return reach;
+}
+
+MpiSession::MpiSession(std::unique_ptr<detail::MpiBackend> backend) : backend_(std::move(backend)) {}
+MpiSession::~MpiSession() = default;
+
+MpiSession& MpiSession::start(const std::vector<std::string>& petsc_options) {
+  std::unique_ptr<MpiSession>& slot = session_slot();
+  if (slot) return *slot;
+  std::string error;
+  void* entry = detail::petsc_entry("nlgeo_mpi_create", error);
+  if (entry == nullptr) throw ParameterError("MPI runs need PETSc: " + error);
+  using Create = detail::MpiBackend* (*)(const std::vector<std::string>&);
+  Create create = nullptr;
+  std::memcpy(&create, &entry, sizeof create);  // dlsym's object pointer to a function pointer
+  slot.reset(new MpiSession(std::unique_ptr<detail::MpiBackend>(create(petsc_options))));
+  return *slot;
+}
+
+MpiSession* MpiSession::current() { return session_slot().get(); }
+
+void MpiSession::finish(int exit_code) {
+  std::unique_ptr<MpiSession>& slot = session_slot();
+  if (!slot) return;
+  slot->backend_->finalize(exit_code);
+}
+
+int MpiSession::rank() const { return backend_->rank(); }
+int MpiSession::size() const { return backend_->size(); }
+std::shared_ptr<LinearSolver> MpiSession::slab_solver(const System& sys, PreconditionerChoice choice) const {
+  return backend_->slab_solver(sys, choice);
+}
+double MpiSession::sum(double value) const { return backend_->sum(value); }
+double MpiSession::max(double value) const { return backend_->max(value); }
+
+}  // namespace nlgeo

@@ -1,0 +1,78 @@
+// MPI runs: the same scene on P processes (`mpirun -n P nlgeo solve SCENE`), through PETSc.
+//
+// The points (sorted by linear grid index, x fastest) are split into P slabs of whole z-planes,
+// each holding about N / P points, so a slab is one contiguous range of point indices. Each rank
+// owns its slab's rows of every linear solve: PETSc's KSP runs conjugate gradients on a shell
+// matrix whose product scatters the planes within the horizon (halo_planes) from their owners
+// and applies the matrix-free operator to the slab's rows only (StencilOperator::apply_rows), and
+// the preconditioner is PETSc's or hypre's (BoomerAMG on the surrogate, or Jacobi). PETSc
+// options pass through (-ksp_monitor, -log_view, -pc_type). Every rank builds the same System
+// and receives every solve's whole solution; docs/design.md section 10 says what is distributed
+// and what is not yet.
+//
+// The code that includes PETSc and MPI is in the PETSc module (nonlocal/petsc_module.hpp): a
+// build without PETSc has this API, and start() throws the fix.
+#pragma once
+
+#include <cstddef>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "nonlocal/solver.hpp"
+
+namespace nlgeo {
+
+namespace detail {
+class MpiBackend;
+}
+
+/// Whether an MPI launcher started this process: Open MPI (OMPI_COMM_WORLD_SIZE), MPICH and
+/// Hydra (PMI_SIZE), or PMIx (PMIX_RANK).
+bool launched_by_mpi();
+
+/// Where each of `ranks` slabs begins among the points: ranks + 1 indices, 0 first and n last,
+/// each cut at the first point of a z-plane, the k-th nearest to k n / ranks. A slab is empty
+/// when the grid has fewer z-planes with points than ranks. @throw ParameterError for ranks < 1.
+std::vector<std::size_t> slab_starts(const PointSet& points, int ranks);
+
+/// How many z-planes a row's horizon reaches on either side: max |o_z| over the stencil.
+int halo_planes(const Stencil& stencil);
+
+/// This process's part in an MPI run: started once by the program, finished once at its end.
+class MpiSession {
+ public:
+  /// Starts MPI and PETSc with PETSc options in PETSc's syntax ({"-ksp_monitor"}); a second call
+  /// returns the same session (its options ignored).
+  /// @throw ParameterError when nlgeo was built without PETSc or its module did not load (the
+  ///        message says how to fix it); ConvergenceError when PETSc fails to start.
+  static MpiSession& start(const std::vector<std::string>& petsc_options);
+  /// The started session, or nullptr.
+  static MpiSession* current();
+  /// Ends the run: exit_code 0 finalises PETSc and MPI (-log_view prints here); another code, on
+  /// more than one rank, aborts every rank with it (MPI_Abort), so that no rank waits forever in
+  /// a collective call its failed peer will never make. Nothing when not started. Call it once,
+  /// after the last collective call.
+  static void finish(int exit_code);
+
+  int rank() const;
+  int size() const;
+  /// The linear solves of `sys` on all ranks (SolverOptions::linear_solver). `choice`: jacobi →
+  /// PETSc's Jacobi; multigrid and amg-surrogate → BoomerAMG on the multigrid's 7-point
+  /// surrogate (the geometric cycle runs on one process only); amg → BoomerAMG on M. Every rank
+  /// must call it with the same system, which must outlive the solver.
+  std::shared_ptr<LinearSolver> slab_solver(const System& sys, PreconditionerChoice choice) const;
+  /// Σ and max of one value over the ranks.
+  double sum(double value) const;
+  double max(double value) const;
+
+  ~MpiSession();
+  MpiSession(const MpiSession&) = delete;
+  MpiSession& operator=(const MpiSession&) = delete;
+
+ private:
+  explicit MpiSession(std::unique_ptr<detail::MpiBackend> backend);
+  std::unique_ptr<detail::MpiBackend> backend_;
+};
+
+}  // namespace nlgeo
