@@ -133,10 +133,10 @@ int main(int argc, char** argv) {
     start_mpi(argc, argv, petsc);
     code = run(argc, argv);
   } catch (const nlgeo::Error& e) {
-    std::cerr << error_prefix() << "error: " << e.what() << '\n';
+    std::cerr << error_prefix() + "error: " + e.what() + "\n" << std::flush;  // one write: ranks' lines do not interleave
     code = exit_code_of(e);
   } catch (const std::exception& e) {
-    std::cerr << error_prefix() << "internal error: " << e.what() << " (please report this with the input that caused it)\n";
+    std::cerr << error_prefix() + "internal error: " + e.what() + " (please report this with the input that caused it)\n" << std::flush;
     code = internal_error;
   }
   nlgeo::MpiSession::finish(code);

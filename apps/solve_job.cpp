@@ -694,6 +694,7 @@ void SolveRun::step_in_time() {
              {"dt_limit_gershgorin", tr.dt_limit_gershgorin},
              {"linear_iterations", tr.linear_iterations},
              {"reached_steady", tr.reached_steady}};
+  if (mpi_ != nullptr) solver_["ranks"] = mpi_->size();
   report_["mass"] = {{"initial", tr.mass_initial}, {"final", tr.mass_final}, {"change", tr.mass_final - tr.mass_initial}};
   log_.ran(Stage::time_stepping, seconds_since(t0) - frame_seconds, {{"steps", tr.steps}, {"dt", tr.dt}, {"dt_limit", tr.dt_limit}});
   if (writer_) write_pvd(staging_->path("solution.pvd"), frames_);

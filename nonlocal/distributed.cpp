@@ -72,15 +72,25 @@ MpiSession& MpiSession::start(const std::vector<std::string>& petsc_options) {
 
 MpiSession* MpiSession::current() { return session_slot().get(); }
 
+bool MpiSession::agree(bool ok) {
+  agreed_ = true;
+  return backend_->all(ok);
+}
+
 void MpiSession::finish(int exit_code) {
   std::unique_ptr<MpiSession>& slot = session_slot();
   if (!slot) return;
+  if (!slot->agreed_) {
+    slot->agree(exit_code == 0);
+    exit_code = 0;  // every rank met the agreement: none is left waiting, no abort needed
+  }
   slot->backend_->finalize(exit_code);
 }
 
 int MpiSession::rank() const { return backend_->rank(); }
 int MpiSession::size() const { return backend_->size(); }
-std::shared_ptr<LinearSolver> MpiSession::slab_solver(const System& sys, PreconditionerChoice choice) const {
+std::shared_ptr<LinearSolver> MpiSession::slab_solver(const System& sys, PreconditionerChoice choice) {
+  if (!agreed_ && !agree(true)) throw Error("another rank of this MPI run failed before the solve (its error is printed above)");
   return backend_->slab_solver(sys, choice);
 }
 double MpiSession::sum(double value) const { return backend_->sum(value); }

@@ -49,10 +49,12 @@ class MpiSession {
   static MpiSession& start(const std::vector<std::string>& petsc_options);
   /// The started session, or nullptr.
   static MpiSession* current();
-  /// Ends the run: exit_code 0 finalises PETSc and MPI (-log_view prints here); another code, on
-  /// more than one rank, aborts every rank with it (MPI_Abort), so that no rank waits forever in
-  /// a collective call its failed peer will never make. Nothing when not started. Call it once,
-  /// after the last collective call.
+  /// Ends the run and finalises PETSc and MPI (-log_view prints here); nothing when not started.
+  /// Call it once, on every rank, with the process's exit code. The ranks agree once whether all
+  /// got as far as the first collective solve (slab_solver): a rank that failed before it meets
+  /// its peers there, and they stop with an error naming it instead of waiting for it. A rank
+  /// that fails after that point aborts every rank with its code (MPI_Abort): no rank waits
+  /// forever in a collective call its failed peer will never make.
   static void finish(int exit_code);
 
   int rank() const;
@@ -61,7 +63,8 @@ class MpiSession {
   /// PETSc's Jacobi; multigrid and amg-surrogate → BoomerAMG on the multigrid's 7-point
   /// surrogate (the geometric cycle runs on one process only); amg → BoomerAMG on M. Every rank
   /// must call it with the same system, which must outlive the solver.
-  std::shared_ptr<LinearSolver> slab_solver(const System& sys, PreconditionerChoice choice) const;
+  /// @throw Error when another rank failed before its own call (its message says why).
+  std::shared_ptr<LinearSolver> slab_solver(const System& sys, PreconditionerChoice choice);
   /// Σ and max of one value over the ranks.
   double sum(double value) const;
   double max(double value) const;
@@ -72,7 +75,10 @@ class MpiSession {
 
  private:
   explicit MpiSession(std::unique_ptr<detail::MpiBackend> backend);
+  /// The ranks' one agreement (finish's documentation): whether every rank is ok.
+  bool agree(bool ok);
   std::unique_ptr<detail::MpiBackend> backend_;
+  bool agreed_ = false;
 };
 
 }  // namespace nlgeo

@@ -19,6 +19,8 @@ class MpiBackend {
   virtual std::shared_ptr<LinearSolver> slab_solver(const System& sys, PreconditionerChoice choice) = 0;
   virtual double sum(double value) const = 0;
   virtual double max(double value) const = 0;
+  /// Whether `ok` holds on every rank (collective).
+  virtual bool all(bool ok) const = 0;
   virtual void finalize(int exit_code) = 0;
 };
 

@@ -324,6 +324,11 @@ class PetscMpi final : public detail::MpiBackend {
     MPI_Allreduce(&value, &out, 1, MPI_DOUBLE, MPI_MAX, PETSC_COMM_WORLD);
     return out;
   }
+  bool all(bool ok) const override {
+    int mine = ok ? 1 : 0, every = 0;
+    MPI_Allreduce(&mine, &every, 1, MPI_INT, MPI_MIN, PETSC_COMM_WORLD);
+    return every == 1;
+  }
   void finalize(int exit_code) override {
     PetscBool done = PETSC_FALSE;
     PetscFinalized(&done);

@@ -41,6 +41,13 @@ if(NLGEO_WITH_PETSC)  # BoomerAMG through PETSc; as root, Open MPI's singleton s
     add_dependencies(test_amg nlgeo_petsc)
   endif()
 endif()
+# MPI runs: the same scene on 1, 2 and 3 ranks through mpirun (Open MPI from Debian).
+find_program(NLGEO_MPIRUN NAMES mpirun mpiexec)
+if(NLGEO_WITH_PETSC AND NLGEO_MPIRUN)
+  nlgeo_test(test_mpi test_mpi.cpp)
+  target_compile_definitions(test_mpi PRIVATE NLGEO_MPIRUN="${NLGEO_MPIRUN}")
+  add_dependencies(test_mpi nlgeo)
+endif()
 nlgeo_test(test_progress test_progress.cpp)
 nlgeo_test(test_system_stages test_system_stages.cpp)
 nlgeo_test(test_bench test_bench.cpp)

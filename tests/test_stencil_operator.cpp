@@ -7,10 +7,12 @@
 #include <tbb/global_control.h>
 
 #include <cmath>
+#include <limits>
 #include <map>
 #include <random>
 
 #include "geometry/errors.hpp"
+#include "nonlocal/distributed.hpp"
 #include "nonlocal/kernels.hpp"
 #include "nonlocal/stencil_operator.hpp"
 
@@ -540,6 +542,55 @@ TEST(StencilOperator, RefusesMismatchedStencilsAndBadKappa) {
   coarse.origin = {-1.0, -1.0, -1.0};
   coarse.dims = {2, 2, 2};
   EXPECT_THROW(points_inside(coarse, [](const Vec3& x) { return norm(x) - 0.5; }), ParameterError);  // h larger than the part
+}
+
+TEST(StencilOperator, RowsOfEachSlabAreTheRowsOfTheWholeApplyBitForBit) {
+  // An MPI rank applies its slab's rows only, from u on the slab and the planes within δ: the
+  // same bits as the whole apply, for any number of slabs; entries outside the planes read are
+  // never touched (NaN there stays out of the result).
+  Ball b = make_ball(1.0 / 24.0, 3);
+  reduce_volumes_near_boundary(b.points, 3);
+  const std::vector<double> kappa = random_values(b.points.size(), 0.5, 2.0, 5), u = random_values(b.points.size(), -1.0, 1.0, 9);
+  const StencilOperator op(b.points, b.stencil, kappa);
+  std::vector<double> whole;
+  op.apply(u, whole);
+  const std::vector<std::int64_t>& nodes = b.points.nodes.nodes;
+  const std::int64_t plane = static_cast<std::int64_t>(b.points.nodes.grid.dims[0]) * b.points.nodes.grid.dims[1];
+  const int halo = halo_planes(b.stencil);
+  std::map<std::int64_t, double> per_plane;
+  for (const std::int64_t node : nodes) per_plane[node / plane] += 1.0;
+  double widest = 0.0;
+  for (const auto& [z, count] : per_plane) widest = std::max(widest, count);
+  EXPECT_EQ(halo, 2);  // δ = 3h: offsets |o| < 3, so |o_z| ≤ 2
+  for (const int ranks : {1, 2, 3, 7}) {
+    const std::vector<std::size_t> starts = slab_starts(b.points, ranks);
+    ASSERT_EQ(starts.size(), static_cast<std::size_t>(ranks) + 1);
+    EXPECT_EQ(starts.front(), 0u);
+    EXPECT_EQ(starts.back(), b.points.size());
+    std::vector<double> out(b.points.size(), 0.0);
+    for (int r = 0; r < ranks; ++r) {
+      const std::size_t first = starts[static_cast<std::size_t>(r)], last = starts[static_cast<std::size_t>(r) + 1];
+      ASSERT_LE(first, last);
+      if (first > 0 && first < nodes.size()) {
+        EXPECT_NE(nodes[first] / plane, nodes[first - 1] / plane) << "cut inside a z-plane";
+      }
+      // Balanced to within one plane of points at each of its two cuts.
+      EXPECT_LE(std::abs(static_cast<double>(last - first) - static_cast<double>(nodes.size()) / ranks), widest) << ranks << " slabs";
+      std::vector<double> local(u.size(), std::numeric_limits<double>::quiet_NaN());
+      for (std::size_t a = 0; a < u.size() && first < last; ++a) {
+        const std::int64_t z = nodes[a] / plane;
+        if (z >= nodes[first] / plane - halo && z <= nodes[last - 1] / plane + halo) local[a] = u[a];
+      }
+      std::vector<double> rows(u.size(), 0.0);
+      op.apply_rows(local, rows, first, last);
+      std::copy(rows.begin() + static_cast<std::ptrdiff_t>(first), rows.begin() + static_cast<std::ptrdiff_t>(last),
+                out.begin() + static_cast<std::ptrdiff_t>(first));
+    }
+    EXPECT_EQ(out, whole) << ranks << " slabs";
+  }
+  std::vector<double> rows;
+  EXPECT_THROW(op.apply_rows(u, rows, 1, b.points.size()), ParameterError);  // not the first point of a grid line
+  EXPECT_THROW(slab_starts(b.points, 0), ParameterError);
 }
 
 }  // namespace

@@ -93,9 +93,13 @@ struct RunResult {
 
 #ifdef NLGEO_BINARY
 /// Runs the nlgeo executable with `args` (each shell-quoted) from directory `cwd`, capturing both
-/// streams. Exit code 1000 means killed by a signal.
-inline RunResult run_nlgeo(const std::filesystem::path& cwd, const std::vector<std::string>& args) {
-  std::string command = shell_quote(NLGEO_BINARY);
+/// streams, behind `launcher` when given (e.g. {"mpirun", "-n", "2"}). Exit code 1000 means killed
+/// by a signal.
+inline RunResult run_nlgeo(const std::filesystem::path& cwd, const std::vector<std::string>& args,
+                           const std::vector<std::string>& launcher = {}) {
+  std::string command;
+  for (const std::string& a : launcher) command += shell_quote(a) + " ";
+  command += shell_quote(NLGEO_BINARY);
   for (const std::string& a : args) command += " " + shell_quote(a);
   static std::atomic<int> counter{0};
   const std::string tag = std::to_string(::getpid()) + "-" + std::to_string(counter.fetch_add(1));

@@ -1,0 +1,167 @@
+// MPI runs (`mpirun -n P nlgeo solve SCENE`, nonlocal/distributed.hpp): the same manufactured
+// scenes on 1, 2 and 3 ranks (--oversubscribe on a 2-core machine) give the same answer: errors
+// equal to the single-process run's within the solver tolerance, fluxes within it, iteration counts
+// within 10% of one rank's; PETSc options pass through; a bad scene fails on every rank, once, with
+// a non-zero exit and no hang.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "tests/test_support.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlgeo_test::read_bytes;
+using nlgeo_test::run_nlgeo;
+using nlgeo_test::RunResult;
+using nlgeo_test::TempDir;
+using nlgeo_test::write_bytes;
+using nlohmann::json;
+
+/// The manufactured ball of the accuracy benchmark (u = sin 2x + z cos 3y + xy) at h = 1/32.
+std::string ball_scene(const std::string& boundary, const std::string& extra = "") {
+  return R"toml([geometry]
+shape = "ball"
+radius = 0.5
+
+[discretization]
+h = 0.03125
+delta = "3h"
+
+[problem]
+formulation = "vc-local"
+source = "4*sin(2*x) + 9*z*cos(3*y)"
+exact = "sin(2*x) + z*cos(3*y) + x*y"
+
+)toml" + boundary +
+         extra +
+         R"toml(
+[output]
+fields = ["solution"]
+)toml";
+}
+
+const std::string kRobin = R"toml([[problem.boundary]]
+type = "robin"
+alpha = 1
+u_inf = "sin(2*x) + z*cos(3*y) + x*y + (2*cos(2*x) + y)*nx + (-3*z*sin(3*y) + x)*ny + cos(3*y)*nz"
+)toml";
+// Pure Neumann: the exact flux, the solution's mean fixed to the exact one's (0 by symmetry up to
+// the xy term, which averages to 0 on the ball).
+const std::string kNeumann = R"toml([[problem.boundary]]
+type = "flux"
+g = "(2*cos(2*x) + y)*nx + (-3*z*sin(3*y) + x)*ny + cos(3*y)*nz"
+)toml";
+const std::string kImplicit = R"toml(
+[time]
+mode = "transient"
+scheme = "implicit"
+dt = 0.01
+t_end = 0.05
+)toml";
+
+/// Runs the scene on `ranks` ranks (0: without mpirun) and returns its report.
+json solve_on(const TempDir& dir, const std::string& scene, int ranks, const std::vector<std::string>& petsc = {},
+              RunResult* result = nullptr) {
+  const fs::path file = dir.path() / "scene.toml", out = dir.path() / ("out" + std::to_string(ranks));
+  write_bytes(file, scene);
+  std::vector<std::string> args{"solve", file.string(), "--out", out.string(), "--quiet"};
+  if (!petsc.empty()) {
+    args.push_back("--");
+    args.insert(args.end(), petsc.begin(), petsc.end());
+  }
+  std::vector<std::string> launcher;
+  // No leak report from Open MPI's never-freed MPI_Init allocations under the sanitizers.
+  if (ranks > 0)
+    launcher = {"env",
+                "ASAN_OPTIONS=detect_leaks=0",
+                "OMPI_ALLOW_RUN_AS_ROOT=1",
+                "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1",
+                "timeout",
+                "300",
+                NLGEO_MPIRUN,
+                "--oversubscribe",
+                "-n",
+                std::to_string(ranks)};
+  const RunResult r = run_nlgeo(dir.path(), args, launcher);
+  if (result != nullptr) *result = r;
+  if (r.exit_code != 0) return json();
+  return json::parse(read_bytes(out / "report.json"));
+}
+
+/// The iterations of a report's solver (steady or transient).
+int iterations_of(const json& report) {
+  const json& s = report["solver"];
+  return s.contains("linear_iterations") ? s["linear_iterations"].get<int>() : s["total_iterations"].get<int>();
+}
+
+double total_flux(const json& report) {
+  double total = 0.0;
+  for (const auto& [name, value] : report["flux"].items()) total += value.get<double>();
+  return total;
+}
+
+/// P = 1, 2, 3 against the single-process run and against each other.
+void expect_same_answer(const std::string& scene, double flux_scale) {
+  TempDir dir("mpi");
+  RunResult serial_run;
+  const json serial = solve_on(dir, scene, 0, {}, &serial_run);
+  ASSERT_EQ(serial_run.exit_code, 0) << serial_run.err;
+  const double l2 = serial["errors"]["l2_relative"].get<double>();
+  json one;
+  for (int ranks = 1; ranks <= 3; ++ranks) {
+    RunResult run;
+    const json report = solve_on(dir, scene, ranks, {}, &run);
+    ASSERT_EQ(run.exit_code, 0) << ranks << " ranks: " << run.err;
+    EXPECT_EQ(report["solver"]["ranks"].get<int>(), ranks);
+    if (ranks == 1) one = report;
+    // Both solves stop at ‖r‖ ≤ 1e-10 ‖b‖: the errors agree to far better than 1e-6 of themselves.
+    EXPECT_NEAR(report["errors"]["l2_relative"].get<double>(), l2, 1e-6 * l2) << ranks << " ranks";
+    EXPECT_NEAR(total_flux(report), total_flux(serial), 1e-8 * flux_scale) << ranks << " ranks";
+    const int it = iterations_of(report), it1 = iterations_of(one);
+    EXPECT_LE(std::abs(it - it1), std::max(1, it1 / 10)) << ranks << " ranks: " << it << " iterations, " << it1 << " on one rank";
+  }
+}
+
+TEST(Mpi, RobinBallGivesTheSameAnswerOnOneTwoAndThreeRanks) { expect_same_answer(ball_scene(kRobin), 1.0); }
+
+TEST(Mpi, PureNeumannBallGivesTheSameAnswerOnOneTwoAndThreeRanks) { expect_same_answer(ball_scene(kNeumann), 1.0); }
+
+TEST(Mpi, ImplicitEulerStepsGiveTheSameAnswerOnOneTwoAndThreeRanks) { expect_same_answer(ball_scene(kRobin, kImplicit), 1.0); }
+
+TEST(Mpi, PetscOptionsPassThrough) {
+  TempDir dir("mpi-options");
+  RunResult run;
+  const json report = solve_on(dir, ball_scene(kRobin), 2, {"-ksp_monitor", "-pc_type", "jacobi"}, &run);
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NE(run.out.find("KSP Residual norm"), std::string::npos) << run.out;
+  EXPECT_EQ(report["solver"]["method"], "ksp-cg + jacobi");
+  EXPECT_GT(iterations_of(report), 40);  // Jacobi: iterations ∝ 1/h, against BoomerAMG's ~28
+}
+
+TEST(Mpi, BadSceneFailsOnEveryRankWithoutHanging) {
+  TempDir dir("mpi-bad");
+  RunResult run;
+  std::string scene = ball_scene(kRobin);
+  scene.replace(scene.find("h = 0.03125"), 11, "h = -1");
+  solve_on(dir, scene, 2, {}, &run);
+  EXPECT_NE(run.exit_code, 0);
+  EXPECT_NE(run.err.find("nlgeo: error:"), std::string::npos) << run.err;
+  EXPECT_NE(run.err.find("discretization.h"), std::string::npos) << run.err;
+  EXPECT_FALSE(fs::exists(dir.path() / "out2" / "report.json"));
+}
+
+TEST(Mpi, PetscOptionsWithoutMpirunAreRefused) {
+  TempDir dir("mpi-no-launcher");
+  RunResult run;
+  solve_on(dir, ball_scene(kRobin), 0, {"-ksp_monitor"}, &run);
+  EXPECT_EQ(run.exit_code, 3);
+  EXPECT_NE(run.err.find("apply to MPI runs only"), std::string::npos) << run.err;
+}
+
+}  // namespace
