@@ -128,22 +128,27 @@ void validate_value(const fs::path& path, const DenseArray& array, std::size_t i
   }
 }
 
-void validate_arrays(const fs::path& path, const std::vector<DenseArray>& arrays, std::int64_t point_count, const char* point_word) {
+/// Checks what a header needs of an array: a name not yet in `names` (which it joins), components >= 1.
+void validate_array_description(const fs::path& path, const DenseArray& array, std::set<std::string>& names) {
+  if (array.name.empty()) {
+    throw ParameterError("cannot write " + quoted(path) +
+                         ": an array has an empty name; every "
+                         "array needs a name for ParaView to show it");
+  }
+  if (!names.insert(array.name).second) {
+    throw ParameterError("cannot write " + quoted(path) + ": two arrays are named '" + array.name +
+                         "'; array names must be unique within a file");
+  }
+  if (array.components < 1) {
+    throw ParameterError("cannot write " + quoted(path) + ": array '" + array.name + "' has " + std::to_string(array.components) +
+                         " components; it needs at least 1");
+  }
+}
+
+void validate_arrays(const fs::path& path, const std::vector<DenseArray>& arrays, std::int64_t point_count, const std::string& point_word) {
   std::set<std::string> names;
   for (const DenseArray& array : arrays) {
-    if (array.name.empty()) {
-      throw ParameterError("cannot write " + quoted(path) +
-                           ": an array has an empty name; every "
-                           "array needs a name for ParaView to show it");
-    }
-    if (!names.insert(array.name).second) {
-      throw ParameterError("cannot write " + quoted(path) + ": two arrays are named '" + array.name +
-                           "'; array names must be unique within a file");
-    }
-    if (array.components < 1) {
-      throw ParameterError("cannot write " + quoted(path) + ": array '" + array.name + "' has " + std::to_string(array.components) +
-                           " components; it needs at least 1");
-    }
+    validate_array_description(path, array, names);
     const auto expected = static_cast<std::uint64_t>(point_count) * static_cast<std::uint64_t>(array.components);
     if (array.values.size() != expected) {
       throw ParameterError("cannot write " + quoted(path) + ": array '" + array.name + "' has " + std::to_string(array.values.size()) +
@@ -238,23 +243,28 @@ std::string vtk_file_open(const char* type) {
 void begin_appended_data(std::ostream& os) { os << "  <AppendedData encoding=\"raw\">\n   _"; }
 void end_appended_data(std::ostream& os) { os << "\n  </AppendedData>\n</VTKFile>\n"; }
 
-}  // namespace
+/// VTK extent "0 nx-1 0 ny-1 z_first z_last" of z-planes z_first..z_last of `grid`.
+std::string z_slab_extent(const UniformGrid& grid, int z_first, int z_last) {
+  return "0 " + std::to_string(grid.dims[0] - 1) + " 0 " + std::to_string(grid.dims[1] - 1) + " " + std::to_string(z_first) + " " +
+         std::to_string(z_last);
+}
 
-void write_vti(const fs::path& path, const UniformGrid& grid, const std::vector<DenseArray>& point_arrays) {
-  validate_grid(path, grid);
-  validate_arrays(path, point_arrays, grid.node_count(), "nodes");
-
-  std::string extent;
-  for (int axis = 0; axis < 3; ++axis) {
-    if (axis > 0) extent += ' ';
-    extent += "0 " + std::to_string(grid.dims[static_cast<std::size_t>(axis)] - 1);
-  }
+/// Origin="x y z" Spacing="h h h" of `grid`, shared by ImageData and PImageData.
+std::string origin_and_spacing(const UniformGrid& grid) {
   const std::string h = format_double(grid.spacing);
+  return "Origin=\"" + format_double(grid.origin[0]) + ' ' + format_double(grid.origin[1]) + ' ' + format_double(grid.origin[2]) +
+         "\" Spacing=\"" + h + ' ' + h + ' ' + h + "\"";
+}
 
+/// Writes z-planes z_first..z_last of a validated `grid` as one ImageData file, arrays already
+/// validated over those nodes. WholeExtent and Piece Extent are both the slab, as in the piece
+/// files of VTK's own vtkXMLPImageDataWriter: a reader opening the file alone sees just its planes
+/// (with WholeExtent of the whole grid it would report the whole grid and fill the rest with junk).
+void write_image_data(const fs::path& path, const UniformGrid& grid, int z_first, int z_last, const std::vector<DenseArray>& point_arrays) {
+  const std::string extent = z_slab_extent(grid, z_first, z_last);
   std::ostringstream xml;
   xml << vtk_file_open("ImageData");
-  xml << "  <ImageData WholeExtent=\"" << extent << "\" Origin=\"" << format_double(grid.origin[0]) << ' ' << format_double(grid.origin[1])
-      << ' ' << format_double(grid.origin[2]) << "\" Spacing=\"" << h << ' ' << h << ' ' << h << "\">\n";
+  xml << "  <ImageData WholeExtent=\"" << extent << "\" " << origin_and_spacing(grid) << ">\n";
   xml << "    <Piece Extent=\"" << extent << "\">\n";
   OffsetCounter offsets;
   write_point_data(xml, point_arrays, offsets, "      ");
@@ -268,6 +278,14 @@ void write_vti(const fs::path& path, const UniformGrid& grid, const std::vector<
   for (const DenseArray& array : point_arrays) write_array_block(os, array);
   end_appended_data(os);
   file.commit();
+}
+
+}  // namespace
+
+void write_vti(const fs::path& path, const UniformGrid& grid, const std::vector<DenseArray>& point_arrays) {
+  validate_grid(path, grid);
+  validate_arrays(path, point_arrays, grid.node_count(), "nodes");
+  write_image_data(path, grid, 0, grid.dims[2] - 1, point_arrays);
 }
 
 void write_vti(const fs::path& path, const ActiveSet& active, const std::vector<GridField>& fields, const std::vector<double>& fill) {
