@@ -9,14 +9,17 @@ Run with Debian's /usr/bin/python3 (python3-vtk9, python3-numpy); other Pythons 
 Usage:
     /usr/bin/python3 tests/read_vtk.py FILE ARRAY_NAME [INDICES]
 
-    FILE        a .vti (ImageData), .vtp (PolyData) or .pvd (collection; every listed dataset is
-                read, file names relative to the .pvd's directory).
+    FILE        a .vti (ImageData), .vtp (PolyData), .pvti / .pvtp (parallel header: its pieces
+                are read as ONE ImageData / PolyData dataset, as ParaView shows it; piece file
+                names relative to the header's directory) or .pvd (collection; every listed
+                dataset, any of the above, is read, file names relative to the .pvd's
+                directory).
     ARRAY_NAME  a point-data array that must exist in every dataset read.
     INDICES     optional comma-separated flat value indices (tuple * components + component);
                 their values are reported under "at" as [index, value] pairs.
 
 Output (one dataset):
-    {"file", "type": "ImageData"|"PolyData", "number_of_points",
+    {"file", "type": "ImageData"|"PolyData" (also for .pvti / .pvtp), "number_of_points",
      ImageData: "dims", "origin", "spacing";
      PolyData:  "number_of_cells", "number_of_verts", "points", "verts_connectivity",
                 "verts_offsets" (each a summary as below; offsets with VTK's leading 0);
@@ -24,11 +27,13 @@ Output (one dataset):
                "values" (flat list, when at most SMALL_ARRAY values) or
                "count", "nan_count", "min", "max", "sum" (exactly rounded), "first" (20 values),
                and "at" when INDICES are given},
-     "warnings": [VTK warning texts]}
+     "warnings": [VTK warning texts],
+     .pvti / .pvtp only: "pieces": [each <Piece>'s Source as written]}
     A .pvd gives {"file", "type": "Collection", "datasets": [{"timestep", "dataset_file", ...}]}.
 
 Besides VTK's own checks, raw appended data are checked to tile <AppendedData> exactly: VTK
-silently reads a truncated raw file as zeros.
+silently reads a truncated raw file as zeros. For a parallel header every piece file must exist
+and is checked the same way.
 
 Exit status: 0 success; 1 VTK reported an error, the appended data are truncated or inconsistent,
 or the file is missing or not understood;
@@ -47,7 +52,7 @@ from vtkmodules.util import numpy_support
 from vtkmodules.util.misc import calldata_type
 from vtkmodules.util.vtkConstants import VTK_STRING
 from vtkmodules.vtkCommonCore import vtkCommand, vtkLogger, vtkOutputWindow, vtkStringOutputWindow
-from vtkmodules.vtkIOXML import vtkXMLImageDataReader, vtkXMLPolyDataReader
+from vtkmodules.vtkIOXML import vtkXMLImageDataReader, vtkXMLPImageDataReader, vtkXMLPolyDataReader, vtkXMLPPolyDataReader
 
 SMALL_ARRAY = 4096
 FIRST_COUNT = 20
@@ -167,17 +172,46 @@ def check_appended_layout(path):
         raise ReadFailure(f"{path}: {len(trailing)} unexpected bytes after the last appended block")
 
 
+READERS = {
+    ".vti": ("ImageData", vtkXMLImageDataReader),
+    ".vtp": ("PolyData", vtkXMLPolyDataReader),
+    ".pvti": ("ImageData", vtkXMLPImageDataReader),
+    ".pvtp": ("PolyData", vtkXMLPPolyDataReader),
+}
+
+
+def piece_sources(path):
+    """Source attributes of a parallel header's <Piece> elements, each piece file checked."""
+    try:
+        root = ElementTree.parse(path).getroot()
+    except ElementTree.ParseError as error:
+        raise ReadFailure(f"{path}: not well-formed XML: {error}")
+    directory = os.path.dirname(os.path.abspath(path))
+    sources = []
+    for element in root.iter("Piece"):
+        source = element.get("Source")
+        if not source:
+            raise ReadFailure(f"{path}: a <Piece> has no Source attribute")
+        piece_path = os.path.join(directory, source)
+        if not os.path.isfile(piece_path):
+            raise ReadFailure(f"{path}: piece file {piece_path} does not exist")
+        check_appended_layout(piece_path)
+        sources.append(source)
+    return sources
+
+
 def read_dataset(path, array_name, indices, collector):
     if not os.path.isfile(path):
         raise ReadFailure(f"{path}: no such file")
-    check_appended_layout(path)
     extension = os.path.splitext(path)[1].lower()
-    if extension == ".vti":
-        reader = vtkXMLImageDataReader()
-    elif extension == ".vtp":
-        reader = vtkXMLPolyDataReader()
-    else:
-        raise ReadFailure(f"{path}: unknown extension '{extension}' (expected .vti, .vtp or .pvd)", 3)
+    if extension not in READERS:
+        raise ReadFailure(f"{path}: unknown extension '{extension}' (expected .vti, .vtp, .pvti, .pvtp or .pvd)", 3)
+    data_type, reader_class = READERS[extension]
+    parallel = extension.startswith(".p")
+    sources = piece_sources(path) if parallel else None
+    if not parallel:
+        check_appended_layout(path)
+    reader = reader_class()
     collector.watch(reader)
     reader.SetFileName(path)
     reader.Update()
@@ -199,14 +233,12 @@ def read_dataset(path, array_name, indices, collector):
     data = reader.GetOutput()
     if data is None:
         raise ReadFailure(f"{path}: the reader produced no output")
-    result = {"file": path, "number_of_points": data.GetNumberOfPoints()}
-    if extension == ".vti":
-        result["type"] = "ImageData"
+    result = {"file": path, "type": data_type, "number_of_points": data.GetNumberOfPoints()}
+    if data_type == "ImageData":
         result["dims"] = list(data.GetDimensions())
         result["origin"] = list(data.GetOrigin())
         result["spacing"] = list(data.GetSpacing())
     else:
-        result["type"] = "PolyData"
         result["number_of_cells"] = data.GetNumberOfCells()
         result["number_of_verts"] = data.GetNumberOfVerts()
         if data.GetPoints() is not None and data.GetNumberOfPoints() > 0:
@@ -224,6 +256,8 @@ def read_dataset(path, array_name, indices, collector):
         raise ReadFailure(f"{path}: no point-data array named '{array_name}' (present: {present})", 2)
     result["array"] = summary(array, indices)
     result["warnings"] = warnings
+    if parallel:
+        result["pieces"] = sources
     return result
 
 
