@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <map>
 #include <ostream>
 #include <set>
 #include <sstream>
@@ -161,6 +162,22 @@ void validate_arrays(const fs::path& path, const std::vector<DenseArray>& arrays
   }
 }
 
+/// As validate_arrays for a parallel header, which lists arrays but holds no values.
+void validate_array_layout(const fs::path& path, const std::vector<DenseArray>& arrays) {
+  std::set<std::string> names;
+  for (const DenseArray& array : arrays) validate_array_description(path, array, names);
+}
+
+/// Checks that `what` (e.g. "piece 2") holds z-planes z_first..z_last of `grid`, at least one.
+void validate_z_range(const fs::path& path, const UniformGrid& grid, int z_first, int z_last, const std::string& what) {
+  const int z_max = grid.dims[2] - 1;
+  if (z_first < 0 || z_last > z_max || z_first > z_last) {
+    throw ParameterError("cannot write " + quoted(path) + ": " + what + " has z-planes " + std::to_string(z_first) + ".." +
+                         std::to_string(z_last) + ", not a range inside the grid's z-planes 0.." + std::to_string(z_max) +
+                         "; give 0 <= z_first <= z_last <= " + std::to_string(z_max));
+  }
+}
+
 // ---- appended raw data -------------------------------------------------------------------------
 
 /// Appends the bytes of `value` to `out` in little-endian order, whatever the host order.
@@ -280,12 +297,122 @@ void write_image_data(const fs::path& path, const UniformGrid& grid, int z_first
   file.commit();
 }
 
+// ---- headers naming other files ----------------------------------------------------------------
+
+/// `file` as a header at `header` names it: a relative name as given (with '/' separators), an
+/// absolute one rewritten relative to the header's directory.
+std::string name_relative_to(const fs::path& header, const std::string& file) {
+  fs::path name(file);
+  if (name.is_absolute()) name = name.lexically_normal().lexically_relative(fs::absolute(header).parent_path().lexically_normal());
+  return name.generic_string();
+}
+
+/// The piece files a parallel header names, relative to it; each non-empty and named once.
+std::vector<std::string> piece_sources_relative_to(const fs::path& header, const std::vector<std::string>& sources) {
+  std::vector<std::string> names;
+  std::map<std::string, std::size_t> piece_of_name;
+  for (std::size_t k = 0; k < sources.size(); ++k) {
+    if (sources[k].empty()) {
+      throw ParameterError("cannot write " + quoted(header) + ": piece " + std::to_string(k) +
+                           " has an empty source; give its file name relative to the header's directory");
+    }
+    names.push_back(name_relative_to(header, sources[k]));
+    const auto [at, inserted] = piece_of_name.emplace(names.back(), k);
+    if (!inserted) {
+      throw ParameterError("cannot write " + quoted(header) + ": pieces " + std::to_string(at->second) + " and " + std::to_string(k) +
+                           " both name the file '" + names.back() + "'; each piece needs its own file");
+    }
+  }
+  return names;
+}
+
+/// <PPointData> of a parallel header: one PDataArray per array (values not used).
+void write_p_point_data(std::ostream& xml, const std::vector<DenseArray>& arrays, const char* indent) {
+  xml << indent << "<PPointData>\n";
+  for (const DenseArray& array : arrays) {
+    xml << indent << "  <PDataArray type=\"" << vtk_type_name(array.kind) << "\" Name=\"" << xml_escape(array.name)
+        << "\" NumberOfComponents=\"" << array.components << "\"/>\n";
+  }
+  xml << indent << "</PPointData>\n";
+}
+
 }  // namespace
 
 void write_vti(const fs::path& path, const UniformGrid& grid, const std::vector<DenseArray>& point_arrays) {
   validate_grid(path, grid);
   validate_arrays(path, point_arrays, grid.node_count(), "nodes");
   write_image_data(path, grid, 0, grid.dims[2] - 1, point_arrays);
+}
+
+void write_vti_piece(const fs::path& path, const UniformGrid& whole, int z_first, int z_last, const std::vector<DenseArray>& arrays) {
+  validate_grid(path, whole);
+  validate_z_range(path, whole, z_first, z_last, "the piece");
+  const std::int64_t node_count = static_cast<std::int64_t>(whole.dims[0]) * whole.dims[1] * (z_last - z_first + 1);
+  validate_arrays(path, arrays, node_count, "nodes of z-planes " + std::to_string(z_first) + ".." + std::to_string(z_last));
+  write_image_data(path, whole, z_first, z_last, arrays);
+}
+
+void write_pvti(const fs::path& path, const UniformGrid& whole, const std::vector<VtiPiece>& pieces,
+                const std::vector<DenseArray>& array_layout) {
+  validate_grid(path, whole);
+  validate_array_layout(path, array_layout);
+  if (pieces.empty()) {
+    throw ParameterError("cannot write " + quoted(path) + ": no pieces; list one VtiPiece per file written by write_vti_piece");
+  }
+  std::vector<std::string> sources;
+  for (const VtiPiece& piece : pieces) sources.push_back(piece.source);
+  sources = piece_sources_relative_to(path, sources);
+
+  const auto planes = [](const VtiPiece& piece) {
+    return "z-planes " + std::to_string(piece.z_first) + ".." + std::to_string(piece.z_last);
+  };
+  for (std::size_t k = 0; k < pieces.size(); ++k) {
+    validate_z_range(path, whole, pieces[k].z_first, pieces[k].z_last, "piece " + std::to_string(k));
+  }
+  if (pieces.front().z_first != 0) {
+    throw ParameterError("cannot write " + quoted(path) + ": piece 0 (" + planes(pieces.front()) +
+                         ") does not start at z-plane 0; the pieces must cover every plane of the grid, the first from plane 0");
+  }
+  for (std::size_t k = 1; k < pieces.size(); ++k) {
+    const VtiPiece& before = pieces[k - 1];
+    const VtiPiece& piece = pieces[k];
+    if (piece.z_first == before.z_last) continue;
+    std::string problem;
+    if (piece.z_first == before.z_last + 1) {
+      problem = "shares no plane with piece " + std::to_string(k - 1) + " (" + planes(before) +
+                "), so VTK's reader finds no piece for the cells between planes " + std::to_string(before.z_last) + " and " +
+                std::to_string(piece.z_first) + " and reads nothing";
+    } else if (piece.z_first > before.z_last) {
+      problem = "leaves z-planes " + std::to_string(before.z_last + 1) + ".." + std::to_string(piece.z_first - 1) + " after piece " +
+                std::to_string(k - 1) + " (" + planes(before) + ") in no piece";
+    } else {
+      problem =
+          "overlaps piece " + std::to_string(k - 1) + " (" + planes(before) + ") by more than one plane, or the pieces are out of order";
+    }
+    throw ParameterError("cannot write " + quoted(path) + ": piece " + std::to_string(k) + " (" + planes(piece) + ") " + problem +
+                         "; list the pieces in increasing z, each starting on the plane where the one before ends (here z_first = " +
+                         std::to_string(before.z_last) + ")");
+  }
+  const int z_max = whole.dims[2] - 1;
+  if (pieces.back().z_last != z_max) {
+    throw ParameterError("cannot write " + quoted(path) + ": the last piece (" + std::to_string(pieces.size() - 1) + ", " +
+                         planes(pieces.back()) + ") ends before the grid's last z-plane " + std::to_string(z_max) +
+                         "; the pieces must cover every plane of the grid");
+  }
+
+  std::ostringstream xml;
+  xml << vtk_file_open("PImageData");
+  xml << "  <PImageData WholeExtent=\"" << z_slab_extent(whole, 0, z_max) << "\" GhostLevel=\"0\" " << origin_and_spacing(whole) << ">\n";
+  write_p_point_data(xml, array_layout, "    ");
+  for (std::size_t k = 0; k < pieces.size(); ++k) {
+    xml << "    <Piece Extent=\"" << z_slab_extent(whole, pieces[k].z_first, pieces[k].z_last) << "\" Source=\"" << xml_escape(sources[k])
+        << "\"/>\n";
+  }
+  xml << "  </PImageData>\n</VTKFile>\n";
+
+  AtomicFile out(path);
+  out.stream() << xml.str();
+  out.commit();
 }
 
 void write_vti(const fs::path& path, const ActiveSet& active, const std::vector<GridField>& fields, const std::vector<double>& fill) {
@@ -366,7 +493,6 @@ void write_vtp_points(const fs::path& path, const std::vector<Vec3>& points, con
 }
 
 void write_pvd(const fs::path& path, const std::vector<std::pair<double, std::string>>& time_and_file) {
-  const fs::path pvd_dir = fs::absolute(path).parent_path();
   std::ostringstream xml;
   xml << "<?xml version=\"1.0\"?>\n"
          "<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
@@ -380,10 +506,8 @@ void write_pvd(const fs::path& path, const std::vector<std::pair<double, std::st
     if (file.empty()) {
       throw ParameterError("cannot write " + quoted(path) + ": entry " + std::to_string(i) + " has an empty file name");
     }
-    fs::path name(file);
-    if (name.is_absolute()) name = name.lexically_normal().lexically_relative(pvd_dir.lexically_normal());
-    xml << "    <DataSet timestep=\"" << format_double(time) << "\" group=\"\" part=\"0\" file=\"" << xml_escape(name.generic_string())
-        << "\"/>\n";
+    xml << "    <DataSet timestep=\"" << format_double(time) << "\" group=\"\" part=\"0\" file=\""
+        << xml_escape(name_relative_to(path, file)) << "\"/>\n";
   }
   xml << "  </Collection>\n</VTKFile>\n";
 

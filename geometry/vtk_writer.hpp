@@ -1,9 +1,16 @@
-// VTK XML output (ImageData .vti, PolyData point sets .vtp, .pvd time collections) for ParaView.
+// VTK XML output (ImageData .vti and its parallel header .pvti, PolyData point sets .vtp, .pvd
+// time collections) for ParaView.
 //
 // Data files use binary appended data: `<AppendedData encoding="raw">`, header_type="UInt64",
 // byte_order="LittleEndian"; every array's block is a UInt64 byte count followed by the raw
-// little-endian values. Every file is written through AtomicFile, so a failed write leaves no
-// partial output and keeps a previous file of the same name.
+// little-endian values. Parallel headers and collections are ASCII XML that only name data files.
+// Every file is written through AtomicFile, so a failed write leaves no partial output and keeps a
+// previous file of the same name.
+//
+// Parallel output (MPI, one piece file per rank): every rank writes its piece with
+// write_vti_piece, and one rank writes the header (write_pvti) that ParaView opens as ONE
+// dataset. The header is not checked against the piece files, which need not exist yet: its
+// array layout must list the arrays the pieces hold, with the same names, components and kinds.
 #pragma once
 
 #include <filesystem>
@@ -50,6 +57,69 @@ struct DenseArray {
 ///        counts), or a value its Kind cannot store. Nothing is written in that case.
 /// @throw OutputError when the file cannot be created or written (path and reason in the message).
 void write_vti(const std::filesystem::path& path, const UniformGrid& grid, const std::vector<DenseArray>& point_arrays);
+
+/// Writes z-planes z_first..z_last (inclusive) of a uniform grid as one piece of a parallel
+/// ImageData dataset (.vti), for write_pvti to list.
+///
+/// The file has Origin and Spacing of the whole grid and WholeExtent = Piece Extent =
+/// "0 nx-1 0 ny-1 z_first z_last", as the piece files of VTK's vtkXMLPImageDataWriter: opened
+/// alone it shows just its planes, in the right place. With z_first = 0 and z_last = nz-1 the
+/// file is byte-identical to write_vti's.
+///
+/// @param path     output file, conventionally ending in ".vti"; its directory must exist.
+/// @param whole    the whole grid (all ranks'); requirements as for write_vti.
+/// @param z_first  first z-plane of the piece, 0 <= z_first <= z_last.
+/// @param z_last   last z-plane of the piece, z_last <= whole.dims[2] - 1. Adjacent pieces of
+///                 one dataset share a plane (see write_pvti): a rank owning planes a..b writes
+///                 a..b+1 unless it holds the last plane.
+/// @param arrays   arrays over the piece's nodes only, each of nx * ny * (z_last - z_first + 1) *
+///                 components values in grid order (x fastest, starting at node (0, 0, z_first)).
+/// @throw ParameterError when the grid is invalid, z_first..z_last is not a non-empty range of
+///        the grid's z-planes, or for any array reason of write_vti. Nothing is written then.
+/// @throw OutputError when the file cannot be created or written.
+void write_vti_piece(const std::filesystem::path& path, const UniformGrid& whole, int z_first, int z_last,
+                     const std::vector<DenseArray>& arrays);
+
+/// One piece file of a parallel ImageData dataset, as listed by write_pvti.
+struct VtiPiece {
+  /// First and last z-plane (inclusive) of the whole grid held by the piece.
+  int z_first = 0;
+  int z_last = 0;
+  /// The piece's file name relative to the .pvti's directory, with '/' separators (an absolute
+  /// name is rewritten relative to that directory). Non-empty; the file need not exist yet.
+  std::string source;
+};
+
+/// Writes the header (.pvti, ASCII XML) of an ImageData dataset stored as z-slab pieces written
+/// by write_vti_piece; ParaView opens it as one dataset of the whole grid.
+///
+/// The file has PImageData WholeExtent "0 nx-1 0 ny-1 0 nz-1", GhostLevel="0", the grid's Origin
+/// and Spacing, one PDataArray per layout array (type from its Kind, NumberOfComponents, Name)
+/// and one <Piece Extent Source> per piece.
+///
+/// Pieces must be listed in increasing z, the first starting at plane 0, the last ending at plane
+/// nz-1, and each starting on the plane where the one before it ends (z_first of piece k+1 ==
+/// z_last of piece k), as vtkXMLPImageDataWriter's own pieces do. This shared plane is required,
+/// not a convention: VTK's reader takes the pieces as covering the cells between their planes,
+/// and pieces that merely abut (k ends at 3, k+1 starts at 4) leave the cells between planes 3
+/// and 4 in no piece, so the reader reports "No available piece provides data" and reads
+/// nothing. A piece of one plane (z_first == z_last) is allowed: a last rank owning only the
+/// last plane writes it alone. Overlaps of more than one plane are rejected although VTK reads
+/// them: those planes would be stored twice, and which copy ParaView shows is unspecified.
+///
+/// @param path          output file, conventionally ending in ".pvti"; its directory must exist.
+/// @param whole         the whole grid; requirements as for write_vti.
+/// @param pieces        the pieces, as above; non-empty, sources distinct.
+/// @param array_layout  the point arrays every piece holds; ParaView reads only the arrays listed.
+///                      Only name, components and kind are used; values are ignored (a rank may
+///                      pass its own piece's arrays, or arrays with no values). May be empty.
+/// @throw ParameterError when the grid is invalid, pieces is empty, a source is empty or named
+///        twice, a piece lies outside the grid, the pieces are out of order, leave a plane
+///        uncovered or do not share one plane with their neighbour, or a layout array has an
+///        empty or duplicate name or components < 1. Nothing is written in that case.
+/// @throw OutputError when the file cannot be created or written.
+void write_pvti(const std::filesystem::path& path, const UniformGrid& whole, const std::vector<VtiPiece>& pieces,
+                const std::vector<DenseArray>& array_layout);
 
 /// Writes sparse fields over an ActiveSet as dense VTK ImageData (.vti) on active.grid.
 ///

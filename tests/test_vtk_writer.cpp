@@ -477,6 +477,157 @@ TEST_F(VtkWriter, ArrayNamesWithXmlSpecialCharactersRoundTrip) {
   expect_array_matches(read_back(file, f.name), f);
 }
 
+// ---- parallel ImageData (.pvti + one .vti piece per rank) ----------------------------------------
+
+/// The values of planes z_first..z_last of a whole-grid array (x fastest, so one contiguous range).
+DenseArray slab_of(const DenseArray& whole, const UniformGrid& grid, int z_first, int z_last) {
+  const auto per_plane =
+      static_cast<std::size_t>(grid.dims[0]) * static_cast<std::size_t>(grid.dims[1]) * static_cast<std::size_t>(whole.components);
+  DenseArray slab = whole;
+  slab.values.assign(whole.values.begin() + static_cast<std::ptrdiff_t>(per_plane * static_cast<std::size_t>(z_first)),
+                     whole.values.begin() + static_cast<std::ptrdiff_t>(per_plane * static_cast<std::size_t>(z_last + 1)));
+  return slab;
+}
+
+/// Expects two read-back arrays to be the same: type, shape, every value (NaN where NaN) and "at".
+void expect_same_array(const Json& got, const Json& want) {
+  EXPECT_EQ(got["name"].text, want["name"].text);
+  EXPECT_EQ(got["data_type"].text, want["data_type"].text);
+  EXPECT_EQ(got["components"].num(), want["components"].num());
+  EXPECT_EQ(got["tuples"].num(), want["tuples"].num());
+  const auto same = [](double a, double b) { return std::isnan(a) ? std::isnan(b) : a == b; };
+  const std::vector<double> got_values = got["values"].numbers();
+  const std::vector<double> want_values = want["values"].numbers();
+  ASSERT_EQ(got_values.size(), want_values.size());
+  for (std::size_t i = 0; i < got_values.size(); ++i) EXPECT_TRUE(same(got_values[i], want_values[i])) << "index " << i;
+  ASSERT_EQ(got["at"].size(), want["at"].size());
+  for (std::size_t k = 0; k < got["at"].size(); ++k) {
+    EXPECT_EQ(got["at"][k][0].num(), want["at"][k][0].num());
+    EXPECT_TRUE(same(got["at"][k][1].num(), want["at"][k][1].num())) << "index " << want["at"][k][0].num();
+  }
+}
+
+/// A 7 x 5 x 11 grid with f = x + 10 y + 100 z (NaN at some nodes, on every plane), a Float32
+/// vector with NaN components and an Int32 node id: the arrays a run would split over ranks.
+struct SlabCase {
+  UniformGrid grid{.dimension = 3, .origin = {-1.5, 0.25, 2.0}, .spacing = 0.1, .dims = {7, 5, 11}};
+  std::vector<DenseArray> arrays;
+  SlabCase() {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    const auto ijk = [this](const Vec3& x) {
+      Coord c;
+      for (std::size_t a = 0; a < 3; ++a) c[a] = static_cast<int>(std::lround((x[a] - grid.origin[a]) / grid.spacing));
+      return c;
+    };
+    arrays = {
+        {.name = "f",
+         .values = sample(grid, 1,
+                          [&](const Vec3& x, int) {
+                            const Coord c = ijk(x);
+                            return (c[0] + 2 * c[1] + c[2]) % 6 == 0 ? nan : x[0] + 10.0 * x[1] + 100.0 * x[2];
+                          })},
+        {.name = "v",
+         .components = 3,
+         .values = sample(grid, 3, [&](const Vec3& x, int c) { return c == 2 && ijk(x)[0] == 3 ? nan : x[static_cast<std::size_t>(c)]; }),
+         .kind = DenseArray::Kind::Float32},
+        {.name = "id",
+         .values = sample(grid, 1, [&](const Vec3& x, int) { return static_cast<double>(grid.linear_index(ijk(x))); }),
+         .kind = DenseArray::Kind::Int32},
+    };
+  }
+  /// Flat value indices of nodes on and next to every plane the splits below share.
+  std::string probes(int components) const {
+    std::string indices;
+    for (const int k : {0, 3, 4, 5, 6, 7, 10}) {
+      for (const Coord& c : {Coord{0, 0, k}, Coord{3, 2, k}, Coord{6, 4, k}}) {
+        for (int comp = 0; comp < components; ++comp) {
+          indices += (indices.empty() ? "" : ",") + std::to_string(grid.linear_index(c) * components + comp);
+        }
+      }
+    }
+    return indices;
+  }
+};
+
+TEST_F(VtkWriter, ImageDataPiecesReadAsOneDatasetEqualToTheSerialFile) {
+  const SlabCase slabs;
+  const fs::path serial = dir_ / "serial.vti";
+  write_vti(serial, slabs.grid, slabs.arrays);
+  std::vector<Json> serial_arrays;  // what VTK reads from the serial file, at the probes too
+  for (const DenseArray& array : slabs.arrays)
+    serial_arrays.push_back(read_back(serial, array.name, slabs.probes(array.components))["array"]);
+  fs::create_directories(dir_ / "pieces");
+
+  // z ranges as ranks would write them: each piece shares its last plane with the next one. In
+  // the last split the last rank owns only the last plane, so its piece is that one plane.
+  const std::vector<std::vector<std::pair<int, int>>> splits{
+      {{0, 10}}, {{0, 5}, {5, 10}}, {{0, 3}, {3, 7}, {7, 10}}, {{0, 4}, {4, 10}, {10, 10}}};
+  for (std::size_t s = 0; s < splits.size(); ++s) {
+    SCOPED_TRACE("split " + std::to_string(s) + " into " + std::to_string(splits[s].size()) + " pieces");
+    std::vector<VtiPiece> pieces;
+    std::vector<std::string> sources;
+    for (std::size_t k = 0; k < splits[s].size(); ++k) {
+      const auto [z_first, z_last] = splits[s][k];
+      std::vector<DenseArray> piece_arrays;
+      for (const DenseArray& array : slabs.arrays) piece_arrays.push_back(slab_of(array, slabs.grid, z_first, z_last));
+      const std::string source = "pieces/s" + std::to_string(s) + "_" + std::to_string(k) + ".vti";
+      write_vti_piece(dir_ / source, slabs.grid, z_first, z_last, piece_arrays);
+      // The last piece is named by its absolute path, to be written relative to the .pvti.
+      pieces.push_back({.z_first = z_first, .z_last = z_last, .source = k + 1 == splits[s].size() ? (dir_ / source).string() : source});
+      sources.push_back(source);
+    }
+    // The layout holds no values: only names, components and kinds are used.
+    std::vector<DenseArray> layout;
+    for (const DenseArray& array : slabs.arrays)
+      layout.push_back({.name = array.name, .components = array.components, .values = {}, .kind = array.kind});
+    const fs::path pvti = dir_ / ("split" + std::to_string(s) + ".pvti");
+    write_pvti(pvti, slabs.grid, pieces, layout);
+
+    for (std::size_t a = 0; a < slabs.arrays.size(); ++a) {
+      const DenseArray& array = slabs.arrays[a];
+      SCOPED_TRACE("array " + array.name);
+      const std::string probes = slabs.probes(array.components);
+      const Json merged = read_back(pvti, array.name, probes);
+      expect_grid_matches(merged, slabs.grid);
+      EXPECT_TRUE(merged["warnings"].items.empty());
+      ASSERT_EQ(merged["pieces"].size(), sources.size());
+      for (std::size_t k = 0; k < sources.size(); ++k) EXPECT_EQ(merged["pieces"][k].text, sources[k]);
+      expect_same_array(merged["array"], serial_arrays[a]);
+      expect_array_matches(merged, array);  // and both are what was written
+    }
+  }
+  const std::string header = read_text(dir_ / "split2.pvti");
+  EXPECT_NE(header.find("<PImageData WholeExtent=\"0 6 0 4 0 10\" GhostLevel=\"0\" Origin=\"-1.5 0.25 2\" Spacing=\"0.1 0.1 0.1\">"),
+            std::string::npos)
+      << header;
+  EXPECT_NE(header.find("<PDataArray type=\"Float32\" Name=\"v\" NumberOfComponents=\"3\"/>"), std::string::npos) << header;
+  EXPECT_NE(header.find("<PDataArray type=\"Int32\" Name=\"id\" NumberOfComponents=\"1\"/>"), std::string::npos) << header;
+  EXPECT_NE(header.find("<Piece Extent=\"0 6 0 4 3 7\" Source=\"pieces/s2_1.vti\"/>"), std::string::npos) << header;
+  EXPECT_NE(header.find("<Piece Extent=\"0 6 0 4 7 10\" Source=\"pieces/s2_2.vti\"/>"), std::string::npos) << header;
+}
+
+TEST_F(VtkWriter, ImageDataPieceAloneShowsJustItsPlanesInPlace) {
+  const SlabCase slabs;
+  const fs::path file = dir_ / "middle.vti";
+  const DenseArray f = slab_of(slabs.arrays[0], slabs.grid, 3, 7);
+  write_vti_piece(file, slabs.grid, 3, 7, {f});
+  // As in vtkXMLPImageDataWriter's pieces, WholeExtent is the piece's own extent, so a reader of
+  // this file alone gets 5 planes, not the whole grid with the other planes made up.
+  EXPECT_NE(read_text(file).find("<ImageData WholeExtent=\"0 6 0 4 3 7\" Origin=\"-1.5 0.25 2\""), std::string::npos);
+  const Json dataset = read_back(file, "f");
+  EXPECT_EQ(dataset["dims"].numbers(), (std::vector<double>{7, 5, 5}));
+  EXPECT_EQ(dataset["origin"].numbers(), (std::vector<double>{-1.5, 0.25, 2.0}));  // the whole grid's: the extent places it
+  EXPECT_EQ(dataset["number_of_points"].num(), 175.0);
+  expect_array_matches(dataset, f);
+}
+
+TEST_F(VtkWriter, WholeGridPieceIsByteIdenticalToWriteVti) {
+  const SlabCase slabs;
+  write_vti(dir_ / "serial.vti", slabs.grid, slabs.arrays);
+  write_vti_piece(dir_ / "piece.vti", slabs.grid, 0, 10, slabs.arrays);
+  EXPECT_EQ(read_text(dir_ / "piece.vti"), read_text(dir_ / "serial.vti"));
+}
+
 // ---- PolyData and collections ------------------------------------------------------------------
 
 TEST_F(VtkWriter, PointSetRoundTripsAsOneVertexCellPerPoint) {
@@ -599,6 +750,57 @@ TEST_F(VtkWriter, ValuesTheStorageTypeCannotHoldThrowParameterError) {
   EXPECT_THROW(write_vtp_points(dir_ / "bad.vtp", {{0.0, inf, 0.0}}, {}), ParameterError);
   EXPECT_THROW(write_pvd(dir_ / "bad.pvd", {{std::nan(""), "a.vti"}}), ParameterError);
   EXPECT_TRUE(entries().empty());
+}
+
+TEST_F(VtkWriter, PvtiPiecesThatDoNotTileTheGridThrowParameterError) {
+  const UniformGrid grid{.dimension = 3, .origin = {0.0, 0.0, 0.0}, .spacing = 1.0, .dims = {3, 2, 11}};
+  const std::vector<DenseArray> layout{{.name = "f", .values = {}}};
+  const fs::path file = dir_ / "bad.pvti";
+  const auto rejects = [&](const std::vector<VtiPiece>& pieces, const std::string& expected_in_message) {
+    try {
+      write_pvti(file, grid, pieces, layout);
+      ADD_FAILURE() << "expected ParameterError for " << expected_in_message;
+    } catch (const ParameterError& e) {
+      EXPECT_NE(std::string(e.what()).find(expected_in_message), std::string::npos) << e.what();
+    }
+  };
+  rejects({}, "no pieces");
+  rejects({{0, 5, "a.vti"}, {5, 10, ""}}, "piece 1 has an empty source");
+  rejects({{0, 5, "a.vti"}, {5, 10, "a.vti"}}, "pieces 0 and 1 both name the file 'a.vti'");
+  rejects({{0, 5, "a.vti"}, {5, 10, (dir_ / "a.vti").string()}}, "pieces 0 and 1 both name");  // the same file, absolute
+  rejects({{0, 5, "a.vti"}, {5, 11, "b.vti"}}, "piece 1 has z-planes 5..11, not a range inside the grid's z-planes 0..10");
+  rejects({{-1, 5, "a.vti"}, {5, 10, "b.vti"}}, "piece 0 has z-planes -1..5");
+  rejects({{0, 5, "a.vti"}, {6, 5, "b.vti"}, {5, 10, "c.vti"}}, "piece 1 has z-planes 6..5");
+  rejects({{1, 5, "a.vti"}, {5, 10, "b.vti"}}, "does not start at z-plane 0");
+  rejects({{0, 5, "a.vti"}, {5, 9, "b.vti"}}, "ends before the grid's last z-plane 10");
+  rejects({{0, 3, "a.vti"}, {5, 10, "b.vti"}}, "leaves z-planes 4..4");
+  rejects({{0, 3, "a.vti"}, {4, 10, "b.vti"}}, "shares no plane with piece 0 (z-planes 0..3)");
+  rejects({{0, 3, "a.vti"}, {4, 10, "b.vti"}}, "(here z_first = 3)");
+  rejects({{0, 5, "a.vti"}, {3, 10, "b.vti"}}, "overlaps piece 0");
+  rejects({{5, 10, "b.vti"}, {0, 5, "a.vti"}}, "does not start at z-plane 0");
+  rejects({{0, 5, "a.vti"}, {5, 10, "b.vti"}, {0, 10, "c.vti"}}, "out of order");
+  EXPECT_THROW(write_pvti(file, grid, {{0, 10, "a.vti"}}, {{.name = "", .values = {}}}), ParameterError);
+  EXPECT_THROW(write_pvti(file, grid, {{0, 10, "a.vti"}}, {{.name = "f", .values = {}}, {.name = "f", .values = {}}}), ParameterError);
+  EXPECT_THROW(write_pvti(file, grid, {{0, 10, "a.vti"}}, {{.name = "v", .components = 0, .values = {}}}), ParameterError);
+  UniformGrid bad = grid;
+  bad.spacing = -1.0;
+  EXPECT_THROW(write_pvti(file, bad, {{0, 10, "a.vti"}}, layout), ParameterError);
+
+  // The piece writer: a range outside the grid, or arrays sized for another range.
+  const std::vector<DenseArray> two_planes{{.name = "f", .values = std::vector<double>(12, 1.0)}};
+  EXPECT_THROW(write_vti_piece(dir_ / "p.vti", grid, 10, 11, two_planes), ParameterError);
+  EXPECT_THROW(write_vti_piece(dir_ / "p.vti", grid, -1, 0, two_planes), ParameterError);
+  EXPECT_THROW(write_vti_piece(dir_ / "p.vti", grid, 5, 4, two_planes), ParameterError);
+  try {
+    write_vti_piece(dir_ / "p.vti", grid, 4, 6, two_planes);
+    ADD_FAILURE() << "expected ParameterError";
+  } catch (const ParameterError& e) {
+    EXPECT_NE(std::string(e.what()).find("expected 18 (18 nodes of z-planes 4..6 * 1 components)"), std::string::npos) << e.what();
+  }
+  EXPECT_TRUE(entries().empty()) << "a rejected write must leave nothing behind";
+  // The accepted edge cases, for contrast: a one-plane piece and a one-piece header.
+  EXPECT_NO_THROW(write_vti_piece(dir_ / "p.vti", grid, 10, 10, {{.name = "f", .values = std::vector<double>(6, 1.0)}}));
+  EXPECT_NO_THROW(write_pvti(file, grid, {{0, 10, "a.vti"}}, layout));
 }
 
 TEST_F(VtkWriter, MissingDirectoryThrowsOutputErrorWithThePath) {
@@ -767,6 +969,39 @@ TEST_F(ReadVtkScript, ReportsMissingArrayAndCorruptFile) {
   const ReaderRun vtk_error = run_reader(rejected, "f");
   EXPECT_EQ(vtk_error.status, 1) << vtk_error.out;
   EXPECT_NE(vtk_error.err.find("Float99"), std::string::npos) << vtk_error.err;
+}
+
+TEST_F(ReadVtkScript, PvtiWhosePiecesShareNoPlaneIsNotReadByVtk) {
+  // Why write_pvti requires adjacent pieces to share a plane: pieces 0..3 and 4..10 hold every
+  // node, yet VTK's reader wants the cells between planes 3 and 4 from some piece and reads nothing.
+  const UniformGrid grid{.dimension = 3, .origin = {0.0, 0.0, 0.0}, .spacing = 1.0, .dims = {3, 2, 11}};
+  write_vti_piece(dir_ / "a.vti", grid, 0, 3, {{.name = "f", .values = std::vector<double>(24, 1.0)}});
+  write_vti_piece(dir_ / "b.vti", grid, 4, 10, {{.name = "f", .values = std::vector<double>(42, 2.0)}});
+  write_vti_piece(dir_ / "b_shared.vti", grid, 3, 10, {{.name = "f", .values = std::vector<double>(48, 2.0)}});
+  const fs::path shared = dir_ / "shared.pvti";
+  write_pvti(shared, grid, {{0, 3, "a.vti"}, {3, 10, "b_shared.vti"}}, {{.name = "f", .values = {}}});
+  EXPECT_EQ(run_reader(shared, "f").status, 0);
+
+  std::string text = read_text(shared);
+  const std::string shared_piece = "<Piece Extent=\"0 2 0 1 3 10\" Source=\"b_shared.vti\"/>";
+  ASSERT_NE(text.find(shared_piece), std::string::npos) << text;
+  text.replace(text.find(shared_piece), shared_piece.size(), "<Piece Extent=\"0 2 0 1 4 10\" Source=\"b.vti\"/>");
+  const fs::path abutting = dir_ / "abutting.pvti";
+  std::ofstream(abutting, std::ios::binary) << text;
+  const ReaderRun run = run_reader(abutting, "f");
+  EXPECT_EQ(run.status, 1) << run.out;
+  EXPECT_NE(run.err.find("No available piece provides data"), std::string::npos) << run.err;
+
+  // A missing or truncated piece fails the script too (VTK reads a truncated piece as zeros).
+  fs::remove(dir_ / "b_shared.vti");
+  const ReaderRun missing = run_reader(shared, "f");
+  EXPECT_EQ(missing.status, 1) << missing.out;
+  EXPECT_NE(missing.err.find("b_shared.vti does not exist"), std::string::npos) << missing.err;
+  const std::string piece = read_text(dir_ / "b.vti");
+  std::ofstream(dir_ / "b_shared.vti", std::ios::binary) << piece.substr(0, piece.size() - 100);
+  const ReaderRun cut = run_reader(shared, "f");
+  EXPECT_EQ(cut.status, 1) << cut.out;
+  EXPECT_NE(cut.err.find("truncated"), std::string::npos) << cut.err;
 }
 
 }  // namespace
