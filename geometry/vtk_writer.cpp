@@ -492,6 +492,27 @@ void write_vtp_points(const fs::path& path, const std::vector<Vec3>& points, con
   file.commit();
 }
 
+void write_pvtp(const fs::path& path, const std::vector<std::string>& piece_sources, const std::vector<DenseArray>& array_layout) {
+  validate_array_layout(path, array_layout);
+  if (piece_sources.empty()) {
+    throw ParameterError("cannot write " + quoted(path) + ": no pieces; list one file per piece written by write_vtp_points");
+  }
+  const std::vector<std::string> sources = piece_sources_relative_to(path, piece_sources);
+
+  std::ostringstream xml;
+  xml << vtk_file_open("PPolyData");
+  xml << "  <PPolyData GhostLevel=\"0\">\n";
+  write_p_point_data(xml, array_layout, "    ");
+  // As write_vtp_points stores them.
+  xml << "    <PPoints>\n      <PDataArray type=\"Float64\" Name=\"Points\" NumberOfComponents=\"3\"/>\n    </PPoints>\n";
+  for (const std::string& source : sources) xml << "    <Piece Source=\"" << xml_escape(source) << "\"/>\n";
+  xml << "  </PPolyData>\n</VTKFile>\n";
+
+  AtomicFile out(path);
+  out.stream() << xml.str();
+  out.commit();
+}
+
 void write_pvd(const fs::path& path, const std::vector<std::pair<double, std::string>>& time_and_file) {
   std::ostringstream xml;
   xml << "<?xml version=\"1.0\"?>\n"

@@ -1,5 +1,5 @@
-// VTK XML output (ImageData .vti and its parallel header .pvti, PolyData point sets .vtp, .pvd
-// time collections) for ParaView.
+// VTK XML output (ImageData .vti, PolyData point sets .vtp, their parallel headers .pvti and .pvtp,
+// .pvd time collections) for ParaView.
 //
 // Data files use binary appended data: `<AppendedData encoding="raw">`, header_type="UInt64",
 // byte_order="LittleEndian"; every array's block is a UInt64 byte count followed by the raw
@@ -8,9 +8,10 @@
 // previous file of the same name.
 //
 // Parallel output (MPI, one piece file per rank): every rank writes its piece with
-// write_vti_piece, and one rank writes the header (write_pvti) that ParaView opens as ONE
-// dataset. The header is not checked against the piece files, which need not exist yet: its
-// array layout must list the arrays the pieces hold, with the same names, components and kinds.
+// write_vti_piece or write_vtp_points, and one rank writes the header (write_pvti, write_pvtp)
+// that ParaView opens as ONE dataset. The header is not checked against the piece files, which
+// need not exist yet: its array layout must list the arrays the pieces hold, with the same names,
+// components and kinds.
 #pragma once
 
 #include <filesystem>
@@ -146,6 +147,26 @@ void write_vti(const std::filesystem::path& path, const ActiveSet& active, const
 /// @throw ParameterError when a point is not finite or for any array reason of write_vti.
 /// @throw OutputError when the file cannot be created or written.
 void write_vtp_points(const std::filesystem::path& path, const std::vector<Vec3>& points, const std::vector<DenseArray>& point_arrays);
+
+/// Writes the header (.pvtp, ASCII XML) of a PolyData point set stored as pieces written by
+/// write_vtp_points; ParaView opens it as one point set holding every piece's points in the
+/// order listed (pieces of no points are fine).
+///
+/// The file has PPolyData GhostLevel="0", PPoints of Float64 with 3 components (as
+/// write_vtp_points stores them), one PDataArray per layout array and one <Piece Source> per
+/// piece.
+///
+/// @param path           output file, conventionally ending in ".pvtp"; its directory must exist.
+/// @param piece_sources  the piece files, relative to the .pvtp's directory with '/' separators
+///                       (an absolute name is rewritten relative to it); non-empty, each name
+///                       non-empty and distinct. The files need not exist yet.
+/// @param array_layout   the point arrays every piece holds; only name, components and kind are
+///                       used, values are ignored. May be empty.
+/// @throw ParameterError when piece_sources is empty, a source is empty or named twice, or a
+///        layout array has an empty or duplicate name or components < 1. Nothing is written then.
+/// @throw OutputError when the file cannot be created or written.
+void write_pvtp(const std::filesystem::path& path, const std::vector<std::string>& piece_sources,
+                const std::vector<DenseArray>& array_layout);
 
 /// Writes a ParaView collection (.pvd, ASCII XML) listing data files by time.
 ///

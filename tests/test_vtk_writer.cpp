@@ -672,6 +672,76 @@ TEST_F(VtkWriter, EmptyPointSetIsReadable) {
   EXPECT_EQ(dataset["array"]["tuples"].num(), 0.0);
 }
 
+TEST_F(VtkWriter, PointPiecesReadAsOnePointSetHoldingEveryPiece) {
+  // Points of a run split over ranks; the second layout adds a rank that holds no points.
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const std::vector<std::vector<std::size_t>> splits{{4, 3, 5}, {4, 3, 0, 5}};
+  fs::create_directories(dir_ / "pieces");
+  for (std::size_t s = 0; s < splits.size(); ++s) {
+    SCOPED_TRACE("split " + std::to_string(s));
+    const std::vector<DenseArray> no_values{{.name = "distance", .values = {}},
+                                            {.name = "normal", .components = 3, .values = {}, .kind = DenseArray::Kind::Float32},
+                                            {.name = "index", .values = {}, .kind = DenseArray::Kind::Int32}};
+    std::vector<Vec3> all_points;
+    std::vector<DenseArray> merged = no_values;  // what the merged point set must hold
+    std::vector<std::string> sources;
+    for (std::size_t k = 0; k < splits[s].size(); ++k) {
+      std::vector<Vec3> points;
+      std::vector<DenseArray> arrays = no_values;
+      for (std::size_t p = 0; p < splits[s][k]; ++p) {
+        const double g = static_cast<double>(all_points.size());
+        const Vec3 x{0.1 * g, -0.3 + g / 7.0, 1.0 + static_cast<double>(k)};
+        points.push_back(x);
+        all_points.push_back(x);
+        arrays[0].values.push_back(all_points.size() % 5 == 0 ? nan : x[0] + 10.0 * x[1] + 100.0 * x[2]);
+        for (std::size_t c = 0; c < 3; ++c) arrays[1].values.push_back(c == 1 && p == 0 ? nan : x[c]);
+        arrays[2].values.push_back(g);
+      }
+      for (std::size_t a = 0; a < arrays.size(); ++a) {
+        merged[a].values.insert(merged[a].values.end(), arrays[a].values.begin(), arrays[a].values.end());
+      }
+      const std::string source = "pieces/s" + std::to_string(s) + "_" + std::to_string(k) + ".vtp";
+      write_vtp_points(dir_ / source, points, arrays);
+      sources.push_back(source);
+    }
+    std::vector<std::string> given = sources;
+    given.back() = (dir_ / given.back()).string();  // absolute: written relative to the .pvtp
+    const fs::path pvtp = dir_ / ("points" + std::to_string(s) + ".pvtp");
+    write_pvtp(pvtp, given, merged);  // a layout with values: they are ignored
+
+    const auto total = static_cast<double>(all_points.size());
+    for (const DenseArray& array : merged) {
+      const Json dataset = read_back(pvtp, array.name);
+      expect_array_matches(dataset, array);
+      EXPECT_EQ(dataset["type"].text, "PolyData");
+      EXPECT_EQ(dataset["number_of_points"].num(), total);
+      ASSERT_EQ(dataset["pieces"].size(), sources.size());
+      for (std::size_t k = 0; k < sources.size(); ++k) EXPECT_EQ(dataset["pieces"][k].text, sources[k]);
+    }
+    const Json dataset = read_back(pvtp, "distance");
+    EXPECT_EQ(dataset["number_of_verts"].num(), total);
+    EXPECT_EQ(dataset["number_of_cells"].num(), total);
+    EXPECT_EQ(dataset["points"]["data_type"].text, "double");
+    const std::vector<double> xyz = dataset["points"]["values"].numbers();
+    ASSERT_EQ(xyz.size(), 3 * all_points.size());
+    for (std::size_t i = 0; i < xyz.size(); ++i) EXPECT_EQ(xyz[i], all_points[i / 3][i % 3]) << "coordinate " << i;
+    // Merged vertex cells still hold one point each, in piece order.
+    std::vector<double> connectivity, offsets{0.0};
+    for (std::size_t p = 0; p < all_points.size(); ++p) {
+      connectivity.push_back(static_cast<double>(p));
+      offsets.push_back(static_cast<double>(p + 1));
+    }
+    EXPECT_EQ(dataset["verts_connectivity"]["values"].numbers(), connectivity);
+    EXPECT_EQ(dataset["verts_offsets"]["values"].numbers(), offsets);
+  }
+  const std::string header = read_text(dir_ / "points0.pvtp");
+  EXPECT_NE(header.find("<PPolyData GhostLevel=\"0\">"), std::string::npos) << header;
+  EXPECT_NE(header.find("<PPoints>\n      <PDataArray type=\"Float64\" Name=\"Points\" NumberOfComponents=\"3\"/>"), std::string::npos)
+      << header;
+  EXPECT_NE(header.find("<PDataArray type=\"Float32\" Name=\"normal\" NumberOfComponents=\"3\"/>"), std::string::npos) << header;
+  EXPECT_NE(header.find("<Piece Source=\"pieces/s0_2.vtp\"/>"), std::string::npos) << header;
+}
+
 TEST_F(VtkWriter, CollectionListsEveryStepWithItsTime) {
   const UniformGrid grid{.dimension = 2, .origin = {0.0, -1.0, 0.0}, .spacing = 0.5, .dims = {3, 2, 1}};
   const std::vector<double> times{0.0, 0.1, 0.25};
@@ -803,6 +873,27 @@ TEST_F(VtkWriter, PvtiPiecesThatDoNotTileTheGridThrowParameterError) {
   EXPECT_NO_THROW(write_pvti(file, grid, {{0, 10, "a.vti"}}, layout));
 }
 
+TEST_F(VtkWriter, PvtpWithoutUsablePiecesThrowsParameterError) {
+  const std::vector<DenseArray> layout{{.name = "d", .values = {}}};
+  const fs::path file = dir_ / "bad.pvtp";
+  const auto rejects = [&](const std::vector<std::string>& sources, const std::vector<DenseArray>& arrays, const std::string& expected) {
+    try {
+      write_pvtp(file, sources, arrays);
+      ADD_FAILURE() << "expected ParameterError for " << expected;
+    } catch (const ParameterError& e) {
+      EXPECT_NE(std::string(e.what()).find(expected), std::string::npos) << e.what();
+    }
+  };
+  rejects({}, layout, "no pieces");
+  rejects({"a.vtp", ""}, layout, "piece 1 has an empty source");
+  rejects({"a.vtp", "b.vtp", "a.vtp"}, layout, "pieces 0 and 2 both name the file 'a.vtp'");
+  rejects({"a.vtp"}, {{.name = "", .values = {}}}, "empty name");
+  rejects({"a.vtp"}, {{.name = "d", .values = {}}, {.name = "d", .values = {}}}, "two arrays are named 'd'");
+  rejects({"a.vtp"}, {{.name = "n", .components = 0, .values = {}}}, "'n' has 0 components");
+  EXPECT_TRUE(entries().empty()) << "a rejected write must leave nothing behind";
+  EXPECT_NO_THROW(write_pvtp(file, {"a.vtp"}, {}));  // geometry only
+}
+
 TEST_F(VtkWriter, MissingDirectoryThrowsOutputErrorWithThePath) {
   const UniformGrid grid{.dimension = 1, .origin = {0.0, 0.0, 0.0}, .spacing = 1.0, .dims = {2, 1, 1}};
   const fs::path file = dir_ / "no_such_dir" / "out.vti";
@@ -816,6 +907,9 @@ TEST_F(VtkWriter, MissingDirectoryThrowsOutputErrorWithThePath) {
   }
   EXPECT_THROW(write_vtp_points(dir_ / "no_such_dir" / "p.vtp", {}, {}), OutputError);
   EXPECT_THROW(write_pvd(dir_ / "no_such_dir" / "s.pvd", {}), OutputError);
+  EXPECT_THROW(write_vti_piece(dir_ / "no_such_dir" / "p.vti", grid, 0, 0, {}), OutputError);
+  EXPECT_THROW(write_pvti(dir_ / "no_such_dir" / "s.pvti", grid, {{0, 0, "p.vti"}}, {}), OutputError);
+  EXPECT_THROW(write_pvtp(dir_ / "no_such_dir" / "s.pvtp", {"p.vtp"}, {}), OutputError);
   EXPECT_FALSE(fs::exists(dir_ / "no_such_dir"));
 }
 
