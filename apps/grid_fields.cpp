@@ -7,6 +7,7 @@
 
 #include "apps/planner.hpp"
 #include "geometry/boundary_layer.hpp"
+#include "nonlocal/distributed.hpp"
 
 namespace nlgeo::app {
 
@@ -76,7 +77,10 @@ FieldLayout field_layout(const Scene& scene, const System& sys) {
   const std::string& f = scene.output.format;
   const std::int64_t nodes = sys.points.nodes.grid.node_count();
   const bool sparse = nodes > kDenseOutputNodes && nodes > 4 * static_cast<std::int64_t>(sys.size());  // large and mostly NaN
-  return {&sys, f == "vtp" || (f == "auto" && sparse)};
+  FieldLayout layout{&sys, f == "vtp" || (f == "auto" && sparse), {}};
+  const MpiSession* mpi = MpiSession::current();
+  if (mpi != nullptr && mpi->size() > 1) layout.slabs = slab_starts(sys.points, mpi->size());
+  return layout;
 }
 
 std::vector<double> FieldLayout::place(const std::vector<double>& values, const std::vector<char>* only) const {
@@ -111,11 +115,65 @@ std::vector<DenseArray> FieldLayout::geometry(const Scene& scene, const Distance
   return out;
 }
 
-void FieldLayout::write(const std::filesystem::path& file, const std::vector<DenseArray>& arrays) const {
-  if (!points) return write_vti(file, sys->points.nodes.grid, arrays);
-  std::vector<Vec3> positions(sys->size());
-  for (std::size_t a = 0; a < positions.size(); ++a) positions[a] = sys->points.nodes.position(a);
-  write_vtp_points(file, positions, arrays);
+namespace {
+
+/// Values k0 .. k1 − 1 of every array (tuples, components included).
+std::vector<DenseArray> slice(const std::vector<DenseArray>& arrays, std::size_t k0, std::size_t k1) {
+  std::vector<DenseArray> out;
+  for (const DenseArray& a : arrays) {
+    const auto c = static_cast<std::size_t>(a.components);
+    out.push_back({a.name, a.components,
+                   std::vector<double>(a.values.begin() + static_cast<std::ptrdiff_t>(k0 * c),
+                                       a.values.begin() + static_cast<std::ptrdiff_t>(k1 * c)),
+                   a.kind});
+  }
+  return out;
+}
+
+}  // namespace
+
+void FieldLayout::write(const std::function<std::filesystem::path(const std::string&)>& path_of, const std::string& stem,
+                        const std::vector<DenseArray>& arrays) const {
+  const UniformGrid& g = sys->points.nodes.grid;
+  const std::vector<std::int64_t>& nodes = sys->points.nodes.nodes;
+  std::vector<Vec3> positions;
+  if (points) {
+    positions.resize(sys->size());
+    for (std::size_t a = 0; a < positions.size(); ++a) positions[a] = sys->points.nodes.position(a);
+  }
+  if (slabs.empty()) {
+    if (points) return write_vtp_points(path_of(name(stem)), positions, arrays);
+    return write_vti(path_of(name(stem)), g, arrays);
+  }
+  const std::size_t ranks = slabs.size() - 1;
+  const std::string ext = points ? ".vtp" : ".vti";
+  std::vector<std::string> sources;
+  std::vector<VtiPiece> pieces;
+  const auto plane = static_cast<std::size_t>(g.dims[0]) * static_cast<std::size_t>(g.dims[1]);
+  // Piece r spans the z-planes from its slab's first to the next slab's first (shared: ParaView
+  // draws the cells between them), the first from 0 and the last to the grid's top.
+  auto cut = [&](std::size_t r) {
+    if (r == 0) return 0;
+    if (r == ranks || slabs[r] >= nodes.size()) return g.dims[2] - 1;
+    return static_cast<int>(static_cast<std::size_t>(nodes[slabs[r]]) / plane);
+  };
+  for (std::size_t r = 0; r < ranks; ++r) {
+    const std::string source = stem + "_p" + std::to_string(r) + ext;
+    sources.push_back(source);
+    if (points) {
+      write_vtp_points(path_of(source),
+                       std::vector<Vec3>(positions.begin() + static_cast<std::ptrdiff_t>(slabs[r]),
+                                         positions.begin() + static_cast<std::ptrdiff_t>(slabs[r + 1])),
+                       slice(arrays, slabs[r], slabs[r + 1]));
+    } else {
+      const int z0 = cut(r), z1 = std::max(z0, cut(r + 1));
+      write_vti_piece(path_of(source), g, z0, z1,
+                      slice(arrays, static_cast<std::size_t>(z0) * plane, static_cast<std::size_t>(z1 + 1) * plane));
+      pieces.push_back({z0, z1, source});
+    }
+  }
+  if (points) return write_pvtp(path_of(name(stem)), sources, arrays);
+  write_pvti(path_of(name(stem)), g, pieces, arrays);
 }
 
 }  // namespace nlgeo::app

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -24,20 +25,26 @@ std::vector<DenseArray> geometry_arrays(const Scene& scene, const DistanceField&
 /// A per-point field scattered onto the grid, NaN at nodes that are not points (or not in `only`).
 std::vector<double> scatter(const System& sys, const std::vector<double>& values, const std::vector<char>* only = nullptr);
 
-/// Where a solve writes its fields: on the grid's box (dense .vti) or at the points (.vtp).
+/// Where a solve writes its fields: on the grid's box (dense .vti) or at the points (.vtp); for an
+/// MPI run of P > 1 ranks as P pieces, one per rank's slab (stem_pR.vti or .vtp), under a parallel
+/// header (stem.pvti or .pvtp) that ParaView opens as one dataset.
 struct FieldLayout {
   const System* sys = nullptr;
   bool points = false;
+  /// The ranks' slabs (nonlocal/distributed: slab_starts), or empty for one file.
+  std::vector<std::size_t> slabs;
   /// A per-point field as the layout stores it: scattered onto the box, or the points' own values
   /// (NaN where `only` is 0, when given).
   std::vector<double> place(const std::vector<double>& values, const std::vector<char>* only = nullptr) const;
   /// The geometry fields output.fields asks for (sdf, normal, closest, region, phase): at every
   /// box node from a query each (`field`), or at the points from the system's own samples.
   std::vector<DenseArray> geometry(const Scene& scene, const DistanceField& field) const;
-  /// `stem`.vti or `stem`.vtp.
-  std::string name(const std::string& stem) const { return stem + (points ? ".vtp" : ".vti"); }
-  /// Writes `arrays` to `file` (named by name()) as ImageData on the box or PolyData of the points.
-  void write(const std::filesystem::path& file, const std::vector<DenseArray>& arrays) const;
+  /// `stem`.vti or `stem`.vtp (.pvti, .pvtp in pieces).
+  std::string name(const std::string& stem) const { return stem + (slabs.empty() ? "." : ".p") + (points ? "vtp" : "vti"); }
+  /// Writes `arrays` as name(stem): ImageData on the box or PolyData of the points, in pieces when
+  /// there are slabs; `path_of(file)` says where each file goes (the staging directory).
+  void write(const std::function<std::filesystem::path(const std::string&)>& path_of, const std::string& stem,
+             const std::vector<DenseArray>& arrays) const;
 };
 
 /// The layout output.format asks for (auto: vtp when the box has more than kDenseOutputNodes

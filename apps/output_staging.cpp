@@ -147,9 +147,10 @@ void OutputStaging::commit(const std::string& report_name) {
   for (const auto& entry : fs::directory_iterator(dir_, ec)) {
     const std::string name = entry.path().filename().string();
     const auto ext = entry.path().extension();
-    const bool ours = name == "report.json" || name == "solution.vti" || name == "solution.vtp" || name == "solution.pvd" ||
-                      name == "geometry.vti" || name == "geometry.vtp" ||
-                      (name.rfind("solution_", 0) == 0 && (ext == ".vti" || ext == ".vtp"));
+    const bool vtk = ext == ".vti" || ext == ".vtp" || ext == ".pvti" || ext == ".pvtp";  // pieces: stem_pR.vti
+    const bool ours = name == "report.json" || name == "solution.pvd" ||
+                      (vtk && (entry.path().stem() == "solution" || entry.path().stem() == "geometry" || name.rfind("solution_", 0) == 0 ||
+                               name.rfind("geometry_p", 0) == 0));
     if (ours && std::find(names_.begin(), names_.end(), name) == names_.end()) fs::remove(entry.path(), ec);
   }
   std::vector<std::string> order = names_;

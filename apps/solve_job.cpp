@@ -158,6 +158,10 @@ class SolveRun {
   const double h_;
   const fs::path out_dir_;
   Progress& progress_;
+  /// Where the writer stages a file.
+  std::function<fs::path(const std::string&)> stage() {
+    return [this](const std::string& name) { return staging_->path(name); };
+  }
   MpiSession* const mpi_;  // the MPI run this process is a rank of, or nullptr
   const bool writer_;
   std::optional<OutputStaging> staging_;  // the writer's
@@ -607,7 +611,7 @@ SolveResult SolveRun::write_system_fields() {
   const UniformGrid& grid = sys_->points.nodes.grid;
   const FieldLayout layout = field_layout(scene_, *sys_);
   const std::string file = layout.name("geometry");
-  layout.write(staging_->path(file), static_arrays_);
+  layout.write(stage(), "geometry", static_arrays_);
   const json out = {{"files", {file}}, {"grid_nodes", grid.node_count()}, {"points", sys_->size()}};
   report_["outputs"] = out;
   report_["points"] = sys_->size();
@@ -677,7 +681,7 @@ void SolveRun::step_in_time() {
     char stem[64];
     std::snprintf(stem, sizeof stem, "solution_%06d", static_cast<int>(frames_.size()));
     const std::string name = layout.name(stem);
-    layout.write(staging_->path(name), frame_arrays(state, t, 0.0));
+    layout.write(stage(), stem, frame_arrays(state, t, 0.0));
     frames_.emplace_back(t, name);
     frame_seconds += seconds_since(f0);
   };
@@ -794,18 +798,20 @@ SolveResult SolveRun::write_solution() {
     const std::vector<DenseArray> arrays = frame_arrays(u_, t_final_, shift_);
     if (!arrays.empty()) {
       const FieldLayout layout = field_layout(scene_, *sys_);
-      layout.write(staging_->path(layout.name("solution")), arrays);
+      layout.write(stage(), "solution", arrays);
       files.push_back(layout.name("solution"));
     }
   }
   files.push_back("report.json");
   const UniformGrid& g = sys_->points.nodes.grid;
+  const FieldLayout layout = field_layout(scene_, *sys_);
   report_["outputs"] = {
       {"files", files},
       {"grid", {{"origin", {g.origin[0], g.origin[1], g.origin[2]}}, {"spacing", g.spacing}, {"dims", {g.dims[0], g.dims[1], g.dims[2]}}}},
-      {"format", field_layout(scene_, *sys_).points ? "vtp" : "vti"},
-      {"note", field_layout(scene_, *sys_).points ? "point arrays at the points of the discretisation (VTK PolyData, one vertex each)"
-                                                  : "point arrays on the grid; nodes that are not points of the discretisation hold NaN"}};
+      {"format", layout.name("").substr(1)},
+      {"note", layout.points ? "point arrays at the points of the discretisation (VTK PolyData, one vertex each)"
+                             : "point arrays on the grid; nodes that are not points of the discretisation hold NaN"}};
+  if (!layout.slabs.empty()) report_["outputs"]["pieces"] = layout.slabs.size() - 1;
   log_.ran(Stage::output, seconds_since(t0), {{"files", files.size()}});
   SolveResult result = finish();
   progress_.line("wrote " + std::to_string(files.size()) + " files to " + out_dir_.string() + " (" + short_number(seconds_since(start_)) +

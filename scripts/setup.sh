@@ -18,7 +18,8 @@ cd "$root"
 packages=(cmake g++ make libcgal-dev libgmp-dev libmpfr-dev libopenvdb-dev libboost-iostreams-dev libtbb-dev
           libeigen3-dev libassimp-dev libgtest-dev libgmock-dev libmuparser-dev libtomlplusplus-dev libcli11-dev
           nlohmann-json3-dev python3-vtk9 python3-numpy python3-matplotlib
-          python3-dev python3-pybind11 pybind11-dev python3-pytest)
+          python3-dev python3-pybind11 pybind11-dev python3-pytest
+          libpetsc-real-dev libopenmpi-dev openmpi-bin)  # MPI runs and BoomerAMG: 114 more packages, 94 MB download, 413 MB
 if [ "$mode" = fuzz ]; then packages+=(clang-14 libclang-rt-14-dev); fi
 if [ "$mode" = format ]; then packages=(clang-format); fi
 if [ "$mode" = peer ]; then packages+=(python3-dolfinx gmsh python3-gmsh); fi

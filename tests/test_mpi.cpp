@@ -6,8 +6,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -133,6 +135,47 @@ TEST(Mpi, RobinBallGivesTheSameAnswerOnOneTwoAndThreeRanks) { expect_same_answer
 TEST(Mpi, PureNeumannBallGivesTheSameAnswerOnOneTwoAndThreeRanks) { expect_same_answer(ball_scene(kNeumann), 1.0); }
 
 TEST(Mpi, ImplicitEulerStepsGiveTheSameAnswerOnOneTwoAndThreeRanks) { expect_same_answer(ball_scene(kRobin, kImplicit), 1.0); }
+
+/// What VTK's own reader finds in `file` (tests/read_vtk.py, Debian's Python with python3-vtk9).
+json read_vtk(const fs::path& file, const std::string& array) {
+  const std::string command = "/usr/bin/python3 " + std::string(NLGEO_SOURCE_DIR) + "/tests/read_vtk.py " + file.string() + " " + array;
+  FILE* pipe = ::popen(command.c_str(), "r");
+  if (pipe == nullptr) throw std::runtime_error("popen failed: " + command);
+  std::string out;
+  char buffer[4096];
+  while (std::fgets(buffer, sizeof buffer, pipe)) out += buffer;
+  if (::pclose(pipe) != 0) throw std::runtime_error("read_vtk.py failed on " + file.string() + ": " + out);
+  for (std::size_t at = out.find("NaN"); at != std::string::npos; at = out.find("NaN", at)) out.replace(at, 3, "null");  // JSON has no NaN
+  return json::parse(out);
+}
+
+TEST(Mpi, FieldsAreOneParallelDatasetWithOnePiecePerRank) {
+  // ParaView opens solution.pvti (and a transient run's .pvd of .pvti frames) as one dataset:
+  // the serial file's grid, its NaN outside Ω, and the same values within the solver tolerance.
+  TempDir dir("mpi-pieces");
+  RunResult run;
+  solve_on(dir, ball_scene(kRobin), 0, {}, &run);
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const json report = solve_on(dir, ball_scene(kRobin), 3, {}, &run);
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_EQ(report["outputs"]["format"], "pvti");
+  EXPECT_EQ(report["outputs"]["pieces"], 3);
+  for (int r = 0; r < 3; ++r) EXPECT_TRUE(fs::exists(dir.path() / "out3" / ("solution_p" + std::to_string(r) + ".vti")));
+  const json serial = read_vtk(dir.path() / "out0" / "solution.vti", "solution");
+  const json pieces = read_vtk(dir.path() / "out3" / "solution.pvti", "solution");
+  EXPECT_EQ(pieces["dims"], serial["dims"]);
+  EXPECT_EQ(pieces["origin"], serial["origin"]);
+  EXPECT_EQ(pieces["array"]["nan_count"], serial["array"]["nan_count"]);
+  EXPECT_NEAR(pieces["array"]["max"].get<double>(), serial["array"]["max"].get<double>(), 1e-7);
+  EXPECT_NEAR(pieces["array"]["min"].get<double>(), serial["array"]["min"].get<double>(), 1e-7);
+
+  const json transient = solve_on(dir, ball_scene(kRobin, kImplicit), 2, {}, &run);
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const json series = read_vtk(dir.path() / "out2" / "solution.pvd", "solution");
+  ASSERT_EQ(series["type"], "Collection");
+  EXPECT_GE(series["datasets"].size(), 2u);
+  for (const json& frame : series["datasets"]) EXPECT_EQ(frame["dims"], serial["dims"]);
+}
 
 TEST(Mpi, PetscOptionsPassThrough) {
   TempDir dir("mpi-options");
