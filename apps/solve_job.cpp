@@ -639,7 +639,11 @@ void SolveRun::solve_steady_state() {
   solver_ = {{"method", sol.report.method},     {"iterations", sol.report.iterations}, {"total_iterations", sol.report.total_iterations},
              {"residual", sol.report.residual}, {"converged", sol.report.converged},   {"outer_iterations", sol.report.outer_iterations},
              {"tolerance", problem.tolerance}};
-  if (mpi_ != nullptr) solver_["ranks"] = mpi_->size();
+  solver_["setup_seconds"] = sol.report.setup_seconds;
+  if (mpi_ != nullptr) {
+    solver_["ranks"] = mpi_->size();
+    solver_["halo_bytes_per_product"] = mpi_->max(so.linear_solver->halo_bytes());  // the largest rank's
+  }
   log_.ran(Stage::steady_solve, seconds_since(t0), {{"iterations", sol.report.total_iterations}, {"residual", sol.report.residual}});
   progress_.end(std::to_string(sol.report.total_iterations) + " CG iterations, residual " + short_number(sol.report.residual));
   progress_.check("the diagnostics");

@@ -136,6 +136,8 @@ class SlabSolver final : public LinearSolver {
     return result;
   }
 
+  double halo_bytes() const override { return halo_bytes_; }
+
   std::string method() const override {
     PC pc = nullptr;
     KSPType kt = nullptr;

@@ -100,6 +100,8 @@ class LinearSolver {
                                   const SolverOptions& options) = 0;
   /// What it runs, for the report (e.g. "ksp-cg + hypre").
   virtual std::string method() const = 0;
+  /// Bytes this process receives from the others per matrix product (the halo; 0 on one).
+  virtual double halo_bytes() const { return 0.0; }
 };
 
 struct SolverOptions {
