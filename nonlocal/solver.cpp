@@ -220,15 +220,9 @@ class Preconditioner {
   double seconds_ = 0.0;
 };
 
-struct CgResult {
-  /// Seconds the preconditioner's set-up took (0 when it was given).
-  double setup_seconds = 0.0;
-  int iterations = 0;
-  double residual = 0.0;
-  bool converged = false;
-  /// p·Mp ≤ 0 met: M is not positive definite on the Krylov space (not a slow convergence).
-  bool breakdown = false;
-  /// CG's step lengths α_k and β_k: the Lanczos tridiagonal of the preconditioned operator.
+/// A CG solve's outcome, with its step lengths α_k and β_k: the Lanczos tridiagonal of the
+/// preconditioned operator.
+struct CgResult : LinearSolveResult {
   std::vector<double> alpha, beta;
 };
 
@@ -251,13 +245,8 @@ ConvergenceError indefinite_system(const System& sys, const CgResult& cg) {
 CgResult conjugate_gradients(const System& sys, double sigma, double tau, const Vector& diag, const Vector& b, Vector& x,
                              const SolverOptions& options, bool project, const Preconditioner* given = nullptr) {
   if (options.linear_solver) {
-    const LinearSolveResult r = options.linear_solver->solve(sys, {sigma, tau, &diag, project}, b, x, options);
     CgResult out;
-    out.setup_seconds = r.setup_seconds;
-    out.iterations = r.iterations;
-    out.residual = r.residual;
-    out.converged = r.converged;
-    out.breakdown = r.breakdown;
+    static_cast<LinearSolveResult&>(out) = options.linear_solver->solve(sys, {sigma, tau, &diag, project}, b, x, options);
     return out;
   }
   const std::size_t n = sys.size();

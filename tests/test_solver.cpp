@@ -669,3 +669,113 @@ TEST(BadInput, EachCaseNamesTheProblemAndTheFix) {
 
 }  // namespace
 }  // namespace nlgeo
+
+namespace nlgeo {
+namespace {
+
+/// A linear solver of its own (Jacobi-preconditioned CG written out on M = V (σ + τ (−L + D))),
+/// counting its calls: what the MPI runs' KSP does, without MPI.
+class CountingSolver final : public LinearSolver {
+ public:
+  LinearSolveResult solve(const System& sys, const LinearSystem& m, const std::vector<double>& b, std::vector<double>& x,
+                          const SolverOptions& options) override {
+    ++calls;
+    last = m;
+    // M x = V b by Jacobi-preconditioned CG on the same symmetric form, written out here.
+    const std::size_t n = sys.size();
+    std::vector<double> lx, r(n), z(n), p(n), q(n);
+    const std::vector<double>& v = sys.points.volume;
+    auto apply = [&](const std::vector<double>& in, std::vector<double>& out) {
+      std::vector<double> masked = in;
+      for (std::size_t a = 0; a < n; ++a)
+        if (sys.fixed[a]) masked[a] = 0.0;
+      sys.op->apply(masked, lx);
+      for (std::size_t a = 0; a < n; ++a)
+        out[a] = sys.fixed[a] ? 0.0 : v[a] * (m.sigma * masked[a] + m.tau * (-lx[a] + (*m.diag)[a] * masked[a]));
+    };
+    std::vector<double> inv(n, 0.0);
+    for (std::size_t a = 0; a < n; ++a)
+      if (!sys.fixed[a]) inv[a] = 1.0 / (v[a] * (m.sigma + m.tau * (-sys.op->diagonal()[a] + (*m.diag)[a])));
+    apply(x, q);
+    double bb = 0.0;
+    for (std::size_t a = 0; a < n; ++a) {
+      r[a] = sys.fixed[a] ? 0.0 : v[a] * b[a] - q[a];
+      bb += sys.fixed[a] ? 0.0 : v[a] * b[a] * v[a] * b[a];
+      z[a] = inv[a] * r[a];
+    }
+    p = z;
+    double rz = 0.0, rr = 0.0;
+    for (std::size_t a = 0; a < n; ++a) rz += r[a] * z[a], rr += r[a] * r[a];
+    LinearSolveResult out;
+    while (std::sqrt(rr) > options.tolerance * std::sqrt(bb) && out.iterations < 5000) {
+      apply(p, q);
+      double pq = 0.0;
+      for (std::size_t a = 0; a < n; ++a) pq += p[a] * q[a];
+      const double alpha = rz / pq;
+      double next = 0.0;
+      rr = 0.0;
+      for (std::size_t a = 0; a < n; ++a) {
+        x[a] += alpha * p[a];
+        r[a] -= alpha * q[a];
+        z[a] = inv[a] * r[a];
+        next += r[a] * z[a];
+        rr += r[a] * r[a];
+      }
+      for (std::size_t a = 0; a < n; ++a) p[a] = z[a] + next / rz * p[a];
+      rz = next;
+      ++out.iterations;
+    }
+    for (std::size_t a = 0; a < n; ++a)
+      if (sys.fixed[a]) x[a] = 0.0;
+    out.residual = std::sqrt(rr / bb);
+    out.converged = out.residual <= options.tolerance;
+    return out;
+  }
+  std::string method() const override { return "counting-cg"; }
+  int calls = 0;
+  LinearSystem last;
+};
+
+TEST(Solver, AnExternalLinearSolverCarriesOutEverySolve) {
+  // SolverOptions::linear_solver (the MPI runs' seam): solve_steady and the implicit schemes hand
+  // it each linear solve with the matrix's σ, τ and D, and report its iterations and its name.
+  const auto ball = make_ball({0, 0, 0}, 0.5);
+  ProblemSpec spec = disc_spec(1.0 / 12);
+  BoundaryCondition robin;
+  robin.kind = BoundaryKind::robin;
+  robin.alpha = 2.0;
+  robin.ambient = [](const Vec3& p, const Vec3&, double) { return u_star(p); };
+  spec.boundary = {robin};
+  const System sys = build_system(analytic_domain(*ball), spec);
+  const Solution reference = solve_steady(sys);
+  auto counting = std::make_shared<CountingSolver>();
+  SolverOptions so;
+  so.linear_solver = counting;
+  const Solution sol = solve_steady(sys, so);
+  EXPECT_EQ(counting->calls, 1);
+  EXPECT_EQ(counting->last.sigma, 0.0);
+  EXPECT_EQ(counting->last.tau, 1.0);
+  EXPECT_FALSE(counting->last.project);
+  EXPECT_EQ(sol.report.method, "counting-cg");
+  EXPECT_GT(sol.report.iterations, 0);
+  double worst = 0.0, scale = 0.0;
+  for (std::size_t a = 0; a < sys.size(); ++a) {
+    worst = std::max(worst, std::abs(sol.u[a] - reference.u[a]));
+    scale = std::max(scale, std::abs(reference.u[a]));
+  }
+  EXPECT_LT(worst, 1e-7 * scale);  // both stop at ‖r‖ ≤ 1e-10 ‖V b‖
+
+  TransientOptions to;
+  to.scheme = TimeScheme::implicit_euler;
+  to.dt = 0.01;
+  to.t_end = 0.05;
+  to.linear.linear_solver = counting;
+  std::vector<double> u(sys.size(), 0.0);
+  counting->calls = 0;
+  solve_transient(sys, u, to);
+  EXPECT_EQ(counting->calls, 5);  // one per step
+  EXPECT_DOUBLE_EQ(counting->last.sigma, 1.0 / 0.01);
+}
+
+}  // namespace
+}  // namespace nlgeo
