@@ -6,10 +6,14 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdint>
+#include <fstream>
 #include <limits>
 #include <optional>
+#include <string>
 
 #include "apps/geometry_warnings.hpp"
+#include "geometry/errors.hpp"
 
 namespace nlgeo::app {
 namespace {
@@ -102,6 +106,32 @@ void check_scene_data(const std::vector<VolumeData>& volume, const std::vector<B
     }
   });
   if (first.load() != none) check_node(varying_volume, varying_boundary, sites, grid.position(grid.coord(first.load())), t);
+}
+
+}  // namespace nlgeo::app
+
+namespace nlgeo::app {
+
+std::uint64_t available_memory_bytes() {
+  std::uint64_t available = 0;
+  std::ifstream meminfo("/proc/meminfo");
+  for (std::string key; meminfo >> key;) {
+    std::uint64_t kb = 0;
+    std::string unit;
+    meminfo >> kb >> unit;
+    if (key == "MemAvailable:") available = kb * 1024;
+  }
+  std::ifstream limit("/sys/fs/cgroup/memory.max");  // cgroup v2; "max" when unlimited
+  std::uint64_t cap = 0;
+  if (limit >> cap && cap > 0 && (available == 0 || cap < available)) available = cap;
+  return available;
+}
+
+void refuse_beyond_memory(double bytes, const std::string& what) {
+  const auto available = static_cast<double>(available_memory_bytes());
+  if (available <= 0.0 || bytes <= available) return;
+  throw ParameterError("the run needs at least " + short_number(bytes / 1e9) + " GB (" + what + ") but " + short_number(available / 1e9) +
+                       " GB of memory are available; use a larger discretization.h (and check the mesh's units: geometry.scale)");
 }
 
 }  // namespace nlgeo::app

@@ -4,6 +4,8 @@
 // instead of after the operator is built (or never: a NaN source solves to NaN).
 #pragma once
 
+#include <cstdint>
+#include <string>
 #include <vector>
 
 #include "apps/expression.hpp"
@@ -51,5 +53,19 @@ struct DataSites {
 /// @throw SceneError naming the scene's file, line and key, the value and the point: at the node
 ///        of lowest index where a value is not finite (or, for κ, not positive).
 void check_scene_data(const std::vector<VolumeData>& volume, const std::vector<BoundaryData>& boundary, const DataSites& sites, double t);
+
+}  // namespace nlgeo::app
+
+namespace nlgeo::app {
+
+/// Bytes this process may still allocate: /proc/meminfo's MemAvailable, lowered by a cgroup's
+/// memory.max when one is set; 0 when neither can be read (then nothing is refused).
+std::uint64_t available_memory_bytes();
+
+/// A run whose grid is far too fine for this machine is refused before it allocates (instead of
+/// being killed by the kernel's out-of-memory killer minutes later): at least `bytes` are
+/// needed, `what` says for what ("5.2e8 band nodes and 3.6e9 points at h = 0.06").
+/// @throw ParameterError naming both sizes and the fix (a larger h; the mesh's units).
+void refuse_beyond_memory(double bytes, const std::string& what);
 
 }  // namespace nlgeo::app

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <map>
 #include <memory>
 #include <optional>
@@ -144,6 +145,9 @@ class SolveRun {
   void build_band_field();
   void check_feature_size();
   void log_system(const System& sys);
+  /// The run refused before it allocates when this machine cannot hold it (a part of `volume`
+  /// whose mesh band covers `area`).
+  void refuse_beyond_memory_of(double volume, double area) const;
   void build_static_arrays();
   std::vector<DenseArray> frame_arrays(const std::vector<double>& state, double t, double shift) const;
   SolveResult finish();
@@ -300,6 +304,7 @@ void SolveRun::apply_region_rules() {
 }
 
 void SolveRun::build_band() {
+  refuse_beyond_memory_of(std::abs(signed_volume(mesh_)), surface_area(mesh_));
   progress_.begin("signed distance");
   const auto t0 = Clock::now();
   SurfaceDomainOptions options{.band = {.voxel = h_,
@@ -415,6 +420,7 @@ void SolveRun::prepare_shape_geometry() {
     field_ = shape_.get();
   }
   domain_ = analytic_domain(*shape_);
+  refuse_beyond_memory_of(shape_->volume(), 0.0);
   if (plan_.system) entry_of_ = match_boundary_entries(scene_, region_names_, std::vector<bool>(region_names_.size(), true));
   report_["shape"] = {{"name", shape_->name()},
                       {"dimension", shape_->dimension()},
@@ -422,6 +428,23 @@ void SolveRun::prepare_shape_geometry() {
                       {"volume", shape_->volume()}};
   domain_.field = field_;
   report_["regions"] = region_names_;
+}
+
+// Lower bounds of what a run holds, measured: at least 300 bytes per point (382–420 from 10⁶
+// points up, README "Scaling") and 40 per band node (its distance, normal and index); every rank
+// of an MPI run on this machine holds all of it (the build is not distributed).
+void SolveRun::refuse_beyond_memory_of(double volume, double area) const {
+  constexpr double kPointBytes = 300.0, kBandNodeBytes = 40.0;
+  const int d = plan_.mesh ? 3 : shape_->dimension();
+  const double cell = std::pow(h_, d);
+  const double band_nodes = area * 2.0 * plan_.band_half_width / cell, points = plan_.system ? volume / cell : 0.0;
+  double ranks_here = 1.0;
+  for (const char* local : {"OMPI_COMM_WORLD_LOCAL_SIZE", "MPI_LOCALNRANKS"})
+    if (const char* v = std::getenv(local)) ranks_here = std::max(1.0, std::atof(v));
+  std::string what = short_number(band_nodes) + " band nodes";
+  if (points > 0.0) what = (band_nodes > 0.0 ? what + " and " : std::string()) + short_number(points) + " points";
+  what += " at h = " + short_number(h_) + (ranks_here > 1.0 ? ", on each of " + short_number(ranks_here) + " ranks here" : "");
+  refuse_beyond_memory(ranks_here * (band_nodes * kBandNodeBytes + points * kPointBytes), what);
 }
 
 // Geometry-only outputs: fields on the band's box (mesh) or the shape's box.
@@ -639,12 +662,12 @@ void SolveRun::solve_steady_state() {
   solver_ = {{"method", sol.report.method},     {"iterations", sol.report.iterations}, {"total_iterations", sol.report.total_iterations},
              {"residual", sol.report.residual}, {"converged", sol.report.converged},   {"outer_iterations", sol.report.outer_iterations},
              {"tolerance", problem.tolerance}};
-  solver_["setup_seconds"] = sol.report.setup_seconds;
   if (mpi_ != nullptr) {
     solver_["ranks"] = mpi_->size();
     solver_["halo_bytes_per_product"] = mpi_->max(so.linear_solver->halo_bytes());  // the largest rank's
   }
-  log_.ran(Stage::steady_solve, seconds_since(t0), {{"iterations", sol.report.total_iterations}, {"residual", sol.report.residual}});
+  log_.ran(Stage::steady_solve, seconds_since(t0),
+           {{"iterations", sol.report.total_iterations}, {"residual", sol.report.residual}, {"setup_seconds", sol.report.setup_seconds}});
   progress_.end(std::to_string(sol.report.total_iterations) + " CG iterations, residual " + short_number(sol.report.residual));
   progress_.check("the diagnostics");
   report_["solver"] = solver_;

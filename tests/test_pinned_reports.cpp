@@ -47,7 +47,7 @@ json pinned_part(const json& report) {
   }
   if (report.contains("solver")) {
     json solver = report["solver"];
-    for (const char* noisy : {"seconds", "seconds_per_iteration", "setup_seconds"}) solver.erase(noisy);
+    for (const char* noisy : {"seconds", "seconds_per_iteration"}) solver.erase(noisy);
     out["solver"] = solver;
   }
   return out;

@@ -599,6 +599,22 @@ TEST(SolveBadInput, UnwritableOutputDirectoryIsRefusedBeforeAnyWork) {
   EXPECT_NE(r.err.find("--out"), std::string::npos) << r.err;
 }
 
+TEST(SolveBadInput, GridTooFineForThisMachineIsRefusedBeforeItAllocates) {
+  // A scene in metres on a mesh in millimetres asks for 10⁹ times the points: refused at once
+  // with both sizes, not killed by the out-of-memory killer minutes later.
+  const TempDir dir("solve-too-fine");
+  const fs::path scene = dir.write("plate.toml", "[geometry]\nmesh = \"" + bundled("plate_holes.STL").string() +
+                                                     "\"\n[discretization]\nh = 0.05\n[problem]\nsource = 1\n"
+                                                     "[[problem.boundary]]\ntype = \"robin\"\nalpha = 1\n");
+  const auto t0 = std::chrono::steady_clock::now();
+  const RunResult r = solve(dir, scene, {});
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_NE(r.err.find("GB of memory are available; use a larger discretization.h"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("points at h = 0.05"), std::string::npos) << r.err;
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 30.0);
+  EXPECT_FALSE(fs::exists(dir.path() / "out" / "report.json"));
+}
+
 /// An OBJ of axis-aligned boxes {x0, y0, z0, x1, y1, z1}, each closed and outward-oriented.
 std::string boxes_obj(const std::vector<std::array<double, 6>>& boxes) {
   std::string obj;
