@@ -114,6 +114,10 @@ OutputStaging::OutputStaging(fs::path dir, const std::vector<fs::path>& inputs) 
     remove_created();
     throw;
   }
+  // Holding the lock, no other run writes here: another staging directory is a killed run's
+  // (SIGKILL, or mpirun ending its ranks), and goes.
+  for (const auto& entry : fs::directory_iterator(dir_, ec))
+    if (entry.path().filename().string().rfind(".nlgeo-partial-", 0) == 0) fs::remove_all(entry.path(), ec);
   staging_ = dir_ / (".nlgeo-partial-" + std::to_string(::getpid()));
   fs::remove_all(staging_, ec);
   fs::create_directory(staging_, ec);

@@ -7,7 +7,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <memory>
+#include <utility>
 
 #include "geometry/errors.hpp"
 #include "nonlocal/distributed.hpp"
@@ -15,6 +17,7 @@
 #include "nonlocal/parallel.hpp"
 #include "nonlocal/petsc_support.hpp"
 #include "nonlocal/stencil_operator.hpp"
+#include "nonlocal/system_matrix.hpp"
 
 namespace nlgeo {
 
@@ -49,11 +52,10 @@ Slab slab_of(const System& sys, const std::vector<PetscInt>& index, int rank, in
     s.read_first = static_cast<std::size_t>(std::lower_bound(nodes.begin(), nodes.end(), z0 * plane) - nodes.begin());
     s.read_last = static_cast<std::size_t>(std::lower_bound(nodes.begin(), nodes.end(), z1 * plane) - nodes.begin());
   }
-  auto free_before = [&](std::size_t a) {  // free points before point a
-    PetscInt count = 0;
+  auto free_before = [&](std::size_t a) {  // free points before point a: the last free one's number + 1
     for (std::size_t b = a; b-- > 0;)
       if (index[b] >= 0) return index[b] + 1;
-    return count;
+    return PetscInt{0};
   };
   s.free_first = free_before(s.first);
   s.free_last = free_before(s.last);
@@ -104,7 +106,7 @@ class SlabSolver final : public LinearSolver {
   LinearSolveResult solve(const System& sys, const LinearSystem& m, const Vector& b, Vector& x, const SolverOptions& options) override {
     if (&sys != &sys_) throw ParameterError("mpi: a slab solver solves the system it was made for");
     LinearSolveResult result;
-    result.setup_seconds = set_up(m, options);
+    result.setup_seconds = set_up(m);
     fill_owned(b_, [&](std::size_t a) { return sys.points.volume[a] * b[a]; });
     if (m.project) {
       PetscScalar total = 0.0;
@@ -121,7 +123,12 @@ class SlabSolver final : public LinearSolver {
     }
     const int max_it = options.max_iterations > 0 ? options.max_iterations : 20000;
     check(KSPSetTolerances(ksp_, options.tolerance, 0.0, PETSC_DEFAULT, max_it), "KSPSetTolerances");
-    check(KSPSolve(ksp_, b_, x_), "KSPSolve");
+    watching_ = &options;
+    norm_b_ = norm_b;
+    const PetscErrorCode solved = KSPSolve(ksp_, b_, x_);
+    watching_ = nullptr;
+    if (interrupted_) std::rethrow_exception(std::exchange(interrupted_, nullptr));  // the progress hook's (Ctrl-C)
+    check(solved, "KSPSolve");
     KSPConvergedReason reason{};
     PetscInt its = 0;
     PetscReal rnorm = 0.0;
@@ -175,7 +182,7 @@ class SlabSolver final : public LinearSolver {
   }
 
   /// The KSP for (σ, τ, D), reused while they stay the same; returns the set-up's seconds.
-  double set_up(const LinearSystem& m, const SolverOptions& options) {
+  double set_up(const LinearSystem& m) {
     if (ksp_ != nullptr && m.sigma == sigma_ && m.tau == tau_ && *m.diag == diag_ && m.project == project_) return 0.0;
     const auto start = std::chrono::steady_clock::now();
     sigma_ = m.sigma;
@@ -203,7 +210,7 @@ class SlabSolver final : public LinearSolver {
       check(PCSetType(pc, PCHYPRE), "PCSetType");
       check(PCHYPRESetType(pc, "boomeramg"), "PCHYPRESetType");
     }
-    (void)options;
+    check(KSPMonitorSet(ksp_, &SlabSolver::monitor, this, nullptr), "KSPMonitorSet");
     check(KSPSetFromOptions(ksp_), "KSPSetFromOptions");  // -ksp_*, -pc_* on the command line win
     check(KSPSetUp(ksp_), "KSPSetUp");
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -278,6 +285,19 @@ class SlabSolver final : public LinearSolver {
       SETERRQ(PETSC_COMM_SELF, PETSC_ERR_LIB, "%s", e.what());
     }
   }
+  /// Each iteration to the solve's progress hook, whose exception (an interruption) is kept and
+  /// rethrown after KSPSolve.
+  static PetscErrorCode monitor(KSP, PetscInt iteration, PetscReal rnorm, void* context) {
+    auto* self = static_cast<SlabSolver*>(context);
+    if (iteration == 0 || self->watching_ == nullptr || !self->watching_->progress) return 0;
+    try {
+      detail::report_iteration(*self->watching_, static_cast<int>(iteration), rnorm / self->norm_b_);
+    } catch (...) {
+      self->interrupted_ = std::current_exception();
+      SETERRQ(PETSC_COMM_SELF, PETSC_ERR_USER, "interrupted");
+    }
+    return 0;
+  }
   static PetscErrorCode diagonal(Mat a, Vec out) {
     SlabSolver* self = nullptr;
     PetscCall(MatShellGetContext(a, &self));
@@ -302,6 +322,9 @@ class SlabSolver final : public LinearSolver {
   bool project_ = false;
   Vector diag_, work_, lx_;
   double halo_bytes_ = 0.0;
+  const SolverOptions* watching_ = nullptr;  // the running solve's options
+  double norm_b_ = 1.0;
+  std::exception_ptr interrupted_;
 };
 
 class PetscMpi final : public detail::MpiBackend {

@@ -14,6 +14,16 @@
 
 namespace nlgeo {
 
+namespace detail {
+
+void report_iteration(const SolverOptions& options, int iteration, double residual) {
+  const double target = std::log(options.tolerance);
+  const double fraction = residual > 0.0 && target < 0.0 ? std::clamp(std::log(residual) / target, 0.0, 1.0) : 1.0;
+  options.progress(ProgressEvent{"conjugate gradients", fraction, iteration, -1, "iterations", "residual", residual});
+}
+
+}  // namespace detail
+
 namespace {
 
 /// The extreme eigenvalues of CG's Lanczos tridiagonal T (T_00 = 1/α_0, T_kk = 1/α_k +
@@ -37,13 +47,7 @@ SpectrumEstimate lanczos_extremes(const std::vector<double>& alpha, const std::v
   return out;
 }
 
-/// One CG iteration reported: the fraction is the share of the decades from 1 to the tolerance
-/// that the relative residual has come down.
-void report_iteration(const SolverOptions& options, int iteration, double residual) {
-  const double target = std::log(options.tolerance);
-  const double fraction = residual > 0.0 && target < 0.0 ? std::clamp(std::log(residual) / target, 0.0, 1.0) : 1.0;
-  options.progress(ProgressEvent{"conjugate gradients", fraction, iteration, -1, "iterations", "residual", residual});
-}
+using detail::report_iteration;
 
 using Vector = std::vector<double>;
 using detail::for_each;

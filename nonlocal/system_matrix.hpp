@@ -9,7 +9,15 @@
 #include "nonlocal/parallel.hpp"
 #include "nonlocal/problem.hpp"
 
+namespace nlgeo {
+struct SolverOptions;
+}
+
 namespace nlgeo::detail {
+
+/// One CG iteration reported to options.progress: the fraction is the share of the decades from
+/// 1 to the tolerance that the relative residual has come down (the built-in CG and the KSP).
+void report_iteration(const SolverOptions& options, int iteration, double residual);
 
 /// 1 / M_ii on the free points, 0 on the fixed ones: the Jacobi preconditioner.
 inline std::vector<double> system_inverse_diagonal(const System& sys, double sigma, double tau, const std::vector<double>& diag) {

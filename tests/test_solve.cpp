@@ -737,6 +737,24 @@ TEST(SolveBadInput, InterruptedRunExitsNonZeroAndLeavesNothing) {
   }
 }
 
+TEST(SolveBadInput, AKilledRunsStagingIsRemovedByTheNextRun) {
+  // SIGKILL (the OOM killer, mpirun ending its ranks) leaves no chance to clean up; the next run
+  // into the directory, holding its lock, removes the dead run's staging directory.
+  const TempDir dir("solve-killed");
+  const fs::path out = dir.path() / "out", err = dir.path() / "stderr.txt";
+  const pid_t first = start_endless_run(out, err);
+  ASSERT_GT(first, 0);
+  ASSERT_EQ(::kill(first, SIGKILL), 0);
+  int status = 0;
+  ASSERT_EQ(::waitpid(first, &status, 0), first);
+  const fs::path dead = out / (".nlgeo-partial-" + std::to_string(first));
+  ASSERT_TRUE(fs::exists(dead)) << joined(listing(out));
+  const RunResult next = run_nlgeo(dir.path(), {"solve", scene_file("paper_example3.toml").string(), "--out", out.string(), "--quiet"});
+  ASSERT_EQ(next.exit_code, 0) << next.err;
+  EXPECT_FALSE(fs::exists(dead)) << joined(listing(out));
+  EXPECT_TRUE(fs::exists(out / "report.json"));
+}
+
 TEST(SolveBadInput, SecondRunIntoTheSameDirectoryRefusesAndLeavesTheFirstWhole) {
   const TempDir dir("solve-collide");
   const fs::path out = dir.path() / "out", err = dir.path() / "stderr.txt";
