@@ -127,11 +127,11 @@ std::uint64_t available_memory_bytes() {
   return available;
 }
 
-void refuse_beyond_memory(double bytes, const std::string& what) {
+void refuse_beyond_memory(double bytes, const std::string& what, const std::string& knob) {
   const auto available = static_cast<double>(available_memory_bytes());
   if (available <= 0.0 || bytes <= available) return;
   throw ParameterError("the run needs at least " + short_number(bytes / 1e9) + " GB (" + what + ") but " + short_number(available / 1e9) +
-                       " GB of memory are available; use a larger discretization.h (and check the mesh's units: geometry.scale)");
+                       " GB of memory are available; use a larger " + knob + " (and check the mesh's units)");
 }
 
 }  // namespace nlgeo::app

@@ -64,8 +64,9 @@ std::uint64_t available_memory_bytes();
 
 /// A run whose grid is far too fine for this machine is refused before it allocates (instead of
 /// being killed by the kernel's out-of-memory killer minutes later): at least `bytes` are
-/// needed, `what` says for what ("5.2e8 band nodes and 3.6e9 points at h = 0.06").
-/// @throw ParameterError naming both sizes and the fix (a larger h; the mesh's units).
-void refuse_beyond_memory(double bytes, const std::string& what);
+/// needed, `what` says for what ("5.2e8 band nodes and 3.6e9 points at h = 0.06"), `knob` is the
+/// setting to raise ("discretization.h", "--voxel").
+/// @throw ParameterError naming both sizes and the fix (a larger knob; the mesh's units).
+void refuse_beyond_memory(double bytes, const std::string& what, const std::string& knob);
 
 }  // namespace nlgeo::app

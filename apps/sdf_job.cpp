@@ -8,6 +8,7 @@
 #include <memory>
 #include <sstream>
 
+#include "apps/domain_checks.hpp"
 #include "apps/geometry_warnings.hpp"
 #include "apps/json_report.hpp"
 #include "geometry/band_field.hpp"
@@ -207,6 +208,9 @@ SdfResult run_sdf(TriangleMesh mesh, SdfSettings settings) {
                                               .closest_points = need_closest},
                                      .surface = settings.surface,
                                      .crease_angle = settings.crease_angle};
+  // At least 40 bytes per band node (its distance, normal and index): refused before allocating.
+  const double band_nodes = surface_area(prepared) * 2.0 * settings.band / std::pow(settings.voxel, 3);
+  refuse_beyond_memory(40.0 * band_nodes, short_number(band_nodes) + " band nodes at voxel " + short_number(settings.voxel), "--voxel");
   SurfaceDomain domain(prepared, options);  // a copy of the mesh: the result keeps the prepared one
   domain.build_band(settings.progress);
   const double band_seconds = seconds_since(t0);

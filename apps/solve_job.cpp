@@ -444,7 +444,7 @@ void SolveRun::refuse_beyond_memory_of(double volume, double area) const {
   std::string what = short_number(band_nodes) + " band nodes";
   if (points > 0.0) what = (band_nodes > 0.0 ? what + " and " : std::string()) + short_number(points) + " points";
   what += " at h = " + short_number(h_) + (ranks_here > 1.0 ? ", on each of " + short_number(ranks_here) + " ranks here" : "");
-  refuse_beyond_memory(ranks_here * (band_nodes * kBandNodeBytes + points * kPointBytes), what);
+  refuse_beyond_memory(ranks_here * (band_nodes * kBandNodeBytes + points * kPointBytes), what, "discretization.h");
 }
 
 // Geometry-only outputs: fields on the band's box (mesh) or the shape's box.

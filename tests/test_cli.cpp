@@ -181,6 +181,16 @@ TEST(Cli, SdfRefusesMissingFile) {
   expect_mesh_refusal(ws, ws.input("absent.stl"), {"does not exist"});
 }
 
+TEST(Cli, SdfRefusesAVoxelTooFineForThisMachineBeforeItAllocates) {
+  // plate_holes is in millimetres: --voxel 0.01 asks for 1.3e10 band nodes (over 500 GB).
+  Workspace ws;
+  const RunResult r = ws.run({"sdf", bundled("plate_holes.STL").string(), "--voxel", "0.01", "--out", ws.out("plate.vti").string()});
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_NE(r.err.find("band nodes at voxel 0.01) but"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("use a larger --voxel"), std::string::npos) << r.err;
+  EXPECT_TRUE(listing(ws.out_dir()).empty()) << joined(listing(ws.out_dir()));
+}
+
 TEST(Cli, SdfRefusesDirectoryAsMesh) {
   Workspace ws;
   fs::create_directory(ws.input("folder.obj"));

@@ -609,7 +609,8 @@ TEST(SolveBadInput, GridTooFineForThisMachineIsRefusedBeforeItAllocates) {
   const auto t0 = std::chrono::steady_clock::now();
   const RunResult r = solve(dir, scene, {});
   EXPECT_EQ(r.exit_code, 3) << r.err;
-  EXPECT_NE(r.err.find("GB of memory are available; use a larger discretization.h"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("GB of memory are available; use a larger discretization.h (and check the mesh's units)"), std::string::npos)
+      << r.err;
   EXPECT_NE(r.err.find("points at h = 0.05"), std::string::npos) << r.err;
   EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 30.0);
   EXPECT_FALSE(fs::exists(dir.path() / "out" / "report.json"));
