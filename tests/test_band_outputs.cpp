@@ -21,6 +21,8 @@
 namespace nlgeo {
 namespace {
 
+using nlgeo_test::read_vtk;
+
 namespace fs = std::filesystem;
 using nlohmann::json;
 
@@ -70,15 +72,6 @@ std::vector<std::int64_t> probe_nodes(const ActiveSet& active) {
   for (std::size_t a = 0; a < active.size(); a += 37) nodes.push_back(active.nodes[a]);
   for (std::int64_t i = 0; i < active.grid.node_count(); i += 101) nodes.push_back(i);
   return nodes;
-}
-
-json read_vtk(const fs::path& file, const std::string& array, const std::vector<std::int64_t>& indices) {
-  std::ostringstream list;
-  for (std::size_t i = 0; i < indices.size(); ++i) list << (i ? "," : "") << indices[i];
-  const CommandResult r =
-      run("/usr/bin/python3 " + std::string(NLGEO_SOURCE_DIR) + "/tests/read_vtk.py " + file.string() + " " + array + " " + list.str());
-  if (r.status != 0) throw std::runtime_error("read_vtk.py failed: " + r.output);
-  return json::parse(r.output);
 }
 
 TEST_F(BandOutputs, VtiHoldsTheBandValuesAndTheSignEverywhere) {

@@ -19,6 +19,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using nlgeo_test::read_bytes;
+using nlgeo_test::read_vtk;
 using nlgeo_test::run_nlgeo;
 using nlgeo_test::RunResult;
 using nlgeo_test::TempDir;
@@ -135,19 +136,6 @@ TEST(Mpi, RobinBallGivesTheSameAnswerOnOneTwoAndThreeRanks) { expect_same_answer
 TEST(Mpi, PureNeumannBallGivesTheSameAnswerOnOneTwoAndThreeRanks) { expect_same_answer(ball_scene(kNeumann), 1.0); }
 
 TEST(Mpi, ImplicitEulerStepsGiveTheSameAnswerOnOneTwoAndThreeRanks) { expect_same_answer(ball_scene(kRobin, kImplicit), 1.0); }
-
-/// What VTK's own reader finds in `file` (tests/read_vtk.py, Debian's Python with python3-vtk9).
-json read_vtk(const fs::path& file, const std::string& array) {
-  const std::string command = "/usr/bin/python3 " + std::string(NLGEO_SOURCE_DIR) + "/tests/read_vtk.py " + file.string() + " " + array;
-  FILE* pipe = ::popen(command.c_str(), "r");
-  if (pipe == nullptr) throw std::runtime_error("popen failed: " + command);
-  std::string out;
-  char buffer[4096];
-  while (std::fgets(buffer, sizeof buffer, pipe)) out += buffer;
-  if (::pclose(pipe) != 0) throw std::runtime_error("read_vtk.py failed on " + file.string() + ": " + out);
-  for (std::size_t at = out.find("NaN"); at != std::string::npos; at = out.find("NaN", at)) out.replace(at, 3, "null");  // JSON has no NaN
-  return json::parse(out);
-}
 
 TEST(Mpi, FieldsAreOneParallelDatasetWithOnePiecePerRank) {
   // ParaView opens solution.pvti (and a transient run's .pvd of .pvti frames) as one dataset:

@@ -6,10 +6,13 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -115,6 +118,26 @@ inline RunResult run_nlgeo(const std::filesystem::path& cwd, const std::vector<s
   std::filesystem::remove(out_file);
   std::filesystem::remove(err_file);
   return r;
+}
+#endif
+
+#ifdef NLGEO_SOURCE_DIR
+/// What VTK's own reader finds in `file` (tests/read_vtk.py through Debian's /usr/bin/python3 with
+/// python3-vtk9): the dataset and `array`, with the values at the flat `indices`; NaN reads as
+/// null (JSON has no NaN). @throw std::runtime_error when the reader fails.
+inline nlohmann::json read_vtk(const std::filesystem::path& file, const std::string& array, const std::vector<std::int64_t>& indices = {}) {
+  std::string list;
+  for (std::size_t i = 0; i < indices.size(); ++i) list += (i ? "," : "") + std::to_string(indices[i]);
+  const std::string command = "/usr/bin/python3 " + shell_quote(std::string(NLGEO_SOURCE_DIR) + "/tests/read_vtk.py") + " " +
+                              shell_quote(file.string()) + " " + shell_quote(array) + (list.empty() ? "" : " " + list) + " 2>&1";
+  FILE* pipe = ::popen(command.c_str(), "r");
+  if (pipe == nullptr) throw std::runtime_error("popen failed: " + command);
+  std::string out;
+  char buffer[4096];
+  while (std::fgets(buffer, sizeof buffer, pipe)) out += buffer;
+  if (::pclose(pipe) != 0) throw std::runtime_error("read_vtk.py failed on " + file.string() + ": " + out);
+  for (std::size_t at = out.find("NaN"); at != std::string::npos; at = out.find("NaN", at)) out.replace(at, 3, "null");
+  return nlohmann::json::parse(out);
 }
 #endif
 
