@@ -76,42 +76,74 @@ std::vector<double> scatter(const System& sys, const std::vector<double>& values
 FieldLayout field_layout(const Scene& scene, const System& sys) {
   const std::string& f = scene.output.format;
   const std::int64_t nodes = sys.points.nodes.grid.node_count();
-  const bool sparse = nodes > kDenseOutputNodes && nodes > 4 * static_cast<std::int64_t>(sys.size());  // large and mostly NaN
+  const bool sparse = nodes > kDenseOutputNodes && nodes > 4 * sys.global_size();  // large and mostly NaN
   FieldLayout layout{&sys, f == "vtp" || (f == "auto" && sparse), {}};
+  if (sys.part.distributed()) {
+    const int r = sys.part.ranks->rank(), ranks = sys.part.ranks->size();
+    layout.piece_first = r == 0 ? 0 : sys.part.plane_cuts[static_cast<std::size_t>(r)];
+    layout.piece_last = r + 1 == ranks ? sys.points.nodes.grid.dims[2] - 1 : sys.part.plane_cuts[static_cast<std::size_t>(r) + 1];
+    return layout;
+  }
   const MpiSession* mpi = MpiSession::current();
   if (mpi != nullptr && mpi->size() > 1) layout.slabs = slab_starts(sys.points, mpi->size());
   return layout;
 }
 
+UniformGrid FieldLayout::piece_grid() const {
+  UniformGrid g = sys->points.nodes.grid;
+  if (!distributed()) return g;
+  g.origin[2] += g.spacing * piece_first;
+  g.dims[2] = piece_last - piece_first + 1;
+  return g;
+}
+
+std::pair<std::size_t, std::size_t> FieldLayout::written() const {
+  return distributed() ? sys->owned() : std::pair{std::size_t{0}, sys->size()};
+}
+
 std::vector<double> FieldLayout::place(const std::vector<double>& values, const std::vector<char>* only) const {
-  if (!points) return scatter(*sys, values, only);
-  std::vector<double> out = values;
+  if (!points) {
+    if (!distributed()) return scatter(*sys, values, only);
+    const UniformGrid g = piece_grid();  // this rank's piece: its points in the piece's planes
+    const std::int64_t first = static_cast<std::int64_t>(piece_first) * g.dims[0] * g.dims[1], count = g.node_count();
+    std::vector<double> out(static_cast<std::size_t>(count), std::numeric_limits<double>::quiet_NaN());
+    for (std::size_t a = 0; a < sys->size(); ++a) {
+      const std::int64_t node = sys->points.nodes.nodes[a] - first;
+      if (node >= 0 && node < count && (only == nullptr || (*only)[a])) out[static_cast<std::size_t>(node)] = values[a];
+    }
+    return out;
+  }
+  const auto [first, last] = written();
+  std::vector<double> out(values.begin() + static_cast<std::ptrdiff_t>(first), values.begin() + static_cast<std::ptrdiff_t>(last));
   if (only != nullptr)
-    for (std::size_t a = 0; a < out.size(); ++a)
-      if (!(*only)[a]) out[a] = std::numeric_limits<double>::quiet_NaN();
+    for (std::size_t a = first; a < last; ++a)
+      if (!(*only)[a]) out[a - first] = std::numeric_limits<double>::quiet_NaN();
   return out;
 }
 
 std::vector<DenseArray> FieldLayout::geometry(const Scene& scene, const DistanceField& field) const {
-  if (!points) return geometry_arrays(scene, field, sys->points.nodes.grid, false);
-  const std::size_t n = sys->size();
+  if (!points) return geometry_arrays(scene, field, piece_grid(), false);
+  const auto [first, last] = written();
+  const std::size_t n = last - first;
   std::vector<DenseArray> out;
   if (wants(scene, "phase")) {
     std::vector<double> v(n);
-    for (std::size_t a = 0; a < n; ++a) v[a] = phase_field(scene.discretization.phase, scene.discretization.epsilon, sys->s[a]);
+    for (std::size_t k = 0; k < n; ++k) v[k] = phase_field(scene.discretization.phase, scene.discretization.epsilon, sys->s[first + k]);
     out.push_back(dense("phase", 1, std::move(v), DenseArray::Kind::Float32));
   }
   auto vectors = [&](const std::vector<Vec3>& v) {
     std::vector<double> flat(3 * n);
-    for (std::size_t a = 0; a < n; ++a)
-      for (std::size_t k = 0; k < 3; ++k) flat[3 * a + k] = v[a][k];
+    for (std::size_t k = 0; k < n; ++k)
+      for (std::size_t c = 0; c < 3; ++c) flat[3 * k + c] = v[first + k][c];
     return flat;
+  };
+  auto scalars = [&](const auto& v) {
+    return std::vector<double>(v.begin() + static_cast<std::ptrdiff_t>(first), v.begin() + static_cast<std::ptrdiff_t>(last));
   };
   if (wants(scene, "normal")) out.push_back(dense("normal", 3, vectors(sys->normal), DenseArray::Kind::Float32));
   if (wants(scene, "closest")) out.push_back(dense("closest_point", 3, vectors(sys->closest)));
-  if (wants(scene, "region"))
-    out.push_back(dense("region", 1, std::vector<double>(sys->region.begin(), sys->region.end()), DenseArray::Kind::Int32));
-  if (wants(scene, "sdf")) out.push_back(dense("sdf", 1, sys->s));
+  if (wants(scene, "region")) out.push_back(dense("region", 1, scalars(sys->region), DenseArray::Kind::Int32));
+  if (wants(scene, "sdf")) out.push_back(dense("sdf", 1, scalars(sys->s)));
   return out;
 }
 
@@ -141,6 +173,7 @@ void FieldLayout::write(const std::function<std::filesystem::path(const std::str
     positions.resize(sys->size());
     for (std::size_t a = 0; a < positions.size(); ++a) positions[a] = sys->points.nodes.position(a);
   }
+  if (distributed()) return write_piece(path_of, stem, arrays);
   if (slabs.empty()) {
     if (points) return write_vtp_points(path_of(name(stem)), positions, arrays);
     return write_vti(path_of(name(stem)), g, arrays);
@@ -171,6 +204,38 @@ void FieldLayout::write(const std::function<std::filesystem::path(const std::str
                       slice(arrays, static_cast<std::size_t>(z0) * plane, static_cast<std::size_t>(z1 + 1) * plane));
       pieces.push_back({z0, z1, source});
     }
+  }
+  if (points) return write_pvtp(path_of(name(stem)), sources, arrays);
+  write_pvti(path_of(name(stem)), g, pieces, arrays);
+}
+
+// A distributed system: this rank's piece; rank 0 also writes the header, which lists every
+// rank's piece (the same extents each rank computed for its own), and asks path_of for every
+// piece's name, so that the staging directory moves them all in.
+void FieldLayout::write_piece(const std::function<std::filesystem::path(const std::string&)>& path_of, const std::string& stem,
+                              const std::vector<DenseArray>& arrays) const {
+  const UniformGrid& g = sys->points.nodes.grid;
+  const int rank = sys->part.ranks->rank(), ranks = sys->part.ranks->size();
+  const std::string ext = points ? ".vtp" : ".vti";
+  auto source = [&](int r) { return stem + "_p" + std::to_string(r) + ext; };
+  if (points) {
+    const auto [first, last] = written();
+    std::vector<Vec3> positions(last - first);
+    for (std::size_t a = first; a < last; ++a) positions[a - first] = sys->points.nodes.position(a);
+    write_vtp_points(path_of(source(rank)), positions, arrays);
+  } else {
+    write_vti_piece(path_of(source(rank)), g, piece_first, piece_last, arrays);
+  }
+  if (rank != 0) return;
+  std::vector<std::string> sources;
+  std::vector<VtiPiece> pieces;
+  const std::vector<int>& cuts = sys->part.plane_cuts;
+  for (int r = 0; r < ranks; ++r) {
+    sources.push_back(source(r));
+    if (r > 0) path_of(source(r));  // written by rank r into the same directory
+    const int z0 = r == 0 ? 0 : cuts[static_cast<std::size_t>(r)];
+    const int z1 = r + 1 == ranks ? g.dims[2] - 1 : cuts[static_cast<std::size_t>(r) + 1];
+    pieces.push_back({z0, z1, source(r)});
   }
   if (points) return write_pvtp(path_of(name(stem)), sources, arrays);
   write_pvti(path_of(name(stem)), g, pieces, arrays);

@@ -33,6 +33,13 @@ struct FieldLayout {
   bool points = false;
   /// The ranks' slabs (nonlocal/distributed: slab_starts), or empty for one file.
   std::vector<std::size_t> slabs;
+  /// A distributed system (System::part): this rank's piece, the z-planes piece_first ..
+  /// piece_last of the box (its slab and the next slab's first plane, shared), which this rank
+  /// writes; rank 0 writes the parallel header too. Arrays are the piece's.
+  int piece_first = 0, piece_last = -1;
+  bool distributed() const { return sys->part.distributed(); }
+  /// The box's z-planes of this rank's piece (the whole box when not distributed).
+  UniformGrid piece_grid() const;
   /// A per-point field as the layout stores it: scattered onto the box, or the points' own values
   /// (NaN where `only` is 0, when given).
   std::vector<double> place(const std::vector<double>& values, const std::vector<char>* only = nullptr) const;
@@ -40,11 +47,19 @@ struct FieldLayout {
   /// box node from a query each (`field`), or at the points from the system's own samples.
   std::vector<DenseArray> geometry(const Scene& scene, const DistanceField& field) const;
   /// `stem`.vti or `stem`.vtp (.pvti, .pvtp in pieces).
-  std::string name(const std::string& stem) const { return stem + (slabs.empty() ? "." : ".p") + (points ? "vtp" : "vti"); }
+  std::string name(const std::string& stem) const {
+    return stem + (slabs.empty() && !distributed() ? "." : ".p") + (points ? "vtp" : "vti");
+  }
   /// Writes `arrays` as name(stem): ImageData on the box or PolyData of the points, in pieces when
   /// there are slabs; `path_of(file)` says where each file goes (the staging directory).
   void write(const std::function<std::filesystem::path(const std::string&)>& path_of, const std::string& stem,
              const std::vector<DenseArray>& arrays) const;
+
+ private:
+  void write_piece(const std::function<std::filesystem::path(const std::string&)>& path_of, const std::string& stem,
+                   const std::vector<DenseArray>& arrays) const;
+  /// The points this layout writes: the owned ones of a distributed system, else all.
+  std::pair<std::size_t, std::size_t> written() const;
 };
 
 /// The layout output.format asks for (auto: vtp when the box has more than kDenseOutputNodes

@@ -37,6 +37,9 @@ class OutputStaging {
   /// run with the same naming scheme that this run did not write (stale time-series frames).
   void commit(const std::string& report_name);
   const std::vector<std::string>& names() const { return names_; }
+  /// The staging directory itself (the other ranks of a distributed MPI run write their pieces
+  /// into it; the writer names them with path()).
+  const std::filesystem::path& directory() const { return staging_; }
   /// Bytes free for this run on the output directory's file system.
   std::uintmax_t available_bytes() const;
 

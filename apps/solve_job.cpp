@@ -112,8 +112,12 @@ class SolveRun {
 
   const Plan& plan() const { return plan_; }
   /// Whether this process writes the outputs: every run but the ranks after 0 of an MPI run,
-  /// which stop after the solve (each rank holds the whole solution).
+  /// which stop after the solve (each rank holds the whole solution), or of a distributed one
+  /// after writing their pieces of the fields.
   bool writer() const { return writer_; }
+  /// Whether this run's system is built distributed (docs/design.md section 10): every rank
+  /// then takes part in every stage up to the output.
+  bool distributed() const { return ranks_ != nullptr; }
   void echo_options();
   void compile_region_rules();
   void prepare_mesh_geometry();
@@ -164,11 +168,19 @@ class SolveRun {
   Progress& progress_;
   /// Where the writer stages a file.
   std::function<fs::path(const std::string&)> stage() {
-    return [this](const std::string& name) { return staging_->path(name); };
+    return [this](const std::string& name) { return staging_ ? staging_->path(name) : piece_dir_ / name; };
+  }
+  /// A whole-system count from this rank's share (the value itself but in a distributed run).
+  double total(double mine) const { return ranks_ ? mpi_->sum(mine) : mine; }
+  /// A distributed run: every rank's pieces are in the staging directory before rank 0 goes on.
+  void wait_for_pieces() const {
+    if (ranks_) ranks_->barrier();
   }
   MpiSession* const mpi_;  // the MPI run this process is a rank of, or nullptr
   const bool writer_;
-  std::optional<OutputStaging> staging_;  // the writer's
+  std::optional<OutputStaging> staging_;     // the writer's
+  std::shared_ptr<const Collective> ranks_;  // a distributed build's ranks, or null
+  fs::path piece_dir_;                       // a distributed build: the writer's staging directory
   const Clock::time_point start_ = Clock::now();
   Plan plan_;
   StageLog log_;
@@ -513,42 +525,66 @@ void SolveRun::check_data() {
 }
 
 // --- Points, operator and boundary layer. --------------------------------------------------------
+// An MPI run of P > 1 ranks builds its system distributed (each rank its slab and halo) when
+// every later stage can run on the parts: steady solves of a 3D domain, with a preconditioner
+// built from the ranks' own rows. Time stepping and BoomerAMG on the whole M still build the
+// whole system on every rank (docs/design.md section 10).
 void SolveRun::build_the_system() {
   progress_.begin("points, operator and boundary layer");
-  sys_.emplace(build_system(domain_, spec_, progress_.hook()));
+  const bool distribute = mpi_ != nullptr && mpi_->size() > 1 && !plan_.transient && domain_.dimension == 3 &&
+                          scene_.problem.preconditioner != PreconditionerChoice::amg;
+  if (distribute) {
+    ranks_ = mpi_->collective();
+    piece_dir_ = ranks_->broadcast(writer_ ? staging_->directory().string() : std::string());
+  }
+  sys_.emplace(build_system(domain_, spec_, progress_.hook(), ranks_));
   log_system(*sys_);
-  progress_.end(std::to_string(sys_->size()) + " points, " + short_number(static_cast<double>(sys_->op->neighbour_count())) +
-                " neighbour pairs");
+  progress_.end(short_number(static_cast<double>(sys_->global_size())) + " points" +
+                (ranks_ ? " on " + std::to_string(mpi_->size()) + " ranks" : std::string()) + ", " +
+                short_number(total(static_cast<double>(sys_->op->neighbour_count()))) + " neighbour pairs");
   progress_.check("the operator assembly");
 }
 
 void SolveRun::log_system(const System& sys) {
   std::map<std::string, double> sec;
   for (const auto& [name, seconds] : sys.stage_seconds) sec[name] += seconds;
-  std::size_t inside = 0, layer_points = 0;
-  for (char c : sys.inside) inside += c ? 1 : 0;
-  for (double z : sys.layer) layer_points += z != 0.0 ? 1 : 0;
-  log_.ran(Stage::points, sec["sample geometry"],
-           {{"points", sys.size()}, {"inside", inside}, {"fixed", sys.fixed_count}, {"grid_nodes", sys.points.nodes.grid.node_count()}});
+  // Counts over this rank's own points, summed over the ranks (a distributed build).
+  const auto [first, last] = sys.owned();
+  std::array<double, 5> counts{};  // inside, layer, edge and corner points, face terms
+  for (std::size_t a = first; a < last; ++a) {
+    counts[0] += sys.inside[a] ? 1 : 0;
+    counts[1] += sys.layer[a] != 0.0 ? 1 : 0;
+    counts[2] += !sys.location.empty() && sys.location[a] == 2 ? 1 : 0;
+    counts[3] += !sys.location.empty() && sys.location[a] == 3 ? 1 : 0;
+  }
+  for (const FaceTerm& term : sys.face_terms) counts[4] += term.point >= first && term.point < last ? 1 : 0;
+  for (double& c : counts) c = total(c);
+  const auto count = [&](std::size_t k) { return static_cast<std::int64_t>(counts[k]); };
+  json points = {
+      {"points", sys.global_size()}, {"inside", count(0)}, {"fixed", sys.fixed_count}, {"grid_nodes", sys.points.nodes.grid.node_count()}};
+  if (ranks_) {
+    points["ranks"] = mpi_->size();
+    points["largest_rank_points"] = mpi_->max(static_cast<double>(last - first));
+    points["largest_rank_window"] = mpi_->max(static_cast<double>(sys.size()));  // its slab and halo
+  }
+  log_.ran(Stage::points, sec["sample geometry"], points);
+  // A distributed build's operator rows: every rank's window, halo rows included.
   log_.ran(Stage::op, sec["operator"] + sec["tangential correction"],
-           {{"nonzeros", sys.op->neighbour_count() + static_cast<std::int64_t>(sys.size())},
+           {{"nonzeros",
+             static_cast<std::int64_t>(total(static_cast<double>(sys.op->neighbour_count() + static_cast<std::int64_t>(sys.size()))))},
             {"stencil_offsets", sys.stencil.offsets.size()},
-            {"interior_rows", sys.op->interior_rows()},
-            {"storage_bytes", sys.op->storage_bytes()},
+            {"interior_rows", static_cast<std::int64_t>(total(static_cast<double>(sys.op->interior_rows())))},
+            {"storage_bytes", static_cast<std::int64_t>(total(static_cast<double>(sys.op->storage_bytes())))},
             {"tangential_passes", sys.tangential_passes}});
   const double area = plan_.mesh ? surface_area(mesh()) : shape_->boundary_measure();  // after buried faces went
-  std::size_t edge_points = 0, corner_points = 0;                                      // near two faces, near three or more
-  for (std::uint8_t where : sys.location) {
-    edge_points += where == 2 ? 1 : 0;
-    corner_points += where == 3 ? 1 : 0;
-  }
+  const std::int64_t layer_points = count(1), edge_points = count(2), corner_points = count(3);
   log_.ran(Stage::boundary_layer, sec["boundary layer"],
            {{"layer_points", layer_points},
             {"layer_sum", sys.layer_sum},
             {"boundary_measure", area},
             {"layer_sum_relative_error", area > 0.0 ? (sys.layer_sum - area) / area : 0.0},
             {"faces", domain_.field->face_count()},
-            {"face_terms", sys.face_terms.size()},
+            {"face_terms", count(4)},
             {"edge_points", edge_points},
             {"corner_points", corner_points},
             {"negative_robin_points", sys.negative_layer_points},
@@ -571,7 +607,8 @@ void SolveRun::report_defects() {
   std::size_t touched = 0, layer_points = 0;
   std::vector<char> defect(mesh().triangles.size(), 0);
   for (int t : mesh_report_.defect_triangles) defect[static_cast<std::size_t>(t)] = 1;
-  for (std::size_t a = 0; a < sys.size(); ++a) {
+  const auto [first, last] = sys.owned();
+  for (std::size_t a = first; a < last; ++a) {
     if (sys.layer[a] == 0.0) continue;
     ++layer_points;
     const double w = sys.points.volume[a] * std::abs(sys.layer[a]);
@@ -582,6 +619,10 @@ void SolveRun::report_defects() {
       touched_weight += w;
     }
   }
+  touched_weight = total(touched_weight);
+  total_weight = total(total_weight);
+  touched = static_cast<std::size_t>(total(static_cast<double>(touched)));
+  layer_points = static_cast<std::size_t>(total(static_cast<double>(layer_points)));
   const double share = total_weight > 0.0 ? touched_weight / total_weight : 0.0;
   json d = {{"defect_triangles", mesh_report_.defect_triangles.size()},
             {"boundary_edges", mesh_report_.boundary_edges},
@@ -635,9 +676,11 @@ SolveResult SolveRun::write_system_fields() {
   const FieldLayout layout = field_layout(scene_, *sys_);
   const std::string file = layout.name("geometry");
   layout.write(stage(), "geometry", static_arrays_);
-  const json out = {{"files", {file}}, {"grid_nodes", grid.node_count()}, {"points", sys_->size()}};
+  wait_for_pieces();
+  if (!writer_) return {};
+  const json out = {{"files", {file}}, {"grid_nodes", grid.node_count()}, {"points", sys_->global_size()}};
   report_["outputs"] = out;
-  report_["points"] = sys_->size();
+  report_["points"] = sys_->global_size();
   report_["layer_sum"] = sys_->layer_sum;
   log_.ran(Stage::output, seconds_since(t0), out);
   return finish();
@@ -664,6 +707,7 @@ void SolveRun::solve_steady_state() {
              {"tolerance", problem.tolerance}};
   if (mpi_ != nullptr) {
     solver_["ranks"] = mpi_->size();
+    solver_["build"] = ranks_ ? "distributed" : "replicated";
     solver_["halo_bytes_per_product"] = mpi_->max(so.linear_solver->halo_bytes());  // the largest rank's
   }
   log_.ran(Stage::steady_solve, seconds_since(t0),
@@ -725,7 +769,10 @@ void SolveRun::step_in_time() {
              {"dt_limit_gershgorin", tr.dt_limit_gershgorin},
              {"linear_iterations", tr.linear_iterations},
              {"reached_steady", tr.reached_steady}};
-  if (mpi_ != nullptr) solver_["ranks"] = mpi_->size();
+  if (mpi_ != nullptr) {
+    solver_["ranks"] = mpi_->size();
+    solver_["build"] = "replicated";
+  }
   report_["mass"] = {{"initial", tr.mass_initial}, {"final", tr.mass_final}, {"change", tr.mass_final - tr.mass_initial}};
   log_.ran(Stage::time_stepping, seconds_since(t0) - frame_seconds, {{"steps", tr.steps}, {"dt", tr.dt}, {"dt_limit", tr.dt_limit}});
   if (writer_) write_pvd(staging_->path("solution.pvd"), frames_);
@@ -773,7 +820,7 @@ void SolveRun::diagnose() {
   report_["neumann_c"] = neumann_c_;
   report_["layer_sum"] = sys.layer_sum;
   if (!report_.contains("mass")) report_["mass"] = {{"final", dg.mass}};
-  report_["points"] = sys.size();
+  report_["points"] = sys.global_size();
   log_.ran(Stage::diagnostics, seconds_since(t0), {{"regions", per_entry.size()}});
   std::ostringstream line;
   line << "  flux into the domain:";
@@ -829,6 +876,8 @@ SolveResult SolveRun::write_solution() {
       files.push_back(layout.name("solution"));
     }
   }
+  wait_for_pieces();
+  if (!writer_) return {};
   files.push_back("report.json");
   const UniformGrid& g = sys_->points.nodes.grid;
   const FieldLayout layout = field_layout(scene_, *sys_);
@@ -839,6 +888,7 @@ SolveResult SolveRun::write_solution() {
       {"note", layout.points ? "point arrays at the points of the discretisation (VTK PolyData, one vertex each)"
                              : "point arrays on the grid; nodes that are not points of the discretisation hold NaN"}};
   if (!layout.slabs.empty()) report_["outputs"]["pieces"] = layout.slabs.size() - 1;
+  if (layout.distributed()) report_["outputs"]["pieces"] = mpi_->size();
   log_.ran(Stage::output, seconds_since(t0), {{"files", files.size()}});
   SolveResult result = finish();
   progress_.line("wrote " + std::to_string(files.size()) + " files to " + out_dir_.string() + " (" + short_number(seconds_since(start_)) +
@@ -862,17 +912,17 @@ SolveResult run_solve(const Scene& scene, const fs::path& out_dir, Progress& pro
   run.check_data();
   run.build_the_system();
   run.report_defects();
-  if (!run.plan().solve) return run.writer() ? run.write_system_fields() : SolveResult{};
+  if (!run.plan().solve) return run.writer() || run.distributed() ? run.write_system_fields() : SolveResult{};
   if (run.plan().transient) {
     run.step_in_time();
   } else {
     run.solve_steady_state();
   }
-  if (!run.writer()) return {};
+  if (!run.writer() && !run.distributed()) return {};
   run.diagnose();
   run.measure_errors();
   SolveResult result = run.write_solution();
-  result.fields = run.take_fields();
+  if (run.writer()) result.fields = run.take_fields();
   return result;
 }
 

@@ -134,10 +134,14 @@ Csr full_matrix(const System& sys, double sigma, double tau, const Vector& diag)
 /// between point neighbours, a fixed neighbour's weight and V (σ + τ D) on the diagonal.
 Csr surrogate_matrix(const System& sys, double sigma, double tau, const Vector& diag, const std::vector<PetscInt>& index, std::size_t first,
                      std::size_t last) {
-  // The free rows of first .. last − 1, in order: rows index[a] − row0.
-  PetscInt row0 = 0, m = 0;
-  for (std::size_t a = 0; a < first; ++a) row0 += index[a] >= 0 ? 1 : 0;
-  for (std::size_t a = first; a < last; ++a) m += index[a] >= 0 ? 1 : 0;
+  // The free rows of first .. last − 1, in order: rows index[a] − row0, row0 the first one's
+  // number (free numbers are consecutive along the points, from any start).
+  PetscInt row0 = -1, m = 0;
+  for (std::size_t a = first; a < last; ++a)
+    if (index[a] >= 0) {
+      if (row0 < 0) row0 = index[a];
+      ++m;
+    }
   const ActiveSet& act = sys.points.nodes;
   const int dim = sys.dimension;
   const double h = act.grid.spacing, cell = std::pow(h, dim), face = tau * std::pow(h, dim - 2);

@@ -48,6 +48,36 @@ std::vector<std::size_t> slab_starts(const PointSet& points, int ranks) {
   return starts;
 }
 
+std::vector<int> plane_cuts(const std::vector<double>& points_per_plane, int ranks) {
+  if (ranks < 1) throw ParameterError("slabs for " + std::to_string(ranks) + " ranks: need at least one");
+  const int planes = static_cast<int>(points_per_plane.size());
+  std::vector<int> occupied;   // planes with points
+  std::vector<double> before;  // points in the planes before each of them
+  double total = 0.0;
+  for (int k = 0; k < planes; ++k) {
+    if (points_per_plane[static_cast<std::size_t>(k)] <= 0.0) continue;
+    occupied.push_back(k);
+    before.push_back(total);
+    total += points_per_plane[static_cast<std::size_t>(k)];
+  }
+  const auto m = static_cast<int>(occupied.size());
+  if (m < ranks)
+    throw ParameterError("an MPI run of " + std::to_string(ranks) + " ranks splits the grid into slabs of z-planes, but only " +
+                         std::to_string(m) + " planes hold points; run on at most " + std::to_string(std::max(1, m)) + " ranks");
+  std::vector<int> cuts(static_cast<std::size_t>(ranks) + 1, planes);
+  cuts[0] = 0;
+  int previous = 0;  // index into occupied of the last cut
+  for (int r = 1; r < ranks; ++r) {
+    const double target = total * r / ranks;
+    int c = static_cast<int>(std::lower_bound(before.begin(), before.end(), target) - before.begin());
+    if (c > 0 && (c == m || before[static_cast<std::size_t>(c)] - target > target - before[static_cast<std::size_t>(c) - 1])) --c;
+    c = std::clamp(c, previous + 1, m - (ranks - r));  // every slab keeps an occupied plane
+    cuts[static_cast<std::size_t>(r)] = occupied[static_cast<std::size_t>(c)];
+    previous = c;
+  }
+  return cuts;
+}
+
 int halo_planes(const Stencil& stencil) {
   int reach = 0;
   for (const StencilOffset& o : stencil.offsets) reach = std::max(reach, std::abs(o.offset[2]));
@@ -92,6 +122,10 @@ int MpiSession::size() const { return backend_->size(); }
 std::shared_ptr<LinearSolver> MpiSession::slab_solver(const System& sys, PreconditionerChoice choice) {
   if (!agreed_ && !agree(true)) throw Error("another rank of this MPI run failed before the solve (its error is printed above)");
   return backend_->slab_solver(sys, choice);
+}
+std::shared_ptr<const Collective> MpiSession::collective() {
+  if (!agreed_ && !agree(true)) throw Error("another rank of this MPI run failed before the build (its error is printed above)");
+  return backend_->collective();
 }
 double MpiSession::sum(double value) const { return backend_->sum(value); }
 double MpiSession::max(double value) const { return backend_->max(value); }

@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "nonlocal/collective.hpp"
 #include "nonlocal/solver.hpp"
 
 namespace nlgeo {
@@ -35,6 +36,12 @@ bool launched_by_mpi();
 /// each cut at the first point of a z-plane, the k-th nearest to k n / ranks. A slab is empty
 /// when the grid has fewer z-planes with points than ranks. @throw ParameterError for ranks < 1.
 std::vector<std::size_t> slab_starts(const PointSet& points, int ranks);
+
+/// Where each of `ranks` slabs of z-planes begins, from the points per plane (estimates will
+/// do): ranks + 1 planes, 0 first and the plane count last, each cut at the plane nearest to
+/// k / ranks of the points, every slab holding at least one plane with points.
+/// @throw ParameterError when fewer planes than ranks hold points (the fix: fewer ranks).
+std::vector<int> plane_cuts(const std::vector<double>& points_per_plane, int ranks);
 
 /// How many z-planes a row's horizon reaches on either side: max |o_z| over the stencil.
 int halo_planes(const Stencil& stencil);
@@ -68,6 +75,10 @@ class MpiSession {
   /// Σ and max of one value over the ranks.
   double sum(double value) const;
   double max(double value) const;
+  /// The ranks' collective calls, for a distributed build (build_system). The first collective
+  /// call of the run, as slab_solver: the ranks agree here.
+  /// @throw Error when another rank failed before its own call.
+  std::shared_ptr<const Collective> collective();
 
   ~MpiSession();
   MpiSession(const MpiSession&) = delete;

@@ -17,6 +17,7 @@ class MpiBackend {
   virtual int rank() const = 0;
   virtual int size() const = 0;
   virtual std::shared_ptr<LinearSolver> slab_solver(const System& sys, PreconditionerChoice choice) = 0;
+  virtual std::shared_ptr<const Collective> collective() = 0;
   virtual double sum(double value) const = 0;
   virtual double max(double value) const = 0;
   /// Whether `ok` holds on every rank (collective).

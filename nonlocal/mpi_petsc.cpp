@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <exception>
 #include <memory>
+#include <span>
 #include <utility>
 
 #include "geometry/errors.hpp"
@@ -36,6 +37,52 @@ struct Slab {
   PetscInt free_first = 0, free_last = 0;     // owned free points (global free numbers)
   PetscInt read_free_first = 0, read_free_last = 0;
 };
+
+/// A distributed system's free points numbered as in the whole system: by z-plane (the free
+/// points of every plane counted over the ranks), then in point order within a plane, which the
+/// window holds whole. Fixed points: −1. `plane_free`: the free points before each plane.
+std::vector<PetscInt> global_free_index(const System& sys, MPI_Comm comm, std::vector<PetscInt>& plane_free) {
+  const UniformGrid& grid = sys.points.nodes.grid;
+  const std::int64_t plane = static_cast<std::int64_t>(grid.dims[0]) * grid.dims[1];
+  const std::vector<std::int64_t>& nodes = sys.points.nodes.nodes;
+  std::vector<PetscInt> mine(static_cast<std::size_t>(grid.dims[2]), 0);
+  for (std::size_t a = sys.part.owned_begin; a < sys.part.owned_end; ++a)
+    if (!sys.fixed[a]) ++mine[static_cast<std::size_t>(nodes[a] / plane)];
+  std::vector<PetscInt> all(mine.size(), 0);
+  MPI_Allreduce(mine.data(), all.data(), static_cast<int>(all.size()), MPIU_INT, MPI_SUM, comm);
+  plane_free.assign(all.size() + 1, 0);
+  for (std::size_t k = 0; k < all.size(); ++k) plane_free[k + 1] = plane_free[k] + all[k];
+  std::vector<PetscInt> index(sys.size(), -1);
+  std::int64_t current = -1;
+  PetscInt next = 0;
+  for (std::size_t a = 0; a < sys.size(); ++a) {
+    if (nodes[a] / plane != current) {
+      current = nodes[a] / plane;
+      next = plane_free[static_cast<std::size_t>(current)];
+    }
+    if (!sys.fixed[a]) index[a] = next++;
+  }
+  return index;
+}
+
+/// The slab of a distributed system: its owned points, and every point of its window read.
+Slab distributed_slab(const System& sys, const std::vector<PetscInt>& plane_free, int rank) {
+  const PointPart& part = sys.part;
+  const auto r = static_cast<std::size_t>(rank);
+  const int planes = sys.points.nodes.grid.dims[2];
+  const auto w0 = static_cast<std::size_t>(std::max(0, part.plane_cuts[r] - part.halo));
+  const auto w1 = static_cast<std::size_t>(std::min(planes, part.plane_cuts[r + 1] + part.halo));
+  Slab s;
+  s.first = part.owned_begin;
+  s.last = part.owned_end;
+  s.read_first = 0;
+  s.read_last = sys.size();
+  s.free_first = plane_free[static_cast<std::size_t>(part.plane_cuts[r])];
+  s.free_last = plane_free[static_cast<std::size_t>(part.plane_cuts[r + 1])];
+  s.read_free_first = plane_free[w0];
+  s.read_free_last = plane_free[w1];
+  return s;
+}
 
 Slab slab_of(const System& sys, const std::vector<PetscInt>& index, int rank, int size) {
   const std::vector<std::size_t> starts = slab_starts(sys.points, size);
@@ -71,8 +118,19 @@ class SlabSolver final : public LinearSolver {
     int rank = 0, size = 1;
     MPI_Comm_rank(comm, &rank);
     MPI_Comm_size(comm, &size);
-    index_ = detail::free_index(sys, free_count_);
-    slab_ = slab_of(sys, index_, rank, size);
+    if (sys.part.distributed()) {
+      if (choice == PreconditionerChoice::amg)
+        throw ParameterError(
+            "preconditioner = \"amg\" (BoomerAMG on the whole matrix M) needs the replicated build; use multigrid "
+            "(BoomerAMG on the surrogate) or jacobi with a distributed build");
+      std::vector<PetscInt> plane_free;
+      index_ = global_free_index(sys, comm, plane_free);
+      free_count_ = plane_free.back();
+      slab_ = distributed_slab(sys, plane_free, rank);
+    } else {
+      index_ = detail::free_index(sys, free_count_);
+      slab_ = slab_of(sys, index_, rank, size);
+    }
     const PetscInt owned = slab_.free_last - slab_.free_first, read = slab_.read_free_last - slab_.read_free_first;
     check(VecCreateMPI(comm, owned, free_count_, &x_), "VecCreateMPI");
     check(VecDuplicate(x_, &b_), "VecDuplicate");
@@ -81,7 +139,7 @@ class SlabSolver final : public LinearSolver {
     check(ISCreateStride(PETSC_COMM_SELF, read, slab_.read_free_first, 1, &from), "ISCreateStride");
     check(VecScatterCreate(x_, from, read_, nullptr, &halo_), "VecScatterCreate (halo)");
     ISDestroy(&from);
-    check(VecScatterCreateToAll(x_, &gather_, &all_), "VecScatterCreateToAll");
+    if (!sys.part.distributed()) check(VecScatterCreateToAll(x_, &gather_, &all_), "VecScatterCreateToAll");
     check(MatCreateShell(comm, owned, owned, free_count_, free_count_, this, &shell_), "MatCreateShell");
     check(MatShellSetOperation(shell_, MATOP_MULT, reinterpret_cast<void (*)()>(&SlabSolver::mult)), "MatShellSetOperation");
     check(MatShellSetOperation(shell_, MATOP_GET_DIAGONAL, reinterpret_cast<void (*)()>(&SlabSolver::diagonal)), "MatShellSetOperation");
@@ -170,8 +228,18 @@ class SlabSolver final : public LinearSolver {
     check(VecRestoreArray(v, &out), "VecRestoreArray");
   }
 
-  /// Every rank receives the whole solution, fixed entries 0.
+  /// Every rank receives the whole solution (a distributed system: its window's), fixed entries 0.
   void gather(Vector& x) const {
+    if (sys_.part.distributed()) {
+      check(VecScatterBegin(halo_, x_, read_, INSERT_VALUES, SCATTER_FORWARD), "VecScatterBegin");
+      check(VecScatterEnd(halo_, x_, read_, INSERT_VALUES, SCATTER_FORWARD), "VecScatterEnd");
+      const PetscScalar* r = nullptr;
+      check(VecGetArrayRead(read_, &r), "VecGetArrayRead");
+      x.resize(sys_.size());
+      for_each(sys_.size(), [&](std::size_t a) { x[a] = index_[a] >= 0 ? r[index_[a] - slab_.read_free_first] : 0.0; });
+      check(VecRestoreArrayRead(read_, &r), "VecRestoreArrayRead");
+      return;
+    }
     check(VecScatterBegin(gather_, x_, all_, INSERT_VALUES, SCATTER_FORWARD), "VecScatterBegin");
     check(VecScatterEnd(gather_, x_, all_, INSERT_VALUES, SCATTER_FORWARD), "VecScatterEnd");
     const PetscScalar* all = nullptr;
@@ -183,7 +251,10 @@ class SlabSolver final : public LinearSolver {
 
   /// The KSP for (σ, τ, D), reused while they stay the same; returns the set-up's seconds.
   double set_up(const LinearSystem& m) {
-    if (ksp_ != nullptr && m.sigma == sigma_ && m.tau == tau_ && *m.diag == diag_ && m.project == project_) return 0.0;
+    // The same decision on every rank: D may change on some ranks' rows only.
+    int same = ksp_ != nullptr && m.sigma == sigma_ && m.tau == tau_ && *m.diag == diag_ && m.project == project_ ? 1 : 0, all_same = 0;
+    MPI_Allreduce(&same, &all_same, 1, MPI_INT, MPI_MIN, comm_);
+    if (all_same == 1) return 0.0;
     const auto start = std::chrono::steady_clock::now();
     sigma_ = m.sigma;
     tau_ = m.tau;
@@ -241,7 +312,10 @@ class SlabSolver final : public LinearSolver {
   /// A pure Neumann surrogate (σ = 0, no Robin diagonal, no fixed values) is singular: a shift
   /// of 10⁻¹⁰ of its largest diagonal keeps BoomerAMG's coarsest elimination regular.
   void shift_if_singular() {
-    if (sigma_ > 0.0 || sys_.fixed_count > 0 || std::any_of(diag_.begin(), diag_.end(), [](double d) { return d > 0.0; })) return;
+    int regular = sigma_ > 0.0 || sys_.fixed_count > 0 || std::any_of(diag_.begin(), diag_.end(), [](double d) { return d > 0.0; }) ? 1 : 0;
+    int any_regular = 0;  // D is a distributed system's rows: every rank decides alike
+    MPI_Allreduce(&regular, &any_regular, 1, MPI_INT, MPI_MAX, comm_);
+    if (any_regular == 1) return;
     Vec d = nullptr;
     check(MatCreateVecs(pmat_, &d, nullptr), "MatCreateVecs");
     check(MatGetDiagonal(pmat_, d), "MatGetDiagonal");
@@ -327,6 +401,113 @@ class SlabSolver final : public LinearSolver {
   std::exception_ptr interrupted_;
 };
 
+/// The ranks' collective calls (nonlocal/collective.hpp). Small sums are gathered and added in
+/// rank order, so every rank gets the same bits whatever MPI's reduction tree; longer spans (the
+/// per-plane counts, integers) go through MPI_Allreduce, exact for integers. The halo exchange
+/// is a PETSc scatter of the global point vector into each window, made once per partition.
+class PetscCollective final : public Collective {
+ public:
+  explicit PetscCollective(MPI_Comm comm) : comm_(comm) {
+    MPI_Comm_rank(comm, &rank_);
+    MPI_Comm_size(comm, &size_);
+  }
+  ~PetscCollective() override { release(); }
+  PetscCollective(const PetscCollective&) = delete;
+  PetscCollective& operator=(const PetscCollective&) = delete;
+
+  int rank() const override { return rank_; }
+  int size() const override { return size_; }
+  void sum(std::span<double> values) const override { reduce(values, MPI_SUM); }
+  void max(std::span<double> values) const override { reduce(values, MPI_MAX); }
+
+  void exchange(const PointPart& part, std::span<double> values) const override {
+    const Pattern& p = pattern(part, values.size());
+    PetscScalar* g = nullptr;
+    check(VecGetArray(p.global, &g), "VecGetArray");
+    std::copy(values.begin() + static_cast<std::ptrdiff_t>(part.owned_begin), values.begin() + static_cast<std::ptrdiff_t>(part.owned_end),
+              g);
+    check(VecRestoreArray(p.global, &g), "VecRestoreArray");
+    check(VecScatterBegin(p.scatter, p.global, p.window, INSERT_VALUES, SCATTER_FORWARD), "VecScatterBegin");
+    check(VecScatterEnd(p.scatter, p.global, p.window, INSERT_VALUES, SCATTER_FORWARD), "VecScatterEnd");
+    const PetscScalar* w = nullptr;
+    check(VecGetArrayRead(p.window, &w), "VecGetArrayRead");
+    std::copy(w, w + values.size(), values.begin());
+    check(VecRestoreArrayRead(p.window, &w), "VecRestoreArrayRead");
+  }
+
+  std::string broadcast(const std::string& text) const override {
+    long long length = static_cast<long long>(text.size());
+    MPI_Bcast(&length, 1, MPI_LONG_LONG, 0, comm_);
+    std::string out = rank_ == 0 ? text : std::string(static_cast<std::size_t>(length), '\0');
+    MPI_Bcast(out.data(), static_cast<int>(length), MPI_CHAR, 0, comm_);
+    return out;
+  }
+  void barrier() const override { MPI_Barrier(comm_); }
+
+  /// The PETSc objects go before PetscFinalize (a System may still hold this collective).
+  void release() {
+    PetscBool finalized = PETSC_TRUE;
+    PetscFinalized(&finalized);
+    for (Pattern& p : patterns_)
+      if (!finalized) {
+        VecScatterDestroy(&p.scatter);
+        VecDestroy(&p.window);
+        VecDestroy(&p.global);
+      }
+    patterns_.clear();
+  }
+
+ private:
+  struct Pattern {
+    std::int64_t first = 0, count = 0;
+    std::size_t size = 0, owned_begin = 0, owned_end = 0;
+    Vec global = nullptr, window = nullptr;
+    VecScatter scatter = nullptr;
+  };
+
+  void reduce(std::span<double> values, MPI_Op op) const {
+    constexpr std::size_t kGathered = 16;
+    if (values.size() > kGathered) {
+      MPI_Allreduce(MPI_IN_PLACE, values.data(), static_cast<int>(values.size()), MPI_DOUBLE, op, comm_);
+      return;
+    }
+    std::vector<double> all(values.size() * static_cast<std::size_t>(size_));
+    MPI_Allgather(values.data(), static_cast<int>(values.size()), MPI_DOUBLE, all.data(), static_cast<int>(values.size()), MPI_DOUBLE,
+                  comm_);
+    for (std::size_t k = 0; k < values.size(); ++k) {
+      double acc = all[k];
+      for (std::size_t r = 1; r < static_cast<std::size_t>(size_); ++r) {
+        const double v = all[r * values.size() + k];
+        acc = op == MPI_SUM ? acc + v : std::max(acc, v);
+      }
+      values[k] = acc;
+    }
+  }
+
+  const Pattern& pattern(const PointPart& part, std::size_t size) const {
+    for (const Pattern& p : patterns_)
+      if (p.first == part.global_first && p.count == part.global_count && p.size == size && p.owned_begin == part.owned_begin &&
+          p.owned_end == part.owned_end)
+        return p;
+    Pattern p{part.global_first, part.global_count, size, part.owned_begin, part.owned_end};
+    check(
+        VecCreateMPI(comm_, static_cast<PetscInt>(part.owned_end - part.owned_begin), static_cast<PetscInt>(part.global_count), &p.global),
+        "VecCreateMPI");
+    check(VecCreateSeq(PETSC_COMM_SELF, static_cast<PetscInt>(size), &p.window), "VecCreateSeq");
+    IS from = nullptr;
+    check(ISCreateStride(PETSC_COMM_SELF, static_cast<PetscInt>(size), static_cast<PetscInt>(part.global_first), 1, &from),
+          "ISCreateStride");
+    check(VecScatterCreate(p.global, from, p.window, nullptr, &p.scatter), "VecScatterCreate (point halo)");
+    ISDestroy(&from);
+    patterns_.push_back(p);
+    return patterns_.back();
+  }
+
+  MPI_Comm comm_;
+  int rank_ = 0, size_ = 1;
+  mutable std::vector<Pattern> patterns_;
+};
+
 class PetscMpi final : public detail::MpiBackend {
  public:
   explicit PetscMpi(const std::vector<std::string>& options) {
@@ -338,6 +519,10 @@ class PetscMpi final : public detail::MpiBackend {
   int size() const override { return size_; }
   std::shared_ptr<LinearSolver> slab_solver(const System& sys, PreconditionerChoice choice) override {
     return std::make_shared<SlabSolver>(sys, choice, PETSC_COMM_WORLD);
+  }
+  std::shared_ptr<const Collective> collective() override {
+    if (!collective_) collective_ = std::make_shared<PetscCollective>(PETSC_COMM_WORLD);
+    return collective_;
   }
   double sum(double value) const override {
     double out = 0.0;
@@ -358,6 +543,7 @@ class PetscMpi final : public detail::MpiBackend {
     PetscBool done = PETSC_FALSE;
     PetscFinalized(&done);
     if (done) return;
+    if (collective_) collective_->release();
     if (exit_code != 0 && size_ > 1) {
       std::fflush(nullptr);
       MPI_Abort(PETSC_COMM_WORLD, exit_code);
@@ -367,6 +553,7 @@ class PetscMpi final : public detail::MpiBackend {
 
  private:
   int rank_ = 0, size_ = 1;
+  std::shared_ptr<PetscCollective> collective_;
 };
 
 }  // namespace

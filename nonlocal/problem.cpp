@@ -102,8 +102,8 @@ BandReach band_reach(const ProblemSpec& spec) {
   return reach;
 }
 
-System build_system(const Domain& domain, const ProblemSpec& spec, const ProgressFn& progress) {
-  SystemBuilder builder(domain, spec, progress);
+System build_system(const Domain& domain, const ProblemSpec& spec, const ProgressFn& progress, std::shared_ptr<const Collective> ranks) {
+  SystemBuilder builder(domain, spec, progress, std::move(ranks));
   builder.select_points();
   builder.build_operator();
   builder.locate_points();

@@ -21,6 +21,7 @@
 #include "geometry/progress.hpp"
 #include "geometry/surface_query.hpp"
 #include "geometry/triangle_mesh.hpp"
+#include "nonlocal/collective.hpp"
 #include "nonlocal/kernels.hpp"
 #include "nonlocal/stencil_operator.hpp"
 
@@ -256,8 +257,17 @@ struct System {
 
   /// Wall time of each stage of build_system, in order.
   std::vector<std::pair<std::string, double>> stage_seconds;
+  /// The points this process owns (all of them but in a distributed MPI build). The counts and
+  /// sums above (fixed_count, layer_sum, max_depth, ...) are the whole system's on every rank.
+  PointPart part;
 
   std::size_t size() const { return points.size(); }
+  /// The rows this process solves and sums over: [first, second).
+  std::pair<std::size_t, std::size_t> owned() const {
+    return part.distributed() ? std::pair{part.owned_begin, part.owned_end} : std::pair{std::size_t{0}, size()};
+  }
+  /// The number of points of the whole system (all ranks').
+  std::int64_t global_size() const { return part.distributed() ? part.global_count : static_cast<std::int64_t>(size()); }
   /// The boundary condition of region r.
   const BoundaryCondition& condition(int r) const;
 };
@@ -275,7 +285,8 @@ UniformGrid covering_grid(const BoundingBox& bounds, int dimension, double h, do
 /// @param progress reports the long loops ("sampling the geometry", "tangential correction",
 ///        "boundary layer") with their fractions, from worker threads; an exception thrown from it
 ///        cancels the build and propagates (geometry/progress.hpp).
-System build_system(const Domain& domain, const ProblemSpec& spec, const ProgressFn& progress = {});
+System build_system(const Domain& domain, const ProblemSpec& spec, const ProgressFn& progress = {},
+                    std::shared_ptr<const Collective> ranks = nullptr);
 
 /// How far from Γ a problem reads the signed distance exactly, and what sets it: the band a
 /// distance backend must cover (callers add their own margin of grid cells).

@@ -9,6 +9,7 @@
 #include "nonlocal/amg_preconditioner.hpp"
 #include "nonlocal/krylov.hpp"
 #include "nonlocal/multigrid.hpp"
+#include "nonlocal/owned_sums.hpp"
 #include "nonlocal/parallel.hpp"
 #include "nonlocal/system_matrix.hpp"
 
@@ -52,6 +53,11 @@ using detail::report_iteration;
 using Vector = std::vector<double>;
 using detail::for_each;
 using detail::max_of;
+using detail::owned_max;
+using detail::owned_sum;
+using detail::owns;
+using detail::reduce_maxima;
+using detail::reduce_sums;
 using detail::sum;
 
 struct Flux {
@@ -178,7 +184,7 @@ Vector fixed_values(const System& sys, double t) {
 double apply_neumann_correction(const System& sys, Vector& b) {
   if (!sys.pure_neumann) return 0.0;
   const auto& v = sys.points.volume;
-  const double total = sum(sys.size(), [&](std::size_t a) { return v[a] * b[a]; });
+  const double total = owned_sum(sys, [&](std::size_t a) { return v[a] * b[a]; });
   if (!sys.spec.neumann_correction) return 0.0;
   if (!(sys.layer_sum > 0.0))
     throw ParameterError(
@@ -253,6 +259,8 @@ CgResult conjugate_gradients(const System& sys, double sigma, double tau, const 
     static_cast<LinearSolveResult&>(out) = options.linear_solver->solve(sys, {sigma, tau, &diag, project}, b, x, options);
     return out;
   }
+  if (sys.part.distributed())
+    throw ParameterError("a distributed system is solved through its ranks' linear solver (MpiSession::slab_solver), not the built-in CG");
   const std::size_t n = sys.size();
   const auto& v = sys.points.volume;
   std::unique_ptr<Preconditioner> own;
@@ -324,13 +332,13 @@ CgResult conjugate_gradients(const System& sys, double sigma, double tau, const 
 }
 
 double inside_volume(const System& sys) {
-  return sum(sys.size(), [&](std::size_t a) { return sys.inside[a] ? sys.points.volume[a] : 0.0; });
+  return owned_sum(sys, [&](std::size_t a) { return sys.inside[a] ? sys.points.volume[a] : 0.0; });
 }
 
 void fix_constant(const System& sys, Vector& u, const SolverOptions& options) {
   const auto& v = sys.points.volume;
   const double vol = inside_volume(sys);
-  const double mass = sum(sys.size(), [&](std::size_t a) { return sys.inside[a] ? v[a] * u[a] : 0.0; });
+  const double mass = owned_sum(sys, [&](std::size_t a) { return sys.inside[a] ? v[a] * u[a] : 0.0; });
   const double target = options.nullspace == NullspaceChoice::mean ? options.nullspace_value * vol : options.nullspace_value;
   const double shift = (target - mass) / vol;
   for_each(sys.size(), [&](std::size_t a) { u[a] += shift; });
@@ -387,8 +395,8 @@ Solution solve_steady(const System& sys, const SolverOptions& options, double t)
     for_each(n, [&](std::size_t a) { b[a] = sys.fixed[a] ? 0.0 : lin.q[a] + f[a]; });
     if (sys.pure_neumann) {
       const auto& v = sys.points.volume;
-      const double total = sum(n, [&](std::size_t a) { return v[a] * b[a]; });
-      const double scale = sum(n, [&](std::size_t a) { return v[a] * std::abs(b[a]); });
+      const double total = owned_sum(sys, [&](std::size_t a) { return v[a] * b[a]; });
+      const double scale = owned_sum(sys, [&](std::size_t a) { return v[a] * std::abs(b[a]); });
       if (!sys.spec.neumann_correction && std::abs(total) > 1e-10 * scale)
         throw ParameterError("the pure Neumann problem is singular and its discrete data are incompatible: the sources and fluxes sum to " +
                              format_number(total) + " (of " + format_number(scale) +
@@ -415,8 +423,8 @@ Solution solve_steady(const System& sys, const SolverOptions& options, double t)
       sol.report.converged = true;
       break;
     }
-    const double change = max_of(n, [&](std::size_t a) { return std::abs(x[a] - previous[a]); });
-    const double scale = max_of(n, [&](std::size_t a) { return std::abs(x[a]); });
+    const double change = owned_max(sys, [&](std::size_t a) { return std::abs(x[a] - previous[a]); });
+    const double scale = owned_max(sys, [&](std::size_t a) { return std::abs(x[a]); });
     if (change <= options.outer_tolerance * (1.0 + scale)) {
       sol.report.converged = true;
       break;
@@ -486,6 +494,10 @@ TransientReport solve_transient(const System& sys, Vector& u, const TransientOpt
   const std::size_t n = sys.size();
   if (u.size() != n) throw ParameterError("initial state has " + std::to_string(u.size()) + " values for " + std::to_string(n) + " points");
   if (!(options.t_end > options.t_start)) throw ParameterError("t_end must be after t_start");
+  if (sys.part.distributed())
+    throw ParameterError(
+        "time stepping runs on a replicated system (the whole System on every rank); a distributed build steps "
+        "steady solves only (docs/design.md section 10)");
   TransientReport rep;
   const auto& v = sys.points.volume;
   const ExplicitDtLimits limits = options.limits ? *options.limits : explicit_dt_limits(sys, u, options.t_start);
@@ -616,11 +628,13 @@ namespace {
 /// Σ_{i free} V_i (L(χu) − u L(χ))_i for the collar χ of each region with fixed points.
 std::vector<double> collar_fluxes(const System& sys, const Vector& u, std::size_t regions) {
   const std::size_t n = sys.size();
-  std::vector<double> flux(regions, 0.0);
-  if (sys.fixed_count == 0) return flux;
+  if (sys.fixed_count == 0) return std::vector<double>(regions, 0.0);
+  double count = static_cast<double>(regions);  // the same on every rank
   for (std::size_t a = 0; a < n; ++a)
-    if (sys.fixed[a] && static_cast<std::size_t>(std::max(0, sys.region[a])) >= flux.size())
-      flux.resize(static_cast<std::size_t>(sys.region[a]) + 1, 0.0);
+    if (sys.fixed[a]) count = std::max(count, std::max(0, sys.region[a]) + 1.0);
+  reduce_maxima(sys, std::span<double>(&count, 1));
+  std::vector<double> flux(static_cast<std::size_t>(count), 0.0);
+  const auto [first, last] = sys.owned();
   Vector chi_u(n), chi(n), l_chi_u, l_chi;
   for (std::size_t r = 0; r < flux.size(); ++r) {
     bool any = false;
@@ -633,9 +647,10 @@ std::vector<double> collar_fluxes(const System& sys, const Vector& u, std::size_
     if (!any) continue;
     sys.op->apply(chi_u, l_chi_u);
     sys.op->apply(chi, l_chi);
-    for (std::size_t a = 0; a < n; ++a)
+    for (std::size_t a = first; a < last; ++a)
       if (!sys.fixed[a]) flux[r] += sys.points.volume[a] * (l_chi_u[a] - u[a] * l_chi[a]);
   }
+  reduce_sums(sys, flux);
   return flux;
 }
 
@@ -645,23 +660,27 @@ Diagnostics diagnose(const System& sys, const Vector& u, double t, double neuman
   const std::size_t n = sys.size();
   const auto& v = sys.points.volume;
   Diagnostics dg;
-  dg.mass = sum(n, [&](std::size_t a) { return sys.inside[a] ? v[a] * u[a] : 0.0; });
+  dg.mass = owned_sum(sys, [&](std::size_t a) { return sys.inside[a] ? v[a] * u[a] : 0.0; });
   const Linearisation lin = linearise(sys, u, t);
-  int regions = 1;
-  for (std::size_t a = 0; a < n; ++a) regions = std::max(regions, sys.region[a] + 1);
+  double regions = 1.0;  // the same count on every rank
+  for (std::size_t a = 0; a < n; ++a) regions = std::max(regions, sys.region[a] + 1.0);
+  for (const FaceTerm& term : sys.face_terms) regions = std::max(regions, term.region + 1.0);
+  reduce_maxima(sys, std::span<double>(&regions, 1));
   dg.region_flux.assign(static_cast<std::size_t>(regions), 0.0);
-  for (std::size_t a = 0; a < n; ++a) {
+  const auto [first, last] = sys.owned();
+  for (std::size_t a = first; a < last; ++a) {
     if (lin.q[a] == 0.0 && lin.diag[a] == 0.0) continue;
     dg.region_flux[static_cast<std::size_t>(std::max(0, sys.region[a]))] += v[a] * (lin.q[a] - lin.diag[a] * u[a]);
   }
   for (const FaceTerm& term : sys.face_terms) {  // a face term's flux belongs to its own face's region
+    if (!owns(sys, term.point)) continue;
     const double flux = v[term.point] * term.layer * flux_at(sys, term, u[term.point], t).g;
-    if (term.region + 1 > static_cast<int>(dg.region_flux.size())) dg.region_flux.resize(static_cast<std::size_t>(term.region + 1), 0.0);
     dg.region_flux[static_cast<std::size_t>(std::max(0, term.region))] += flux;
     dg.region_flux[static_cast<std::size_t>(std::max(0, sys.region[term.point]))] -= flux;
   }
+  reduce_sums(sys, dg.region_flux);
   const Vector f = volume_source(sys, t);
-  dg.source_total = sum(n, [&](std::size_t a) { return v[a] * f[a]; });
+  dg.source_total = owned_sum(sys, [&](std::size_t a) { return v[a] * f[a]; });
   dg.layer_sum = sys.layer_sum;
   dg.correction_total = -neumann_c * sys.layer_sum;
   dg.collar_flux = collar_fluxes(sys, u, dg.region_flux.size());
@@ -684,29 +703,35 @@ ErrorNorms error_norms(const System& sys, const Vector& u, const std::function<d
     e[a] = u[a] - star[a] - shift;
   });
   ErrorNorms out;
-  out.exact_l2 = std::sqrt(sum(n, [&](std::size_t a) { return use[a] ? v[a] * star[a] * star[a] : 0.0; }));
+  out.exact_l2 = std::sqrt(owned_sum(sys, [&](std::size_t a) { return use[a] ? v[a] * star[a] * star[a] : 0.0; }));
   out.shift = shift;
-  out.l1 = sum(n, [&](std::size_t a) { return use[a] ? v[a] * std::abs(e[a]) : 0.0; });
-  out.l2 = std::sqrt(sum(n, [&](std::size_t a) { return use[a] ? v[a] * e[a] * e[a] : 0.0; }));
-  out.linf = max_of(n, [&](std::size_t a) { return use[a] ? std::abs(e[a]) : 0.0; });
-  for (std::size_t a = 0; a < n; ++a) out.points += use[a];
+  out.l1 = owned_sum(sys, [&](std::size_t a) { return use[a] ? v[a] * std::abs(e[a]) : 0.0; });
+  out.l2 = std::sqrt(owned_sum(sys, [&](std::size_t a) { return use[a] ? v[a] * e[a] * e[a] : 0.0; }));
+  out.linf = owned_max(sys, [&](std::size_t a) { return use[a] ? std::abs(e[a]) : 0.0; });
+  out.points = static_cast<std::size_t>(owned_sum(sys, [&](std::size_t a) { return use[a] ? 1.0 : 0.0; }));
   out.l2_relative = out.exact_l2 > 0.0 ? out.l2 / out.exact_l2 : 0.0;
   return out;
 }
 
 ErrorByLocation error_by_location(const System& sys, const Vector& u, const std::function<double(const Vec3&)>& exact, double shift) {
-  std::array<double, 4> squared{}, volume{};
+  // squared error, volume and points per location, then the total squared error
+  std::array<double, 13> sums{};
   ErrorByLocation out;
-  double total = 0.0;
-  for (std::size_t a = 0; a < sys.size(); ++a) {  // serial: a fixed order of the sums
+  const auto [first, last] = sys.owned();
+  for (std::size_t a = first; a < last; ++a) {  // serial: a fixed order of the sums
     if (!sys.inside[a]) continue;
     const std::size_t c = sys.location.empty() ? 0 : std::min<std::size_t>(sys.location[a], 3);
     const double e = u[a] - exact(sys.points.nodes.position(a)) - shift;
-    squared[c] += sys.points.volume[a] * e * e;
-    volume[c] += sys.points.volume[a];
-    total += sys.points.volume[a] * e * e;
-    ++out.points[c];
+    sums[c] += sys.points.volume[a] * e * e;
+    sums[4 + c] += sys.points.volume[a];
+    sums[8 + c] += 1.0;
+    sums[12] += sys.points.volume[a] * e * e;
   }
+  reduce_sums(sys, sums);
+  const double* squared = sums.data();
+  const double* volume = sums.data() + 4;
+  const double total = sums[12];
+  for (std::size_t c = 0; c < 4; ++c) out.points[c] = static_cast<std::size_t>(sums[8 + c]);
   for (std::size_t c = 0; c < 4; ++c) {
     if (out.points[c] == 0) continue;
     out.rms[c] = std::sqrt(squared[c] / volume[c]);
@@ -721,12 +746,11 @@ const char* location_name(int location) {
 }
 
 double mean_difference(const System& sys, const Vector& u, const std::function<double(const Vec3&)>& exact, double min_depth) {
-  const std::size_t n = sys.size();
   const auto& v = sys.points.volume;
   auto use = [&](std::size_t a) { return sys.inside[a] && -sys.s[a] >= min_depth; };
-  const double vol = sum(n, [&](std::size_t a) { return use(a) ? v[a] : 0.0; });
+  const double vol = owned_sum(sys, [&](std::size_t a) { return use(a) ? v[a] : 0.0; });
   if (!(vol > 0.0)) throw ParameterError("no point of the domain is deeper than " + format_number(min_depth));
-  return sum(n, [&](std::size_t a) { return use(a) ? v[a] * (u[a] - exact(sys.points.nodes.position(a))) : 0.0; }) / vol;
+  return owned_sum(sys, [&](std::size_t a) { return use(a) ? v[a] * (u[a] - exact(sys.points.nodes.position(a))) : 0.0; }) / vol;
 }
 
 std::vector<double> boundary_values(const System& sys, const Vector& u, double t) {

@@ -13,6 +13,8 @@
 #include <utility>
 
 #include "geometry/errors.hpp"
+#include "nonlocal/distributed.hpp"
+#include "nonlocal/owned_sums.hpp"
 #include "nonlocal/parallel.hpp"
 
 namespace nlgeo {
@@ -89,14 +91,19 @@ void check_spec(const Domain& domain, const ProblemSpec& spec) {
 
 }  // namespace
 
-SystemBuilder::SystemBuilder(const Domain& the_domain, const ProblemSpec& the_spec, ProgressFn the_progress)
+SystemBuilder::SystemBuilder(const Domain& the_domain, const ProblemSpec& the_spec, ProgressFn the_progress,
+                             std::shared_ptr<const Collective> the_ranks)
     : domain(the_domain),
       spec(the_spec),
       progress(std::move(the_progress)),
+      ranks(std::move(the_ranks)),
       d(the_domain.dimension),
       h(the_spec.spacing),
       delta(the_spec.horizon) {
   check_spec(domain, spec);
+  if (ranks && d != 3)
+    throw ParameterError("a distributed build splits the grid into slabs of z-planes: it needs a 3D domain, not " + std::to_string(d) +
+                         "D");
 }
 
 void SystemBuilder::advance(Step step, const char* name) {
@@ -192,12 +199,11 @@ void SystemBuilder::sample_points() {
   // The consistent layer reads s at the nodes just outside the points (within δ of one): those
   // are kept too, sparse, so nothing is stored per node of the box.
   const double outside_reach = std::max({keep_below, collar, 0.5 * h * d}) + delta + 2.0 * h;
-  std::vector<SampledLines> blocks = sample_lines(kept, outside_reach);
+  const std::pair<int, int> window = ranks ? plan_slab(kept) : std::pair{0, grid.dims[2]};
+  std::vector<SampledLines> blocks = sample_lines(kept, outside_reach, window);
   join_samples(blocks);
+  number_points(window);
   const std::size_t n = sys.points.nodes.size();
-  if (n == 0)
-    throw ParameterError("no grid node (spacing h = " + format_number(h) +
-                         ") lies inside the domain: h is larger than the part; use a smaller h");
   detail::for_each(n, [&](std::size_t a) {
     const int region = sys.region[a];
     const double s_a = sys.s[a];
@@ -211,19 +217,91 @@ void SystemBuilder::sample_points() {
       sys.fixed[a] = 1;
   });
   sys.max_depth = std::max(0.0, detail::max_of(n, [&](std::size_t a) { return -sys.s[a]; }));
-  sys.fixed_count = static_cast<std::size_t>(std::count(sys.fixed.begin(), sys.fixed.end(), 1));
+  if (ranks) ranks->max(std::span<double>(&sys.max_depth, 1));
+  const auto [first, last] = sys.owned();
+  sys.fixed_count = static_cast<std::size_t>(owned_total(static_cast<double>(
+      std::count(sys.fixed.begin() + static_cast<std::ptrdiff_t>(first), sys.fixed.begin() + static_cast<std::ptrdiff_t>(last), 1))));
+}
+
+// The slabs balance the points per z-plane, estimated before any point exists from a sample of
+// every fourth node along x and y: each rank samples its share of the planes (1/16 of their
+// nodes), and the counts are summed over the ranks. The rank then samples its slab and the halo
+// planes its rows read: the horizon, and the averaging support μ of vc-nonlocal.
+std::pair<int, int> SystemBuilder::plan_slab(const std::function<bool(const SurfacePoint&)>& kept) {
+  const UniformGrid& grid = sys.points.nodes.grid;
+  const int planes = grid.dims[2], size = ranks->size(), rank = ranks->rank();
+  constexpr int kStride = 4;
+  std::vector<double> per_plane(static_cast<std::size_t>(planes), 0.0);
+  tbb::parallel_for(rank * planes / size, (rank + 1) * planes / size, [&](int k) {
+    double count = 0.0;
+    for (int j = kStride / 2; j < grid.dims[1]; j += kStride)
+      for (int i = kStride / 2; i < grid.dims[0]; i += kStride) count += kept(domain.field->query(grid.position({i, j, k}))) ? 1.0 : 0.0;
+    per_plane[static_cast<std::size_t>(k)] = count;
+  });
+  ranks->sum(per_plane);
+  sys.part.ranks = ranks;
+  sys.part.plane_cuts = plane_cuts(per_plane, size);
+  const double mu = spec.formulation == Formulation::vc_nonlocal ? (spec.mu > 0.0 ? spec.mu : delta) : 0.0;
+  sys.part.halo = std::max(1, static_cast<int>(std::floor(std::max(delta, mu) / h + 1e-9)));
+  const auto r = static_cast<std::size_t>(rank);
+  return {std::max(0, sys.part.plane_cuts[r] - sys.part.halo), std::min(planes, sys.part.plane_cuts[r + 1] + sys.part.halo)};
+}
+
+// Points are sorted by node, z slowest: a rank's window of whole planes is one range of the
+// global point order, and its slab one range of the window.
+void SystemBuilder::number_points(std::pair<int, int> window) {
+  const std::vector<std::int64_t>& nodes = sys.points.nodes.nodes;
+  if (!ranks) {
+    if (nodes.empty())
+      throw ParameterError("no grid node (spacing h = " + format_number(h) +
+                           ") lies inside the domain: h is larger than the part; use a smaller h");
+    return;
+  }
+  const UniformGrid& grid = sys.points.nodes.grid;
+  const std::int64_t plane = static_cast<std::int64_t>(grid.dims[0]) * grid.dims[1];
+  const auto r = static_cast<std::size_t>(ranks->rank());
+  const int k0 = sys.part.plane_cuts[r], k1 = sys.part.plane_cuts[r + 1];
+  auto first_in = [&](int k) { return static_cast<std::size_t>(std::lower_bound(nodes.begin(), nodes.end(), k * plane) - nodes.begin()); };
+  std::vector<double> per_plane(static_cast<std::size_t>(grid.dims[2]), 0.0);
+  for (int k = k0; k < k1; ++k) per_plane[static_cast<std::size_t>(k)] = static_cast<double>(first_in(k + 1) - first_in(k));
+  ranks->sum(per_plane);
+  double before = 0.0, total = 0.0;
+  for (int k = 0; k < grid.dims[2]; ++k) {
+    if (k < window.first) before += per_plane[static_cast<std::size_t>(k)];
+    total += per_plane[static_cast<std::size_t>(k)];
+  }
+  if (total == 0.0)
+    throw ParameterError("no grid node (spacing h = " + format_number(h) +
+                         ") lies inside the domain: h is larger than the part; use a smaller h");
+  sys.part.owned_begin = first_in(k0);
+  sys.part.owned_end = first_in(k1);
+  sys.part.global_first = static_cast<std::int64_t>(before);
+  sys.part.global_count = static_cast<std::int64_t>(total);
+}
+
+double SystemBuilder::owned_total(double value) const {
+  if (ranks) ranks->sum(std::span<double>(&value, 1));
+  return value;
+}
+
+bool SystemBuilder::any_rank(bool value) const {
+  double v = value ? 1.0 : 0.0;
+  if (ranks) ranks->max(std::span<double>(&v, 1));
+  return v > 0.0;
 }
 
 // Every node of the box queried once, in blocks of grid lines in parallel: each block keeps its
 // points' samples and the s of its nodes within `outside_reach` of Ω that are not points.
 std::vector<SystemBuilder::SampledLines> SystemBuilder::sample_lines(const std::function<bool(const SurfacePoint&)>& kept,
-                                                                     double outside_reach) const {
+                                                                     double outside_reach, std::pair<int, int> planes) const {
   const UniformGrid& grid = sys.points.nodes.grid;
-  const std::int64_t nodes = grid.node_count(), per_block = 64 * static_cast<std::int64_t>(grid.dims[0]);
+  const std::int64_t plane = static_cast<std::int64_t>(grid.dims[0]) * grid.dims[1];
+  const std::int64_t first = planes.first * plane, last = planes.second * plane, nodes = last - first;
+  const std::int64_t per_block = 64 * static_cast<std::int64_t>(grid.dims[0]);
   std::vector<SampledLines> blocks(static_cast<std::size_t>((nodes + per_block - 1) / per_block));
   std::atomic<std::int64_t> sampled{0};
   tbb::parallel_for(std::size_t{0}, blocks.size(), [&](std::size_t b) {
-    const std::int64_t begin = static_cast<std::int64_t>(b) * per_block, end = std::min(nodes, begin + per_block);
+    const std::int64_t begin = first + static_cast<std::int64_t>(b) * per_block, end = std::min(last, begin + per_block);
     SampledLines& out = blocks[b];
     for (std::int64_t i = begin; i < end; ++i) {
       const SurfacePoint q = domain.field->query(grid.position(grid.coord(i)));
@@ -336,6 +414,9 @@ void SystemBuilder::make_operator() {
   so.moment_correction = spec.moment_correction;
   const Kernel kernel = sys.kernel;
   sys.stencil = build_stencil(so, [&](double r) { return kernel.value(r); });
+  if (ranks && halo_planes(sys.stencil) > sys.part.halo)
+    throw Error("distributed build: the stencil reaches " + std::to_string(halo_planes(sys.stencil)) + " planes, the halo holds " +
+                std::to_string(sys.part.halo));
   const bool uniform = !spec.kappa && spec.formulation != Formulation::ddm;
   if (!scales_rows())  // else built once, with the scaled coefficient, by the tangential correction
     sys.op = std::make_unique<StencilOperator>(sys.points, sys.stencil, uniform ? std::vector<double>{} : psi_coefficient);
@@ -407,15 +488,17 @@ void SystemBuilder::scale_tangential_moments() {
     for (std::size_t row = 0; row < m; ++row) {
       const std::size_t i = shell[row];
       if (scaled_row[row] == 0) continue;
-      double m_t = 0.0;  // Σ_pq P_pq M2_pq, the tangential part of the row's second moment
+      const bool owned = detail::owns(sys, i);  // a halo row's c comes from its own rank
+      double m_t = 0.0;                         // Σ_pq P_pq M2_pq, the tangential part of the row's second moment
       for (std::size_t c = 0; c < 6; ++c) m_t += projector[row][c] * (coefficient[row] * geometry_moment[c][row] + weighted_moment[c][row]);
       const double update = std::clamp(1.0 / std::max(m_t, 1e-3), 1.0 / kMaxScale, kMaxScale);
       const double next = std::clamp(sys.layer_scale[i] * update, 1.0 / kMaxScale, kMaxScale);
-      changed = changed || std::abs(next - sys.layer_scale[i]) > 1e-6;
+      changed = changed || (owned && std::abs(next - sys.layer_scale[i]) > 1e-6);
       sys.layer_scale[i] = next;
     }
+    if (ranks) ranks->exchange(sys.part, sys.layer_scale);
     sys.tangential_passes = pass + 1;
-    if (!changed) break;
+    if (!any_rank(changed)) break;
   }
   std::vector<double> scaled(n);
   for (std::size_t i = 0; i < n; ++i) scaled[i] = sys.kappa[i] * sys.layer_scale[i];
@@ -507,6 +590,7 @@ void SystemBuilder::consistent_layer() {
   // with the linear kernel).
   bool scaled = false;
   for (double c : sys.layer_scale) scaled = scaled || c != 1.0;
+  scaled = any_rank(scaled);
   const double reach = (scaled ? 2.0 : 1.0) * delta * (1.0 + 1e-12);
   std::atomic<std::size_t> layered{0};
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
@@ -572,6 +656,7 @@ void SystemBuilder::kernel_layer() {
 
 void SystemBuilder::finish_layer() {
   const std::size_t n = sys.size();
+  if (ranks) ranks->exchange(sys.part, sys.layer);  // the halo's from its owners (the output's shared planes read them)
   // Value regions take no flux; fixed points take no source. Data kinds present.
   for (std::size_t a = 0; a < n; ++a) {
     const BoundaryCondition& bc = sys.condition(sys.region[a]);
@@ -581,26 +666,38 @@ void SystemBuilder::finish_layer() {
       continue;
     }
     if (bc.kind == BoundaryKind::value) sys.layer[a] = 0.0;
-    if (sys.layer[a] < 0.0 && (bc.kind == BoundaryKind::robin || bc.kind == BoundaryKind::nonlinear)) {
+    const bool owned = detail::owns(sys, a);  // sums and flags count each point on its own rank
+    if (owned && sys.layer[a] < 0.0 && (bc.kind == BoundaryKind::robin || bc.kind == BoundaryKind::nonlinear)) {
       ++sys.negative_layer_points;
       sys.negative_layer_weight += sys.points.volume[a] * -sys.layer[a];
     }
     if (sys.layer[a] == 0.0) continue;
-    sys.layer_sum += sys.points.volume[a] * sys.layer[a];
-    if (bc.kind == BoundaryKind::robin) sys.has_robin = true;
-    if (bc.kind == BoundaryKind::nonlinear) sys.has_nonlinear = true;
     if ((bc.kind == BoundaryKind::robin || bc.kind == BoundaryKind::nonlinear) && spec.reconstruct_boundary_value &&
         (spec.formulation == Formulation::vc_local || spec.formulation == Formulation::vc_nonlocal))
       sys.reconstruction_depth[a] = -sys.s[a];
+    if (!owned) continue;
+    sys.layer_sum += sys.points.volume[a] * sys.layer[a];
+    if (bc.kind == BoundaryKind::robin) sys.has_robin = true;
+    if (bc.kind == BoundaryKind::nonlinear) sys.has_nonlinear = true;
   }
   std::erase_if(sys.face_terms,
                 [&](const FaceTerm& term) { return sys.fixed[term.point] || sys.condition(term.region).kind == BoundaryKind::value; });
   for (FaceTerm& term : sys.face_terms) {
     const BoundaryCondition& bc = sys.condition(term.region);
+    if (!spec.reconstruct_boundary_value || (bc.kind != BoundaryKind::robin && bc.kind != BoundaryKind::nonlinear)) term.depth = 0.0;
+    if (!detail::owns(sys, term.point)) continue;
     sys.layer_sum += sys.points.volume[term.point] * term.layer;
     sys.has_robin = sys.has_robin || bc.kind == BoundaryKind::robin;
     sys.has_nonlinear = sys.has_nonlinear || bc.kind == BoundaryKind::nonlinear;
-    if (!spec.reconstruct_boundary_value || (bc.kind != BoundaryKind::robin && bc.kind != BoundaryKind::nonlinear)) term.depth = 0.0;
+  }
+  if (ranks) {
+    std::array<double, 5> totals{sys.layer_sum, static_cast<double>(sys.negative_layer_points), sys.negative_layer_weight, 0.0, 0.0};
+    ranks->sum(totals);
+    sys.layer_sum = totals[0];
+    sys.negative_layer_points = static_cast<std::size_t>(totals[1]);
+    sys.negative_layer_weight = totals[2];
+    sys.has_robin = any_rank(sys.has_robin);
+    sys.has_nonlinear = any_rank(sys.has_nonlinear);
   }
   sys.has_value = sys.fixed_count > 0;
   sys.pure_neumann = !sys.has_robin && !sys.has_nonlinear && !sys.has_value;

@@ -23,7 +23,10 @@ namespace nlgeo {
 class SystemBuilder {
  public:
   /// @throw ParameterError for the spec's problems build_system lists (h, δ, boundary data).
-  SystemBuilder(const Domain& domain, const ProblemSpec& spec, ProgressFn progress = {});
+  /// `ranks` (an MPI run, 3D): a distributed build, each rank building the points of its slab of
+  /// z-planes and the halo its rows read (System::part; docs/design.md section 10). Every rank
+  /// must then run every stage; they exchange and reduce between them.
+  SystemBuilder(const Domain& domain, const ProblemSpec& spec, ProgressFn progress = {}, std::shared_ptr<const Collective> ranks = nullptr);
 
   /// The points (Ω, plus value collars, or the formulation's extended domain), with s, n, p,
   /// region, cut-cell volume and the fixed flags; the sizes checked against the part (h, δ, ε
@@ -72,8 +75,19 @@ class SystemBuilder {
     std::vector<std::int64_t> outside_nodes;
     std::vector<double> outside_s;
   };
-  std::vector<SampledLines> sample_lines(const std::function<bool(const SurfacePoint&)>& kept, double outside_reach) const;
+  /// Over the z-planes [planes.first, planes.second).
+  std::vector<SampledLines> sample_lines(const std::function<bool(const SurfacePoint&)>& kept, double outside_reach,
+                                         std::pair<int, int> planes) const;
   void join_samples(std::vector<SampledLines>& blocks);
+  /// A distributed build: the slabs cut (System::part.plane_cuts), and the z-planes this rank
+  /// samples, [first, second).
+  std::pair<int, int> plan_slab(const std::function<bool(const SurfacePoint&)>& kept);
+  /// A distributed build: the owned rows and the global numbering (System::part) from the points
+  /// per plane; the point count checked over all ranks.
+  void number_points(std::pair<int, int> window);
+  /// Σ over the ranks of this rank's owned share (the value itself on one process).
+  double owned_total(double value) const;
+  bool any_rank(bool value) const;
   /// s at grid node c (world position x) that is not a point: sampled, or queried when beyond
   /// reach. `near`: where a node near c sits among outside_nodes (the search starts there).
   double outside_distance(const Coord& c, const Vec3& x, std::size_t near) const;
@@ -92,6 +106,7 @@ class SystemBuilder {
   const Domain domain;
   const ProblemSpec spec;
   const ProgressFn progress;
+  const std::shared_ptr<const Collective> ranks;  // a distributed build, or null
   const int d;
   const double h, delta;
   double eps = 0.0;

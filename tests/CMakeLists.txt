@@ -35,6 +35,7 @@ target_link_libraries(test_cli PRIVATE nlgeo_app)
 add_dependencies(test_band_outputs nlgeo)
 nlgeo_test(test_solver test_solver.cpp)
 nlgeo_test(test_multigrid test_multigrid.cpp)
+nlgeo_test(test_distributed_build test_distributed_build.cpp)
 if(NLGEO_WITH_PETSC)  # BoomerAMG through PETSc; as root, Open MPI's singleton start needs no mpirun
   nlgeo_test(test_amg test_amg.cpp)
   if(TARGET nlgeo_petsc)
