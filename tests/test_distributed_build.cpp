@@ -66,9 +66,10 @@ class ThreadRank final : public Collective {
   int rank_;
 };
 
-/// The system of every rank, built by P threads at once.
-std::vector<System> build_on_ranks(const Domain& domain, const ProblemSpec& spec, int ranks) {
-  Meeting meeting(ranks);
+/// The system of every rank, built by P threads at once (the systems' collective calls meet in
+/// `meeting`, which must outlive them).
+std::vector<System> build_on_ranks(const Domain& domain, const ProblemSpec& spec, Meeting& meeting) {
+  const int ranks = meeting.size;
   std::vector<System> out(static_cast<std::size_t>(ranks));
   std::vector<std::string> errors(static_cast<std::size_t>(ranks));
   std::vector<std::thread> threads;
@@ -153,7 +154,8 @@ TEST(DistributedBuild, BallRowsAreTheSerialRowsBitForBitOnTwoAndThreeRanks) {
   ASSERT_GT(whole.tangential_passes, 1);  // the passes exchange c: more than one is the test
   for (const int ranks : {2, 3}) {
     SCOPED_TRACE(std::to_string(ranks) + " ranks");
-    expect_parts_match_the_whole(whole, build_on_ranks(domain, spec, ranks));
+    Meeting meeting(ranks);
+    expect_parts_match_the_whole(whole, build_on_ranks(domain, spec, meeting));
   }
 }
 
@@ -165,7 +167,8 @@ TEST(DistributedBuild, BoxFacesEdgesAndNonlocalAveragesMatchTheSerialBuild) {
     SCOPED_TRACE(to_string(f));
     const ProblemSpec spec = spec_at(1.0 / 20, f);
     const System whole = build_system(domain, spec);
-    const std::vector<System> parts = build_on_ranks(domain, spec, 3);
+    Meeting meeting(3);
+    const std::vector<System> parts = build_on_ranks(domain, spec, meeting);
     expect_parts_match_the_whole(whole, parts);
     std::size_t face_terms = 0;
     for (const System& p : parts)
@@ -184,7 +187,8 @@ TEST(DistributedBuild, DiagnosticsAndErrorsOfThePartsSumToTheWholeSystems) {
   for (std::size_t a = 0; a < whole.size(); ++a) u_whole[a] = field(whole.points.nodes.position(a)) + 1e-3;
   const Diagnostics d_whole = diagnose(whole, u_whole, 0.0, 0.0);
   const ErrorNorms e_whole = error_norms(whole, u_whole, field);
-  const std::vector<System> parts = build_on_ranks(domain, spec, 3);
+  Meeting meeting(3);
+  const std::vector<System> parts = build_on_ranks(domain, spec, meeting);
   // The reductions are collective: every rank calls them together.
   std::vector<Diagnostics> d(parts.size());
   std::vector<ErrorNorms> e(parts.size());
