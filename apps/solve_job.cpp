@@ -152,6 +152,8 @@ class SolveRun {
   /// The run refused before it allocates when this machine cannot hold it (a part of `volume`
   /// whose mesh band covers `area`).
   void refuse_beyond_memory_of(double volume, double area) const;
+  /// Whether this run's system will be built distributed (build_the_system says when).
+  bool builds_distributed(int dimension) const;
   void build_static_arrays();
   std::vector<DenseArray> frame_arrays(const std::vector<double>& state, double t, double shift) const;
   SolveResult finish();
@@ -444,7 +446,8 @@ void SolveRun::prepare_shape_geometry() {
 
 // Lower bounds of what a run holds, measured: at least 300 bytes per point (382–420 from 10⁶
 // points up, README "Scaling") and 40 per band node (its distance, normal and index); every rank
-// of an MPI run on this machine holds all of it (the build is not distributed).
+// of an MPI run on this machine holds the band, and its share of the points when the build is
+// distributed (all of them when not).
 void SolveRun::refuse_beyond_memory_of(double volume, double area) const {
   constexpr double kPointBytes = 300.0, kBandNodeBytes = 40.0;
   const int d = plan_.mesh ? 3 : shape_->dimension();
@@ -453,10 +456,11 @@ void SolveRun::refuse_beyond_memory_of(double volume, double area) const {
   double ranks_here = 1.0;
   for (const char* local : {"OMPI_COMM_WORLD_LOCAL_SIZE", "MPI_LOCALNRANKS"})
     if (const char* v = std::getenv(local)) ranks_here = std::max(1.0, std::atof(v));
+  const double points_per_rank = builds_distributed(d) ? points / mpi_->size() : points;
   std::string what = short_number(band_nodes) + " band nodes";
   if (points > 0.0) what = (band_nodes > 0.0 ? what + " and " : std::string()) + short_number(points) + " points";
   what += " at h = " + short_number(h_) + (ranks_here > 1.0 ? ", on each of " + short_number(ranks_here) + " ranks here" : "");
-  refuse_beyond_memory(ranks_here * (band_nodes * kBandNodeBytes + points * kPointBytes), what, "discretization.h");
+  refuse_beyond_memory(ranks_here * (band_nodes * kBandNodeBytes + points_per_rank * kPointBytes), what, "discretization.h");
 }
 
 // Geometry-only outputs: fields on the band's box (mesh) or the shape's box.
@@ -525,15 +529,18 @@ void SolveRun::check_data() {
 }
 
 // --- Points, operator and boundary layer. --------------------------------------------------------
+bool SolveRun::builds_distributed(int dimension) const {
+  return mpi_ != nullptr && mpi_->size() > 1 && plan_.system && !plan_.transient && dimension == 3 &&
+         scene_.problem.preconditioner != PreconditionerChoice::amg;
+}
+
 // An MPI run of P > 1 ranks builds its system distributed (each rank its slab and halo) when
 // every later stage can run on the parts: steady solves of a 3D domain, with a preconditioner
 // built from the ranks' own rows. Time stepping and BoomerAMG on the whole M still build the
 // whole system on every rank (docs/design.md section 10).
 void SolveRun::build_the_system() {
   progress_.begin("points, operator and boundary layer");
-  const bool distribute = mpi_ != nullptr && mpi_->size() > 1 && !plan_.transient && domain_.dimension == 3 &&
-                          scene_.problem.preconditioner != PreconditionerChoice::amg;
-  if (distribute) {
+  if (builds_distributed(domain_.dimension)) {
     ranks_ = mpi_->collective();
     piece_dir_ = ranks_->broadcast(writer_ ? staging_->directory().string() : std::string());
   }

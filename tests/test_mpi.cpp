@@ -128,12 +128,67 @@ void expect_same_answer(const std::string& scene, double flux_scale) {
     EXPECT_NEAR(total_flux(report), total_flux(serial), 1e-8 * flux_scale) << ranks << " ranks";
     const int it = iterations_of(report), it1 = iterations_of(one);
     EXPECT_LE(std::abs(it - it1), std::max(1, it1 / 10)) << ranks << " ranks: " << it << " iterations, " << it1 << " on one rank";
+    EXPECT_EQ(report["points"], serial["points"]);
+    // Steady solves on P > 1 ranks build distributed: no rank holds the whole system.
+    const bool distributed = ranks > 1 && !report["solver"].contains("scheme");
+    EXPECT_EQ(report["solver"]["build"], distributed ? "distributed" : "replicated") << ranks << " ranks";
+    if (distributed) {
+      json points;
+      for (const json& stage : report["stages"])
+        if (stage["stage"] == "points") points = stage;
+      ASSERT_TRUE(points.contains("largest_rank_window")) << report["stages"].dump();
+      EXPECT_LT(points["largest_rank_window"].get<double>(), serial["points"].get<double>()) << ranks << " ranks";
+      EXPECT_NEAR(report["layer_sum"].get<double>(), serial["layer_sum"].get<double>(), 1e-12 * serial["layer_sum"].get<double>());
+    }
   }
 }
 
 TEST(Mpi, RobinBallGivesTheSameAnswerOnOneTwoAndThreeRanks) { expect_same_answer(ball_scene(kRobin), 1.0); }
 
 TEST(Mpi, PureNeumannBallGivesTheSameAnswerOnOneTwoAndThreeRanks) { expect_same_answer(ball_scene(kNeumann), 1.0); }
+
+TEST(Mpi, BoxWithAFixedValueFaceGivesTheSameAnswerOnOneTwoAndThreeRanks) {
+  // Faces, edges and corners (face terms), a value collar of fixed points across the slabs, and
+  // the flux per region: the collar's flux is an operator product over the slabs' halos.
+  const std::string scene = R"toml([geometry]
+shape = "box"
+min = [-0.5, -0.4, -0.45]
+max = [0.5, 0.4, 0.45]
+
+[[geometry.region]]
+name = "hot"
+where = "x > 0.49"
+
+[discretization]
+h = 0.04
+delta = "3h"
+
+[problem]
+formulation = "vc-local"
+source = "4*sin(2*x) + 9*z*cos(3*y)"
+exact = "sin(2*x) + z*cos(3*y) + x*y"
+
+[[problem.boundary]]
+region = "surface"
+type = "robin"
+alpha = 1
+u_inf = "sin(2*x) + z*cos(3*y) + x*y + (2*cos(2*x) + y)*nx + (-3*z*sin(3*y) + x)*ny + cos(3*y)*nz"
+
+[[problem.boundary]]
+region = "hot"
+type = "value"
+value = "sin(2*x) + z*cos(3*y) + x*y"
+
+[output]
+fields = ["solution"]
+)toml";
+  expect_same_answer(scene, 1.0);
+  TempDir dir("mpi-box");
+  const json serial = solve_on(dir, scene, 0), three = solve_on(dir, scene, 3);
+  ASSERT_TRUE(three.contains("flux"));
+  for (const std::string region : {"surface", "hot"})
+    EXPECT_NEAR(three["flux"][region].get<double>(), serial["flux"][region].get<double>(), 1e-8) << region;
+}
 
 TEST(Mpi, ImplicitEulerStepsGiveTheSameAnswerOnOneTwoAndThreeRanks) { expect_same_answer(ball_scene(kRobin, kImplicit), 1.0); }
 
