@@ -188,7 +188,7 @@ void refuse_frames_beyond_disk(const System& sys, bool points, double dt, const 
   const double steps = std::ceil(time.t_end / dt);
   const double frames = 2.0 + (time.output_every > 0 ? std::floor(steps / time.output_every) : 0.0);
   // A frame holds a value per box node (vti) or per point plus its position (vtp).
-  const auto nodes = static_cast<double>(points ? sys.size() : sys.points.nodes.grid.node_count());
+  const auto nodes = static_cast<double>(points ? sys.global_size() : sys.points.nodes.grid.node_count());
   double per_node = 8.0 * ((solution ? 1.0 : 0.0) + (error ? 1.0 : 0.0)) + (points ? 24.0 + 8.0 : 0.0);
   for (const DenseArray& a : static_arrays) per_node += a.components * (a.kind == DenseArray::Kind::Float64 ? 8.0 : 4.0);
   const double bytes = frames * (nodes * per_node + 4096.0);

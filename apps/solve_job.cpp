@@ -530,14 +530,13 @@ void SolveRun::check_data() {
 
 // --- Points, operator and boundary layer. --------------------------------------------------------
 bool SolveRun::builds_distributed(int dimension) const {
-  return mpi_ != nullptr && mpi_->size() > 1 && plan_.system && !plan_.transient && dimension == 3 &&
+  return mpi_ != nullptr && mpi_->size() > 1 && plan_.system && dimension == 3 &&
          scene_.problem.preconditioner != PreconditionerChoice::amg;
 }
 
-// An MPI run of P > 1 ranks builds its system distributed (each rank its slab and halo) when
-// every later stage can run on the parts: steady solves of a 3D domain, with a preconditioner
-// built from the ranks' own rows. Time stepping and BoomerAMG on the whole M still build the
-// whole system on every rank (docs/design.md section 10).
+// An MPI run of P > 1 ranks builds its system distributed (each rank its slab and halo) for a
+// 3D domain with a preconditioner built from the ranks' own rows; BoomerAMG on the whole M and
+// 1D/2D scenes build the whole system on every rank (docs/design.md section 10).
 void SolveRun::build_the_system() {
   progress_.begin("points, operator and boundary layer");
   if (builds_distributed(domain_.dimension)) {
@@ -754,7 +753,7 @@ void SolveRun::step_in_time() {
                               wants(scene_, "error") && exact_solution_ != nullptr, staging_->available_bytes(), out_dir_);
   double frame_seconds = 0.0;
   to.observer = [&](long, double t, const std::vector<double>& state) {
-    if (!writer_) return;
+    if (!writer_ && !ranks_) return;  // a distributed run's ranks write their pieces
     const auto f0 = Clock::now();
     char stem[64];
     std::snprintf(stem, sizeof stem, "solution_%06d", static_cast<int>(frames_.size()));
@@ -778,7 +777,7 @@ void SolveRun::step_in_time() {
              {"reached_steady", tr.reached_steady}};
   if (mpi_ != nullptr) {
     solver_["ranks"] = mpi_->size();
-    solver_["build"] = "replicated";
+    solver_["build"] = ranks_ ? "distributed" : "replicated";
   }
   report_["mass"] = {{"initial", tr.mass_initial}, {"final", tr.mass_final}, {"change", tr.mass_final - tr.mass_initial}};
   log_.ran(Stage::time_stepping, seconds_since(t0) - frame_seconds, {{"steps", tr.steps}, {"dt", tr.dt}, {"dt_limit", tr.dt_limit}});

@@ -13,10 +13,12 @@
 namespace nlgeo::detail {
 
 /// A deterministic start with every mode in it: values in [−½, ½) from a hash of the index,
-/// 0 where `keep` is 0.
-inline std::vector<double> lanczos_start(std::size_t n, const std::vector<double>& keep) {
+/// 0 where `keep` is 0. `skip`: the stream's values before this process's first index (a
+/// distributed system's global_first), so that every rank draws the whole system's start.
+inline std::vector<double> lanczos_start(std::size_t n, const std::vector<double>& keep, std::int64_t skip = 0) {
   std::vector<double> q(n);
   std::uint64_t x = 0x9E3779B97F4A7C15ull;
+  for (std::int64_t i = 0; i < skip; ++i) x ^= x << 13, x ^= x >> 7, x ^= x << 17;
   for (std::size_t i = 0; i < n; ++i) {
     x ^= x << 13, x ^= x >> 7, x ^= x << 17;
     q[i] = keep[i] != 0.0 ? static_cast<double>(x >> 11) / 9007199254740992.0 - 0.5 : 0.0;
@@ -30,14 +32,18 @@ struct RitzValue {
 };
 
 /// The largest Ritz value of `steps` Lanczos steps on A (apply(q, out): out = A q), A self-adjoint
-/// in ⟨a, b⟩ = Σ weight_i a_i b_i, from lanczos_start(n, weight). Ritz values approach λ_max
-/// from below; callers add their own margin. Zero when the start vanishes (no weight anywhere).
-template <class Apply>
-RitzValue lanczos_largest(std::size_t n, Apply&& apply, const std::vector<double>& weight, int steps) {
+/// in ⟨a, b⟩ = Σ weight_i a_i b_i, from lanczos_start(n, weight, skip). Ritz values approach
+/// λ_max from below; callers add their own margin. Zero when the start vanishes (no weight
+/// anywhere). A distributed system: weight 0 off this rank's rows, `total` the sum over the ranks
+/// of each partial inner product, and apply exchanging q's halo itself.
+template <class Apply, class Total = double (*)(double)>
+RitzValue lanczos_largest(
+    std::size_t n, Apply&& apply, const std::vector<double>& weight, int steps, std::int64_t skip = 0,
+    Total&& total = [](double v) { return v; }) {
   auto dot_w = [&](const std::vector<double>& a, const std::vector<double>& b) {
-    return sum(n, [&](std::size_t i) { return weight[i] * a[i] * b[i]; });
+    return total(sum(n, [&](std::size_t i) { return weight[i] * a[i] * b[i]; }));
   };
-  std::vector<double> q = lanczos_start(n, weight), previous(n, 0.0), w(n);
+  std::vector<double> q = lanczos_start(n, weight, skip), previous(n, 0.0), w(n);
   const double q_norm = std::sqrt(dot_w(q, q));
   if (!(q_norm > 0.0)) return {};
   for (double& e : q) e /= q_norm;

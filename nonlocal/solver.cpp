@@ -448,15 +448,23 @@ namespace {
 /// plus 1% of θ. Ritz values approach λ_max from below; the margin covers what 40 steps leave.
 double lanczos_lambda_max(const System& sys, const Vector& diag, int steps) {
   const std::size_t n = sys.size();
-  Vector weight(n), lq;
-  for_each(n, [&](std::size_t i) { weight[i] = sys.fixed[i] ? 0.0 : sys.points.volume[i]; });
-  const detail::RitzValue top = detail::lanczos_largest(
-      n,
-      [&](const Vector& q, Vector& w) {
-        sys.op->apply(q, lq);
-        for_each(n, [&](std::size_t i) { w[i] = sys.fixed[i] ? 0.0 : -lq[i] + diag[i] * q[i]; });
-      },
-      weight, steps);
+  Vector weight(n), lq, halo;
+  for_each(n, [&](std::size_t i) { weight[i] = sys.fixed[i] || !owns(sys, i) ? 0.0 : sys.points.volume[i]; });
+  const auto apply = [&](const Vector& q, Vector& w) {
+    const Vector* in = &q;
+    if (sys.part.distributed()) {  // the halo's q from its owners
+      halo = q;
+      sys.part.ranks->exchange(sys.part, halo);
+      in = &halo;
+    }
+    sys.op->apply(*in, lq);
+    for_each(n, [&](std::size_t i) { w[i] = sys.fixed[i] ? 0.0 : -lq[i] + diag[i] * (*in)[i]; });
+  };
+  const auto total = [&](double partial) {
+    reduce_sums(sys, std::span<double>(&partial, 1));
+    return partial;
+  };
+  const detail::RitzValue top = detail::lanczos_largest(n, apply, weight, steps, sys.part.global_first, total);
   return top.theta + top.residual + 0.01 * std::abs(top.theta);
 }
 
@@ -469,9 +477,11 @@ struct DtLimits {
 };
 DtLimits dt_limits_at(const System& sys, const Vector& u, double t) {
   const Linearisation lin = linearise(sys, u, t);
-  const double dmax = max_of(sys.size(), [&](std::size_t a) { return lin.diag[a]; });
+  const double dmax = owned_max(sys, [&](std::size_t a) { return lin.diag[a]; });
   DtLimits out;
-  const double bound = sys.op->row_sum_bound() + dmax;
+  double row_sums = sys.op->row_sum_bound();  // a halo row's is at most its owner's (it misses neighbours)
+  reduce_maxima(sys, std::span<double>(&row_sums, 1));
+  const double bound = row_sums + dmax;
   out.lambda_max = std::min(bound, lanczos_lambda_max(sys, lin.diag, 40));
   if (!(out.lambda_max > 0.0)) out.lambda_max = bound;
   out.gershgorin = 2.0 / bound;
@@ -494,10 +504,6 @@ TransientReport solve_transient(const System& sys, Vector& u, const TransientOpt
   const std::size_t n = sys.size();
   if (u.size() != n) throw ParameterError("initial state has " + std::to_string(u.size()) + " values for " + std::to_string(n) + " points");
   if (!(options.t_end > options.t_start)) throw ParameterError("t_end must be after t_start");
-  if (sys.part.distributed())
-    throw ParameterError(
-        "time stepping runs on a replicated system (the whole System on every rank); a distributed build steps "
-        "steady solves only (docs/design.md section 10)");
   TransientReport rep;
   const auto& v = sys.points.volume;
   const ExplicitDtLimits limits = options.limits ? *options.limits : explicit_dt_limits(sys, u, options.t_start);
@@ -516,7 +522,7 @@ TransientReport solve_transient(const System& sys, Vector& u, const TransientOpt
   const long steps = static_cast<long>(std::ceil((options.t_end - options.t_start) / dt - 1e-9));
   dt = (options.t_end - options.t_start) / static_cast<double>(steps);
   rep.dt = dt;
-  auto mass = [&](const Vector& w) { return sum(n, [&](std::size_t a) { return sys.inside[a] ? v[a] * w[a] : 0.0; }); };
+  auto mass = [&](const Vector& w) { return owned_sum(sys, [&](std::size_t a) { return sys.inside[a] ? v[a] * w[a] : 0.0; }); };
   {
     const Vector uc = fixed_values(sys, options.t_start);
     for_each(n, [&](std::size_t a) {
@@ -524,7 +530,7 @@ TransientReport solve_transient(const System& sys, Vector& u, const TransientOpt
     });
   }
   rep.mass_initial = mass(u);
-  const double scale0 = std::max(1.0, max_of(n, [&](std::size_t a) { return std::abs(u[a]); }));
+  const double scale0 = std::max(1.0, owned_max(sys, [&](std::size_t a) { return std::abs(u[a]); }));
   const double blowup = 1e10 * scale0;
   if (options.observer) options.observer(0, options.t_start, u);
 
@@ -552,6 +558,7 @@ TransientReport solve_transient(const System& sys, Vector& u, const TransientOpt
       sys.op->apply(u, lu);
       const Vector uc_next = fixed_values(sys, t_next);
       for_each(n, [&](std::size_t a) { next[a] = sys.fixed[a] ? uc_next[a] : u[a] + dt * (lu[a] + b[a] - lin.diag[a] * u[a]); });
+      if (sys.part.distributed()) sys.part.ranks->exchange(sys.part, next);  // the halo rows read beyond the window
     } else {
       // θ-scheme: (I + θ dt A) u^{n+1} = u^n − (1 − θ) dt A u^n + dt [θ b^{n+1} + (1 − θ) b^n],
       // A u = −L u + D u on the free points, D and q linearised at u^n.
@@ -593,8 +600,8 @@ TransientReport solve_transient(const System& sys, Vector& u, const TransientOpt
                                std::to_string(cg.iterations) + " iterations");
       for_each(n, [&](std::size_t a) { next[a] = sys.fixed[a] ? uc_next[a] : x[a]; });
     }
-    change = max_of(n, [&](std::size_t a) { return std::abs(next[a] - u[a]); });
-    const double size = max_of(n, [&](std::size_t a) { return std::isfinite(next[a]) ? std::abs(next[a]) : HUGE_VAL; });
+    change = owned_max(sys, [&](std::size_t a) { return std::abs(next[a] - u[a]); });
+    const double size = owned_max(sys, [&](std::size_t a) { return std::isfinite(next[a]) ? std::abs(next[a]) : HUGE_VAL; });
     if (!std::isfinite(size) || !std::isfinite(change) || size > blowup) {
       std::ostringstream msg;
       msg << "the solution blew up at step " << step << " (t = " << format_number(t_next) << "): "

@@ -129,8 +129,8 @@ void expect_same_answer(const std::string& scene, double flux_scale) {
     const int it = iterations_of(report), it1 = iterations_of(one);
     EXPECT_LE(std::abs(it - it1), std::max(1, it1 / 10)) << ranks << " ranks: " << it << " iterations, " << it1 << " on one rank";
     EXPECT_EQ(report["points"], serial["points"]);
-    // Steady solves on P > 1 ranks build distributed: no rank holds the whole system.
-    const bool distributed = ranks > 1 && !report["solver"].contains("scheme");
+    // P > 1 ranks build distributed: no rank holds the whole system.
+    const bool distributed = ranks > 1;
     EXPECT_EQ(report["solver"]["build"], distributed ? "distributed" : "replicated") << ranks << " ranks";
     if (distributed) {
       json points;
@@ -191,6 +191,25 @@ fields = ["solution"]
 }
 
 TEST(Mpi, ImplicitEulerStepsGiveTheSameAnswerOnOneTwoAndThreeRanks) { expect_same_answer(ball_scene(kRobin, kImplicit), 1.0); }
+
+TEST(Mpi, ExplicitEulerTakesTheSameStepAndGivesTheSameAnswerOnOneTwoAndThreeRanks) {
+  // The automatic step is 0.9 × 2 / λ_max from 40 Lanczos steps: every rank draws the whole
+  // system's start vector and exchanges the halo each step, so P does not change the step.
+  const std::string explicit_steps = R"toml(
+[time]
+mode = "transient"
+scheme = "explicit"
+t_end = 0.002
+)toml";
+  const std::string scene = ball_scene(kRobin, explicit_steps);
+  expect_same_answer(scene, 1.0);
+  TempDir dir("mpi-explicit");
+  const json serial = solve_on(dir, scene, 0), three = solve_on(dir, scene, 3);
+  ASSERT_TRUE(three.contains("solver"));
+  EXPECT_NEAR(three["solver"]["dt_limit"].get<double>(), serial["solver"]["dt_limit"].get<double>(),
+              1e-9 * serial["solver"]["dt_limit"].get<double>());
+  EXPECT_EQ(three["solver"]["steps"], serial["solver"]["steps"]);
+}
 
 TEST(Mpi, FieldsAreOneParallelDatasetWithOnePiecePerRank) {
   // ParaView opens solution.pvti (and a transient run's .pvd of .pvti frames) as one dataset:
