@@ -148,6 +148,8 @@ class SolveRun {
   void build_smooth_surface();
   void build_band_field();
   void check_feature_size();
+  ThinFeature feature_in_slabs(double below, FeatureSide side) const;
+  void cut_band_into_slabs(DistanceBandOptions& band);
   void log_system(const System& sys);
   /// The run refused before it allocates when this machine cannot hold it (a part of `volume`
   /// whose mesh band covers `area`).
@@ -183,6 +185,7 @@ class SolveRun {
   std::optional<OutputStaging> staging_;     // the writer's
   std::shared_ptr<const Collective> ranks_;  // a distributed build's ranks, or null
   fs::path piece_dir_;                       // a distributed build: the writer's staging directory
+  std::vector<double> z_cuts_;               // a distributed mesh run: its slabs in world z
   const Clock::time_point start_ = Clock::now();
   Plan plan_;
   StageLog log_;
@@ -270,7 +273,7 @@ void SolveRun::prepare_mesh_geometry() {
   build_band();
   build_smooth_surface();
   build_band_field();
-  if (plan_.system) check_feature_size();
+  if (plan_.system && z_cuts_.empty()) check_feature_size();  // a distributed band's: after the ranks meet
   domain_.field = field_;
   report_["regions"] = region_names_;
 }
@@ -330,10 +333,11 @@ void SolveRun::build_band() {
                                .normals = geo_.normals,
                                .crease_angle = geo_.crease_angle,
                                .exact_queries = true};
+  if (builds_distributed(3)) cut_band_into_slabs(options.band);
   surface_ = std::make_unique<SurfaceDomain>(std::move(mesh_), options);
   surface_->build_band(progress_.hook());
   const DistanceBand& built = band();
-  json counts = {{"band_nodes", built.active.size()},
+  json counts = {{"band_nodes", built.active.size()},  // a distributed band: rank 0's z-range
                  {"half_width", plan_.band_half_width},
                  {"sign_method", band().sign_method},
                  {"substages", to_json(built.stages)}};
@@ -343,6 +347,18 @@ void SolveRun::build_band() {
     log_.ran(Stage::closest_points, 0.0, {{"note", "computed with the distances (same tree query); seconds included in signed-distance"}});
   progress_.end(std::to_string(built.active.size()) + " band nodes, sign by " + built.sign_method);
   progress_.check("the signed distance");
+}
+
+// A distributed build: the slabs are cut on OpenVDB's band from its inside test (the same cuts on
+// every rank, no communication), and each rank keeps the band nodes of its slab and a reach of
+// the horizon and the layer around it; only those get exact distances.
+void SolveRun::cut_band_into_slabs(DistanceBandOptions& band) {
+  band.z_range = [this](const UniformGrid& grid, const std::function<bool(const Vec3&)>& inside) {
+    z_cuts_ = estimate_z_cuts(grid, inside, mpi_->size());
+    const auto r = static_cast<std::size_t>(mpi_->rank());
+    const double reach = plan_.band_half_width + disc_.delta + 3.0 * h_;
+    return std::pair{z_cuts_[r] - reach, z_cuts_[r + 1] + reach};
+  };
 }
 
 void SolveRun::build_smooth_surface() {
@@ -397,10 +413,26 @@ void SolveRun::build_band_field() {
            {{"vertices", mesh().vertices.size()}, {"from", surface_->smooth_surface() ? "smooth-surface" : "mesh-vertices"}});
 }
 
+// A distributed band: each rank's own z-range, reduced over the ranks.
+ThinFeature SolveRun::feature_in_slabs(double below, FeatureSide side) const {
+  if (z_cuts_.empty()) return thinnest_feature(band(), below, side);
+  const auto r = static_cast<std::size_t>(mpi_->rank());
+  ThinFeature t = thinnest_feature(band(), below, side, {z_cuts_[r], z_cuts_[r + 1]});
+  const double thinnest = -mpi_->max(t.nodes > 0 ? -t.half_thickness : -HUGE_VAL);
+  const double chosen = -mpi_->max(t.nodes > 0 && t.half_thickness == thinnest ? -static_cast<double>(r) : -HUGE_VAL);
+  const bool mine = static_cast<double>(r) == chosen;
+  ThinFeature out;
+  out.nodes = static_cast<std::int64_t>(mpi_->sum(static_cast<double>(t.nodes)));
+  out.inside_nodes = static_cast<std::int64_t>(mpi_->sum(static_cast<double>(t.inside_nodes)));
+  if (out.nodes > 0) out.half_thickness = thinnest;
+  for (std::size_t k = 0; k < 3; ++k) out.where[k] = mpi_->sum(mine ? t.where[k] : 0.0);
+  return out;
+}
+
 void SolveRun::check_feature_size() {
   const auto t0 = Clock::now();
   const double widest = std::max(disc_.delta, disc_.epsilon);
-  const ThinFeature thin = thinnest_feature(band(), std::min(widest, plan_.band_reach));
+  const ThinFeature thin = feature_in_slabs(std::min(widest, plan_.band_reach), FeatureSide::inside);
   json thin_json = {{"ridge_nodes_below_width", thin.nodes}, {"inside_band_nodes", thin.inside_nodes}};
   if (thin.nodes > 0) {
     thin_json["half_thickness"] = thin.half_thickness;
@@ -412,7 +444,7 @@ void SolveRun::check_feature_size() {
   if (auto w = thin_wall_warning(thin, widest, h_, "the nonlocal interaction reaches across it there", {"delta and epsilon", "h"}))
     warn(*w);
   // Gaps of the outside narrower than δ: points on both sides interact across them.
-  const ThinFeature gap = thinnest_feature(band(), std::min(0.5 * disc_.delta, plan_.band_reach), FeatureSide::outside);
+  const ThinFeature gap = feature_in_slabs(std::min(0.5 * disc_.delta, plan_.band_reach), FeatureSide::outside);
   thin_json["gap_ridge_nodes_below_horizon"] = gap.nodes;
   if (gap.nodes > 0) {
     thin_json["gap_width"] = 2.0 * gap.half_thickness;
@@ -543,7 +575,8 @@ void SolveRun::build_the_system() {
     ranks_ = mpi_->collective();
     piece_dir_ = ranks_->broadcast(writer_ ? staging_->directory().string() : std::string());
   }
-  sys_.emplace(build_system(domain_, spec_, progress_.hook(), ranks_));
+  if (!z_cuts_.empty()) check_feature_size();  // its reductions come after the ranks met
+  sys_.emplace(build_system(domain_, spec_, progress_.hook(), ranks_, z_cuts_));
   log_system(*sys_);
   progress_.end(short_number(static_cast<double>(sys_->global_size())) + " points" +
                 (ranks_ ? " on " + std::to_string(mpi_->size()) + " ranks" : std::string()) + ", " +

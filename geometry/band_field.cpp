@@ -106,12 +106,13 @@ BoundingBox BandField::aligned_bounds(const BoundingBox& bounds) const {
   return b;
 }
 
-ThinFeature thinnest_feature(const DistanceBand& band, double below, FeatureSide side) {
+ThinFeature thinnest_feature(const DistanceBand& band, double below, FeatureSide side, std::pair<double, double> z_range) {
   ThinFeature result;
   const ActiveSet& act = band.active;
   const std::size_t n = act.size();
   const double sign = side == FeatureSide::inside ? -1.0 : 1.0;
   for (std::size_t a = 0; a < n; ++a) {
+    if (const double z = act.position(a)[2]; z < z_range.first || z >= z_range.second) continue;
     const double depth = sign * band.s[a];
     if (depth > 0.0) ++result.inside_nodes;
     if (!(depth > 0.0) || depth >= below) continue;

@@ -2,9 +2,11 @@
 // the signed-distance stage instead of querying the mesh again at every grid node.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <functional>
 #include <limits>
+#include <utility>
 #include <vector>
 
 #include "geometry/distance_band.hpp"
@@ -71,6 +73,8 @@ enum class FeatureSide { inside, outside };
 /// Detects plates, fins and walls thinner than 2·below; the band must be at least `below` wide.
 /// With `side` outside, the same on the distance s > 0: gaps narrower than 2·below, with
 /// half_thickness half the gap's width and inside_nodes counting the band's outside nodes.
-ThinFeature thinnest_feature(const DistanceBand& band, double below, FeatureSide side = FeatureSide::inside);
+/// `z_range`: only nodes with z in [first, second) count (a distributed build's own planes).
+ThinFeature thinnest_feature(const DistanceBand& band, double below, FeatureSide side = FeatureSide::inside,
+                             std::pair<double, double> z_range = {-HUGE_VAL, HUGE_VAL});
 
 }  // namespace nlgeo

@@ -2,6 +2,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -50,6 +51,26 @@ bool is_closed_and_oriented(const TriangleMesh& mesh) {
   return true;
 }
 
+namespace {
+
+/// The band nodes options.z_range keeps (all without one): nodes are sorted, z slowest, so a
+/// z-range is one range of them.
+std::pair<std::size_t, std::size_t> kept_nodes(const ActiveSet& active, const DistanceBandOptions& options, const VdbBand& vdb) {
+  if (!options.z_range) return {0, active.size()};
+  const UniformGrid& g = active.grid;
+  const auto [z0, z1] = options.z_range(g, [&vdb](const Vec3& x) { return vdb.inside(x); });
+  const double k0 = std::clamp(std::ceil((z0 - g.origin[2]) / g.spacing), 0.0, static_cast<double>(g.dims[2]));
+  const double k1 = std::clamp(std::floor((z1 - g.origin[2]) / g.spacing) + 1.0, k0, static_cast<double>(g.dims[2]));
+  const std::int64_t plane = static_cast<std::int64_t>(g.dims[0]) * g.dims[1];
+  auto at = [&](double k) {
+    return static_cast<std::size_t>(std::lower_bound(active.nodes.begin(), active.nodes.end(), static_cast<std::int64_t>(k) * plane) -
+                                    active.nodes.begin());
+  };
+  return {at(k0), at(k1)};
+}
+
+}  // namespace
+
 DistanceBand build_distance_band(const TriangleMesh& mesh, const DistanceBandOptions& options, const ExactDistance* exact,
                                  const ProgressFn& progress) {
   if (!(options.half_width > 0.0) || !std::isfinite(options.half_width)) {
@@ -93,14 +114,18 @@ DistanceBand build_distance_band(const TriangleMesh& mesh, const DistanceBandOpt
   band.stages.push_back({use_winding ? "openvdb-band+winding-sign" : "openvdb-band", seconds_since(t0)});
   band.active = vdb->active();
   band.ambiguous_sign_nodes = vdb->ambiguous_sign_voxels();
-  const std::vector<double>& vdb_values = vdb->values();
+  const auto [keep_first, keep_last] = kept_nodes(band.active, options, *vdb);
+  const auto first = static_cast<std::ptrdiff_t>(keep_first), last = static_cast<std::ptrdiff_t>(keep_last);
+  band.active.nodes = std::vector<std::int64_t>(band.active.nodes.begin() + first, band.active.nodes.begin() + last);
+  const std::vector<double> vdb_values(vdb->values().begin() + first, vdb->values().begin() + last);
   const std::size_t n = band.active.size();
 
   t0 = Clock::now();
   if (!need_exact) {
     band.s = vdb_values;
     if (options.closest_points) {
-      band.normal = vdb->normals();
+      const std::vector<Vec3> normals = vdb->normals();
+      band.normal = std::vector<Vec3>(normals.begin() + first, normals.begin() + last);
       band.closest.resize(n);
       for (std::size_t a = 0; a < n; ++a) band.closest[a] = band.active.position(a) - band.s[a] * band.normal[a];
     }

@@ -64,6 +64,11 @@ struct DistanceBandOptions {
   SignSource sign = SignSource::automatic;
   /// Compute normals and closest points (and with the exact backend, triangles and regions).
   bool closest_points = true;
+  /// A distributed MPI build: called once OpenVDB's band exists, with its grid and its
+  /// inside/outside test (valid everywhere), it returns the world z-range [first, second] this
+  /// rank needs; only band nodes in it are kept and get exact distances, while inside/outside
+  /// stays known everywhere. Empty: the whole band.
+  std::function<std::pair<double, double>(const UniformGrid& grid, const std::function<bool(const Vec3&)>& inside)> z_range = {};
 };
 
 /// Wall-clock seconds of one sub-stage.

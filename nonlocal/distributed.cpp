@@ -1,6 +1,9 @@
 #include "nonlocal/distributed.hpp"
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 
@@ -76,6 +79,23 @@ std::vector<int> plane_cuts(const std::vector<double>& points_per_plane, int ran
     previous = c;
   }
   return cuts;
+}
+
+std::vector<double> estimate_z_cuts(const UniformGrid& grid, const std::function<bool(const Vec3&)>& inside, int ranks) {
+  const int stride = std::max(1, std::min(grid.dims[0], grid.dims[1]) / 64);
+  std::vector<double> per_plane(static_cast<std::size_t>(grid.dims[2]), 0.0);
+  tbb::parallel_for(0, grid.dims[2], [&](int k) {
+    double count = 0.0;
+    for (int j = stride / 2; j < grid.dims[1]; j += stride)
+      for (int i = stride / 2; i < grid.dims[0]; i += stride) count += inside(grid.position({i, j, k})) ? 1.0 : 0.0;
+    per_plane[static_cast<std::size_t>(k)] = count;
+  });
+  const std::vector<int> cuts = plane_cuts(per_plane, ranks);
+  std::vector<double> z(cuts.size());
+  for (std::size_t r = 0; r < cuts.size(); ++r) z[r] = grid.origin[2] + (cuts[r] - 0.5) * grid.spacing;
+  z.front() = -HUGE_VAL;
+  z.back() = HUGE_VAL;
+  return z;
 }
 
 int halo_planes(const Stencil& stencil) {

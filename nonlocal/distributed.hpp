@@ -15,6 +15,7 @@
 #pragma once
 
 #include <cstddef>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -42,6 +43,13 @@ std::vector<std::size_t> slab_starts(const PointSet& points, int ranks);
 /// k / ranks of the points, every slab holding at least one plane with points.
 /// @throw ParameterError when fewer planes than ranks hold points (the fix: fewer ranks).
 std::vector<int> plane_cuts(const std::vector<double>& points_per_plane, int ranks);
+
+/// Where each of `ranks` slabs begins, in world z, before any point exists: every z-plane of
+/// `grid` sampled with `inside` on a lattice of at most 64 × 64 nodes, the estimated counts cut
+/// by plane_cuts, each cut midway between two planes. ranks + 1 values, −∞ first and +∞ last;
+/// the same on every rank without communication (a mesh run cuts its distance band with it,
+/// before the system's grid exists). @throw ParameterError as plane_cuts.
+std::vector<double> estimate_z_cuts(const UniformGrid& grid, const std::function<bool(const Vec3&)>& inside, int ranks);
 
 /// How many z-planes a row's horizon reaches on either side: max |o_z| over the stencil.
 int halo_planes(const Stencil& stencil);

@@ -36,6 +36,7 @@ struct Slab {
   std::size_t read_first = 0, read_last = 0;  // points the owned rows read
   PetscInt free_first = 0, free_last = 0;     // owned free points (global free numbers)
   PetscInt read_free_first = 0, read_free_last = 0;
+  PetscInt window_free_first = 0, window_free_last = 0;  // a distributed system's whole window
 };
 
 /// A distributed system's free points numbered as in the whole system: by z-plane (the free
@@ -65,22 +66,28 @@ std::vector<PetscInt> global_free_index(const System& sys, MPI_Comm comm, std::v
   return index;
 }
 
-/// The slab of a distributed system: its owned points, and every point of its window read.
+/// The slab of a distributed system: its owned points, the points its rows read (the stencil's
+/// planes on either side), and its whole window (the build's halo, which a solve's result fills).
 Slab distributed_slab(const System& sys, const std::vector<PetscInt>& plane_free, int rank) {
   const PointPart& part = sys.part;
   const auto r = static_cast<std::size_t>(rank);
-  const int planes = sys.points.nodes.grid.dims[2];
-  const auto w0 = static_cast<std::size_t>(std::max(0, part.plane_cuts[r] - part.halo));
-  const auto w1 = static_cast<std::size_t>(std::min(planes, part.plane_cuts[r + 1] + part.halo));
+  const int planes = sys.points.nodes.grid.dims[2], reach = halo_planes(sys.stencil);
+  const std::int64_t plane = static_cast<std::int64_t>(sys.points.nodes.grid.dims[0]) * sys.points.nodes.grid.dims[1];
+  const std::vector<std::int64_t>& nodes = sys.points.nodes.nodes;
+  auto first_in = [&](int k) { return static_cast<std::size_t>(std::lower_bound(nodes.begin(), nodes.end(), k * plane) - nodes.begin()); };
+  const int k0 = part.plane_cuts[r], k1 = part.plane_cuts[r + 1];
+  const int r0 = std::max(0, k0 - reach), r1 = std::min(planes, k1 + reach);
   Slab s;
   s.first = part.owned_begin;
   s.last = part.owned_end;
-  s.read_first = 0;
-  s.read_last = sys.size();
-  s.free_first = plane_free[static_cast<std::size_t>(part.plane_cuts[r])];
-  s.free_last = plane_free[static_cast<std::size_t>(part.plane_cuts[r + 1])];
-  s.read_free_first = plane_free[w0];
-  s.read_free_last = plane_free[w1];
+  s.read_first = first_in(r0);
+  s.read_last = first_in(r1);
+  s.free_first = plane_free[static_cast<std::size_t>(k0)];
+  s.free_last = plane_free[static_cast<std::size_t>(k1)];
+  s.read_free_first = plane_free[static_cast<std::size_t>(r0)];
+  s.read_free_last = plane_free[static_cast<std::size_t>(r1)];
+  s.window_free_first = plane_free[static_cast<std::size_t>(std::max(0, k0 - part.halo))];
+  s.window_free_last = plane_free[static_cast<std::size_t>(std::min(planes, k1 + part.halo))];
   return s;
 }
 
@@ -139,7 +146,15 @@ class SlabSolver final : public LinearSolver {
     check(ISCreateStride(PETSC_COMM_SELF, read, slab_.read_free_first, 1, &from), "ISCreateStride");
     check(VecScatterCreate(x_, from, read_, nullptr, &halo_), "VecScatterCreate (halo)");
     ISDestroy(&from);
-    if (!sys.part.distributed()) check(VecScatterCreateToAll(x_, &gather_, &all_), "VecScatterCreateToAll");
+    if (sys.part.distributed()) {  // a solve's result fills the whole window
+      const PetscInt window = slab_.window_free_last - slab_.window_free_first;
+      check(VecCreateSeq(PETSC_COMM_SELF, window, &all_), "VecCreateSeq");
+      check(ISCreateStride(PETSC_COMM_SELF, window, slab_.window_free_first, 1, &from), "ISCreateStride");
+      check(VecScatterCreate(x_, from, all_, nullptr, &gather_), "VecScatterCreate (window)");
+      ISDestroy(&from);
+    } else {
+      check(VecScatterCreateToAll(x_, &gather_, &all_), "VecScatterCreateToAll");
+    }
     check(MatCreateShell(comm, owned, owned, free_count_, free_count_, this, &shell_), "MatCreateShell");
     check(MatShellSetOperation(shell_, MATOP_MULT, reinterpret_cast<void (*)()>(&SlabSolver::mult)), "MatShellSetOperation");
     check(MatShellSetOperation(shell_, MATOP_GET_DIAGONAL, reinterpret_cast<void (*)()>(&SlabSolver::diagonal)), "MatShellSetOperation");
@@ -231,13 +246,13 @@ class SlabSolver final : public LinearSolver {
   /// Every rank receives the whole solution (a distributed system: its window's), fixed entries 0.
   void gather(Vector& x) const {
     if (sys_.part.distributed()) {
-      check(VecScatterBegin(halo_, x_, read_, INSERT_VALUES, SCATTER_FORWARD), "VecScatterBegin");
-      check(VecScatterEnd(halo_, x_, read_, INSERT_VALUES, SCATTER_FORWARD), "VecScatterEnd");
-      const PetscScalar* r = nullptr;
-      check(VecGetArrayRead(read_, &r), "VecGetArrayRead");
+      check(VecScatterBegin(gather_, x_, all_, INSERT_VALUES, SCATTER_FORWARD), "VecScatterBegin");
+      check(VecScatterEnd(gather_, x_, all_, INSERT_VALUES, SCATTER_FORWARD), "VecScatterEnd");
+      const PetscScalar* w = nullptr;
+      check(VecGetArrayRead(all_, &w), "VecGetArrayRead");
       x.resize(sys_.size());
-      for_each(sys_.size(), [&](std::size_t a) { x[a] = index_[a] >= 0 ? r[index_[a] - slab_.read_free_first] : 0.0; });
-      check(VecRestoreArrayRead(read_, &r), "VecRestoreArrayRead");
+      for_each(sys_.size(), [&](std::size_t a) { x[a] = index_[a] >= 0 ? w[index_[a] - slab_.window_free_first] : 0.0; });
+      check(VecRestoreArrayRead(all_, &w), "VecRestoreArrayRead");
       return;
     }
     check(VecScatterBegin(gather_, x_, all_, INSERT_VALUES, SCATTER_FORWARD), "VecScatterBegin");

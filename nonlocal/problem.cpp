@@ -102,8 +102,9 @@ BandReach band_reach(const ProblemSpec& spec) {
   return reach;
 }
 
-System build_system(const Domain& domain, const ProblemSpec& spec, const ProgressFn& progress, std::shared_ptr<const Collective> ranks) {
-  SystemBuilder builder(domain, spec, progress, std::move(ranks));
+System build_system(const Domain& domain, const ProblemSpec& spec, const ProgressFn& progress, std::shared_ptr<const Collective> ranks,
+                    std::vector<double> z_cuts) {
+  SystemBuilder builder(domain, spec, progress, std::move(ranks), std::move(z_cuts));
   builder.select_points();
   builder.build_operator();
   builder.locate_points();

@@ -286,7 +286,7 @@ UniformGrid covering_grid(const BoundingBox& bounds, int dimension, double h, do
 ///        "boundary layer") with their fractions, from worker threads; an exception thrown from it
 ///        cancels the build and propagates (geometry/progress.hpp).
 System build_system(const Domain& domain, const ProblemSpec& spec, const ProgressFn& progress = {},
-                    std::shared_ptr<const Collective> ranks = nullptr);
+                    std::shared_ptr<const Collective> ranks = nullptr, std::vector<double> z_cuts = {});
 
 /// How far from Γ a problem reads the signed distance exactly, and what sets it: the band a
 /// distance backend must cover (callers add their own margin of grid cells).

@@ -92,15 +92,19 @@ void check_spec(const Domain& domain, const ProblemSpec& spec) {
 }  // namespace
 
 SystemBuilder::SystemBuilder(const Domain& the_domain, const ProblemSpec& the_spec, ProgressFn the_progress,
-                             std::shared_ptr<const Collective> the_ranks)
+                             std::shared_ptr<const Collective> the_ranks, std::vector<double> the_z_cuts)
     : domain(the_domain),
       spec(the_spec),
       progress(std::move(the_progress)),
       ranks(std::move(the_ranks)),
+      z_cuts(std::move(the_z_cuts)),
       d(the_domain.dimension),
       h(the_spec.spacing),
       delta(the_spec.horizon) {
   check_spec(domain, spec);
+  if (ranks && !z_cuts.empty() && z_cuts.size() != static_cast<std::size_t>(ranks->size()) + 1)
+    throw ParameterError("distributed build: " + std::to_string(z_cuts.size()) + " slab cuts for " + std::to_string(ranks->size()) +
+                         " ranks; give ranks + 1");
   if (ranks && d != 3)
     throw ParameterError("a distributed build splits the grid into slabs of z-planes: it needs a 3D domain, not " + std::to_string(d) +
                          "D");
@@ -230,17 +234,22 @@ void SystemBuilder::sample_points() {
 std::pair<int, int> SystemBuilder::plan_slab(const std::function<bool(const SurfacePoint&)>& kept) {
   const UniformGrid& grid = sys.points.nodes.grid;
   const int planes = grid.dims[2], size = ranks->size(), rank = ranks->rank();
-  constexpr int kStride = 4;
-  std::vector<double> per_plane(static_cast<std::size_t>(planes), 0.0);
-  tbb::parallel_for(rank * planes / size, (rank + 1) * planes / size, [&](int k) {
-    double count = 0.0;
-    for (int j = kStride / 2; j < grid.dims[1]; j += kStride)
-      for (int i = kStride / 2; i < grid.dims[0]; i += kStride) count += kept(domain.field->query(grid.position({i, j, k}))) ? 1.0 : 0.0;
-    per_plane[static_cast<std::size_t>(k)] = count;
-  });
-  ranks->sum(per_plane);
   sys.part.ranks = ranks;
-  sys.part.plane_cuts = plane_cuts(per_plane, size);
+  if (!z_cuts.empty()) {  // the caller's: the planes at or above each cut
+    for (const double z : z_cuts)
+      sys.part.plane_cuts.push_back(static_cast<int>(std::clamp(std::ceil((z - grid.origin[2]) / grid.spacing), 0.0, double(planes))));
+  } else {
+    constexpr int kStride = 4;
+    std::vector<double> per_plane(static_cast<std::size_t>(planes), 0.0);
+    tbb::parallel_for(rank * planes / size, (rank + 1) * planes / size, [&](int k) {
+      double count = 0.0;
+      for (int j = kStride / 2; j < grid.dims[1]; j += kStride)
+        for (int i = kStride / 2; i < grid.dims[0]; i += kStride) count += kept(domain.field->query(grid.position({i, j, k}))) ? 1.0 : 0.0;
+      per_plane[static_cast<std::size_t>(k)] = count;
+    });
+    ranks->sum(per_plane);
+    sys.part.plane_cuts = plane_cuts(per_plane, size);
+  }
   const double mu = spec.formulation == Formulation::vc_nonlocal ? (spec.mu > 0.0 ? spec.mu : delta) : 0.0;
   sys.part.halo = std::max(1, static_cast<int>(std::floor(std::max(delta, mu) / h + 1e-9)));
   const auto r = static_cast<std::size_t>(rank);
@@ -273,6 +282,14 @@ void SystemBuilder::number_points(std::pair<int, int> window) {
   if (total == 0.0)
     throw ParameterError("no grid node (spacing h = " + format_number(h) +
                          ") lies inside the domain: h is larger than the part; use a smaller h");
+  for (std::size_t q = 0; q + 1 < sys.part.plane_cuts.size(); ++q) {  // the same test on every rank
+    double slab = 0.0;
+    for (int k = sys.part.plane_cuts[q]; k < sys.part.plane_cuts[q + 1]; ++k) slab += per_plane[static_cast<std::size_t>(k)];
+    if (slab == 0.0)
+      throw ParameterError("the slab of rank " + std::to_string(q) + " holds no point of the domain (" +
+                           std::to_string(sys.part.plane_cuts.size() - 1) + " ranks for " + std::to_string(static_cast<long long>(total)) +
+                           " points); run on fewer ranks");
+  }
   sys.part.owned_begin = first_in(k0);
   sys.part.owned_end = first_in(k1);
   sys.part.global_first = static_cast<std::int64_t>(before);

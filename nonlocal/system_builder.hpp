@@ -26,7 +26,10 @@ class SystemBuilder {
   /// `ranks` (an MPI run, 3D): a distributed build, each rank building the points of its slab of
   /// z-planes and the halo its rows read (System::part; docs/design.md section 10). Every rank
   /// must then run every stage; they exchange and reduce between them.
-  SystemBuilder(const Domain& domain, const ProblemSpec& spec, ProgressFn progress = {}, std::shared_ptr<const Collective> ranks = nullptr);
+  /// `z_cuts` (ranks + 1 world z-values, estimate_z_cuts): where the slabs begin, when the caller
+  /// cut something before the points exist (a mesh's distance band); empty: estimated here.
+  SystemBuilder(const Domain& domain, const ProblemSpec& spec, ProgressFn progress = {}, std::shared_ptr<const Collective> ranks = nullptr,
+                std::vector<double> z_cuts = {});
 
   /// The points (Ω, plus value collars, or the formulation's extended domain), with s, n, p,
   /// region, cut-cell volume and the fixed flags; the sizes checked against the part (h, δ, ε
@@ -107,6 +110,7 @@ class SystemBuilder {
   const ProblemSpec spec;
   const ProgressFn progress;
   const std::shared_ptr<const Collective> ranks;  // a distributed build, or null
+  const std::vector<double> z_cuts;               // its slabs in world z, or empty
   const int d;
   const double h, delta;
   double eps = 0.0;

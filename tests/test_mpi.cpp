@@ -190,6 +190,49 @@ fields = ["solution"]
     EXPECT_NEAR(three["flux"][region].get<double>(), serial["flux"][region].get<double>(), 1e-8) << region;
 }
 
+TEST(Mpi, MeshSceneCutsItsDistanceBandIntoSlabs) {
+  // Spot (a closed mesh, 1.7 tall) cooled by Robin: each of 2 ranks keeps the band nodes of its
+  // slab and reach only, and the thin-feature check, reduced over the ranks, is the serial one.
+  const std::string scene = "[geometry]\nmesh = \"" + std::string(NLGEO_SOURCE_DIR) + "/data/meshes/spot.obj\"\n" + R"toml(
+[discretization]
+h = 0.045
+delta = "3h"
+
+[problem]
+formulation = "vc-local"
+source = 10
+
+[[problem.boundary]]
+type = "robin"
+alpha = 2
+u_inf = 0
+
+[output]
+fields = ["solution", "sdf"]
+)toml";
+  TempDir dir("mpi-mesh");
+  RunResult run;
+  const json serial = solve_on(dir, scene, 0, {}, &run);
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const json two = solve_on(dir, scene, 2, {}, &run);
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_EQ(two["solver"]["build"], "distributed");
+  EXPECT_EQ(two["points"], serial["points"]);
+  const double flux = total_flux(serial);
+  EXPECT_NEAR(total_flux(two), flux, 1e-8 * std::abs(flux));
+  auto stage = [](const json& report, const std::string& name) {
+    for (const json& s : report["stages"])
+      if (s["stage"] == name) return s;
+    return json();
+  };
+  // Rank 0's band: its slab (half the part) and the band's reach beyond it: 0.82
+  // of the whole band at this coarse h (0.66 at the scene's h = 0.015).
+  EXPECT_LT(stage(two, "signed-distance")["band_nodes"].get<double>(), 0.9 * stage(serial, "signed-distance")["band_nodes"].get<double>());
+  for (const char* key : {"ridge_nodes_below_width", "inside_band_nodes", "gap_ridge_nodes_below_horizon"})
+    EXPECT_EQ(stage(two, "feature-size")[key], stage(serial, "feature-size")[key]) << key;
+  EXPECT_EQ(two["warnings"].size(), serial["warnings"].size());
+}
+
 TEST(Mpi, ImplicitEulerStepsGiveTheSameAnswerOnOneTwoAndThreeRanks) { expect_same_answer(ball_scene(kRobin, kImplicit), 1.0); }
 
 TEST(Mpi, ExplicitEulerTakesTheSameStepAndGivesTheSameAnswerOnOneTwoAndThreeRanks) {
