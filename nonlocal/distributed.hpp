@@ -6,9 +6,11 @@
 // matrix whose product scatters the planes within the horizon (halo_planes) from their owners
 // and applies the matrix-free operator to the slab's rows only (StencilOperator::apply_rows), and
 // the preconditioner is PETSc's or hypre's (BoomerAMG on the surrogate, or Jacobi). PETSc
-// options pass through (-ksp_monitor, -log_view, -pc_type). Every rank builds the same System
-// and receives every solve's whole solution; docs/design.md section 10 says what is distributed
-// and what is not yet.
+// options pass through (-ksp_monitor, -log_view, -pc_type). With a distributed build
+// (build_system with the session's collective(), System::part) each rank builds only its slab
+// and halo and a solve returns the rank's window; with a replicated one every rank builds the
+// whole System and receives every solve's whole solution. docs/design.md section 10 says which
+// runs are which.
 //
 // The code that includes PETSc and MPI is in the PETSc module (nonlocal/petsc_module.hpp): a
 // build without PETSc has this API, and start() throws the fix.
