@@ -273,7 +273,7 @@ void SolveRun::prepare_mesh_geometry() {
   build_band();
   build_smooth_surface();
   build_band_field();
-  if (plan_.system && z_cuts_.empty()) check_feature_size();  // a distributed band's: after the ranks meet
+  if (plan_.system && !builds_distributed(3)) check_feature_size();  // a distributed band's: after the ranks meet
   domain_.field = field_;
   report_["regions"] = region_names_;
 }
@@ -572,10 +572,15 @@ bool SolveRun::builds_distributed(int dimension) const {
 void SolveRun::build_the_system() {
   progress_.begin("points, operator and boundary layer");
   if (builds_distributed(domain_.dimension)) {
+    // A shape's slabs are cut here, from its inside test on the system's lattice, before the
+    // ranks meet: a refusal (more ranks than planes) stops every rank cleanly.
+    if (z_cuts_.empty())
+      z_cuts_ = estimate_z_cuts(
+          covering_grid(domain_.bounds, 3, h_, 0.0), [this](const Vec3& x) { return field_->query(x).s < 0.0; }, mpi_->size());
     ranks_ = mpi_->collective();
     piece_dir_ = ranks_->broadcast(writer_ ? staging_->directory().string() : std::string());
   }
-  if (!z_cuts_.empty()) check_feature_size();  // its reductions come after the ranks met
+  if (plan_.mesh && ranks_) check_feature_size();  // its reductions come after the ranks met
   sys_.emplace(build_system(domain_, spec_, progress_.hook(), ranks_, z_cuts_));
   log_system(*sys_);
   progress_.end(short_number(static_cast<double>(sys_->global_size())) + " points" +

@@ -304,6 +304,35 @@ TEST(Mpi, BadSceneFailsOnEveryRankWithoutHanging) {
   EXPECT_FALSE(fs::exists(dir.path() / "out2" / "report.json"));
 }
 
+TEST(Mpi, MoreRanksThanPlanesWithPointsAreRefusedBeforeTheRanksMeet) {
+  // A plate three planes thick on five ranks: every rank refuses the cut alike, before any
+  // collective call, and exits 3 with the fix; nothing is written.
+  TempDir dir("mpi-thin");
+  RunResult run;
+  const std::string scene = R"toml([geometry]
+shape = "box"
+min = [-0.5, -0.5, -0.05]
+max = [0.5, 0.5, 0.05]
+
+[discretization]
+h = 0.03
+delta = "1.5h"
+
+[problem]
+source = 1
+
+[[problem.boundary]]
+type = "robin"
+alpha = 1
+u_inf = 0
+)toml";
+  solve_on(dir, scene, 5, {}, &run);
+  EXPECT_EQ(run.exit_code, 3) << run.err;
+  EXPECT_NE(run.err.find("only 3 planes hold points; run on at most 3 ranks"), std::string::npos) << run.err;
+  EXPECT_EQ(run.err.find("MPI_ABORT"), std::string::npos) << run.err;
+  EXPECT_FALSE(fs::exists(dir.path() / "out5"));
+}
+
 TEST(Mpi, PetscOptionsWithoutMpirunAreRefused) {
   TempDir dir("mpi-no-launcher");
   RunResult run;
