@@ -70,6 +70,12 @@ class StageLog {
     e["seconds"] = e.value("seconds", 0.0) + seconds;
     for (auto it = counts.begin(); it != counts.end(); ++it) e[it.key()] = it.value();
   }
+  /// A distributed run: every stage's seconds the slowest rank's (`max` a collective maximum;
+  /// every rank holds the same stages, in the same order).
+  void slowest(const std::function<double(double)>& max) {
+    for (auto& [stage, e] : entries_)
+      if (e.contains("seconds")) e["seconds"] = max(e["seconds"].get<double>());
+  }
   json to_json() const {
     json a = json::array();
     for (Stage stage : all_stages())
@@ -176,9 +182,12 @@ class SolveRun {
   }
   /// A whole-system count from this rank's share (the value itself but in a distributed run).
   double total(double mine) const { return ranks_ ? mpi_->sum(mine) : mine; }
-  /// A distributed run: every rank's pieces are in the staging directory before rank 0 goes on.
-  void wait_for_pieces() const {
-    if (ranks_) ranks_->barrier();
+  /// A distributed run: every rank's pieces are in the staging directory before rank 0 goes on,
+  /// and the stages so far report the slowest rank's seconds.
+  void wait_for_pieces() {
+    if (!ranks_) return;
+    ranks_->barrier();
+    log_.slowest([this](double s) { return mpi_->max(s); });
   }
   MpiSession* const mpi_;  // the MPI run this process is a rank of, or nullptr
   const bool writer_;
