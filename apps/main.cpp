@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cstring>
 #include <iostream>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -128,17 +129,22 @@ int run(int argc, char** argv) {
 
 int main(int argc, char** argv) {
   int code = 0;
+  std::string message;
   try {
     const std::vector<std::string> petsc = petsc_options(argc, argv);
     start_mpi(argc, argv, petsc);
     code = run(argc, argv);
   } catch (const nlgeo::Error& e) {
-    std::cerr << error_prefix() + "error: " + e.what() + "\n" << std::flush;  // one write: ranks' lines do not interleave
+    message = error_prefix() + "error: " + e.what() + "\n";
     code = exit_code_of(e);
   } catch (const std::exception& e) {
-    std::cerr << error_prefix() + "internal error: " + e.what() + " (please report this with the input that caused it)\n" << std::flush;
+    message = error_prefix() + "internal error: " + e.what() + " (please report this with the input that caused it)\n";
     code = internal_error;
   }
+  // An MPI run whose ranks all fail alike (a bad scene) says so once, on rank 0.
+  const std::optional<int> rank0 = nlgeo::MpiSession::settle(code);
+  const bool said_by_rank0 = rank0 && *rank0 != 0 && nlgeo::MpiSession::current()->rank() > 0;
+  if (!message.empty() && !said_by_rank0) std::cerr << message << std::flush;  // one write: ranks' lines do not interleave
   nlgeo::MpiSession::finish(code);
   return code;
 }

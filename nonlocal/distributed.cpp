@@ -122,17 +122,31 @@ MpiSession& MpiSession::start(const std::vector<std::string>& petsc_options) {
 
 MpiSession* MpiSession::current() { return session_slot().get(); }
 
-bool MpiSession::agree(bool ok) {
+bool MpiSession::agree(bool ok, int code) {
   agreed_ = true;
-  return backend_->all(ok);
+  const auto [every, rank0] = backend_->all(ok, code);
+  rank0_code_ = rank0;
+  return every;
+}
+
+std::optional<int> MpiSession::settle(int exit_code) {
+  std::unique_ptr<MpiSession>& slot = session_slot();
+  if (!slot || (slot->agreed_ && !slot->settled_)) return std::nullopt;
+  if (!slot->agreed_) {
+    slot->agree(exit_code == 0, exit_code);
+    slot->settled_ = true;
+  }
+  return slot->rank0_code_;
 }
 
 void MpiSession::finish(int exit_code) {
   std::unique_ptr<MpiSession>& slot = session_slot();
   if (!slot) return;
   if (!slot->agreed_) {
-    slot->agree(exit_code == 0);
+    slot->agree(exit_code == 0, exit_code);
     exit_code = 0;  // every rank met the agreement: none is left waiting, no abort needed
+  } else if (slot->settled_) {
+    exit_code = 0;  // they met it in settle
   }
   slot->backend_->finalize(exit_code);
 }

@@ -19,6 +19,7 @@
 #include <cstddef>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -73,6 +74,11 @@ class MpiSession {
   /// that fails after that point aborts every rank with its code (MPI_Abort): no rank waits
   /// forever in a collective call its failed peer will never make.
   static void finish(int exit_code);
+  /// Before a failed process prints its error: the ranks' agreement, if it has not happened yet,
+  /// made now with the exit code (every rank must call it, failed or not). Returns rank 0's exit
+  /// code at the agreement, so that the other ranks can leave an error rank 0 reports too to
+  /// rank 0; nothing without MPI, or when the ranks agreed earlier (the peers cannot be asked).
+  static std::optional<int> settle(int exit_code);
 
   int rank() const;
   int size() const;
@@ -97,9 +103,10 @@ class MpiSession {
  private:
   explicit MpiSession(std::unique_ptr<detail::MpiBackend> backend);
   /// The ranks' one agreement (finish's documentation): whether every rank is ok.
-  bool agree(bool ok);
+  bool agree(bool ok, int code = 0);
   std::unique_ptr<detail::MpiBackend> backend_;
-  bool agreed_ = false;
+  bool agreed_ = false, settled_ = false;
+  int rank0_code_ = 0;  // rank 0's exit code at the agreement
 };
 
 }  // namespace nlgeo

@@ -4,6 +4,7 @@
 
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "nonlocal/solver.hpp"
@@ -20,8 +21,8 @@ class MpiBackend {
   virtual std::shared_ptr<const Collective> collective() = 0;
   virtual double sum(double value) const = 0;
   virtual double max(double value) const = 0;
-  /// Whether `ok` holds on every rank (collective).
-  virtual bool all(bool ok) const = 0;
+  /// Whether `ok` holds on every rank, and rank 0's `code` (collective).
+  virtual std::pair<bool, int> all(bool ok, int code) const = 0;
   virtual void finalize(int exit_code) = 0;
 };
 

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <climits>
 #include <cmath>
 #include <cstdio>
 #include <exception>
@@ -549,10 +550,10 @@ class PetscMpi final : public detail::MpiBackend {
     MPI_Allreduce(&value, &out, 1, MPI_DOUBLE, MPI_MAX, PETSC_COMM_WORLD);
     return out;
   }
-  bool all(bool ok) const override {
-    int mine = ok ? 1 : 0, every = 0;
-    MPI_Allreduce(&mine, &every, 1, MPI_INT, MPI_MIN, PETSC_COMM_WORLD);
-    return every == 1;
+  std::pair<bool, int> all(bool ok, int code) const override {
+    int mine[2] = {ok ? 1 : 0, rank_ == 0 ? code : INT_MAX}, every[2] = {0, 0};
+    MPI_Allreduce(mine, every, 2, MPI_INT, MPI_MIN, PETSC_COMM_WORLD);
+    return {every[0] == 1, every[1]};
   }
   void finalize(int exit_code) override {
     PetscBool done = PETSC_FALSE;

@@ -301,6 +301,7 @@ TEST(Mpi, BadSceneFailsOnEveryRankWithoutHanging) {
   EXPECT_NE(run.exit_code, 0);
   EXPECT_NE(run.err.find("nlgeo: error:"), std::string::npos) << run.err;
   EXPECT_NE(run.err.find("discretization.h"), std::string::npos) << run.err;
+  EXPECT_EQ(run.err.find("(rank 1 of 2)"), std::string::npos) << "said once, by rank 0: " << run.err;
   EXPECT_FALSE(fs::exists(dir.path() / "out2" / "report.json"));
 }
 
@@ -328,7 +329,9 @@ u_inf = 0
 )toml";
   solve_on(dir, scene, 5, {}, &run);
   EXPECT_EQ(run.exit_code, 3) << run.err;
-  EXPECT_NE(run.err.find("only 3 planes hold points; run on at most 3 ranks"), std::string::npos) << run.err;
+  const std::string said = "only 3 planes hold points; run on at most 3 ranks";
+  ASSERT_NE(run.err.find(said), std::string::npos) << run.err;
+  EXPECT_EQ(run.err.find(said, run.err.find(said) + 1), std::string::npos) << "said once, by rank 0: " << run.err;
   EXPECT_EQ(run.err.find("MPI_ABORT"), std::string::npos) << run.err;
   EXPECT_FALSE(fs::exists(dir.path() / "out5"));
 }
