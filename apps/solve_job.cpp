@@ -592,7 +592,7 @@ void SolveRun::build_the_system() {
   if (plan_.mesh && ranks_) check_feature_size();  // its reductions come after the ranks met
   sys_.emplace(build_system(domain_, spec_, progress_.hook(), ranks_, z_cuts_));
   log_system(*sys_);
-  progress_.end(short_number(static_cast<double>(sys_->global_size())) + " points" +
+  progress_.end(std::to_string(sys_->global_size()) + " points" +
                 (ranks_ ? " on " + std::to_string(mpi_->size()) + " ranks" : std::string()) + ", " +
                 short_number(total(static_cast<double>(sys_->op->neighbour_count()))) + " neighbour pairs");
   progress_.check("the operator assembly");

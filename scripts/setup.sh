@@ -53,8 +53,13 @@ case "$mode" in
     cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" \
       -DNLGEO_WERROR=ON -DNLGEO_SANITIZE=ON -DNLGEO_BUILD_TESTS=ON >/dev/null
     cmake --build build-asan -j "$jobs"
+    # The MPI runs that repeat the Release suite's comparisons on further scenes (about 4 minutes
+    # of mpirun under ASan) run in Release only; the MPI code paths stay covered here by the Robin
+    # ball on 1-3 ranks, the parallel fields, the option and failure tests, and the distributed
+    # build's own test (threads as ranks).
     ASAN_OPTIONS=detect_leaks=1 LSAN_OPTIONS="suppressions=$root/tests/lsan.supp" UBSAN_OPTIONS=print_stacktrace=1 \
-      ctest --test-dir build-asan --output-on-failure -j "$jobs"
+      ctest --test-dir build-asan --output-on-failure -j "$jobs" \
+      -E "^Mpi[.](PureNeumann|BoxWithAFixedValueFace|MeshSceneCuts|ImplicitEuler|ExplicitEuler)"
     ;;
   peer)
     cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DNLGEO_BUILD_TESTS=OFF >/dev/null
