@@ -227,29 +227,19 @@ void SystemBuilder::sample_points() {
       std::count(sys.fixed.begin() + static_cast<std::ptrdiff_t>(first), sys.fixed.begin() + static_cast<std::ptrdiff_t>(last), 1))));
 }
 
-// The slabs balance the points per z-plane, estimated before any point exists from a sample of
-// every fourth node along x and y: each rank samples its share of the planes (1/16 of their
-// nodes), and the counts are summed over the ranks. The rank then samples its slab and the halo
-// planes its rows read: the horizon, and the averaging support μ of vc-nonlocal.
+// The slabs balance the points per z-plane, estimated before any point exists (estimate_z_cuts:
+// a lattice of at most 64 x 64 nodes per plane, no communication). The rank then samples its
+// slab and the halo planes its rows read: the horizon, and the averaging support μ of vc-nonlocal.
 std::pair<int, int> SystemBuilder::plan_slab(const std::function<bool(const SurfacePoint&)>& kept) {
   const UniformGrid& grid = sys.points.nodes.grid;
   const int planes = grid.dims[2], size = ranks->size(), rank = ranks->rank();
   sys.part.ranks = ranks;
-  if (!z_cuts.empty()) {  // the caller's: the planes at or above each cut
-    for (const double z : z_cuts)
-      sys.part.plane_cuts.push_back(static_cast<int>(std::clamp(std::ceil((z - grid.origin[2]) / grid.spacing), 0.0, double(planes))));
-  } else {
-    constexpr int kStride = 4;
-    std::vector<double> per_plane(static_cast<std::size_t>(planes), 0.0);
-    tbb::parallel_for(rank * planes / size, (rank + 1) * planes / size, [&](int k) {
-      double count = 0.0;
-      for (int j = kStride / 2; j < grid.dims[1]; j += kStride)
-        for (int i = kStride / 2; i < grid.dims[0]; i += kStride) count += kept(domain.field->query(grid.position({i, j, k}))) ? 1.0 : 0.0;
-      per_plane[static_cast<std::size_t>(k)] = count;
-    });
-    ranks->sum(per_plane);
-    sys.part.plane_cuts = plane_cuts(per_plane, size);
-  }
+  // The caller's cuts, or this grid's own estimate from the kept points (the same on every rank).
+  const std::vector<double> cuts = !z_cuts.empty() ? z_cuts
+                                                   : estimate_z_cuts(
+                                                         grid, [&](const Vec3& x) { return kept(domain.field->query(x)); }, size);
+  for (const double z : cuts)  // the planes at or above each cut
+    sys.part.plane_cuts.push_back(static_cast<int>(std::clamp(std::ceil((z - grid.origin[2]) / grid.spacing), 0.0, double(planes))));
   const double mu = spec.formulation == Formulation::vc_nonlocal ? (spec.mu > 0.0 ? spec.mu : delta) : 0.0;
   sys.part.halo = std::max(1, static_cast<int>(std::floor(std::max(delta, mu) / h + 1e-9)));
   const auto r = static_cast<std::size_t>(rank);
