@@ -20,6 +20,7 @@
 #include <utility>
 
 #include "apps/expression.hpp"
+#include "geometry/input_file.hpp"
 
 namespace nlgeo::app {
 
@@ -751,10 +752,14 @@ SceneGeometry read_geometry(const Context& ctx, const toml::table& root) {
     const std::filesystem::path given = s.required_string("mesh", "mesh = \"mesh.obj\"");
     g.mesh = given.is_relative() && !ctx.base.empty() ? (ctx.base / given).lexically_normal() : given;
     std::error_code ec;
-    if (!std::filesystem::is_regular_file(g.mesh, ec))  // a file the scene needs: an input error, not a value's
+    const std::filesystem::file_status status = std::filesystem::status(g.mesh, ec);  // follows symbolic links
+    if (!std::filesystem::exists(status))  // a file the scene needs: an input error, not a value's
       throw InputError(s.where("mesh") + ": " + s.key("mesh") + ": mesh file " + in_quotes(g.mesh.string()) +
                        " not found; check the path; it is relative to the scene file's directory (" +
                        (ctx.base.empty() ? std::string(".") : ctx.base.string()) + ")");
+    if (!std::filesystem::is_regular_file(status))
+      throw InputError(s.where("mesh") + ": " + s.key("mesh") + ": mesh file " + in_quotes(g.mesh.string()) + " is " + file_kind(status) +
+                       ", not a regular file; give the path of an STL, OBJ, PLY or OFF file");
     g.translate = s.vector("translate", g.translate, 3, 3);
     read_plain(s, geometry_fields(), g);
     if (g.surface == SurfaceChoice::smooth && g.normals == NormalChoice::face)
@@ -937,6 +942,13 @@ SceneTime read_time(const Context& ctx, const toml::table& root, bool has_proble
   t.initial = s.expression("initial", volume_variables());
   if (reads(t.initial, volume_variables(), "t"))
     s.fail("initial", "the initial state is at t = 0 and must not read t; remove t from the expression");
+  // A steady run reads none of the time-stepping keys: given, they would be silently ignored.
+  if (t.mode == TimeMode::steady)
+    for (const Field<SceneTime>& f : time_fields())
+      if (f.key != "mode" && s.find(f.key) != nullptr)
+        s.fail(f.key, "is read only by transient runs, and time.mode is \"steady\"" +
+                          std::string(s.find("mode") != nullptr ? "" : " (the default)") +
+                          "; add mode = \"transient\" under [time] to step in time, or remove " + f.key);
   return t;
 }
 
@@ -1149,14 +1161,8 @@ Scene parse_scene(std::string_view text, const std::string& name, const std::fil
 }
 
 Scene load_scene(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(file, ec)) throw InputError("scene file '" + file.string() + "' is a directory; give the .toml file");
-  if (!std::filesystem::exists(file, ec)) throw InputError("scene file '" + file.string() + "' does not exist; check the path");
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw InputError("cannot read scene file '" + file.string() + "': permission denied or unreadable; check its permissions");
-  std::ostringstream text;
-  text << in.rdbuf();
-  Scene scene = parse_scene(text.str(), file.string(), file.parent_path(), overrides);
+  const std::string text = read_input_file(file, "scene file", "give the .toml file");
+  Scene scene = parse_scene(text, file.string(), file.parent_path(), overrides);
   scene.file = file;
   return scene;
 }

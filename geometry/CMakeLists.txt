@@ -12,6 +12,7 @@ add_library(nlgeo_geometry
   surface_domain.cpp
   surface_study.cpp
   exact_distance.cpp
+  input_file.cpp
   mesh_check.cpp
   mesh_faces.cpp
   mesh_file_check.cpp

@@ -14,6 +14,7 @@
 
 #include "geometry/atomic_file.hpp"
 #include "geometry/errors.hpp"
+#include "geometry/input_file.hpp"
 #include "geometry/mesh_file_check.hpp"
 
 namespace nlgeo {
@@ -25,15 +26,6 @@ std::string lower_extension(const std::filesystem::path& p) {
   std::string ext = p.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   return ext.empty() ? ext : ext.substr(1);
-}
-
-std::string read_whole_file(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in)
-    throw InputError("cannot open mesh file " + quoted(path) + ": permission denied or unreadable; check the path and its permissions");
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  return buffer.str();
 }
 
 /// Every face of every mesh names at least one vertex, all of them in range.
@@ -106,11 +98,8 @@ void append_node(const std::filesystem::path& path, const aiScene& scene, const 
 
 TriangleMesh load_mesh(const std::filesystem::path& path, const MeshLoadOptions& options) {
   check_load_options(options);
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) throw InputError("mesh file " + quoted(path) + " does not exist; check the path");
-  if (std::filesystem::is_directory(path, ec))
-    throw InputError(quoted(path) + " is a directory, not a mesh file; give the path of an STL, OBJ, PLY or OFF file");
-  return load_mesh_from_memory(read_whole_file(path), lower_extension(path), path.string(), options);
+  return load_mesh_from_memory(read_input_file(path, "mesh file", "give the path of an STL, OBJ, PLY or OFF file"), lower_extension(path),
+                               path.string(), options);
 }
 
 TriangleMesh load_mesh_from_memory(std::string bytes, const std::string& format, const std::string& name, const MeshLoadOptions& options) {

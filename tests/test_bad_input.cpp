@@ -79,9 +79,10 @@ const fs::path& bad_dir() {
 // ---- the manifest --------------------------------------------------------------------------------
 
 struct SetupEntry {
-  bool directory = false;
-  std::string path;  // relative to {tmp}
-  std::string text;  // file contents
+  enum class Kind { file, directory, symlink, fifo } kind = Kind::file;
+  std::string path;    // relative to {tmp}
+  std::string text;    // file contents
+  std::string target;  // a symlink's target (absolute, e.g. /dev/zero)
 };
 
 struct Case {
@@ -171,20 +172,34 @@ std::vector<Case> parse_manifest() {
     c.note = string_of(*t, "note", false);
     if (const toml::node* s = t->get("setup")) {
       const toml::array* a = s->as_array();
-      if (a == nullptr) manifest_fail(*s, "'setup' must be an array of {dir = ...} or {file = ..., text = ...} tables");
+      if (a == nullptr)
+        manifest_fail(
+            *s, "'setup' must be an array of {dir = ...}, {file = ..., text = ...}, {symlink = ..., target = ...} or {fifo = ...} tables");
       for (const toml::node& e : *a) {
         const toml::table* st = e.as_table();
         if (st == nullptr) manifest_fail(e, "setup entries are tables");
         SetupEntry entry;
-        const bool has_dir = st->contains("dir"), has_file = st->contains("file");
-        if (has_dir == has_file) manifest_fail(e, "a setup entry has exactly one of 'dir' and 'file'");
+        static const std::vector<std::pair<std::string, SetupEntry::Kind>> kinds{{"dir", SetupEntry::Kind::directory},
+                                                                                 {"file", SetupEntry::Kind::file},
+                                                                                 {"symlink", SetupEntry::Kind::symlink},
+                                                                                 {"fifo", SetupEntry::Kind::fifo}};
+        int named = 0;
+        for (const auto& [key, kind] : kinds)
+          if (st->contains(key)) {
+            ++named;
+            entry.kind = kind;
+            entry.path = string_of(*st, key, true);
+          }
+        if (named != 1) manifest_fail(e, "a setup entry has exactly one of 'dir', 'file', 'symlink' and 'fifo'");
         for (auto&& [k, v] : *st)
-          if (k.str() != "dir" && k.str() != "file" && k.str() != "text")
+          if (k.str() != "dir" && k.str() != "file" && k.str() != "symlink" && k.str() != "fifo" && k.str() != "text" &&
+              k.str() != "target")
             manifest_fail(v, "unknown setup key '" + std::string(k.str()) + "'");
-        entry.directory = has_dir;
-        entry.path = string_of(*st, has_dir ? "dir" : "file", true);
         entry.text = string_of(*st, "text", false);
-        if (has_dir && st->contains("text")) manifest_fail(e, "a 'dir' setup entry takes no text");
+        entry.target = string_of(*st, "target", entry.kind == SetupEntry::Kind::symlink);
+        if (entry.kind != SetupEntry::Kind::file && st->contains("text")) manifest_fail(e, "only a 'file' setup entry takes text");
+        if (entry.kind != SetupEntry::Kind::symlink && st->contains("target"))
+          manifest_fail(e, "only a 'symlink' setup entry takes a target");
         const fs::path p(entry.path);
         if (entry.path.empty() || p.is_absolute() || std::any_of(p.begin(), p.end(), [](const fs::path& part) { return part == ".."; }))
           manifest_fail(e, "setup path '" + entry.path + "' must be relative and stay inside {tmp}");
@@ -545,11 +560,15 @@ TEST_P(BadInput, IsRefusedCleanly) {
   const fs::path& tmp = scratch.path();
   for (const SetupEntry& s : c.setup) {
     const fs::path p = tmp / s.path;
-    fs::create_directories(s.directory ? p : p.parent_path());
-    if (!s.directory) {
+    fs::create_directories(s.kind == SetupEntry::Kind::directory ? p : p.parent_path());
+    if (s.kind == SetupEntry::Kind::file) {
       std::ofstream out(p, std::ios::binary);
       out << s.text;
       ASSERT_TRUE(out.good()) << "setup could not write " << p;
+    } else if (s.kind == SetupEntry::Kind::symlink) {
+      fs::create_symlink(s.target, p);
+    } else if (s.kind == SetupEntry::Kind::fifo) {
+      ASSERT_EQ(mkfifo(p.c_str(), 0600), 0) << "setup could not make the FIFO " << p;
     }
   }
   const auto scratch_before = snapshot(tmp, false);

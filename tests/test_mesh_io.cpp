@@ -5,11 +5,13 @@
 // NaN/inf coordinates, zero-area faces).
 #include <gtest/gtest.h>
 #include <sys/resource.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <array>
 #include <atomic>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -432,6 +434,42 @@ TEST(MeshIo, Utf8ByteOrderMarkInAsciiStlIsIgnored) {
   EXPECT_EQ(tiny.triangles.size(), 1U);
 }
 
+// Some CAD exporters write the keywords in upper case; other readers accept any case.
+TEST(MeshIo, AsciiStlKeywordsAreReadInAnyCase) {
+  TempDir dir;
+  const std::string original = read_bytes(bundled("sphereWithHole.stl"));
+  const TriangleMesh lower = load_mesh(bundled("sphereWithHole.stl"));
+  auto recased = [&](bool upper_only) {
+    std::string text = original;
+    const std::vector<std::pair<std::string, std::string>> words =
+        upper_only ? std::vector<std::pair<std::string, std::string>>{{"endsolid", "ENDSOLID"},
+                                                                      {"solid", "SOLID"},
+                                                                      {"facet normal", "FACET NORMAL"},
+                                                                      {"outer loop", "OUTER LOOP"},
+                                                                      {"vertex", "VERTEX"},
+                                                                      {"endloop", "ENDLOOP"},
+                                                                      {"endfacet", "ENDFACET"}}
+                   : std::vector<std::pair<std::string, std::string>>{
+                         {"endsolid", "EndSolid"}, {"solid", "Solid"},     {"facet normal", "Facet Normal"}, {"outer loop", "outer Loop"},
+                         {"vertex", "Vertex"},     {"endloop", "EndLoop"}, {"endfacet", "endFacet"}};
+    for (const auto& [from, to] : words)
+      for (std::size_t at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size())) {
+        // "endsolid" and "endfacet" hold "solid" and "facet": replace whole words only.
+        if (at > 0 && std::isalpha(static_cast<unsigned char>(text[at - 1]))) continue;
+        text.replace(at, from.size(), to);
+      }
+    return text;
+  };
+  for (const bool upper_only : {true, false}) {
+    const std::string text = recased(upper_only);
+    ASSERT_EQ(text.find("vertex"), std::string::npos) << "the test did not recase the file";
+    const TriangleMesh mesh = load_mesh(dir.write(upper_only ? "upper.stl" : "mixed.stl", text));
+    EXPECT_EQ(mesh.triangles, lower.triangles) << (upper_only ? "upper" : "mixed");
+    EXPECT_EQ(mesh.vertices, lower.vertices) << (upper_only ? "upper" : "mixed");
+    EXPECT_EQ(mesh.region_names, lower.region_names) << "the solid's name keeps its case";
+  }
+}
+
 // ---- Bad input: each throws the right type, naming the file, the problem and the fix --------------
 
 TEST(MeshIo, MissingFileThrowsInputError) {
@@ -443,6 +481,17 @@ TEST(MeshIo, DirectoryThrowsInputError) {
   TempDir dir;
   fs::create_directory(dir.path() / "looks_like.obj");
   expect_input_error(dir.path() / "looks_like.obj", "is a directory", "give the path");
+}
+
+// A device or a FIFO would block the read forever, or never end it: refused before it opens.
+TEST(MeshIo, NonRegularFilesThrowInputErrorBeforeTheyAreRead) {
+  TempDir dir;
+  const fs::path fifo = dir.path() / "pipe.stl";
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+  expect_input_error(fifo, "is a FIFO (named pipe), not a regular file", "give the path");
+  const fs::path zero = dir.path() / "zero.obj";
+  fs::create_symlink("/dev/zero", zero);
+  expect_input_error(zero, "is a character device, not a regular file", "give the path");
 }
 
 TEST(MeshIo, EmptyFileThrowsInputError) {
