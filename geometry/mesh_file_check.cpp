@@ -1,6 +1,8 @@
 #include "geometry/mesh_file_check.hpp"
 
 #include <algorithm>
+#include <array>
+#include <cctype>
 #include <cfloat>
 #include <charconv>
 #include <cmath>
@@ -593,10 +595,62 @@ void check_obj(const std::string& bytes, const std::string& name) {
 
 // ---- STL ----------------------------------------------------------------------------------------
 
+/// Whether bytes[at ..] starts with `word` in any case (ASCII STL keywords: other readers accept
+/// "SOLID", "Facet Normal" and "VERTEX", as some CAD exporters write them).
+bool has_word_at(const std::string& bytes, std::size_t at, std::string_view word) {
+  if (at + word.size() > bytes.size()) return false;
+  for (std::size_t k = 0; k < word.size(); ++k)
+    if (std::tolower(static_cast<unsigned char>(bytes[at + k])) != word[k]) return false;
+  return true;
+}
+
 bool starts_with_solid(const std::string& bytes) {
   std::size_t i = 0;
   while (i < bytes.size() && std::isspace(static_cast<unsigned char>(bytes[i]))) ++i;
-  return bytes.compare(i, 5, "solid") == 0;
+  return has_word_at(bytes, i, "solid");
+}
+
+/// Whether the first 64 KiB hold a "facet" keyword, in any case.
+bool has_facet_keyword(const std::string& bytes) {
+  const std::size_t end = std::min<std::size_t>(bytes.size(), 65536);
+  for (std::size_t i = 0; i < end; ++i)
+    if ((bytes[i] == 'f' || bytes[i] == 'F') && has_word_at(bytes, i, "facet")) return true;
+  return false;
+}
+
+/// The keywords of an ASCII STL in lower case, in place (assimp reads only lower case). A line's
+/// first word is lowered when it is a keyword, and the second of "facet normal" and "outer loop";
+/// names after "solid" and "endsolid" keep their case (they name regions).
+void lower_stl_keywords(std::string& bytes) {
+  static constexpr std::array<std::string_view, 7> kFirst{"solid", "facet", "outer", "vertex", "endloop", "endfacet", "endsolid"};
+  auto lower_word = [&](std::size_t at, std::size_t length) {
+    for (std::size_t k = at; k < at + length; ++k) bytes[k] = static_cast<char>(std::tolower(static_cast<unsigned char>(bytes[k])));
+  };
+  auto word_end = [&](std::size_t i) {
+    while (i < bytes.size() && !std::isspace(static_cast<unsigned char>(bytes[i]))) ++i;
+    return i;
+  };
+  auto skip_blanks = [&](std::size_t i) {
+    while (i < bytes.size() && (bytes[i] == ' ' || bytes[i] == '\t')) ++i;
+    return i;
+  };
+  std::size_t i = 0;
+  while (i < bytes.size()) {
+    while (i < bytes.size() && std::isspace(static_cast<unsigned char>(bytes[i]))) ++i;
+    const std::size_t end = word_end(i);
+    for (std::string_view word : kFirst) {
+      if (end - i != word.size() || !has_word_at(bytes, i, word)) continue;
+      lower_word(i, word.size());
+      if (word == "facet" || word == "outer") {
+        const std::size_t next = skip_blanks(end), next_end = word_end(next);
+        const std::string_view second = word == "facet" ? "normal" : "loop";
+        if (next_end - next == second.size() && has_word_at(bytes, next, second)) lower_word(next, second.size());
+      }
+      break;
+    }
+    i = bytes.find('\n', end);
+    if (i == std::string::npos) break;
+  }
 }
 
 bool has_binary_stl_size(const std::string& bytes) {
@@ -618,7 +672,7 @@ bool is_binary_stl(const std::string& bytes, const std::string& name) {
   const std::uint64_t expected = 84ull + 50ull * count;
   if (expected == bytes.size()) return true;
   const bool looks_ascii =
-      starts_with_solid(bytes) && bytes.find("facet") != std::string::npos &&
+      starts_with_solid(bytes) && has_facet_keyword(bytes) &&
       std::none_of(bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(std::min<std::size_t>(bytes.size(), 4096)),
                    [](char c) { return c == '\0'; });
   if (looks_ascii) return false;
@@ -664,6 +718,7 @@ std::string checked_mesh_bytes(std::string bytes, const std::string& format, con
   if (format == "stl") {
     if (!is_binary_stl(bytes, name)) {
       reject_binary_bytes(bytes, 0, bytes.size(), name, "ASCII STL", bom);
+      lower_stl_keywords(bytes);
       check_ascii_stl(bytes, name);
     }
   } else if (format == "off") {

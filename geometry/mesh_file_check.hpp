@@ -13,7 +13,7 @@
 namespace nlgeo {
 
 /// Checks a mesh file and returns the bytes assimp should parse (a UTF-8 byte-order mark
-/// removed; nothing else changed).
+/// removed, an ASCII STL's keywords in lower case; nothing else changed).
 ///
 /// Every format: UTF-16/UTF-32 text is refused (save as UTF-8), and so is a text format holding
 /// binary bytes. Per format:
@@ -23,7 +23,8 @@ namespace nlgeo {
 ///   - OBJ: every `v` coordinate a finite number within single precision, every face, line or
 ///     point index a whole number naming a defined vertex (negative indices count back);
 ///   - STL: binary when its size is 84 + 50 n whatever its header says; otherwise ASCII, whose
-///     `vertex` lines must hold three such numbers.
+///     `vertex` lines must hold three such numbers. Its keywords are read in any case ("SOLID",
+///     "Facet Normal", "VERTEX", as some CAD exporters write them) and lowered for assimp.
 /// Runs in one pass over the bytes, allocating nothing in proportion to declared counts.
 ///
 /// @param bytes  the whole file.
