@@ -485,7 +485,7 @@ TEST(Scene, RangesOfSolverAndTimeValues) {
   EXPECT_HAS(error_of(kProblem + "[time]\nt_end = 0\n"), "time.t_end: must be > 0");
   EXPECT_HAS(error_of(kProblem + "[time]\nsteady_tolerance = -1\n"), "time.steady_tolerance: must be >= 0");
   EXPECT_HAS(error_of(kProblem + "[time]\noutput_every = 1.0\n"), "time.output_every: expected an integer, got float 1");
-  EXPECT_EQ(parse(kProblem + "[time]\ndt = 0.001\n").time.dt, 0.001);
+  EXPECT_EQ(parse(kProblem + "[time]\nmode = \"transient\"\ndt = 0.001\n").time.dt, 0.001);
   EXPECT_HAS(input_error_of(kBall + "h = 0\n"), "scene.toml:8: TOML syntax error");  // a duplicate key
   // A horizon below h gives no point a neighbour; one that overflows is no length.
   EXPECT_HAS(error_of(kBall + "delta = \"0.5h\"\n"), "discretization.delta: the horizon delta = 0.01 is not larger than h = 0.02");
@@ -495,6 +495,21 @@ TEST(Scene, RangesOfSolverAndTimeValues) {
   EXPECT_HAS(error_of("[geometry]\nshape = \"ball\"\nradius = 1\n[discretization]\nh = -0.1\n"),
              "scene.toml:5: discretization.h: must be > 0, got -0.1");
   EXPECT_HAS(error_of("[geometry]\nshape = \"ball\"\nradius = 1\n[discretization]\nh = inf\n"), "discretization.h: must be finite");
+}
+
+// A steady run reads no time-stepping key: one given would be silently ignored, so it is refused
+// with the key that makes it count.
+TEST(Scene, TimeSteppingKeysOfASteadyRunAreRefusedWithTheModeThatReadsThem) {
+  for (const char* key : {"t_end = 0.05", "dt = 0.001", "scheme = \"implicit\"", "output_every = 2", "initial = 0", "steady_tolerance = 1e-6",
+                          "force = true"}) {
+    const std::string name = std::string(key).substr(0, std::string(key).find(' '));
+    const std::string message = error_of(kProblem + "[time]\n" + key + "\n");
+    EXPECT_HAS(message, "time." + name + ": is read only by transient runs, and time.mode is \"steady\" (the default)");
+    EXPECT_HAS(message, "add mode = \"transient\" under [time]");
+    EXPECT_HAS(error_of(kProblem + "[time]\nmode = \"steady\"\n" + key + "\n"), "time." + name + ": is read only by transient runs");
+  }
+  EXPECT_HAS(error_of(kProblem, {"time.t_end=0.05"}), "--set: time.t_end: is read only by transient runs");
+  EXPECT_EQ(parse(kProblem + "[time]\nmode = \"transient\"\nt_end = 0.05\ninitial = 0\n").time.t_end, 0.05);
 }
 
 TEST(Override, NumbersStringsBooleansAndArrays) {
