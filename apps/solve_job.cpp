@@ -849,17 +849,16 @@ void SolveRun::diagnose() {
   for (std::size_t r = 0; r < dg.collar_flux.size(); ++r)
     if (dg.collar_flux[r] != 0.0) per_entry[entry_of(r)] += dg.collar_flux[r];
   json flux = json::object();
-  double magnitude = std::abs(dg.source_total);
-  for (const auto& [name, q] : per_entry) {
-    flux[name] = q;
-    magnitude += std::abs(q);
-  }
+  for (const auto& [name, q] : per_entry) flux[name] = q;
   const double balance = dg.balance;
   json balance_json = {{"sources", dg.source_total},
                        {"boundary_fluxes", dg.balance - dg.source_total - dg.correction_total},
                        {"correction", dg.correction_total},
                        {"net", balance}};
-  if (!plan_.transient) balance_json["relative"] = magnitude > 0.0 ? balance / magnitude : 0.0;
+  // Against the gross exchange (every term's magnitude), not the net fluxes: where fluxes cancel
+  // (into one face, out of another) their sum is round-off and no scale.
+  balance_json["gross"] = dg.gross;
+  if (!plan_.transient) balance_json["relative"] = dg.gross > 0.0 ? balance / dg.gross : 0.0;
   if (sys.pure_neumann && !plan_.transient) {
     balance_json["note"] = "pure Neumann: sources + fluxes = c * sum(V zeta) = " + short_number(neumann_c_ * sys.layer_sum) +
                            "; the correction of eq. (22b) removes it, so the net balance is zero up to c";

@@ -675,25 +675,35 @@ Diagnostics diagnose(const System& sys, const Vector& u, double t, double neuman
   reduce_maxima(sys, std::span<double>(&regions, 1));
   dg.region_flux.assign(static_cast<std::size_t>(regions), 0.0);
   const auto [first, last] = sys.owned();
+  double gross = 0.0;
   for (std::size_t a = first; a < last; ++a) {
     if (lin.q[a] == 0.0 && lin.diag[a] == 0.0) continue;
-    dg.region_flux[static_cast<std::size_t>(std::max(0, sys.region[a]))] += v[a] * (lin.q[a] - lin.diag[a] * u[a]);
+    const double flux = v[a] * (lin.q[a] - lin.diag[a] * u[a]);
+    dg.region_flux[static_cast<std::size_t>(std::max(0, sys.region[a]))] += flux;
+    gross += std::abs(flux);
   }
   for (const FaceTerm& term : sys.face_terms) {  // a face term's flux belongs to its own face's region
     if (!owns(sys, term.point)) continue;
     const double flux = v[term.point] * term.layer * flux_at(sys, term, u[term.point], t).g;
     dg.region_flux[static_cast<std::size_t>(std::max(0, term.region))] += flux;
     dg.region_flux[static_cast<std::size_t>(std::max(0, sys.region[term.point]))] -= flux;
+    gross += std::abs(flux);
   }
   reduce_sums(sys, dg.region_flux);
   const Vector f = volume_source(sys, t);
   dg.source_total = owned_sum(sys, [&](std::size_t a) { return v[a] * f[a]; });
+  reduce_sums(sys, std::span<double>(&gross, 1));
+  gross += owned_sum(sys, [&](std::size_t a) { return std::abs(v[a] * f[a]); });
   dg.layer_sum = sys.layer_sum;
   dg.correction_total = -neumann_c * sys.layer_sum;
   dg.collar_flux = collar_fluxes(sys, u, dg.region_flux.size());
   dg.balance = dg.source_total + dg.correction_total;
+  dg.gross = gross + std::abs(dg.correction_total);
   for (double r : dg.region_flux) dg.balance += r;
-  for (double r : dg.collar_flux) dg.balance += r;
+  for (double r : dg.collar_flux) {
+    dg.balance += r;
+    dg.gross += std::abs(r);
+  }
   return dg;
 }
 

@@ -263,6 +263,11 @@ struct Diagnostics {
   double balance = 0.0;
   /// Σ V ζ^b over the flux-carrying layer (≈ |Γ|).
   double layer_sum = 0.0;
+  /// The gross exchange: the sum of the absolute values of the terms `balance` adds (each row's
+  /// boundary flux, face term and source, the correction, each region's collar flux). Round-off
+  /// in `balance` is a multiple of machine epsilon times it, so balance / gross is a relative
+  /// balance even where the terms cancel (a flux into one face and out of another).
+  double gross = 0.0;
 };
 Diagnostics diagnose(const System& system, const std::vector<double>& u, double t, double neumann_c = 0.0);
 

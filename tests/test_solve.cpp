@@ -515,6 +515,19 @@ TEST(SolveReport, PureNeumannBalanceIsZeroUpToTheSolvabilityConstant) {
   EXPECT_NE(rep["balance"]["note"].get<std::string>().find("pure Neumann"), std::string::npos);
 }
 
+TEST(SolveReport, RelativeBalanceIsTakenAgainstTheGrossExchangeNotCancellingFluxes) {
+  // u = x in a ball: g = nx flows in through one half and out through the other, so the net flux
+  // and the sources are zero up to round-off. Their sum is no scale; the gross exchange is.
+  const TempDir dir("solve-gross");
+  const fs::path scene = dir.write("ball.toml", kBall + "[problem]\n[[problem.boundary]]\ng = \"nx\"\n");
+  const RunResult r = solve(dir, scene, {});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json balance = report_of(dir)["balance"];
+  const double gross = balance["gross"], layer_sum = report_of(dir)["layer_sum"];
+  EXPECT_NEAR(gross, 0.5 * layer_sum, 0.05 * layer_sum) << "Σ V ζ |nx| is half the area";
+  EXPECT_LT(std::abs(balance["relative"].get<double>()), 1e-10) << balance.dump();
+}
+
 TEST(SolveReport, ResultsDoNotDependOnTheThreadCount) {
   std::string vti[2];
   for (int threads : {1, 2}) {
