@@ -6,6 +6,7 @@
 #include "apps/mesh_options.hpp"
 #include "geometry/mesh_check.hpp"
 #include "geometry/mesh_io.hpp"
+#include "geometry/mesh_preparation.hpp"
 
 namespace nlgeo::app {
 
@@ -20,24 +21,25 @@ Command register_check(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("check", "mesh diagnostics as JSON; non-zero exit when unusable for a signed distance");
   add_mesh_options(*cmd, args->mesh);
   cmd->add_flag("--repair", args->repair,
-                "remove degenerate faces, stitch coincident vertices, orient outward; report each and check the result");
+                "prepare the mesh as solve does with geometry.repair: absorb faces with no area, stitch cracks, orient every "
+                "piece outward, fill every hole, remove faces buried in overlaps; report each change and check the result");
   cmd->add_flag("!--no-self-intersections", args->self_intersections, "skip the self-intersection test (the slowest check)");
   cmd->add_option("--save", args->save, "write the (repaired) mesh here: .obj (regions as groups), .stl or .ply");
   return [args] {
     TriangleMesh mesh = load_mesh(args->mesh.path, args->mesh.load_options());
-    MeshCheckOptions options;
-    options.self_intersections = args->self_intersections;
+    const MeshCheckOptions options{.self_intersections = args->self_intersections};
     nlohmann::json out;
     out["file"] = args->mesh.path;
-    if (args->repair) {
-      out["before_repair"] = to_json(check_mesh(mesh, options));
-      MeshRepairLog log;
-      mesh = repair_mesh(mesh, MeshRepairOptions{}, &log);
-      out["repairs"] = {{"removed_degenerate_faces", log.removed_degenerate},
-                        {"stitched_vertices", log.merged_vertices},
-                        {"flipped_triangles", log.flipped_triangles}};
+    MeshReport report = check_mesh(mesh, options);
+    if (args->repair && report.usable_for_signed_distance) {
+      out["before_repair"] = to_json(report);
+      PreparedMesh prepared =
+          prepare_mesh(std::move(mesh), args->mesh.path, {.repair = true, .self_intersections = args->self_intersections});
+      out["repairs"] = to_json(prepared.log);
+      out["changes"] = prepared.changes;
+      mesh = std::move(prepared.mesh);
+      report = std::move(prepared.check);
     }
-    const MeshReport report = check_mesh(mesh, options);
     if (!args->save.empty()) {
       save_mesh(args->save, mesh);
       out["saved"] = args->save;

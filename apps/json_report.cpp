@@ -1,11 +1,48 @@
 #include "apps/json_report.hpp"
 
+#include <algorithm>
+
 #include "geometry/atomic_file.hpp"
 
 namespace nlgeo::app {
 
 nlohmann::json to_json(const BoundingBox& box) {
   return {{"min", {box.min[0], box.min[1], box.min[2]}}, {"max", {box.max[0], box.max[1], box.max[2]}}};
+}
+
+namespace {
+
+nlohmann::json points(const std::vector<Vec3>& where) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const Vec3& p : where) a.push_back({p[0], p[1], p[2]});
+  return a;
+}
+
+}  // namespace
+
+nlohmann::json to_json(const HoleReport& h) {
+  nlohmann::json j = {{"boundary_edges", h.boundary_edges},
+                      {"centroid", {h.centroid[0], h.centroid[1], h.centroid[2]}},
+                      {"span", h.span},
+                      {"part_diagonal", h.part_diagonal},
+                      {"filled", h.filled}};
+  if (h.filled) {
+    j["area"] = h.area;
+    j["faces"] = h.faces;
+    j["new_vertices"] = h.vertices;
+    j["plane_distance"] = h.plane_distance;
+    j["faired"] = h.faired;
+    j["method"] = h.method;
+  } else if (!h.reason.empty()) {
+    j["reason"] = h.reason;
+  }
+  return j;
+}
+
+nlohmann::json to_json(const std::vector<HoleReport>& holes) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const HoleReport& h : holes) a.push_back(to_json(h));
+  return a;
 }
 
 nlohmann::json to_json(const MeshReport& r) {
@@ -26,6 +63,8 @@ nlohmann::json to_json(const MeshReport& r) {
       {"components", r.components},
       {"non_orientable_components", r.non_orientable_components},
       {"degenerate_faces", r.degenerate_faces},
+      {"degenerate_faces_at", points(r.degenerate_where)},
+      {"holes", to_json(r.holes)},
       {"self_intersections", r.self_intersections},
       {"self_intersections_capped", r.self_intersections_capped},
       {"defect_triangles", r.defect_triangles.size()},
@@ -49,7 +88,17 @@ nlohmann::json to_json(const MeshReport& r) {
 }
 
 nlohmann::json to_json(const MeshPreparationLog& log) {
-  return {{"removed_degenerate_faces", log.repairs.removed_degenerate},
+  const DegenerateFaceLog& d = log.degenerate;
+  return {{"degenerate_faces_absorbed",
+           {{"faces", d.degenerate_faces},
+            {"collapsed", d.needles},
+            {"caps_split", d.caps},
+            {"merged_vertices", d.merged_vertices},
+            {"split_faces", d.split_faces},
+            {"removed_faces", d.removed_faces}}},
+          {"removed_degenerate_faces", log.repairs.removed_degenerate + d.degenerate_faces},
+          {"holes", to_json(log.holes)},
+          {"holes_filled", std::count_if(log.holes.begin(), log.holes.end(), [](const HoleReport& h) { return h.filled; })},
           {"stitched_vertices", log.repairs.merged_vertices},
           {"flipped_triangles", log.repairs.flipped_triangles + log.reversed_triangles},
           {"oriented_triangles", log.reversed_triangles},

@@ -15,6 +15,8 @@ nlohmann::json to_json(const BoundingBox& box);
 nlohmann::json to_json(const MeshReport& report);
 nlohmann::json to_json(const AreaIdentity& identity);
 nlohmann::json to_json(const MeshPreparationLog& log);
+nlohmann::json to_json(const HoleReport& hole);
+nlohmann::json to_json(const std::vector<HoleReport>& holes);
 nlohmann::json to_json(const std::vector<StageTime>& stages);
 
 /// Writes `value` (indented) to a temporary sibling and renames it onto `path`.

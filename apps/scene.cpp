@@ -485,7 +485,13 @@ const std::vector<Field<SceneGeometry>>& geometry_fields() {
       own<G>("mesh", "", "STL/OBJ/PLY/OFF file, relative to the scene file's directory", "mesh"),
       only(real<G>("scale", &G::scale, Bound::positive, "file coordinates × scale + translate"), "mesh"),
       own<G>("translate", "[0, 0, 0]", "added to the scaled file coordinates", "mesh"),
-      only(flag<G>("repair", &G::repair, "as `nlgeo check --repair` before solving"), "mesh"),
+      only(flag<G>("repair", &G::repair, "as `nlgeo check --repair` before solving: stitch cracks, fill every hole"), "mesh"),
+      only(choose<G>("fill_holes", &G::fill_holes, {HoleFilling::small, HoleFilling::all, HoleFilling::none}, "hole filling",
+                     "holes of an open mesh filled before solving, so that the domain's boundary is a surface of the mesh (CGAL's "
+                     "triangulate, refine and fair; report.json `mesh.preparation.holes` lists each with its area and bulge): "
+                     "`small` those spanning at most a fifth of their part's bounding-box diagonal, `all` every one (as "
+                     "`repair`), `none` leaves them to the winding number's sign"),
+           "mesh"),
       only(choose<G>("sign", &G::sign, {SignSource::automatic, SignSource::vdb, SignSource::winding}, "sign method",
                      "inside test (`auto`: the exact pseudo-normal for closed meshes, the winding number for open ones)"),
            "mesh"),

@@ -18,6 +18,7 @@
 #include "geometry/boundary_layer.hpp"
 #include "geometry/distance_band.hpp"
 #include "geometry/errors.hpp"
+#include "geometry/hole_filling.hpp"
 #include "geometry/surface_domain.hpp"
 #include "geometry/vec3.hpp"
 #include "nonlocal/problem.hpp"
@@ -73,6 +74,8 @@ struct SceneGeometry {
   double scale = 1.0;
   Vec3 translate{0.0, 0.0, 0.0};
   bool repair = false;
+  /// Mesh only: which holes of an open mesh are filled before the solve ("small", "all", "none").
+  HoleFilling fill_holes = HoleFilling::small;
   SignSource sign = SignSource::automatic;
   DistanceBackend backend = DistanceBackend::exact;
   /// Mesh only: what the mesh stands for. "smooth": a curved surface through its vertices

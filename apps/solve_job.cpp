@@ -294,7 +294,8 @@ void SolveRun::load_and_prepare_mesh() {
   log_.ran(Stage::mesh_load, seconds_since(t0), {{"triangles", mesh_.triangles.size()}, {"vertices", mesh_.vertices.size()}});
   progress_.check("the mesh check");
   t0 = Clock::now();
-  PreparedMesh prepared = prepare_mesh(std::move(mesh_), geo_.mesh.string(), MeshPreparationOptions{.repair = geo_.repair});
+  PreparedMesh prepared =
+      prepare_mesh(std::move(mesh_), geo_.mesh.string(), MeshPreparationOptions{.repair = geo_.repair, .fill_holes = geo_.fill_holes});
   mesh_ = std::move(prepared.mesh);
   mesh_report_ = std::move(prepared.check);
   log_.ran(Stage::mesh_check, seconds_since(t0),
@@ -652,14 +653,16 @@ void SolveRun::log_system(const System& sys) {
   if (plan_.nonlocal_average) log_.ran(Stage::nonlocal_average, sec["nonlocal averaging"], {{"weights", sys.average_weight.size()}});
 }
 
-// Dirty meshes: how much of the layer the defects touch.
+// Dirty meshes: what is left of the defects after preparation (open and non-manifold edges,
+// self-intersections), each named with its count, and how much of the layer lies on their faces.
 void SolveRun::report_defects() {
-  if (!plan_.mesh || mesh_report_.defect_triangles.empty()) return;
+  const MeshReport& m = mesh_report_;
+  if (!plan_.mesh || m.defect_triangles.empty()) return;
   const System& sys = *sys_;
   double touched_weight = 0.0, total_weight = 0.0;
   std::size_t touched = 0, layer_points = 0;
   std::vector<char> defect(mesh().triangles.size(), 0);
-  for (int t : mesh_report_.defect_triangles) defect[static_cast<std::size_t>(t)] = 1;
+  for (int t : m.defect_triangles) defect[static_cast<std::size_t>(t)] = 1;
   const auto [first, last] = sys.owned();
   for (std::size_t a = first; a < last; ++a) {
     if (sys.layer[a] == 0.0) continue;
@@ -677,21 +680,29 @@ void SolveRun::report_defects() {
   touched = static_cast<std::size_t>(total(static_cast<double>(touched)));
   layer_points = static_cast<std::size_t>(total(static_cast<double>(layer_points)));
   const double share = total_weight > 0.0 ? touched_weight / total_weight : 0.0;
-  json d = {{"defect_triangles", mesh_report_.defect_triangles.size()},
-            {"boundary_edges", mesh_report_.boundary_edges},
-            {"self_intersections", mesh_report_.self_intersections},
-            {"degenerate_faces", mesh_report_.degenerate_faces},
-            {"orientation_conflicts", mesh_report_.orientation_conflicts},
+  json d = {{"defect_triangles", m.defect_triangles.size()},
+            {"boundary_edges", m.boundary_edges},
+            {"holes", m.holes.size()},
+            {"non_manifold_edges", m.non_manifold_edges},
+            {"self_intersections", m.self_intersections},
             {"sign_method", band().sign_method},
-            {"layer_points_near_defects", touched},
+            {"layer_points_on_defect_faces", touched},
             {"layer_points", layer_points},
-            {"boundary_weight_near_defects", share}};
+            {"boundary_weight_on_defect_faces", share}};
   if (band().sign_method == "winding-number") d["ambiguous_sign_nodes"] = band().ambiguous_sign_nodes;
   report_["defects"] = d;
-  warn("the mesh has defects (" + std::to_string(mesh_report_.boundary_edges) + " boundary edges, " +
-       std::to_string(mesh_report_.self_intersections) + " self-intersecting pairs, " + std::to_string(mesh_report_.degenerate_faces) +
-       " zero-area faces); the domain is defined by the " + band().sign_method + " sign. They touch " + std::to_string(touched) + " of " +
-       std::to_string(layer_points) + " boundary-layer points (" + short_number(100.0 * share) + "% of the boundary weight)");
+  std::vector<std::string> kinds;
+  if (m.boundary_edges > 0)
+    kinds.push_back(std::to_string(m.boundary_edges) + " boundary edges in " + std::to_string(m.holes.size()) +
+                    (m.holes.size() == 1 ? " hole" : " holes") + " left open");
+  if (m.non_manifold_edges > 0) kinds.push_back(std::to_string(m.non_manifold_edges) + " non-manifold edges");
+  if (m.self_intersections > 0) kinds.push_back(std::to_string(m.self_intersections) + " self-intersecting face pairs");
+  std::string list;
+  for (std::size_t k = 0; k < kinds.size(); ++k) list += (k == 0 ? "" : k + 1 == kinds.size() ? " and " : ", ") + kinds[k];
+  warn("the mesh keeps " + list + "; the domain is defined by the " + band().sign_method + " sign. The closest face is one of those " +
+       "defects' faces for " + std::to_string(touched) + " of " + std::to_string(layer_points) + " boundary-layer points (" +
+       short_number(100.0 * share) + "% of the boundary weight)" +
+       (m.boundary_edges > 0 ? "; geometry.fill_holes = \"all\" (or repair = true) fills the holes" : std::string()));
 }
 
 // --- Output arrays. --------------------------------------------------------------------------

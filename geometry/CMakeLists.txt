@@ -5,6 +5,7 @@ add_library(nlgeo_geometry
   atomic_file.cpp
   boundary_layer.cpp
   curvature.cpp
+  degenerate_faces.cpp
   distance_band.cpp
   band_field.cpp
   smooth_normals.cpp
@@ -12,6 +13,7 @@ add_library(nlgeo_geometry
   surface_domain.cpp
   surface_study.cpp
   exact_distance.cpp
+  hole_filling.cpp
   input_file.cpp
   mesh_check.cpp
   mesh_faces.cpp

@@ -13,6 +13,8 @@
 #include <map>
 #include <unordered_map>
 
+#include "geometry/degenerate_faces.hpp"
+#include "geometry/hole_filling.hpp"
 #include "geometry/mesh_orientation.hpp"
 #include "geometry/winding_number.hpp"
 
@@ -100,35 +102,52 @@ std::int64_t count_self_intersections(const TriangleMesh& mesh, std::int64_t cap
   return count;
 }
 
-/// Whether the (oriented) surface encloses a volume: its winding number exceeds 1/2 somewhere off
-/// the surface. Probed on a 12³ lattice of the bounding box, grown by 1% and shifted by an
-/// irrational fraction of a cell so that no probe lies on a face of an axis-aligned part, and
-/// just behind up to 2048 faces (a step of 1e-4 of the face's size against its normal), which
-/// finds the inside of a thin plate the lattice misses. A single face, a flat sheet or two
-/// copies of a face with opposite winding give at most 1/2 there; a closed body gives ~1.
-bool encloses_volume(const TriangleMesh& mesh, const BoundingBox& bounds) {
-  const WindingNumber winding(mesh);
-  constexpr double threshold = 0.5 + 1e-3;
-  const double pad = 0.01 * bounds.diagonal();
-  constexpr int n = 12;
-  for (int k = 0; k < n; ++k)
-    for (int j = 0; j < n; ++j)
-      for (int i = 0; i < n; ++i) {
-        const std::array<double, 3> f{(i + 0.5 + 0.1180339887) / n, (j + 0.5 + 0.2360679775) / n, (k + 0.5 + 0.0901699437) / n};
-        Vec3 q{};
-        for (std::size_t a = 0; a < 3; ++a) q[a] = bounds.min[a] - pad + f[a] * (bounds.max[a] - bounds.min[a] + 2.0 * pad);
-        if (winding(q) > threshold) return true;
+/// The volume each edge-connected piece of the (oriented) surface encloses once each of its holes
+/// is closed by a fan about its loop's centroid: the one rule of "encloses a volume", however many
+/// pieces there are. A triangle, a flat sheet or two pieces facing each other close onto
+/// themselves (0); faces that cancel in pairs enclose 0; a closed body, a bowl or a scan with
+/// holes enclose theirs. Summed about each piece's own centre (round-off ~ ε size³ per face),
+/// returned as the largest |V| over the pieces relative to that piece's area^(3/2).
+double largest_capped_volume(const TriangleMesh& mesh, const OrientationResult& pieces) {
+  const auto count = static_cast<std::size_t>(pieces.components);
+  std::vector<double> volume(count, 0.0), area(count, 0.0);
+  std::vector<BoundingBox> box(count, BoundingBox{{HUGE_VAL, HUGE_VAL, HUGE_VAL}, {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL}});
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
+    for (int v : mesh.triangles[t]) {
+      BoundingBox& b = box[static_cast<std::size_t>(pieces.component[t])];
+      for (std::size_t a = 0; a < 3; ++a) {
+        b.min[a] = std::min(b.min[a], mesh.vertices[static_cast<std::size_t>(v)][a]);
+        b.max[a] = std::max(b.max[a], mesh.vertices[static_cast<std::size_t>(v)][a]);
       }
-  const std::size_t faces = mesh.triangles.size(), step = std::max<std::size_t>(1, faces / 2048);
-  for (std::size_t t = 0; t < faces; t += step) {
-    const Vec3 an = triangle_area_normal(mesh, static_cast<int>(t));
-    const double twice_area = norm(an);
-    if (!(twice_area > 0.0)) continue;
-    const Vec3 behind = triangle_centroid(mesh, static_cast<int>(t)) - (1e-4 * std::sqrt(twice_area) / twice_area) * an;
-    if (winding(behind) > threshold) return true;
+    }
+  auto centre = [&](std::size_t c) { return 0.5 * (box[c].min + box[c].max); };
+  auto cone = [](const Vec3& o, const Vec3& a, const Vec3& b, const Vec3& c) { return dot(a - o, cross(b - o, c - o)) / 6.0; };
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+    const auto c = static_cast<std::size_t>(pieces.component[t]);
+    if (is_degenerate(mesh, t) || !pieces.orientable[c]) continue;
+    const auto& f = mesh.triangles[t];
+    const Vec3 &a = mesh.vertices[static_cast<std::size_t>(f[0])], &b = mesh.vertices[static_cast<std::size_t>(f[1])],
+               &d = mesh.vertices[static_cast<std::size_t>(f[2])];
+    volume[c] += cone(centre(c), a, b, d);
+    area[c] += 0.5 * norm(cross(b - a, d - a));
   }
-  return false;
+  for (const BoundaryLoop& loop : boundary_loops(mesh)) {
+    const auto c = static_cast<std::size_t>(pieces.component[static_cast<std::size_t>(loop.faces[0])]);
+    if (!pieces.orientable[c]) continue;
+    const Vec3 g = loop_geometry(mesh, loop).centroid;
+    for (std::size_t k = 0; k < loop.vertices.size(); ++k)  // the cap walks the loop the way its patch would
+      volume[c] += cone(centre(c), g, mesh.vertices[static_cast<std::size_t>(loop.vertices[k])],
+                        mesh.vertices[static_cast<std::size_t>(loop.vertices[(k + 1) % loop.vertices.size()])]);
+  }
+  double largest = 0.0;
+  for (std::size_t c = 0; c < count; ++c)
+    if (area[c] > 0.0) largest = std::max(largest, std::abs(volume[c]) / std::pow(area[c], 1.5));
+  return largest;
 }
+
+/// Below this, a piece's capped volume relative to its area^(3/2) is round-off (a sphere's is 0.094,
+/// a closed plate 1:10⁴ thin about 4e-5).
+constexpr double kEnclosedVolume = 1e-9;
 
 }  // namespace
 
@@ -243,6 +262,7 @@ MeshReport check_mesh(const TriangleMesh& mesh, const MeshCheckOptions& options)
     if (!is_degenerate(mesh, t)) continue;
     ++r.degenerate_faces;
     defects.push_back(static_cast<int>(t));
+    if (r.degenerate_where.size() < 16) r.degenerate_where.push_back(triangle_centroid(mesh, static_cast<int>(t)));
   }
 
   const auto uses = edge_uses(mesh);
@@ -260,6 +280,7 @@ MeshReport check_mesh(const TriangleMesh& mesh, const MeshCheckOptions& options)
   r.components = orientation.components;
   r.non_orientable_components = orientation.non_orientable_components;
   r.closed = r.boundary_edges == 0 && r.non_manifold_edges == 0;
+  if (r.boundary_edges > 0) r.holes = find_holes(mesh);
   r.consistently_oriented = r.orientation_conflicts == 0 && r.non_orientable_components == 0;
   r.outward = r.closed && r.consistently_oriented && r.signed_volume > 0.0;
 
@@ -269,7 +290,12 @@ MeshReport check_mesh(const TriangleMesh& mesh, const MeshCheckOptions& options)
 
   if (options.self_intersections && r.triangles > r.degenerate_faces) {
     try {
-      r.self_intersections = count_self_intersections(mesh, options.self_intersection_cap, &r.self_intersections_capped, &defects);
+      r.self_intersections =
+          count_self_intersections(mesh, options.self_intersection_cap, &r.self_intersections_capped, &r.self_intersecting_triangles);
+      std::sort(r.self_intersecting_triangles.begin(), r.self_intersecting_triangles.end());
+      r.self_intersecting_triangles.erase(std::unique(r.self_intersecting_triangles.begin(), r.self_intersecting_triangles.end()),
+                                          r.self_intersecting_triangles.end());
+      defects.insert(defects.end(), r.self_intersecting_triangles.begin(), r.self_intersecting_triangles.end());
     } catch (const std::exception& e) {
       r.warnings.push_back(std::string("self-intersection test failed: ") + e.what());
     }
@@ -285,16 +311,19 @@ MeshReport check_mesh(const TriangleMesh& mesh, const MeshCheckOptions& options)
     r.unusable_reason = "every triangle has zero area: the surface encloses nothing";
   } else if (r.non_orientable_components == r.components) {
     r.unusable_reason = "the surface is non-orientable (like a Moebius band): it has no inside, so no signed distance exists";
-  } else if (!encloses_volume(r.orientation.changes_anything() ? apply_orientation(mesh, r.orientation) : mesh, r.bounds)) {
-    r.unusable_reason =
-        "the surface encloses no volume: its generalised winding number stays below 1/2 everywhere off the surface (probed on a "
-        "lattice of its bounding box and just behind its faces), as for a flat sheet, an open patch or faces that cancel in pairs";
+  } else if (const TriangleMesh& oriented = r.orientation.changes_anything() ? apply_orientation(mesh, r.orientation) : mesh;
+             largest_capped_volume(oriented, orientation) <= kEnclosedVolume) {
+    r.unusable_reason = "the surface encloses no volume: with each of its holes closed by a flat cap, none of its " +
+                        std::to_string(r.components) + (r.components == 1 ? " piece" : " pieces") +
+                        " encloses one (as a flat sheet, an open patch, pieces facing each other or faces that cancel in pairs)";
   } else {
     r.usable_for_signed_distance = true;
   }
   if (r.boundary_edges > 0)
-    r.warnings.push_back("open surface: " + std::to_string(r.boundary_edges) +
-                         " boundary edges; the signed distance takes its sign from the generalised winding number");
+    r.warnings.push_back("open surface: " + std::to_string(r.boundary_edges) + " boundary edges in " + std::to_string(r.holes.size()) +
+                         (r.holes.size() == 1 ? " hole" : " holes") +
+                         "; the signed distance takes its sign from the generalised winding number; solve fills the small holes, "
+                         "--repair every one");
   if (r.non_manifold_edges > 0) r.warnings.push_back(std::to_string(r.non_manifold_edges) + " non-manifold edges");
   if (r.orientation.changes_anything())
     r.orientation_warning = "inconsistent orientation (" + describe(r.orientation, r.orientation_conflicts) + "): sdf and solve reverse " +
@@ -311,18 +340,9 @@ TriangleMesh repair_mesh(const TriangleMesh& mesh, const MeshRepairOptions& opti
   MeshRepairLog local;
   TriangleMesh out = mesh;
   if (options.remove_degenerate) {
-    TriangleMesh kept;
-    kept.vertices = out.vertices;
-    kept.region_names = out.region_names;
-    for (std::size_t t = 0; t < out.triangles.size(); ++t) {
-      if (is_degenerate(out, t)) {
-        ++local.removed_degenerate;
-        continue;
-      }
-      kept.triangles.push_back(out.triangles[t]);
-      kept.triangle_region.push_back(out.triangle_region[t]);
-    }
-    out = std::move(kept);
+    DegenerateFaceLog absorbed;
+    out = absorb_degenerate_faces(out, degenerate_face_tolerance(out), &absorbed);
+    local.removed_degenerate = absorbed.degenerate_faces;
   }
   if (options.stitch) {
     // Snap vertices to a lattice of the tolerance and merge those that land together and are

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "geometry/hole_filling.hpp"
 #include "geometry/mesh_orientation.hpp"
 #include "geometry/triangle_mesh.hpp"
 
@@ -41,6 +42,12 @@ struct MeshReport {
   /// `self_intersection_cap`; `self_intersections_capped` says when the cap was hit.
   std::int64_t self_intersections = 0;
   bool self_intersections_capped = false;
+  /// The triangles of the counted self-intersecting pairs, sorted.
+  std::vector<int> self_intersecting_triangles;
+  /// Centroids of the first degenerate (zero-area) faces, at most 16.
+  std::vector<Vec3> degenerate_where;
+  /// Every hole (loop of boundary edges) with its size and place; none filled.
+  std::vector<HoleReport> holes;
   /// No boundary and no non-manifold edges.
   bool closed = false;
   /// No winding conflicts and every component orientable.
@@ -85,7 +92,8 @@ MeshReport check_mesh(const TriangleMesh& mesh, const MeshCheckOptions& options 
 
 /// Options of repair_mesh; each repair can be switched off.
 struct MeshRepairOptions {
-  /// Remove zero-area triangles.
+  /// Absorb the faces with no area (absorb_degenerate_faces: collapse needles, split caps into
+  /// their neighbours), which sdf and solve always do.
   bool remove_degenerate = true;
   /// Merge vertices closer than `stitch_tolerance` × bounding-box diagonal, closing cracks
   /// between pieces that were exported separately.

@@ -65,6 +65,8 @@ nlgeo_test(test_bad_input test_bad_input.cpp)
 target_link_libraries(test_bad_input PRIVATE tomlplusplus::tomlplusplus)
 add_dependencies(test_bad_input nlgeo)
 nlgeo_test(test_edges test_edges.cpp)
+nlgeo_test(test_dirty_meshes test_dirty_meshes.cpp)
+add_dependencies(test_dirty_meshes nlgeo)
 nlgeo_test(test_pinned_reports test_pinned_reports.cpp)
 target_link_libraries(test_pinned_reports PRIVATE nlgeo_app)
 

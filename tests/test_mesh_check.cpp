@@ -22,6 +22,8 @@
 #include <vector>
 
 #include "geometry/analytic_shapes.hpp"
+#include "geometry/degenerate_faces.hpp"
+#include "geometry/distance_band.hpp"
 #include "geometry/mesh_check.hpp"
 #include "geometry/mesh_io.hpp"
 #include "geometry/triangle_mesh.hpp"
@@ -421,6 +423,90 @@ TEST(MeshCheck, InwardBallIsNotOutwardAndWarns) {
   EXPECT_NEAR(r.signed_volume, -check_mesh(ball).signed_volume, 1e-12);
   EXPECT_TRUE(any_warning_contains(r, "1 closed shell facing the wrong way"));
   EXPECT_TRUE(r.usable_for_signed_distance);
+}
+
+// ---- Faces with no area, absorbed ----------------------------------------------------------------
+
+/// The ball with three kinds of faces that carry no area: a collapsed face (a repeated vertex), a
+/// needle (a vertex duplicated at one position, its copy used by a face of zero area), and a cap
+/// (a vertex on the middle of an edge, as a T-junction exporter leaves it: one side's face split
+/// there, the other side's face kept, and the zero-area face between them). Closed by
+/// construction: every directed edge has its reverse.
+TriangleMesh ball_with_zero_area_faces(const TriangleMesh& ball) {
+  TriangleMesh m = ball;
+  const std::array<int, 3> t0 = m.triangles[0];
+  m.triangles.push_back({t0[0], t0[0], t0[1]});  // collapsed
+  // A cap on edge (a, b) shared by faces T1 = (a, b, c) and T2 = (b, a, d).
+  const int a = t0[0], b = t0[1];
+  std::size_t t2 = 0;
+  for (std::size_t t = 1; t < ball.triangles.size(); ++t)
+    for (int k = 0; k < 3; ++k)
+      if (m.triangles[t][static_cast<std::size_t>(k)] == b && m.triangles[t][static_cast<std::size_t>((k + 1) % 3)] == a) t2 = t;
+  EXPECT_NE(t2, 0U);
+  std::array<int, 3> f2 = m.triangles[t2];
+  while (!(f2[0] == b && f2[1] == a)) std::rotate(f2.begin(), f2.begin() + 1, f2.end());
+  const int mid = static_cast<int>(m.vertices.size());
+  m.vertices.push_back(0.5 * (m.vertices[static_cast<std::size_t>(a)] + m.vertices[static_cast<std::size_t>(b)]));
+  m.triangles[t2] = {b, mid, f2[2]};
+  m.triangles.push_back({mid, a, f2[2]});
+  m.triangles.push_back({b, a, mid});  // the cap: zero area, its corner on the edge it spans
+  // A needle: a copy of a vertex at the same position, joined to it by a face of zero area.
+  const std::array<int, 3> t5 = m.triangles[5];
+  const int copy = static_cast<int>(m.vertices.size());
+  m.vertices.push_back(m.vertices[static_cast<std::size_t>(t5[0])]);
+  m.triangles.push_back({t5[0], copy, t5[1]});
+  m.triangle_region.assign(m.triangles.size(), 0);
+  return m;
+}
+
+TEST(DegenerateFaces, AreAbsorbedSoThatAClosedMeshStaysClosedWithItsAreaAndVolume) {
+  const TriangleMesh ball = tessellate_ball({0.1, -0.2, 0.3}, 0.7, 2);
+  const TriangleMesh dirty = ball_with_zero_area_faces(ball);
+  const MeshReport before = check_mesh(dirty);
+  EXPECT_EQ(before.degenerate_faces, 3);
+  EXPECT_FALSE(before.closed) << "the cap's edges have a face on one side only once it is skipped";
+  DegenerateFaceLog log;
+  const TriangleMesh absorbed = absorb_degenerate_faces(dirty, degenerate_face_tolerance(dirty), &log);
+  EXPECT_EQ(log.degenerate_faces, 3);
+  EXPECT_EQ(log.needles, 2);
+  EXPECT_EQ(log.caps, 1);
+  EXPECT_EQ(log.split_faces, 1);
+  EXPECT_EQ(log.removed_faces, 3);
+  EXPECT_EQ(log.where.size(), 3U);
+  const MeshReport after = check_mesh(absorbed);
+  EXPECT_EQ(after.degenerate_faces, 0);
+  EXPECT_TRUE(after.closed);
+  EXPECT_TRUE(after.consistently_oriented);
+  EXPECT_TRUE(after.outward);
+  EXPECT_TRUE(is_closed_and_oriented(absorbed));
+  EXPECT_EQ(after.triangles, static_cast<std::int64_t>(ball.triangles.size()) + 2)
+      << "T2 split by the construction, T1 at the cap's corner";
+  EXPECT_EQ(after.vertices, static_cast<std::int64_t>(ball.vertices.size()) + 1) << "the edge's midpoint stays; the copy goes";
+  EXPECT_NEAR(after.area, check_mesh(ball).area, 1e-13 * after.area);
+  EXPECT_NEAR(after.signed_volume, check_mesh(ball).signed_volume, 1e-13 * after.signed_volume);
+  // Nothing to do on a clean mesh, and absorbing twice changes nothing more.
+  DegenerateFaceLog none;
+  EXPECT_EQ(absorb_degenerate_faces(ball, degenerate_face_tolerance(ball), &none).triangles, ball.triangles);
+  EXPECT_FALSE(none.changed());
+  EXPECT_EQ(absorb_degenerate_faces(absorbed, degenerate_face_tolerance(absorbed)).triangles, absorbed.triangles);
+}
+
+TEST(DegenerateFaces, SliversBelowTheToleranceAreCapsAndThoseAboveItStay) {
+  // A square of two triangles with a vertex just off its diagonal: the two faces on either side
+  // of it are slivers of height 1e-9 (a cap each) or 1e-3 (real faces).
+  for (const double height : {1e-9, 1e-3}) {
+    TriangleMesh m;
+    m.vertices = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0.5 + height, 0.5 - height, 0}};
+    m.triangles = {{0, 1, 4}, {1, 2, 4}, {0, 4, 2}, {0, 2, 3}};  // (0, 4, 2) spans the diagonal
+    m.region_names = {"surface"};
+    m.triangle_region.assign(m.triangles.size(), 0);
+    DegenerateFaceLog log;
+    const TriangleMesh out = absorb_degenerate_faces(m, 1e-7 * bounding_box(m).diagonal(), &log);
+    EXPECT_EQ(log.degenerate_faces, height < 1e-7 ? 1 : 0) << height;
+    double area = 0.0;
+    for (std::size_t t = 0; t < out.triangles.size(); ++t) area += triangle_area(out, static_cast<int>(t));
+    EXPECT_NEAR(area, 1.0, 1e-8) << height;
+  }
 }
 
 // ---- Repairs -----------------------------------------------------------------------------------

@@ -157,6 +157,11 @@ TEST(EnclosesNothing, OneTriangleASheetAndFacesThatCancelAreRefusedByTheSameRule
       {"two copies of a square, opposite winding, other diagonals (closed, volume 0)",
        from(square, {{0, 1, 2}, {0, 2, 3}, {3, 1, 0}, {3, 2, 1}})},
       {"a tilted flat sheet", from({{0, 0, 0}, {1, 0, 1}, {1, 1, 1.5}, {0, 1, 0.5}}, {{0, 1, 2}, {0, 2, 3}})},
+      // Between two triangles 0.2 apart the winding number reaches 0.73, but each closes onto itself.
+      {"two triangles facing each other",
+       from({{0, 0, 0}, {1, 0, 0}, {0.5, 0.866, 0}, {0, 0, 0.2}, {1, 0, 0.2}, {0.5, 0.866, 0.2}}, {{0, 1, 2}, {3, 5, 4}})},
+      {"two triangles facing away",
+       from({{0, 0, 0}, {1, 0, 0}, {0.5, 0.866, 0}, {0, 0, 0.2}, {1, 0, 0.2}, {0.5, 0.866, 0.2}}, {{0, 2, 1}, {3, 4, 5}})},
   };
   for (const auto& [what, mesh] : nothing) {
     SCOPED_TRACE(what);

@@ -171,21 +171,74 @@ TEST(SolveScenes, PaperExample3SceneReachesTheSteadyStateToSecondOrder) {
   EXPECT_EQ(pvd["datasets"].size(), 2U);  // output_every = 0: first and last
 }
 
-TEST(SolveScenes, OpenMeshIsSolvedWithItsDefectsReported) {
+TEST(SolveScenes, OpenMeshLeftOpenIsSolvedWithItsDefectsNamedAndMeasured) {
+  // The sphere's three missing triangles, left open: the winding number signs the domain, and
+  // the warning names the defects it counts and what lies on their faces.
   const TempDir dir("solve-dirty");
-  const RunResult r = solve(dir, scene_file("dirty_sphere_with_hole.toml"), {"--set", "discretization.h=0.1"});
+  const RunResult r =
+      solve(dir, scene_file("dirty_sphere_with_hole.toml"), {"--set", "discretization.h=0.1", "--set", "geometry.fill_holes=\"none\""});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json rep = report_of(dir);
   const json& d = rep["defects"];
   EXPECT_EQ(d["boundary_edges"].get<long>(), 9);
+  EXPECT_EQ(d["holes"].get<long>(), 3);
   EXPECT_EQ(d["sign_method"], "winding-number");
-  EXPECT_GT(d["layer_points_near_defects"].get<long>(), 0);
-  EXPECT_GT(d["boundary_weight_near_defects"].get<double>(), 0.0);
-  EXPECT_LT(d["boundary_weight_near_defects"].get<double>(), 0.2);
+  EXPECT_GT(d["layer_points_on_defect_faces"].get<long>(), 0);
+  EXPECT_GT(d["boundary_weight_on_defect_faces"].get<double>(), 0.0);
+  EXPECT_LT(d["boundary_weight_on_defect_faces"].get<double>(), 0.2);
   ASSERT_FALSE(rep["warnings"].empty());
-  EXPECT_NE(rep["warnings"][0].get<std::string>().find("defects"), std::string::npos);
+  const std::string warning = rep["warnings"][0];
+  EXPECT_NE(warning.find("9 boundary edges in 3 holes left open"), std::string::npos) << warning;
+  EXPECT_EQ(warning.find("0 self-intersecting"), std::string::npos) << "a defect it did not find is not named: " << warning;
   EXPECT_EQ(stage(rep, "closest-points")["status"], "run");  // to say which points the defects touch
   EXPECT_NEAR(rep["flux"]["*"].get<double>(), -rep["balance"]["sources"].get<double>(), 1e-8 * rep["balance"]["sources"].get<double>());
+}
+
+TEST(SolveScenes, OpenMeshHasItsSmallHolesFilledByDefault) {
+  const TempDir dir("solve-filled");
+  const RunResult r = solve(dir, scene_file("dirty_sphere_with_hole.toml"), {"--set", "discretization.h=0.1"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json rep = report_of(dir);
+  EXPECT_TRUE(rep["mesh"]["closed"].get<bool>());
+  EXPECT_EQ(rep["mesh"]["preparation"]["holes_filled"], 3);
+  EXPECT_FALSE(rep.contains("defects")) << rep["defects"].dump();
+  EXPECT_EQ(rep["surface"]["kind"], "smooth");
+  EXPECT_EQ(stage(rep, "signed-distance")["sign_method"], "pseudo-normal");
+  // The patches: the three missing triangles, each its own face again.
+  double area = 0.0;
+  for (const json& hole : rep["mesh"]["preparation"]["holes"]) {
+    EXPECT_EQ(hole["faces"], 1);
+    area += hole["area"].get<double>();
+  }
+  EXPECT_NEAR(area, 0.247984, 1e-5);
+}
+
+TEST(SolveScenes, PartsWoundAgainstEachOtherAreOrientedAndNotCalledDefective) {
+  // Two boxes, the second wound inward: oriented automatically (one warning saying so), and
+  // nothing is left to call a defect.
+  const TempDir dir("solve-wound");
+  nlgeo::TriangleMesh a = nlgeo::tessellate_box({0, 0, 0}, {0.6, 0.5, 0.4}), b = nlgeo::tessellate_box({0.8, 0, 0}, {1.4, 0.5, 0.4});
+  for (auto& t : b.triangles) std::swap(t[1], t[2]);
+  const int base = static_cast<int>(a.vertices.size());
+  a.vertices.insert(a.vertices.end(), b.vertices.begin(), b.vertices.end());
+  for (auto t : b.triangles) {
+    for (int& v : t) v += base;
+    a.triangles.push_back(t);
+    a.triangle_region.push_back(0);
+  }
+  const fs::path mesh = dir.path() / "boxes.obj";
+  nlgeo::save_mesh(mesh, a);
+  const fs::path scene = dir.write("boxes.toml", "[geometry]\nmesh = \"" + mesh.string() +
+                                                     "\"\n[discretization]\nh = 0.05\n[problem]\nsource = 1\n[[problem.boundary]]\n"
+                                                     "type = \"robin\"\nalpha = 1\n");
+  const RunResult r = solve(dir, scene, {});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json rep = report_of(dir);
+  EXPECT_FALSE(rep.contains("defects")) << rep["defects"].dump();
+  ASSERT_EQ(rep["warnings"].size(), 1U) << rep["warnings"].dump();
+  EXPECT_NE(rep["warnings"][0].get<std::string>().find("reversed 12 triangles"), std::string::npos) << rep["warnings"][0];
+  EXPECT_EQ(rep["mesh"]["orientation_conflicts"], 0) << "the check is of the oriented mesh";
+  EXPECT_LT(std::abs(rep["balance"]["relative"].get<double>()), 1e-8);
 }
 
 TEST(SolveScenes, SelfIntersectingMeshLosesItsBuriedFacesAndIsSolved) {

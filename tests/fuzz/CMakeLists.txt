@@ -20,6 +20,9 @@ if(NLGEO_FUZZ)
   # Mesh loading and checking, and what they call.
   add_library(nlgeo_fuzz_geometry STATIC
     ${PROJECT_SOURCE_DIR}/geometry/atomic_file.cpp
+    ${PROJECT_SOURCE_DIR}/geometry/degenerate_faces.cpp
+    ${PROJECT_SOURCE_DIR}/geometry/hole_filling.cpp
+    ${PROJECT_SOURCE_DIR}/geometry/input_file.cpp
     ${PROJECT_SOURCE_DIR}/geometry/mesh_check.cpp
     ${PROJECT_SOURCE_DIR}/geometry/mesh_file_check.cpp
     ${PROJECT_SOURCE_DIR}/geometry/mesh_io.cpp
@@ -29,13 +32,14 @@ if(NLGEO_FUZZ)
   target_include_directories(nlgeo_fuzz_geometry PUBLIC ${PROJECT_SOURCE_DIR})
   nlgeo_cxx(nlgeo_fuzz_geometry)
   target_compile_options(nlgeo_fuzz_geometry PUBLIC ${fuzz_compile})
-  target_link_libraries(nlgeo_fuzz_geometry PUBLIC CGAL::CGAL assimp::assimp TBB::tbb)
+  target_link_libraries(nlgeo_fuzz_geometry PUBLIC CGAL::CGAL assimp::assimp TBB::tbb Eigen3::Eigen)
 
   # Scenes and expressions. toml++ is compiled header-only here (its .inl files ship in
   # libtomlplusplus-dev) so that its parser, which sees every scene byte first, is instrumented
   # too; the normal build links Debian's libtomlplusplus.so. Its assertions are off, as in that
   # library (toml_config.hpp).
-  add_library(nlgeo_fuzz_app STATIC ${PROJECT_SOURCE_DIR}/apps/scene.cpp ${PROJECT_SOURCE_DIR}/apps/expression.cpp)
+  add_library(nlgeo_fuzz_app STATIC ${PROJECT_SOURCE_DIR}/apps/scene.cpp ${PROJECT_SOURCE_DIR}/apps/expression.cpp
+                                    ${PROJECT_SOURCE_DIR}/geometry/input_file.cpp)
   target_include_directories(nlgeo_fuzz_app PUBLIC ${PROJECT_SOURCE_DIR})
   nlgeo_cxx(nlgeo_fuzz_app)
   target_compile_options(nlgeo_fuzz_app PUBLIC ${fuzz_compile})
