@@ -500,8 +500,8 @@ TEST(Scene, RangesOfSolverAndTimeValues) {
 // A steady run reads no time-stepping key: one given would be silently ignored, so it is refused
 // with the key that makes it count.
 TEST(Scene, TimeSteppingKeysOfASteadyRunAreRefusedWithTheModeThatReadsThem) {
-  for (const char* key : {"t_end = 0.05", "dt = 0.001", "scheme = \"implicit\"", "output_every = 2", "initial = 0", "steady_tolerance = 1e-6",
-                          "force = true"}) {
+  for (const char* key : {"t_end = 0.05", "dt = 0.001", "scheme = \"implicit\"", "output_every = 2", "initial = 0",
+                          "steady_tolerance = 1e-6", "force = true"}) {
     const std::string name = std::string(key).substr(0, std::string(key).find(' '));
     const std::string message = error_of(kProblem + "[time]\n" + key + "\n");
     EXPECT_HAS(message, "time." + name + ": is read only by transient runs, and time.mode is \"steady\" (the default)");
