@@ -71,6 +71,7 @@ ProblemSpec problem_spec(const Scene& scene) {
   spec.tangential_correction = disc.tangential_correction;
   spec.face_split = disc.face_split;
   spec.reconstruct_boundary_value = disc.reconstruct_boundary_value;
+  spec.line_of_sight = disc.line_of_sight;
   spec.phase = disc.phase;
   spec.source_weight_phase = disc.source_weight_phase;
   spec.averaging_kernel = disc.averaging_kernel;

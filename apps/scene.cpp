@@ -561,6 +561,9 @@ const std::vector<Field<SceneDiscretization>>& discretization_fields() {
               "part (5): near edges and corners one layer weight per face, each with its own face's data; false keeps one "
               "closest point per row"),
       flag<D>("reconstruct_boundary_value", &D::reconstruct_boundary_value, "part (4): u(p) on Γ reconstructed for the data"),
+      flag<D>("line_of_sight", &D::line_of_sight,
+              "points within δ interact only when the segment between them stays in Ω: no heat through gaps of the outside "
+              "narrower than δ or around re-entrant corners (report.json `operator.cut_pairs`)"),
       choose<D>("phase", &D::phase, {PhaseField::clamp, PhaseField::tanh}, "phase", "DDM phase field"),
       flag<D>("source_weight_phase", &D::source_weight_phase, "DDM source weight φ (true) or 1"),
       pick<D>("averaging_kernel", &D::averaging_kernel, {"quintic", "gaussian", "linear"}, "averaging kernel",

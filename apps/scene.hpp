@@ -118,6 +118,8 @@ struct SceneDiscretization {
   /// data); false: one closest point per row (the ablation `consistent-unsplit` of verify).
   bool face_split = true;
   bool reconstruct_boundary_value = true;
+  /// Pairs interact only along segments inside Ω (ProblemSpec::line_of_sight).
+  bool line_of_sight = true;
   /// DDM phase field ("clamp" | "tanh") and source weight (φ when true, 1 when false).
   PhaseField phase = PhaseField::clamp;
   bool source_weight_phase = true;

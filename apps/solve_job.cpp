@@ -46,6 +46,14 @@ using nlohmann::json;
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
+// The cut pairs whose row this rank owns.
+std::size_t owned_cut_pairs(const System& sys) {
+  const auto [first, last] = sys.owned();
+  return static_cast<std::size_t>(std::count_if(sys.cut_pairs.begin(), sys.cut_pairs.end(), [&](const CutPair& c) {
+    return static_cast<std::size_t>(c.row) >= first && static_cast<std::size_t>(c.row) < last;
+  }));
+}
+
 // ---------------------------------------------------------------------------------------------
 // Stage bookkeeping for report.json: planned stages, filled in as they run.
 class StageLog {
@@ -460,7 +468,10 @@ void SolveRun::check_feature_size() {
     thin_json["gap_width"] = 2.0 * gap.half_thickness;
     thin_json["gap_where"] = {gap.where[0], gap.where[1], gap.where[2]};
   }
-  if (auto w = gap_warning(gap, disc_.delta, h_, {"delta", "h"})) warn(*w);
+  // With line of sight the points across such a gap do not interact: the operator stage reports
+  // the pairs it cut. Without it, heat crosses the gap, and the run says so.
+  if (!disc_.line_of_sight)
+    if (auto w = gap_warning(gap, disc_.delta, h_, {"delta", "h"})) warn(*w);
   log_.ran(Stage::feature_size, seconds_since(t0), thin_json);
 }
 
@@ -593,9 +604,11 @@ void SolveRun::build_the_system() {
   if (plan_.mesh && ranks_) check_feature_size();  // its reductions come after the ranks met
   sys_.emplace(build_system(domain_, spec_, progress_.hook(), ranks_, z_cuts_));
   log_system(*sys_);
+  const double cut = total(static_cast<double>(owned_cut_pairs(*sys_))) / 2.0;
   progress_.end(std::to_string(sys_->global_size()) + " points" +
                 (ranks_ ? " on " + std::to_string(mpi_->size()) + " ranks" : std::string()) + ", " +
-                short_number(total(static_cast<double>(sys_->op->neighbour_count()))) + " neighbour pairs");
+                short_number(total(static_cast<double>(sys_->op->neighbour_count()))) + " neighbour pairs" +
+                (cut > 0.0 ? ", " + short_number(cut) + " pairs across the outside cut (line of sight)" : std::string()));
   progress_.check("the operator assembly");
 }
 
@@ -623,8 +636,13 @@ void SolveRun::log_system(const System& sys) {
   }
   log_.ran(Stage::points, sec["sample geometry"], points);
   // A distributed build's operator rows: every rank's window, halo rows included.
-  log_.ran(Stage::op, sec["operator"] + sec["tangential correction"],
-           {{"nonzeros",
+  const double cut_pairs = total(static_cast<double>(owned_cut_pairs(sys))) / 2.0;  // each pair is listed both ways
+  log_.ran(Stage::op, sec["operator"] + sec["tangential correction"] + sec["line of sight"],
+           {{"cut_pairs", static_cast<std::int64_t>(cut_pairs)},
+            {"sight_tests", static_cast<std::int64_t>(total(static_cast<double>(sys.sight_tests)))},
+            {"sight_queries", static_cast<std::int64_t>(total(static_cast<double>(sys.sight_queries)))},
+            {"line_of_sight", sys.spec.line_of_sight},
+            {"nonzeros",
              static_cast<std::int64_t>(total(static_cast<double>(sys.op->neighbour_count() + static_cast<std::int64_t>(sys.size()))))},
             {"stencil_offsets", sys.stencil.offsets.size()},
             {"interior_rows", static_cast<std::int64_t>(total(static_cast<double>(sys.op->interior_rows())))},

@@ -125,7 +125,17 @@ VdbBand::VdbBand(const TriangleMesh& mesh, const VdbBandOptions& options) : impl
   const auto transform = openvdb::math::Transform::createLinearTransform(options.voxel);
   const auto width = static_cast<float>(options.half_width_voxels);
   if (options.vdb_sign) {
-    h.grid = openvdb::tools::meshToLevelSet<openvdb::FloatGrid>(*transform, vm.points, vm.triangles, width);
+    // Without OpenVDB's removal of "intersecting" voxels: it takes voxels between two parts of
+    // the surface closer than a voxel for debris of a self-intersection and drops them from the
+    // band (nodes 0.02 from a face, in and beside a 0.02 gap at h = 0.031, came out as "far
+    // inside"). Overlapping parts lose their buried faces before the band is built
+    // (prepare_mesh), which is what that removal was for. Its renormalisation stays: it keeps
+    // OpenVDB's own values (backend "vdb") within a voxel of the exact distances.
+    std::vector<openvdb::Vec3s> index_points(vm.points.size());
+    for (std::size_t p = 0; p < vm.points.size(); ++p) index_points[p] = transform->worldToIndex(vm.points[p]);
+    const openvdb::tools::QuadAndTriangleDataAdapter<openvdb::Vec3s, openvdb::Vec3I> adapter(index_points, vm.triangles);
+    h.grid = openvdb::tools::meshToVolume<openvdb::FloatGrid>(
+        adapter, *transform, width, width, openvdb::tools::DISABLE_INTERSECTING_VOXEL_REMOVAL);
   } else {
     if (!options.winding) throw ParameterError("an unsigned VDB band needs a winding number for its sign");
     h.grid = openvdb::tools::meshToUnsignedDistanceField<openvdb::FloatGrid>(*transform, vm.points, vm.triangles, {}, width);

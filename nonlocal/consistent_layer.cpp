@@ -96,7 +96,7 @@ int tangent_basis(const NearFaces& faces, std::size_t a, double radius, const Ve
 }
 
 double lost_flux(const System& sys, std::size_t a, const std::vector<double>& v,
-                 const std::function<double(const Coord&, const Vec3&)>& outside) {
+                 const std::function<double(const Coord&, const Vec3&)>& outside, const std::function<double(std::size_t)>& across) {
   const UniformGrid& grid = sys.points.nodes.grid;
   const double cell = grid.cell_volume();
   const double ka = sys.kappa[a], ca = sys.layer_scale[a];
@@ -105,7 +105,9 @@ double lost_flux(const System& sys, std::size_t a, const std::vector<double>& v,
   for (const StencilOffset& o : sys.stencil.offsets) {
     const Coord cj{c[0] + o.offset[0], c[1] + o.offset[1], c[2] + o.offset[2]};
     const std::int64_t j = sys.points.nodes.find_near(cj, a);
-    if (j >= 0) {
+    if (j >= 0 && sys.cut(a, static_cast<std::size_t>(j))) {
+      lost += 2.0 * o.weight * ((across ? across(static_cast<std::size_t>(j)) : outside(cj, grid.position(cj))) - v[a]);
+    } else if (j >= 0) {
       const auto b = static_cast<std::size_t>(j);
       const double kb = sys.kappa[b];
       const double kept = (ka * ca + kb * sys.layer_scale[b]) * (sys.points.volume[b] / cell);

@@ -46,9 +46,11 @@ struct NearFaces {
 NearFaces near_faces(const DistanceField& field, const ActiveSet& nodes, const std::vector<double>& s, double reach);
 
 /// The flux of v that row a loses, per unit κ (the file comment): v[j] at the points,
-/// `outside(c, x)` at a full-grid neighbour c (world position x) that is not a point.
+/// `outside(c, x)` at a full-grid neighbour c (world position x) that is not a point. A point the
+/// row does not see (System::cut_pairs) is a missing neighbour too, with the value `across(j)`
+/// (v as row a's side of Γ extends it there; `outside(c, x)` when empty).
 double lost_flux(const System& sys, std::size_t a, const std::vector<double>& v,
-                 const std::function<double(const Coord&, const Vec3&)>& outside);
+                 const std::function<double(const Coord&, const Vec3&)>& outside, const std::function<double(std::size_t)>& across = {});
 
 /// An orthonormal basis of the directions tangent to every face within `radius` of point a (the
 /// complement of the span of their normals), or of the plane normal to `fallback` when no face is

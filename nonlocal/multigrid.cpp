@@ -276,16 +276,21 @@ struct MultigridPreconditioner::Impl {
       });
       for_each(n, [&](std::size_t a) {
         if (sys.fixed[a]) return;
+        bool up_cut = false;
         for (const std::int32_t j : {up[kk][a], down[a]}) {
           if (j < 0) continue;  // outside Ω: no flux (the Neumann side)
           const auto b = static_cast<std::size_t>(j);
+          if (sys.cut(a, b)) {  // across a gap of the outside: no flux either
+            up_cut = up_cut || j == up[kk][a];
+            continue;
+          }
           const double w = face * 0.5 * (kappa[a] + kappa[b]) * std::min(v[a], v[b]) / cell;
           if (sys.fixed[b])
             dirichlet[a] += w;  // a fixed neighbour: its value is data
           else if (j == up[kk][a])
             weight[kk][a] = w;
         }
-        if (up[kk][a] >= 0 && sys.fixed[static_cast<std::size_t>(up[kk][a])]) up[kk][a] = -1;
+        if (up[kk][a] >= 0 && (up_cut || sys.fixed[static_cast<std::size_t>(up[kk][a])])) up[kk][a] = -1;
       });
     }
     for_each(n, [&](std::size_t a) {

@@ -39,6 +39,12 @@ const BoundaryCondition& System::condition(int r) const {
   return b[std::min(static_cast<std::size_t>(std::max(r, 0)), b.size() - 1)];
 }
 
+bool System::cut(std::size_t a, std::size_t b) const {
+  if (cut_pairs.empty()) return false;
+  const CutPair key{static_cast<std::int32_t>(a), static_cast<std::int32_t>(b), 0};
+  return std::binary_search(cut_pairs.begin(), cut_pairs.end(), key);
+}
+
 UniformGrid covering_grid(const BoundingBox& bounds, int dimension, double h, double margin) {
   UniformGrid g;
   g.dimension = dimension;

@@ -164,6 +164,11 @@ struct ProblemSpec {
   /// point's value along the normal, u(p) ≈ u + d g/κ, instead of at the point itself: removes the
   /// O(ε) error of g(u(x)) ≠ g(u(p)).
   bool reconstruct_boundary_value = true;
+  /// vc formulations: a pair of points within δ interacts only when the segment between them stays
+  /// in Ω (s ≤ 0 along it, or no higher than at its ends): points across a gap of the outside
+  /// narrower than δ, or around a re-entrant corner, do not exchange heat through the void. A cut
+  /// pair is a missing neighbour of both rows (their layers and tangential moments count it so).
+  bool line_of_sight = true;
 
   /// DDM: phase field and source weight (φ_ε when true, 1 when false).
   PhaseField phase = PhaseField::clamp;
@@ -254,6 +259,13 @@ struct System {
   double negative_layer_weight = 0.0;
   /// Depth of the deepest point (the part's inradius on the grid).
   double max_depth = 0.0;
+  /// Neighbour pairs within δ whose segment leaves Ω (ProblemSpec::line_of_sight), sorted, each
+  /// with its mirror; the operator leaves them out. `sight_tests`: the pairs whose segment had to
+  /// be traced (the others are inside the balls of radius |s| about their ends).
+  std::vector<CutPair> cut_pairs;
+  std::int64_t sight_tests = 0, sight_queries = 0;
+  /// Whether the pair (a, b) is cut.
+  bool cut(std::size_t a, std::size_t b) const;
 
   /// Wall time of each stage of build_system, in order.
   std::vector<std::pair<std::string, double>> stage_seconds;

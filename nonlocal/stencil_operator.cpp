@@ -244,7 +244,7 @@ void multiply(const SparseRowMatrix& a, const std::vector<double>& x, std::vecto
 }
 
 StencilOperator::StencilOperator(const PointSet& points, const Stencil& stencil, std::vector<double> kappa)
-    : StencilOperator(points, stencil, StencilOperatorOptions{.kappa = std::move(kappa), .allow_zero_kappa = false}) {}
+    : StencilOperator(points, stencil, StencilOperatorOptions{.kappa = std::move(kappa), .allow_zero_kappa = false, .cut = {}}) {}
 
 StencilOperator::StencilOperator(const PointSet& points, const Stencil& stencil, StencilOperatorOptions options)
     : points_(points), stencil_(stencil), kappa_(std::move(options.kappa)) {
@@ -289,6 +289,38 @@ StencilOperator::StencilOperator(const PointSet& points, const Stencil& stencil,
     for (std::size_t i = 0; i < n; ++i) volume_factor_[i] = points_.volume[i] / cell;
   }
   build();
+  cut_pairs(std::move(options.cut));
+}
+
+void StencilOperator::cut_pairs(std::vector<CutPair> cut) {
+  const std::size_t n = points_.size();
+  const UniformGrid& g = points_.nodes.grid;
+  for (std::size_t k = 0; k < cut.size(); ++k) {
+    const CutPair& c = cut[k];
+    if (c.row < 0 || c.column < 0 || static_cast<std::size_t>(c.row) >= n || static_cast<std::size_t>(c.column) >= n || c.offset < 0 ||
+        static_cast<std::size_t>(c.offset) >= stencil_.offsets.size())
+      throw ParameterError("cut pair " + std::to_string(k) + " names a point or stencil offset that does not exist");
+    if (k > 0 && !(cut[k - 1] < c)) throw ParameterError("cut pairs must be sorted by row, then column, without repeats");
+    const Coord a = g.coord(points_.nodes.nodes[static_cast<std::size_t>(c.row)]);
+    const Coord b = g.coord(points_.nodes.nodes[static_cast<std::size_t>(c.column)]);
+    const auto& o = stencil_.offsets[static_cast<std::size_t>(c.offset)].offset;
+    if (b[0] - a[0] != o[0] || b[1] - a[1] != o[1] || b[2] - a[2] != o[2])
+      throw ParameterError("cut pair " + std::to_string(k) + ": its stencil offset is not the step from its row to its column");
+  }
+  cut_ = std::move(cut);
+  cut_value_.resize(cut_.size());
+  for (std::size_t k = 0; k < cut_.size(); ++k) {
+    const CutPair& c = cut_[k];
+    cut_value_[k] = coefficient(static_cast<std::size_t>(c.row), static_cast<std::size_t>(c.column), static_cast<std::size_t>(c.offset));
+    diagonal_[static_cast<std::size_t>(c.row)] += cut_value_[k];  // the diagonal holds −Σ a_ij over the kept neighbours
+  }
+  neighbour_count_ -= static_cast<std::int64_t>(cut_.size());
+}
+
+std::pair<std::size_t, std::size_t> StencilOperator::cuts_of(std::size_t first, std::size_t last) const {
+  const auto below = [](const CutPair& c, std::size_t row) { return static_cast<std::size_t>(c.row) < row; };
+  return {static_cast<std::size_t>(std::lower_bound(cut_.begin(), cut_.end(), first, below) - cut_.begin()),
+          static_cast<std::size_t>(std::lower_bound(cut_.begin(), cut_.end(), last, below) - cut_.begin())};
 }
 
 double StencilOperator::coefficient(std::size_t i, std::size_t j, std::size_t o) const {
@@ -652,6 +684,11 @@ void StencilOperator::apply_rows(const std::vector<double>& u, std::vector<doubl
     volume_factor_.empty() ? apply_runs<false, false>(u, out, r0, r1) : apply_runs<false, true>(u, out, r0, r1);
   else
     volume_factor_.empty() ? apply_runs<true, false>(u, out, r0, r1) : apply_runs<true, true>(u, out, r0, r1);
+  // The runs read every neighbour that is a point; a cut pair's term comes off again, row by row
+  // in column order (the same bits for any thread count).
+  const auto [c0, c1] = cuts_of(first, last);
+  for (std::size_t k = c0; k < c1; ++k)
+    out[static_cast<std::size_t>(cut_[k].row)] -= cut_value_[k] * u[static_cast<std::size_t>(cut_[k].column)];
 }
 
 void StencilOperator::second_moments(const std::vector<double>& a, const std::vector<std::uint8_t>& wanted,
@@ -700,12 +737,20 @@ void StencilOperator::second_moments(const std::vector<double>& a, const std::ve
       }
     }
   });
+  // Cut pairs are missing neighbours: their terms come off the wanted rows.
+  for (std::size_t k = 0; k < cut_.size(); ++k) {
+    const auto i = static_cast<std::size_t>(cut_[k].row), j = static_cast<std::size_t>(cut_[k].column);
+    if (!wanted.empty() && wanted[i] == 0) continue;
+    const StencilOffset& o = stencil_.offsets[static_cast<std::size_t>(cut_[k].offset)];
+    const double value = a[j] * (volume_factor_.empty() ? 1.0 : volume_factor_[j]) * o.weight * h2;
+    for (std::size_t c = 0; c < 6; ++c) out[c][i] -= value * o.offset[kPairs[c][0]] * o.offset[kPairs[c][1]];
+  }
 }
 
 void StencilOperator::assemble(SparseRowMatrix& a) const {
   const std::size_t n = points_.size(), lines = lines_.size(), columns = column_offset_.size();
   a.resize(static_cast<std::int64_t>(n), static_cast<std::int64_t>(n));  // keeps a's storage
-  const auto nnz = static_cast<std::size_t>(neighbour_count_) + n;
+  const auto nnz = static_cast<std::size_t>(neighbour_count_) + cut_.size() + n;  // cut pairs stay in the pattern
   a.resizeNonZeros(static_cast<std::int64_t>(nnz));
   std::int64_t* outer = a.outerIndexPtr();
   std::int64_t* inner = a.innerIndexPtr();
@@ -759,6 +804,12 @@ void StencilOperator::assemble(SparseRowMatrix& a) const {
       }
     }
   });
+  // Cut pairs stay in the pattern, as zeros (the diagonal already left them out).
+  for (const CutPair& c : cut_) {
+    std::int64_t* const row = inner + outer[c.row];
+    std::int64_t* const at = std::lower_bound(row, inner + outer[c.row + 1], static_cast<std::int64_t>(c.column));
+    value[at - inner] = 0.0;
+  }
 }
 
 SparseRowMatrix StencilOperator::assemble() const {
@@ -780,7 +831,8 @@ std::size_t StencilOperator::storage_bytes() const {
          stencil_.offsets.size() * sizeof(StencilOffset) + kappa_.size() * sizeof(double) + volume_factor_.size() * sizeof(double) +
          diagonal_.size() * sizeof(double) + lines_.size() * sizeof(Line) +
          column_offset_.size() * (4 * sizeof(std::int32_t) + sizeof(double)) + runs_.size() * sizeof(Run) +
-         segment_begin_.size() * sizeof(std::int32_t) + segments_.size() * sizeof(Segment);
+         segment_begin_.size() * sizeof(std::int32_t) + segments_.size() * sizeof(Segment) +
+         cut_.size() * (sizeof(CutPair) + sizeof(double));
 }
 
 }  // namespace nlgeo

@@ -56,6 +56,15 @@ using SparseRowMatrix = Eigen::SparseMatrix<double, Eigen::RowMajor, std::int64_
 /// @throw ParameterError when x has the wrong size.
 void multiply(const SparseRowMatrix& a, const std::vector<double>& x, std::vector<double>& y);
 
+/// A neighbour pair the operator leaves out (docs/design.md section 6, "Line of sight"): row i
+/// does not read point j though j is within its horizon, because the segment between them
+/// leaves Ω (a gap of the outside, a re-entrant corner). `offset` is the index in
+/// Stencil::offsets of node(j) − node(i).
+struct CutPair {
+  std::int32_t row = 0, column = 0, offset = 0;
+  friend bool operator<(const CutPair& a, const CutPair& b) { return a.row < b.row || (a.row == b.row && a.column < b.column); }
+};
+
 /// Options of StencilOperator.
 struct StencilOperatorOptions {
   /// κ_i per point (aligned with the points), or empty for κ ≡ 1 (ψ = 2). Must be finite and
@@ -65,6 +74,9 @@ struct StencilOperatorOptions {
   /// where ψ = φ_i + φ_j and the phase field φ vanishes outside Ω: rows and pairs with ψ = 0 keep
   /// their (zero) entries, so a row's diagonal may be 0 (Jacobi preconditioning must allow it).
   bool allow_zero_kappa = false;
+  /// Pairs to leave out, sorted (operator<), each with its mirror (j, i): the operator stays
+  /// symmetric in the V inner product. Empty: every neighbour within the horizon interacts.
+  std::vector<CutPair> cut;
 };
 
 /// L_δ on a point set. Built once (run tables), applied many times; apply is thread-safe.
@@ -127,8 +139,11 @@ class StencilOperator {
   /// L is similar to the symmetric diag(V)^{1/2} L diag(V)^{−1/2}, so its spectrum is real.
   double row_sum_bound() const { return row_sum_bound_; }
 
-  /// Number of (i, j) neighbour pairs (off-diagonal entries of the assembled form).
+  /// Number of (i, j) neighbour pairs (off-diagonal entries of the assembled form; the cut pairs
+  /// are stored there as zeros but not counted).
   std::int64_t neighbour_count() const { return neighbour_count_; }
+  /// The pairs left out (StencilOperatorOptions::cut), each direction counted.
+  std::size_t cut_count() const { return cut_.size(); }
   /// Rows identical to the free-space stencil: every node of the stencil's lines (each a range of
   /// o_x, the point itself included) is a point of full volume h^d. These rows store no
   /// neighbour indices.
@@ -192,6 +207,10 @@ class StencilOperator {
   std::size_t window_starts(std::int32_t length, std::size_t* start) const;
   /// The array index of every window entry of run r (−1 where the node is not a point).
   void window_indices(std::size_t r, const std::size_t* start, std::size_t size, std::int32_t* index) const;
+  /// Takes the cut pairs out of the diagonal and the counts (after build).
+  void cut_pairs(std::vector<CutPair> cut);
+  /// The cut pairs of rows first .. last − 1: [begin, end) of cut_.
+  std::pair<std::size_t, std::size_t> cuts_of(std::size_t first, std::size_t last) const;
   template <bool Variable, bool Volumes>
   void apply_runs(const std::vector<double>& u, std::vector<double>& out, std::size_t run_begin, std::size_t run_end) const;
 
@@ -213,6 +232,8 @@ class StencilOperator {
   std::size_t stride_ = 0;                   // gather buffer: stencil line l's window starts at l × stride_
   std::vector<std::int32_t> gather_offset_;  // column t's entry for a run's first row in the gather buffer
 
+  std::vector<CutPair> cut_;       // sorted by row, then column
+  std::vector<double> cut_value_;  // a_ij of each cut pair
   std::vector<Run> runs_;
   std::vector<std::int32_t> segment_begin_;  // run r, line l: segments_[segment_begin_[r L + l] .. segment_begin_[r L + l + 1])
   std::vector<Segment> segments_;

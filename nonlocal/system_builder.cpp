@@ -128,6 +128,8 @@ void SystemBuilder::select_points() {
 
 void SystemBuilder::build_operator() {
   advance(Step::build_operator, "build_operator");
+  make_stencil();
+  find_cut_pairs();
   make_operator();
   stage("operator");
 }
@@ -413,7 +415,15 @@ void SystemBuilder::make_operator() {
       psi_coefficient[a] *= phase[a];
     }
   }
+  const bool uniform = !spec.kappa && spec.formulation != Formulation::ddm;
+  if (!scales_rows())  // else built once, with the scaled coefficient, by the tangential correction
+    sys.op = std::make_unique<StencilOperator>(
+        sys.points, sys.stencil,
+        StencilOperatorOptions{
+            .kappa = uniform ? std::vector<double>{} : psi_coefficient, .allow_zero_kappa = false, .cut = sys.cut_pairs});
+}
 
+void SystemBuilder::make_stencil() {
   StencilOptions so;
   so.dimension = d;
   so.spacing = h;
@@ -424,9 +434,131 @@ void SystemBuilder::make_operator() {
   if (ranks && halo_planes(sys.stencil) > sys.part.halo)
     throw Error("distributed build: the stencil reaches " + std::to_string(halo_planes(sys.stencil)) + " planes, the halo holds " +
                 std::to_string(sys.part.halo));
-  const bool uniform = !spec.kappa && spec.formulation != Formulation::ddm;
-  if (!scales_rows())  // else built once, with the scaled coefficient, by the tangential correction
-    sys.op = std::make_unique<StencilOperator>(sys.points, sys.stencil, uniform ? std::vector<double>{} : psi_coefficient);
+}
+
+// Line of sight (docs/design.md section 6): a pair within δ is cut when the segment between its
+// points leaves Ω. Only pairs with both ends within δ of Γ can be (a deeper end's ball of radius
+// |s| holds the whole segment), and of those only the ones the two balls about their ends do not
+// cover are traced: from the first ball's rim, steps of the distance to Γ (s is 1-Lipschitz, so
+// no step passes a point of s > 0) of at least h/16 until the second ball or a point outside.
+void SystemBuilder::find_cut_pairs() {
+  sys.cut_pairs.clear();
+  if (!spec.line_of_sight || (spec.formulation != Formulation::vc_local && spec.formulation != Formulation::vc_nonlocal)) return;
+  const std::size_t n = sys.size();
+  const std::vector<StencilOffset>& offsets = sys.stencil.offsets;
+  std::vector<std::int32_t> mirror(offsets.size(), -1);  // the offset −o of each o
+  for (std::size_t o = 0; o < offsets.size(); ++o)
+    for (std::size_t p = 0; p < offsets.size(); ++p)
+      if (offsets[p].offset[0] == -offsets[o].offset[0] && offsets[p].offset[1] == -offsets[o].offset[1] &&
+          offsets[p].offset[2] == -offsets[o].offset[2])
+        mirror[o] = static_cast<std::int32_t>(p);
+  const double reach = delta * (1.0 + 1e-12);
+  const auto shallow = [&](std::size_t a) { return !sys.fixed[a] && sys.s[a] > -reach; };
+  // A point's segments start where its material is: for a cut cell (whose node may even lie
+  // outside Γ, in a gap narrower than h) and the shallow points, a quarter cell behind the foot of
+  // its normal. From Γ itself every chord along a direction in which Γ is concave would leave Ω;
+  // from h/4 deep only those of features concave on a radius below about 4.5 h (δ = 3h) do. In a
+  // wall thinner than that the end stays on this side of its middle (s there at least half as
+  // deep as the step), or on Γ.
+  const double skin = 0.25 * h;
+  std::vector<Vec3> end(n);
+  std::vector<double> end_s(n);
+  detail::for_each(n, [&](std::size_t a) {
+    end[a] = sys.points.nodes.position(a);
+    end_s[a] = sys.s[a];
+    if (!shallow(a) || sys.s[a] <= -skin) return;
+    for (double depth = skin; depth > 1e-3 * h; depth *= 0.5) {
+      const Vec3 x = sys.closest[a] - depth * sys.normal[a];
+      if (domain.field->query(x).s <= -0.5 * depth) {
+        end[a] = x;
+        end_s[a] = -0.5 * depth;
+        return;
+      }
+    }
+    end[a] = sys.closest[a];
+    end_s[a] = 0.0;
+  });
+  constexpr std::size_t kChunk = 1024;  // fixed chunks: the pairs do not depend on the thread count
+  const std::size_t chunks = (n + kChunk - 1) / kChunk;
+  std::vector<std::vector<CutPair>> found(chunks);
+  std::vector<std::int64_t> tests(chunks, 0), exact(chunks, 0);
+  tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t chunk) {
+    for (std::size_t a = chunk * kChunk; a < std::min(n, (chunk + 1) * kChunk); ++a) {
+      if (!shallow(a)) continue;
+      const Coord c = sys.points.nodes.coord(a);
+      for (std::size_t o = 0; o < offsets.size(); ++o) {
+        const auto& step = offsets[o].offset;
+        if (step[2] < 0 || (step[2] == 0 && (step[1] < 0 || (step[1] == 0 && step[0] <= 0)))) continue;  // each pair once
+        const std::int64_t j = sys.points.nodes.find_near({c[0] + step[0], c[1] + step[1], c[2] + step[2]}, a);
+        if (j < 0 || !shallow(static_cast<std::size_t>(j))) continue;
+        const auto b = static_cast<std::size_t>(j);
+        const int traced = leaves_domain(end[a], end_s[a], end[b], end_s[b], a, exact[chunk]);
+        tests[chunk] += traced != 0 ? 1 : 0;
+        if (traced < 0) {
+          found[chunk].push_back({static_cast<std::int32_t>(a), static_cast<std::int32_t>(b), static_cast<std::int32_t>(o)});
+          found[chunk].push_back({static_cast<std::int32_t>(b), static_cast<std::int32_t>(a), mirror[o]});
+        }
+      }
+    }
+  });
+  for (std::size_t chunk = 0; chunk < chunks; ++chunk) {
+    sys.cut_pairs.insert(sys.cut_pairs.end(), found[chunk].begin(), found[chunk].end());
+    sys.sight_tests += tests[chunk];
+    sys.sight_queries += exact[chunk];
+  }
+  std::sort(sys.cut_pairs.begin(), sys.cut_pairs.end());
+  stage("line of sight");
+}
+
+// Between two points inside Ω (sa, sb < 0): 0 when the balls of radius |s| about them cover the
+// segment; 1 traced, inside Ω; −1 traced, it leaves Ω (s > 0 somewhere along it). Along the
+// segment s is the distance to the tangent plane of the nearest point's foot (its sample: exact
+// on flat parts, off by at most κ h²/2 on curved ones), and the field's own query where that is
+// within h/16 of Γ or the nearest node is no point (`queries` counts them).
+int SystemBuilder::leaves_domain(const Vec3& xa, double sa, const Vec3& xb, double sb, std::size_t near, std::int64_t& queries) const {
+  const Vec3 chord = xb - xa;
+  const double length = norm(chord);
+  double t = -sa;
+  const double end = length + sb;
+  if (t >= end) return 0;
+  const Vec3 direction = (1.0 / length) * chord;
+  const UniformGrid& grid = sys.points.nodes.grid;
+  const double min_step = h / 16.0;
+  auto distance = [&](const Vec3& p) {
+    Coord c{};
+    for (int k = 0; k < 3; ++k)
+      c[static_cast<std::size_t>(k)] =
+          k < d ? static_cast<int>(std::lround((p[static_cast<std::size_t>(k)] - grid.origin[static_cast<std::size_t>(k)]) / h)) : 0;
+    const std::int64_t j = grid.contains(c) ? sys.points.nodes.find_near(c, near) : -1;
+    if (j >= 0) {
+      const auto b = static_cast<std::size_t>(j);
+      const double plane = dot(sys.normal[b], p - sys.closest[b]);
+      if (std::abs(plane) > min_step && norm(sys.normal[b]) > 0.5) return plane;
+    }
+    ++queries;
+    return domain.field->query(p).s;
+  };
+  for (int k = 0; k < 1024 && t < end; ++k) {
+    const double q = distance(xa + t * direction);
+    if (q > 1e-9 * h) return -1;
+    t += std::max(-q, min_step);
+  }
+  return 1;
+}
+
+// The cut pairs whose both ends are in the shell, in its numbering (shell is ascending).
+std::vector<CutPair> SystemBuilder::shell_cuts(const std::vector<std::size_t>& shell) const {
+  std::vector<CutPair> out;
+  if (sys.cut_pairs.empty()) return out;
+  auto at = [&](std::int32_t i) {
+    const auto it = std::lower_bound(shell.begin(), shell.end(), static_cast<std::size_t>(i));
+    return it != shell.end() && *it == static_cast<std::size_t>(i) ? static_cast<std::int32_t>(it - shell.begin()) : -1;
+  };
+  for (const CutPair& c : sys.cut_pairs) {
+    const std::int32_t row = at(c.row), column = at(c.column);
+    if (row >= 0 && column >= 0) out.push_back({row, column, c.offset});
+  }
+  return out;
 }
 
 bool SystemBuilder::scales_rows() const {
@@ -472,7 +604,8 @@ void SystemBuilder::scale_tangential_moments() {
   // M2_i(a) = Σ_j (a_i + a_j) W_ij dx dxᵀ (a = c, W_ij = w_o V_j/h^d, dx = x_j − x_i) is linear
   // in a: M2 = a_i S_i + T_i(a), with S_i = T_i(1) and T_i(a) = Σ_j a_j W_ij dx dxᵀ, one sweep of
   // the shell's neighbours per pass (StencilOperator::second_moments).
-  const StencilOperator geometric(shell_points, sys.stencil);
+  const StencilOperator geometric(shell_points, sys.stencil,
+                                  StencilOperatorOptions{.kappa = {}, .allow_zero_kappa = false, .cut = shell_cuts(shell)});
   std::vector<std::uint8_t> scaled_row(m);  // the rows the passes scale
   for (std::size_t k = 0; k < m; ++k) scaled_row[k] = !sys.fixed[shell[k]] && -sys.s[shell[k]] <= delta * (1.0 + 1e-12) ? 1 : 0;
   const std::vector<std::array<double, 6>> projector = tangential_projectors(shell, scaled_row);
@@ -509,7 +642,8 @@ void SystemBuilder::scale_tangential_moments() {
   }
   std::vector<double> scaled(n);
   for (std::size_t i = 0; i < n; ++i) scaled[i] = sys.kappa[i] * sys.layer_scale[i];
-  sys.op = std::make_unique<StencilOperator>(sys.points, sys.stencil, scaled);
+  sys.op = std::make_unique<StencilOperator>(
+      sys.points, sys.stencil, StencilOperatorOptions{.kappa = std::move(scaled), .allow_zero_kappa = false, .cut = sys.cut_pairs});
   stage("tangential correction");
 }
 
@@ -611,7 +745,11 @@ void SystemBuilder::consistent_layer() {
       const auto near = static_cast<std::size_t>(std::lower_bound(outside_nodes.begin(), outside_nodes.end(), sys.points.nodes.nodes[a]) -
                                                  outside_nodes.begin());
       const auto outside = [&](const Coord& cj, const Vec3& xj) { return outside_distance(cj, xj, near); };
-      sys.layer[a] = lost_flux(sys, a, sys.s, outside);
+      // A point across a gap, as row a's side of Γ sees it: beyond its tangent plane.
+      const auto across = [&](std::size_t b) {
+        return sys.s[a] + dot(sys.normal[a], sys.points.nodes.position(b) - sys.points.nodes.position(a));
+      };
+      sys.layer[a] = lost_flux(sys, a, sys.s, outside, across);
     }
   });
   if (split_by_face) split_layer_by_face(sys, *domain.field, faces, face_reach);

@@ -95,6 +95,10 @@ class SystemBuilder {
   /// reach. `near`: where a node near c sits among outside_nodes (the search starts there).
   double outside_distance(const Coord& c, const Vec3& x, std::size_t near) const;
   void check_sizes();
+  void make_stencil();
+  void find_cut_pairs();
+  int leaves_domain(const Vec3& xa, double sa, const Vec3& xb, double sb, std::size_t near, std::int64_t& queries) const;
+  std::vector<CutPair> shell_cuts(const std::vector<std::size_t>& shell) const;
   void make_operator();
   void scale_tangential_moments();
   std::vector<std::array<double, 6>> tangential_projectors(const std::vector<std::size_t>& shell,

@@ -157,4 +157,48 @@ TEST(OpenSurfaces, SmallHolesAreFilledAndTheSolveConvergesAsOnTheClosedPart) {
   EXPECT_GT(open_l2[1], 3.0 * filled_l2[1]) << "left open: L2 " << open_l2[0] << " -> " << open_l2[1];
 }
 
+/// Two boxes [-0.9, -w/2] and [w/2, 0.9] × [-0.4, 0.4]² (faces of 0.1 squares), apart by w.
+nlgeo::TriangleMesh two_blocks(double w) {
+  nlgeo::TriangleMesh mesh = nlgeo::tessellate_box({-0.9, -0.4, -0.4}, {-0.5 * w, 0.4, 0.4});
+  const nlgeo::TriangleMesh other = nlgeo::tessellate_box({0.5 * w, -0.4, -0.4}, {0.9, 0.4, 0.4});
+  const int base = static_cast<int>(mesh.vertices.size());
+  mesh.vertices.insert(mesh.vertices.end(), other.vertices.begin(), other.vertices.end());
+  for (auto t : other.triangles) {
+    for (int& v : t) v += base;
+    mesh.triangles.push_back(t);
+    mesh.triangle_region.push_back(0);
+  }
+  return mesh;
+}
+
+// Two blocks 0.02 apart, one held at 1 and the other at 0 on their far faces, insulated elsewhere:
+// the exact solution is 1 | 0. With δ = 0.094 the horizon reaches across the gap; the pairs that
+// do are cut (their segment leaves Ω), so nothing crosses it.
+TEST(Gaps, BodiesCloserThanTheHorizonExchangeNothingAcrossTheVoid) {
+  const TempDir dir("dirty-gap");
+  const fs::path mesh = dir.path() / "blocks.obj";
+  nlgeo::save_mesh(mesh, two_blocks(0.02));
+  const std::string scene = "[geometry]\nmesh = \"" + mesh.string() +
+                            "\"\n[[geometry.region]]\nname = \"hot\"\nwhere = \"x < -0.89\"\n[[geometry.region]]\nname = \"cold\"\n"
+                            "where = \"x > 0.89\"\n[discretization]\nh = 0.03125\n[problem]\nexact = \"x < 0 ? 1 : 0\"\n"
+                            "[[problem.boundary]]\nregion = \"hot\"\ntype = \"value\"\nvalue = 1\n"
+                            "[[problem.boundary]]\nregion = \"cold\"\ntype = \"value\"\nvalue = 0\n"
+                            "[[problem.boundary]]\nregion = \"*\"\ng = 0\n[output]\nfields = [\"solution\"]\n";
+  const json cut = solve_scene(dir, "cut", scene);
+  const json through = solve_scene(dir, "through", scene, {"discretization.line_of_sight=false"});
+  ASSERT_FALSE(cut.empty() || through.empty());
+  EXPECT_LT(cut["errors"]["linf"].get<double>(), 1e-8) << "1 | 0 to the solver's tolerance";
+  EXPECT_LT(std::abs(cut["flux"]["hot"].get<double>()), 1e-9);
+  EXPECT_GT(through["errors"]["linf"].get<double>(), 0.3) << "without line of sight heat crosses the gap";
+  const json* op = nullptr;
+  for (const json& s : cut["stages"])
+    if (s["stage"] == "operator") op = &s;
+  ASSERT_NE(op, nullptr);
+  EXPECT_GT((*op)["cut_pairs"].get<long>(), 10000) << op->dump();
+  for (const json& w : cut["warnings"]) EXPECT_EQ(w.get<std::string>().find("gap"), std::string::npos) << w;
+  bool warned = false;
+  for (const json& w : through["warnings"]) warned = warned || w.get<std::string>().find("gap") != std::string::npos;
+  EXPECT_TRUE(warned) << through["warnings"].dump();
+}
+
 }  // namespace

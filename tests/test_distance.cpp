@@ -361,6 +361,45 @@ TEST(DistanceBand, CoversTheRequestedWidthAndKnowsInsideOutsideEverywhere) {
   EXPECT_GT(inactive_checked, 100);
 }
 
+// OpenVDB's clean-up of "intersecting" voxels took the voxels between two parts closer than a
+// voxel for debris of a self-intersection: at h = 0.031, with the parts 0.02 apart, the band lost
+// them and the nodes beside the gap, which then read "far inside".
+TEST(DistanceBand, KeepsEveryNodeBetweenTwoPartsCloserThanAVoxel) {
+  TriangleMesh mesh = tessellate_box({-0.91, -0.4, -0.4}, {-0.01, 0.4, 0.4});
+  const TriangleMesh other = tessellate_box({0.01, -0.4, -0.4}, {0.91, 0.4, 0.4});
+  const int base = static_cast<int>(mesh.vertices.size());
+  mesh.vertices.insert(mesh.vertices.end(), other.vertices.begin(), other.vertices.end());
+  for (auto t : other.triangles) {
+    for (int& v : t) v += base;
+    mesh.triangles.push_back(t);
+    mesh.triangle_region.push_back(0);
+  }
+  const ExactDistance exact(mesh);
+  const double h = 0.03125;
+  for (const double width : {6.0 * h, 8.0 * h}) {
+    const DistanceBand band = build_distance_band(mesh, {.voxel = h, .half_width = width}, &exact);
+    const UniformGrid& g = band.active.grid;
+    std::int64_t near = 0, missing = 0, wrong = 0;
+    for (std::int64_t i = 0; i < g.node_count(); ++i) {
+      const Coord c = g.coord(i);
+      const Vec3 x = g.position(c);
+      const double d = exact.unsigned_distance(x, nullptr, nullptr);
+      if (!(d < width - 1e-9)) continue;
+      ++near;
+      const std::int64_t a = band.active.find(c);
+      if (a < 0) {
+        ++missing;
+        continue;
+      }
+      const double s = exact.inside(x) ? -d : d;
+      wrong += std::abs(band.s[static_cast<std::size_t>(a)] - s) > 1e-12 ? 1 : 0;
+    }
+    EXPECT_GT(near, 50000);
+    EXPECT_EQ(missing, 0) << "band half width " << width;
+    EXPECT_EQ(wrong, 0) << "band half width " << width;
+  }
+}
+
 TEST(DistanceBand, OpenVdbValuesAreWithinAVoxelOfTheExactDistances) {
   // The measurement: OpenVDB's narrow-band values are not exact; the band reports how far.
   const TriangleMesh mesh = load_mesh(mesh_path("spot.obj"));

@@ -698,11 +698,11 @@ std::string boxes_obj(const std::vector<std::array<double, 6>>& boxes) {
 }
 
 /// Solves a Robin cooling problem (f = 1, α = 1) at h = 0.02 on `boxes` and returns its report.
-json solve_boxes(const TempDir& dir, const std::vector<std::array<double, 6>>& boxes) {
+json solve_boxes(const TempDir& dir, const std::vector<std::array<double, 6>>& boxes, const std::string& discretization = {}) {
   const fs::path mesh = dir.write("boxes.obj", boxes_obj(boxes));
-  const fs::path scene = dir.write(
-      "boxes.toml", "[geometry]\nmesh = \"" + mesh.string() +
-                        "\"\n[discretization]\nh = 0.02\n[problem]\nsource = 1\n[[problem.boundary]]\ntype = \"robin\"\nalpha = 1\n");
+  const fs::path scene =
+      dir.write("boxes.toml", "[geometry]\nmesh = \"" + mesh.string() + "\"\n[discretization]\nh = 0.02\n" + discretization +
+                                  "[problem]\nsource = 1\n[[problem.boundary]]\ntype = \"robin\"\nalpha = 1\n");
   const RunResult r = solve(dir, scene, {});
   EXPECT_EQ(r.exit_code, 0) << r.err;
   return report_of(dir);
@@ -727,10 +727,12 @@ TEST(SolveBadInput, WallThinnerThanTheHorizonIsWarnedWithTheNumbers) {
   EXPECT_EQ(warning_with(rep, "gap"), "") << "the fin is 0.2 from the cube, beyond delta: no gap warning";
 }
 
-TEST(SolveBadInput, GapNarrowerThanTheHorizonIsWarnedWithTheNumbers) {
-  // Two blocks 0.04 apart: at h = 0.02, δ = 0.06 reaches across the slot between them.
+TEST(SolveBadInput, GapNarrowerThanTheHorizonIsWarnedWithTheNumbersWithoutLineOfSight) {
+  // Two blocks 0.04 apart: at h = 0.02, δ = 0.06 reaches across the slot between them. With line
+  // of sight the pairs across it are cut (test_dirty_meshes); without, heat crosses it, and the
+  // run says where.
   const TempDir dir("solve-gap");
-  const json rep = solve_boxes(dir, {{0, 0, 0, 0.6, 0.6, 0.3}, {0, 0, 0.34, 0.6, 0.6, 0.64}});
+  const json rep = solve_boxes(dir, {{0, 0, 0, 0.6, 0.6, 0.3}, {0, 0, 0.34, 0.6, 0.6, 0.64}}, "line_of_sight = false\n");
   const std::string warning = warning_with(rep, "gaps narrower than the horizon 0.06");
   ASSERT_FALSE(warning.empty()) << rep["warnings"].dump();
   EXPECT_NE(warning.find("about 0.04 wide"), std::string::npos) << warning;

@@ -349,6 +349,97 @@ TEST(StencilOperator, MatrixFreeAndAssembledAgreeWithBruteForceOnRandomPointSets
     }
 }
 
+/// Every pair of `p` within the stencil that straddles the plane x = 0, both ways round, sorted.
+std::vector<CutPair> pairs_across_the_plane_x0(const PointSet& p, const Stencil& stencil) {
+  std::vector<CutPair> cut;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const Coord c = p.nodes.coord(i);
+    for (std::size_t o = 0; o < stencil.offsets.size(); ++o) {
+      const auto& step = stencil.offsets[o].offset;
+      const std::int64_t j = p.nodes.find({c[0] + step[0], c[1] + step[1], c[2] + step[2]});
+      if (j >= 0 && (p.nodes.position(i)[0] < 0.0) != (p.nodes.position(static_cast<std::size_t>(j))[0] < 0.0))
+        cut.push_back({static_cast<std::int32_t>(i), static_cast<std::int32_t>(j), static_cast<std::int32_t>(o)});
+    }
+  }
+  std::sort(cut.begin(), cut.end());
+  return cut;
+}
+
+// A cut pair is a missing neighbour of both its rows: the operator is the brute-force sum over the
+// pairs left, stays symmetric in the V inner product (mass to round-off), and two halves cut
+// apart do not exchange anything (a step between them is a steady state).
+TEST(StencilOperator, CutPairsAreMissingNeighboursOfBothRows) {
+  Ball b = make_ball(1.0 / 16.0, 3);
+  reduce_volumes_near_boundary(b.points, 5);
+  const std::vector<double> kappa = random_values(b.points.size(), 0.5, 2.0, 19);
+  const std::vector<CutPair> cut = pairs_across_the_plane_x0(b.points, b.stencil);
+  ASSERT_GT(cut.size(), 1000U);
+  const StencilOperator whole(b.points, b.stencil, kappa);
+  const StencilOperator op(b.points, b.stencil, {.kappa = kappa, .allow_zero_kappa = false, .cut = cut});
+  EXPECT_EQ(op.cut_count(), cut.size());
+  EXPECT_EQ(op.neighbour_count(), whole.neighbour_count() - static_cast<std::int64_t>(cut.size()));
+  // The brute-force rows with the pairs across x = 0 taken out.
+  auto rows = brute_force_rows(b.points, b.stencil, kappa);
+  for (const CutPair& c : cut) {
+    auto& row = rows[static_cast<std::size_t>(c.row)];
+    row[c.row] += row.at(c.column);
+    row.erase(c.column);
+  }
+  const std::vector<double> u = random_values(b.points.size(), -1.0, 1.0, 23);
+  std::vector<double> lu;
+  op.apply(u, lu);
+  Eigen::VectorXd expected(static_cast<Eigen::Index>(u.size()));
+  for (std::size_t i = 0; i < u.size(); ++i) {
+    double sum = 0.0;
+    for (const auto& [j, a] : rows[i]) sum += a * u[static_cast<std::size_t>(j)];
+    expected[static_cast<Eigen::Index>(i)] = sum;
+  }
+  EXPECT_LT(relative_difference(lu, expected), 1e-13);
+  const SparseRowMatrix a = op.assemble();
+  const Eigen::VectorXd au = a * Eigen::Map<const Eigen::VectorXd>(u.data(), static_cast<Eigen::Index>(u.size()));
+  EXPECT_LT(relative_difference(lu, au), 1e-13);
+  for (std::size_t i = 0; i < u.size(); ++i) EXPECT_EQ(op.diagonal()[i], rows[i].at(static_cast<std::int64_t>(i))) << i;
+  double mass = 0.0, scale = 0.0;
+  for (std::size_t i = 0; i < u.size(); ++i) {
+    mass += b.points.volume[i] * lu[i];
+    scale += b.points.volume[i] * std::abs(lu[i]);
+  }
+  EXPECT_LT(std::abs(mass), 1e-13 * scale);
+  const std::vector<double> step = sample(b.points, [](const Vec3& x) { return x[0] < 0.0 ? 1.0 : 0.0; });
+  op.apply(step, lu);
+  for (std::size_t i = 0; i < u.size(); ++i)  // round-off of the row's sum: its diagonal's size times ε
+    ASSERT_LT(std::abs(lu[i]), 1e-14 * std::abs(op.diagonal()[i])) << "the halves exchange at point " << i;
+  whole.apply(step, lu);
+  EXPECT_GT(*std::max_element(lu.begin(), lu.end()), 1.0) << "uncut, they do";
+  // The second moments leave the cut neighbours out too.
+  std::array<std::vector<double>, 6> moments, expected_moments;
+  op.second_moments(kappa, {}, moments);
+  for (auto& m : expected_moments) m.assign(u.size(), 0.0);
+  const double h = b.points.nodes.grid.spacing;
+  constexpr int kPairs[6][2] = {{0, 0}, {0, 1}, {0, 2}, {1, 1}, {1, 2}, {2, 2}};
+  for (std::size_t i = 0; i < u.size(); ++i) {
+    const Coord c = b.points.nodes.coord(i);
+    for (std::size_t o = 0; o < b.stencil.offsets.size(); ++o) {
+      const StencilOffset& off = b.stencil.offsets[o];
+      const std::int64_t j = b.points.nodes.find({c[0] + off.offset[0], c[1] + off.offset[1], c[2] + off.offset[2]});
+      if (j < 0 || std::binary_search(cut.begin(), cut.end(), CutPair{static_cast<std::int32_t>(i), static_cast<std::int32_t>(j), 0}))
+        continue;
+      const auto bj = static_cast<std::size_t>(j);
+      const double w = kappa[bj] * off.weight * b.points.volume[bj] / b.points.nodes.grid.cell_volume() * h * h;
+      for (std::size_t k = 0; k < 6; ++k) expected_moments[k][i] += w * off.offset[kPairs[k][0]] * off.offset[kPairs[k][1]];
+    }
+  }
+  for (std::size_t k = 0; k < 6; ++k)
+    for (std::size_t i = 0; i < u.size(); ++i) ASSERT_NEAR(moments[k][i], expected_moments[k][i], 1e-12) << k << " " << i;
+  // Refused: a pair whose offset is not its step, and an unsorted list.
+  std::vector<CutPair> wrong = cut;
+  wrong[0].offset = (wrong[0].offset + 1) % static_cast<std::int32_t>(b.stencil.offsets.size());
+  EXPECT_THROW(StencilOperator(b.points, b.stencil, {.kappa = kappa, .allow_zero_kappa = false, .cut = wrong}), ParameterError);
+  std::vector<CutPair> unsorted = cut;
+  std::swap(unsorted[0], unsorted[1]);
+  EXPECT_THROW(StencilOperator(b.points, b.stencil, {.kappa = kappa, .allow_zero_kappa = false, .cut = unsorted}), ParameterError);
+}
+
 TEST(StencilOperator, SecondMomentsEqualBruteForceSumsOnRandomPointSets) {
   // M_i(a) = Σ_j a_j w_o (V_j/h^d) Δx Δxᵀ over the neighbours a lookup of every offset finds
   // (κ is not read); rows a block of four leaves unwanted stay 0, wanted ones are exact.
@@ -440,7 +531,7 @@ TEST(StencilOperator, AcceptsZeroKappaOnlyWhenAllowed) {
   std::vector<double> phi(b.points.size());
   for (std::size_t i = 0; i < phi.size(); ++i) phi[i] = std::clamp((0.2 - norm(b.points.nodes.position(i))) / 0.1, 0.0, 1.0);
   EXPECT_THROW(StencilOperator(b.points, b.stencil, phi), ParameterError);
-  const StencilOperator op(b.points, b.stencil, {.kappa = phi, .allow_zero_kappa = true});
+  const StencilOperator op(b.points, b.stencil, {.kappa = phi, .allow_zero_kappa = true, .cut = {}});
   const std::vector<double> u = random_values(b.points.size(), -1.0, 1.0, 37);
   std::vector<double> lu;
   op.apply(u, lu);
@@ -453,9 +544,10 @@ TEST(StencilOperator, AcceptsZeroKappaOnlyWhenAllowed) {
   EXPECT_EQ(*std::max_element(d.begin(), d.end()), 0.0);  // rows whose neighbourhood has φ = 0
   std::vector<double> negative = phi;
   negative[3] = -0.1;
-  EXPECT_THROW(StencilOperator(b.points, b.stencil, {.kappa = negative, .allow_zero_kappa = true}), ParameterError);
-  EXPECT_THROW(StencilOperator(b.points, b.stencil, {.kappa = std::vector<double>(b.points.size(), 0.0), .allow_zero_kappa = true}),
-               ParameterError);
+  EXPECT_THROW(StencilOperator(b.points, b.stencil, {.kappa = negative, .allow_zero_kappa = true, .cut = {}}), ParameterError);
+  EXPECT_THROW(
+      StencilOperator(b.points, b.stencil, {.kappa = std::vector<double>(b.points.size(), 0.0), .allow_zero_kappa = true, .cut = {}}),
+      ParameterError);
 }
 
 TEST(StencilOperator, DiagonalEqualsTheAssembledDiagonal) {
