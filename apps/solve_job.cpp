@@ -934,6 +934,10 @@ void SolveRun::measure_errors() {
         by_location[location_name(c)] = {{"points", where.points[k]}, {"rms", where.rms[k]}, {"share_of_l2_squared", where.share[k]}};
     }
     report_["errors"]["by_location"] = by_location;
+    report_["errors"]["linf_at"] = {{"point", {e.linf_at[0], e.linf_at[1], e.linf_at[2]}},
+                                    {"location", location_name(e.linf_location)},
+                                    {"depth", e.linf_depth},
+                                    {"note", "the point of the largest error, its class and its depth below the surface"}};
     log_.ran(Stage::errors, seconds_since(t0), {{"l2", e.l2}});
     progress_.line("  error against problem.exact: L1 " + short_number(e.l1) + ", L2 " + short_number(e.l2) + ", Linf " +
                    short_number(e.linf));

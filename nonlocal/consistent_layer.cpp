@@ -95,29 +95,51 @@ int tangent_basis(const NearFaces& faces, std::size_t a, double radius, const Ve
   return m;
 }
 
-double lost_flux(const System& sys, std::size_t a, const std::vector<double>& v,
-                 const std::function<double(const Coord&, const Vec3&)>& outside, const std::function<double(std::size_t)>& across) {
+namespace {
+
+/// Every neighbour row a loses flux to, with the weight its difference v_j − v_a takes in the
+/// lost flux: 2 w for a missing or cut one (`j` −1 for a node that is no point), (κ_a + κ_j −
+/// ψ_aj V_j/h^d)/κ̄ w for a point kept with less than the full grid's coefficient.
+template <class Visit>
+void for_each_lost(const System& sys, std::size_t a, Visit&& visit) {
   const UniformGrid& grid = sys.points.nodes.grid;
   const double cell = grid.cell_volume();
   const double ka = sys.kappa[a], ca = sys.layer_scale[a];
   const Coord c = sys.points.nodes.coord(a);
-  double lost = 0.0;
   for (const StencilOffset& o : sys.stencil.offsets) {
     const Coord cj{c[0] + o.offset[0], c[1] + o.offset[1], c[2] + o.offset[2]};
     const std::int64_t j = sys.points.nodes.find_near(cj, a);
-    if (j >= 0 && sys.cut(a, static_cast<std::size_t>(j))) {
-      lost += 2.0 * o.weight * ((across ? across(static_cast<std::size_t>(j)) : outside(cj, grid.position(cj))) - v[a]);
-    } else if (j >= 0) {
-      const auto b = static_cast<std::size_t>(j);
-      const double kb = sys.kappa[b];
-      const double kept = (ka * ca + kb * sys.layer_scale[b]) * (sys.points.volume[b] / cell);
-      if (kept == ka + kb) continue;
-      lost += (ka + kb - kept) / (0.5 * (ka + kb)) * o.weight * (v[b] - v[a]);
-    } else {
-      const Vec3 xj = grid.position(cj);
-      lost += 2.0 * o.weight * (outside(cj, xj) - v[a]);
+    if (j < 0) {
+      visit(cj, std::int64_t{-1}, false, 2.0 * o.weight);
+      continue;
     }
+    const auto b = static_cast<std::size_t>(j);
+    if (sys.cut(a, b)) {
+      visit(cj, j, true, 2.0 * o.weight);
+      continue;
+    }
+    const double kb = sys.kappa[b];
+    const double kept = (ka * ca + kb * sys.layer_scale[b]) * (sys.points.volume[b] / cell);
+    if (kept != ka + kb) visit(cj, j, false, (ka + kb - kept) / (0.5 * (ka + kb)) * o.weight);
   }
+}
+
+}  // namespace
+
+double lost_flux(const System& sys, std::size_t a, const std::vector<double>& v,
+                 const std::function<double(const Coord&, const Vec3&)>& outside, const std::function<double(std::size_t)>& across) {
+  const UniformGrid& grid = sys.points.nodes.grid;
+  double lost = 0.0;
+  for_each_lost(sys, a, [&](const Coord& cj, std::int64_t j, bool cut, double weight) {
+    double value = 0.0;
+    if (j < 0)
+      value = outside(cj, grid.position(cj));
+    else if (cut)
+      value = across ? across(static_cast<std::size_t>(j)) : outside(cj, grid.position(cj));
+    else
+      value = v[static_cast<std::size_t>(j)];
+    lost += weight * (value - v[a]);
+  });
   return lost;
 }
 
@@ -186,17 +208,252 @@ std::vector<double> lost_of_tangent_planes(const System& sys, const NearFaces& f
 
 }  // namespace
 
-void split_layer_by_face(System& sys, const DistanceField& field, const NearFaces& faces, double reach) {
+namespace {
+
+// The faces within the horizon that are not nearly parallel to a nearer one.
+std::size_t distinct_faces_within(const NearFaces& faces, std::size_t a, double horizon) {
+  std::vector<Vec3> seen;
+  for (auto e = static_cast<std::size_t>(faces.begin[a]); e < static_cast<std::size_t>(faces.begin[a + 1]); ++e) {
+    if (faces.sample[e].distance > horizon) continue;
+    bool known = false;
+    for (const Vec3& n : seen) known = known || dot(n, faces.sample[e].normal) > kParallel;
+    if (!known) seen.push_back(faces.sample[e].normal);
+  }
+  return seen.size();
+}
+
+// Whether two faces within the horizon face opposite ways (a wall thinner than it).
+bool faces_oppose_within(const NearFaces& faces, std::size_t a, double horizon) {
+  for (auto e = static_cast<std::size_t>(faces.begin[a]); e < static_cast<std::size_t>(faces.begin[a + 1]); ++e)
+    for (auto f = e + 1; f < static_cast<std::size_t>(faces.begin[a + 1]); ++f)
+      if (faces.sample[e].distance <= horizon && faces.sample[f].distance <= horizon &&
+          dot(faces.sample[e].normal, faces.sample[f].normal) < -kParallel)
+        return true;
+  return false;
+}
+
+// Whether the affine model of the row holds: every face within the horizon is one of its kept
+// faces or nearly parallel to one. Where faces surround the row (a limb, a claw, a cone's tip,
+// faceted more finely than the horizon) the kept three span every direction but miss the others'
+// data and most of the flux the row loses: measured at a claw tip, Σ ζ_f 11–27 against the
+// layer of s 75–134.
+bool affine_model_holds(const NearFaces& faces, std::size_t a, const std::vector<std::size_t>& kept, double horizon) {
+  for (auto e = static_cast<std::size_t>(faces.begin[a]); e < static_cast<std::size_t>(faces.begin[a + 1]); ++e) {
+    if (faces.sample[e].distance > horizon) continue;
+    bool represented = false;
+    for (std::size_t k : kept) represented = represented || dot(faces.sample[e].normal, faces.sample[k].normal) > kParallel;
+    if (!represented) return false;
+  }
+  return true;
+}
+
+// Where no affine u fits the faces (a wall thinner than the horizon, a limb, a tip), the data of
+// each face carry two parts: what a linear u explains, g_f = b · n_f for the least-squares
+// gradient b of the faces' data, and the rest r_f = g_f − b · n_f (a flux out of both sides of a
+// wall, out of all round a limb, which no linear u has). The row loses b · m of the first (m the
+// lost flux of the coordinates: exact for any linear u) and Σ_f ζ^s_f r_f of the second, ζ^s_f
+// the flux of s it loses beyond face f up to the medial surface: each missing neighbour belongs
+// to the face it lies beyond (the one whose tangent plane at the row's foot it is farthest
+// outside) and counts s_j − s_f(x_a), from the row's own distance to that face, instead of s read
+// from the nearest face across the medial surface. Both are linear in g: ζ = ζ^s + P (m − Nᵀ ζ^s)
+// with P = Ω N (Nᵀ Ω N)⁺, Ω the faces' shares |ζ^s_f|, unless that turns a weight negative (then
+// ζ^s alone). A kept neighbour (a cut cell, a scaled row) counts for the nearest face, as in the
+// layer of s. Nearly parallel faces are one.
+// Returns false (the point keeps the layer of s) with fewer than two faces.
+/// One side of Γ a row loses flux through: its outward normal, the row's foot on it, the row's
+/// signed distance to it (s_f(x_a) ≤ 0) and the region whose data it reads.
+struct Side {
+  Vec3 normal{0.0, 0.0, 0.0}, closest{0.0, 0.0, 0.0};
+  double s = 0.0;
+  int region = 0;
+};
+
+/// The weights ζ_f ≥ 0 closest to the shares ζ^s (in the metric of 1/|ζ^s_f|) with Σ_f ζ_f n_f =
+/// m, the row's loss of every linear u: the least-squares correction ζ = ζ^s + Ω N (Nᵀ Ω N)⁺ (m −
+/// Nᵀ ζ^s) over the sides still free, a side whose weight comes out negative fixed at 0 and the
+/// rest solved again (a negative weight would make a Robin row's diagonal indefinite). Empty when
+/// the shares themselves are not positive.
+Eigen::VectorXd consistent_weights(const std::vector<Side>& sides, const std::vector<double>& shares, const Vec3& m) {
+  const auto count = static_cast<Eigen::Index>(sides.size());
+  Eigen::VectorXd share(count), omega(count);
+  double total = 0.0;
+  for (Eigen::Index g = 0; g < count; ++g) {
+    share[g] = shares[static_cast<std::size_t>(g)];
+    total += std::abs(share[g]);
+  }
+  if (share.minCoeff() < 0.0 || !(total > 0.0)) return {};
+  for (Eigen::Index g = 0; g < count; ++g) omega[g] = share[g] + 1e-12 * total;
+  std::vector<char> free(sides.size(), 1);
+  Eigen::VectorXd layer = share;
+  for (Eigen::Index round = 0; round < count; ++round) {
+    Eigen::Matrix3d gram = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d unexplained(m[0], m[1], m[2]);
+    for (Eigen::Index g = 0; g < count; ++g) {
+      if (!free[static_cast<std::size_t>(g)]) continue;
+      const Eigen::Vector3d n(sides[static_cast<std::size_t>(g)].normal[0], sides[static_cast<std::size_t>(g)].normal[1],
+                              sides[static_cast<std::size_t>(g)].normal[2]);
+      gram += omega[g] * n * n.transpose();
+      unexplained -= share[g] * n;
+    }
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(gram);
+    Eigen::Vector3d inverse = Eigen::Vector3d::Zero();
+    for (Eigen::Index k = 0; k < 3; ++k)
+      if (eig.eigenvalues()[k] > 1e-6 * eig.eigenvalues().maxCoeff()) inverse[k] = 1.0 / eig.eigenvalues()[k];
+    const Eigen::Vector3d dual = eig.eigenvectors() * inverse.asDiagonal() * eig.eigenvectors().transpose() * unexplained;
+    Eigen::Index worst = -1;
+    for (Eigen::Index g = 0; g < count; ++g) {
+      if (!free[static_cast<std::size_t>(g)]) {
+        layer[g] = 0.0;
+        continue;
+      }
+      const Eigen::Vector3d n(sides[static_cast<std::size_t>(g)].normal[0], sides[static_cast<std::size_t>(g)].normal[1],
+                              sides[static_cast<std::size_t>(g)].normal[2]);
+      layer[g] = share[g] + omega[g] * n.dot(dual);
+      if (layer[g] < 0.0 && (worst < 0 || layer[g] < layer[worst])) worst = g;
+    }
+    if (worst < 0) return layer;
+    free[static_cast<std::size_t>(worst)] = 0;
+  }
+  return {};
+}
+
+/// The layer of row a split over `sides` (side 0 its nearest), `beyond(x_j, cut)` naming the side
+/// each missing or cut neighbour lies beyond (see split_at_the_medial_surface). Writes the row's
+/// layer and face terms; returns false, writing nothing, when a weight would be negative.
+bool layer_per_side(System& sys, std::size_t a, const std::vector<Side>& sides, const std::function<std::size_t(const Vec3&, bool)>& beyond,
+                    const std::function<double(std::size_t, const Coord&, const Vec3&)>& outside) {
+  const UniformGrid& grid = sys.points.nodes.grid;
+  const Vec3 xa = sys.points.nodes.position(a);
+  std::vector<double> zeta(sides.size(), 0.0);
+  Vec3 m{0.0, 0.0, 0.0};  // the lost flux of the coordinates
+  for_each_lost(sys, a, [&](const Coord& cj, std::int64_t j, bool cut, double weight) {
+    const Vec3 xj = j >= 0 ? sys.points.nodes.position(static_cast<std::size_t>(j)) : grid.position(cj);
+    for (std::size_t k = 0; k < 3; ++k) m[k] += weight * (xj[k] - xa[k]);
+    if (j >= 0 && !cut) {
+      zeta[0] += weight * (sys.s[static_cast<std::size_t>(j)] - sys.s[a]);
+      return;
+    }
+    const std::size_t f = beyond(xj, cut);
+    const Side& q = sides[f];
+    const double sj = cut ? q.s + dot(q.normal, xj - xa) : outside(a, cj, xj);  // a cut point: beyond the side's plane
+    zeta[f] += weight * (sj - q.s);
+  });
+  const Eigen::VectorXd layer = consistent_weights(sides, zeta, m);
+  if (layer.size() == 0) return false;
+  for (std::size_t g = 0; g < sides.size(); ++g) {
+    const Side& q = sides[g];
+    const double z = layer[static_cast<Eigen::Index>(g)];
+    if (g == 0) {
+      sys.layer[a] = z;
+      sys.closest[a] = q.closest;
+      sys.normal[a] = q.normal;
+      sys.region[a] = q.region;
+      continue;
+    }
+    if (z == 0.0) continue;
+    sys.face_terms.push_back({.point = a, .layer = z, .closest = q.closest, .normal = q.normal, .region = q.region, .depth = -q.s});
+  }
+  return true;
+}
+
+bool split_at_the_medial_surface(System& sys, const NearFaces& faces, std::size_t a, double horizon,
+                                 const std::function<double(std::size_t, const Coord&, const Vec3&)>& outside) {
+  std::vector<std::size_t> order;
+  for (auto e = static_cast<std::size_t>(faces.begin[a]); e < static_cast<std::size_t>(faces.begin[a + 1]); ++e)
+    if (faces.sample[e].distance <= horizon) order.push_back(e);
+  std::sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) {
+    return faces.sample[x].distance < faces.sample[y].distance || (faces.sample[x].distance == faces.sample[y].distance && x < y);
+  });
+  std::vector<Side> sides;  // one per distinct face within the horizon, nearest first
+  for (std::size_t e : order) {
+    const FaceSample& q = faces.sample[e];
+    bool known = false;
+    for (const Side& side : sides) known = known || dot(q.normal, side.normal) > kParallel;
+    if (!known) sides.push_back({.normal = q.normal, .closest = q.closest, .s = q.s, .region = q.region});
+  }
+  if (sides.size() < 2) return false;
+  // The side a neighbour lies beyond: the one whose tangent plane at the row's foot it is farthest outside.
+  const auto beyond = [&](const Vec3& xj, bool) {
+    std::size_t best = 0;
+    double farthest = -HUGE_VAL;
+    for (std::size_t g = 0; g < sides.size(); ++g)
+      if (const double out = dot(sides[g].normal, xj - sides[g].closest); out > farthest) {
+        farthest = out;
+        best = g;
+      }
+    return best;
+  };
+  return layer_per_side(sys, a, sides, beyond, outside);
+}
+
+}  // namespace
+
+bool split_layer_by_side(System& sys, const DistanceField& field, std::size_t a,
+                         const std::function<double(std::size_t, const Coord&, const Vec3&)>& outside) {
+  if (sys.fixed[a] || sys.layer[a] == 0.0) return false;
+  const UniformGrid& grid = sys.points.nodes.grid;
+  const double behind = 0.5 * sys.spec.horizon;
+  const Vec3 pa = sys.closest[a], na = sys.normal[a];
+  // Cheap first: a missing neighbour well behind the row's own tangent plane is outside Ω on
+  // another side of a part thinner than the horizon.
+  std::vector<std::pair<std::int64_t, Vec3>> missing;
+  bool thin = false;
+  for_each_lost(sys, a, [&](const Coord& cj, std::int64_t j, bool, double) {
+    if (j >= 0) return;
+    const Vec3 xj = grid.position(cj);
+    missing.emplace_back(grid.linear_index(cj), xj);
+    thin = thin || dot(na, xj - pa) < -behind;
+  });
+  if (!thin) return false;
+  const Vec3 xa = sys.points.nodes.position(a);
+  std::vector<Side> sides{{.normal = na, .closest = pa, .s = sys.s[a], .region = sys.region[a]}};
+  std::vector<std::pair<std::int64_t, std::size_t>> side_of;  // missing node → its side, sorted by node
+  constexpr std::size_t kMaxSides = 8;
+  for (const auto& [node, xj] : missing) {
+    const SurfacePoint q = field.query(xj);
+    std::size_t f = sides.size();
+    for (std::size_t g = 0; g < sides.size() && f == sides.size(); ++g)
+      if (dot(q.normal, sides[g].normal) > kParallel) f = g;
+    if (f == sides.size()) {
+      if (sides.size() == kMaxSides || !(norm(q.normal) > 0.5)) {
+        f = 0;
+      } else {
+        const double sa = std::min(0.0, dot(q.normal, xa - q.closest));  // the row's distance to that side's plane
+        sides.push_back({.normal = q.normal, .closest = xa - sa * q.normal, .s = sa, .region = q.region});
+      }
+    }
+    side_of.emplace_back(node, f);
+  }
+  if (sides.size() < 2) return false;
+  std::sort(side_of.begin(), side_of.end());
+  const auto beyond = [&](const Vec3& xj, bool cut) -> std::size_t {
+    if (cut) return 0;
+    Coord c{};
+    for (std::size_t k = 0; k < 3; ++k) c[k] = static_cast<int>(std::lround((xj[k] - grid.origin[k]) / grid.spacing));
+    const auto it = std::lower_bound(side_of.begin(), side_of.end(), std::pair{grid.linear_index(c), std::size_t{0}});
+    return it != side_of.end() && it->first == grid.linear_index(c) ? it->second : 0;
+  };
+  return layer_per_side(sys, a, sides, beyond, outside);
+}
+
+void split_layer_by_face(System& sys, const DistanceField& field, const NearFaces& faces, double reach,
+                         const std::function<double(std::size_t, const Coord&, const Vec3&)>& outside) {
   if (faces.empty()) return;
   const std::size_t n = sys.size();
   const bool extensions = field.face_extensions();
+  const double horizon = sys.spec.horizon * (1.0 + 1e-12);
   const std::vector<double> lambda = extensions ? lost_of_extensions(sys, field, faces, reach) : lost_of_tangent_planes(sys, faces);
   // ζ = (N Nᵀ)⁻¹ λ over each row's independent faces; the nearest face stays on the point.
   std::vector<std::size_t> kept;
   for (std::size_t a = 0; a < n; ++a) {
     if (faces.count(a) == 0 || sys.fixed[a]) continue;
-    if (!independent_faces(faces, a, kept)) continue;  // a thin wall: the point keeps the layer of s
-    if (!extensions && kept.size() < 2) continue;      // one patch: the layer of s has its curvature
+    const bool independent = independent_faces(faces, a, kept);
+    if ((faces_oppose_within(faces, a, horizon) || (independent && !affine_model_holds(faces, a, kept, horizon))) &&
+        split_at_the_medial_surface(sys, faces, a, horizon, outside))
+      continue;  // a thin part: one layer per face, up to the medial surface
+    if (distinct_faces_within(faces, a, horizon) < 2 && split_layer_by_side(sys, field, a, outside)) continue;  // a thin smooth part
+    if (!independent) continue;                    // faces opposite: the point keeps the layer of s
+    if (!extensions && kept.size() < 2) continue;  // one patch: the layer of s has its curvature
     const auto k = static_cast<Eigen::Index>(kept.size());
     Eigen::MatrixXd gram(k, k);
     Eigen::VectorXd lam(k);

@@ -64,6 +64,16 @@ std::vector<std::uint8_t> point_locations(const System& sys, const NearFaces& fa
 /// Replaces the consistent layer of every row near a face by its split ζ_f (see the file
 /// comment): the point keeps the share of its nearest face in `layer`, `closest`, `normal` and
 /// `region`; the other faces' shares become `face_terms`.
-void split_layer_by_face(System& sys, const DistanceField& field, const NearFaces& faces, double reach);
+/// Row a in a part thinner than the horizon that no known faces split (a smooth limb, a fin): when
+/// some of its missing neighbours lie well behind its own tangent plane (more than δ/2), they are
+/// grouped by the normal of Γ where they are (`field` at their nodes) into sides, and the layer is
+/// split over them as at the medial surface of faces (consistent_layer.cpp). Returns whether it
+/// split (false: the row keeps the layer of s). `outside` as below.
+bool split_layer_by_side(System& sys, const DistanceField& field, std::size_t a,
+                         const std::function<double(std::size_t, const Coord&, const Vec3&)>& outside);
+
+/// `outside(a, c, x)`: s at the node c (position x) that row a reads and that is no point.
+void split_layer_by_face(System& sys, const DistanceField& field, const NearFaces& faces, double reach,
+                         const std::function<double(std::size_t, const Coord&, const Vec3&)>& outside);
 
 }  // namespace nlgeo

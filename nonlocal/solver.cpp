@@ -707,6 +707,31 @@ Diagnostics diagnose(const System& sys, const Vector& u, double t, double neuman
   return dg;
 }
 
+namespace {
+
+// The first owned point where |e| is the (global) maximum, and its place; over the ranks, the
+// lowest rank that holds one gives it (the others add zeros).
+void locate_largest(const System& sys, const std::vector<char>& use, const std::vector<double>& e, ErrorNorms& out) {
+  const auto [first, last] = sys.owned();
+  std::size_t at = last;
+  for (std::size_t a = first; a < last && at == last; ++a)
+    if (use[a] && std::abs(e[a]) == out.linf) at = a;
+  double rank = at < last && sys.part.distributed() ? -static_cast<double>(sys.part.ranks->rank()) : (at < last ? 0.0 : -HUGE_VAL);
+  reduce_maxima(sys, std::span<double>(&rank, 1));
+  const bool mine = at < last && (!sys.part.distributed() || -static_cast<double>(sys.part.ranks->rank()) == rank);
+  std::array<double, 5> place{};
+  if (mine) {
+    const Vec3 x = sys.points.nodes.position(at);
+    place = {x[0], x[1], x[2], sys.location.empty() ? 0.0 : static_cast<double>(sys.location[at]), -sys.s[at]};
+  }
+  reduce_sums(sys, place);
+  out.linf_at = {place[0], place[1], place[2]};
+  out.linf_location = static_cast<int>(place[3]);
+  out.linf_depth = place[4];
+}
+
+}  // namespace
+
 ErrorNorms error_norms(const System& sys, const Vector& u, const std::function<double(const Vec3&)>& exact, double shift,
                        double min_depth) {
   const std::size_t n = sys.size();
@@ -726,6 +751,7 @@ ErrorNorms error_norms(const System& sys, const Vector& u, const std::function<d
   out.l2 = std::sqrt(owned_sum(sys, [&](std::size_t a) { return use[a] ? v[a] * e[a] * e[a] : 0.0; }));
   out.linf = owned_max(sys, [&](std::size_t a) { return use[a] ? std::abs(e[a]) : 0.0; });
   out.points = static_cast<std::size_t>(owned_sum(sys, [&](std::size_t a) { return use[a] ? 1.0 : 0.0; }));
+  locate_largest(sys, use, e, out);
   out.l2_relative = out.exact_l2 > 0.0 ? out.l2 / out.exact_l2 : 0.0;
   return out;
 }

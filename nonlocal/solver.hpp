@@ -279,6 +279,13 @@ struct ErrorNorms {
   double exact_l2 = 0.0, l2_relative = 0.0;
   double shift = 0.0;
   std::size_t points = 0;
+  /// Where |e| = linf: the point's position, its location class (System::location: 0 interior,
+  /// 1 face, 2 edge, 3 corner) and its depth −s (negative outside Γ, for a cut cell), so that a
+  /// user can find it. The first such point in point order (the lowest rank's in a distributed
+  /// build).
+  Vec3 linf_at{0.0, 0.0, 0.0};
+  int linf_location = 0;
+  double linf_depth = 0.0;
 };
 /// @param min_depth only points deeper than this (≥ 0) count, e.g. to measure away from the layer.
 ErrorNorms error_norms(const System& system, const std::vector<double>& u, const std::function<double(const Vec3&)>& exact,

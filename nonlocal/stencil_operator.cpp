@@ -749,7 +749,7 @@ void StencilOperator::second_moments(const std::vector<double>& a, const std::ve
 
 void StencilOperator::assemble(SparseRowMatrix& a) const {
   const std::size_t n = points_.size(), lines = lines_.size(), columns = column_offset_.size();
-  a.resize(static_cast<std::int64_t>(n), static_cast<std::int64_t>(n));  // keeps a's storage
+  a.resize(static_cast<std::int64_t>(n), static_cast<std::int64_t>(n));           // keeps a's storage
   const auto nnz = static_cast<std::size_t>(neighbour_count_) + cut_.size() + n;  // cut pairs stay in the pattern
   a.resizeNonZeros(static_cast<std::int64_t>(nnz));
   std::int64_t* outer = a.outerIndexPtr();

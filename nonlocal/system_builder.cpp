@@ -510,6 +510,11 @@ void SystemBuilder::find_cut_pairs() {
   stage("line of sight");
 }
 
+// s above this (in units of h) is outside: a point on Γ reads s of the order of the single
+// precision mesh files are read in (6e-9 on a box of extent 1.6), and a chord along a face must
+// not count as leaving it. Gaps narrower than h/1000 count as closed.
+constexpr double kOutsideTolerance = 1e-3;
+
 // Between two points inside Ω (sa, sb < 0): 0 when the balls of radius |s| about them cover the
 // segment; 1 traced, inside Ω; −1 traced, it leaves Ω (s > 0 somewhere along it). Along the
 // segment s is the distance to the tangent plane of the nearest point's foot (its sample: exact
@@ -540,7 +545,7 @@ int SystemBuilder::leaves_domain(const Vec3& xa, double sa, const Vec3& xb, doub
   };
   for (int k = 0; k < 1024 && t < end; ++k) {
     const double q = distance(xa + t * direction);
-    if (q > 1e-9 * h) return -1;
+    if (q > kOutsideTolerance * h) return -1;
     t += std::max(-q, min_step);
   }
   return 1;
@@ -752,7 +757,17 @@ void SystemBuilder::consistent_layer() {
       sys.layer[a] = lost_flux(sys, a, sys.s, outside, across);
     }
   });
-  if (split_by_face) split_layer_by_face(sys, *domain.field, faces, face_reach);
+  const auto outside_of_row = [&](std::size_t a, const Coord& c, const Vec3& x) {
+    const auto near = static_cast<std::size_t>(std::lower_bound(outside_nodes.begin(), outside_nodes.end(), sys.points.nodes.nodes[a]) -
+                                               outside_nodes.begin());
+    return outside_distance(c, x, near);
+  };
+  if (split_by_face) {
+    split_layer_by_face(sys, *domain.field, faces, face_reach, outside_of_row);
+  } else if (spec.face_split && spec.formulation == Formulation::vc_local && d == 3) {
+    for (std::size_t a = 0; a < n; ++a)  // no faces known: a smooth Γ's thin parts split by side
+      split_layer_by_side(sys, *domain.field, a, outside_of_row);
+  }
 }
 
 void SystemBuilder::kernel_layer() {

@@ -369,7 +369,9 @@ std::vector<VerifyRecord> verify_mesh(const TriangleMesh& mesh, const std::strin
   std::vector<VerifyRecord> out;
   for (double h : spacings) {
     const auto t0 = std::chrono::steady_clock::now();
-    const System sys = build_system(dom, manufactured_robin_spec(h));
+    ProblemSpec spec = manufactured_robin_spec(h);
+    spec.face_split = variant == "consistent";  // the ablation reads one closest point per row, as face_split = false
+    const System sys = build_system(dom, spec);
     const Solution sol = solve_steady(sys);
     VerifyRecord r = base_record(name + "-" + normals, sys, "u_exact", variant);
     set_norms(r, error_norms(sys, sol.u, manufactured_u));

@@ -206,23 +206,29 @@ def bezier(P, n=16):
     return (1 - t) ** 3 * P[0] + 3 * (1 - t) ** 2 * t * P[1] + 3 * (1 - t) * t ** 2 * P[2] + t ** 3 * P[3]
 
 
-def creature_tubes():
+def creature_tubes(legs=(0.05, 0.03), antennae=(0.02, 0.015)):
     """(points, radii) of the 6 legs and 2 antennae, each a tapered tube along a cubic Bezier curve."""
     tubes = []
     for s in (1.0, -1.0):
         for x, dx in ((-0.4, -0.15), (0.0, 0.0), (0.4, 0.15)):
             P = [(x, s * 0.25, 0.0), (x + 0.3 * dx, s * 0.62, 0.14), (x + 0.7 * dx, s * 0.86, 0.02), (x + dx, s * 0.93, -0.42)]
-            tubes.append((bezier(P), np.linspace(0.05, 0.03, 17)))
+            tubes.append((bezier(P), np.linspace(legs[0], legs[1], 17)))
         P = [(0.6, s * 0.08, 0.12), (0.85, s * 0.12, 0.26), (1.0, s * 0.25, 0.3), (1.12, s * 0.38, 0.2)]
-        tubes.append((bezier(P), np.linspace(0.02, 0.015, 17)))
+        tubes.append((bezier(P), np.linspace(antennae[0], antennae[1], 17)))
     return tubes
 
 
-def creature_thin():
+def creature_claws():
+    """The creature with legs tapering to claws (radius 0.035 -> 0.012) and thin antennae, decimated
+    to 8000 triangles, so that its limbs are faceted: crease edges along them."""
+    return creature_thin(creature_tubes((0.035, 0.012), (0.014, 0.012)), 8000, "creature_claws")
+
+
+def creature_thin(tubes=None, triangles=12000, name="creature_thin"):
     import vtk
     from vtk.util.numpy_support import numpy_to_vtk, vtk_to_numpy
     axes, blend, h, cap = np.array([0.8, 0.45, 0.35]), 0.05, 0.006, 0.1
-    tubes = creature_tubes()
+    tubes = tubes or creature_tubes()
     pts = np.vstack([p for p, _ in tubes] + [axes, -axes])
     lo, hi = pts.min(0) - 0.1, pts.max(0) + 0.1
     n = np.ceil((hi - lo) / h).astype(int) + 1
@@ -253,7 +259,7 @@ def creature_thin():
     clean.Update()
     full = clean.GetOutput().GetNumberOfPolys()
     decimate.SetInputConnection(clean.GetOutputPort())
-    decimate.SetTargetReduction(1.0 - 12000.0 / full)  # quadric error keeps the thin, curved tubes fine
+    decimate.SetTargetReduction(1.0 - triangles / full)  # quadric error keeps the thin, curved tubes fine
     decimate.Update()
     out = decimate.GetOutput()
     V = vtk_to_numpy(out.GetPoints().GetData()).astype(np.float64)
@@ -269,7 +275,7 @@ def creature_thin():
     print("  grid %s, cell %g (thinnest tube diameter %.1f cells); isosurface %d triangles, decimated to %d"
           % ("x".join(map(str, n)), h, 2 * 0.015 / h, full, len(F)))
     print("  sides around each tube at its coarsest cross-section (legs x6, antennae x2): %s" % sections)
-    return V, F, f"""creature_thin: organic closed genus-0 surface: an ellipsoidal body (semi-axes 0.8, 0.45, 0.35) with
+    return V, F, f"""{name}: organic closed genus-0 surface: an ellipsoidal body (semi-axes 0.8, 0.45, 0.35) with
 6 curved tapered legs (radius 0.05 -> 0.03, length ~0.75) and 2 antennae (radius 0.02 -> 0.015),
 tubes along cubic Bezier curves, smooth-min blended into the body (blend radius {blend}).
 Made by sampling the implicit function on a {'x'.join(map(str, n))} grid (cell {h}), vtkFlyingEdges3D
@@ -427,7 +433,7 @@ def read_stl(path):
 
 
 MESHES = {"capsule_degenerate.obj": capsule_degenerate, "capsule_slivers.obj": capsule_slivers,
-          "creature_thin.obj": creature_thin, "spot_holes.obj": spot_holes, "two_blocks_gap.obj": two_blocks_gap,
+          "creature_thin.obj": creature_thin, "creature_claws.obj": creature_claws, "spot_holes.obj": spot_holes, "two_blocks_gap.obj": two_blocks_gap,
           "two_triangles_facing.obj": lambda: triangle_pair(True), "triangle_pair_apart.obj": lambda: triangle_pair(False),
           "ascii_upper.stl": True, "ascii_mixed.stl": False}
 
