@@ -596,7 +596,7 @@ void two_balls_row(Row& r, const ProgressFn& hook, double gap, double h) {
   mesh.triangle_region.assign(mesh.triangles.size(), 0);
   const DistanceBand band = build_distance_band(mesh, {.voxel = h, .half_width = delta + 2.0 * h}, nullptr, hook);
   const ThinFeature found = thinnest_feature(band, 0.5 * delta, FeatureSide::outside);
-  const bool warned = gap_warning(found, delta, h, {"delta", "h"}).has_value();
+  const bool warned = gap_warning(found, delta, h, {.widths = "delta", .spacing = "h", .ratio = {}, .measured = {}}).has_value();
   const bool bridged = gap < delta;
   r.iterations = sol.report.iterations;
   r.watched = "max |u - u*|";

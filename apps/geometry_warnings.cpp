@@ -14,15 +14,39 @@ std::string short_number(double v) {
 
 double thin_wall_sheet_nodes(double width, double h) { return std::pow(2.0 * width / h, 2); }
 
-std::optional<std::string> thin_wall_warning(const ThinFeature& thin, double width, double h, const std::string& effect,
-                                             const Knobs& knobs) {
+namespace {
+
+/// Bytes a run at spacing h holds at least (the lower bounds of the memory refusal): 300 a point,
+/// 40 a band node of a band ±3h.
+double bytes_at(const PartSize& part, double h) { return (300.0 * part.volume + 40.0 * 6.0 * h * part.area) / (h * h * h); }
+
+}  // namespace
+
+std::optional<std::string> thin_wall_warning(const ThinFeature& thin, double width, double h, const std::string& effect, const Knobs& knobs,
+                                             const PartSize& part) {
   if (thin.nodes == 0 || static_cast<double>(thin.nodes) < thin_wall_sheet_nodes(width, h)) return std::nullopt;
   const Vec3& p = thin.where;
-  return "the part has walls thinner than 2 x " + short_number(width) + " = " + short_number(2.0 * width) + ": the thinnest is about " +
-         short_number(2.0 * thin.half_thickness) + " thick near (" + short_number(p[0]) + ", " + short_number(p[1]) + ", " +
-         short_number(p[2]) + "), " + std::to_string(thin.nodes) + " nodes; " + effect + ". Use " + knobs.widths + " below " +
-         short_number(thin.half_thickness) + " (with " + knobs.spacing + " below " + short_number(thin.half_thickness / 3.0) +
-         ") to resolve it";
+  const double half = thin.half_thickness, needed = half / 3.0;
+  std::string text = "the part has walls thinner than 2 x " + short_number(width) + " = " + short_number(2.0 * width) +
+                     ": the thinnest is about " + short_number(2.0 * half) + " thick near (" + short_number(p[0]) + ", " +
+                     short_number(p[1]) + ", " + short_number(p[2]) + "), " + std::to_string(thin.nodes) + " nodes; " + effect + ". ";
+  const double cost = bytes_at(part, needed);
+  if (!(part.memory > 0.0) || cost <= part.memory)
+    return text + "Use " + knobs.widths + " below " + short_number(half) + " (with " + knobs.spacing + " below " + short_number(needed) +
+           ") to resolve it";
+  // Out of reach: the finest h that fits, and the horizon it leaves in units of h.
+  double fit = needed;
+  while (bytes_at(part, fit) > part.memory && fit < 1e300) fit *= 1.05;
+  text += "Resolving it needs " + knobs.widths + " below " + short_number(half) + " and " + knobs.spacing + " below " +
+          short_number(needed) + ", at least " + short_number(cost / 1e9) + " GB, beyond the " + short_number(part.memory / 1e9) +
+          " GB of this machine. What works: ";
+  const double ratio = half / fit;
+  if (!knobs.ratio.empty() && ratio >= 1.5 && fit < h)
+    text += "a horizon of " + short_number(std::floor(ratio * 10.0) / 10.0) + "h at " + knobs.spacing + " = " + short_number(fit) + " (" +
+            knobs.ratio + "), the finest that fits; ";
+  text += "repair, if the wall is a defect of the mesh (a crack, an inner shell: nlgeo check --repair shows it); or accepting its effect";
+  if (!knobs.measured.empty()) text += ", which " + knobs.measured + " measure";
+  return text;
 }
 
 std::optional<std::string> gap_warning(const ThinFeature& gap, double delta, double h, const Knobs& knobs) {

@@ -125,9 +125,14 @@ std::vector<std::string> geometry_warnings(const SdfSettings& s, const SdfResult
   w.insert(w.end(), r.prepared.changes.begin(), r.prepared.changes.end());
   const double width = reach(s);
   const ThinFeature thin = thinnest_feature(r.band, width);
+  const PartSize part{.volume = 0.0, .area = surface_area(r.prepared.mesh), .memory = static_cast<double>(available_memory_bytes())};
   if (auto t = thin_wall_warning(thin, width, s.voxel,
                                  "the boundary layer of each face is cut short by the opposite face there, so the layer misses area",
-                                 {"--epsilon (and --horizon)", "--voxel"}))
+                                 {.widths = "--epsilon (and --horizon)",
+                                  .spacing = "--voxel",
+                                  .ratio = {},
+                                  .measured = "the report's area_identity (the layer's miss of the mesh's area)"},
+                                 part))
     w.push_back(*t);
   const AreaIdentity& a = r.area;
   const double sum = a.corrected ? a.layer_sum_corrected : a.layer_sum;

@@ -459,8 +459,13 @@ void SolveRun::check_feature_size() {
   // Walls, not tips: the ridge of a thin wall is a sheet of nodes; a patch 2 max(δ, ε) across has
   // (2 max(δ, ε)/h)² of them. The tip of a horn or cone has a handful: reported, not warned.
   thin_json["warn_above_nodes"] = thin_wall_sheet_nodes(widest, h_);
-  if (auto w = thin_wall_warning(thin, widest, h_, "the nonlocal interaction reaches across it there", {"delta and epsilon", "h"}))
-    warn(*w);
+  const Knobs knobs{.widths = "delta and epsilon",
+                    .spacing = "h",
+                    .ratio = "discretization.delta = \"kh\"",
+                    .measured = "report.json's boundary-layer layer_sum_relative_error (the area every flux misses) and errors.linf_at"};
+  const PartSize part{
+      .volume = std::abs(signed_volume(mesh())), .area = surface_area(mesh()), .memory = static_cast<double>(available_memory_bytes())};
+  if (auto w = thin_wall_warning(thin, widest, h_, "the nonlocal interaction reaches across it there", knobs, part)) warn(*w);
   // Gaps of the outside narrower than δ: points on both sides interact across them.
   const ThinFeature gap = feature_in_slabs(std::min(0.5 * disc_.delta, plan_.band_reach), FeatureSide::outside);
   thin_json["gap_ridge_nodes_below_horizon"] = gap.nodes;
@@ -471,7 +476,7 @@ void SolveRun::check_feature_size() {
   // With line of sight the points across such a gap do not interact: the operator stage reports
   // the pairs it cut. Without it, heat crosses the gap, and the run says so.
   if (!disc_.line_of_sight)
-    if (auto w = gap_warning(gap, disc_.delta, h_, {"delta", "h"})) warn(*w);
+    if (auto w = gap_warning(gap, disc_.delta, h_, {.widths = "delta", .spacing = "h", .ratio = {}, .measured = {}})) warn(*w);
   log_.ran(Stage::feature_size, seconds_since(t0), thin_json);
 }
 

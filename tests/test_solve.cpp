@@ -727,6 +727,20 @@ TEST(SolveBadInput, WallThinnerThanTheHorizonIsWarnedWithTheNumbers) {
   EXPECT_EQ(warning_with(rep, "gap"), "") << "the fin is 0.2 from the cube, beyond delta: no gap warning";
 }
 
+TEST(SolveBadInput, WallBeyondThisMachinesReachIsWarnedWithTheEstimateAndWhatWorks) {
+  // A fin 0.003 thick: resolving it needs h below 0.0005, about 10^10 points of a unit cube.
+  const TempDir dir("solve-thin-out-of-reach");
+  const json rep = solve_boxes(dir, {{0, 0, 0, 1, 1, 1}, {1.2, 0.2, 0.4985, 2.0, 0.8, 0.5015}});
+  const std::string warning = warning_with(rep, "thinner");
+  ASSERT_FALSE(warning.empty()) << rep["warnings"].dump();
+  EXPECT_NE(warning.find("GB, beyond the"), std::string::npos) << warning;
+  EXPECT_NE(warning.find("GB of this machine"), std::string::npos) << warning;
+  EXPECT_NE(warning.find("What works:"), std::string::npos) << warning;
+  EXPECT_NE(warning.find("repair"), std::string::npos) << warning;
+  EXPECT_NE(warning.find("layer_sum_relative_error"), std::string::npos) << warning;
+  EXPECT_EQ(warning.find("to resolve it"), std::string::npos) << "no advice that cannot be followed: " << warning;
+}
+
 TEST(SolveBadInput, GapNarrowerThanTheHorizonIsWarnedWithTheNumbersWithoutLineOfSight) {
   // Two blocks 0.04 apart: at h = 0.02, δ = 0.06 reaches across the slot between them. With line
   // of sight the pairs across it are cut (test_dirty_meshes); without, heat crosses it, and the
