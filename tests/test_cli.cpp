@@ -164,6 +164,65 @@ TEST(Cli, CheckAcceptsOpenSphereWithHoleAndCountsItsNineBoundaryEdges) {
   EXPECT_EQ(r.err.find("error"), std::string::npos) << r.err;
 }
 
+TEST(Cli, CheckReportsHolesWithTheirPlaceAndRepairFillsAndSavesThem) {
+  Workspace ws;
+  const RunResult r = ws.run({"check", bundled("sphereWithHole.stl").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json holes = parse_json(r.out)["mesh"]["holes"];
+  ASSERT_EQ(holes.size(), 3U) << holes.dump();  // three missing triangles, touching at two vertices
+  for (const nlohmann::json& h : holes) {
+    EXPECT_EQ(h["boundary_edges"], 3);
+    EXPECT_LT(h["centroid"][2].get<double>(), 0.2) << "by the sphere's pole at z = 0";
+    EXPECT_GT(h["span"].get<double>(), 0.0);
+  }
+  const fs::path saved = ws.out("filled.obj");
+  const RunResult repaired = ws.run({"check", bundled("sphereWithHole.stl").string(), "--repair", "--save", saved.string()});
+  ASSERT_EQ(repaired.exit_code, 0) << repaired.err;
+  const nlohmann::json j = parse_json(repaired.out);
+  EXPECT_EQ(j["repairs"]["holes_filled"], 3) << j["repairs"].dump();
+  EXPECT_EQ(j["mesh"]["closed"], true);
+  EXPECT_FALSE(j["changes"].empty());
+  const RunResult again = ws.run({"check", saved.string()});
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  EXPECT_EQ(parse_json(again.out)["mesh"]["closed"], true) << "the saved mesh is the repaired one";
+}
+
+TEST(Cli, CheckReportsDegenerateFacesAndThinFeaturesWithTheirPlace) {
+  Workspace ws;
+  const RunResult spider = ws.run({"check", bundled("Spider_binary.stl").string(), "--no-self-intersections"});
+  ASSERT_EQ(spider.exit_code, 0) << spider.err;
+  const nlohmann::json m = parse_json(spider.out)["mesh"];
+  EXPECT_EQ(m["degenerate_faces"], 56);
+  EXPECT_EQ(m["degenerate_faces_at"].size(), 16U) << "the first 16, with their centroids";
+  // Two plates 0.02 apart (a gap) and a plate 0.03 thick (a wall), against a horizon of 0.05. A
+  // ridge node lies off the middle by up to a voxel: widths come out at most the true one.
+  std::string obj;
+  int base = 0;
+  for (const std::array<double, 6>& b :
+       std::vector<std::array<double, 6>>{{0, 0, 0, 1, 1, 0.3}, {0, 0, 0.32, 1, 1, 0.6}, {0, 1.2, 0, 1, 2, 0.03}}) {
+    for (int k = 0; k < 8; ++k)
+      obj += "v " + std::to_string(k & 1 ? b[3] : b[0]) + " " + std::to_string(k & 2 ? b[4] : b[1]) + " " +
+             std::to_string(k & 4 ? b[5] : b[2]) + "\n";
+    for (const auto& t : nlgeo_test::kBoxTriangles)
+      obj += "f " + std::to_string(base + t[0] + 1) + " " + std::to_string(base + t[1] + 1) + " " + std::to_string(base + t[2] + 1) + "\n";
+    base += 8;
+  }
+  const fs::path plates = ws.input("plates.obj");
+  nlgeo_test::write_bytes(plates, obj);
+  const RunResult r = ws.run({"check", plates.string(), "--horizon", "0.05"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json thin = parse_json(r.out)["thin_features"];
+  EXPECT_EQ(thin["horizon"], 0.05);
+  EXPECT_GT(thin["walls"]["ridge_nodes"].get<long>(), 100) << thin.dump();
+  EXPECT_GT(thin["walls"]["thickness"].get<double>(), 0.0) << thin.dump();
+  EXPECT_LE(thin["walls"]["thickness"].get<double>(), 0.03 + 1e-6) << thin.dump();
+  EXPECT_GT(thin["walls"]["where"][1].get<double>(), 1.2) << "in the thin plate";
+  EXPECT_GT(thin["gaps"]["ridge_nodes"].get<long>(), 100) << thin.dump();
+  EXPECT_GT(thin["gaps"]["width"].get<double>(), 0.0) << thin.dump();
+  EXPECT_LE(thin["gaps"]["width"].get<double>(), 0.02 + 1e-6) << thin.dump();
+  EXPECT_NEAR(thin["gaps"]["where"][2].get<double>(), 0.31, 0.02) << "between the plates";
+}
+
 TEST(Cli, CheckRefusesMissingFile) {
   Workspace ws;
   const RunResult r = ws.run({"check", ws.input("absent.obj").string()});
