@@ -321,7 +321,7 @@ Eigen::VectorXd consistent_weights(const std::vector<Side>& sides, const std::ve
 /// each missing or cut neighbour lies beyond (see split_at_the_medial_surface). Writes the row's
 /// layer and face terms; returns false, writing nothing, when a weight would be negative.
 bool layer_per_side(System& sys, std::size_t a, const std::vector<Side>& sides, const std::function<std::size_t(const Vec3&, bool)>& beyond,
-                    const std::function<double(std::size_t, const Coord&, const Vec3&)>& outside) {
+                    const std::function<double(std::size_t, const Coord&, const Vec3&)>& outside, std::vector<FaceTerm>& terms) {
   const UniformGrid& grid = sys.points.nodes.grid;
   const Vec3 xa = sys.points.nodes.position(a);
   std::vector<double> zeta(sides.size(), 0.0);
@@ -351,13 +351,14 @@ bool layer_per_side(System& sys, std::size_t a, const std::vector<Side>& sides, 
       continue;
     }
     if (z == 0.0) continue;
-    sys.face_terms.push_back({.point = a, .layer = z, .closest = q.closest, .normal = q.normal, .region = q.region, .depth = -q.s});
+    terms.push_back({.point = a, .layer = z, .closest = q.closest, .normal = q.normal, .region = q.region, .depth = -q.s});
   }
   return true;
 }
 
 bool split_at_the_medial_surface(System& sys, const NearFaces& faces, std::size_t a, double horizon,
-                                 const std::function<double(std::size_t, const Coord&, const Vec3&)>& outside) {
+                                 const std::function<double(std::size_t, const Coord&, const Vec3&)>& outside,
+                                 std::vector<FaceTerm>& terms) {
   std::vector<std::size_t> order;
   for (auto e = static_cast<std::size_t>(faces.begin[a]); e < static_cast<std::size_t>(faces.begin[a + 1]); ++e)
     if (faces.sample[e].distance <= horizon) order.push_back(e);
@@ -383,13 +384,13 @@ bool split_at_the_medial_surface(System& sys, const NearFaces& faces, std::size_
       }
     return best;
   };
-  return layer_per_side(sys, a, sides, beyond, outside);
+  return layer_per_side(sys, a, sides, beyond, outside, terms);
 }
 
 }  // namespace
 
 bool split_layer_by_side(System& sys, const DistanceField& field, std::size_t a,
-                         const std::function<double(std::size_t, const Coord&, const Vec3&)>& outside) {
+                         const std::function<double(std::size_t, const Coord&, const Vec3&)>& outside, std::vector<FaceTerm>& terms) {
   if (sys.fixed[a] || sys.layer[a] == 0.0) return false;
   const UniformGrid& grid = sys.points.nodes.grid;
   const double behind = 0.5 * sys.spec.horizon;
@@ -433,56 +434,67 @@ bool split_layer_by_side(System& sys, const DistanceField& field, std::size_t a,
     const auto it = std::lower_bound(side_of.begin(), side_of.end(), std::pair{grid.linear_index(c), std::size_t{0}});
     return it != side_of.end() && it->first == grid.linear_index(c) ? it->second : 0;
   };
-  return layer_per_side(sys, a, sides, beyond, outside);
+  return layer_per_side(sys, a, sides, beyond, outside, terms);
+}
+
+namespace {
+
+// Row a's split layer: over its sides where it sits in a thin part, over its independent faces
+// where the affine model holds (ζ = (N Nᵀ)⁻¹ λ), else the layer of s. The nearest face stays on
+// the point; the others' shares go to `terms`.
+void split_row(System& sys, const DistanceField& field, const NearFaces& faces, const std::vector<double>& lambda, std::size_t a,
+               const std::function<double(std::size_t, const Coord&, const Vec3&)>& outside, std::vector<FaceTerm>& terms) {
+  const double horizon = sys.spec.horizon * (1.0 + 1e-12);
+  std::vector<std::size_t> kept;
+  const bool independent = independent_faces(faces, a, kept);
+  if ((faces_oppose_within(faces, a, horizon) || (independent && !affine_model_holds(faces, a, kept, horizon))) &&
+      split_at_the_medial_surface(sys, faces, a, horizon, outside, terms))
+    return;  // a thin part: one layer per face, up to the medial surface
+  if (distinct_faces_within(faces, a, horizon) < 2 && split_layer_by_side(sys, field, a, outside, terms)) return;  // a thin smooth part
+  if (!independent) return;                                 // faces opposite: the point keeps the layer of s
+  if (!field.face_extensions() && kept.size() < 2) return;  // one patch: the layer of s has its curvature
+  const auto k = static_cast<Eigen::Index>(kept.size());
+  Eigen::MatrixXd gram(k, k);
+  Eigen::VectorXd lam(k);
+  for (Eigen::Index p = 0; p < k; ++p) {
+    lam[p] = lambda[kept[static_cast<std::size_t>(p)]];
+    for (Eigen::Index q = 0; q < k; ++q)
+      gram(p, q) = dot(faces.sample[kept[static_cast<std::size_t>(p)]].normal, faces.sample[kept[static_cast<std::size_t>(q)]].normal);
+  }
+  const Eigen::VectorXd zeta = gram.ldlt().solve(lam);
+  for (Eigen::Index p = 0; p < k; ++p) {
+    const FaceSample& q = faces.sample[kept[static_cast<std::size_t>(p)]];
+    if (p == 0) {
+      sys.layer[a] = zeta[p];
+      sys.closest[a] = q.closest;
+      sys.normal[a] = q.normal;
+      sys.region[a] = q.region;
+    } else if (zeta[p] != 0.0) {
+      terms.push_back({.point = a, .layer = zeta[p], .closest = q.closest, .normal = q.normal, .region = q.region, .depth = -q.s});
+    }
+  }
+}
+
+}  // namespace
+
+void for_each_row_with_terms(System& sys, const std::function<void(std::size_t, std::vector<FaceTerm>&)>& row) {
+  constexpr std::size_t kBlock = 1024;  // fixed blocks, joined in order: face terms stay in point order
+  const std::size_t n = sys.size(), blocks = (n + kBlock - 1) / kBlock;
+  std::vector<std::vector<FaceTerm>> terms(blocks);
+  tbb::parallel_for(std::size_t{0}, blocks, [&](std::size_t b) {
+    for (std::size_t a = b * kBlock; a < std::min(n, (b + 1) * kBlock); ++a) row(a, terms[b]);
+  });
+  for (const auto& block : terms) sys.face_terms.insert(sys.face_terms.end(), block.begin(), block.end());
 }
 
 void split_layer_by_face(System& sys, const DistanceField& field, const NearFaces& faces, double reach,
                          const std::function<double(std::size_t, const Coord&, const Vec3&)>& outside) {
   if (faces.empty()) return;
-  const std::size_t n = sys.size();
-  const bool extensions = field.face_extensions();
-  const double horizon = sys.spec.horizon * (1.0 + 1e-12);
-  const std::vector<double> lambda = extensions ? lost_of_extensions(sys, field, faces, reach) : lost_of_tangent_planes(sys, faces);
-  // ζ = (N Nᵀ)⁻¹ λ over each row's independent faces; the nearest face stays on the point.
-  std::vector<std::size_t> kept;
-  for (std::size_t a = 0; a < n; ++a) {
-    if (faces.count(a) == 0 || sys.fixed[a]) continue;
-    const bool independent = independent_faces(faces, a, kept);
-    if ((faces_oppose_within(faces, a, horizon) || (independent && !affine_model_holds(faces, a, kept, horizon))) &&
-        split_at_the_medial_surface(sys, faces, a, horizon, outside))
-      continue;  // a thin part: one layer per face, up to the medial surface
-    if (distinct_faces_within(faces, a, horizon) < 2 && split_layer_by_side(sys, field, a, outside)) continue;  // a thin smooth part
-    if (!independent) continue;                    // faces opposite: the point keeps the layer of s
-    if (!extensions && kept.size() < 2) continue;  // one patch: the layer of s has its curvature
-    const auto k = static_cast<Eigen::Index>(kept.size());
-    Eigen::MatrixXd gram(k, k);
-    Eigen::VectorXd lam(k);
-    for (Eigen::Index p = 0; p < k; ++p) {
-      lam[p] = lambda[kept[static_cast<std::size_t>(p)]];
-      for (Eigen::Index q = 0; q < k; ++q)
-        gram(p, q) = dot(faces.sample[kept[static_cast<std::size_t>(p)]].normal, faces.sample[kept[static_cast<std::size_t>(q)]].normal);
-    }
-    const Eigen::VectorXd zeta = gram.ldlt().solve(lam);
-    for (Eigen::Index p = 0; p < k; ++p) {
-      const FaceSample& q = faces.sample[kept[static_cast<std::size_t>(p)]];
-      if (p == 0) {
-        sys.layer[a] = zeta[p];
-        sys.closest[a] = q.closest;
-        sys.normal[a] = q.normal;
-        sys.region[a] = q.region;
-        continue;
-      }
-      if (zeta[p] == 0.0) continue;
-      FaceTerm t;
-      t.point = a;
-      t.layer = zeta[p];
-      t.closest = q.closest;
-      t.normal = q.normal;
-      t.region = q.region;
-      t.depth = -q.s;
-      sys.face_terms.push_back(t);
-    }
-  }
+  const std::vector<double> lambda =
+      field.face_extensions() ? lost_of_extensions(sys, field, faces, reach) : lost_of_tangent_planes(sys, faces);
+  for_each_row_with_terms(sys, [&](std::size_t a, std::vector<FaceTerm>& terms) {
+    if (faces.count(a) > 0 && !sys.fixed[a]) split_row(sys, field, faces, lambda, a, outside, terms);
+  });
 }
 
 }  // namespace nlgeo

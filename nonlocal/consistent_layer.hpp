@@ -31,6 +31,7 @@
 namespace nlgeo {
 
 struct System;
+struct FaceTerm;
 
 /// The faces of Γ within `reach` of each point, as seen from it (CSR over the points).
 struct NearFaces {
@@ -69,8 +70,14 @@ std::vector<std::uint8_t> point_locations(const System& sys, const NearFaces& fa
 /// grouped by the normal of Γ where they are (`field` at their nodes) into sides, and the layer is
 /// split over them as at the medial surface of faces (consistent_layer.cpp). Returns whether it
 /// split (false: the row keeps the layer of s). `outside` as below.
+/// The other sides' shares go to `terms` (as System::face_terms).
 bool split_layer_by_side(System& sys, const DistanceField& field, std::size_t a,
-                         const std::function<double(std::size_t, const Coord&, const Vec3&)>& outside);
+                         const std::function<double(std::size_t, const Coord&, const Vec3&)>& outside, std::vector<FaceTerm>& terms);
+
+/// Runs `row(a, terms)` for every point in parallel over fixed blocks and appends each block's
+/// face terms to System::face_terms in block order (so in point order, for any thread count).
+/// Rows may write their own entries of the system's per-point arrays.
+void for_each_row_with_terms(System& sys, const std::function<void(std::size_t, std::vector<FaceTerm>&)>& row);
 
 /// `outside(a, c, x)`: s at the node c (position x) that row a reads and that is no point.
 void split_layer_by_face(System& sys, const DistanceField& field, const NearFaces& faces, double reach,

@@ -765,8 +765,9 @@ void SystemBuilder::consistent_layer() {
   if (split_by_face) {
     split_layer_by_face(sys, *domain.field, faces, face_reach, outside_of_row);
   } else if (spec.face_split && spec.formulation == Formulation::vc_local && d == 3) {
-    for (std::size_t a = 0; a < n; ++a)  // no faces known: a smooth Γ's thin parts split by side
-      split_layer_by_side(sys, *domain.field, a, outside_of_row);
+    for_each_row_with_terms(sys, [&](std::size_t a, std::vector<FaceTerm>& terms) {  // no faces known: a smooth Γ's thin parts by side
+      split_layer_by_side(sys, *domain.field, a, outside_of_row, terms);
+    });
   }
 }
 
