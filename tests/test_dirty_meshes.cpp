@@ -201,4 +201,58 @@ TEST(Gaps, BodiesCloserThanTheHorizonExchangeNothingAcrossTheVoid) {
   EXPECT_TRUE(warned) << through["warnings"].dump();
 }
 
+/// A closed n-sided prism of circumradius r along z from z0 to z1, outward.
+nlgeo::TriangleMesh prism(int sides, double r, double z0, double z1) {
+  nlgeo::TriangleMesh m;
+  m.region_names = {"surface"};
+  for (const double z : {z0, z1})
+    for (int k = 0; k < sides; ++k) {
+      const double a = 2.0 * std::numbers::pi * k / sides + 0.3;
+      m.vertices.push_back({r * std::cos(a), r * std::sin(a), z});
+    }
+  const int bottom = 2 * sides, top = 2 * sides + 1;
+  m.vertices.push_back({0.0, 0.0, z0});
+  m.vertices.push_back({0.0, 0.0, z1});
+  for (int k = 0; k < sides; ++k) {
+    const int next = (k + 1) % sides;
+    m.triangles.push_back({k, next, sides + next});
+    m.triangles.push_back({k, sides + next, sides + k});
+    m.triangles.push_back({bottom, next, k});
+    m.triangles.push_back({top, sides + k, sides + next});
+  }
+  m.triangle_region.assign(m.triangles.size(), 0);
+  return m;
+}
+
+// A pentagonal rod of radius 0.05 standing out of a block (the two overlap: a self-intersecting
+// union), with δ = 3h above the rod's radius: the rows in the rod see its five facets around
+// them. They lose flux all round; read at one foot point or through the affine model of three
+// facets, the data carried an O(1) error there (before: L2 0.061 -> 0.17, Linf 0.28 -> 0.59 from
+// h = 0.04 to 0.02); split over the facets up to the medial surface it converges without spikes.
+TEST(ThinParts, ALimbThinnerThanTheHorizonConvergesWithoutSpikes) {
+  const TempDir dir("dirty-limb");
+  nlgeo::TriangleMesh mesh = nlgeo::tessellate_box({-0.4, -0.4, -0.8}, {0.4, 0.4, 0.0});
+  const nlgeo::TriangleMesh rod = prism(5, 0.05, -0.2, 0.9);
+  const int base = static_cast<int>(mesh.vertices.size());
+  mesh.vertices.insert(mesh.vertices.end(), rod.vertices.begin(), rod.vertices.end());
+  for (auto t : rod.triangles) {
+    for (int& v : t) v += base;
+    mesh.triangles.push_back(t);
+    mesh.triangle_region.push_back(0);
+  }
+  const fs::path file = dir.path() / "limb.obj";
+  nlgeo::save_mesh(file, mesh);
+  std::vector<double> l2, linf;
+  for (const double h : {0.04, 0.02}) {
+    const json r = solve_scene(dir, "limb" + std::to_string(static_cast<int>(1.0 / h)), mesh_scene(file, h));
+    ASSERT_FALSE(r.empty());
+    l2.push_back(r["errors"]["l2"]);
+    linf.push_back(r["errors"]["linf"]);
+    EXPECT_TRUE(r["errors"].contains("linf_at")) << "the place of the largest error is reported";
+  }
+  EXPECT_LT(linf[1], linf[0]) << "Linf " << linf[0] << " -> " << linf[1];
+  EXPECT_LE(linf[1], 30.0 * l2[1]) << "Linf " << linf[1] << " against L2 " << l2[1];
+  EXPECT_GE(std::log2(l2[0] / l2[1]), 1.0) << "L2 " << l2[0] << " -> " << l2[1];
+}
+
 }  // namespace
