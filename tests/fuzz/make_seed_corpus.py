@@ -270,6 +270,10 @@ def meshes():
     ascii = stl_ascii([("tinysphere_withhole", tris_of(cut_v, cut_f))])
     write("sphere_with_hole_patch_ascii.stl", ascii)
     write("sphere_with_hole_patch_ascii_bom.stl", b"\xef\xbb\xbf" + ascii.encode())
+    # Keywords in upper case, as some CAD exporters write them (the solid's name keeps its case).
+    upper = "\n".join(line.replace(line.split()[0], line.split()[0].upper(), 1).replace("normal", "NORMAL").replace("loop", "LOOP")
+                      if line.split() else line for line in ascii.split("\n"))
+    write("sphere_with_hole_patch_ascii_upper.stl", upper)
 
     # Spider_binary.stl: a binary patch (its own header) and the PLY binary big endian of it.
     tris, header = read_stl(MESHES / "Spider_binary.stl")
