@@ -247,18 +247,6 @@ int loop_region(const TriangleMesh& mesh, const BoundaryLoop& loop) {
 
 }  // namespace
 
-std::string to_string(HoleFilling which) {
-  switch (which) {
-    case HoleFilling::none:
-      return "none";
-    case HoleFilling::small:
-      return "small";
-    case HoleFilling::all:
-      return "all";
-  }
-  return "none";
-}
-
 std::vector<BoundaryLoop> boundary_loops(const TriangleMesh& mesh) {
   // Edges of one face, walked backwards: a face's edge a → b is the border's b → a.
   const auto uses = edge_triangles(mesh, [&](int t) {

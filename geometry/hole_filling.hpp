@@ -27,8 +27,10 @@ namespace nlgeo {
 /// Which holes fill_holes fills.
 enum class HoleFilling { none, small, all };
 
-/// "none", "small", "all".
-std::string to_string(HoleFilling which);
+/// "none", "small", "all" (inline: the scene reader needs it without the CGAL behind the filling).
+inline std::string to_string(HoleFilling which) {
+  return which == HoleFilling::small ? "small" : which == HoleFilling::all ? "all" : "none";
+}
 
 /// A loop of boundary edges: the vertices in order, walked against the winding of the faces on
 /// it (the way a patch closing it traverses them).
