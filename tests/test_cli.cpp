@@ -196,17 +196,7 @@ TEST(Cli, CheckReportsDegenerateFacesAndThinFeaturesWithTheirPlace) {
   EXPECT_EQ(m["degenerate_faces_at"].size(), 16U) << "the first 16, with their centroids";
   // Two plates 0.02 apart (a gap) and a plate 0.03 thick (a wall), against a horizon of 0.05. A
   // ridge node lies off the middle by up to a voxel: widths come out at most the true one.
-  std::string obj;
-  int base = 0;
-  for (const std::array<double, 6>& b :
-       std::vector<std::array<double, 6>>{{0, 0, 0, 1, 1, 0.3}, {0, 0, 0.32, 1, 1, 0.6}, {0, 1.2, 0, 1, 2, 0.03}}) {
-    for (int k = 0; k < 8; ++k)
-      obj += "v " + std::to_string(k & 1 ? b[3] : b[0]) + " " + std::to_string(k & 2 ? b[4] : b[1]) + " " +
-             std::to_string(k & 4 ? b[5] : b[2]) + "\n";
-    for (const auto& t : nlgeo_test::kBoxTriangles)
-      obj += "f " + std::to_string(base + t[0] + 1) + " " + std::to_string(base + t[1] + 1) + " " + std::to_string(base + t[2] + 1) + "\n";
-    base += 8;
-  }
+  const std::string obj = nlgeo_test::boxes_obj({{0, 0, 0, 1, 1, 0.3}, {0, 0, 0.32, 1, 1, 0.6}, {0, 1.2, 0, 1, 2, 0.03}});
   const fs::path plates = ws.input("plates.obj");
   nlgeo_test::write_bytes(plates, obj);
   const RunResult r = ws.run({"check", plates.string(), "--horizon", "0.05"});

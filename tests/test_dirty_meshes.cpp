@@ -159,16 +159,8 @@ TEST(OpenSurfaces, SmallHolesAreFilledAndTheSolveConvergesAsOnTheClosedPart) {
 
 /// Two boxes [-0.9, -w/2] and [w/2, 0.9] × [-0.4, 0.4]² (faces of 0.1 squares), apart by w.
 nlgeo::TriangleMesh two_blocks(double w) {
-  nlgeo::TriangleMesh mesh = nlgeo::tessellate_box({-0.9, -0.4, -0.4}, {-0.5 * w, 0.4, 0.4});
-  const nlgeo::TriangleMesh other = nlgeo::tessellate_box({0.5 * w, -0.4, -0.4}, {0.9, 0.4, 0.4});
-  const int base = static_cast<int>(mesh.vertices.size());
-  mesh.vertices.insert(mesh.vertices.end(), other.vertices.begin(), other.vertices.end());
-  for (auto t : other.triangles) {
-    for (int& v : t) v += base;
-    mesh.triangles.push_back(t);
-    mesh.triangle_region.push_back(0);
-  }
-  return mesh;
+  return nlgeo_test::merge(
+      {nlgeo::tessellate_box({-0.9, -0.4, -0.4}, {-0.5 * w, 0.4, 0.4}), nlgeo::tessellate_box({0.5 * w, -0.4, -0.4}, {0.9, 0.4, 0.4})});
 }
 
 // Two blocks 0.02 apart, one held at 1 and the other at 0 on their far faces, insulated elsewhere:
@@ -231,15 +223,8 @@ nlgeo::TriangleMesh prism(int sides, double r, double z0, double z1) {
 // h = 0.04 to 0.02); split over the facets up to the medial surface it converges without spikes.
 TEST(ThinParts, ALimbThinnerThanTheHorizonConvergesWithoutSpikes) {
   const TempDir dir("dirty-limb");
-  nlgeo::TriangleMesh mesh = nlgeo::tessellate_box({-0.4, -0.4, -0.8}, {0.4, 0.4, 0.0});
-  const nlgeo::TriangleMesh rod = prism(5, 0.05, -0.2, 0.9);
-  const int base = static_cast<int>(mesh.vertices.size());
-  mesh.vertices.insert(mesh.vertices.end(), rod.vertices.begin(), rod.vertices.end());
-  for (auto t : rod.triangles) {
-    for (int& v : t) v += base;
-    mesh.triangles.push_back(t);
-    mesh.triangle_region.push_back(0);
-  }
+  const nlgeo::TriangleMesh mesh =
+      nlgeo_test::merge({nlgeo::tessellate_box({-0.4, -0.4, -0.8}, {0.4, 0.4, 0.0}), prism(5, 0.05, -0.2, 0.9)});
   const fs::path file = dir.path() / "limb.obj";
   nlgeo::save_mesh(file, mesh);
   std::vector<double> l2, linf;

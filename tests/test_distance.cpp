@@ -365,15 +365,8 @@ TEST(DistanceBand, CoversTheRequestedWidthAndKnowsInsideOutsideEverywhere) {
 // voxel for debris of a self-intersection: at h = 0.031, with the parts 0.02 apart, the band lost
 // them and the nodes beside the gap, which then read "far inside".
 TEST(DistanceBand, KeepsEveryNodeBetweenTwoPartsCloserThanAVoxel) {
-  TriangleMesh mesh = tessellate_box({-0.91, -0.4, -0.4}, {-0.01, 0.4, 0.4});
-  const TriangleMesh other = tessellate_box({0.01, -0.4, -0.4}, {0.91, 0.4, 0.4});
-  const int base = static_cast<int>(mesh.vertices.size());
-  mesh.vertices.insert(mesh.vertices.end(), other.vertices.begin(), other.vertices.end());
-  for (auto t : other.triangles) {
-    for (int& v : t) v += base;
-    mesh.triangles.push_back(t);
-    mesh.triangle_region.push_back(0);
-  }
+  const TriangleMesh mesh =
+      nlgeo_test::merge({tessellate_box({-0.91, -0.4, -0.4}, {-0.01, 0.4, 0.4}), tessellate_box({0.01, -0.4, -0.4}, {0.91, 0.4, 0.4})});
   const ExactDistance exact(mesh);
   const double h = 0.03125;
   for (const double width : {6.0 * h, 8.0 * h}) {

@@ -32,6 +32,7 @@ extern char** environ;
 namespace {
 
 namespace fs = std::filesystem;
+using nlgeo_test::boxes_obj;
 using nlgeo_test::bundled;
 using nlgeo_test::joined;
 using nlgeo_test::lines_of;
@@ -217,15 +218,9 @@ TEST(SolveScenes, PartsWoundAgainstEachOtherAreOrientedAndNotCalledDefective) {
   // Two boxes, the second wound inward: oriented automatically (one warning saying so), and
   // nothing is left to call a defect.
   const TempDir dir("solve-wound");
-  nlgeo::TriangleMesh a = nlgeo::tessellate_box({0, 0, 0}, {0.6, 0.5, 0.4}), b = nlgeo::tessellate_box({0.8, 0, 0}, {1.4, 0.5, 0.4});
+  nlgeo::TriangleMesh b = nlgeo::tessellate_box({0.8, 0, 0}, {1.4, 0.5, 0.4});
   for (auto& t : b.triangles) std::swap(t[1], t[2]);
-  const int base = static_cast<int>(a.vertices.size());
-  a.vertices.insert(a.vertices.end(), b.vertices.begin(), b.vertices.end());
-  for (auto t : b.triangles) {
-    for (int& v : t) v += base;
-    a.triangles.push_back(t);
-    a.triangle_region.push_back(0);
-  }
+  const nlgeo::TriangleMesh a = nlgeo_test::merge({nlgeo::tessellate_box({0, 0, 0}, {0.6, 0.5, 0.4}), b});
   const fs::path mesh = dir.path() / "boxes.obj";
   nlgeo::save_mesh(mesh, a);
   const fs::path scene = dir.write("boxes.toml", "[geometry]\nmesh = \"" + mesh.string() +
@@ -680,21 +675,6 @@ TEST(SolveBadInput, GridTooFineForThisMachineIsRefusedBeforeItAllocates) {
   EXPECT_NE(r.err.find("points at h = 0.05"), std::string::npos) << r.err;
   EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 30.0);
   EXPECT_FALSE(fs::exists(dir.path() / "out" / "report.json"));
-}
-
-/// An OBJ of axis-aligned boxes {x0, y0, z0, x1, y1, z1}, each closed and outward-oriented.
-std::string boxes_obj(const std::vector<std::array<double, 6>>& boxes) {
-  std::string obj;
-  int base = 0;
-  for (const auto& b : boxes) {
-    for (int k = 0; k < 8; ++k)
-      obj += "v " + std::to_string(k & 1 ? b[3] : b[0]) + " " + std::to_string(k & 2 ? b[4] : b[1]) + " " +
-             std::to_string(k & 4 ? b[5] : b[2]) + "\n";
-    for (const auto& t : nlgeo_test::kBoxTriangles)
-      obj += "f " + std::to_string(base + t[0] + 1) + " " + std::to_string(base + t[1] + 1) + " " + std::to_string(base + t[2] + 1) + "\n";
-    base += 8;
-  }
-  return obj;
 }
 
 /// Solves a Robin cooling problem (f = 1, α = 1) at h = 0.02 on `boxes` and returns its report.

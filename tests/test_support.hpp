@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <array>
 #include <atomic>
 #include <cstdio>
 #include <cstdlib>
@@ -37,6 +38,21 @@ inline nlgeo::TriangleMesh merge(const std::vector<nlgeo::TriangleMesh>& parts) 
     }
   }
   return out;
+}
+
+/// An OBJ of axis-aligned boxes {x0, y0, z0, x1, y1, z1}, each closed and outward-oriented.
+inline std::string boxes_obj(const std::vector<std::array<double, 6>>& boxes) {
+  std::string obj;
+  int base = 0;
+  for (const auto& b : boxes) {
+    for (int k = 0; k < 8; ++k)
+      obj += "v " + std::to_string(k & 1 ? b[3] : b[0]) + " " + std::to_string(k & 2 ? b[4] : b[1]) + " " +
+             std::to_string(k & 4 ? b[5] : b[2]) + "\n";
+    for (const auto& t : kBoxTriangles)
+      obj += "f " + std::to_string(base + t[0] + 1) + " " + std::to_string(base + t[1] + 1) + " " + std::to_string(base + t[2] + 1) + "\n";
+    base += 8;
+  }
+  return obj;
 }
 
 /// A mesh of data/meshes/ (NLGEO_SOURCE_DIR is set by tests/CMakeLists.txt).
