@@ -134,8 +134,8 @@ VdbBand::VdbBand(const TriangleMesh& mesh, const VdbBandOptions& options) : impl
     std::vector<openvdb::Vec3s> index_points(vm.points.size());
     for (std::size_t p = 0; p < vm.points.size(); ++p) index_points[p] = transform->worldToIndex(vm.points[p]);
     const openvdb::tools::QuadAndTriangleDataAdapter<openvdb::Vec3s, openvdb::Vec3I> adapter(index_points, vm.triangles);
-    h.grid = openvdb::tools::meshToVolume<openvdb::FloatGrid>(
-        adapter, *transform, width, width, openvdb::tools::DISABLE_INTERSECTING_VOXEL_REMOVAL);
+    h.grid = openvdb::tools::meshToVolume<openvdb::FloatGrid>(adapter, *transform, width, width,
+                                                              openvdb::tools::DISABLE_INTERSECTING_VOXEL_REMOVAL);
   } else {
     if (!options.winding) throw ParameterError("an unsigned VDB band needs a winding number for its sign");
     h.grid = openvdb::tools::meshToUnsignedDistanceField<openvdb::FloatGrid>(*transform, vm.points, vm.triangles, {}, width);
