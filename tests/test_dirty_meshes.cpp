@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <numbers>
@@ -151,6 +152,8 @@ TEST(OpenSurfaces, SmallHolesAreFilledAndTheSolveConvergesAsOnTheClosedPart) {
     open_l2.push_back(left_open["errors"]["l2"]);
     closed_l2.push_back(whole["errors"]["l2"]);
   }
+  std::printf("[ holes ] L2 at h = 0.08, 0.04: filled %.3e, %.3e; left open %.3e, %.3e; closed sphere %.3e, %.3e\n", filled_l2[0],
+              filled_l2[1], open_l2[0], open_l2[1], closed_l2[0], closed_l2[1]);
   const double order = std::log2(filled_l2[0] / filled_l2[1]);
   EXPECT_GE(order, 1.5) << "filled L2 " << filled_l2[0] << " -> " << filled_l2[1];
   EXPECT_LT(filled_l2[1], 1.5 * closed_l2[1]) << "the closed sphere's L2 " << closed_l2[1];
