@@ -9,6 +9,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <string>
 #include <utility>
 
@@ -486,13 +487,15 @@ void SystemBuilder::find_cut_pairs() {
     for (std::size_t a = chunk * kChunk; a < std::min(n, (chunk + 1) * kChunk); ++a) {
       if (!shallow(a)) continue;
       const Coord c = sys.points.nodes.coord(a);
+      const auto near_outside = static_cast<std::size_t>(
+          std::lower_bound(outside_nodes.begin(), outside_nodes.end(), sys.points.nodes.nodes[a]) - outside_nodes.begin());
       for (std::size_t o = 0; o < offsets.size(); ++o) {
         const auto& step = offsets[o].offset;
         if (step[2] < 0 || (step[2] == 0 && (step[1] < 0 || (step[1] == 0 && step[0] <= 0)))) continue;  // each pair once
         const std::int64_t j = sys.points.nodes.find_near({c[0] + step[0], c[1] + step[1], c[2] + step[2]}, a);
         if (j < 0 || !shallow(static_cast<std::size_t>(j))) continue;
         const auto b = static_cast<std::size_t>(j);
-        const int traced = leaves_domain(end[a], end_s[a], end[b], end_s[b], a, exact[chunk]);
+        const int traced = leaves_domain(end[a], end_s[a], end[b], end_s[b], a, near_outside, exact[chunk]);
         tests[chunk] += traced != 0 ? 1 : 0;
         if (traced < 0) {
           found[chunk].push_back({static_cast<std::int32_t>(a), static_cast<std::int32_t>(b), static_cast<std::int32_t>(o)});
@@ -516,11 +519,14 @@ void SystemBuilder::find_cut_pairs() {
 constexpr double kOutsideTolerance = 1e-3;
 
 // Between two points inside Ω (sa, sb < 0): 0 when the balls of radius |s| about them cover the
-// segment; 1 traced, inside Ω; −1 traced, it leaves Ω (s > 0 somewhere along it). Along the
-// segment s is the distance to the tangent plane of the nearest point's foot (its sample: exact
-// on flat parts, off by at most κ h²/2 on curved ones), and the field's own query where that is
-// within h/16 of Γ or the nearest node is no point (`queries` counts them).
-int SystemBuilder::leaves_domain(const Vec3& xa, double sa, const Vec3& xb, double sb, std::size_t near, std::int64_t& queries) const {
+// segment; 1 traced, inside Ω; −1 traced, it leaves Ω (s > 0 somewhere along it). Each node
+// certifies a ball of radius |s| on its side of Γ (s is 1-Lipschitz): the trace runs from ball to
+// ball of the nodes about it while they cover it, leaves Ω when it enters an outside node's
+// ball, and elsewhere asks the field itself (`queries` counts those), stepping by the distance
+// to Γ there, at least h/16. No tangent plane stands in for Γ: at an L's inner corner the plane
+// of one arm runs through the other, and steps read from it jumped over the corner's outside.
+int SystemBuilder::leaves_domain(const Vec3& xa, double sa, const Vec3& xb, double sb, std::size_t near, std::size_t near_outside,
+                                 std::int64_t& queries) const {
   const Vec3 chord = xb - xa;
   const double length = norm(chord);
   double t = -sa;
@@ -528,24 +534,48 @@ int SystemBuilder::leaves_domain(const Vec3& xa, double sa, const Vec3& xb, doub
   if (t >= end) return 0;
   const Vec3 direction = (1.0 / length) * chord;
   const UniformGrid& grid = sys.points.nodes.grid;
-  const double min_step = h / 16.0;
-  auto distance = [&](const Vec3& p) {
-    Coord c{};
-    for (int k = 0; k < 3; ++k)
-      c[static_cast<std::size_t>(k)] =
-          k < d ? static_cast<int>(std::lround((p[static_cast<std::size_t>(k)] - grid.origin[static_cast<std::size_t>(k)]) / h)) : 0;
-    const std::int64_t j = grid.contains(c) ? sys.points.nodes.find_near(c, near) : -1;
-    if (j >= 0) {
-      const auto b = static_cast<std::size_t>(j);
-      const double plane = dot(sys.normal[b], p - sys.closest[b]);
-      if (std::abs(plane) > min_step && norm(sys.normal[b]) > 0.5) return plane;
+  const double min_step = h / 16.0, outside = kOutsideTolerance * h;
+  const auto s_at = [&](const Coord& c) {  // a node's s; 0 (it certifies nothing) when not sampled
+    if (!grid.contains(c)) return 0.0;
+    if (const std::int64_t j = sys.points.nodes.find_near(c, near); j >= 0) return sys.s[static_cast<std::size_t>(j)];
+    const std::int64_t e = find_sorted_near(outside_nodes, grid.linear_index(c), near_outside);
+    return e >= 0 ? outside_s[static_cast<std::size_t>(e)] : 0.0;
+  };
+  // The farthest t the balls of the nodes about p carry the segment to from t (t itself when none
+  // holds p), or −1 when p is in an outside node's ball: the corners of p's cell (ring 0) or the
+  // nodes of the 4^d cells about it (ring 1).
+  const auto carried = [&](const Vec3& p, int ring) {
+    Coord base{};
+    for (std::size_t k = 0; k < static_cast<std::size_t>(d); ++k)
+      base[k] = static_cast<int>(std::floor((p[k] - grid.origin[k]) / h)) - ring;
+    const int side = 2 + 2 * ring, count = d == 3 ? side * side * side : d == 2 ? side * side : side;
+    double reach = t;
+    for (int node = 0; node < count; ++node) {
+      Coord c = base;
+      for (int k = 0, rest = node; k < d; ++k, rest /= side) c[static_cast<std::size_t>(k)] += rest % side;
+      const double s = s_at(c);
+      const Vec3 x = grid.position(c);
+      const double gap = norm(p - x);
+      if (s > outside && gap < s - outside) return -1.0;
+      if (s < 0.0 && gap < -s) {
+        const double u = dot(x - xa, direction), across = std::max(0.0, dot(x - xa, x - xa) - u * u);
+        reach = std::max(reach, u + std::sqrt(std::max(0.0, s * s - across)));
+      }
+    }
+    return reach;
+  };
+  for (int k = 0; k < 4096 && t < end; ++k) {
+    const Vec3 p = xa + t * direction;
+    double reach = carried(p, 0);
+    if (reach >= 0.0 && reach < t + min_step) reach = std::max(reach, carried(p, 1));
+    if (reach < 0.0) return -1;
+    if (reach >= t + min_step) {
+      t = reach;
+      continue;
     }
     ++queries;
-    return domain.field->query(p).s;
-  };
-  for (int k = 0; k < 1024 && t < end; ++k) {
-    const double q = distance(xa + t * direction);
-    if (q > kOutsideTolerance * h) return -1;
+    const double q = domain.field->query(p).s;
+    if (q > outside) return -1;
     t += std::max(-q, min_step);
   }
   return 1;

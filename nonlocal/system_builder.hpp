@@ -97,7 +97,8 @@ class SystemBuilder {
   void check_sizes();
   void make_stencil();
   void find_cut_pairs();
-  int leaves_domain(const Vec3& xa, double sa, const Vec3& xb, double sb, std::size_t near, std::int64_t& queries) const;
+  int leaves_domain(const Vec3& xa, double sa, const Vec3& xb, double sb, std::size_t near, std::size_t near_outside,
+                    std::int64_t& queries) const;
   std::vector<CutPair> shell_cuts(const std::vector<std::size_t>& shell) const;
   void make_operator();
   void scale_tangential_moments();

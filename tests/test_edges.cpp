@@ -12,10 +12,12 @@
 #include "geometry/analytic_shapes.hpp"
 #include "geometry/exact_distance.hpp"
 #include "geometry/mesh_faces.hpp"
+#include "geometry/mesh_io.hpp"
 #include "nonlocal/consistent_layer.hpp"
 #include "nonlocal/problem.hpp"
 #include "nonlocal/solver.hpp"
 #include "nonlocal/verification.hpp"
+#include "tests/test_support.hpp"
 
 namespace nlgeo {
 namespace {
@@ -116,6 +118,51 @@ TEST(MeshFaces, TheBracketConvergesWithThePatchSplitLayer) {
   EXPECT_LT(8.0 * split[0].l2, unsplit[0].l2);
   EXPECT_GE(order(split[0].l2, split[1].l2, 32.0 / 24.0), 1.5) << split[0].l2 << " → " << split[1].l2;
   EXPECT_GT(split[1].by_location.points[2], 0u);
+}
+
+/// The largest s along the segment from x to y, sampled at `samples` + 1 points.
+double highest_along(const DistanceField& field, const Vec3& x, const Vec3& y, int samples) {
+  double top = -1e300;
+  for (int k = 0; k <= samples; ++k) top = std::max(top, field.query(x + (static_cast<double>(k) / samples) * (y - x)).s);
+  return top;
+}
+
+// Line of sight at a concave edge (the bracket's inner corner, where the plane of one arm cuts
+// through the other): a pair of points at least h/4 inside (where segments start) is cut exactly
+// when the segment between them leaves Ω, against the exact distance sampled along it. Read from tangent planes alone, points
+// of one arm beyond the other arm's plane were cut though their segment never left Ω, and on an
+// unresolved part the Robin system lost its definiteness.
+TEST(LineOfSight, InsidePairsAreCutExactlyWhenTheirSegmentLeavesTheDomain) {
+  const TriangleMesh mesh = load_mesh(nlgeo_test::bundled("l_bracket.obj"));
+  const ExactDistance exact(mesh);
+  Domain dom;
+  dom.field = &exact;
+  dom.bounds = bounding_box(mesh);
+  const double h = 1.0 / 16;
+  const System sys = build_system(dom, manufactured_robin_spec(h));
+  const ActiveSet& nodes = sys.points.nodes;
+  long cut = 0, leave = 0, false_cuts = 0, missed = 0;
+  for (std::size_t a = 0; a < nodes.size(); ++a) {
+    if (sys.s[a] > -0.25 * h) continue;  // shallower points' segments start a quarter cell deep
+    const Coord ca = nodes.coord(a);
+    for (const StencilOffset& o : sys.stencil.offsets) {
+      const std::int64_t found = nodes.find({ca[0] + o.offset[0], ca[1] + o.offset[1], ca[2] + o.offset[2]});
+      if (found <= static_cast<std::int64_t>(a) || sys.s[static_cast<std::size_t>(found)] > -0.25 * h) continue;
+      const auto b = static_cast<std::size_t>(found);
+      const Vec3 xa = nodes.position(a), xb = nodes.position(b);
+      if (norm(xb - xa) <= -sys.s[a] - sys.s[b]) continue;  // the balls about the ends cover it
+      const bool is_cut = sys.cut(a, b);
+      EXPECT_EQ(is_cut, sys.cut(b, a));
+      const double top = highest_along(exact, xa, xb, is_cut ? 1024 : 64);
+      cut += is_cut ? 1 : 0;
+      leave += top > 0.0 ? 1 : 0;
+      false_cuts += is_cut && top <= 0.0 ? 1 : 0;
+      missed += !is_cut && top > 0.01 * h ? 1 : 0;
+    }
+  }
+  EXPECT_GT(cut, 10) << "the bracket's inner corner has segments that leave it";
+  EXPECT_EQ(false_cuts, 0) << "of " << cut << " cut pairs";
+  EXPECT_EQ(missed, 0) << "of " << leave << " pairs whose segment leaves Ω";
 }
 
 struct EdgeCase {
