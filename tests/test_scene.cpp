@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "apps/scene.hpp"
+#include "apps/common/scene.hpp"
 #include "test_support.hpp"
 
 namespace nlgeo::app {
@@ -564,23 +564,23 @@ TEST(Override, ErrorsAreReportedAtSet) {
 
 // ---- The reference: one table per section -----------------------------------------------------
 
-TEST(SceneReference, TheReadmeTableIsTheKeyTables) {
-  // The README's "Scene files" table is generated from the key tables (apps/scene.cpp), so it
-  // cannot drift from what the reader accepts. NLGEO_UPDATE_README=1 rewrites it.
-  const std::filesystem::path readme = std::filesystem::path(NLGEO_SOURCE_DIR) / "README.md";
-  std::string text = nlgeo_test::read_bytes(readme);
-  const std::string open = "<!-- scene-reference: generated from apps/scene.cpp; test_scene checks it -->\n";
+TEST(SceneReference, TheDocumentedTableIsTheKeyTables) {
+  // The key table of docs/scenes.md is generated from the key tables (apps/common/scene.cpp), so it
+  // cannot drift from what the reader accepts. NLGEO_UPDATE_DOCS=1 rewrites it.
+  const std::filesystem::path doc = std::filesystem::path(NLGEO_SOURCE_DIR) / "docs" / "scenes.md";
+  std::string text = nlgeo_test::read_bytes(doc);
+  const std::string open = "<!-- scene-reference: generated from apps/common/scene.cpp; test_scene checks it -->\n";
   const std::string close = "<!-- /scene-reference -->";
   const std::size_t begin = text.find(open), end = text.find(close);
-  ASSERT_NE(begin, std::string::npos) << "README.md has no scene-reference block";
+  ASSERT_NE(begin, std::string::npos) << "docs/scenes.md has no scene-reference block";
   ASSERT_NE(end, std::string::npos);
   const std::string expected = nlgeo::app::scene_reference_markdown();
-  if (std::getenv("NLGEO_UPDATE_README") != nullptr) {
+  if (std::getenv("NLGEO_UPDATE_DOCS") != nullptr) {
     text.replace(begin + open.size(), end - begin - open.size(), expected);
-    nlgeo_test::write_bytes(readme, text);  // rewritten, then compared like any run
+    nlgeo_test::write_bytes(doc, text);  // rewritten, then compared like any run
   }
   EXPECT_EQ(text.substr(begin + open.size(), end - begin - open.size()), expected)
-      << "the README's scene reference is out of date: run NLGEO_UPDATE_README=1 build/tests/test_scene "
+      << "the scene reference of docs/scenes.md is out of date: run NLGEO_UPDATE_DOCS=1 build/tests/test_scene "
          "--gtest_filter=SceneReference.*";
 }
 
