@@ -1,8 +1,8 @@
 # `cmake --install` puts the libraries, their public headers and a CMake package in the prefix:
 #   find_package(nlgeo 0.1 REQUIRED)
 #   target_link_libraries(app PRIVATE nlgeo::geometry nlgeo::nonlocal)
-# Headers keep their folders under include/nlgeo, so a consumer writes the same
-# #include "geometry/exact_distance.hpp" as the project does. tests/consumer is the check.
+# A consumer writes the same #include <nlgeo/geometry/exact_distance.hpp> as the project does.
+# tests/consumer is the check, and compiles every installed header on its own.
 include(CMakePackageConfigHelpers)
 
 set(NLGEO_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/nlgeo CACHE STRING "Where nlgeoConfig.cmake is installed")
@@ -11,13 +11,16 @@ install(TARGETS nlgeo_geometry nlgeo_nonlocal EXPORT nlgeoTargets
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-# Every header of the two libraries except openvdb_init.hpp, which includes OpenVDB and is
-# private to geometry's .cpp files.
-install(DIRECTORY ${PROJECT_SOURCE_DIR}/geometry ${PROJECT_SOURCE_DIR}/nonlocal
-        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/nlgeo
-        FILES_MATCHING PATTERN "*.hpp" PATTERN "openvdb_init.hpp" EXCLUDE)
+# The public headers are installed by nlgeo_library (cmake/warnings.cmake), from each library's
+# explicit list.
 if(TARGET nlgeo)
   install(TARGETS nlgeo RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  # What `nlgeo verify`, `bench` and the bundled scenes read, found from the binary's location
+  # (apps/common/resource_paths.hpp).
+  install(DIRECTORY ${PROJECT_SOURCE_DIR}/data/meshes ${PROJECT_SOURCE_DIR}/data/scenes
+          DESTINATION ${CMAKE_INSTALL_DATADIR}/nlgeo/data)
+  install(FILES ${PROJECT_SOURCE_DIR}/scripts/plot_accuracy.py ${PROJECT_SOURCE_DIR}/scripts/peer_fem.py
+          DESTINATION ${CMAKE_INSTALL_DATADIR}/nlgeo/scripts)
 endif()
 
 install(EXPORT nlgeoTargets NAMESPACE nlgeo:: DESTINATION ${NLGEO_INSTALL_CMAKEDIR})

@@ -26,15 +26,29 @@ function(nlgeo_cxx target)
   set_target_properties(${target} PROPERTIES CXX_EXTENSIONS OFF)
 endfunction()
 
-# One of the installed libraries: nlgeo_library(nlgeo_geometry geometry) gives it the alias and
-# export name nlgeo::geometry, the version, C++20, the include folder (the source tree when
-# building, include/nlgeo when installed) and the warnings, privately.
+# Headers are included as <nlgeo/geometry/...> and <nlgeo/nonlocal/...>, in the source tree as
+# when installed: the build tree's include/nlgeo holds a link to each library's folder.
+set(NLGEO_BUILD_INCLUDE_DIR ${PROJECT_BINARY_DIR}/include)
+foreach(folder geometry nonlocal)
+  file(MAKE_DIRECTORY ${NLGEO_BUILD_INCLUDE_DIR}/nlgeo)
+  file(CREATE_LINK ${PROJECT_SOURCE_DIR}/${folder} ${NLGEO_BUILD_INCLUDE_DIR}/nlgeo/${folder} SYMBOLIC COPY_ON_ERROR)
+endforeach()
+
+# One of the installed libraries: nlgeo_library(nlgeo_geometry geometry HEADERS a.hpp ...) gives
+# it the alias and export name nlgeo::geometry, the version, C++20, the include folder and the
+# warnings, privately, and installs exactly the listed public headers in include/nlgeo/geometry
+# (the folder's detail/ and petsc/ headers are internal and stay behind).
 function(nlgeo_library target export_name)
+  cmake_parse_arguments(PARSE_ARGV 2 arg "" "" "HEADERS")
   add_library(nlgeo::${export_name} ALIAS ${target})
   nlgeo_cxx(${target})
   set_target_properties(${target} PROPERTIES EXPORT_NAME ${export_name} VERSION ${PROJECT_VERSION}
                                              SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
-  target_include_directories(${target} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
-                                              $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/nlgeo>)
+  target_include_directories(${target} PUBLIC $<BUILD_INTERFACE:${NLGEO_BUILD_INCLUDE_DIR}>
+                                              $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_libraries(${target} PRIVATE $<BUILD_INTERFACE:nlgeo_warnings>)
+  list(TRANSFORM arg_HEADERS PREPEND nlgeo/${export_name}/ OUTPUT_VARIABLE names)
+  set_property(GLOBAL APPEND PROPERTY NLGEO_PUBLIC_HEADERS ${names})  # tests/consumer compiles each alone
+  list(TRANSFORM arg_HEADERS PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/ OUTPUT_VARIABLE paths)
+  install(FILES ${paths} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/nlgeo/${export_name})
 endfunction()

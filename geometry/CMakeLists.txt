@@ -29,6 +29,38 @@ add_library(nlgeo_geometry
   vtk_writer.cpp
   winding_number.cpp
 )
-nlgeo_library(nlgeo_geometry geometry)
+nlgeo_library(nlgeo_geometry geometry HEADERS
+  analytic_shapes.hpp
+  atomic_file.hpp
+  band_field.hpp
+  boundary_layer.hpp
+  curvature.hpp
+  degenerate_faces.hpp
+  distance_band.hpp
+  errors.hpp
+  exact_distance.hpp
+  hole_filling.hpp
+  input_file.hpp
+  mesh_check.hpp
+  mesh_faces.hpp
+  mesh_file_check.hpp
+  mesh_io.hpp
+  mesh_orientation.hpp
+  mesh_preparation.hpp
+  named_enum.hpp
+  progress.hpp
+  smooth_normals.hpp
+  smooth_surface.hpp
+  surface_domain.hpp
+  surface_query.hpp
+  surface_study.hpp
+  triangle_mesh.hpp
+  uniform_grid.hpp
+  vdb_band.hpp
+  vdb_writer.hpp
+  vec3.hpp
+  vtk_writer.hpp
+  winding_number.hpp
+)
 # CGAL, OpenVDB and assimp stay behind the .cpp files: no public header includes them.
 target_link_libraries(nlgeo_geometry PRIVATE CGAL::CGAL OpenVDB::openvdb assimp::assimp TBB::tbb Eigen3::Eigen)

@@ -1,5 +1,3 @@
-#include "geometry/analytic_shapes.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -9,7 +7,8 @@
 #include <unordered_map>
 #include <utility>
 
-#include "geometry/errors.hpp"
+#include <nlgeo/geometry/analytic_shapes.hpp>
+#include <nlgeo/geometry/errors.hpp>
 
 namespace nlgeo {
 namespace {

@@ -15,9 +15,9 @@
 #include <memory>
 #include <string>
 
-#include "geometry/surface_query.hpp"
-#include "geometry/triangle_mesh.hpp"
-#include "geometry/vec3.hpp"
+#include <nlgeo/geometry/surface_query.hpp>
+#include <nlgeo/geometry/triangle_mesh.hpp>
+#include <nlgeo/geometry/vec3.hpp>
 
 namespace nlgeo {
 

@@ -1,5 +1,3 @@
-#include "geometry/atomic_file.hpp"
-
 #include <fcntl.h>
 #include <unistd.h>
 
@@ -11,7 +9,8 @@
 #include <string>
 #include <system_error>
 
-#include "geometry/errors.hpp"
+#include <nlgeo/geometry/atomic_file.hpp>
+#include <nlgeo/geometry/errors.hpp>
 
 namespace nlgeo {
 

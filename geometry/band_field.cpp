@@ -1,13 +1,12 @@
-#include "geometry/band_field.hpp"
-
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <cmath>
 
-#include "geometry/errors.hpp"
-#include "geometry/vdb_band.hpp"
+#include <nlgeo/geometry/band_field.hpp>
+#include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/geometry/vdb_band.hpp>
 
 namespace nlgeo {
 namespace {

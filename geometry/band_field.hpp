@@ -9,8 +9,8 @@
 #include <utility>
 #include <vector>
 
-#include "geometry/distance_band.hpp"
-#include "geometry/surface_query.hpp"
+#include <nlgeo/geometry/distance_band.hpp>
+#include <nlgeo/geometry/surface_query.hpp>
 
 namespace nlgeo {
 
@@ -53,8 +53,10 @@ class BandField final : public DistanceField {
 struct ThinFeature {
   /// Smallest depth of such a ridge node (half the local thickness), world units; +∞ when none.
   double half_thickness = std::numeric_limits<double>::infinity();
-  /// Ridge nodes shallower than `below`, and one of the shallowest.
+  /// Ridge nodes shallower than `below`.
   std::int64_t nodes = 0;
+  /// Lattice position (world coordinates) of one of the shallowest such ridge nodes (the first found in
+  /// band order); the origin when `nodes` is 0.
   Vec3 where{0.0, 0.0, 0.0};
   /// Band nodes inside Ω (for scale: the ridge of a thin wall is a sheet of nodes, the tip of a
   /// horn or cone only a handful).

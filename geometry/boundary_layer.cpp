@@ -1,11 +1,10 @@
-#include "geometry/boundary_layer.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <sstream>
 
-#include "geometry/errors.hpp"
+#include <nlgeo/geometry/boundary_layer.hpp>
+#include <nlgeo/geometry/errors.hpp>
 
 namespace nlgeo {
 namespace {

@@ -35,6 +35,7 @@ enum class PhaseField {
 
 /// Parses "constant" | "smooth" | "linear" | "ddm-clamp" | "ddm-tanh". @throw ParameterError otherwise.
 LayerKernel parse_layer_kernel(const std::string& name);
+/// The name parse_layer_kernel() reads for `kernel` ("constant", "smooth", "linear", "ddm-clamp", "ddm-tanh").
 inline std::string to_string(LayerKernel kernel) {
   switch (kernel) {
     case LayerKernel::constant:
@@ -52,10 +53,12 @@ inline std::string to_string(LayerKernel kernel) {
 }
 /// Parses "clamp" | "tanh". @throw ParameterError otherwise.
 PhaseField parse_phase_field(const std::string& name);
+/// The name parse_phase_field() reads for `phase`: "clamp" or "tanh".
 inline std::string to_string(PhaseField phase) { return phase == PhaseField::clamp ? "clamp" : "tanh"; }
 
 /// Layer parameters.
 struct BoundaryLayerOptions {
+  /// Shape ζ^b of the layer (and, for the ddm_* kernels, the phase field it is the gradient of).
   LayerKernel kernel = LayerKernel::constant;
   /// Layer width ε, world units (> 0).
   double epsilon = 0.0;
@@ -79,20 +82,32 @@ double phase_field(PhaseField phase, double epsilon, double s);
 /// The discrete surface-area identity Σ_i ζ^b_ε(s_i) V_i ≈ |Γ|, plain and with the curvature
 /// Jacobian correction Σ_i ζ^b_ε(s_i) V_i / |J_i| (section 3.3, last paragraph).
 struct AreaIdentity {
+  /// The reference area |Γ| passed in, world units².
   double exact_area = 0.0;
+  /// Σ_i ζ^b_ε(s_i) V_i, world units².
   double layer_sum = 0.0;
+  /// (layer_sum − exact_area) / exact_area (signed; 0 when exact_area ≤ 0).
   double relative_error = 0.0;
-  /// Only when Jacobians were given.
+  /// Whether Jacobians were given; the two `_corrected` members are set only then (0 otherwise).
   bool corrected = false;
+  /// Σ_i ζ^b_ε(s_i) V_i / |J_i|, world units².
   double layer_sum_corrected = 0.0;
+  /// (layer_sum_corrected − exact_area) / exact_area (signed; 0 when exact_area ≤ 0).
   double relative_error_corrected = 0.0;
   /// Nodes with a non-zero layer value.
   std::int64_t layer_nodes = 0;
 };
 
 /// Evaluates the identity over nodes with signed distances `s` and cell volume `cell_volume`.
-/// @param jacobian per-node |J| = 1 + 2 H s + K s² at the closest point, or empty for none.
 /// Sums run in node order (deterministic).
+/// @param s signed distance of each node, world units, negative inside Ω.
+/// @param cell_volume volume V_i of the cell of every node (h³ on a uniform grid), world units³.
+/// @param options the layer ζ^b_ε whose sum is taken (kernel, ε, σ).
+/// @param exact_area the reference area |Γ| (usually the mesh's area), world units²; ≤ 0 leaves the relative errors at 0.
+/// @param jacobian per-node |J| = 1 + 2 H s + K s² at the closest point, or empty for none.
+/// @return the sums, their relative errors and the number of nodes in the layer.
+/// @throw ParameterError when `jacobian` is neither empty nor as long as `s`, or (for a non-empty `s`) when ε ≤ 0 or the
+///        constant kernel's σ ≤ 0.
 AreaIdentity area_identity(const std::vector<double>& s, double cell_volume, const BoundaryLayerOptions& options, double exact_area,
                            const std::vector<double>& jacobian = {});
 

@@ -1,12 +1,11 @@
-#include "geometry/curvature.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <string>
 #include <utility>
 
-#include "geometry/errors.hpp"
+#include <nlgeo/geometry/curvature.hpp>
+#include <nlgeo/geometry/errors.hpp>
 
 namespace nlgeo {
 

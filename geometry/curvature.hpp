@@ -11,8 +11,8 @@
 
 #include <vector>
 
-#include "geometry/triangle_mesh.hpp"
-#include "geometry/vec3.hpp"
+#include <nlgeo/geometry/triangle_mesh.hpp>
+#include <nlgeo/geometry/vec3.hpp>
 
 namespace nlgeo {
 

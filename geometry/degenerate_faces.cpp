@@ -1,12 +1,11 @@
-#include "geometry/degenerate_faces.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <deque>
 #include <numeric>
 #include <unordered_map>
 
-#include "geometry/errors.hpp"
+#include <nlgeo/geometry/degenerate_faces.hpp>
+#include <nlgeo/geometry/errors.hpp>
 
 namespace nlgeo {
 namespace {

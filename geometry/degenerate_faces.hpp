@@ -23,7 +23,7 @@
 #include <string>
 #include <vector>
 
-#include "geometry/triangle_mesh.hpp"
+#include <nlgeo/geometry/triangle_mesh.hpp>
 
 namespace nlgeo {
 
@@ -43,6 +43,8 @@ struct DegenerateFaceLog {
   std::int64_t removed_faces = 0;
   /// Centroids of the degenerate faces of the mesh as given, at most 16 (for a report).
   std::vector<Vec3> where;
+  /// Whether the mesh was modified at all (faces removed or split, or vertices merged); counting
+  /// degenerate faces alone does not count as a change.
   bool changed() const { return removed_faces > 0 || merged_vertices > 0 || split_faces > 0; }
 };
 
@@ -60,8 +62,11 @@ double degenerate_face_tolerance(const TriangleMesh& mesh);
 
 /// Absorbs the degenerate faces of `mesh` (see the file comment) and returns the mesh without
 /// them. Regions follow the faces (a split face keeps its region).
-/// @param tolerance world units, ≥ 0 (0: exactly zero-area faces only).
+/// @param mesh      the mesh as loaded; not modified (a mesh without degenerate faces comes back as it is).
+/// @param tolerance world units, ≥ 0 (0: exactly zero-area faces only); degenerate_face_tolerance() gives the
+///                  one sdf and solve use.
 /// @param log       receives what changed (optional).
+/// @return the mesh with its degenerate faces absorbed and the vertices no face uses removed.
 TriangleMesh absorb_degenerate_faces(const TriangleMesh& mesh, double tolerance, DegenerateFaceLog* log = nullptr);
 
 }  // namespace nlgeo

@@ -1,5 +1,3 @@
-#include "geometry/distance_band.hpp"
-
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -9,11 +7,12 @@
 #include <sstream>
 #include <unordered_map>
 
-#include "geometry/errors.hpp"
-#include "geometry/exact_distance.hpp"
-#include "geometry/named_enum.hpp"
-#include "geometry/vdb_band.hpp"
-#include "geometry/winding_number.hpp"
+#include <nlgeo/geometry/distance_band.hpp>
+#include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/geometry/exact_distance.hpp>
+#include <nlgeo/geometry/named_enum.hpp>
+#include <nlgeo/geometry/vdb_band.hpp>
+#include <nlgeo/geometry/winding_number.hpp>
 
 namespace nlgeo {
 

@@ -8,9 +8,9 @@
 #include <utility>
 #include <vector>
 
-#include "geometry/progress.hpp"
-#include "geometry/triangle_mesh.hpp"
-#include "geometry/uniform_grid.hpp"
+#include <nlgeo/geometry/progress.hpp>
+#include <nlgeo/geometry/triangle_mesh.hpp>
+#include <nlgeo/geometry/uniform_grid.hpp>
 
 namespace nlgeo {
 
@@ -36,10 +36,12 @@ enum class SignSource {
   winding,
 };
 
-/// "exact" | "vdb", and back. @throw ParameterError for another name.
+/// The name of `backend`: "exact" or "vdb" (what parse_distance_backend() reads).
 inline std::string to_string(DistanceBackend backend) { return backend == DistanceBackend::exact ? "exact" : "vdb"; }
+/// The backend named "exact" or "vdb" (the spelling of to_string()).
+/// @throw ParameterError for another name; the message lists the valid ones.
 DistanceBackend parse_distance_backend(const std::string& name);
-/// "auto" | "vdb" | "winding", and back. @throw ParameterError for another name.
+/// The name of `sign`: "auto", "vdb" or "winding" (what parse_sign_source() reads).
 inline std::string to_string(SignSource sign) {
   switch (sign) {
     case SignSource::automatic:
@@ -51,6 +53,8 @@ inline std::string to_string(SignSource sign) {
   }
   return "?";
 }
+/// The sign source named "auto", "vdb" or "winding" (the spelling of to_string()).
+/// @throw ParameterError for another name; the message lists the valid ones.
 SignSource parse_sign_source(const std::string& name);
 
 /// Options of build_distance_band.
@@ -60,7 +64,10 @@ struct DistanceBandOptions {
   /// Half-width of the band the caller needs, world units: every node with |s| < half_width is
   /// in the band. The caller derives it (largest of boundary-layer width, horizon δ, ...).
   double half_width = 0.0;
+  /// Where the band's values s (and normals, closest points) come from.
   DistanceBackend backend = DistanceBackend::exact;
+  /// How inside/outside is decided (see SignSource; with the exact backend, `automatic` on a closed mesh uses the
+  /// exact pseudo-normal sign instead of the flood fill).
   SignSource sign = SignSource::automatic;
   /// Compute normals and closest points (and with the exact backend, triangles and regions).
   bool closest_points = true;
@@ -73,20 +80,27 @@ struct DistanceBandOptions {
 
 /// Wall-clock seconds of one sub-stage.
 struct StageTime {
+  /// Sub-stage identifier, e.g. "build-search-structures", "openvdb-band", "exact-distances".
   std::string name;
+  /// Wall-clock time it took, seconds.
   double seconds = 0.0;
 };
 
 /// The band and what was measured while building it.
 struct DistanceBand {
+  /// The band's nodes: OpenVDB's active voxels (ijk centred at h·ijk), restricted to the rank's z-range when
+  /// DistanceBandOptions::z_range is set. Every per-node vector below is aligned with active.nodes.
   ActiveSet active;
   /// Signed distance at each active node, world units, negative inside.
   std::vector<double> s;
-  /// Outward unit normals and closest points (empty unless closest_points).
+  /// Outward unit normal at each active node (empty unless closest_points).
   std::vector<Vec3> normal;
+  /// Closest point on Γ of each active node, world space (empty unless closest_points; with the vdb
+  /// backend it is x − s n).
   std::vector<Vec3> closest;
-  /// Closest triangle and its region (exact backend with closest_points; else empty).
+  /// Closest triangle (index into the mesh's triangles) of each node (exact backend with closest_points; else empty).
   std::vector<int> triangle;
+  /// Region (index into the mesh's region_names) of that closest triangle; same availability as `triangle`.
   std::vector<int> region;
   /// Inside/outside anywhere, and the raw OpenVDB grid (for .vdb export).
   std::shared_ptr<const VdbBand> vdb;
@@ -96,8 +110,9 @@ struct DistanceBand {
   /// Half width actually requested from OpenVDB, in voxels (needed width plus a one-voxel margin).
   double vdb_half_width_voxels = 0.0;
   /// With the exact backend: OpenVDB's value error |s_vdb − s_exact| / h over the nodes with
-  /// |s_exact| < half_width (mean and worst).
+  /// |s_exact| < half_width: the mean (0 with the vdb backend).
   double vdb_error_mean_voxels = 0.0;
+  /// The worst such error over the same nodes, in voxels (0 with the vdb backend).
   double vdb_error_max_voxels = 0.0;
   /// Exact backend on a closed mesh: band nodes where OpenVDB's flood-fill sign differs from the
   /// exact pseudo-normal sign (measured, not hidden).
@@ -108,16 +123,21 @@ struct DistanceBand {
   /// Winding-number sign: band nodes with w in (1/4, 3/4), near holes, where the sign is a
   /// judgement rather than a fact.
   std::int64_t ambiguous_sign_nodes = 0;
+  /// Wall-clock time of each sub-stage of the build, in the order they ran.
   std::vector<StageTime> stages;
 };
 
 /// Builds the band: OpenVDB meshToVolume for topology and inside/outside, the requested sign,
 /// and the backend's values. Deterministic: identical results for any thread count.
+/// @param mesh the surface Γ, world units; closed and consistently oriented for the pseudo-normal or flood-fill sign,
+///        any mesh (open, self-intersecting) with the winding-number sign.
+/// @param options voxel h, the half width needed, backend, sign source and whether closest points are computed.
 /// @param exact an exact backend built on the same mesh, or null (one is built when needed).
-/// @throw ParameterError for a non-positive voxel or band, or a voxel larger than the mesh.
-/// @throw InputError when OpenVDB returns an empty band.
 /// @param progress reports stage "exact distances" with its fraction, from worker threads; an
 ///        exception thrown from it cancels the build and propagates (geometry/progress.hpp).
+/// @return the band's nodes with s (negative inside) and, if asked, normals, closest points, triangles and regions.
+/// @throw ParameterError for a non-positive voxel or band, or a voxel larger than the mesh.
+/// @throw InputError when OpenVDB returns an empty band.
 DistanceBand build_distance_band(const TriangleMesh& mesh, const DistanceBandOptions& options, const ExactDistance* exact = nullptr,
                                  const ProgressFn& progress = {});
 

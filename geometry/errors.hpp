@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 
+/// Everything of nlgeo's two libraries, geometry and nonlocal (see the main page).
 namespace nlgeo {
 
 /// Base class of every error nlgeo throws on purpose.

@@ -1,5 +1,3 @@
-#include "geometry/exact_distance.hpp"
-
 #include <CGAL/AABB_traits.h>
 #include <CGAL/AABB_tree.h>
 #include <CGAL/AABB_triangle_primitive.h>
@@ -10,8 +8,9 @@
 #include <unordered_map>
 #include <vector>
 
-#include "geometry/distance_band.hpp"
-#include "geometry/errors.hpp"
+#include <nlgeo/geometry/distance_band.hpp>
+#include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/geometry/exact_distance.hpp>
 
 namespace nlgeo {
 namespace {

@@ -4,9 +4,9 @@
 #include <memory>
 #include <vector>
 
-#include "geometry/surface_query.hpp"
-#include "geometry/triangle_mesh.hpp"
-#include "geometry/winding_number.hpp"
+#include <nlgeo/geometry/surface_query.hpp>
+#include <nlgeo/geometry/triangle_mesh.hpp>
+#include <nlgeo/geometry/winding_number.hpp>
 
 namespace nlgeo {
 

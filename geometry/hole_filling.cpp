@@ -1,4 +1,4 @@
-#include "geometry/hole_filling.hpp"
+#include <nlgeo/geometry/hole_filling.hpp>
 
 // CGAL's fairing solves with Eigen only when this is defined (CGAL::Eigen3_support's definition).
 #ifndef CGAL_EIGEN3_ENABLED
@@ -16,7 +16,7 @@
 #include <numeric>
 #include <unordered_map>
 
-#include "geometry/errors.hpp"
+#include <nlgeo/geometry/errors.hpp>
 
 namespace nlgeo {
 namespace {

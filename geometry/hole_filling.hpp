@@ -20,7 +20,7 @@
 #include <string>
 #include <vector>
 
-#include "geometry/triangle_mesh.hpp"
+#include <nlgeo/geometry/triangle_mesh.hpp>
 
 namespace nlgeo {
 
@@ -35,6 +35,7 @@ inline std::string to_string(HoleFilling which) {
 /// A loop of boundary edges: the vertices in order, walked against the winding of the faces on
 /// it (the way a patch closing it traverses them).
 struct BoundaryLoop {
+  /// Mesh vertex indices along the loop, in walking order (the first is not repeated at the end).
   std::vector<int> vertices;
   /// The face on each edge (vertices[k], vertices[k + 1]).
   std::vector<int> faces;
@@ -49,30 +50,38 @@ std::vector<BoundaryLoop> boundary_loops(const TriangleMesh& mesh);
 /// What the loop spans: its centroid, its plane (the normal of its vector area, Newell's
 /// method), its vector area's length and the diagonal of its bounding box.
 struct LoopGeometry {
-  Vec3 centroid{0.0, 0.0, 0.0};
-  Vec3 normal{0.0, 0.0, 0.0};
-  double flat_area = 0.0;
-  double span = 0.0;
+  Vec3 centroid{0.0, 0.0, 0.0};  ///< Mean of the loop's vertex positions, world space.
+  Vec3 normal{0.0, 0.0, 0.0};    ///< Unit normal of the vector area (zero when that area vanishes).
+  double flat_area = 0.0;        ///< Length of the vector area, world units² (the area of a planar loop).
+  double span = 0.0;             ///< Diagonal of the loop vertices' bounding box, world units.
 };
+/// Measures `loop` on the vertices of `mesh` (an empty loop gives all zeros).
 LoopGeometry loop_geometry(const TriangleMesh& mesh, const BoundaryLoop& loop);
 
 /// One hole, as the report gives it.
 struct HoleReport {
+  /// Boundary edges on the hole's loop (as many as its vertices).
   std::int64_t boundary_edges = 0;
+  /// Mean of the loop's vertex positions, world space (where the report places the hole).
   Vec3 centroid{0.0, 0.0, 0.0};
-  /// Its span (world units) and its part's bounding-box diagonal.
+  /// Its span: the diagonal of its loop's bounding box, world units.
   double span = 0.0;
+  /// Bounding-box diagonal of the edge-connected part the hole lies in, world units.
   double part_diagonal = 0.0;
+  /// Whether a patch was added to the mesh for it.
   bool filled = false;
   /// Why not, when not filled ("larger than a fifth of its part", "its neighbourhood is not
   /// manifold", ...).
   std::string reason;
-  /// The patch: its area, its faces and new vertices, the largest distance of its vertices from
-  /// the hole's plane (how far fairing bulged it), whether fairing succeeded.
+  /// The patch's area, world units² (0 when not filled).
   double area = 0.0;
+  /// Faces the patch added.
   std::int64_t faces = 0;
+  /// Vertices the patch added (refinement's new interior vertices; 0 for a bare triangulation).
   std::int64_t vertices = 0;
+  /// Largest distance of the patch's vertices from the hole's plane, world units (how far fairing bulged it).
   double plane_distance = 0.0;
+  /// Whether fairing succeeded (true, too, for a three-edge hole closed by its own triangle).
   bool faired = false;
   /// How the patch was made: "triangulated, refined and faired", "the triangle of its three
   /// corners", "triangulated over its boundary (it touches another hole at a vertex)", ...
@@ -81,6 +90,7 @@ struct HoleReport {
 
 /// Options of fill_holes.
 struct HoleFillingOptions {
+  /// Which holes to fill: none, those small against their part (see small_span), or all.
   HoleFilling which = HoleFilling::small;
   /// `small`: fill a hole whose span is at most this fraction of its part's bounding-box diagonal.
   double small_span = 0.2;
@@ -90,8 +100,11 @@ struct HoleFillingOptions {
 
 /// The mesh with its holes filled, and a report per hole (every loop, filled or not).
 struct FilledHoles {
+  /// The input mesh with the patches appended (its own vertices and faces keep their indices).
   TriangleMesh mesh;
+  /// One report per boundary loop of the input, in boundary_loops order.
   std::vector<HoleReport> holes;
+  /// Number of holes that were filled.
   std::int64_t filled() const;
 };
 

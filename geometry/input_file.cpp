@@ -1,9 +1,8 @@
-#include "geometry/input_file.hpp"
-
 #include <fstream>
 #include <sstream>
 
-#include "geometry/errors.hpp"
+#include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/geometry/input_file.hpp>
 
 namespace nlgeo {
 

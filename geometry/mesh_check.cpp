@@ -1,5 +1,3 @@
-#include "geometry/mesh_check.hpp"
-
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_mesh_processing/orient_polygon_soup.h>
 #include <CGAL/Polygon_mesh_processing/polygon_soup_to_polygon_mesh.h>
@@ -13,10 +11,11 @@
 #include <map>
 #include <unordered_map>
 
-#include "geometry/degenerate_faces.hpp"
-#include "geometry/hole_filling.hpp"
-#include "geometry/mesh_orientation.hpp"
-#include "geometry/winding_number.hpp"
+#include <nlgeo/geometry/degenerate_faces.hpp>
+#include <nlgeo/geometry/hole_filling.hpp>
+#include <nlgeo/geometry/mesh_check.hpp>
+#include <nlgeo/geometry/mesh_orientation.hpp>
+#include <nlgeo/geometry/winding_number.hpp>
 
 namespace nlgeo {
 namespace {

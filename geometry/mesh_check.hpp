@@ -5,22 +5,25 @@
 #include <string>
 #include <vector>
 
-#include "geometry/hole_filling.hpp"
-#include "geometry/mesh_orientation.hpp"
-#include "geometry/triangle_mesh.hpp"
+#include <nlgeo/geometry/hole_filling.hpp>
+#include <nlgeo/geometry/mesh_orientation.hpp>
+#include <nlgeo/geometry/triangle_mesh.hpp>
 
 namespace nlgeo {
 
 /// One boundary region and how many triangles carry it.
 struct RegionCount {
-  std::string name;
-  std::int64_t triangles = 0;
+  std::string name;            ///< The region's name (TriangleMesh::region_names).
+  std::int64_t triangles = 0;  ///< Triangles whose region it is.
 };
 
 /// Everything `nlgeo check` says about a mesh. Edge counts are over the welded mesh.
 struct MeshReport {
+  /// Vertices of the mesh as checked (including any no triangle uses).
   std::int64_t vertices = 0;
+  /// Triangles of the mesh as checked, degenerate ones included.
   std::int64_t triangles = 0;
+  /// Bounding box of the vertices the triangles use, world space.
   BoundingBox bounds;
   /// Total area, world units squared (degenerate faces contribute 0).
   double area = 0.0;
@@ -41,6 +44,7 @@ struct MeshReport {
   /// Pairs of non-adjacent triangles that intersect (CGAL PMP::self_intersections), capped at
   /// `self_intersection_cap`; `self_intersections_capped` says when the cap was hit.
   std::int64_t self_intersections = 0;
+  /// The count stopped at the cap: there are at least `self_intersections` pairs, maybe more.
   bool self_intersections_capped = false;
   /// The triangles of the counted self-intersecting pairs, sorted.
   std::vector<int> self_intersecting_triangles;
@@ -54,6 +58,7 @@ struct MeshReport {
   bool consistently_oriented = false;
   /// Closed, consistently oriented and with positive signed volume.
   bool outward = false;
+  /// Triangle count of every region, in region_names order (regions with no triangles included).
   std::vector<RegionCount> regions;
   /// The orientation `sdf` and `solve` give the mesh before anything else (outward_orientation):
   /// the triangles they reverse and why. Empty when the mesh is consistent and outward already.
@@ -98,6 +103,7 @@ struct MeshRepairOptions {
   /// Merge vertices closer than `stitch_tolerance` × bounding-box diagonal, closing cracks
   /// between pieces that were exported separately.
   bool stitch = true;
+  /// Stitching distance as a fraction of the bounding-box diagonal (≤ 0 disables stitching).
   double stitch_tolerance = 1e-7;
   /// Make each orientable component consistently oriented, then flip closed components with
   /// negative volume so that normals point outward.
@@ -106,8 +112,11 @@ struct MeshRepairOptions {
 
 /// What repair_mesh changed.
 struct MeshRepairLog {
+  /// Degenerate faces absorbed, plus faces dropped because stitching collapsed them.
   std::int64_t removed_degenerate = 0;
+  /// Vertices stitched into an earlier one within the tolerance.
   std::int64_t merged_vertices = 0;
+  /// Triangles reversed to make the orientation consistent and outward.
   std::int64_t flipped_triangles = 0;
 };
 
@@ -117,16 +126,20 @@ TriangleMesh repair_mesh(const TriangleMesh& mesh, const MeshRepairOptions& opti
 /// Per-triangle orientation that makes each orientable component consistent (flip[t] = true
 /// means reverse triangle t), relative to the component's first triangle.
 struct OrientationResult {
+  /// One entry per triangle: true when it must be reversed to agree with its component's first triangle.
   std::vector<bool> flip;
   /// Edge-connected component of each triangle (zero-area ones join a component at a corner).
   std::vector<int> component;
+  /// Number of components (the size of `orientable` and `closed`).
   std::int64_t components = 0;
+  /// Components that admit no consistent orientation (their `flip` entries are a best effort).
   std::int64_t non_orientable_components = 0;
   /// Per component: it admits a consistent orientation.
   std::vector<bool> orientable;
   /// Per component: every edge of its non-degenerate triangles is used by exactly two triangles.
   std::vector<bool> closed;
 };
+/// Propagates orientation across the manifold edges of each component of `mesh` (see OrientationResult).
 OrientationResult consistent_orientation(const TriangleMesh& mesh);
 
 }  // namespace nlgeo

@@ -1,11 +1,11 @@
-#include "geometry/mesh_faces.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <numbers>
 #include <numeric>
 #include <unordered_map>
+
+#include <nlgeo/geometry/mesh_faces.hpp>
 
 namespace nlgeo {
 

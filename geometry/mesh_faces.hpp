@@ -6,10 +6,10 @@
 #include <functional>
 #include <vector>
 
-#include "geometry/exact_distance.hpp"
-#include "geometry/smooth_surface.hpp"
-#include "geometry/surface_query.hpp"
-#include "geometry/triangle_mesh.hpp"
+#include <nlgeo/geometry/exact_distance.hpp>
+#include <nlgeo/geometry/smooth_surface.hpp>
+#include <nlgeo/geometry/surface_query.hpp>
+#include <nlgeo/geometry/triangle_mesh.hpp>
 
 namespace nlgeo {
 
@@ -27,6 +27,13 @@ int crease_patches(const TriangleMesh& mesh, double crease_degrees, std::vector<
 /// The mesh, the exact backend, `base` and `smooth` must outlive it; thread-safe.
 class MeshFaces final : public DistanceField {
  public:
+  /// Labels the crease patches of `mesh` (crease_patches) and keeps references to the inputs.
+  /// @param mesh            the mesh, the one `exact` was built on.
+  /// @param exact           exact distance backend of that mesh.
+  /// @param base            the field query() forwards to (s, n, p, region).
+  /// @param crease_degrees  angle between neighbouring facets' normals, degrees, above which their edge is a crease.
+  /// @param surface_normal  n(triangle, p) at a point p of triangle, or empty: the facet normal.
+  /// @param smooth          curved patches to sample instead of the flat facets, or null.
   MeshFaces(const TriangleMesh& mesh, const ExactDistance& exact, const DistanceField& base, double crease_degrees,
             std::function<Vec3(int triangle, const Vec3& p)> surface_normal = {}, const SmoothSurface* smooth = nullptr);
 

@@ -1,5 +1,3 @@
-#include "geometry/mesh_file_check.hpp"
-
 #include <algorithm>
 #include <array>
 #include <cctype>
@@ -12,7 +10,8 @@
 #include <string_view>
 #include <vector>
 
-#include "geometry/errors.hpp"
+#include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/geometry/mesh_file_check.hpp>
 
 namespace nlgeo {
 namespace {

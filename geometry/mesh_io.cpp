@@ -1,5 +1,3 @@
-#include "geometry/mesh_io.hpp"
-
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
@@ -12,10 +10,11 @@
 #include <map>
 #include <sstream>
 
-#include "geometry/atomic_file.hpp"
-#include "geometry/errors.hpp"
-#include "geometry/input_file.hpp"
-#include "geometry/mesh_file_check.hpp"
+#include <nlgeo/geometry/atomic_file.hpp>
+#include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/geometry/input_file.hpp>
+#include <nlgeo/geometry/mesh_file_check.hpp>
+#include <nlgeo/geometry/mesh_io.hpp>
 
 namespace nlgeo {
 namespace {

@@ -4,7 +4,7 @@
 #include <filesystem>
 #include <string>
 
-#include "geometry/triangle_mesh.hpp"
+#include <nlgeo/geometry/triangle_mesh.hpp>
 
 namespace nlgeo {
 
@@ -39,7 +39,10 @@ TriangleMesh load_mesh(const std::filesystem::path& path, const MeshLoadOptions&
 /// @param bytes  the whole file.
 /// @param format its extension without the dot, lower case: "stl", "obj", "ply" or "off".
 /// @param name   stands for the file in messages.
-/// @throw as load_mesh.
+/// @param options unit scale and translation, as for load_mesh.
+/// @return the mesh in world coordinates, as load_mesh returns it.
+/// @throw InputError as load_mesh, and for an empty `bytes` or a `format` other than the four.
+/// @throw ParameterError as load_mesh.
 TriangleMesh load_mesh_from_memory(std::string bytes, const std::string& format, const std::string& name,
                                    const MeshLoadOptions& options = {});
 

@@ -1,11 +1,10 @@
-#include "geometry/mesh_orientation.hpp"
-
 #include <algorithm>
 #include <limits>
 #include <memory>
 
-#include "geometry/mesh_check.hpp"
-#include "geometry/winding_number.hpp"
+#include <nlgeo/geometry/mesh_check.hpp>
+#include <nlgeo/geometry/mesh_orientation.hpp>
+#include <nlgeo/geometry/winding_number.hpp>
 
 namespace nlgeo {
 namespace {

@@ -20,7 +20,7 @@
 #include <string>
 #include <vector>
 
-#include "geometry/triangle_mesh.hpp"
+#include <nlgeo/geometry/triangle_mesh.hpp>
 
 namespace nlgeo {
 
@@ -38,6 +38,7 @@ struct OrientationFix {
   std::int64_t reversed_open_components = 0;
   /// Components with no consistent orientation, left as they are.
   std::int64_t non_orientable_components = 0;
+  /// Whether applying the fix reverses any triangle.
   bool changes_anything() const { return !flipped.empty(); }
 };
 

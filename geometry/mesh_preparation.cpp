@@ -1,11 +1,10 @@
-#include "geometry/mesh_preparation.hpp"
-
 #include <algorithm>
 
-#include "geometry/errors.hpp"
-#include "geometry/hole_filling.hpp"
-#include "geometry/mesh_orientation.hpp"
-#include "geometry/winding_number.hpp"
+#include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/geometry/hole_filling.hpp>
+#include <nlgeo/geometry/mesh_orientation.hpp>
+#include <nlgeo/geometry/mesh_preparation.hpp>
+#include <nlgeo/geometry/winding_number.hpp>
 
 namespace nlgeo {
 namespace {

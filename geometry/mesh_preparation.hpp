@@ -11,10 +11,10 @@
 #include <string>
 #include <vector>
 
-#include "geometry/degenerate_faces.hpp"
-#include "geometry/hole_filling.hpp"
-#include "geometry/mesh_check.hpp"
-#include "geometry/triangle_mesh.hpp"
+#include <nlgeo/geometry/degenerate_faces.hpp>
+#include <nlgeo/geometry/hole_filling.hpp>
+#include <nlgeo/geometry/mesh_check.hpp>
+#include <nlgeo/geometry/triangle_mesh.hpp>
 
 namespace nlgeo {
 
@@ -47,18 +47,24 @@ struct MeshPreparationLog {
 
 /// A mesh ready for the signed distance, with its check.
 struct PreparedMesh {
+  /// The mesh the run uses: degenerate faces absorbed, stitched when asked, oriented outward, holes
+  /// filled, buried faces removed.
   TriangleMesh mesh;
   /// The check of the mesh as prepared (the one the run uses: absorbed, oriented, filled, buried
   /// faces gone), with the self-intersection test of the mesh as loaded. `defect_triangles` are
   /// the defects left: open and non-manifold edges and self-intersecting faces.
   MeshReport check;
+  /// Counts of what each step changed.
   MeshPreparationLog log;
   /// One line per change made (the run's warnings), e.g. "reversed 8 triangles: ...".
   std::vector<std::string> changes;
 };
 
 /// Runs the preparation (see the file comment).
-/// @param name the mesh as messages name it.
+/// @param mesh    the mesh as loaded (load_mesh), taken by value: moved in, prepared and returned in PreparedMesh::mesh.
+/// @param name    the mesh as messages name it.
+/// @param options stitching (`repair`), the self-intersection test and which holes to fill.
+/// @return the prepared mesh, its check and what each step changed.
 /// @throw InputError when the surface cannot define a domain (it encloses nothing, or is
 ///        non-orientable), naming the reason and what to do.
 PreparedMesh prepare_mesh(TriangleMesh mesh, const std::string& name, const MeshPreparationOptions& options = {});

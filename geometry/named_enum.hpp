@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "geometry/errors.hpp"
+#include <nlgeo/geometry/errors.hpp>
 
 namespace nlgeo {
 

@@ -1,6 +1,6 @@
-#include "geometry/progress.hpp"
-
 #include <cstdio>
+
+#include <nlgeo/geometry/progress.hpp>
 
 namespace nlgeo {
 

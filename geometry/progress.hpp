@@ -24,15 +24,19 @@ struct ProgressEvent {
         unit(the_unit),
         watched(the_watched),
         value(the_value) {}
+  /// Name of the running stage; views the caller's string, valid only during the callback (copy it to keep it).
   std::string_view stage;
   /// Share of the stage done, in [0, 1]; negative: not known (a stage boundary, a check point).
   double fraction = -1.0;
   /// Units done so far and planned (`unit`: "iterations", "steps"); negative: none, or no plan.
   long done = -1;
+  /// Units planned for the stage; negative when there is no plan (e.g. an iteration stopped by tolerance).
   long total = -1;
+  /// What `done` and `total` count ("iterations", "steps"); empty when they are unset. A view, as `stage`.
   std::string_view unit;
   /// The quantity the stage watches, when it has one ("residual", "t") and its value.
   std::string_view watched;
+  /// Current value of `watched` (meaningless when `watched` is empty).
   double value = 0.0;
 };
 

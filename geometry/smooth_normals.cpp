@@ -1,10 +1,9 @@
-#include "geometry/smooth_normals.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 
-#include "geometry/errors.hpp"
+#include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/geometry/smooth_normals.hpp>
 
 namespace nlgeo {
 namespace {

@@ -12,7 +12,7 @@
 #include <array>
 #include <vector>
 
-#include "geometry/triangle_mesh.hpp"
+#include <nlgeo/geometry/triangle_mesh.hpp>
 
 namespace nlgeo {
 

@@ -1,5 +1,3 @@
-#include "geometry/smooth_surface.hpp"
-
 #include <tbb/parallel_for.h>
 
 #include <Eigen/Dense>
@@ -12,9 +10,10 @@
 #include <string>
 #include <unordered_map>
 
-#include "geometry/distance_band.hpp"
-#include "geometry/errors.hpp"
-#include "geometry/mesh_faces.hpp"
+#include <nlgeo/geometry/distance_band.hpp>
+#include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/geometry/mesh_faces.hpp>
+#include <nlgeo/geometry/smooth_surface.hpp>
 
 namespace nlgeo {
 

@@ -22,26 +22,30 @@
 #include <array>
 #include <vector>
 
-#include "geometry/exact_distance.hpp"
-#include "geometry/surface_query.hpp"
-#include "geometry/triangle_mesh.hpp"
+#include <nlgeo/geometry/exact_distance.hpp>
+#include <nlgeo/geometry/surface_query.hpp>
+#include <nlgeo/geometry/triangle_mesh.hpp>
 
 namespace nlgeo {
 
 struct DistanceBand;
 
-/// Mean H = (κ1 + κ2)/2 (positive where Γ is convex) and Gaussian K = κ1 κ2, world units⁻¹.
+/// Mean H = (κ1 + κ2)/2 (positive where Γ is convex) and Gaussian K = κ1 κ2 curvature.
 struct SurfaceCurvature {
-  double mean = 0.0;
-  double gaussian = 0.0;
+  double mean = 0.0;      ///< Mean curvature H, world units⁻¹ (positive where Γ is convex).
+  double gaussian = 0.0;  ///< Gaussian curvature K, world units⁻².
 };
 
 /// The closest point of one patch to x: where it is (triangle t, coordinates u = w1, v = w2),
 /// the squared distance and whether it lies inside the patch (0), on an edge (1) or at a corner (2).
 struct PatchFoot {
+  /// Triangle t whose patch holds the foot (−1: none found).
   int triangle = -1;
-  double u = 0.0, v = 0.0;
+  /// Patch coordinate u = w1 of the foot, in [0, 1].
+  double u = 0.0, v = 0.0;  ///< Patch coordinate v = w2 of the foot, in [0, 1] (u + v ≤ 1).
+  /// |p(u, v) − x|², world units².
   double squared_distance = 0.0;
+  /// Where on the patch the foot lies: 0 inside, 1 on an edge, 2 at a corner.
   int feature = 0;
 };
 
@@ -49,6 +53,9 @@ struct PatchFoot {
 /// construction and thread-safe; the mesh and the exact backend must outlive it.
 class SmoothSurface final : public DistanceField {
  public:
+  /// Builds the vertex normals, curvatures and edge bumps of every patch (straightening folded ones).
+  /// @param mesh            the mesh to smooth; referenced, not copied.
+  /// @param exact           exact distance backend of that mesh (the polyhedron's closest points); referenced.
   /// @param crease_degrees  dihedral angle above which an edge stays sharp, in (0, 180].
   /// @throw ParameterError for a crease angle out of range.
   SmoothSurface(const TriangleMesh& mesh, const ExactDistance& exact, double crease_degrees = 30.0);
@@ -60,10 +67,13 @@ class SmoothSurface final : public DistanceField {
   /// The point of patch t closest to x, starting from coordinates (u, v).
   PatchFoot closest_on_patch(int t, const Vec3& x, double u, double v) const;
 
-  /// The patch of triangle t at (u, v): point, outward unit normal, and curvature (the vertex fits'
-  /// interpolated; zero at a corner whose fit had too few neighbours).
+  /// The point of the patch of triangle t at coordinates (u, v), world space.
   Vec3 point(int t, double u, double v) const;
+  /// Outward unit normal of the patch of triangle t at (u, v) (the flat facet's where the patch's
+  /// tangents are parallel).
   Vec3 normal(int t, double u, double v) const;
+  /// Curvature of the patch of triangle t at (u, v): the vertex fits' interpolated linearly; zero at a
+  /// corner whose fit had too few neighbours.
   SurfaceCurvature curvature(int t, double u, double v) const;
   /// Coordinates (u, v) of the point of flat triangle t nearest to p (clamped to the triangle).
   std::array<double, 2> coordinates(int t, const Vec3& p) const;
@@ -72,6 +82,8 @@ class SmoothSurface final : public DistanceField {
   /// on each patch: exact for the volume (its integrand is of degree 4), within 1e-6 relative for
   /// the area on meshes fine enough to need no straightening.
   double area() const;
+  /// Volume enclosed by the patches, (1/3)∫ p·n dA, world units³ (see area(); negative for an inward
+  /// mesh, origin-dependent for an open one).
   double volume() const;
   /// Largest distance of a patch from its flat triangle (a bound), world units.
   double max_deviation() const { return max_deviation_; }

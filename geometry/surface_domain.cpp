@@ -1,8 +1,7 @@
-#include "geometry/surface_domain.hpp"
-
-#include "geometry/errors.hpp"
-#include "geometry/named_enum.hpp"
-#include "geometry/smooth_normals.hpp"
+#include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/geometry/named_enum.hpp>
+#include <nlgeo/geometry/smooth_normals.hpp>
+#include <nlgeo/geometry/surface_domain.hpp>
 
 namespace nlgeo {
 

@@ -11,13 +11,13 @@
 #include <string>
 #include <vector>
 
-#include "geometry/band_field.hpp"
-#include "geometry/curvature.hpp"
-#include "geometry/distance_band.hpp"
-#include "geometry/exact_distance.hpp"
-#include "geometry/mesh_faces.hpp"
-#include "geometry/smooth_surface.hpp"
-#include "geometry/triangle_mesh.hpp"
+#include <nlgeo/geometry/band_field.hpp>
+#include <nlgeo/geometry/curvature.hpp>
+#include <nlgeo/geometry/distance_band.hpp>
+#include <nlgeo/geometry/exact_distance.hpp>
+#include <nlgeo/geometry/mesh_faces.hpp>
+#include <nlgeo/geometry/smooth_surface.hpp>
+#include <nlgeo/geometry/triangle_mesh.hpp>
 
 namespace nlgeo {
 
@@ -26,7 +26,7 @@ namespace nlgeo {
 /// normals, the polyhedron otherwise.
 enum class SurfaceChoice { automatic, smooth, flat };
 
-/// "auto" | "smooth" | "flat", and back. @throw ParameterError for another name.
+/// The name of `choice`: "auto", "smooth" or "flat" (what parse_surface_choice() reads).
 inline std::string to_string(SurfaceChoice choice) {
   switch (choice) {
     case SurfaceChoice::automatic:
@@ -38,6 +38,8 @@ inline std::string to_string(SurfaceChoice choice) {
   }
   return "?";
 }
+/// The surface choice named "auto", "smooth" or "flat" (the spelling of to_string()).
+/// @throw ParameterError for another name; the message lists the valid ones.
 SurfaceChoice parse_surface_choice(const std::string& name);
 
 /// The normals boundary data read on the polyhedron: corner normals interpolated across each
@@ -45,14 +47,20 @@ SurfaceChoice parse_surface_choice(const std::string& name);
 /// refused).
 enum class NormalChoice { smooth, face };
 
-/// "smooth" | "face", and back. @throw ParameterError for another name.
+/// The name of `choice`: "smooth" or "face" (what parse_normal_choice() reads).
 inline std::string to_string(NormalChoice choice) { return choice == NormalChoice::smooth ? "smooth" : "face"; }
+/// The normal choice named "smooth" or "face" (the spelling of to_string()).
+/// @throw ParameterError for another name; the message lists the valid ones.
 NormalChoice parse_normal_choice(const std::string& name);
 
+/// Options of SurfaceDomain: the band to build and which surface and normals it stands for.
 struct SurfaceDomainOptions {
   /// The band: voxel h, half width, backend, sign; closest points are added for a smooth surface.
   DistanceBandOptions band;
+  /// Smooth surface through the vertices, the polyhedron (`flat`, the default), or decided by the mesh.
   SurfaceChoice surface = SurfaceChoice::flat;
+  /// Normals read on the polyhedron: interpolated corner normals or the facets' (must be `smooth`
+  /// for a smooth surface).
   NormalChoice normals = NormalChoice::smooth;
   /// Edges sharper than this (degrees) stay sharp: in the normals, the smooth surface, the patches.
   double crease_angle = 30.0;
@@ -62,7 +70,9 @@ struct SurfaceDomainOptions {
 
 /// A mesh region rule: triangles whose centroid and unit normal satisfy `applies` get `region`.
 struct TriangleRegionRule {
+  /// Region to assign: an index into the mesh's region_names.
   int region = 0;
+  /// Predicate on a triangle's centroid (world space) and unit normal (zero for a zero-area triangle).
   std::function<bool(const Vec3& centroid, const Vec3& normal)> applies;
 };
 
@@ -71,6 +81,9 @@ struct TriangleRegionRule {
 /// @throw ParameterError for a rule region outside [0, region_names.size()).
 std::vector<std::int64_t> apply_region_rules(TriangleMesh& mesh, const std::vector<TriangleRegionRule>& rules);
 
+/// Owns a mesh and everything built from it for a problem or a distance field (see the file
+/// comment). The build_* stages run in the order declared; each accessor is valid after the stage
+/// that fills it. Not copyable: the fields it hands out refer to its members.
 class SurfaceDomain {
  public:
   /// Takes the (prepared) mesh; decides smooth or flat (the closedness test runs here, once) and
@@ -90,11 +103,16 @@ class SurfaceDomain {
   /// Vertex curvatures where the polyhedron is the surface (the smooth surface has its own).
   void build_curvature();
 
+  /// Whether the domain stands for the smooth surface (decided by the constructor), not the polyhedron.
   bool smooth() const { return smooth_; }
+  /// The mesh the domain owns (as passed to the constructor).
   const TriangleMesh& mesh() const { return mesh_; }
+  /// The options as used: band.closest_points is set when the surface is smooth.
   const SurfaceDomainOptions& options() const { return options_; }
   /// Null for the OpenVDB backend without exact_queries.
   const ExactDistance* exact() const { return exact_.get(); }
+  /// The narrow band (empty before build_band or after release_band); on the smooth surface after
+  /// build_smooth_surface.
   const DistanceBand& band() const { return band_; }
   /// Moves the band out (for a caller that keeps only it); the domain's field and band are then
   /// empty.
@@ -107,6 +125,7 @@ class SurfaceDomain {
   const SmoothSurface* smooth_surface() const { return surface_.get(); }
   /// After build_field: what a problem queries (the patches, else the band field).
   const DistanceField& field() const;
+  /// After build_field: the band as a field, without the crease patches. @throw ParameterError before it.
   const BandField& band_field() const;
   /// Mean and Gaussian curvature at point p of triangle t: the smooth surface's own, else the
   /// interpolated vertex estimates (after build_curvature). @throw ParameterError before it.

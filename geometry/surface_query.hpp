@@ -5,7 +5,7 @@
 #include <utility>
 #include <vector>
 
-#include "geometry/vec3.hpp"
+#include <nlgeo/geometry/vec3.hpp>
 
 namespace nlgeo {
 
@@ -28,9 +28,11 @@ struct SurfacePoint {
 /// cylinder of a cylinder's side) gives s, n and p, so they stay smooth across the edges where the
 /// face ends; `distance` is the distance from x to the face itself.
 struct FaceSample {
-  /// Signed distance to the extension (negative on Ω's side), its gradient, the foot point.
+  /// Signed distance to the extension (negative on Ω's side), world units.
   double s = 0.0;
+  /// Its gradient: the extension's outward unit normal at the foot point.
   Vec3 normal{0.0, 0.0, 0.0};
+  /// The foot point on the extension, x − s n, world space.
   Vec3 closest{0.0, 0.0, 0.0};
   /// Distance from x to the bounded face (≥ |s|).
   double distance = 0.0;

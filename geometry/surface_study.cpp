@@ -1,16 +1,15 @@
-#include "geometry/surface_study.hpp"
-
 #include <chrono>
 #include <cmath>
 #include <functional>
 #include <numbers>
 #include <random>
 
-#include "geometry/analytic_shapes.hpp"
-#include "geometry/curvature.hpp"
-#include "geometry/errors.hpp"
-#include "geometry/exact_distance.hpp"
-#include "geometry/smooth_surface.hpp"
+#include <nlgeo/geometry/analytic_shapes.hpp>
+#include <nlgeo/geometry/curvature.hpp>
+#include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/geometry/exact_distance.hpp>
+#include <nlgeo/geometry/smooth_surface.hpp>
+#include <nlgeo/geometry/surface_study.hpp>
 
 namespace nlgeo {
 

@@ -1,9 +1,9 @@
-#include "geometry/triangle_mesh.hpp"
-
 #include <algorithm>
 #include <cstring>
 #include <limits>
 #include <map>
+
+#include <nlgeo/geometry/triangle_mesh.hpp>
 
 namespace nlgeo {
 

@@ -9,7 +9,7 @@
 #include <unordered_map>
 #include <vector>
 
-#include "geometry/vec3.hpp"
+#include <nlgeo/geometry/vec3.hpp>
 
 namespace nlgeo {
 
@@ -20,16 +20,20 @@ namespace nlgeo {
 /// `triangle_region[t]` indexes `region_names` and names the boundary region of triangle t
 /// (mesh groups, STL solids, materials). Every mesh has at least one region.
 struct TriangleMesh {
+  /// Vertex positions, world space.
   std::vector<Vec3> vertices;
+  /// Corner vertex indices (a, b, c) of each triangle, counter-clockwise seen from outside.
   std::vector<std::array<int, 3>> triangles;
+  /// Region of each triangle, an index into region_names (readers treat an empty vector as region 0 throughout).
   std::vector<int> triangle_region;
+  /// Name of each boundary region, indexed by region number.
   std::vector<std::string> region_names;
 };
 
 /// Axis-aligned bounding box, world space.
 struct BoundingBox {
-  Vec3 min{0.0, 0.0, 0.0};
-  Vec3 max{0.0, 0.0, 0.0};
+  Vec3 min{0.0, 0.0, 0.0};  ///< Corner with the smallest x, y and z.
+  Vec3 max{0.0, 0.0, 0.0};  ///< Corner with the largest x, y and z.
   /// Largest edge length of the box.
   double max_extent() const;
   /// Length of the box diagonal.

@@ -1,7 +1,7 @@
-#include "geometry/uniform_grid.hpp"
-
 #include <algorithm>
 #include <cmath>
+
+#include <nlgeo/geometry/uniform_grid.hpp>
 
 namespace nlgeo {
 

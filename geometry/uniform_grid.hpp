@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "geometry/vec3.hpp"
+#include <nlgeo/geometry/vec3.hpp>
 
 namespace nlgeo {
 
@@ -18,6 +18,7 @@ using Coord = std::array<int, 3>;
 /// `dimension` is 1, 2 or 3; unused axes have dims 1 and origin 0. Nodes are voxel centres when
 /// the grid comes from a distance band (OpenVDB's convention: voxel ijk is centred at h * ijk).
 struct UniformGrid {
+  /// Spatial dimension: 1, 2 or 3 (the axes beyond it have one node at coordinate 0).
   int dimension = 3;
   /// World position of node (0, 0, 0).
   Vec3 origin{0.0, 0.0, 0.0};
@@ -49,10 +50,12 @@ struct UniformGrid {
 /// band or the domain, not the bounding box. Fields over the active nodes are plain arrays aligned
 /// with `nodes` (entry a belongs to node nodes[a]).
 struct ActiveSet {
+  /// The full grid the active nodes belong to (their linear indices refer to it).
   UniformGrid grid;
   /// Sorted, unique linear indices of the active nodes.
   std::vector<std::int64_t> nodes;
 
+  /// Number of active nodes (the length of every field aligned with `nodes`).
   std::size_t size() const { return nodes.size(); }
   /// Coordinates of active entry a.
   Coord coord(std::size_t a) const { return grid.coord(nodes[a]); }
@@ -62,7 +65,10 @@ struct ActiveSet {
   std::int64_t find(const Coord& c) const;
   /// As find, for a node near active entry `from` (a neighbour of it): the search runs only over
   /// the entries between the two linear indices (nodes are sorted and distinct), so it stays in
-  /// the cache lines the neighbouring rows read. @param from an active entry (< size()).
+  /// the cache lines the neighbouring rows read.
+  /// @param c    node coordinates to look up (any; outside the grid gives −1).
+  /// @param from an active entry (< size()).
+  /// @return the active entry of c, or −1.
   std::int64_t find_near(const Coord& c, std::size_t from) const;
 };
 
@@ -74,9 +80,13 @@ std::int64_t find_sorted_near(const std::vector<std::int64_t>& keys, std::int64_
 /// A named field over the active nodes of an ActiveSet: `components` values per node (1 scalar,
 /// 3 vector), node-major. `single_precision` asks writers to store Float32.
 struct GridField {
+  /// Field name as written to the output file (VTK array / VDB grid name).
   std::string name;
+  /// Values per node: 1 for a scalar, 3 for a vector.
   int components = 1;
+  /// components × active.size() values, node-major (the components of node a at a·components ...).
   std::vector<double> values;
+  /// Ask writers to store the field as Float32 instead of Float64.
   bool single_precision = false;
 };
 

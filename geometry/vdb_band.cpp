@@ -1,5 +1,3 @@
-#include "geometry/vdb_band.hpp"
-
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/MeshToVolume.h>
@@ -15,8 +13,9 @@
 #include <mutex>
 #include <sstream>
 
-#include "geometry/errors.hpp"
-#include "geometry/openvdb_init.hpp"
+#include <nlgeo/geometry/detail/openvdb_init.hpp>
+#include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/geometry/vdb_band.hpp>
 
 namespace nlgeo {
 

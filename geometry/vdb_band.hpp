@@ -6,9 +6,9 @@
 #include <memory>
 #include <vector>
 
-#include "geometry/surface_query.hpp"
-#include "geometry/triangle_mesh.hpp"
-#include "geometry/uniform_grid.hpp"
+#include <nlgeo/geometry/surface_query.hpp>
+#include <nlgeo/geometry/triangle_mesh.hpp>
+#include <nlgeo/geometry/uniform_grid.hpp>
 
 namespace nlgeo {
 
@@ -63,8 +63,10 @@ class VdbBand final : public DistanceField {
   std::int64_t ambiguous_sign_voxels() const;
   /// Half width in world units.
   double half_width() const;
-  /// Writes the grid as an OpenVDB file (helper for vdb_writer).
+  /// The OpenVDB state behind the band (its FloatGrid, lattice shift, active set and values);
+  /// defined only in vdb_band.cpp, so only code that sees that definition can use it.
   struct Handle;
+  /// The band's OpenVDB state, owned by the band (valid for its lifetime).
   const Handle& handle() const;
 
  private:
@@ -74,9 +76,11 @@ class VdbBand final : public DistanceField {
 /// Seconds taken by a bare meshToVolume call on the same mesh and settings (the baseline of
 /// `nlgeo bench sdf`), and the active voxel count it produced.
 struct BareVdbTiming {
-  double seconds = 0.0;
-  std::int64_t active_voxels = 0;
+  double seconds = 0.0;            ///< Wall-clock time of the meshToLevelSet call alone, seconds.
+  std::int64_t active_voxels = 0;  ///< Active voxels of the grid it produced.
 };
+/// Times OpenVDB's meshToLevelSet on `mesh` with voxel size `voxel` (world units) and a band of
+/// `half_width_voxels`. @throw ParameterError for the same invalid settings as VdbBand.
 BareVdbTiming time_bare_mesh_to_volume(const TriangleMesh& mesh, double voxel, double half_width_voxels);
 
 }  // namespace nlgeo

@@ -1,13 +1,12 @@
-#include "geometry/vdb_writer.hpp"
-
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/SignedFloodFill.h>
 
 #include <cmath>
 
-#include "geometry/atomic_file.hpp"
-#include "geometry/errors.hpp"
-#include "geometry/openvdb_init.hpp"
+#include <nlgeo/geometry/atomic_file.hpp>
+#include <nlgeo/geometry/detail/openvdb_init.hpp>
+#include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/geometry/vdb_writer.hpp>
 
 namespace nlgeo {
 namespace {

@@ -7,20 +7,25 @@
 #include <string>
 #include <vector>
 
-#include "geometry/uniform_grid.hpp"
+#include <nlgeo/geometry/uniform_grid.hpp>
 
 namespace nlgeo {
 
 /// One grid to write: values over the active nodes (node-major, `components` = 1 or 3).
 struct VdbField {
+  /// Grid name in the file (what OpenVDB, Blender and Houdini show).
   std::string name;
+  /// Values per node: 1 (a FloatGrid, or Int32Grid when `integer`) or 3 (a Vec3SGrid).
   int components = 1;
+  /// components × active.size() values, node-major, aligned with the ActiveSet's nodes.
   std::vector<double> values;
   /// Store as Int32Grid (region ids) instead of FloatGrid.
   bool integer = false;
   /// A level set: tagged GRID_LEVEL_SET, background = `background`, and the sign of the band is
   /// flood-filled into the inactive tiles so inside/outside survives the export.
   bool level_set = false;
+  /// Value of the inactive voxels of a scalar float grid (for a level set, the magnitude the flood
+  /// fill gives them, signed); integer and vector grids use 0.
   double background = 0.0;
 };
 
@@ -32,11 +37,11 @@ void write_vdb(const std::filesystem::path& path, const ActiveSet& active, const
 
 /// What a .vdb file holds, as read by OpenVDB's io::File.
 struct VdbGridInfo {
-  std::string name;
-  std::string type;
-  std::int64_t active_voxels = 0;
-  double voxel_size = 0.0;
-  bool level_set = false;
+  std::string name;                ///< The grid's name.
+  std::string type;                ///< OpenVDB's type name of the grid, e.g. "Tree_float_5_4_3".
+  std::int64_t active_voxels = 0;  ///< Active voxel count.
+  double voxel_size = 0.0;         ///< Voxel size along x, world units.
+  bool level_set = false;          ///< Tagged GRID_LEVEL_SET.
 };
 
 /// Lists the grids of a .vdb file. @throw InputError when OpenVDB cannot read it.

@@ -1,5 +1,3 @@
-#include "geometry/vtk_writer.hpp"
-
 #include <algorithm>
 #include <bit>
 #include <charconv>
@@ -13,8 +11,9 @@
 #include <sstream>
 #include <string_view>
 
-#include "geometry/atomic_file.hpp"
-#include "geometry/errors.hpp"
+#include <nlgeo/geometry/atomic_file.hpp>
+#include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/geometry/vtk_writer.hpp>
 
 namespace nlgeo {
 

@@ -19,8 +19,8 @@
 #include <utility>
 #include <vector>
 
-#include "geometry/uniform_grid.hpp"
-#include "geometry/vec3.hpp"
+#include <nlgeo/geometry/uniform_grid.hpp>
+#include <nlgeo/geometry/vec3.hpp>
 
 namespace nlgeo {
 
@@ -83,8 +83,9 @@ void write_vti_piece(const std::filesystem::path& path, const UniformGrid& whole
 
 /// One piece file of a parallel ImageData dataset, as listed by write_pvti.
 struct VtiPiece {
-  /// First and last z-plane (inclusive) of the whole grid held by the piece.
+  /// First z-plane of the whole grid held by the piece.
   int z_first = 0;
+  /// Last z-plane (inclusive) of the whole grid held by the piece.
   int z_last = 0;
   /// The piece's file name relative to the .pvti's directory, with '/' separators (an absolute
   /// name is rewritten relative to that directory). Non-empty; the file need not exist yet.
@@ -96,7 +97,7 @@ struct VtiPiece {
 ///
 /// The file has PImageData WholeExtent "0 nx-1 0 ny-1 0 nz-1", GhostLevel="0", the grid's Origin
 /// and Spacing, one PDataArray per layout array (type from its Kind, NumberOfComponents, Name)
-/// and one <Piece Extent Source> per piece.
+/// and one `<Piece Extent Source>` per piece.
 ///
 /// Pieces must be listed in increasing z, the first starting at plane 0, the last ending at plane
 /// nz-1, and each starting on the plane where the one before it ends (z_first of piece k+1 ==
@@ -142,8 +143,8 @@ void write_vti(const std::filesystem::path& path, const ActiveSet& active, const
 /// ParaView renders them without a Glyph filter. Points are stored as Float64 (world space).
 ///
 /// @param path          output file, conventionally ending in ".vtp"; its directory must exist.
-/// @param points        #P world-space positions; every coordinate finite. May be empty.
-/// @param point_arrays  arrays of #P * components values, in the order of `points`.
+/// @param points        \#P world-space positions; every coordinate finite. May be empty.
+/// @param point_arrays  arrays of \#P * components values, in the order of `points`.
 /// @throw ParameterError when a point is not finite or for any array reason of write_vti.
 /// @throw OutputError when the file cannot be created or written.
 void write_vtp_points(const std::filesystem::path& path, const std::vector<Vec3>& points, const std::vector<DenseArray>& point_arrays);
@@ -153,7 +154,7 @@ void write_vtp_points(const std::filesystem::path& path, const std::vector<Vec3>
 /// order listed (pieces of no points are fine).
 ///
 /// The file has PPolyData GhostLevel="0", PPoints of Float64 with 3 components (as
-/// write_vtp_points stores them), one PDataArray per layout array and one <Piece Source> per
+/// write_vtp_points stores them), one PDataArray per layout array and one `<Piece Source>` per
 /// piece.
 ///
 /// @param path           output file, conventionally ending in ".pvtp"; its directory must exist.

@@ -1,5 +1,3 @@
-#include "geometry/winding_number.hpp"
-
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -10,7 +8,8 @@
 #include <stdexcept>
 #include <string>
 
-#include "geometry/errors.hpp"
+#include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/geometry/winding_number.hpp>
 
 namespace nlgeo {
 namespace {

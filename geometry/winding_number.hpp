@@ -18,8 +18,8 @@
 #include <array>
 #include <vector>
 
-#include "geometry/triangle_mesh.hpp"
-#include "geometry/vec3.hpp"
+#include <nlgeo/geometry/triangle_mesh.hpp>
+#include <nlgeo/geometry/vec3.hpp>
 
 namespace nlgeo {
 
@@ -48,10 +48,10 @@ struct WindingNumberOptions {
 /// query order). Zero-area triangles (area normal exactly zero) are dropped; they contribute 0.
 class WindingNumber {
  public:
-  /// Builds the tree over `mesh.triangles` (#T by 3 indices into `mesh.vertices`, world space).
+  /// Builds the tree over `mesh.triangles` (\#T by 3 indices into `mesh.vertices`, world space).
   /// `triangle_region` and `region_names` are ignored.
   /// @throw InputError if the mesh has no triangles, a corner index is outside
-  ///        [0, #vertices), or a referenced vertex has a non-finite coordinate.
+  ///        [0, \#vertices), or a referenced vertex has a non-finite coordinate.
   /// @throw ParameterError if options.beta is not > 1 (NaN included), options.leaf_size < 1, or
   ///        options.expansion_order is not 1, 2 or 3.
   explicit WindingNumber(const TriangleMesh& mesh, WindingNumberOptions options = {});
@@ -105,10 +105,10 @@ class WindingNumber {
   std::vector<Node> nodes_;
 };
 
-/// Exact generalised winding number at world-space point q: the O(#T) sum of signed solid angles
+/// Exact generalised winding number at world-space point q: the O(\#T) sum of signed solid angles
 /// (Van Oosterom & Strackee 1983) over `mesh.triangles`, divided by 4π. Zero-area triangles
 /// contribute 0; the result is finite for every finite q, including q exactly at a vertex.
-/// @throw InputError if the mesh has no triangles, a corner index is outside [0, #vertices), or a
+/// @throw InputError if the mesh has no triangles, a corner index is outside [0, \#vertices), or a
 ///        referenced vertex has a non-finite coordinate.
 double winding_number_brute_force(const TriangleMesh& mesh, const Vec3& q);
 

@@ -1,10 +1,9 @@
-#include "nonlocal/amg_preconditioner.hpp"
-
 #include <cstring>
 
-#include "geometry/errors.hpp"
-#include "nonlocal/amg_backend.hpp"
-#include "nonlocal/petsc_module.hpp"
+#include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/nonlocal/amg_preconditioner.hpp>
+#include <nlgeo/nonlocal/petsc/amg_backend.hpp>
+#include <nlgeo/nonlocal/petsc/petsc_module.hpp>
 
 namespace nlgeo {
 

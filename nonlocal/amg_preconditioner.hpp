@@ -1,6 +1,6 @@
 // Algebraic multigrid (hypre's BoomerAMG through PETSc) as the preconditioner of conjugate
 // gradients on the solver's symmetric systems M = V (σ + τ (−L + D)) on the free points
-// (nonlocal/system_matrix.hpp), the alternative to the geometric cycle of nonlocal/multigrid
+// (nonlocal/detail/system_matrix.hpp), the alternative to the geometric cycle of nonlocal/multigrid
 // (docs/design.md section 6, "Multigrid"). The outer CG stays the solver's own, on the
 // matrix-free operator: BoomerAMG only applies one V-cycle to a residual.
 //
@@ -24,7 +24,7 @@
 #include <string>
 #include <vector>
 
-#include "nonlocal/problem.hpp"
+#include <nlgeo/nonlocal/problem.hpp>
 
 namespace nlgeo {
 
@@ -39,9 +39,17 @@ enum class AmgMatrix {
 /// True when nlgeo was built with PETSc and its module loads (the AMG preconditioners exist).
 bool amg_available();
 
+/// One BoomerAMG V-cycle as the preconditioner B ≈ M⁻¹ of M = V (σ + τ (−L + D)) on the free
+/// points of a System (see the file comment). Owns the PETSc objects; not copyable.
 class AmgPreconditioner {
  public:
-  /// @param diag D per point (the implicit Robin/Newton diagonal), σ ≥ 0, τ > 0.
+  /// Assembles the chosen matrix and sets BoomerAMG up on it.
+  /// @param system the discrete problem (points, volumes, operator, fixed points); referenced by
+  ///               apply(), so it must outlive the preconditioner.
+  /// @param sigma  mass coefficient σ ≥ 0 (0 steady, 1/dt for a time step).
+  /// @param tau    operator coefficient τ > 0.
+  /// @param diag   D per point (the implicit Robin/Newton diagonal).
+  /// @param which  the matrix BoomerAMG is set up on.
   /// @throw ParameterError without PETSc (the message names the fix) or for bad arguments;
   ///        ConvergenceError when PETSc fails to set BoomerAMG up.
   AmgPreconditioner(const System& system, double sigma, double tau, const std::vector<double>& diag, AmgMatrix which = AmgMatrix::full);

@@ -1,5 +1,3 @@
-#include "nonlocal/bandwidth_probe.hpp"
-
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/partitioner.h>
@@ -8,7 +6,8 @@
 #include <chrono>
 #include <string>
 
-#include "geometry/errors.hpp"
+#include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/nonlocal/bandwidth_probe.hpp>
 
 namespace nlgeo {
 

@@ -18,16 +18,20 @@ struct PointPart;
 class Collective {
  public:
   virtual ~Collective() = default;
+  /// This process's rank, 0 ≤ rank() < size().
   virtual int rank() const = 0;
+  /// Number of ranks (processes) of the run.
   virtual int size() const = 0;
-  /// Each value summed (or maximised) over the ranks, in place; the same result on every rank.
+  /// Each value summed over the ranks, in place; the same result (bit for bit) on every rank.
   virtual void sum(std::span<double> values) const = 0;
+  /// Each value maximised over the ranks, in place; the same result on every rank.
   virtual void max(std::span<double> values) const = 0;
   /// A per-point array of a distributed System: each halo point's value from the rank that owns
   /// it (owned entries unchanged).
   virtual void exchange(const PointPart& part, std::span<double> values) const = 0;
   /// Rank 0's `text` on every rank.
   virtual std::string broadcast(const std::string& text) const = 0;
+  /// Returns once every rank has called it.
   virtual void barrier() const = 0;
 };
 
@@ -37,11 +41,14 @@ class Collective {
 /// solved by their own ranks. Points are numbered globally in the order of the whole grid's
 /// points, the same for any number of ranks: local point a is global point global_first + a.
 struct PointPart {
+  /// The ranks' collective calls; null for a System of one process.
   std::shared_ptr<const Collective> ranks;
-  std::size_t owned_begin = 0, owned_end = 0;  // local points this rank owns
-  std::int64_t global_first = 0, global_count = 0;
-  std::vector<int> plane_cuts;  // size() + 1 z-planes: where each rank's slab begins, and the end
-  int halo = 0;                 // z-planes of halo on either side of the slab
+  /// First local point this rank owns.
+  std::size_t owned_begin = 0, owned_end = 0;  ///< One past the last local point it owns.
+  /// Global index of local point 0.
+  std::int64_t global_first = 0, global_count = 0;  ///< Points of the whole System (all ranks).
+  std::vector<int> plane_cuts;                      ///< size() + 1 z-planes: where each rank's slab begins, and the end.
+  int halo = 0;                                     ///< z-planes of halo on either side of the slab.
   /// Whether the System is one rank's part of a distributed build.
   bool distributed() const { return ranks != nullptr; }
 };

@@ -1,5 +1,3 @@
-#include "nonlocal/consistent_layer.hpp"
-
 #include <tbb/parallel_for.h>
 
 #include <Eigen/Dense>
@@ -7,7 +5,8 @@
 #include <array>
 #include <cmath>
 
-#include "nonlocal/problem.hpp"
+#include <nlgeo/nonlocal/consistent_layer.hpp>
+#include <nlgeo/nonlocal/problem.hpp>
 
 namespace nlgeo {
 

@@ -25,8 +25,8 @@
 #include <functional>
 #include <vector>
 
-#include "geometry/surface_query.hpp"
-#include "geometry/uniform_grid.hpp"
+#include <nlgeo/geometry/surface_query.hpp>
+#include <nlgeo/geometry/uniform_grid.hpp>
 
 namespace nlgeo {
 
@@ -35,10 +35,15 @@ struct FaceTerm;
 
 /// The faces of Γ within `reach` of each point, as seen from it (CSR over the points).
 struct NearFaces {
-  std::vector<std::int64_t> begin;  // size n + 1
+  /// Size n + 1: point a's entries are begin[a] .. begin[a + 1] − 1 (all 0 when the field has no faces).
+  std::vector<std::int64_t> begin;
+  /// Per entry: the face index (0 ≤ face < DistanceField::face_count()).
   std::vector<int> face;
+  /// Per entry: what the point sees of that face (DistanceField::faces_near).
   std::vector<FaceSample> sample;
+  /// Number of faces near point a.
   std::size_t count(std::size_t a) const { return static_cast<std::size_t>(begin[a + 1] - begin[a]); }
+  /// True when no point has a face near it.
   bool empty() const { return face.empty(); }
 };
 

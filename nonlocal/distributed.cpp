@@ -1,5 +1,3 @@
-#include "nonlocal/distributed.hpp"
-
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -7,9 +5,10 @@
 #include <cstdlib>
 #include <cstring>
 
-#include "geometry/errors.hpp"
-#include "nonlocal/mpi_backend.hpp"
-#include "nonlocal/petsc_module.hpp"
+#include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/nonlocal/distributed.hpp>
+#include <nlgeo/nonlocal/petsc/mpi_backend.hpp>
+#include <nlgeo/nonlocal/petsc/petsc_module.hpp>
 
 namespace nlgeo {
 

@@ -12,7 +12,7 @@
 // whole System and receives every solve's whole solution. docs/design.md section 10 says which
 // runs are which.
 //
-// The code that includes PETSc and MPI is in the PETSc module (nonlocal/petsc_module.hpp): a
+// The code that includes PETSc and MPI is in the PETSc module (nonlocal/petsc/petsc_module.hpp): a
 // build without PETSc has this API, and start() throws the fix.
 #pragma once
 
@@ -23,8 +23,8 @@
 #include <string>
 #include <vector>
 
-#include "nonlocal/collective.hpp"
-#include "nonlocal/solver.hpp"
+#include <nlgeo/nonlocal/collective.hpp>
+#include <nlgeo/nonlocal/solver.hpp>
 
 namespace nlgeo {
 
@@ -80,7 +80,9 @@ class MpiSession {
   /// rank 0; nothing without MPI, or when the ranks agreed earlier (the peers cannot be asked).
   static std::optional<int> settle(int exit_code);
 
+  /// This process's rank in PETSC_COMM_WORLD.
   int rank() const;
+  /// Number of ranks of the run.
   int size() const;
   /// The linear solves of `sys` on all ranks (SolverOptions::linear_solver). `choice`: jacobi →
   /// PETSc's Jacobi; multigrid and amg-surrogate → BoomerAMG on the multigrid's 7-point
@@ -88,8 +90,9 @@ class MpiSession {
   /// must call it with the same system, which must outlive the solver.
   /// @throw Error when another rank failed before its own call (its message says why).
   std::shared_ptr<LinearSolver> slab_solver(const System& sys, PreconditionerChoice choice);
-  /// Σ and max of one value over the ranks.
+  /// Σ of one value over the ranks (collective: every rank must call it).
   double sum(double value) const;
+  /// Max of one value over the ranks (collective: every rank must call it).
   double max(double value) const;
   /// The ranks' collective calls, for a distributed build (build_system). The first collective
   /// call of the run, as slab_solver: the ranks agree here.

@@ -1,12 +1,11 @@
-#include "nonlocal/kernels.hpp"
-
 #include <array>
 #include <cmath>
 #include <cstddef>
 #include <numbers>
 #include <string>
 
-#include "geometry/errors.hpp"
+#include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/nonlocal/kernels.hpp>
 
 namespace nlgeo {
 namespace {

@@ -151,8 +151,10 @@ double second_moment(const Kernel& kernel);
 /// that L_δ e^{i k·x} = −2 λ(|k| δ)/δ² e^{i k·x} (κ ≡ 1, ψ = 2). λ ≈ m₂ k²/2 for small k; λ > 0
 /// for k ≠ 0 is positivity of −L_δ ([14]). Radially: |S^{d−1}| ∫_0^1 ζ(r) r^{d−3} A_d(kr) dr with
 /// A_1 = 1 − cos x, A_2 = 1 − J_0(x), A_3 = 1 − sin(x)/x (the sphere means of 1 − cos(x θ_1)).
+/// @param kernel the kernel ζ, in its own dimension d (1, 2 or 3).
 /// @param wavenumber k ≥ 0 in units of 1/δ (the quadrature uses about one 20-point panel per
 ///   half-oscillation; checked against brute-force quadrature to 1e-9 for k ≤ 20).
+/// @return λ(k), dimensionless; 0 at k = 0.
 /// @throw ParameterError when k is negative or not finite.
 double fourier_symbol(const Kernel& kernel, double wavenumber);
 

@@ -1,5 +1,3 @@
-#include "nonlocal/multigrid.hpp"
-
 #include <tbb/parallel_sort.h>
 
 #include <Eigen/SparseCholesky>
@@ -7,11 +5,12 @@
 #include <array>
 #include <cmath>
 
-#include "geometry/errors.hpp"
-#include "nonlocal/krylov.hpp"
-#include "nonlocal/parallel.hpp"
-#include "nonlocal/solver.hpp"
-#include "nonlocal/system_matrix.hpp"
+#include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/nonlocal/detail/krylov.hpp>
+#include <nlgeo/nonlocal/detail/parallel.hpp>
+#include <nlgeo/nonlocal/detail/system_matrix.hpp>
+#include <nlgeo/nonlocal/multigrid.hpp>
+#include <nlgeo/nonlocal/solver.hpp>
 
 namespace nlgeo {
 

@@ -18,7 +18,7 @@
 #include <memory>
 #include <vector>
 
-#include "nonlocal/problem.hpp"
+#include <nlgeo/nonlocal/problem.hpp>
 
 namespace nlgeo {
 
@@ -26,9 +26,18 @@ namespace detail {
 struct CoarseLevel;
 }
 
+/// The geometric multigrid V-cycle B ≈ M⁻¹ of M = V (σ + τ (−L + D)) on the free points of a
+/// System (see the file comment). Owns its hierarchy; not copyable.
 class MultigridPreconditioner {
  public:
-  /// @param diag D per point (the implicit Robin/Newton diagonal), σ ≥ 0, τ > 0.
+  /// Builds the hierarchy: the Chebyshev bound on level 0, the aggregated coarse levels and the
+  /// coarsest level's Cholesky factorisation.
+  /// @param system the discrete problem; level 0 applies its operator, so it must outlive the
+  ///               preconditioner.
+  /// @param sigma  mass coefficient σ ≥ 0 (0 steady, 1/dt for a time step).
+  /// @param tau    operator coefficient τ > 0.
+  /// @param diag   D per point (the implicit Robin/Newton diagonal); copied.
+  /// @throw ParameterError unless τ > 0 and σ ≥ 0, or when diag has the wrong size.
   MultigridPreconditioner(const System& system, double sigma, double tau, const std::vector<double>& diag);
   ~MultigridPreconditioner();
   MultigridPreconditioner(const MultigridPreconditioner&) = delete;

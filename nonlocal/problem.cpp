@@ -1,5 +1,3 @@
-#include "nonlocal/problem.hpp"
-
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -8,11 +6,12 @@
 #include <cmath>
 #include <sstream>
 
-#include "geometry/analytic_shapes.hpp"
-#include "geometry/errors.hpp"
-#include "geometry/named_enum.hpp"
-#include "nonlocal/consistent_layer.hpp"
-#include "nonlocal/system_builder.hpp"
+#include <nlgeo/geometry/analytic_shapes.hpp>
+#include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/geometry/named_enum.hpp>
+#include <nlgeo/nonlocal/consistent_layer.hpp>
+#include <nlgeo/nonlocal/problem.hpp>
+#include <nlgeo/nonlocal/system_builder.hpp>
 
 namespace nlgeo {
 

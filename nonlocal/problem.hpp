@@ -17,13 +17,13 @@
 #include <utility>
 #include <vector>
 
-#include "geometry/boundary_layer.hpp"
-#include "geometry/progress.hpp"
-#include "geometry/surface_query.hpp"
-#include "geometry/triangle_mesh.hpp"
-#include "nonlocal/collective.hpp"
-#include "nonlocal/kernels.hpp"
-#include "nonlocal/stencil_operator.hpp"
+#include <nlgeo/geometry/boundary_layer.hpp>
+#include <nlgeo/geometry/progress.hpp>
+#include <nlgeo/geometry/surface_query.hpp>
+#include <nlgeo/geometry/triangle_mesh.hpp>
+#include <nlgeo/nonlocal/collective.hpp>
+#include <nlgeo/nonlocal/kernels.hpp>
+#include <nlgeo/nonlocal/stencil_operator.hpp>
 
 namespace nlgeo {
 
@@ -47,6 +47,7 @@ enum class Formulation {
 
 /// Parses "vc-local" | "vc-nonlocal" | "ddm" | "csr-sph" | "sph". @throw ParameterError otherwise.
 Formulation parse_formulation(const std::string& name);
+/// The name parse_formulation() reads for `formulation` ("vc-local", "vc-nonlocal", "ddm", "csr-sph", "sph").
 inline std::string to_string(Formulation formulation) {
   switch (formulation) {
     case Formulation::vc_local:
@@ -73,11 +74,14 @@ enum class LayerChoice {
   /// the full grid, each weighed by (κ_i + κ_j − ψ_ij V_j/h^d)/κ̄_ij; nonlocal/consistent_layer),
   /// split by face near edges and corners. It sums to ∫_Γ 1 with the curvature built in and puts
   /// the data where the operator lost its flux; with cut cells, the tangential correction and the
-  /// boundary-value reconstruction it makes the 3D error second order (README, measured).
+  /// boundary-value reconstruction it makes the 3D error second order (docs/results.md, "Ball and torus").
   consistent,
 };
 
+/// The layer choice named "kernel" or "consistent" (the spelling of to_string()).
+/// @throw ParameterError for another name; the message lists the valid ones.
 LayerChoice parse_layer_choice(const std::string& name);
+/// The name of `choice`: "kernel" or "consistent" (what parse_layer_choice() reads).
 inline std::string to_string(LayerChoice choice) { return choice == LayerChoice::kernel ? "kernel" : "consistent"; }
 
 /// Kind of boundary condition on a region of Γ (paper eq. 3, docs/design.md section 2: κ ∂u/∂n = g).
@@ -109,6 +113,7 @@ inline std::string to_string(BoundaryKind kind) {
 
 /// Boundary data on one region (index = region id of the DistanceField's SurfacePoint).
 struct BoundaryCondition {
+  /// Which condition this is; only the members its comments name for that kind are read.
   BoundaryKind kind = BoundaryKind::flux;
   /// flux: g(p, n, t).
   std::function<double(const Vec3& p, const Vec3& n, double t)> flux;
@@ -117,22 +122,27 @@ struct BoundaryCondition {
   /// robin: α > 0 and u∞(p, n, t) at the closest boundary point p with its outward normal n
   /// (a solar load or an ambient that depends on the facing).
   double alpha = 0.0;
+  /// robin: the ambient value u∞(p, n, t).
   std::function<double(const Vec3& p, const Vec3& n, double t)> ambient;
   /// value: h(x, n, t) at the collar point x, n the outward normal of its closest boundary point.
   std::function<double(const Vec3& x, const Vec3& n, double t)> value;
-  /// nonlinear: g(p, n, u) and ∂g/∂u.
+  /// nonlinear: g(p, n, u).
   std::function<double(const Vec3& p, const Vec3& n, double u)> nonlinear;
+  /// nonlinear: ∂g/∂u(p, n, u), for Newton's linearisation (g decreasing in u keeps it definite).
   std::function<double(const Vec3& p, const Vec3& n, double u)> nonlinear_derivative;
 };
 
 /// Everything that defines the continuous model and its discretisation.
 struct ProblemSpec {
+  /// How boundary data enter the equation.
   Formulation formulation = Formulation::vc_local;
-  /// Grid spacing h and horizon δ, world units (δ > h).
+  /// Grid spacing h, world units (> 0).
   double spacing = 0.0;
+  /// Horizon δ, world units (δ > h).
   double horizon = 0.0;
-  /// Interaction kernel ζ (nonlocal/kernels names) and its options.
+  /// Interaction kernel ζ, by its nonlocal/kernels name.
   std::string kernel = "quintic";
+  /// Options of that kernel (make_kernel).
   KernelOptions kernel_options{};
   /// Rescale the interior stencil so its discrete second moment is exact (asymptotic compatibility).
   bool moment_correction = true;
@@ -142,7 +152,9 @@ struct ProblemSpec {
   /// ζ^b kernel, width ε and support σ (units of ε) when layer == kernel; ε is also the DDM, CSR and
   /// SPH interface width. ε ≤ 0 means ε = δ.
   LayerKernel layer_kernel = LayerKernel::constant;
+  /// Layer / interface width ε, world units (≤ 0: ε = δ).
   double epsilon = 0.0;
+  /// Support σ of the constant layer kernel, in units of ε.
   double sigma = 1.0;
   /// Average ζ^b_ε(s) over each grid cell (s linear across the cell) instead of sampling it at the
   /// node: with ε ∝ h a point sample's quadrature error does not shrink.
@@ -170,12 +182,14 @@ struct ProblemSpec {
   /// pair is a missing neighbour of both rows (their layers and tangential moments count it so).
   bool line_of_sight = true;
 
-  /// DDM: phase field and source weight (φ_ε when true, 1 when false).
+  /// DDM: the phase field φ_ε.
   PhaseField phase = PhaseField::clamp;
+  /// DDM: weight the volume source by φ_ε (true) or by the indicator of Ω (false).
   bool source_weight_phase = true;
 
   /// vc-nonlocal: averaging kernel K (an SPH kernel name) and its support μ (≤ 0: μ = δ).
   std::string averaging_kernel = "quintic";
+  /// vc-nonlocal: support μ of the averaging kernel, world units (≤ 0: μ = δ).
   double mu = 0.0;
 
   /// κ(x) > 0; empty: κ ≡ 1.
@@ -190,8 +204,11 @@ struct ProblemSpec {
 
 /// The domain: a signed distance field and what the grid needs to cover it.
 struct Domain {
+  /// The signed distance (s < 0 inside Ω), not owned: it must outlive build_system (or the SystemBuilder reading it).
   const DistanceField* field = nullptr;
+  /// Spatial dimension of the problem: 1, 2 or 3.
   int dimension = 3;
+  /// Box containing Ω, world space; the covering grid is built around it (covering_grid).
   BoundingBox bounds;
   /// Principal curvatures at the closest point, used by the `jacobian` option only (empty: the
   /// Jacobian is 1).
@@ -201,30 +218,41 @@ struct Domain {
 /// A share of a point's boundary layer carried by a face other than its nearest one (near edges
 /// and corners, nonlocal/consistent_layer): ζ, and where and how that face's data are read.
 struct FaceTerm {
-  std::size_t point = 0;
-  double layer = 0.0;
-  Vec3 closest{0.0, 0.0, 0.0};
-  Vec3 normal{0.0, 0.0, 0.0};
-  int region = 0;
+  std::size_t point = 0;        ///< The point (row) whose layer this share belongs to.
+  double layer = 0.0;           ///< The share ζ carried by this face, in the units of System::layer.
+  Vec3 closest{0.0, 0.0, 0.0};  ///< Foot point on the face where its data are read, world space.
+  Vec3 normal{0.0, 0.0, 0.0};   ///< Outward unit normal of the face at that foot point.
+  int region = 0;               ///< Boundary region of the face (selects its BoundaryCondition).
   /// Distance to the face over which u(p) is reconstructed (0 when reconstruction is off).
   double depth = 0.0;
 };
 
 /// The discrete problem: points, geometry samples, operator, layer, data.
 struct System {
+  /// The specification the system was built from (a copy).
   ProblemSpec spec;
+  /// Spatial dimension d: 1, 2 or 3.
   int dimension = 3;
+  /// The layer / interface width ε in use, world units: spec.epsilon, or δ when that is ≤ 0.
   double epsilon = 0.0;
+  /// The interaction kernel ζ made from spec.kernel and spec.kernel_options.
   Kernel kernel{KernelKind::quintic, 3};
+  /// The shared interior stencil (spacing h, horizon δ, moment correction).
   Stencil stencil;
+  /// The points (grid nodes kept by the formulation) and their volumes V_i; all per-point arrays
+  /// below are aligned with them.
   PointSet points;
-  /// Per point: signed distance, outward normal, closest point, region (from one query each).
+  /// Per point: signed distance s, world units, negative inside Ω (from one query each).
   std::vector<double> s;
+  /// Per point: outward unit normal at its closest boundary point (for a split layer, its nearest face's).
   std::vector<Vec3> normal;
+  /// Per point: closest point on Γ, world space, where its boundary data are read.
   std::vector<Vec3> closest;
+  /// Per point: region of that closest point (index into spec.boundary via condition()).
   std::vector<int> region;
-  /// Fixed points (value collars) and their values at the current time.
+  /// Per point: 1 for a fixed point (a value collar: its value is prescribed, not solved), else 0.
   std::vector<char> fixed;
+  /// Number of fixed points of the whole system (all ranks).
   std::size_t fixed_count = 0;
   /// Where each point is: 0 no part of Γ within δ, 1 one face within δ, 2 two (an edge), 3 three
   /// or more (a corner). Without known faces (smooth shapes, meshes): 0 or 1 by the distance.
@@ -233,21 +261,37 @@ struct System {
   std::vector<char> inside;
   /// κ per point (1 when unset); ψ coefficient per point (κ, or κ φ for DDM).
   std::vector<double> kappa;
+  /// The operator L_δ on the points (ψ from κ, or κ φ for DDM, scaled by layer_scale; cut pairs
+  /// left out). Owned by the system.
   std::unique_ptr<StencilOperator> op;
-  /// Tangential moment correction c_i of each row (1 away from Γ or when off), and the fixed-point
-  /// passes it took.
+  /// Tangential moment correction c_i of each row (1 away from Γ or when off).
   std::vector<double> layer_scale;
+  /// Fixed-point passes the tangential correction took (0 when it did not run).
   int tangential_passes = 0;
-  /// ζ^b per point (0 away from Γ) and the source weight w per point.
+  /// ζ^b per point (0 away from Γ, at fixed points and on value regions).
   std::vector<double> layer;
+  /// Source weight w per point: 1 (vc, csr-sph), φ_ε or the indicator of Ω (DDM), the indicator of
+  /// Ω (SPH); 0 at fixed points.
   std::vector<double> source_weight;
   /// Distance d_i used to reconstruct u(p) from u_i (0 when reconstruction is off).
   std::vector<double> reconstruction_depth;
-  /// Region of each layer point's boundary condition kind, for quick dispatch.
+  /// @var has_robin
+  /// Some point or face term carries a Robin layer (on any rank).
+  /// @var has_nonlinear
+  /// Some point or face term carries a nonlinear layer (on any rank): the steady solve uses Newton.
+  /// @var has_value
+  /// The system has fixed points (fixed_count > 0).
+  /// @var pure_neumann
+  /// No Robin, nonlinear or value data: u is determined up to a constant (SolverOptions::nullspace
+  /// fixes it) and the data must be compatible (ProblemSpec::neumann_correction).
   bool has_robin = false, has_nonlinear = false, has_value = false, pure_neumann = true;
-  /// vc-nonlocal averaging: for each layer point, neighbours (point index) and weights m_μ K_μ V_j.
+  /// vc-nonlocal averaging, CSR over the points: the entries of point a are average_begin[a] ..
+  /// average_begin[a + 1] − 1 (none for a point without layer). Size n + 1; empty for the other
+  /// formulations.
   std::vector<std::int64_t> average_begin;
+  /// Neighbour (point index, inside Ω and within μ) of each averaging entry.
   std::vector<std::int32_t> average_index;
+  /// Weight m_μ K_μ V_j of each averaging entry, normalised so each point's weights sum to 1.
   std::vector<double> average_weight;
   /// The layer's shares on the other faces of points near edges and corners, in point order.
   std::vector<FaceTerm> face_terms;
@@ -256,6 +300,7 @@ struct System {
   /// Robin and nonlinear rows whose layer weight came out negative (Γ unresolved by δ: walls
   /// thinner than the horizon, slivers): their count and Σ V |ζ|, before they were set to 0.
   std::size_t negative_layer_points = 0;
+  /// Σ V |ζ| over those rows, world units^(d−1).
   double negative_layer_weight = 0.0;
   /// Depth of the deepest point (the part's inradius on the grid).
   double max_depth = 0.0;
@@ -263,7 +308,8 @@ struct System {
   /// with its mirror; the operator leaves them out. `sight_tests`: the pairs whose segment had to
   /// be traced (the others are inside the balls of radius |s| about their ends).
   std::vector<CutPair> cut_pairs;
-  std::int64_t sight_tests = 0, sight_queries = 0;
+  /// Pairs whose segment had to be traced (not covered by the balls about its ends).
+  std::int64_t sight_tests = 0, sight_queries = 0;  ///< Distance-field queries those traces made.
   /// Whether the pair (a, b) is cut.
   bool cut(std::size_t a, std::size_t b) const;
 
@@ -273,6 +319,7 @@ struct System {
   /// sums above (fixed_count, layer_sum, max_depth, ...) are the whole system's on every rank.
   PointPart part;
 
+  /// Number of points this process holds (owned and halo): the length of every per-point array.
   std::size_t size() const { return points.size(); }
   /// The rows this process solves and sums over: [first, second).
   std::pair<std::size_t, std::size_t> owned() const {
@@ -291,20 +338,30 @@ UniformGrid covering_grid(const BoundingBox& bounds, int dimension, double h, do
 
 /// Builds the discrete problem. The grid has nodes at cell centres aligned with bounds.min and
 /// covers the points the formulation needs (Ω, Ω's value collars, or {φ_ε > 0}, or Ω + ε).
-/// @throw ParameterError for h ≤ 0, δ ≤ h, ε or δ not smaller than the part's inradius, h larger
-///        than the part, non-positive κ, a formulation/boundary combination that is not supported,
-///        or missing data functions.
+/// It runs the six stages of SystemBuilder in order (nonlocal/system_builder.hpp).
+/// @param domain the signed distance (s < 0 inside Ω, exact at least band_reach(spec).depth from Γ), the dimension
+///        and the box containing Ω; its field must outlive the call (the System keeps no pointer to it).
+/// @param spec grid spacing h, horizon δ, kernel, formulation, layer, κ, source and boundary data per region.
 /// @param progress reports the long loops ("sampling the geometry", "tangential correction",
 ///        "boundary layer") with their fractions, from worker threads; an exception thrown from it
 ///        cancels the build and propagates (geometry/progress.hpp).
+/// @param ranks an MPI run's collective (3D only): each rank builds the points of its slab of z-planes and the halo
+///        its rows read (System::part; docs/design.md section 10), and every rank must call build_system. Null:
+///        one process builds everything.
+/// @param z_cuts with `ranks`: ranks + 1 world z-values where the slabs begin (estimate_z_cuts), when the caller cut
+///        something before the points exist (a mesh's distance band); empty: estimated here.
+/// @return the points, operator, layer and data, ready for solve_steady or solve_transient.
+/// @throw ParameterError for h ≤ 0, δ ≤ h, ε or δ not smaller than the part's inradius, h larger
+///        than the part, non-positive κ, a formulation/boundary combination that is not supported,
+///        missing data functions, or a domain without a field.
 System build_system(const Domain& domain, const ProblemSpec& spec, const ProgressFn& progress = {},
                     std::shared_ptr<const Collective> ranks = nullptr, std::vector<double> z_cuts = {});
 
 /// How far from Γ a problem reads the signed distance exactly, and what sets it: the band a
 /// distance backend must cover (callers add their own margin of grid cells).
 struct BandReach {
-  double depth = 0.0;
-  std::string reason;
+  double depth = 0.0;  ///< Depth from Γ, world units, to which s must be exact.
+  std::string reason;  ///< What sets it, in words (e.g. "horizon delta"), for messages.
 };
 
 /// The band build_system reads for `spec` (formulation, layer, layer_kernel, epsilon, sigma,

@@ -1,17 +1,16 @@
-#include "nonlocal/solver.hpp"
-
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <sstream>
 
-#include "nonlocal/amg_preconditioner.hpp"
-#include "nonlocal/krylov.hpp"
-#include "nonlocal/multigrid.hpp"
-#include "nonlocal/owned_sums.hpp"
-#include "nonlocal/parallel.hpp"
-#include "nonlocal/system_matrix.hpp"
+#include <nlgeo/nonlocal/amg_preconditioner.hpp>
+#include <nlgeo/nonlocal/detail/krylov.hpp>
+#include <nlgeo/nonlocal/detail/owned_sums.hpp>
+#include <nlgeo/nonlocal/detail/parallel.hpp>
+#include <nlgeo/nonlocal/detail/system_matrix.hpp>
+#include <nlgeo/nonlocal/multigrid.hpp>
+#include <nlgeo/nonlocal/solver.hpp>
 
 namespace nlgeo {
 

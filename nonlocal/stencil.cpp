@@ -1,10 +1,9 @@
-#include "nonlocal/stencil.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <sstream>
 
-#include "geometry/errors.hpp"
+#include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/nonlocal/stencil.hpp>
 
 namespace nlgeo {
 

@@ -20,8 +20,11 @@ struct StencilOffset {
 /// The interior stencil of L_δ u(x) = Σ_o ψ (u(x + o h) − u(x)) w_o, with ψ = κ(x) + κ(x + o h)
 /// (= 2 for κ ≡ 1): the midpoint quadrature of eq. (2) with cell volume h^d.
 struct Stencil {
+  /// Spatial dimension d: 1, 2 or 3 (offsets are 0 on the unused axes).
   int dimension = 3;
+  /// Grid spacing h, world units.
   double spacing = 0.0;
+  /// Horizon δ, world units: every offset has 0 < |o| h ≤ δ.
   double horizon = 0.0;
   /// Offsets sorted lexicographically, symmetric (o and −o both present).
   std::vector<StencilOffset> offsets;
@@ -36,6 +39,7 @@ struct Stencil {
 
 /// Options of build_stencil.
 struct StencilOptions {
+  /// Spatial dimension d: 1, 2 or 3.
   int dimension = 3;
   /// Grid spacing h, world units (> 0).
   double spacing = 0.0;

@@ -1,5 +1,3 @@
-#include "nonlocal/stencil_operator.hpp"
-
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -14,11 +12,13 @@
 #include <type_traits>
 #include <utility>
 
+#include <nlgeo/nonlocal/stencil_operator.hpp>
+
 #ifdef __linux__
 #include <sys/mman.h>
 #endif
 
-#include "geometry/errors.hpp"
+#include <nlgeo/geometry/errors.hpp>
 
 namespace nlgeo {
 namespace {

@@ -30,16 +30,18 @@
 #include <functional>
 #include <vector>
 
-#include "geometry/uniform_grid.hpp"
-#include "nonlocal/stencil.hpp"
+#include <nlgeo/geometry/uniform_grid.hpp>
+#include <nlgeo/nonlocal/stencil.hpp>
 
 namespace nlgeo {
 
 /// Points of the discretisation: the active nodes of a grid, each with its volume V_i.
 struct PointSet {
+  /// The points' grid nodes (sorted linear indices of the grid, x fastest).
   ActiveSet nodes;
   /// V_i, world units^d (h^d for full cells; a cut cell may have less). One per node, > 0.
   std::vector<double> volume;
+  /// Number of points.
   std::size_t size() const { return nodes.size(); }
 };
 
@@ -52,8 +54,11 @@ using SparseRowMatrix = Eigen::SparseMatrix<double, Eigen::RowMajor, std::int64_
 
 /// y = A x, rows in parallel (TBB), each row summed in column order: the result does not depend
 /// on the thread count. Eigen's own product is serial without OpenMP; this one reads the same
-/// arrays. @param x size A.cols(); y is resized to A.rows().
-/// @throw ParameterError when x has the wrong size.
+/// arrays.
+/// @param a the matrix A, compressed (makeCompressed()).
+/// @param x size A.cols().
+/// @param y receives A x; resized to A.rows() (must not be the same vector as x).
+/// @throw ParameterError when x has the wrong size or A is not compressed.
 void multiply(const SparseRowMatrix& a, const std::vector<double>& x, std::vector<double>& y);
 
 /// A neighbour pair the operator leaves out (docs/design.md section 6, "Line of sight"): row i
@@ -61,7 +66,14 @@ void multiply(const SparseRowMatrix& a, const std::vector<double>& x, std::vecto
 /// leaves Ω (a gap of the outside, a re-entrant corner). `offset` is the index in
 /// Stencil::offsets of node(j) − node(i).
 struct CutPair {
+  /// @var row
+  /// Point index i of the row that does not read `column`.
+  /// @var column
+  /// Point index j of the neighbour it does not read.
+  /// @var offset
+  /// Index in Stencil::offsets of node(j) − node(i).
   std::int32_t row = 0, column = 0, offset = 0;
+  /// Orders by (row, column), the order cut lists are sorted and searched in; `offset` is not compared.
   friend bool operator<(const CutPair& a, const CutPair& b) { return a.row < b.row || (a.row == b.row && a.column < b.column); }
 };
 
@@ -110,6 +122,7 @@ class StencilOperator {
   /// xx, xy, xz, yy, yz, zz, each one value per point (units of a). One sweep over the
   /// neighbours, summed in column order: results do not depend on the thread count. The
   /// tangential moment correction reads it (a row's moment along its surface's tangents).
+  /// @param a      the weights a_j, one per point (all 1 for the purely geometric moments)
   /// @param wanted per point, non-zero where the moments are needed (rows in a block of four
   ///               without one are left 0), or empty for every row
   /// @param out    the six components, resized (its storage reused across calls)
@@ -153,6 +166,7 @@ class StencilOperator {
   /// Bytes the operator holds (its copy of the points, κ, volume factors, diagonal, run tables),
   /// excluding the vectors it is applied to. Divide by points().size() for bytes per point.
   std::size_t storage_bytes() const;
+  /// The operator's own copy of the points it was built on.
   const PointSet& points() const { return points_; }
 
  private:

@@ -1,8 +1,6 @@
 // build_system's stages (nonlocal/system_builder.hpp): which points, the operator, where each
 // point lies, the tangential correction, the boundary layer per formulation and the nonlocal
 // average, each over the state the builder keeps between them.
-#include "nonlocal/system_builder.hpp"
-
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -13,10 +11,11 @@
 #include <string>
 #include <utility>
 
-#include "geometry/errors.hpp"
-#include "nonlocal/distributed.hpp"
-#include "nonlocal/owned_sums.hpp"
-#include "nonlocal/parallel.hpp"
+#include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/nonlocal/detail/owned_sums.hpp>
+#include <nlgeo/nonlocal/detail/parallel.hpp>
+#include <nlgeo/nonlocal/distributed.hpp>
+#include <nlgeo/nonlocal/system_builder.hpp>
 
 namespace nlgeo {
 

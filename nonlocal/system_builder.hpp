@@ -10,10 +10,10 @@
 #include <functional>
 #include <vector>
 
-#include "geometry/progress.hpp"
-#include "geometry/surface_query.hpp"
-#include "nonlocal/consistent_layer.hpp"
-#include "nonlocal/problem.hpp"
+#include <nlgeo/geometry/progress.hpp>
+#include <nlgeo/geometry/surface_query.hpp>
+#include <nlgeo/nonlocal/consistent_layer.hpp>
+#include <nlgeo/nonlocal/problem.hpp>
 
 namespace nlgeo {
 
@@ -53,6 +53,7 @@ class SystemBuilder {
   /// The finished system (after average_nonlocally); the builder is spent.
   System take();
 
+  /// The system as built so far (for inspection between stages; take() moves it out).
   const System& system() const { return sys; }
 
  private:

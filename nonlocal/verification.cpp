@@ -1,18 +1,17 @@
-#include "nonlocal/verification.hpp"
-
 #include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <functional>
 
-#include "geometry/analytic_shapes.hpp"
-#include "geometry/errors.hpp"
-#include "geometry/exact_distance.hpp"
-#include "geometry/mesh_faces.hpp"
-#include "geometry/mesh_io.hpp"
-#include "geometry/smooth_normals.hpp"
-#include "geometry/smooth_surface.hpp"
-#include "nonlocal/solver.hpp"
+#include <nlgeo/geometry/analytic_shapes.hpp>
+#include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/geometry/exact_distance.hpp>
+#include <nlgeo/geometry/mesh_faces.hpp>
+#include <nlgeo/geometry/mesh_io.hpp>
+#include <nlgeo/geometry/smooth_normals.hpp>
+#include <nlgeo/geometry/smooth_surface.hpp>
+#include <nlgeo/nonlocal/solver.hpp>
+#include <nlgeo/nonlocal/verification.hpp>
 
 namespace nlgeo {
 

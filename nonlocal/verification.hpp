@@ -8,36 +8,63 @@
 #include <string>
 #include <vector>
 
-#include "geometry/analytic_shapes.hpp"
-#include "nonlocal/problem.hpp"
-#include "nonlocal/solver.hpp"
+#include <nlgeo/geometry/analytic_shapes.hpp>
+#include <nlgeo/nonlocal/problem.hpp>
+#include <nlgeo/nonlocal/solver.hpp>
 
 namespace nlgeo {
 
+/// One run of a verification study: its parameters, errors and observed orders.
 struct VerifyRecord {
+  /// The series: "example1" .. "example3", "<shape>-<data>" (verify_3d, e.g. "ball-robin") or
+  /// "<mesh>-<normals>" (verify_mesh).
   std::string example;
+  /// The formulation's name (to_string(Formulation), e.g. "vc-local").
   std::string formulation;
   /// What the error is measured against ("u": the local solution; "u_eps": the formulation's
   /// δ → 0 limit; "u_exact": a manufactured solution).
   std::string reference = "u";
   /// A short label of the variant (layer kind, options) to tell runs of one example apart.
   std::string variant;
+  /// Spatial dimension of the problem.
   int dimension = 1;
+  /// @var epsilon
+  /// Layer / interface width ε, world units (Example 1: the paper's ε, e.g. the Gaussian's width for csr-sph).
+  /// @var delta
+  /// Horizon δ, world units.
+  /// @var h
+  /// Grid spacing, world units.
   double epsilon = 0.0, delta = 0.0, h = 0.0;
+  /// Whether the interior stencil's second moment was corrected (ProblemSpec::moment_correction).
   bool moment_correction = true;
+  /// Points of the discrete system.
   std::size_t points = 0;
+  /// @var l1
+  /// Volume-weighted L1 error against `reference` (ErrorNorms::l1).
+  /// @var l2
+  /// Volume-weighted L2 error (ErrorNorms::l2).
+  /// @var linf
+  /// Largest pointwise error (ErrorNorms::linf).
   double l1 = 0.0, l2 = 0.0, linf = 0.0;
-  /// L2 error over points deeper than max(ε, δ) (away from the layer), and on Γ (reconstructed
-  /// boundary values against u*(p), L∞), when measured.
-  double l2_interior = -1.0, linf_boundary = -1.0;
-  /// Observed orders log(e_prev/e)/log(δ_prev/δ) against the previous run of the same series (0
-  /// for the first).
+  /// L2 error over points deeper than max(ε, δ) (away from the layer); −1 when not measured.
+  double l2_interior = -1.0, linf_boundary = -1.0;  ///< L∞ error of the boundary values reconstructed on Γ; −1 when not measured.
+  /// @var order_l1
+  /// Observed order log(e_prev/e)/log(δ_prev/δ) of l1 against the previous run of the same series
+  /// (same example, formulation, reference, variant and moment correction); 0 for the first.
+  /// @var order_l2
+  /// Observed order of l2, as order_l1.
+  /// @var order_linf
+  /// Observed order of linf, as order_l1.
   double order_l1 = 0.0, order_l2 = 0.0, order_linf = 0.0;
   /// 3D studies: the error by where the point is (interior, face, edge, corner).
   ErrorByLocation by_location;
+  /// CG iterations of the steady solve's last linear solve (0 for transient runs).
   int iterations = 0;
+  /// Time steps of a transient run (Example 3; 0 otherwise).
   long steps = 0;
+  /// The solvability constant c of eq. (22b) (0 unless pure Neumann).
   double neumann_c = 0.0;
+  /// Wall-clock time of the run (build, solve and error measurement), seconds.
   double seconds = 0.0;
 };
 
@@ -93,9 +120,12 @@ std::vector<VerifyRecord> verify_mesh(const TriangleMesh& mesh, const std::strin
 /// read with.
 ProblemSpec manufactured_robin_spec(double h);
 
-/// The 3D studies' manufactured solution u* = sin(2x) + z cos(3y) + x y, its gradient and Laplacian.
+/// The 3D studies' manufactured solution u* = sin(2x) + z cos(3y) + x y at x (world units); see also
+/// manufactured_gradient() and manufactured_laplacian().
 double manufactured_u(const Vec3& x);
+/// ∇u* of manufactured_u(): (2 cos(2x) + y, −3 z sin(3y) + x, cos(3y)).
 Vec3 manufactured_gradient(const Vec3& x);
+/// Δu* of manufactured_u(): −4 sin(2x) − 9 z cos(3y) (the studies' source is its negative).
 double manufactured_laplacian(const Vec3& x);
 
 /// Fills order_* of each record from the previous record with the same example, formulation,

@@ -7,10 +7,10 @@
 #include <cmath>
 #include <vector>
 
-#include "geometry/analytic_shapes.hpp"
-#include "nonlocal/problem.hpp"
-#include "nonlocal/solver.hpp"
-#include "nonlocal/verification.hpp"
+#include <nlgeo/geometry/analytic_shapes.hpp>
+#include <nlgeo/nonlocal/problem.hpp>
+#include <nlgeo/nonlocal/solver.hpp>
+#include <nlgeo/nonlocal/verification.hpp>
 
 namespace nlgeo_test {
 

@@ -30,6 +30,8 @@ Output (one dataset):
      "warnings": [VTK warning texts],
      .pvti / .pvtp only: "pieces": [each <Piece>'s Source as written]}
     A .pvd gives {"file", "type": "Collection", "datasets": [{"timestep", "dataset_file", ...}]}.
+    The output is standard JSON: NaN and infinite values are the strings "NaN", "Infinity" and
+    "-Infinity".
 
 Besides VTK's own checks, raw appended data are checked to tile <AppendedData> exactly: VTK
 silently reads a truncated raw file as zeros. For a parallel header every piece file must exist
@@ -287,6 +289,18 @@ def read_collection(path, array_name, indices, collector):
     return {"file": path, "type": "Collection", "datasets": datasets}
 
 
+
+def strict(value):
+    """Standard JSON, which has no NaN or infinities: those floats become the strings "NaN",
+    "Infinity" and "-Infinity" (Python's spelling), so that strict readers parse the output."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return "NaN" if math.isnan(value) else ("Infinity" if value > 0 else "-Infinity")
+    if isinstance(value, dict):
+        return {k: strict(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [strict(v) for v in value]
+    return value
+
 def main(argv):
     if len(argv) not in (3, 4):
         print(__doc__, file=sys.stderr)
@@ -308,7 +322,7 @@ def main(argv):
     except ReadFailure as failure:
         print(f"read_vtk.py: {failure}", file=sys.stderr)
         return failure.status
-    json.dump(result, sys.stdout)
+    json.dump(strict(result), sys.stdout, allow_nan=False)
     sys.stdout.write("\n")
     return 0
 

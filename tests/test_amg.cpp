@@ -6,11 +6,12 @@
 
 #include <cmath>
 
-#include "geometry/analytic_shapes.hpp"
-#include "nonlocal/amg_preconditioner.hpp"
-#include "nonlocal/problem.hpp"
-#include "nonlocal/solver.hpp"
-#include "nonlocal/verification.hpp"
+#include <nlgeo/geometry/analytic_shapes.hpp>
+#include <nlgeo/nonlocal/amg_preconditioner.hpp>
+#include <nlgeo/nonlocal/problem.hpp>
+#include <nlgeo/nonlocal/solver.hpp>
+#include <nlgeo/nonlocal/verification.hpp>
+
 #include "tests/preconditioner_cases.hpp"
 
 #if defined(__SANITIZE_ADDRESS__)

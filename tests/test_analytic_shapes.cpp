@@ -16,8 +16,8 @@
 #include <utility>
 #include <vector>
 
-#include "geometry/analytic_shapes.hpp"
-#include "geometry/errors.hpp"
+#include <nlgeo/geometry/analytic_shapes.hpp>
+#include <nlgeo/geometry/errors.hpp>
 
 namespace nlgeo {
 namespace {

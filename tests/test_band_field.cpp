@@ -6,12 +6,12 @@
 #include <cmath>
 #include <iostream>
 
-#include "geometry/analytic_shapes.hpp"
-#include "geometry/band_field.hpp"
-#include "geometry/distance_band.hpp"
-#include "geometry/errors.hpp"
-#include "geometry/exact_distance.hpp"
-#include "geometry/smooth_normals.hpp"
+#include <nlgeo/geometry/analytic_shapes.hpp>
+#include <nlgeo/geometry/band_field.hpp>
+#include <nlgeo/geometry/distance_band.hpp>
+#include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/geometry/exact_distance.hpp>
+#include <nlgeo/geometry/smooth_normals.hpp>
 
 namespace nlgeo {
 namespace {

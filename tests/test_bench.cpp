@@ -98,7 +98,7 @@ TEST(BenchStress, QuickRunPassesEveryCaseOfEveryFamily) {
   }
   for (const char* family : {"explicit-dt", "long-run", "horizon", "epsilon", "kernels", "contrast", "geometry", "neumann", "condition"})
     EXPECT_GE(per_family[family], 1) << family;
-  // The figures the README quotes, at the coarse end: the Lanczos limit within 5% of 2/λ_max
+  // The figures docs/results.md quotes, at the coarse end: the Lanczos limit within 5% of 2/λ_max
   // (never above), Gershgorin's well below; mass to round-off over 10⁴ steps; a gap narrower
   // than δ is found and warned about.
   EXPECT_LE(by_case["Lanczos limit / (2/lambda_max)"]["value"].get<double>(), 1.0);

@@ -20,9 +20,9 @@
 #include <utility>
 #include <vector>
 
-#include "geometry/curvature.hpp"
-#include "geometry/errors.hpp"
-#include "geometry/triangle_mesh.hpp"
+#include <nlgeo/geometry/curvature.hpp>
+#include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/geometry/triangle_mesh.hpp>
 
 namespace nlgeo {
 namespace {

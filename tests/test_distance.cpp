@@ -8,13 +8,14 @@
 #include <map>
 #include <random>
 
-#include "geometry/analytic_shapes.hpp"
-#include "geometry/distance_band.hpp"
-#include "geometry/errors.hpp"
-#include "geometry/exact_distance.hpp"
-#include "geometry/mesh_io.hpp"
-#include "geometry/vdb_band.hpp"
-#include "geometry/winding_number.hpp"
+#include <nlgeo/geometry/analytic_shapes.hpp>
+#include <nlgeo/geometry/distance_band.hpp>
+#include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/geometry/exact_distance.hpp>
+#include <nlgeo/geometry/mesh_io.hpp>
+#include <nlgeo/geometry/vdb_band.hpp>
+#include <nlgeo/geometry/winding_number.hpp>
+
 #include "tests/test_support.hpp"
 
 namespace nlgeo {

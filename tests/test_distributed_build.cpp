@@ -10,10 +10,10 @@
 #include <random>
 #include <thread>
 
-#include "geometry/analytic_shapes.hpp"
-#include "geometry/errors.hpp"
-#include "nonlocal/distributed.hpp"
-#include "nonlocal/solver.hpp"
+#include <nlgeo/geometry/analytic_shapes.hpp>
+#include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/nonlocal/distributed.hpp>
+#include <nlgeo/nonlocal/solver.hpp>
 
 namespace nlgeo {
 namespace {

@@ -9,14 +9,15 @@
 #include <string>
 #include <vector>
 
-#include "geometry/analytic_shapes.hpp"
-#include "geometry/exact_distance.hpp"
-#include "geometry/mesh_faces.hpp"
-#include "geometry/mesh_io.hpp"
-#include "nonlocal/consistent_layer.hpp"
-#include "nonlocal/problem.hpp"
-#include "nonlocal/solver.hpp"
-#include "nonlocal/verification.hpp"
+#include <nlgeo/geometry/analytic_shapes.hpp>
+#include <nlgeo/geometry/exact_distance.hpp>
+#include <nlgeo/geometry/mesh_faces.hpp>
+#include <nlgeo/geometry/mesh_io.hpp>
+#include <nlgeo/nonlocal/consistent_layer.hpp>
+#include <nlgeo/nonlocal/problem.hpp>
+#include <nlgeo/nonlocal/solver.hpp>
+#include <nlgeo/nonlocal/verification.hpp>
+
 #include "tests/test_support.hpp"
 
 namespace nlgeo {
@@ -173,7 +174,7 @@ struct EdgeCase {
 class EdgeStudy : public ::testing::TestWithParam<EdgeCase> {};
 
 // The default treatment at h = 1/16 and 1/32 (δ = ε = 3h): L2 order ≥ 1.5, L∞ order ≥ 0.75 (the
-// cylinder's is 0.85 on this pair and 1.18 from 1/16 to 1/64, README), the L2 error at 1/32
+// cylinder's is 0.85 on this pair and 1.18 from 1/16 to 1/64, docs/results.md), the L2 error at 1/32
 // within 3× of the ball's at the same h, and at least 8× below the layer that reads one closest
 // point per row (measured: 18–40×).
 TEST_P(EdgeStudy, ConvergesAtSecondOrderWithTheFaceSplitLayer) {

@@ -6,8 +6,9 @@
 #include <cmath>
 #include <vector>
 
-#include "apps/expression.hpp"
-#include "geometry/errors.hpp"
+#include <nlgeo/geometry/errors.hpp>
+
+#include "apps/common/expression.hpp"
 
 namespace nlgeo::app {
 namespace {

@@ -5,11 +5,11 @@
 #include <cmath>
 #include <numbers>
 
-#include "geometry/analytic_shapes.hpp"
-#include "geometry/boundary_layer.hpp"
-#include "geometry/errors.hpp"
-#include "geometry/triangle_mesh.hpp"
-#include "geometry/uniform_grid.hpp"
+#include <nlgeo/geometry/analytic_shapes.hpp>
+#include <nlgeo/geometry/boundary_layer.hpp>
+#include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/geometry/triangle_mesh.hpp>
+#include <nlgeo/geometry/uniform_grid.hpp>
 
 namespace nlgeo {
 namespace {

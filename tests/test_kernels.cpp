@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
-#include "geometry/errors.hpp"
-#include "nonlocal/kernels.hpp"
+#include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/nonlocal/kernels.hpp>
 
 namespace nlgeo {
 namespace {

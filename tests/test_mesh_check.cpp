@@ -21,12 +21,13 @@
 #include <utility>
 #include <vector>
 
-#include "geometry/analytic_shapes.hpp"
-#include "geometry/degenerate_faces.hpp"
-#include "geometry/distance_band.hpp"
-#include "geometry/mesh_check.hpp"
-#include "geometry/mesh_io.hpp"
-#include "geometry/triangle_mesh.hpp"
+#include <nlgeo/geometry/analytic_shapes.hpp>
+#include <nlgeo/geometry/degenerate_faces.hpp>
+#include <nlgeo/geometry/distance_band.hpp>
+#include <nlgeo/geometry/mesh_check.hpp>
+#include <nlgeo/geometry/mesh_io.hpp>
+#include <nlgeo/geometry/triangle_mesh.hpp>
+
 #include "tests/test_support.hpp"
 
 namespace nlgeo {

@@ -27,9 +27,10 @@
 #include <tuple>
 #include <vector>
 
-#include "geometry/errors.hpp"
-#include "geometry/mesh_io.hpp"
-#include "geometry/triangle_mesh.hpp"
+#include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/geometry/mesh_io.hpp>
+#include <nlgeo/geometry/triangle_mesh.hpp>
+
 #include "tests/test_support.hpp"
 
 namespace nlgeo {

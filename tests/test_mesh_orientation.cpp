@@ -9,13 +9,14 @@
 #include <string>
 #include <vector>
 
-#include "geometry/analytic_shapes.hpp"
-#include "geometry/distance_band.hpp"
-#include "geometry/errors.hpp"
-#include "geometry/mesh_check.hpp"
-#include "geometry/mesh_orientation.hpp"
-#include "geometry/mesh_preparation.hpp"
-#include "geometry/winding_number.hpp"
+#include <nlgeo/geometry/analytic_shapes.hpp>
+#include <nlgeo/geometry/distance_band.hpp>
+#include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/geometry/mesh_check.hpp>
+#include <nlgeo/geometry/mesh_orientation.hpp>
+#include <nlgeo/geometry/mesh_preparation.hpp>
+#include <nlgeo/geometry/winding_number.hpp>
+
 #include "tests/test_support.hpp"
 
 namespace nlgeo {

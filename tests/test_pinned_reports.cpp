@@ -12,9 +12,9 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "apps/progress.hpp"
-#include "apps/scene.hpp"
-#include "apps/solve_job.hpp"
+#include "apps/common/scene.hpp"
+#include "apps/common/solve_job.hpp"
+#include "apps/common/terminal_progress.hpp"
 #include "test_support.hpp"
 
 namespace {
@@ -28,7 +28,7 @@ struct PinnedScene {
 };
 
 // Coarse versions of every bundled scene except the plate (its thin wall needs ~10^5 points at
-// any admissible h; test_solve runs it).
+// any admissible h; e2e_solve runs it).
 const std::vector<PinnedScene> kScenes = {
     {"manufactured_torus", {"discretization.h=0.08"}},     {"transient_torus", {"discretization.h=0.08"}},
     {"dirty_sphere_with_hole", {"discretization.h=0.12"}}, {"paper_example3", {"discretization.h=0.025"}},

@@ -7,11 +7,11 @@
 #include <mutex>
 #include <string>
 
-#include "geometry/analytic_shapes.hpp"
-#include "geometry/distance_band.hpp"
-#include "geometry/progress.hpp"
-#include "nonlocal/problem.hpp"
-#include "nonlocal/solver.hpp"
+#include <nlgeo/geometry/analytic_shapes.hpp>
+#include <nlgeo/geometry/distance_band.hpp>
+#include <nlgeo/geometry/progress.hpp>
+#include <nlgeo/nonlocal/problem.hpp>
+#include <nlgeo/nonlocal/solver.hpp>
 
 namespace nlgeo {
 namespace {

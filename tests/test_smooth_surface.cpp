@@ -9,14 +9,15 @@
 #include <random>
 #include <unordered_map>
 
-#include "geometry/analytic_shapes.hpp"
-#include "geometry/distance_band.hpp"
-#include "geometry/exact_distance.hpp"
-#include "geometry/mesh_io.hpp"
-#include "geometry/smooth_surface.hpp"
-#include "geometry/surface_domain.hpp"
-#include "geometry/surface_study.hpp"
-#include "nonlocal/verification.hpp"
+#include <nlgeo/geometry/analytic_shapes.hpp>
+#include <nlgeo/geometry/distance_band.hpp>
+#include <nlgeo/geometry/exact_distance.hpp>
+#include <nlgeo/geometry/mesh_io.hpp>
+#include <nlgeo/geometry/smooth_surface.hpp>
+#include <nlgeo/geometry/surface_domain.hpp>
+#include <nlgeo/geometry/surface_study.hpp>
+#include <nlgeo/nonlocal/verification.hpp>
+
 #include "tests/test_support.hpp"
 
 namespace nlgeo {

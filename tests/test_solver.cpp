@@ -1,6 +1,6 @@
 // The discrete problem and its solvers: every formulation and boundary kind against exact
 // solutions, the asymptotic-compatibility headline (moment correction), exact mass conservation of
-// transient runs, time-scheme orders, thread independence, and every bad input of issue 3.
+// transient runs, time-scheme orders, thread independence, and every bad input of the solver.
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
@@ -8,11 +8,11 @@
 #include <cmath>
 #include <map>
 
-#include "geometry/analytic_shapes.hpp"
-#include "geometry/errors.hpp"
-#include "nonlocal/problem.hpp"
-#include "nonlocal/solver.hpp"
-#include "nonlocal/verification.hpp"
+#include <nlgeo/geometry/analytic_shapes.hpp>
+#include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/nonlocal/problem.hpp>
+#include <nlgeo/nonlocal/solver.hpp>
+#include <nlgeo/nonlocal/verification.hpp>
 
 namespace nlgeo {
 namespace {

@@ -5,9 +5,9 @@
 #include <cmath>
 #include <numbers>
 
-#include "geometry/errors.hpp"
-#include "nonlocal/kernels.hpp"
-#include "nonlocal/stencil.hpp"
+#include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/nonlocal/kernels.hpp>
+#include <nlgeo/nonlocal/stencil.hpp>
 
 namespace nlgeo {
 namespace {
@@ -85,7 +85,7 @@ TEST(Stencil, PlainQuadratureConvergesToTheWrongDiffusionCoefficientAtFixedRatio
 }
 
 TEST(Stencil, EveryKernelsPlainQuadratureMissesTheDiffusionCoefficientAtDeltaThreeH) {
-  // The headline comparison of issue 3 at its coarse end: at δ = 3h the uncorrected stencil's
+  // The moment correction's headline comparison at its coarse end: at δ = 3h the uncorrected stencil's
   // coefficient m differs from 1 by a kernel-dependent amount that no refinement at fixed δ/h
   // removes; the corrected stencil has m = 1 by construction.
   for (const char* name : {"constant", "linear", "gaussian", "quintic", "sign-changing"}) {

@@ -11,10 +11,10 @@
 #include <map>
 #include <random>
 
-#include "geometry/errors.hpp"
-#include "nonlocal/distributed.hpp"
-#include "nonlocal/kernels.hpp"
-#include "nonlocal/stencil_operator.hpp"
+#include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/nonlocal/distributed.hpp>
+#include <nlgeo/nonlocal/kernels.hpp>
+#include <nlgeo/nonlocal/stencil_operator.hpp>
 
 namespace nlgeo {
 namespace {

@@ -11,13 +11,14 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
-#include "geometry/triangle_mesh.hpp"
+#include <nlgeo/geometry/triangle_mesh.hpp>
 
 namespace nlgeo_test {
 
@@ -138,9 +139,28 @@ inline RunResult run_nlgeo(const std::filesystem::path& cwd, const std::vector<s
 #endif
 
 #ifdef NLGEO_SOURCE_DIR
+/// A number of tests/read_vtk.py's output: JSON numbers, or the strings "NaN", "Infinity" and
+/// "-Infinity" it writes for non-finite values (standard JSON has none).
+inline double json_number(const nlohmann::json& v) {
+  if (v.is_number()) return v.get<double>();
+  if (v == "NaN") return std::numeric_limits<double>::quiet_NaN();
+  if (v == "Infinity") return std::numeric_limits<double>::infinity();
+  if (v == "-Infinity") return -std::numeric_limits<double>::infinity();
+  throw std::runtime_error("not a number in read_vtk.py's output: " + v.dump());
+}
+
+/// A JSON array of such numbers.
+inline std::vector<double> json_numbers(const nlohmann::json& array) {
+  if (!array.is_array()) throw std::runtime_error("not an array in read_vtk.py's output: " + array.dump());
+  std::vector<double> out;
+  out.reserve(array.size());
+  for (const nlohmann::json& v : array) out.push_back(json_number(v));
+  return out;
+}
+
 /// What VTK's own reader finds in `file` (tests/read_vtk.py through Debian's /usr/bin/python3 with
-/// python3-vtk9): the dataset and `array`, with the values at the flat `indices`; NaN reads as
-/// null (JSON has no NaN). @throw std::runtime_error when the reader fails.
+/// python3-vtk9): the dataset and `array`, with the values at the flat `indices` (read numbers with
+/// json_number). @throw std::runtime_error when the reader fails.
 inline nlohmann::json read_vtk(const std::filesystem::path& file, const std::string& array, const std::vector<std::int64_t>& indices = {}) {
   std::string list;
   for (std::size_t i = 0; i < indices.size(); ++i) list += (i ? "," : "") + std::to_string(indices[i]);
@@ -152,7 +172,6 @@ inline nlohmann::json read_vtk(const std::filesystem::path& file, const std::str
   char buffer[4096];
   while (std::fgets(buffer, sizeof buffer, pipe)) out += buffer;
   if (::pclose(pipe) != 0) throw std::runtime_error("read_vtk.py failed on " + file.string() + ": " + out);
-  for (std::size_t at = out.find("NaN"); at != std::string::npos; at = out.find("NaN", at)) out.replace(at, 3, "null");
   return nlohmann::json::parse(out);
 }
 #endif

@@ -6,9 +6,9 @@
 #include <numbers>
 #include <random>
 
-#include "geometry/analytic_shapes.hpp"
-#include "geometry/errors.hpp"
-#include "nonlocal/system_builder.hpp"
+#include <nlgeo/geometry/analytic_shapes.hpp>
+#include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/nonlocal/system_builder.hpp>
 
 namespace nlgeo {
 namespace {

@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "nonlocal/verification.hpp"
+#include <nlgeo/nonlocal/verification.hpp>
 
 namespace nlgeo {
 namespace {

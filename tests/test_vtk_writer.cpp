@@ -19,10 +19,12 @@
 #include <string>
 #include <vector>
 
-#include "geometry/atomic_file.hpp"
-#include "geometry/errors.hpp"
-#include "geometry/uniform_grid.hpp"
-#include "geometry/vtk_writer.hpp"
+#include <nlgeo/geometry/atomic_file.hpp>
+#include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/geometry/uniform_grid.hpp>
+#include <nlgeo/geometry/vtk_writer.hpp>
+
+#include "tests/test_support.hpp"
 
 #ifndef NLGEO_SOURCE_DIR
 #define NLGEO_SOURCE_DIR "."
@@ -32,189 +34,13 @@ namespace nlgeo {
 namespace {
 
 namespace fs = std::filesystem;
-
-// ---- a minimal JSON reader for read_vtk.py's output (accepts Python's NaN/Infinity) -------------
-
-struct Json {
-  enum class Type { Null, Bool, Number, String, Array, Object };
-  Type type = Type::Null;
-  double number = 0.0;
-  bool boolean = false;
-  std::string text;
-  std::vector<Json> items;        // Array elements, or Object values
-  std::vector<std::string> keys;  // Object keys, aligned with items
-
-  const Json& operator[](const std::string& key) const {
-    if (type != Type::Object) throw std::runtime_error("JSON: not an object, looking for " + key);
-    for (std::size_t i = 0; i < keys.size(); ++i)
-      if (keys[i] == key) return items[i];
-    throw std::runtime_error("JSON: missing key '" + key + "'");
-  }
-  bool has(const std::string& key) const {
-    for (const auto& k : keys)
-      if (k == key) return true;
-    return false;
-  }
-  const Json& operator[](std::size_t i) const {
-    if (type != Type::Array || i >= items.size()) throw std::runtime_error("JSON: bad array index");
-    return items[i];
-  }
-  std::size_t size() const { return items.size(); }
-  double num() const {
-    if (type != Type::Number) throw std::runtime_error("JSON: not a number");
-    return number;
-  }
-  std::vector<double> numbers() const {
-    if (type != Type::Array) throw std::runtime_error("JSON: not an array");
-    std::vector<double> out;
-    for (const Json& item : items) out.push_back(item.num());
-    return out;
-  }
-};
-
-class JsonParser {
- public:
-  explicit JsonParser(const std::string& text) : s_(text) {}
-  Json parse() {
-    Json value = parse_value();
-    skip_space();
-    if (pos_ != s_.size()) fail("trailing characters");
-    return value;
-  }
-
- private:
-  [[noreturn]] void fail(const std::string& what) const {
-    throw std::runtime_error("JSON parse error at " + std::to_string(pos_) + ": " + what);
-  }
-  void skip_space() {
-    while (pos_ < s_.size() && std::isspace(static_cast<unsigned char>(s_[pos_]))) ++pos_;
-  }
-  bool consume(const std::string& word) {
-    if (s_.compare(pos_, word.size(), word) == 0) {
-      pos_ += word.size();
-      return true;
-    }
-    return false;
-  }
-  std::string parse_string() {
-    if (s_[pos_] != '"') fail("expected string");
-    ++pos_;
-    std::string out;
-    while (pos_ < s_.size() && s_[pos_] != '"') {
-      char c = s_[pos_++];
-      if (c == '\\') {
-        const char e = s_.at(pos_++);
-        switch (e) {
-          case 'n':
-            c = '\n';
-            break;
-          case 't':
-            c = '\t';
-            break;
-          case 'u': {
-            const long code = std::strtol(s_.substr(pos_, 4).c_str(), nullptr, 16);
-            pos_ += 4;
-            if (code > 127) fail("non-ASCII \\u escape not supported");
-            c = static_cast<char>(code);
-            break;
-          }
-          default:
-            c = e;  // \" \\ \/
-        }
-      }
-      out += c;
-    }
-    if (pos_ >= s_.size()) fail("unterminated string");
-    ++pos_;
-    return out;
-  }
-  Json parse_value() {
-    skip_space();
-    if (pos_ >= s_.size()) fail("unexpected end");
-    Json v;
-    const char c = s_[pos_];
-    if (c == '{') {
-      v.type = Json::Type::Object;
-      ++pos_;
-      skip_space();
-      if (s_[pos_] == '}') {
-        ++pos_;
-        return v;
-      }
-      while (true) {
-        skip_space();
-        v.keys.push_back(parse_string());
-        skip_space();
-        if (s_[pos_++] != ':') fail("expected ':'");
-        v.items.push_back(parse_value());
-        skip_space();
-        const char d = s_[pos_++];
-        if (d == '}') return v;
-        if (d != ',') fail("expected ',' or '}'");
-      }
-    }
-    if (c == '[') {
-      v.type = Json::Type::Array;
-      ++pos_;
-      skip_space();
-      if (s_[pos_] == ']') {
-        ++pos_;
-        return v;
-      }
-      while (true) {
-        v.items.push_back(parse_value());
-        skip_space();
-        const char d = s_[pos_++];
-        if (d == ']') return v;
-        if (d != ',') fail("expected ',' or ']'");
-      }
-    }
-    if (c == '"') {
-      v.type = Json::Type::String;
-      v.text = parse_string();
-      return v;
-    }
-    if (consume("true")) {
-      v.type = Json::Type::Bool;
-      v.boolean = true;
-      return v;
-    }
-    if (consume("false")) {
-      v.type = Json::Type::Bool;
-      return v;
-    }
-    if (consume("null")) return v;
-    // Numbers, and Python's NaN / Infinity / -Infinity, which strtod also understands.
-    const char* begin = s_.c_str() + pos_;
-    char* end = nullptr;
-    v.number = std::strtod(begin, &end);
-    if (end == begin) fail("unexpected character");
-    pos_ += static_cast<std::size_t>(end - begin);
-    v.type = Json::Type::Number;
-    return v;
-  }
-
-  const std::string& s_;
-  std::size_t pos_ = 0;
-};
+using json = nlohmann::json;
+using nlgeo_test::json_number;
+using nlgeo_test::json_numbers;
+using nlgeo_test::read_bytes;
+using nlgeo_test::shell_quote;
 
 // ---- running the VTK reader --------------------------------------------------------------------
-
-std::string shell_quote(const std::string& s) {
-  std::string out = "'";
-  for (const char c : s) {
-    if (c == '\'')
-      out += "'\\''";
-    else
-      out += c;
-  }
-  return out + "'";
-}
-
-std::string read_text(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
 
 struct ReaderRun {
   int status = -1;
@@ -238,36 +64,37 @@ ReaderRun run_reader(const fs::path& file, const std::string& array, const std::
   while ((n = std::fread(buffer, 1, sizeof(buffer), pipe)) > 0) run.out.append(buffer, n);
   const int status = ::pclose(pipe);
   run.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  run.err = read_text(err_file);
+  run.err = read_bytes(err_file);
   fs::remove(err_file);
   return run;
 }
 
 /// Reads `array` from `file` through VTK; throws (failing the test) if the reader fails.
-Json read_back(const fs::path& file, const std::string& array, const std::string& indices = "") {
+json read_back(const fs::path& file, const std::string& array, const std::string& indices = "") {
   const ReaderRun run = run_reader(file, array, indices);
   if (run.status != 0) {
     throw std::runtime_error("read_vtk.py failed with status " + std::to_string(run.status) + " on " + file.string() + ": " + run.err +
                              " (is python3-vtk9 installed for /usr/bin/python3?)");
   }
-  return JsonParser(run.out).parse();
+  return json::parse(run.out);
 }
 
 double to_float(double v) { return static_cast<double>(static_cast<float>(v)); }
 
 /// Checks a read-back array against what was written, value by value.
-void expect_array_matches(const Json& dataset, const DenseArray& written) {
+void expect_array_matches(const json& dataset, const DenseArray& written) {
   SCOPED_TRACE("array " + written.name);
-  const Json& array = dataset["array"];
-  EXPECT_EQ(array["name"].text, written.name);
-  EXPECT_EQ(static_cast<int>(array["components"].num()), written.components);
-  EXPECT_EQ(static_cast<std::size_t>(array["tuples"].num()), written.values.size() / static_cast<std::size_t>(written.components));
-  EXPECT_TRUE(dataset["warnings"].items.empty());
+  const json& array = dataset.at("array");
+  EXPECT_EQ(array.at("name").get<std::string>(), written.name);
+  EXPECT_EQ(static_cast<int>(json_number(array.at("components"))), written.components);
+  EXPECT_EQ(static_cast<std::size_t>(json_number(array.at("tuples"))),
+            written.values.size() / static_cast<std::size_t>(written.components));
+  EXPECT_TRUE(dataset.at("warnings").empty());
   const char* expected_type = written.kind == DenseArray::Kind::Float64   ? "double"
                               : written.kind == DenseArray::Kind::Float32 ? "float"
                                                                           : "int";
-  EXPECT_EQ(array["data_type"].text, expected_type);
-  const std::vector<double> values = array["values"].numbers();
+  EXPECT_EQ(array.at("data_type").get<std::string>(), expected_type);
+  const std::vector<double> values = json_numbers(array.at("values"));
   ASSERT_EQ(values.size(), written.values.size());
   for (std::size_t i = 0; i < values.size(); ++i) {
     const double expected = written.kind == DenseArray::Kind::Float32 ? to_float(written.values[i]) : written.values[i];
@@ -279,11 +106,11 @@ void expect_array_matches(const Json& dataset, const DenseArray& written) {
   }
 }
 
-void expect_grid_matches(const Json& dataset, const UniformGrid& grid) {
-  EXPECT_EQ(dataset["type"].text, "ImageData");
-  const std::vector<double> dims = dataset["dims"].numbers();
-  const std::vector<double> origin = dataset["origin"].numbers();
-  const std::vector<double> spacing = dataset["spacing"].numbers();
+void expect_grid_matches(const json& dataset, const UniformGrid& grid) {
+  EXPECT_EQ(dataset.at("type").get<std::string>(), "ImageData");
+  const std::vector<double> dims = json_numbers(dataset.at("dims"));
+  const std::vector<double> origin = json_numbers(dataset.at("origin"));
+  const std::vector<double> spacing = json_numbers(dataset.at("spacing"));
   ASSERT_EQ(dims.size(), 3u);
   ASSERT_EQ(origin.size(), 3u);
   ASSERT_EQ(spacing.size(), 3u);
@@ -292,7 +119,7 @@ void expect_grid_matches(const Json& dataset, const UniformGrid& grid) {
     EXPECT_EQ(origin[a], grid.origin[a]) << "axis " << a;  // exact: shortest round-trip decimal
     EXPECT_EQ(spacing[a], grid.spacing) << "axis " << a;
   }
-  EXPECT_EQ(dataset["number_of_points"].num(), static_cast<double>(grid.node_count()));
+  EXPECT_EQ(json_number(dataset.at("number_of_points")), static_cast<double>(grid.node_count()));
 }
 
 /// A fresh empty directory per test, removed afterwards.
@@ -354,11 +181,11 @@ TEST_F(VtkWriter, ImageDataRoundTripsThroughVtkReader) {
   write_vti(file, grid, arrays);
 
   for (const DenseArray& array : arrays) {
-    const Json dataset = read_back(file, array.name);
+    const json dataset = read_back(file, array.name);
     expect_grid_matches(dataset, grid);
     expect_array_matches(dataset, array);
   }
-  const std::string text = read_text(file);
+  const std::string text = read_bytes(file);
   EXPECT_NE(text.find("<AppendedData encoding=\"raw\">"), std::string::npos);
   EXPECT_NE(text.find("header_type=\"UInt64\""), std::string::npos);
   EXPECT_NE(text.find("byte_order=\"LittleEndian\""), std::string::npos);
@@ -370,7 +197,7 @@ TEST_F(VtkWriter, OneDimensionalGridHasSingleNodeOnUnusedAxes) {
   const DenseArray f{.name = "x_squared", .values = sample(grid, 1, [](const Vec3& x, int) { return x[0] * x[0]; })};
   const fs::path file = dir_ / "line.vti";
   write_vti(file, grid, {f});
-  const Json dataset = read_back(file, f.name);
+  const json dataset = read_back(file, f.name);
   expect_grid_matches(dataset, grid);
   expect_array_matches(dataset, f);
 }
@@ -394,12 +221,12 @@ TEST_F(VtkWriter, TwoDimensionalGridRoundTripsFloat32AndInt32) {
   const fs::path file = dir_ / "plane.vti";
   write_vti(file, grid, arrays);
   for (const DenseArray& array : arrays) {
-    const Json dataset = read_back(file, array.name);
+    const json dataset = read_back(file, array.name);
     expect_grid_matches(dataset, grid);
     expect_array_matches(dataset, array);
   }
   // node_id is the linear index, so VTK's point order is x fastest as documented.
-  const std::vector<double> ids = read_back(file, "node_id")["array"]["values"].numbers();
+  const std::vector<double> ids = json_numbers(read_back(file, "node_id").at("array").at("values"));
   for (std::size_t n = 0; n < ids.size(); ++n) EXPECT_EQ(ids[n], static_cast<double>(n));
 }
 
@@ -412,27 +239,27 @@ TEST_F(VtkWriter, LargeImageDataSummaryMatchesWrittenValues) {
   const std::vector<std::size_t> probes{0, 1, 29, 30, 599, 600, 7777, 14999};
   std::string indices;
   for (const std::size_t p : probes) indices += (indices.empty() ? "" : ",") + std::to_string(p);
-  const Json dataset = read_back(file, "f", indices);
+  const json dataset = read_back(file, "f", indices);
   expect_grid_matches(dataset, grid);
-  const Json& array = dataset["array"];
-  EXPECT_EQ(array["count"].num(), 15000.0);
-  EXPECT_EQ(array["nan_count"].num(), 0.0);
+  const json& array = dataset.at("array");
+  EXPECT_EQ(json_number(array.at("count")), 15000.0);
+  EXPECT_EQ(json_number(array.at("nan_count")), 0.0);
   double lo = f.values[0], hi = f.values[0], sum = 0.0;
   for (const double v : f.values) {
     lo = std::min(lo, v);
     hi = std::max(hi, v);
     sum += v;
   }
-  EXPECT_EQ(array["min"].num(), lo);
-  EXPECT_EQ(array["max"].num(), hi);
-  EXPECT_NEAR(array["sum"].num(), sum, 1e-9 * std::abs(sum));
-  const std::vector<double> first = array["first"].numbers();
+  EXPECT_EQ(json_number(array.at("min")), lo);
+  EXPECT_EQ(json_number(array.at("max")), hi);
+  EXPECT_NEAR(json_number(array.at("sum")), sum, 1e-9 * std::abs(sum));
+  const std::vector<double> first = json_numbers(array.at("first"));
   ASSERT_EQ(first.size(), 20u);
   for (std::size_t i = 0; i < first.size(); ++i) EXPECT_EQ(first[i], f.values[i]);
-  ASSERT_EQ(array["at"].size(), probes.size());
+  ASSERT_EQ(array.at("at").size(), probes.size());
   for (std::size_t k = 0; k < probes.size(); ++k) {
-    EXPECT_EQ(array["at"][k][0].num(), static_cast<double>(probes[k]));
-    EXPECT_EQ(array["at"][k][1].num(), f.values[probes[k]]) << "index " << probes[k];
+    EXPECT_EQ(json_number(array.at("at")[k][0]), static_cast<double>(probes[k]));
+    EXPECT_EQ(json_number(array.at("at")[k][1]), f.values[probes[k]]) << "index " << probes[k];
   }
 }
 
@@ -463,7 +290,7 @@ TEST_F(VtkWriter, SparseFieldsAreExpandedWithTheirFillValues) {
     grad_dense.values[2 * n] = grad[2 * a];
     grad_dense.values[2 * n + 1] = grad[2 * a + 1];
   }
-  const Json phi_read = read_back(file, "phi");
+  const json phi_read = read_back(file, "phi");
   expect_grid_matches(phi_read, active.grid);
   expect_array_matches(phi_read, phi_dense);
   expect_array_matches(read_back(file, "grad"), grad_dense);
@@ -490,20 +317,20 @@ DenseArray slab_of(const DenseArray& whole, const UniformGrid& grid, int z_first
 }
 
 /// Expects two read-back arrays to be the same: type, shape, every value (NaN where NaN) and "at".
-void expect_same_array(const Json& got, const Json& want) {
-  EXPECT_EQ(got["name"].text, want["name"].text);
-  EXPECT_EQ(got["data_type"].text, want["data_type"].text);
-  EXPECT_EQ(got["components"].num(), want["components"].num());
-  EXPECT_EQ(got["tuples"].num(), want["tuples"].num());
+void expect_same_array(const json& got, const json& want) {
+  EXPECT_EQ(got.at("name").get<std::string>(), want.at("name").get<std::string>());
+  EXPECT_EQ(got.at("data_type").get<std::string>(), want.at("data_type").get<std::string>());
+  EXPECT_EQ(json_number(got.at("components")), json_number(want.at("components")));
+  EXPECT_EQ(json_number(got.at("tuples")), json_number(want.at("tuples")));
   const auto same = [](double a, double b) { return std::isnan(a) ? std::isnan(b) : a == b; };
-  const std::vector<double> got_values = got["values"].numbers();
-  const std::vector<double> want_values = want["values"].numbers();
+  const std::vector<double> got_values = json_numbers(got.at("values"));
+  const std::vector<double> want_values = json_numbers(want.at("values"));
   ASSERT_EQ(got_values.size(), want_values.size());
   for (std::size_t i = 0; i < got_values.size(); ++i) EXPECT_TRUE(same(got_values[i], want_values[i])) << "index " << i;
-  ASSERT_EQ(got["at"].size(), want["at"].size());
-  for (std::size_t k = 0; k < got["at"].size(); ++k) {
-    EXPECT_EQ(got["at"][k][0].num(), want["at"][k][0].num());
-    EXPECT_TRUE(same(got["at"][k][1].num(), want["at"][k][1].num())) << "index " << want["at"][k][0].num();
+  ASSERT_EQ(got.at("at").size(), want.at("at").size());
+  for (std::size_t k = 0; k < got.at("at").size(); ++k) {
+    EXPECT_EQ(json_number(got.at("at")[k][0]), json_number(want.at("at")[k][0]));
+    EXPECT_TRUE(same(json_number(got.at("at")[k][1]), json_number(want.at("at")[k][1]))) << "index " << json_number(want.at("at")[k][0]);
   }
 }
 
@@ -553,9 +380,9 @@ TEST_F(VtkWriter, ImageDataPiecesReadAsOneDatasetEqualToTheSerialFile) {
   const SlabCase slabs;
   const fs::path serial = dir_ / "serial.vti";
   write_vti(serial, slabs.grid, slabs.arrays);
-  std::vector<Json> serial_arrays;  // what VTK reads from the serial file, at the probes too
+  std::vector<json> serial_arrays;  // what VTK reads from the serial file, at the probes too
   for (const DenseArray& array : slabs.arrays)
-    serial_arrays.push_back(read_back(serial, array.name, slabs.probes(array.components))["array"]);
+    serial_arrays.push_back(read_back(serial, array.name, slabs.probes(array.components)).at("array"));
   fs::create_directories(dir_ / "pieces");
 
   // z ranges as ranks would write them: each piece shares its last plane with the next one. In
@@ -587,16 +414,16 @@ TEST_F(VtkWriter, ImageDataPiecesReadAsOneDatasetEqualToTheSerialFile) {
       const DenseArray& array = slabs.arrays[a];
       SCOPED_TRACE("array " + array.name);
       const std::string probes = slabs.probes(array.components);
-      const Json merged = read_back(pvti, array.name, probes);
+      const json merged = read_back(pvti, array.name, probes);
       expect_grid_matches(merged, slabs.grid);
-      EXPECT_TRUE(merged["warnings"].items.empty());
-      ASSERT_EQ(merged["pieces"].size(), sources.size());
-      for (std::size_t k = 0; k < sources.size(); ++k) EXPECT_EQ(merged["pieces"][k].text, sources[k]);
-      expect_same_array(merged["array"], serial_arrays[a]);
+      EXPECT_TRUE(merged.at("warnings").empty());
+      ASSERT_EQ(merged.at("pieces").size(), sources.size());
+      for (std::size_t k = 0; k < sources.size(); ++k) EXPECT_EQ(merged.at("pieces")[k].get<std::string>(), sources[k]);
+      expect_same_array(merged.at("array"), serial_arrays[a]);
       expect_array_matches(merged, array);  // and both are what was written
     }
   }
-  const std::string header = read_text(dir_ / "split2.pvti");
+  const std::string header = read_bytes(dir_ / "split2.pvti");
   EXPECT_NE(header.find("<PImageData WholeExtent=\"0 6 0 4 0 10\" GhostLevel=\"0\" Origin=\"-1.5 0.25 2\" Spacing=\"0.1 0.1 0.1\">"),
             std::string::npos)
       << header;
@@ -613,11 +440,11 @@ TEST_F(VtkWriter, ImageDataPieceAloneShowsJustItsPlanesInPlace) {
   write_vti_piece(file, slabs.grid, 3, 7, {f});
   // As in vtkXMLPImageDataWriter's pieces, WholeExtent is the piece's own extent, so a reader of
   // this file alone gets 5 planes, not the whole grid with the other planes made up.
-  EXPECT_NE(read_text(file).find("<ImageData WholeExtent=\"0 6 0 4 3 7\" Origin=\"-1.5 0.25 2\""), std::string::npos);
-  const Json dataset = read_back(file, "f");
-  EXPECT_EQ(dataset["dims"].numbers(), (std::vector<double>{7, 5, 5}));
-  EXPECT_EQ(dataset["origin"].numbers(), (std::vector<double>{-1.5, 0.25, 2.0}));  // the whole grid's: the extent places it
-  EXPECT_EQ(dataset["number_of_points"].num(), 175.0);
+  EXPECT_NE(read_bytes(file).find("<ImageData WholeExtent=\"0 6 0 4 3 7\" Origin=\"-1.5 0.25 2\""), std::string::npos);
+  const json dataset = read_back(file, "f");
+  EXPECT_EQ(json_numbers(dataset.at("dims")), (std::vector<double>{7, 5, 5}));
+  EXPECT_EQ(json_numbers(dataset.at("origin")), (std::vector<double>{-1.5, 0.25, 2.0}));  // the whole grid's: the extent places it
+  EXPECT_EQ(json_number(dataset.at("number_of_points")), 175.0);
   expect_array_matches(dataset, f);
 }
 
@@ -625,7 +452,7 @@ TEST_F(VtkWriter, WholeGridPieceIsByteIdenticalToWriteVti) {
   const SlabCase slabs;
   write_vti(dir_ / "serial.vti", slabs.grid, slabs.arrays);
   write_vti_piece(dir_ / "piece.vti", slabs.grid, 0, 10, slabs.arrays);
-  EXPECT_EQ(read_text(dir_ / "piece.vti"), read_text(dir_ / "serial.vti"));
+  EXPECT_EQ(read_bytes(dir_ / "piece.vti"), read_bytes(dir_ / "serial.vti"));
 }
 
 // ---- PolyData and collections ------------------------------------------------------------------
@@ -647,29 +474,29 @@ TEST_F(VtkWriter, PointSetRoundTripsAsOneVertexCellPerPoint) {
   write_vtp_points(file, points, arrays);
 
   for (const DenseArray& array : arrays) {
-    const Json dataset = read_back(file, array.name);
+    const json dataset = read_back(file, array.name);
     expect_array_matches(dataset, array);
   }
-  const Json dataset = read_back(file, "distance");
-  EXPECT_EQ(dataset["type"].text, "PolyData");
-  EXPECT_EQ(dataset["number_of_points"].num(), 4.0);
-  EXPECT_EQ(dataset["number_of_verts"].num(), 4.0);
-  EXPECT_EQ(dataset["number_of_cells"].num(), 4.0);
-  EXPECT_EQ(dataset["points"]["data_type"].text, "double");
-  const std::vector<double> xyz = dataset["points"]["values"].numbers();
+  const json dataset = read_back(file, "distance");
+  EXPECT_EQ(dataset.at("type").get<std::string>(), "PolyData");
+  EXPECT_EQ(json_number(dataset.at("number_of_points")), 4.0);
+  EXPECT_EQ(json_number(dataset.at("number_of_verts")), 4.0);
+  EXPECT_EQ(json_number(dataset.at("number_of_cells")), 4.0);
+  EXPECT_EQ(dataset.at("points").at("data_type").get<std::string>(), "double");
+  const std::vector<double> xyz = json_numbers(dataset.at("points").at("values"));
   ASSERT_EQ(xyz.size(), 12u);
   for (std::size_t i = 0; i < 12; ++i) EXPECT_EQ(xyz[i], points[i / 3][i % 3]) << "coordinate " << i;
   // VTK's in-memory offsets carry a leading 0: vertex c spans [c, c + 1) and holds point c.
-  EXPECT_EQ(dataset["verts_connectivity"]["values"].numbers(), (std::vector<double>{0, 1, 2, 3}));
-  EXPECT_EQ(dataset["verts_offsets"]["values"].numbers(), (std::vector<double>{0, 1, 2, 3, 4}));
+  EXPECT_EQ(json_numbers(dataset.at("verts_connectivity").at("values")), (std::vector<double>{0, 1, 2, 3}));
+  EXPECT_EQ(json_numbers(dataset.at("verts_offsets").at("values")), (std::vector<double>{0, 1, 2, 3, 4}));
 }
 
 TEST_F(VtkWriter, EmptyPointSetIsReadable) {
   const fs::path file = dir_ / "empty.vtp";
   write_vtp_points(file, {}, {{.name = "distance", .values = {}}});
-  const Json dataset = read_back(file, "distance");
-  EXPECT_EQ(dataset["number_of_points"].num(), 0.0);
-  EXPECT_EQ(dataset["array"]["tuples"].num(), 0.0);
+  const json dataset = read_back(file, "distance");
+  EXPECT_EQ(json_number(dataset.at("number_of_points")), 0.0);
+  EXPECT_EQ(json_number(dataset.at("array").at("tuples")), 0.0);
 }
 
 TEST_F(VtkWriter, PointPiecesReadAsOnePointSetHoldingEveryPiece) {
@@ -711,18 +538,18 @@ TEST_F(VtkWriter, PointPiecesReadAsOnePointSetHoldingEveryPiece) {
 
     const auto total = static_cast<double>(all_points.size());
     for (const DenseArray& array : merged) {
-      const Json dataset = read_back(pvtp, array.name);
+      const json dataset = read_back(pvtp, array.name);
       expect_array_matches(dataset, array);
-      EXPECT_EQ(dataset["type"].text, "PolyData");
-      EXPECT_EQ(dataset["number_of_points"].num(), total);
-      ASSERT_EQ(dataset["pieces"].size(), sources.size());
-      for (std::size_t k = 0; k < sources.size(); ++k) EXPECT_EQ(dataset["pieces"][k].text, sources[k]);
+      EXPECT_EQ(dataset.at("type").get<std::string>(), "PolyData");
+      EXPECT_EQ(json_number(dataset.at("number_of_points")), total);
+      ASSERT_EQ(dataset.at("pieces").size(), sources.size());
+      for (std::size_t k = 0; k < sources.size(); ++k) EXPECT_EQ(dataset.at("pieces")[k].get<std::string>(), sources[k]);
     }
-    const Json dataset = read_back(pvtp, "distance");
-    EXPECT_EQ(dataset["number_of_verts"].num(), total);
-    EXPECT_EQ(dataset["number_of_cells"].num(), total);
-    EXPECT_EQ(dataset["points"]["data_type"].text, "double");
-    const std::vector<double> xyz = dataset["points"]["values"].numbers();
+    const json dataset = read_back(pvtp, "distance");
+    EXPECT_EQ(json_number(dataset.at("number_of_verts")), total);
+    EXPECT_EQ(json_number(dataset.at("number_of_cells")), total);
+    EXPECT_EQ(dataset.at("points").at("data_type").get<std::string>(), "double");
+    const std::vector<double> xyz = json_numbers(dataset.at("points").at("values"));
     ASSERT_EQ(xyz.size(), 3 * all_points.size());
     for (std::size_t i = 0; i < xyz.size(); ++i) EXPECT_EQ(xyz[i], all_points[i / 3][i % 3]) << "coordinate " << i;
     // Merged vertex cells still hold one point each, in piece order.
@@ -731,10 +558,10 @@ TEST_F(VtkWriter, PointPiecesReadAsOnePointSetHoldingEveryPiece) {
       connectivity.push_back(static_cast<double>(p));
       offsets.push_back(static_cast<double>(p + 1));
     }
-    EXPECT_EQ(dataset["verts_connectivity"]["values"].numbers(), connectivity);
-    EXPECT_EQ(dataset["verts_offsets"]["values"].numbers(), offsets);
+    EXPECT_EQ(json_numbers(dataset.at("verts_connectivity").at("values")), connectivity);
+    EXPECT_EQ(json_numbers(dataset.at("verts_offsets").at("values")), offsets);
   }
-  const std::string header = read_text(dir_ / "points0.pvtp");
+  const std::string header = read_bytes(dir_ / "points0.pvtp");
   EXPECT_NE(header.find("<PPolyData GhostLevel=\"0\">"), std::string::npos) << header;
   EXPECT_NE(header.find("<PPoints>\n      <PDataArray type=\"Float64\" Name=\"Points\" NumberOfComponents=\"3\"/>"), std::string::npos)
       << header;
@@ -760,14 +587,14 @@ TEST_F(VtkWriter, CollectionListsEveryStepWithItsTime) {
   const fs::path pvd = dir_ / "series.pvd";
   write_pvd(pvd, entries);
 
-  EXPECT_NE(read_text(pvd).find("file=\"steps/u_2.vti\""), std::string::npos);
-  const Json collection = read_back(pvd, "u");
-  EXPECT_EQ(collection["type"].text, "Collection");
-  const Json& datasets = collection["datasets"];
+  EXPECT_NE(read_bytes(pvd).find("file=\"steps/u_2.vti\""), std::string::npos);
+  const json collection = read_back(pvd, "u");
+  EXPECT_EQ(collection.at("type").get<std::string>(), "Collection");
+  const json& datasets = collection.at("datasets");
   ASSERT_EQ(datasets.size(), times.size());
   for (std::size_t s = 0; s < times.size(); ++s) {
-    EXPECT_EQ(datasets[s]["timestep"].num(), times[s]);
-    EXPECT_EQ(datasets[s]["dataset_file"].text, "steps/u_" + std::to_string(s) + ".vti");
+    EXPECT_EQ(json_number(datasets[s].at("timestep")), times[s]);
+    EXPECT_EQ(datasets[s].at("dataset_file").get<std::string>(), "steps/u_" + std::to_string(s) + ".vti");
     expect_grid_matches(datasets[s], grid);
     expect_array_matches(datasets[s], written[s]);
   }
@@ -957,7 +784,7 @@ TEST_F(AtomicFileTest, KeepsThePreviousFileWhenNotCommitted) {
     AtomicFile file(target);
     file.stream() << "version 2, never committed";
   }
-  EXPECT_EQ(read_text(target), "version 1");
+  EXPECT_EQ(read_bytes(target), "version 1");
   EXPECT_EQ(entries(), std::vector<std::string>{"result.txt"});
 }
 
@@ -971,11 +798,11 @@ TEST_F(AtomicFileTest, TemporaryLivesNextToTargetUntilCommitReplacesIt) {
   EXPECT_TRUE(fs::exists(file.temporary()));
   const std::string payload("binary\0\r\n\x01\xff", 11);
   file.stream().write(payload.data(), static_cast<std::streamsize>(payload.size()));
-  EXPECT_EQ(read_text(target), "old");
+  EXPECT_EQ(read_bytes(target), "old");
   file.commit();
   EXPECT_TRUE(file.committed());
   EXPECT_FALSE(fs::exists(file.temporary()));
-  EXPECT_EQ(read_text(target), payload);  // binary mode: no newline translation, NUL kept
+  EXPECT_EQ(read_bytes(target), payload);  // binary mode: no newline translation, NUL kept
   EXPECT_THROW(file.commit(), std::logic_error);
 }
 
@@ -1048,7 +875,7 @@ TEST_F(ReadVtkScript, ReportsMissingArrayAndCorruptFile) {
   EXPECT_NE(missing.err.find("no_such_array"), std::string::npos) << missing.err;
 
   // Raw appended data cut short: VTK itself reads zeros silently, the script's layout check fails.
-  const std::string text = read_text(file);
+  const std::string text = read_bytes(file);
   const fs::path truncated = dir_ / "truncated.vti";
   std::ofstream(truncated, std::ios::binary) << text.substr(0, text.size() - 300);
   const ReaderRun cut = run_reader(truncated, "f");
@@ -1076,7 +903,7 @@ TEST_F(ReadVtkScript, PvtiWhosePiecesShareNoPlaneIsNotReadByVtk) {
   write_pvti(shared, grid, {{0, 3, "a.vti"}, {3, 10, "b_shared.vti"}}, {{.name = "f", .values = {}}});
   EXPECT_EQ(run_reader(shared, "f").status, 0);
 
-  std::string text = read_text(shared);
+  std::string text = read_bytes(shared);
   const std::string shared_piece = "<Piece Extent=\"0 2 0 1 3 10\" Source=\"b_shared.vti\"/>";
   ASSERT_NE(text.find(shared_piece), std::string::npos) << text;
   text.replace(text.find(shared_piece), shared_piece.size(), "<Piece Extent=\"0 2 0 1 4 10\" Source=\"b.vti\"/>");
@@ -1091,7 +918,7 @@ TEST_F(ReadVtkScript, PvtiWhosePiecesShareNoPlaneIsNotReadByVtk) {
   const ReaderRun missing = run_reader(shared, "f");
   EXPECT_EQ(missing.status, 1) << missing.out;
   EXPECT_NE(missing.err.find("b_shared.vti does not exist"), std::string::npos) << missing.err;
-  const std::string piece = read_text(dir_ / "b.vti");
+  const std::string piece = read_bytes(dir_ / "b.vti");
   std::ofstream(dir_ / "b_shared.vti", std::ios::binary) << piece.substr(0, piece.size() - 100);
   const ReaderRun cut = run_reader(shared, "f");
   EXPECT_EQ(cut.status, 1) << cut.out;

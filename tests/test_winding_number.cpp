@@ -23,10 +23,10 @@
 #include <utility>
 #include <vector>
 
-#include "geometry/analytic_shapes.hpp"
-#include "geometry/errors.hpp"
-#include "geometry/triangle_mesh.hpp"
-#include "geometry/winding_number.hpp"
+#include <nlgeo/geometry/analytic_shapes.hpp>
+#include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/geometry/triangle_mesh.hpp>
+#include <nlgeo/geometry/winding_number.hpp>
 
 namespace nlgeo {
 namespace {

@@ -65,7 +65,7 @@ set(nlgeo_python_env
 foreach(name mesh distance sdf solve errors example install)
   add_test(NAME python_${name} COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/tests/python/test_${name}.py
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-  set_tests_properties(python_${name} PROPERTIES ENVIRONMENT "${nlgeo_python_env}" LABELS python TIMEOUT 120)
+  set_tests_properties(python_${name} PROPERTIES ENVIRONMENT "${nlgeo_python_env}" LABELS "python;e2e" TIMEOUT 120)
 endforeach()
 # python_install and package_consumer both run cmake --install on this build: never at once.
 set_tests_properties(python_install PROPERTIES RESOURCE_LOCK cmake_install)

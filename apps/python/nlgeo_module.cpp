@@ -27,17 +27,18 @@
 #include <thread>
 #include <vector>
 
-#include "apps/json_report.hpp"
-#include "apps/progress.hpp"
-#include "apps/scene.hpp"
-#include "apps/sdf_job.hpp"
-#include "apps/solve_job.hpp"
-#include "geometry/errors.hpp"
-#include "geometry/exact_distance.hpp"
-#include "geometry/mesh_check.hpp"
-#include "geometry/mesh_io.hpp"
-#include "geometry/mesh_orientation.hpp"
-#include "nonlocal/solver.hpp"
+#include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/geometry/exact_distance.hpp>
+#include <nlgeo/geometry/mesh_check.hpp>
+#include <nlgeo/geometry/mesh_io.hpp>
+#include <nlgeo/geometry/mesh_orientation.hpp>
+#include <nlgeo/nonlocal/solver.hpp>
+
+#include "apps/common/json_report.hpp"
+#include "apps/common/scene.hpp"
+#include "apps/common/sdf_job.hpp"
+#include "apps/common/solve_job.hpp"
+#include "apps/common/terminal_progress.hpp"
 
 namespace py = pybind11;
 

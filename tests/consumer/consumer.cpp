@@ -4,10 +4,10 @@
 #include <cmath>
 #include <cstdio>
 
-#include "geometry/analytic_shapes.hpp"
-#include "geometry/exact_distance.hpp"
-#include "nonlocal/kernels.hpp"
-#include "nonlocal/stencil.hpp"
+#include <nlgeo/geometry/analytic_shapes.hpp>
+#include <nlgeo/geometry/exact_distance.hpp>
+#include <nlgeo/nonlocal/kernels.hpp>
+#include <nlgeo/nonlocal/stencil.hpp>
 
 int main() {
   const nlgeo::TriangleMesh ball = nlgeo::tessellate_ball({0.0, 0.0, 0.0}, 1.0, 4);

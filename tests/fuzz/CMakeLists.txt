@@ -29,7 +29,7 @@ if(NLGEO_FUZZ)
     ${PROJECT_SOURCE_DIR}/geometry/mesh_orientation.cpp
     ${PROJECT_SOURCE_DIR}/geometry/triangle_mesh.cpp
     ${PROJECT_SOURCE_DIR}/geometry/winding_number.cpp)
-  target_include_directories(nlgeo_fuzz_geometry PUBLIC ${PROJECT_SOURCE_DIR})
+  target_include_directories(nlgeo_fuzz_geometry PUBLIC ${NLGEO_BUILD_INCLUDE_DIR})
   nlgeo_cxx(nlgeo_fuzz_geometry)
   target_compile_options(nlgeo_fuzz_geometry PUBLIC ${fuzz_compile})
   target_link_libraries(nlgeo_fuzz_geometry PUBLIC CGAL::CGAL assimp::assimp TBB::tbb Eigen3::Eigen)
@@ -38,9 +38,9 @@ if(NLGEO_FUZZ)
   # libtomlplusplus-dev) so that its parser, which sees every scene byte first, is instrumented
   # too; the normal build links Debian's libtomlplusplus.so. Its assertions are off, as in that
   # library (toml_config.hpp).
-  add_library(nlgeo_fuzz_app STATIC ${PROJECT_SOURCE_DIR}/apps/scene.cpp ${PROJECT_SOURCE_DIR}/apps/expression.cpp
+  add_library(nlgeo_fuzz_app STATIC ${PROJECT_SOURCE_DIR}/apps/common/scene.cpp ${PROJECT_SOURCE_DIR}/apps/common/expression.cpp
                                     ${PROJECT_SOURCE_DIR}/geometry/input_file.cpp)
-  target_include_directories(nlgeo_fuzz_app PUBLIC ${PROJECT_SOURCE_DIR})
+  target_include_directories(nlgeo_fuzz_app PUBLIC ${PROJECT_SOURCE_DIR} ${NLGEO_BUILD_INCLUDE_DIR})
   nlgeo_cxx(nlgeo_fuzz_app)
   target_compile_options(nlgeo_fuzz_app PUBLIC ${fuzz_compile})
   target_compile_definitions(nlgeo_fuzz_app PRIVATE TOML_HEADER_ONLY=1)
@@ -50,6 +50,7 @@ if(NLGEO_FUZZ)
   foreach(name ${fuzz_targets})
     add_executable(fuzz_${name} fuzz_${name}.cpp)
     nlgeo_cxx(fuzz_${name})
+    target_include_directories(fuzz_${name} PRIVATE ${PROJECT_SOURCE_DIR})  # "tests/fuzz/..."
     target_link_options(fuzz_${name} PRIVATE ${fuzz_link})
   endforeach()
   target_link_libraries(fuzz_mesh PRIVATE nlgeo_fuzz_geometry)
@@ -60,11 +61,12 @@ elseif(NLGEO_BUILD_TESTS)
   foreach(name ${fuzz_targets})
     add_executable(fuzz_${name} fuzz_${name}.cpp replay_main.cpp)
     nlgeo_cxx(fuzz_${name})
+    target_include_directories(fuzz_${name} PRIVATE ${PROJECT_SOURCE_DIR})  # "tests/fuzz/..."
     target_link_libraries(fuzz_${name} PRIVATE nlgeo_warnings)
     add_test(NAME fuzz_${name}_replay
              COMMAND fuzz_${name} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name} ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${name})
     # A regression that hangs fails in minutes, not at ctest's default of 25.
-    set_tests_properties(fuzz_${name}_replay PROPERTIES TIMEOUT 120)
+    set_tests_properties(fuzz_${name}_replay PROPERTIES TIMEOUT 120 LABELS "fuzz;unit")
   endforeach()
   target_link_libraries(fuzz_mesh PRIVATE nlgeo_geometry)
   target_link_libraries(fuzz_scene PRIVATE nlgeo_app)

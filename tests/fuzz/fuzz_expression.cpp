@@ -12,9 +12,10 @@
 #include <string>
 #include <utility>
 
-#include "apps/expression.hpp"
-#include "apps/scene.hpp"
-#include "geometry/errors.hpp"
+#include <nlgeo/geometry/errors.hpp>
+
+#include "apps/common/expression.hpp"
+#include "apps/common/scene.hpp"
 #include "tests/fuzz/fuzz_support.hpp"
 
 namespace {

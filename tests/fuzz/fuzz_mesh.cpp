@@ -12,10 +12,11 @@
 #include <string>
 #include <vector>
 
-#include "geometry/errors.hpp"
-#include "geometry/mesh_check.hpp"
-#include "geometry/mesh_io.hpp"
-#include "geometry/triangle_mesh.hpp"
+#include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/geometry/mesh_check.hpp>
+#include <nlgeo/geometry/mesh_io.hpp>
+#include <nlgeo/geometry/triangle_mesh.hpp>
+
 #include "tests/fuzz/fuzz_support.hpp"
 
 namespace {

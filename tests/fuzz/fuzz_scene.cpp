@@ -18,8 +18,9 @@
 #include <string_view>
 #include <vector>
 
-#include "apps/scene.hpp"
-#include "geometry/errors.hpp"
+#include <nlgeo/geometry/errors.hpp>
+
+#include "apps/common/scene.hpp"
 #include "tests/fuzz/fuzz_support.hpp"
 
 namespace {
@@ -103,7 +104,7 @@ bool hits_tomlplusplus_unreachable(std::string_view text) {
 
 bool positive_finite(double v) { return std::isfinite(v) && v > 0.0; }
 
-/// What parse_scene promises about a scene it returns (apps/scene.hpp).
+/// What parse_scene promises about a scene it returns (apps/common/scene.hpp).
 void check_scene(const nlgeo::app::Scene& s) {
   using namespace nlgeo::app;
   const SceneGeometry& g = s.geometry;

@@ -480,7 +480,7 @@ def expressions():
     test_scene = (ROOT / "tests" / "test_scene.cpp").read_text()
     found += re.findall(r'%s = \\"([^"\\\n]+)\\"' % EXPRESSION_KEYS, test_scene)
     found += re.findall(r'^%s = "([^"\\\n]+)"$' % EXPRESSION_KEYS, test_scene, re.M)
-    # The syntax the README's scene section documents (muparser functions and operators).
+    # The syntax docs/scenes.md documents (muparser functions and operators).
     found += ["min(abs(x), 2*pi) + max(y, _e)", "sqrt(x^2 + y^2 + z^2) < 1 && t >= 0 || u != 0",
               "x > 0 ? (y > 0 ? 1 : -1) : sin(pi*z)", "exp(-t)*cos(_pi*x)*sinh(y)/cosh(1)",
               "log(1 + abs(u)) + ln(2) + log10(100) + log2(8) + rint(nx) + sign(ny)",

@@ -16,7 +16,7 @@ import nlgeo
 SOURCE = Path(os.environ.get("NLGEO_SOURCE_DIR", Path(__file__).resolve().parents[2]))
 DATA = SOURCE / "data" / "meshes"
 CLI = os.environ.get("NLGEO_BINARY", "nlgeo")
-# The CLI's exit codes (README, "Exit codes"): input 1, parameter 3, output 4.
+# The CLI's exit codes (docs/usage.md, "Exit codes and bad input"): input 1, parameter 3, output 4.
 EXIT = {nlgeo.InputError: 1, nlgeo.ParameterError: 3, nlgeo.SceneError: 3, nlgeo.OutputError: 4}
 
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Regenerates the bad-input corpus of this directory (the files tests/test_bad_input.cpp runs
+"""Regenerates the bad-input corpus of this directory (the files tests/e2e_bad_input.cpp runs
 through manifest.toml). The files are committed; this script only documents how the binary and
 encoded ones were made and makes them reproducible: python3 tests/data/bad/make_corpus.py
 Scenes (*.toml) and manifest.toml are written by hand and are not touched here."""
