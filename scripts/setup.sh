@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # One-step set-up for nlgeo on Debian 12 (run as root, or with sudo available):
 #   scripts/setup.sh run        install what is missing, build (Release), run the default job
-#   scripts/setup.sh test       install what is missing, build (Release, -Werror), run all tests
+#   scripts/setup.sh test       install what is missing, build (Release, -Werror) with the API reference
+#                               (Doxygen, warnings as errors), run all tests
 #   scripts/setup.sh sanitize   the same tests under AddressSanitizer + UBSan (Debug-ish, -O1)
 #   scripts/setup.sh format     check that every C++ source is as the committed .clang-format lays it out
 #   scripts/setup.sh peer       also install the finite-element peer of `nlgeo bench accuracy --peer` (gmsh +
@@ -18,7 +19,7 @@ cd "$root"
 packages=(cmake g++ make libcgal-dev libgmp-dev libmpfr-dev libopenvdb-dev libboost-iostreams-dev libtbb-dev
           libeigen3-dev libassimp-dev libgtest-dev libgmock-dev libmuparser-dev libtomlplusplus-dev libcli11-dev
           nlohmann-json3-dev python3-vtk9 python3-numpy python3-matplotlib
-          python3-dev python3-pybind11 pybind11-dev python3-pytest
+          python3-dev python3-pybind11 pybind11-dev python3-pytest doxygen
           libpetsc-real-dev libopenmpi-dev openmpi-bin)  # MPI runs and BoomerAMG: 114 more packages, 94 MB download, 413 MB
 if [ "$mode" = fuzz ]; then packages+=(clang-14 libclang-rt-14-dev); fi
 if [ "$mode" = format ]; then packages=(clang-format); fi
@@ -47,6 +48,7 @@ case "$mode" in
   test)
     cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DNLGEO_WERROR=ON -DNLGEO_BUILD_TESTS=ON >/dev/null
     cmake --build build -j "$jobs"
+    cmake --build build --target docs  # build/docs/html; fails on any Doxygen warning
     ctest --test-dir build --output-on-failure -j "$jobs"
     ;;
   sanitize)
