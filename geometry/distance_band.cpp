@@ -17,12 +17,10 @@
 namespace nlgeo {
 
 DistanceBackend parse_distance_backend(const std::string& name) {
-  return parse_named_enum(name, {DistanceBackend::exact, DistanceBackend::vdb}, "distance backend");
+  return parse_named_enum<DistanceBackend>(name, kDistanceBackends, "distance backend");
 }
 
-SignSource parse_sign_source(const std::string& name) {
-  return parse_named_enum(name, {SignSource::automatic, SignSource::vdb, SignSource::winding}, "sign method");
-}
+SignSource parse_sign_source(const std::string& name) { return parse_named_enum<SignSource>(name, kSignSources, "sign method"); }
 namespace {
 
 using Clock = std::chrono::steady_clock;

@@ -2,6 +2,7 @@
 // closest triangle and region at each node, and inside/outside known everywhere.
 #pragma once
 
+#include <array>
 #include <functional>
 #include <memory>
 #include <string>
@@ -35,6 +36,12 @@ enum class SignSource {
   /// Always the generalised winding number.
   winding,
 };
+
+/// Every DistanceBackend, in the order their names are listed: the one list every reader (scene,
+/// command line, Python) accepts.
+inline constexpr std::array kDistanceBackends{DistanceBackend::exact, DistanceBackend::vdb};
+/// Every SignSource, in the order their names are listed.
+inline constexpr std::array kSignSources{SignSource::automatic, SignSource::vdb, SignSource::winding};
 
 /// The name of `backend`: "exact" or "vdb" (what parse_distance_backend() reads).
 inline std::string to_string(DistanceBackend backend) { return backend == DistanceBackend::exact ? "exact" : "vdb"; }

@@ -3,7 +3,7 @@
 // Python) accept it.
 #pragma once
 
-#include <initializer_list>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -13,7 +13,7 @@ namespace nlgeo {
 
 /// The names of `values`, by their to_string, in order.
 template <class E>
-std::vector<std::string> enum_names(std::initializer_list<E> values) {
+std::vector<std::string> enum_names(std::span<const E> values) {
   std::vector<std::string> names;
   for (E v : values) names.push_back(to_string(v));
   return names;
@@ -22,7 +22,7 @@ std::vector<std::string> enum_names(std::initializer_list<E> values) {
 /// The value among `values` whose to_string is `name`.
 /// @throw ParameterError "unknown WHAT 'NAME'; valid: a, b, c" otherwise.
 template <class E>
-E parse_named_enum(const std::string& name, std::initializer_list<E> values, const char* what) {
+E parse_named_enum(const std::string& name, std::span<const E> values, const char* what) {
   std::string valid;
   for (E v : values) {
     if (to_string(v) == name) return v;

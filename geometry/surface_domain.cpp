@@ -5,13 +5,9 @@
 
 namespace nlgeo {
 
-SurfaceChoice parse_surface_choice(const std::string& name) {
-  return parse_named_enum(name, {SurfaceChoice::automatic, SurfaceChoice::smooth, SurfaceChoice::flat}, "surface");
-}
+SurfaceChoice parse_surface_choice(const std::string& name) { return parse_named_enum<SurfaceChoice>(name, kSurfaceChoices, "surface"); }
 
-NormalChoice parse_normal_choice(const std::string& name) {
-  return parse_named_enum(name, {NormalChoice::smooth, NormalChoice::face}, "normal kind");
-}
+NormalChoice parse_normal_choice(const std::string& name) { return parse_named_enum<NormalChoice>(name, kNormalChoices, "normal kind"); }
 
 std::vector<std::int64_t> apply_region_rules(TriangleMesh& mesh, const std::vector<TriangleRegionRule>& rules) {
   const auto regions = static_cast<int>(mesh.region_names.size());

@@ -6,6 +6,7 @@
 // in one call.
 #pragma once
 
+#include <array>
 #include <functional>
 #include <memory>
 #include <string>
@@ -25,6 +26,8 @@ namespace nlgeo {
 /// `automatic`: smooth for a closed, consistently oriented mesh with the exact backend and smooth
 /// normals, the polyhedron otherwise.
 enum class SurfaceChoice { automatic, smooth, flat };
+/// Every SurfaceChoice, in the order their names are listed: the one list every reader accepts.
+inline constexpr std::array kSurfaceChoices{SurfaceChoice::automatic, SurfaceChoice::smooth, SurfaceChoice::flat};
 
 /// The name of `choice`: "auto", "smooth" or "flat" (what parse_surface_choice() reads).
 inline std::string to_string(SurfaceChoice choice) {
@@ -46,6 +49,8 @@ SurfaceChoice parse_surface_choice(const std::string& name);
 /// triangle with creases kept (`smooth`), or the facets' own (`face`; a smooth surface is then
 /// refused).
 enum class NormalChoice { smooth, face };
+/// Every NormalChoice, in the order their names are listed.
+inline constexpr std::array kNormalChoices{NormalChoice::smooth, NormalChoice::face};
 
 /// The name of `choice`: "smooth" or "face" (what parse_normal_choice() reads).
 inline std::string to_string(NormalChoice choice) { return choice == NormalChoice::smooth ? "smooth" : "face"; }

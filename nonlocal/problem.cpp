@@ -15,14 +15,9 @@
 
 namespace nlgeo {
 
-Formulation parse_formulation(const std::string& name) {
-  return parse_named_enum(name, {Formulation::vc_local, Formulation::vc_nonlocal, Formulation::ddm, Formulation::csr_sph, Formulation::sph},
-                          "formulation");
-}
+Formulation parse_formulation(const std::string& name) { return parse_named_enum<Formulation>(name, kFormulations, "formulation"); }
 
-LayerChoice parse_layer_choice(const std::string& name) {
-  return parse_named_enum(name, {LayerChoice::consistent, LayerChoice::kernel}, "layer");
-}
+LayerChoice parse_layer_choice(const std::string& name) { return parse_named_enum<LayerChoice>(name, kLayerChoices, "layer"); }
 
 Domain analytic_domain(const AnalyticShape& shape) {
   Domain dom;

@@ -44,6 +44,9 @@ enum class Formulation {
   /// beyond Γ (Example 3's (−ε, 1 + ε)), flux source W̄_ε(s) g two-sided, volume source on Ω only.
   sph,
 };
+/// Every Formulation, in the order their names are listed: the one list every reader accepts.
+inline constexpr std::array kFormulations{Formulation::vc_local, Formulation::vc_nonlocal, Formulation::ddm, Formulation::csr_sph,
+                                          Formulation::sph};
 
 /// Parses "vc-local" | "vc-nonlocal" | "ddm" | "csr-sph" | "sph". @throw ParameterError otherwise.
 Formulation parse_formulation(const std::string& name);
@@ -77,6 +80,8 @@ enum class LayerChoice {
   /// boundary-value reconstruction it makes the 3D error second order (docs/results.md, "Ball and torus").
   consistent,
 };
+/// Every LayerChoice, in the order their names are listed.
+inline constexpr std::array kLayerChoices{LayerChoice::consistent, LayerChoice::kernel};
 
 /// The layer choice named "kernel" or "consistent" (the spelling of to_string()).
 /// @throw ParameterError for another name; the message lists the valid ones.

@@ -142,9 +142,9 @@ fields = ["solution", "error", "sdf"]
   EXPECT_EQ(s.geometry.regions[0].where.where, "scene.toml:9");
   EXPECT_EQ(s.geometry.regions[1].name, "side");
 
-  const SceneDiscretization& d = s.discretization;
-  EXPECT_EQ(d.h, 0.02);
-  EXPECT_DOUBLE_EQ(d.delta, 0.06);
+  const ProblemSpec& d = s.spec;
+  EXPECT_EQ(d.spacing, 0.02);
+  EXPECT_DOUBLE_EQ(d.horizon, 0.06);
   EXPECT_DOUBLE_EQ(d.epsilon, 0.05);
   EXPECT_EQ(d.mu, 0.05);
   EXPECT_EQ(d.kernel, "gaussian");
@@ -156,13 +156,13 @@ fields = ["solution", "error", "sdf"]
 
   ASSERT_TRUE(s.has_problem);
   const SceneProblem& p = s.problem;
-  EXPECT_EQ(p.formulation, Formulation::vc_nonlocal);
+  EXPECT_EQ(s.spec.formulation, Formulation::vc_nonlocal);
   EXPECT_EQ(p.kappa.text, "1 + x*x");
   EXPECT_EQ(p.source.text, "0");  // a TOML number becomes expression text
   EXPECT_EQ(p.exact.text, "x*y");
-  EXPECT_EQ(p.max_iterations, 500);
-  EXPECT_EQ(p.tolerance, 1e-10);
-  EXPECT_EQ(p.nullspace, NullspaceChoice::mean);
+  EXPECT_EQ(s.solver.max_iterations, 500);
+  EXPECT_EQ(s.solver.tolerance, 1e-10);
+  EXPECT_EQ(s.solver.nullspace, NullspaceChoice::mean);
   ASSERT_EQ(p.boundary.size(), 3u);
   EXPECT_EQ(p.boundary[0].region, "hot");
   EXPECT_EQ(p.boundary[0].type, BoundaryKind::robin);
@@ -176,9 +176,9 @@ fields = ["solution", "error", "sdf"]
   EXPECT_EQ(p.boundary[2].value.text, "-1.5");
 
   EXPECT_EQ(s.time.mode, TimeMode::transient);
-  EXPECT_EQ(s.time.t_end, 0.5);
-  EXPECT_EQ(s.time.dt, 0.0);
-  EXPECT_EQ(s.time.scheme, TimeScheme::implicit_euler);
+  EXPECT_EQ(s.stepping.t_end, 0.5);
+  EXPECT_EQ(s.stepping.dt, 0.0);
+  EXPECT_EQ(s.stepping.scheme, TimeScheme::implicit_euler);
   EXPECT_EQ(s.time.output_every, 10);
   EXPECT_FALSE(s.time.initial.given());  // absent: empty text, the default is the solver's
   EXPECT_EQ(s.output.dir, "runs/ball");
@@ -202,10 +202,10 @@ fields = ["solution", "error", "sdf"]
 TEST(Scene, DefaultsOfAMinimalScene) {
   const Scene s = parse(kBall);
   EXPECT_FALSE(s.has_problem);
-  EXPECT_DOUBLE_EQ(s.discretization.delta, 0.06);
-  EXPECT_DOUBLE_EQ(s.discretization.epsilon, 0.06);
-  EXPECT_EQ(s.discretization.mu, 0.0);
-  EXPECT_EQ(s.discretization.kernel, "quintic");
+  EXPECT_DOUBLE_EQ(s.spec.horizon, 0.06);
+  EXPECT_DOUBLE_EQ(s.spec.epsilon, 0.06);
+  EXPECT_EQ(s.spec.mu, 0.0);
+  EXPECT_EQ(s.spec.kernel, "quintic");
   EXPECT_EQ(s.time.mode, TimeMode::steady);
   EXPECT_EQ(s.output.fields, std::vector<std::string>{"sdf"});
   EXPECT_EQ(s.output.dir, std::filesystem::path("out/scene"));
@@ -227,8 +227,8 @@ TEST(Scene, DefaultsOfAMinimalScene) {
 }
 
 TEST(Scene, LengthFormsInUnitsOfH) {
-  const auto delta = [](const std::string& text) { return parse(kBall + "delta = " + text + "\n").discretization.delta; };
-  const auto epsilon = [](const std::string& text) { return parse(kBall + "epsilon = " + text + "\n").discretization.epsilon; };
+  const auto delta = [](const std::string& text) { return parse(kBall + "delta = " + text + "\n").spec.horizon; };
+  const auto epsilon = [](const std::string& text) { return parse(kBall + "epsilon = " + text + "\n").spec.epsilon; };
   EXPECT_DOUBLE_EQ(epsilon("\"h\""), 0.02);  // δ = h is refused (no neighbour), ε = h is not
   EXPECT_DOUBLE_EQ(delta("\"2.5h\""), 0.05);
   EXPECT_DOUBLE_EQ(delta("\"1.5 h\""), 0.03);
@@ -298,7 +298,7 @@ TEST(Scene, LoadSceneReadsTheFileAndResolvesMeshesNextToIt) {
   const Scene s = load_scene(file, {"discretization.delta=\"2h\""});
   EXPECT_EQ(s.file, file);
   EXPECT_EQ(s.geometry.mesh, dir.path() / "m.obj");
-  EXPECT_DOUBLE_EQ(s.discretization.delta, 0.2);
+  EXPECT_DOUBLE_EQ(s.spec.horizon, 0.2);
   EXPECT_EQ(s.output.dir, std::filesystem::path("out/run"));
   EXPECT_THROW(load_scene(dir.path() / "missing.toml"), InputError);
   try {
@@ -370,7 +370,7 @@ TEST(Scene, BadLengthSaysHowToWriteOne) {
   EXPECT_HAS(error_of(kBall + "epsilon = \"-2h\"\n"), "discretization.epsilon: \"-2h\" is not a length");
   EXPECT_HAS(error_of(kBall + "epsilon = -0.1\n"), "discretization.epsilon: must be > 0, got -0.1");
   EXPECT_HAS(error_of(kBall + "mu = true\n"), "discretization.mu: expected a length");
-  EXPECT_EQ(parse(kBall + "mu = 0\n").discretization.mu, 0.0);
+  EXPECT_EQ(parse(kBall + "mu = 0\n").spec.mu, 0.0);
 }
 
 TEST(Scene, UnknownNamesListTheKnownOnes) {
@@ -385,7 +385,7 @@ TEST(Scene, UnknownNamesListTheKnownOnes) {
              "problem.boundary[0].type: \"dirichlet\" is not a known boundary type");
   EXPECT_HAS(error_of(kProblem + "[time]\nscheme = \"rk4\"\n"), "time.scheme: \"rk4\" is not a known time scheme");
   for (const std::string kernel : {"quintic", "constant", "linear", "gaussian", "sign-changing"}) {
-    EXPECT_EQ(parse(kBall + "kernel = \"" + kernel + "\"\n").discretization.kernel, kernel);
+    EXPECT_EQ(parse(kBall + "kernel = \"" + kernel + "\"\n").spec.kernel, kernel);
   }
 }
 
@@ -485,7 +485,7 @@ TEST(Scene, RangesOfSolverAndTimeValues) {
   EXPECT_HAS(error_of(kProblem + "[time]\nt_end = 0\n"), "time.t_end: must be > 0");
   EXPECT_HAS(error_of(kProblem + "[time]\nsteady_tolerance = -1\n"), "time.steady_tolerance: must be >= 0");
   EXPECT_HAS(error_of(kProblem + "[time]\noutput_every = 1.0\n"), "time.output_every: expected an integer, got float 1");
-  EXPECT_EQ(parse(kProblem + "[time]\nmode = \"transient\"\ndt = 0.001\n").time.dt, 0.001);
+  EXPECT_EQ(parse(kProblem + "[time]\nmode = \"transient\"\ndt = 0.001\n").stepping.dt, 0.001);
   EXPECT_HAS(input_error_of(kBall + "h = 0\n"), "scene.toml:8: TOML syntax error");  // a duplicate key
   // A horizon below h gives no point a neighbour; one that overflows is no length.
   EXPECT_HAS(error_of(kBall + "delta = \"0.5h\"\n"), "discretization.delta: the horizon delta = 0.01 is not larger than h = 0.02");
@@ -509,17 +509,17 @@ TEST(Scene, TimeSteppingKeysOfASteadyRunAreRefusedWithTheModeThatReadsThem) {
     EXPECT_HAS(error_of(kProblem + "[time]\nmode = \"steady\"\n" + key + "\n"), "time." + name + ": is read only by transient runs");
   }
   EXPECT_HAS(error_of(kProblem, {"time.t_end=0.05"}), "--set: time.t_end: is read only by transient runs");
-  EXPECT_EQ(parse(kProblem + "[time]\nmode = \"transient\"\nt_end = 0.05\ninitial = 0\n").time.t_end, 0.05);
+  EXPECT_EQ(parse(kProblem + "[time]\nmode = \"transient\"\nt_end = 0.05\ninitial = 0\n").stepping.t_end, 0.05);
 }
 
 TEST(Override, NumbersStringsBooleansAndArrays) {
   const Scene s = parse(
       kProblem, {"discretization.h=0.01", "discretization.delta=4h", "discretization.kernel=\"linear\"", "discretization.cut_cells=false",
                  "geometry.center=[1, 2, 3]", "problem.source=x*y", "problem.boundary[0].g = -2.5"});
-  EXPECT_EQ(s.discretization.h, 0.01);
-  EXPECT_DOUBLE_EQ(s.discretization.delta, 0.04);  // unquoted "4h" is not TOML: taken as a string
-  EXPECT_EQ(s.discretization.kernel, "linear");
-  EXPECT_FALSE(s.discretization.cut_cells);
+  EXPECT_EQ(s.spec.spacing, 0.01);
+  EXPECT_DOUBLE_EQ(s.spec.horizon, 0.04);  // unquoted "4h" is not TOML: taken as a string
+  EXPECT_EQ(s.spec.kernel, "linear");
+  EXPECT_FALSE(s.spec.cut_cells);
   EXPECT_EQ(s.geometry.center, (Vec3{1.0, 2.0, 3.0}));
   EXPECT_EQ(s.problem.source.text, "x*y");
   EXPECT_EQ(s.problem.source.where, "--set");
@@ -542,7 +542,7 @@ TEST(Override, ArrayOfTablesEntryByIndex) {
 TEST(Override, CreatesMissingTables) {
   const Scene s = parse(kProblem, {"time.mode=transient", "time.t_end=2"});
   EXPECT_EQ(s.time.mode, TimeMode::transient);
-  EXPECT_EQ(s.time.t_end, 2.0);
+  EXPECT_EQ(s.stepping.t_end, 2.0);
   EXPECT_EQ(parse(kBall, {"output.dir=out/x"}).output.dir, std::filesystem::path("out/x"));
   EXPECT_HAS(error_of(kBall, {"time.mode=transient"}), "--set: time.mode: \"transient\" needs a [problem]");
 }

@@ -232,17 +232,17 @@ Command register_sdf(CLI::App& app) {
   cmd->add_option("--band", args->band, "band half-width, world units; default: max(epsilon x layer support, horizon) + 2 voxels");
   cmd->add_option("--horizon", args->horizon, "nonlocal horizon delta the band must cover, world units (default 0: none)");
   cmd->add_option("--backend", args->backend, "exact: exact closest-point distances in the OpenVDB band; vdb: OpenVDB values")
-      ->check(CLI::IsMember(enum_names({DistanceBackend::exact, DistanceBackend::vdb})))
+      ->check(CLI::IsMember(enum_names<DistanceBackend>(kDistanceBackends)))
       ->capture_default_str();
   cmd->add_option("--surface", args->surface,
                   "flat: the distance to the mesh itself; smooth: to the smooth surface through its vertices (creases above "
                   "--crease-angle kept); auto: smooth for a closed, consistently oriented mesh")
-      ->check(CLI::IsMember(enum_names({SurfaceChoice::flat, SurfaceChoice::smooth, SurfaceChoice::automatic})))
+      ->check(CLI::IsMember(enum_names<SurfaceChoice>(kSurfaceChoices)))
       ->capture_default_str();
   cmd->add_option("--crease-angle", args->crease_angle, "dihedral angle in degrees above which an edge stays sharp (--surface smooth)")
       ->capture_default_str();
   cmd->add_option("--sign", args->sign, "auto: flood fill for closed meshes, winding number for open ones")
-      ->check(CLI::IsMember(enum_names({SignSource::automatic, SignSource::vdb, SignSource::winding})))
+      ->check(CLI::IsMember(enum_names<SignSource>(kSignSources)))
       ->capture_default_str();
   cmd->add_option("--epsilon", args->epsilon, "boundary-layer width epsilon, world units; default 3 voxels");
   cmd->add_option("--layer-kernel", args->kernel, "constant | smooth | ddm-clamp | ddm-tanh")->capture_default_str();

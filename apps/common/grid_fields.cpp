@@ -42,7 +42,7 @@ std::vector<DenseArray> geometry_arrays(const Scene& scene, const DistanceField&
       if (region) r[a] = q.region;
     }
   });
-  const SceneDiscretization& d = scene.discretization;
+  const ProblemSpec& d = scene.spec;
   std::vector<DenseArray> out;
   if (layer) {
     BoundaryLayerOptions lo;
@@ -129,7 +129,7 @@ std::vector<DenseArray> FieldLayout::geometry(const Scene& scene, const Distance
   std::vector<DenseArray> out;
   if (wants(scene, "phase")) {
     std::vector<double> v(n);
-    for (std::size_t k = 0; k < n; ++k) v[k] = phase_field(scene.discretization.phase, scene.discretization.epsilon, sys->s[first + k]);
+    for (std::size_t k = 0; k < n; ++k) v[k] = phase_field(scene.spec.phase, scene.spec.epsilon, sys->s[first + k]);
     out.push_back(dense("phase", 1, std::move(v), DenseArray::Kind::Float32));
   }
   auto vectors = [&](const std::vector<Vec3>& v) {

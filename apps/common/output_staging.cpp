@@ -182,12 +182,12 @@ void OutputStaging::remove_created() {
   }
 }
 
-void refuse_frames_beyond_disk(const System& sys, bool points, double dt, const SceneTime& time,
+void refuse_frames_beyond_disk(const System& sys, bool points, double dt, double t_end, int output_every,
                                const std::vector<DenseArray>& static_arrays, bool solution, bool error, std::uintmax_t available,
                                const fs::path& dir) {
   if (!(dt > 0.0)) return;
-  const double steps = std::ceil(time.t_end / dt);
-  const double frames = 2.0 + (time.output_every > 0 ? std::floor(steps / time.output_every) : 0.0);
+  const double steps = std::ceil(t_end / dt);
+  const double frames = 2.0 + (output_every > 0 ? std::floor(steps / output_every) : 0.0);
   // A frame holds a value per box node (vti) or per point plus its position (vtp).
   const auto nodes = static_cast<double>(points ? sys.global_size() : sys.points.nodes.grid.node_count());
   double per_node = 8.0 * ((solution ? 1.0 : 0.0) + (error ? 1.0 : 0.0)) + (points ? 24.0 + 8.0 : 0.0);

@@ -57,9 +57,9 @@ class OutputStaging {
 /// A transient run whose frames would not fit on the output's disk is refused before it steps
 /// (it would fail, or fill the disk, hours later): frames × (the arrays of a frame + header).
 /// `points`: frames at the points (.vtp), else on the grid's box (.vti); `dt`: the step the run
-/// will take (time.dt, or the auto step).
+/// will take (time.dt, or the auto step) to `t_end`; `output_every`: time.output_every.
 /// @throw OutputError naming the frames, their size, the space free and the output_every that fits.
-void refuse_frames_beyond_disk(const System& sys, bool points, double dt, const SceneTime& time,
+void refuse_frames_beyond_disk(const System& sys, bool points, double dt, double t_end, int output_every,
                                const std::vector<DenseArray>& static_arrays, bool solution, bool error, std::uintmax_t available,
                                const std::filesystem::path& dir);
 

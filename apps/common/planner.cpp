@@ -54,36 +54,11 @@ const PlannedStage& Plan::stage(const std::string& name) const {
   throw std::out_of_range("no stage named '" + name + "'");
 }
 
-ProblemSpec problem_spec(const Scene& scene) {
-  const SceneDiscretization& disc = scene.discretization;
-  ProblemSpec spec;
-  spec.formulation = scene.problem.formulation;
-  spec.spacing = disc.h;
-  spec.horizon = disc.delta;
-  spec.kernel = disc.kernel;
-  spec.moment_correction = disc.moment_correction;
-  spec.layer = disc.layer;
-  spec.layer_kernel = disc.layer_kernel;
-  spec.epsilon = disc.epsilon;
-  spec.sigma = disc.sigma;
-  spec.cell_average = disc.cell_average;
-  spec.cut_cells = disc.cut_cells;
-  spec.jacobian = disc.jacobian;
-  spec.tangential_correction = disc.tangential_correction;
-  spec.face_split = disc.face_split;
-  spec.reconstruct_boundary_value = disc.reconstruct_boundary_value;
-  spec.line_of_sight = disc.line_of_sight;
-  spec.phase = disc.phase;
-  spec.source_weight_phase = disc.source_weight_phase;
-  spec.averaging_kernel = disc.averaging_kernel;
-  spec.mu = disc.mu;
-  spec.neumann_correction = scene.problem.neumann_correction;
-  return spec;
-}
+ProblemSpec problem_spec(const Scene& scene) { return scene.spec; }
 
 Plan make_plan(const Scene& scene, const MeshReport* mesh) {
   Plan plan;
-  const SceneDiscretization& disc = scene.discretization;
+  const ProblemSpec& disc = scene.spec;
   const SceneProblem& problem = scene.problem;
   plan.mesh = !scene.geometry.mesh.empty();
   plan.problem = scene.has_problem;
@@ -92,14 +67,14 @@ Plan make_plan(const Scene& scene, const MeshReport* mesh) {
   plan.transient = plan.solve && scene.time.mode == TimeMode::transient;
   plan.time_series = plan.transient;
   plan.errors = plan.solve && problem.exact.given();
-  plan.nonlocal_average = plan.system && problem.formulation == Formulation::vc_nonlocal;
-  const bool kernel_layer = plan.system && vc(problem.formulation) && disc.layer == LayerChoice::kernel;
+  plan.nonlocal_average = plan.system && disc.formulation == Formulation::vc_nonlocal;
+  const bool kernel_layer = plan.system && vc(disc.formulation) && disc.layer == LayerChoice::kernel;
   plan.curvature = kernel_layer && disc.jacobian;
 
   // Closest points: data that vary along Γ, data that differ by region, outputs that show them.
   std::string why;
   bool data_vary = false;
-  if (plan.system && problem.formulation != Formulation::csr_sph) {  // CSR-SPH evaluates g at x itself
+  if (plan.system && disc.formulation != Formulation::csr_sph) {  // CSR-SPH evaluates g at x itself
     for (const SceneBoundary& b : problem.boundary) {
       if (varies_along_boundary(b.g) || varies_along_boundary(b.dg_du) || varies_along_boundary(b.u_inf)) {
         data_vary = true;
@@ -140,12 +115,12 @@ Plan make_plan(const Scene& scene, const MeshReport* mesh) {
     layer_only.layer_kernel = disc.layer_kernel;
     layer_only.epsilon = disc.epsilon;
     layer_only.sigma = disc.sigma;
-    layer_only.horizon = disc.delta;
+    layer_only.horizon = disc.horizon;
     reach = band_reach(layer_only);
   }
   plan.band_reach = reach.depth;
   plan.band_reason = reach.reason;
-  plan.band_half_width = plan.band_reach + 2.0 * disc.h;
+  plan.band_half_width = plan.band_reach + 2.0 * disc.spacing;
 
   std::string fields;
   for (const std::string& f : scene.output.fields) fields += (fields.empty() ? "" : ", ") + f;
@@ -178,7 +153,7 @@ Plan make_plan(const Scene& scene, const MeshReport* mesh) {
   (void)defects_known;
   add(Stage::points, plan.system, plan.system ? "grid points of the domain" : no_system);
   add(Stage::op, plan.system, plan.system ? "matrix-free nonlocal operator" : no_system);
-  add(Stage::boundary_layer, plan.system, plan.system ? "formulation " + to_string(problem.formulation) : no_system);
+  add(Stage::boundary_layer, plan.system, plan.system ? "formulation " + to_string(disc.formulation) : no_system);
   add(Stage::nonlocal_average, plan.nonlocal_average,
       plan.nonlocal_average ? "vc-nonlocal"
       : !plan.system        ? no_system
@@ -189,7 +164,7 @@ Plan make_plan(const Scene& scene, const MeshReport* mesh) {
                        : "time.mode = steady");
   add(Stage::time_stepping, plan.transient,
       !plan.solve      ? no_solution
-      : plan.transient ? "scheme " + to_string(scene.time.scheme)
+      : plan.transient ? "scheme " + to_string(scene.stepping.scheme)
                        : "steady scene");
   add(Stage::time_series, plan.time_series,
       plan.time_series ? "frames of the transient run (.pvd)"

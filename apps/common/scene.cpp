@@ -413,58 +413,94 @@ struct Field {
   std::string only_for;
 };
 
+/// Where a key's value lives in the struct T a table fills: a member of T, or a member of one of
+/// T's members (Scene::spec, Scene::solver, Scene::stepping: the libraries' own option structs).
+template <class T, class V>
+struct Member {
+  std::function<V&(T&)> ref;
+  std::function<const V&(const T&)> get;
+  Member(V T::*m) : ref([m](T& t) -> V& { return t.*m; }), get([m](const T& t) -> const V& { return t.*m; }) {}
+  template <class S>
+  Member(S T::*part, V S::*m)
+      : ref([part, m](T& t) -> V& { return (t.*part).*m; }), get([part, m](const T& t) -> const V& { return (t.*part).*m; }) {}
+  /// The value in a default-constructed T: the default the reference documents.
+  V fallback() const { return get(T{}); }
+};
+
+/// A member of a library struct the scene holds, e.g. in(&Scene::spec, &ProblemSpec::formulation).
+template <class T, class S, class V>
+Member<T, V> in(S T::*part, V S::*m) {
+  return Member<T, V>(part, m);
+}
+
 template <class T>
-Field<T> flag(std::string key, bool T::*member, std::string meaning) {
+Field<T> flag(std::string key, Member<T, bool> member, std::string meaning) {
   return {key,
-          T{}.*member ? "true" : "false",
+          member.fallback() ? "true" : "false",
           std::move(meaning),
-          [key, member](const Section& s, T& t) { t.*member = s.boolean(key, t.*member); },
-          [member](const T& t) { return nlohmann::json(t.*member); },
+          [key, member](const Section& s, T& t) { member.ref(t) = s.boolean(key, member.get(t)); },
+          [member](const T& t) { return nlohmann::json(member.get(t)); },
           {}};
 }
 
 template <class T>
-Field<T> pick(std::string key, std::string T::*member, Names options, std::string what, std::string meaning) {
+Field<T> pick(std::string key, Member<T, std::string> member, Names options, std::string what, std::string meaning) {
   std::string list;
   for (const std::string& o : options) list += (list.empty() ? "`" : ", `") + o + "`";
   return {key,
-          "`" + in_quotes(T{}.*member) + "`",
+          "`" + in_quotes(member.fallback()) + "`",
           std::move(meaning) + ": " + list,
-          [key, member, options, what](const Section& s, T& t) { t.*member = s.choice(key, t.*member, options, what); },
-          [member](const T& t) { return nlohmann::json(t.*member); },
+          [key, member, options, what](const Section& s, T& t) { member.ref(t) = s.choice(key, member.get(t), options, what); },
+          [member](const T& t) { return nlohmann::json(member.get(t)); },
           {}};
 }
 
 /// An option that is one of the libraries' enums, named by its to_string.
 template <class T, class E>
-Field<T> choose(std::string key, E T::*member, std::vector<E> values, std::string what, std::string meaning) {
+Field<T> choose(std::string key, Member<T, E> member, std::vector<E> values, std::string what, std::string meaning) {
   std::string list;
   for (const std::string& o : names_of(values)) list += (list.empty() ? "`" : ", `") + o + "`";
   return {key,
-          "`" + in_quotes(to_string(T{}.*member)) + "`",
+          "`" + in_quotes(to_string(member.fallback())) + "`",
           std::move(meaning) + ": " + list,
-          [key, member, values, what](const Section& s, T& t) { t.*member = s.choose(key, t.*member, values, what); },
-          [member](const T& t) { return nlohmann::json(to_string(t.*member)); },
+          [key, member, values, what](const Section& s, T& t) { member.ref(t) = s.choose(key, member.get(t), values, what); },
+          [member](const T& t) { return nlohmann::json(to_string(member.get(t))); },
+          {}};
+}
+
+template <class T, class E>
+Field<T> choose(std::string key, E T::*member, std::vector<E> values, std::string what, std::string meaning) {
+  return choose(std::move(key), Member<T, E>(member), std::move(values), std::move(what), std::move(meaning));
+}
+
+/// With one of the libraries' lists of every value (kFormulations, kSignSources, ...).
+template <class T, class E, std::size_t N>
+Field<T> choose(std::string key, E T::*member, const std::array<E, N>& values, std::string what, std::string meaning) {
+  return choose(std::move(key), Member<T, E>(member), std::vector<E>(values.begin(), values.end()), std::move(what), std::move(meaning));
+}
+
+template <class T, class E, std::size_t N>
+Field<T> choose(std::string key, Member<T, E> member, const std::array<E, N>& values, std::string what, std::string meaning) {
+  return choose(std::move(key), std::move(member), std::vector<E>(values.begin(), values.end()), std::move(what), std::move(meaning));
+}
+
+template <class T>
+Field<T> real(std::string key, Member<T, double> member, Bound bound, std::string meaning) {
+  return {key,
+          number_text(member.fallback()),
+          std::move(meaning),
+          [key, member, bound](const Section& s, T& t) { member.ref(t) = s.number(key, member.get(t), bound); },
+          [member](const T& t) { return nlohmann::json(member.get(t)); },
           {}};
 }
 
 template <class T>
-Field<T> real(std::string key, double T::*member, Bound bound, std::string meaning) {
+Field<T> count(std::string key, Member<T, int> member, int minimum, std::string meaning) {
   return {key,
-          number_text(T{}.*member),
+          std::to_string(member.fallback()),
           std::move(meaning),
-          [key, member, bound](const Section& s, T& t) { t.*member = s.number(key, t.*member, bound); },
-          [member](const T& t) { return nlohmann::json(t.*member); },
-          {}};
-}
-
-template <class T>
-Field<T> count(std::string key, int T::*member, int minimum, std::string meaning) {
-  return {key,
-          std::to_string(T{}.*member),
-          std::move(meaning),
-          [key, member, minimum](const Section& s, T& t) { t.*member = s.integer(key, t.*member, minimum); },
-          [member](const T& t) { return nlohmann::json(t.*member); },
+          [key, member, minimum](const Section& s, T& t) { member.ref(t) = s.integer(key, member.get(t), minimum); },
+          [member](const T& t) { return nlohmann::json(member.get(t)); },
           {}};
 }
 
@@ -493,19 +529,19 @@ const std::vector<Field<SceneGeometry>>& geometry_fields() {
                      "`small` those spanning at most a fifth of their part's bounding-box diagonal, `all` every one (as "
                      "`repair`), `none` leaves them to the winding number's sign"),
            "mesh"),
-      only(choose<G>("sign", &G::sign, {SignSource::automatic, SignSource::vdb, SignSource::winding}, "sign method",
+      only(choose<G>("sign", &G::sign, kSignSources, "sign method",
                      "inside test (`auto`: the exact pseudo-normal for closed meshes, the winding number for open ones)"),
            "mesh"),
-      only(choose<G>("backend", &G::backend, {DistanceBackend::exact, DistanceBackend::vdb}, "distance backend",
+      only(choose<G>("backend", &G::backend, kDistanceBackends, "distance backend",
                      "closest-point distances (`exact`) or OpenVDB's values (`vdb`)"),
            "mesh"),
-      only(choose<G>("surface", &G::surface, {SurfaceChoice::automatic, SurfaceChoice::smooth, SurfaceChoice::flat}, "surface kind",
+      only(choose<G>("surface", &G::surface, kSurfaceChoices, "surface kind",
                      "what the mesh stands for: the smooth surface through its vertices (s, n, p and curvature from it; edges "
                      "sharper than `crease_angle` stay sharp, planar faces flat), the polyhedron itself, or `auto`: smooth for a "
                      "closed, consistently oriented mesh with `backend = \"exact\"` and `normals = \"smooth\"` (report.json "
                      "`surface` says which, with its area, volume and largest bulge)"),
            "mesh"),
-      only(choose<G>("normals", &G::normals, {NormalChoice::smooth, NormalChoice::face}, "normal kind",
+      only(choose<G>("normals", &G::normals, kNormalChoices, "normal kind",
                      "flat surface: the normal the boundary data read, corner normals interpolated across each triangle with "
                      "edges sharper than the crease angle kept, or the facet's own (refused with `surface = \"smooth\"`)"),
            "mesh"),
@@ -541,16 +577,16 @@ const std::vector<Field<SceneRegionRule>>& region_fields() {
   return fields;
 }
 
-const std::vector<Field<SceneDiscretization>>& discretization_fields() {
-  using D = SceneDiscretization;
+// [discretization] is ProblemSpec's: a key that maps to one of its fields is one row here.
+const std::vector<Field<ProblemSpec>>& discretization_fields() {
+  using D = ProblemSpec;
   static const std::vector<Field<D>> fields{
       own<D>("h", "required", "grid spacing; grid nodes of meshes sit at h·ijk, the band's lattice"),
       own<D>("delta", "`\"3h\"`", "horizon δ: a length (world units) or a multiple of h (`\"3h\"`, `\"2.5 h\"`)"),
       own<D>("epsilon", "δ", "interface width ε (DDM, CSR, SPH, the kernel layer); a length"),
       pick<D>("kernel", &D::kernel, kKernels, "kernel", "interaction kernel"),
       flag<D>("moment_correction", &D::moment_correction, "exact discrete second moment (asymptotic compatibility)"),
-      choose<D>("layer", &D::layer, {LayerChoice::consistent, LayerChoice::kernel}, "layer",
-                "vc-local/vc-nonlocal boundary layer (consistent: the default treatment)"),
+      choose<D>("layer", &D::layer, kLayerChoices, "layer", "vc-local/vc-nonlocal boundary layer (consistent: the default treatment)"),
       choose<D>("layer_kernel", &D::layer_kernel, {LayerKernel::constant, LayerKernel::smooth, LayerKernel::linear}, "layer kernel",
                 "the kernel layer's profile"),
       real<D>("sigma", &D::sigma, Bound::positive, "the kernel layer's support, in units of ε"),
@@ -574,24 +610,24 @@ const std::vector<Field<SceneDiscretization>>& discretization_fields() {
   return fields;
 }
 
-const std::vector<Field<SceneProblem>>& problem_fields() {
-  using P = SceneProblem;
-  static const std::vector<Field<P>> fields{
-      choose<P>("formulation", &P::formulation,
-                {Formulation::vc_local, Formulation::vc_nonlocal, Formulation::ddm, Formulation::csr_sph, Formulation::sph}, "formulation",
+// [problem]'s options are ProblemSpec's and SolverOptions'; its data are SceneProblem's.
+const std::vector<Field<Scene>>& problem_fields() {
+  using S = Scene;
+  static const std::vector<Field<S>> fields{
+      choose<S>("formulation", in(&S::spec, &ProblemSpec::formulation), kFormulations, "formulation",
                 "the paper's formulations: vc-local (11), vc-nonlocal (14b), ddm (18–20), csr-sph (16b), sph (8a)"),
-      own<P>("kappa", "1", "κ(x, y, z) > 0"),
-      own<P>("source", "0", "f(x, y, z, t)"),
-      own<P>("exact", "none", "u*(x, y, z, t): errors in the report, `error` field"),
-      own<P>("boundary", "", "[[problem.boundary]] tables, below; at least one"),
-      flag<P>("neumann_correction", &P::neumann_correction, "subtract c ζ^b (eq. 22b) for pure Neumann data"),
-      choose<P>("nullspace", &P::nullspace, {NullspaceChoice::mean, NullspaceChoice::mass}, "nullspace rule",
+      own<S>("kappa", "1", "κ(x, y, z) > 0"),
+      own<S>("source", "0", "f(x, y, z, t)"),
+      own<S>("exact", "none", "u*(x, y, z, t): errors in the report, `error` field"),
+      own<S>("boundary", "", "[[problem.boundary]] tables, below; at least one"),
+      flag<S>("neumann_correction", in(&S::spec, &ProblemSpec::neumann_correction), "subtract c ζ^b (eq. 22b) for pure Neumann data"),
+      choose<S>("nullspace", in(&S::solver, &SolverOptions::nullspace), {NullspaceChoice::mean, NullspaceChoice::mass}, "nullspace rule",
                 "pure Neumann: fix the mean or the mass of u"),
-      real<P>("nullspace_value", &P::nullspace_value, Bound::any, "the value of that mean or mass"),
-      own<P>("tolerance", "1e-10", "CG relative residual (< 1)"),
-      count<P>("max_iterations", &P::max_iterations, 0, "CG iteration limit (0: 20000)"),
-      choose<P>(
-          "preconditioner", &P::preconditioner,
+      real<S>("nullspace_value", in(&S::solver, &SolverOptions::nullspace_value), Bound::any, "the value of that mean or mass"),
+      own<S>("tolerance", "1e-10", "CG relative residual (< 1)"),
+      count<S>("max_iterations", in(&S::solver, &SolverOptions::max_iterations), 0, "CG iteration limit (0: 20000)"),
+      choose<S>(
+          "preconditioner", in(&S::solver, &SolverOptions::preconditioner),
           {PreconditionerChoice::multigrid, PreconditionerChoice::jacobi, PreconditionerChoice::amg, PreconditionerChoice::amg_surrogate},
           "preconditioner",
           "CG's preconditioner: multigrid (iterations independent of h), jacobi (the diagonal), amg (hypre BoomerAMG on the "
@@ -615,18 +651,20 @@ const std::vector<Field<SceneBoundary>>& boundary_fields() {
   return fields;
 }
 
-const std::vector<Field<SceneTime>>& time_fields() {
-  using T = SceneTime;
-  static const std::vector<Field<T>> fields{
-      own<T>("mode", "`\"steady\"`", "`steady` or `transient`"),
-      real<T>("t_end", &T::t_end, Bound::positive, "end time"),
-      own<T>("dt", "`\"auto\"`", "time step; `auto` = 0.9 of the explicit stability limit (explicit scheme only)"),
-      choose<T>("scheme", &T::scheme, {TimeScheme::explicit_euler, TimeScheme::implicit_euler, TimeScheme::crank_nicolson}, "time scheme",
-                "time scheme"),
-      count<T>("output_every", &T::output_every, 0, "a frame every N steps (0: first and last)"),
-      own<T>("initial", "0", "u at t = 0 (x, y, z)"),
-      real<T>("steady_tolerance", &T::steady_tolerance, Bound::non_negative, "stop when max|Δu|/dt falls below it (0: never)"),
-      flag<T>("force", &T::force, "allow dt above the explicit stability limit"),
+// [time]'s stepping keys are TransientOptions'.
+const std::vector<Field<Scene>>& time_fields() {
+  using S = Scene;
+  static const std::vector<Field<S>> fields{
+      own<S>("mode", "`\"steady\"`", "`steady` or `transient`"),
+      real<S>("t_end", in(&S::stepping, &TransientOptions::t_end), Bound::positive, "end time"),
+      own<S>("dt", "`\"auto\"`", "time step; `auto` = 0.9 of the explicit stability limit (explicit scheme only)"),
+      choose<S>("scheme", in(&S::stepping, &TransientOptions::scheme),
+                {TimeScheme::explicit_euler, TimeScheme::implicit_euler, TimeScheme::crank_nicolson}, "time scheme", "time scheme"),
+      count<S>("output_every", in(&S::time, &SceneTime::output_every), 0, "a frame every N steps (0: first and last)"),
+      own<S>("initial", "0", "u at t = 0 (x, y, z)"),
+      real<S>("steady_tolerance", in(&S::stepping, &TransientOptions::steady_tolerance), Bound::non_negative,
+              "stop when max|Δu|/dt falls below it (0: never)"),
+      flag<S>("force", in(&S::stepping, &TransientOptions::force), "allow dt above the explicit stability limit"),
   };
   return fields;
 }
@@ -847,23 +885,23 @@ SceneGeometry read_geometry(const Context& ctx, const toml::table& root) {
   return g;
 }
 
-SceneDiscretization read_discretization(const Context& ctx, const toml::table& root, LengthTexts& texts) {
+ProblemSpec read_discretization(const Context& ctx, const toml::table& root, LengthTexts& texts) {
   const Section s(ctx, table_of(root, "discretization"), "discretization", "[discretization]", kDiscretizationKeys);
   s.check_keys();
-  SceneDiscretization d;
-  d.h = s.required("h", "h = 0.02", Bound::positive);
-  d.delta = read_length(s, "delta", "3h", d.h, false, texts.delta);
-  if (!(d.delta > d.h * (1.0 + 1e-12)))
-    s.fail("delta", "the horizon delta = " + number_text(d.delta) + " is not larger than h = " + number_text(d.h) +
+  ProblemSpec d;
+  d.spacing = s.required("h", "h = 0.02", Bound::positive);
+  d.horizon = read_length(s, "delta", "3h", d.spacing, false, texts.delta);
+  if (!(d.horizon > d.spacing * (1.0 + 1e-12)))
+    s.fail("delta", "the horizon delta = " + number_text(d.horizon) + " is not larger than h = " + number_text(d.spacing) +
                         ": every kernel vanishes at the horizon, so no point would have a neighbour; use delta > h (typically \"3h\")");
   if (s.find("epsilon") != nullptr) {
-    d.epsilon = read_length(s, "epsilon", "", d.h, false, texts.epsilon);
+    d.epsilon = read_length(s, "epsilon", "", d.spacing, false, texts.epsilon);
   } else {
-    d.epsilon = d.delta;
+    d.epsilon = d.horizon;
     texts.epsilon = texts.delta;
   }
   read_plain(s, discretization_fields(), d);
-  d.mu = read_length(s, "mu", "0", d.h, true, texts.mu);
+  d.mu = read_length(s, "mu", "0", d.spacing, true, texts.mu);
   return d;
 }
 
@@ -898,18 +936,20 @@ SceneBoundary read_boundary(const Context& ctx, const toml::table* table, std::s
   return out;
 }
 
-SceneProblem read_problem(const Context& ctx, const toml::table* table) {
+/// [problem]: its data into scene.problem, its options into scene.spec and scene.solver.
+void read_problem(const Context& ctx, const toml::table* table, Scene& scene) {
   const Section s(ctx, table, "problem", "[problem]", kProblemKeys);
   s.check_keys();
-  SceneProblem p;
-  read_plain(s, problem_fields(), p);
+  read_plain(s, problem_fields(), scene);
+  SceneProblem& p = scene.problem;
   p.kappa = s.expression("kappa", volume_variables());
   if (reads(p.kappa, volume_variables(), "t"))
     s.fail("kappa", "κ must not depend on time t (the operator is assembled once); remove t from the expression");
   p.source = s.expression("source", volume_variables());
   p.exact = s.expression("exact", volume_variables());
-  p.tolerance = s.number("tolerance", p.tolerance, Bound::positive);
-  if (!(p.tolerance < 1.0)) s.fail("tolerance", "must be < 1 (a relative residual), got " + number_text(p.tolerance) + "; e.g. 1e-10");
+  double& tolerance = scene.solver.tolerance;
+  tolerance = s.number("tolerance", tolerance, Bound::positive);
+  if (!(tolerance < 1.0)) s.fail("tolerance", "must be < 1 (a relative residual), got " + number_text(tolerance) + "; e.g. 1e-10");
   const std::vector<const toml::table*> entries = s.tables("boundary");
   if (entries.empty())
     Context::fail(s.where("boundary"), "problem.boundary",
@@ -928,38 +968,38 @@ SceneProblem read_problem(const Context& ctx, const toml::table* table) {
     }
     seen.emplace(b.region, i);
   }
-  return p;
 }
 
-SceneTime read_time(const Context& ctx, const toml::table& root, bool has_problem) {
+/// [time]: the mode, frames and initial state into scene.time, the stepping into scene.stepping.
+void read_time(const Context& ctx, const toml::table& root, Scene& scene) {
   const Section s(ctx, table_of(root, "time"), "time", "[time]", kTimeKeys);
   s.check_keys();
-  SceneTime t;
+  SceneTime& t = scene.time;
   t.mode = s.choose("mode", t.mode, {TimeMode::steady, TimeMode::transient}, "time mode");
-  if (t.mode == TimeMode::transient && !has_problem)
+  if (t.mode == TimeMode::transient && !scene.has_problem)
     s.fail("mode",
            "\"transient\" needs a [problem] to solve; add [problem] with a [[problem.boundary]] table, or set mode = "
            "\"steady\"");
-  read_plain(s, time_fields(), t);
+  read_plain(s, time_fields(), scene);
+  double& dt = scene.stepping.dt;
   if (const toml::node* n = s.find("dt"); n != nullptr && n->is_string()) {
     if (*s.string("dt") != "auto") s.fail("dt", in_quotes(*s.string("dt")) + " is not a time step; write a number > 0 or \"auto\"");
-    t.dt = 0.0;
+    dt = 0.0;
   } else if (n != nullptr && !n->is_integer() && !n->is_floating_point()) {
     s.wrong_type("dt", *n, "a number or \"auto\"");
   } else {
-    t.dt = s.number("dt", 0.0, Bound::positive);
+    dt = s.number("dt", 0.0, Bound::positive);
   }
   t.initial = s.expression("initial", volume_variables());
   if (reads(t.initial, volume_variables(), "t"))
     s.fail("initial", "the initial state is at t = 0 and must not read t; remove t from the expression");
   // A steady run reads none of the time-stepping keys: given, they would be silently ignored.
   if (t.mode == TimeMode::steady)
-    for (const Field<SceneTime>& f : time_fields())
+    for (const Field<Scene>& f : time_fields())
       if (f.key != "mode" && s.find(f.key) != nullptr)
         s.fail(f.key, "is read only by transient runs, and time.mode is \"steady\"" +
                           std::string(s.find("mode") != nullptr ? "" : " (the default)") +
                           "; add mode = \"transient\" under [time] to step in time, or remove " + f.key);
-  return t;
 }
 
 SceneOutput read_output(const Context& ctx, const toml::table& root, const Scene& scene) {
@@ -1022,10 +1062,10 @@ std::string render(const Scene& s, const LengthTexts& texts) {
                    {"translate", g.translate},
                    {"region", regions}};
   render_plain(geometry_fields(), g, j["geometry"]);
-  const SceneDiscretization& d = s.discretization;
+  const ProblemSpec& d = s.spec;
   j["discretization"] = {
-      {"h", d.h},   {"delta", d.delta},   {"delta_text", texts.delta}, {"epsilon", d.epsilon}, {"epsilon_text", texts.epsilon},
-      {"mu", d.mu}, {"mu_text", texts.mu}};
+      {"h", d.spacing}, {"delta", d.horizon}, {"delta_text", texts.delta}, {"epsilon", d.epsilon}, {"epsilon_text", texts.epsilon},
+      {"mu", d.mu},     {"mu_text", texts.mu}};
   render_plain(discretization_fields(), d, j["discretization"]);
   j["has_problem"] = s.has_problem;
   if (s.has_problem) {
@@ -1042,16 +1082,16 @@ std::string render(const Scene& s, const LengthTexts& texts) {
                     {"source", expression_json(p.source, "0")},
                     {"exact", expression_json(p.exact)},
                     {"boundary", boundary},
-                    {"tolerance", p.tolerance}};
-    render_plain(problem_fields(), p, j["problem"]);
+                    {"tolerance", s.solver.tolerance}};
+    render_plain(problem_fields(), s, j["problem"]);
   } else {
     j["problem"] = nullptr;
   }
   const SceneTime& t = s.time;
   j["time"] = {{"mode", to_string(t.mode)},
-               {"dt", t.dt > 0.0 ? nlohmann::json(t.dt) : nlohmann::json("auto")},
+               {"dt", s.stepping.dt > 0.0 ? nlohmann::json(s.stepping.dt) : nlohmann::json("auto")},
                {"initial", expression_json(t.initial, "0")}};
-  render_plain(time_fields(), t, j["time"]);
+  render_plain(time_fields(), s, j["time"]);
   j["output"] = {{"dir", s.output.dir.string()}, {"fields", s.output.fields}, {"format", s.output.format}};
   return j.dump(2);
 }
@@ -1159,12 +1199,12 @@ Scene parse_scene(std::string_view text, const std::string& name, const std::fil
   scene.file = name;
   LengthTexts texts;
   scene.geometry = read_geometry(ctx, root);
-  scene.discretization = read_discretization(ctx, root, texts);
+  scene.spec = read_discretization(ctx, root, texts);
   if (const toml::table* problem = table_of(root, "problem")) {
     scene.has_problem = true;
-    scene.problem = read_problem(ctx, problem);
+    read_problem(ctx, problem, scene);
   }
-  scene.time = read_time(ctx, root, scene.has_problem);
+  read_time(ctx, root, scene);
   scene.output = read_output(ctx, root, scene);
   scene.resolved_json = render(scene, texts);
   return scene;

@@ -95,39 +95,6 @@ struct SceneGeometry {
   std::vector<SceneRegionRule> regions;
 };
 
-/// [discretization]. Lengths are world units, already resolved from "k h" forms.
-struct SceneDiscretization {
-  /// Grid spacing h (required).
-  double h = 0.0;
-  /// Horizon δ (default 3h) and interface width ε (default δ).
-  double delta = 0.0;
-  double epsilon = 0.0;
-  /// Interaction kernel (nonlocal/kernels names: "quintic", "constant", "linear", "gaussian", ...).
-  std::string kernel = "quintic";
-  bool moment_correction = true;
-  /// Boundary layer of vc-local/vc-nonlocal: "consistent" | "kernel"; with "kernel", the layer
-  /// kernel ("constant" | "smooth" | "linear") and its support σ in units of ε.
-  LayerChoice layer = LayerChoice::consistent;
-  LayerKernel layer_kernel = LayerKernel::constant;
-  double sigma = 1.0;
-  bool cell_average = false;
-  bool cut_cells = true;
-  bool jacobian = false;
-  bool tangential_correction = true;
-  /// Near edges and corners, one layer weight per face (ζ = (N Nᵀ)⁻¹ λ, each with its own face's
-  /// data); false: one closest point per row (the ablation `consistent-unsplit` of verify).
-  bool face_split = true;
-  bool reconstruct_boundary_value = true;
-  /// Pairs interact only along segments inside Ω (ProblemSpec::line_of_sight).
-  bool line_of_sight = true;
-  /// DDM phase field ("clamp" | "tanh") and source weight (φ when true, 1 when false).
-  PhaseField phase = PhaseField::clamp;
-  bool source_weight_phase = true;
-  /// vc-nonlocal averaging kernel and its support μ (0: μ = δ).
-  std::string averaging_kernel = "quintic";
-  double mu = 0.0;
-};
-
 /// One [[problem.boundary]] table.
 struct SceneBoundary {
   /// "*" (every region not named by another entry), a mesh group name or a rule name.
@@ -150,24 +117,14 @@ struct SceneBoundary {
   std::string where;
 };
 
-/// [problem]; absent for a geometry-only scene (e.g. output.fields = ["sdf"]).
+/// [problem]'s data; absent for a geometry-only scene (e.g. output.fields = ["sdf"]). Its options
+/// (formulation, the Neumann correction, the solver's) are read into Scene::spec and Scene::solver.
 struct SceneProblem {
-  Formulation formulation = Formulation::vc_local;
   /// κ over x, y, z (default 1); source f over x, y, z, t (default 0); exact u* over x, y, z, t.
   SceneExpression kappa;
   SceneExpression source;
   SceneExpression exact;
   std::vector<SceneBoundary> boundary;
-  /// Subtract c ζ^b (eq. 22b) for pure Neumann problems.
-  bool neumann_correction = true;
-  /// Pure Neumann: the constant is fixed by "mean" (mean of u = nullspace_value) or "mass".
-  NullspaceChoice nullspace = NullspaceChoice::mean;
-  double nullspace_value = 0.0;
-  /// CG relative residual and iteration limit (0: solver default).
-  double tolerance = 1e-10;
-  int max_iterations = 0;
-  /// CG's preconditioner.
-  PreconditionerChoice preconditioner = PreconditionerChoice::multigrid;
 };
 
 /// Whether a scene solves for the steady state or steps in time.
@@ -175,21 +132,13 @@ enum class TimeMode { steady, transient };
 /// "steady" | "transient".
 std::string to_string(TimeMode mode);
 
-/// [time].
+/// [time]'s keys that are not TransientOptions (those are read into Scene::stepping).
 struct SceneTime {
   TimeMode mode = TimeMode::steady;
-  double t_end = 1.0;
-  /// ≤ 0: "auto" (0.9 of the explicit limit; required > 0 for implicit schemes).
-  double dt = 0.0;
-  TimeScheme scheme = TimeScheme::explicit_euler;
   /// Write a frame every this many steps (and the first and last); 0: first and last only.
   int output_every = 0;
   /// Initial state over x, y, z (default 0).
   SceneExpression initial;
-  /// Stop once max |Δu|/dt falls below this (0: never).
-  double steady_tolerance = 0.0;
-  /// Allow an explicit dt above the stability limit.
-  bool force = false;
 };
 
 /// [output].
@@ -213,7 +162,14 @@ struct Scene {
   /// The scene file as given.
   std::filesystem::path file;
   SceneGeometry geometry;
-  SceneDiscretization discretization;
+  /// The libraries' own options, written by the key tables straight into them: [discretization]
+  /// (spacing = h, horizon = δ, epsilon, mu in world units, resolved from "k h" forms) and
+  /// [problem]'s formulation and neumann_correction in `spec` (its data functions stay empty: the
+  /// solve job compiles them from `problem`); [problem]'s solver keys in `solver`; [time]'s
+  /// stepping keys in `stepping`.
+  ProblemSpec spec;
+  SolverOptions solver;
+  TransientOptions stepping;
   bool has_problem = false;
   SceneProblem problem;
   SceneTime time;

@@ -111,8 +111,8 @@ class SolveRun {
   SolveRun(const Scene& scene, const fs::path& out_dir, Progress& progress)
       : scene_(scene),
         geo_(scene.geometry),
-        disc_(scene.discretization),
-        h_(disc_.h),
+        disc_(scene.spec),
+        h_(disc_.spacing),
         out_dir_(out_dir),
         progress_(progress),
         mpi_(MpiSession::current()),
@@ -181,7 +181,7 @@ class SolveRun {
   // The scene and where the run writes.
   const Scene& scene_;
   const SceneGeometry& geo_;
-  const SceneDiscretization& disc_;
+  const ProblemSpec& disc_;
   const double h_;
   const fs::path out_dir_;
   Progress& progress_;
@@ -249,11 +249,11 @@ SolveResult SolveRun::finish() {
 void SolveRun::echo_options() {
   std::ostringstream echo;
   echo << "nlgeo solve " << scene_.file.string() << ": " << (plan_.mesh ? "mesh " + geo_.mesh.filename().string() : "shape " + geo_.shape)
-       << ", h = " << short_number(h_) << ", delta = " << short_number(disc_.delta) << ", epsilon = " << short_number(disc_.epsilon)
+       << ", h = " << short_number(h_) << ", delta = " << short_number(disc_.horizon) << ", epsilon = " << short_number(disc_.epsilon)
        << ", kernel " << disc_.kernel;
   if (plan_.system)
-    echo << ", " << to_string(scene_.problem.formulation) << ", " << to_string(scene_.time.mode)
-         << (plan_.transient ? " (" + to_string(scene_.time.scheme) + ", t_end = " + short_number(scene_.time.t_end) + ")" : "");
+    echo << ", " << to_string(scene_.spec.formulation) << ", " << to_string(scene_.time.mode)
+         << (plan_.transient ? " (" + to_string(scene_.stepping.scheme) + ", t_end = " + short_number(scene_.stepping.t_end) + ")" : "");
   echo << " -> " << out_dir_.string();
   progress_.line(echo.str());
   std::string skipped;
@@ -375,7 +375,7 @@ void SolveRun::cut_band_into_slabs(DistanceBandOptions& band) {
   band.z_range = [this](const UniformGrid& grid, const std::function<bool(const Vec3&)>& inside) {
     z_cuts_ = estimate_z_cuts(grid, inside, mpi_->size());
     const auto r = static_cast<std::size_t>(mpi_->rank());
-    const double reach = plan_.band_half_width + disc_.delta + 3.0 * h_;
+    const double reach = plan_.band_half_width + disc_.horizon + 3.0 * h_;
     return std::pair{z_cuts_[r] - reach, z_cuts_[r + 1] + reach};
   };
 }
@@ -450,7 +450,7 @@ ThinFeature SolveRun::feature_in_slabs(double below, FeatureSide side) const {
 
 void SolveRun::check_feature_size() {
   const auto t0 = Clock::now();
-  const double widest = std::max(disc_.delta, disc_.epsilon);
+  const double widest = std::max(disc_.horizon, disc_.epsilon);
   const ThinFeature thin = feature_in_slabs(std::min(widest, plan_.band_reach), FeatureSide::inside);
   json thin_json = {{"ridge_nodes_below_width", thin.nodes}, {"inside_band_nodes", thin.inside_nodes}};
   if (thin.nodes > 0) {
@@ -468,7 +468,7 @@ void SolveRun::check_feature_size() {
       .volume = std::abs(signed_volume(mesh())), .area = surface_area(mesh()), .memory = static_cast<double>(available_memory_bytes())};
   if (auto w = thin_wall_warning(thin, widest, h_, "the nonlocal interaction reaches across it there", knobs, part)) warn(*w);
   // Gaps of the outside narrower than δ: points on both sides interact across them.
-  const ThinFeature gap = feature_in_slabs(std::min(0.5 * disc_.delta, plan_.band_reach), FeatureSide::outside);
+  const ThinFeature gap = feature_in_slabs(std::min(0.5 * disc_.horizon, plan_.band_reach), FeatureSide::outside);
   thin_json["gap_ridge_nodes_below_horizon"] = gap.nodes;
   if (gap.nodes > 0) {
     thin_json["gap_width"] = 2.0 * gap.half_thickness;
@@ -477,7 +477,7 @@ void SolveRun::check_feature_size() {
   // With line of sight the points across such a gap do not interact: the operator stage reports
   // the pairs it cut. Without it, heat crosses the gap, and the run says so.
   if (!disc_.line_of_sight)
-    if (auto w = gap_warning(gap, disc_.delta, h_, {.widths = "delta", .spacing = "h", .ratio = {}, .measured = {}})) warn(*w);
+    if (auto w = gap_warning(gap, disc_.horizon, h_, {.widths = "delta", .spacing = "h", .ratio = {}, .measured = {}})) warn(*w);
   log_.ran(Stage::feature_size, seconds_since(t0), thin_json);
 }
 
@@ -580,17 +580,16 @@ void SolveRun::check_data() {
     add(b.u_inf, surface_variables(), false, b);
     add(b.value, surface_variables(), true, b);
   }
-  const UniformGrid grid = covering_grid(domain_.bounds, domain_.dimension, h_, disc_.delta + h_);
+  const UniformGrid grid = covering_grid(domain_.bounds, domain_.dimension, h_, disc_.horizon + h_);
   const DataSites sites{
-      .field = field_, .grid = &grid, .delta = disc_.delta, .entry_of = plan_.regions ? entry_of_ : std::vector<const SceneBoundary*>{}};
+      .field = field_, .grid = &grid, .delta = disc_.horizon, .entry_of = plan_.regions ? entry_of_ : std::vector<const SceneBoundary*>{}};
   check_scene_data(volume_data_, boundary, sites, 0.0);
   log_.ran(Stage::points, seconds_since(t0), {{"data_checked", volume_data_.size() + boundary.size()}});
 }
 
 // --- Points, operator and boundary layer. --------------------------------------------------------
 bool SolveRun::builds_distributed(int dimension) const {
-  return mpi_ != nullptr && mpi_->size() > 1 && plan_.system && dimension == 3 &&
-         scene_.problem.preconditioner != PreconditionerChoice::amg;
+  return mpi_ != nullptr && mpi_->size() > 1 && plan_.system && dimension == 3 && scene_.solver.preconditioner != PreconditionerChoice::amg;
 }
 
 // An MPI run of P > 1 ranks builds its system distributed (each rank its slab and halo) for a
@@ -776,23 +775,17 @@ SolveResult SolveRun::write_system_fields() {
 
 // --- Solve. ------------------------------------------------------------------------------------
 void SolveRun::solve_steady_state() {
-  const SceneProblem& problem = scene_.problem;
   progress_.begin("steady solve");
-  SolverOptions so;
-  so.tolerance = problem.tolerance;
-  so.max_iterations = problem.max_iterations;
-  so.nullspace = problem.nullspace;
-  so.nullspace_value = problem.nullspace_value;
-  so.preconditioner = problem.preconditioner;
+  SolverOptions so = scene_.solver;  // as the scene's keys set them
   so.progress = progress_.hook();
-  if (mpi_ != nullptr) so.linear_solver = mpi_->slab_solver(*sys_, problem.preconditioner);
+  if (mpi_ != nullptr) so.linear_solver = mpi_->slab_solver(*sys_, so.preconditioner);
   const auto t0 = Clock::now();
   Solution sol = solve_steady(*sys_, so, 0.0);
   u_ = std::move(sol.u);
   neumann_c_ = sol.report.neumann_c;
   solver_ = {{"method", sol.report.method},     {"iterations", sol.report.iterations}, {"total_iterations", sol.report.total_iterations},
              {"residual", sol.report.residual}, {"converged", sol.report.converged},   {"outer_iterations", sol.report.outer_iterations},
-             {"tolerance", problem.tolerance}};
+             {"tolerance", so.tolerance}};
   if (mpi_ != nullptr) {
     solver_["ranks"] = mpi_->size();
     solver_["build"] = ranks_ ? "distributed" : "replicated";
@@ -808,17 +801,10 @@ void SolveRun::solve_steady_state() {
 void SolveRun::step_in_time() {
   const System& sys = *sys_;
   const SceneTime& time = scene_.time;
-  TransientOptions to;
-  to.scheme = time.scheme;
-  to.dt = time.dt;
-  to.t_end = time.t_end;
-  to.force = time.force;
-  to.steady_tolerance = time.steady_tolerance;
+  TransientOptions to = scene_.stepping;  // as the scene's keys set them
   to.output_every = time.output_every > 0 ? time.output_every : std::numeric_limits<int>::max();
-  to.linear.tolerance = scene_.problem.tolerance;
-  to.linear.max_iterations = scene_.problem.max_iterations;
-  to.linear.preconditioner = scene_.problem.preconditioner;
-  if (mpi_ != nullptr) to.linear.linear_solver = mpi_->slab_solver(sys, scene_.problem.preconditioner);
+  to.linear = scene_.solver;
+  if (mpi_ != nullptr) to.linear.linear_solver = mpi_->slab_solver(sys, to.linear.preconditioner);
   u_.assign(sys.size(), 0.0);
   if (initial_)
     for (std::size_t a = 0; a < sys.size(); ++a) {
@@ -831,7 +817,7 @@ void SolveRun::step_in_time() {
   to.limits = explicit_dt_limits(sys, u_, to.t_start);  // once: the frame count and the solver read them
   const double dt = to.dt > 0.0 ? to.dt : 0.9 * to.limits->estimate;
   if (writer_)
-    refuse_frames_beyond_disk(sys, layout.points, dt, time, static_arrays_, wants(scene_, "solution"),
+    refuse_frames_beyond_disk(sys, layout.points, dt, to.t_end, time.output_every, static_arrays_, wants(scene_, "solution"),
                               wants(scene_, "error") && exact_solution_ != nullptr, staging_->available_bytes(), out_dir_);
   double frame_seconds = 0.0;
   to.observer = [&](long, double t, const std::vector<double>& state) {
@@ -849,7 +835,7 @@ void SolveRun::step_in_time() {
   const TransientReport tr = solve_transient(sys, u_, to);
   t_final_ = tr.t;
   neumann_c_ = tr.neumann_c;
-  solver_ = {{"scheme", to_string(time.scheme)},
+  solver_ = {{"scheme", to_string(to.scheme)},
              {"steps", tr.steps},
              {"t", tr.t},
              {"dt", tr.dt},

@@ -14,6 +14,7 @@
 #include <toml++/toml.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <csignal>
 #include <cstdint>
@@ -269,8 +270,8 @@ py::tuple signed_distance(Mesh& m, const DoubleArray& points, int threads) {
 // --- The sdf job on a grid ---------------------------------------------------------------------------
 
 /// One of the libraries' enums by its name (to_string).
-template <class Enum>
-Enum choice(const std::string& key, const std::string& value, std::initializer_list<Enum> values) {
+template <class Enum, std::size_t N>
+Enum choice(const std::string& key, const std::string& value, const std::array<Enum, N>& values) {
   std::string names;
   for (Enum e : values) {
     if (to_string(e) == value) return e;
@@ -331,10 +332,9 @@ py::object sdf_grid(Mesh& m, double voxel, const py::kwargs& options) {
   };
   s.band = get("band", 0.0);
   s.horizon = get("horizon", 0.0);
-  s.backend = choice("backend", get("backend", std::string("exact")), {DistanceBackend::exact, DistanceBackend::vdb});
-  s.sign = choice("sign", get("sign", std::string("auto")), {SignSource::automatic, SignSource::vdb, SignSource::winding});
-  s.surface =
-      choice("surface", get("surface", std::string("flat")), {SurfaceChoice::flat, SurfaceChoice::smooth, SurfaceChoice::automatic});
+  s.backend = choice("backend", get("backend", std::string("exact")), kDistanceBackends);
+  s.sign = choice("sign", get("sign", std::string("auto")), kSignSources);
+  s.surface = choice("surface", get("surface", std::string("flat")), kSurfaceChoices);
   s.crease_angle = get("crease_angle", 30.0);
   s.layer = {.kernel = parse_layer_kernel(get("layer_kernel", std::string("constant"))),
              .epsilon = get("epsilon", 0.0),

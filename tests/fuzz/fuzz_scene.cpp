@@ -114,9 +114,9 @@ void check_scene(const nlgeo::app::Scene& s) {
     require(fs::is_regular_file(g.mesh, ec), kTarget, "validated mesh path is not a file: " + g.mesh.string());
     require(positive_finite(g.scale), kTarget, "geometry.scale not positive and finite");
   }
-  const SceneDiscretization& d = s.discretization;
-  require(positive_finite(d.h), kTarget, "discretization.h not positive and finite: " + std::to_string(d.h));
-  require(positive_finite(d.delta), kTarget, "discretization.delta not positive and finite: " + std::to_string(d.delta));
+  const nlgeo::ProblemSpec& d = s.spec;
+  require(positive_finite(d.spacing), kTarget, "discretization.h not positive and finite: " + std::to_string(d.spacing));
+  require(positive_finite(d.horizon), kTarget, "discretization.delta not positive and finite: " + std::to_string(d.horizon));
   require(positive_finite(d.epsilon), kTarget, "discretization.epsilon not positive and finite: " + std::to_string(d.epsilon));
   require(std::isfinite(d.mu) && d.mu >= 0.0, kTarget, "discretization.mu not finite and >= 0: " + std::to_string(d.mu));
   if (s.has_problem) require(!s.problem.boundary.empty(), kTarget, "a problem without boundary entries");
