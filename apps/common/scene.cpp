@@ -626,6 +626,8 @@ const std::vector<Field<Scene>>& problem_fields() {
       real<S>("nullspace_value", in(&S::solver, &SolverOptions::nullspace_value), Bound::any, "the value of that mean or mass"),
       own<S>("tolerance", "1e-10", "CG relative residual (< 1)"),
       count<S>("max_iterations", in(&S::solver, &SolverOptions::max_iterations), 0, "CG iteration limit (0: 20000)"),
+      count<S>("max_outer_iterations", in(&S::solver, &SolverOptions::max_outer_iterations), 1,
+               "Newton/Picard iteration limit for a flux g that reads u, or vc-nonlocal data"),
       choose<S>(
           "preconditioner", in(&S::solver, &SolverOptions::preconditioner),
           {PreconditionerChoice::multigrid, PreconditionerChoice::jacobi, PreconditionerChoice::amg, PreconditionerChoice::amg_surrogate},
