@@ -499,6 +499,131 @@ ExplicitDtLimits explicit_dt_limits(const System& sys, const std::vector<double>
   return {limits.estimate, limits.gershgorin};
 }
 
+namespace {
+
+/// The step of a transient run and the number of steps: the requested dt, or 0.9 of the explicit
+/// limit ("auto"), checked against that limit for explicit Euler, then shortened so that a whole
+/// number of steps ends at t_end.
+std::pair<double, long> time_step(const TransientOptions& options, double dt_limit) {
+  double dt = options.dt;
+  if (options.scheme == TimeScheme::explicit_euler) {
+    if (dt <= 0.0) dt = 0.9 * dt_limit;
+    if (dt > dt_limit * (1.0 + 1e-12) && !options.force)
+      throw ParameterError("explicit time step dt = " + format_number(dt) + " is above the stability limit " + format_number(dt_limit) +
+                           " (2 / the largest eigenvalue of the operator, estimated by Lanczos); use dt <= " + format_number(dt_limit) +
+                           ", dt = auto, an implicit scheme, or force it");
+  } else if (!(dt > 0.0)) {
+    throw ParameterError("the implicit schemes need a time step dt > 0 (auto is only for explicit Euler)");
+  }
+  const long steps = static_cast<long>(std::ceil((options.t_end - options.t_start) / dt - 1e-9));
+  return {(options.t_end - options.t_start) / static_cast<double>(steps), steps};
+}
+
+/// One step of a transient run, u^n → u^{n+1}, by the run's scheme; it keeps what carries over
+/// between steps (the operator's scratch vector and the multigrid or AMG hierarchy, kept while D
+/// does not depend on u).
+class TimeStepper {
+ public:
+  TimeStepper(const System& sys, const TransientOptions& options, double dt, TransientReport& rep)
+      : sys_(sys), options_(options), dt_(dt), rep_(rep), n_(sys.size()), x_(sys.size()) {}
+
+  /// u^{n+1} at t_next into `next` (fixed points hold their values at t_next).
+  void step(long step, double t, double t_next, const Vector& u, Vector& next) {
+    if (options_.scheme == TimeScheme::explicit_euler)
+      explicit_euler(t, t_next, u, next);
+    else
+      theta_scheme(step, t, t_next, u, next);
+  }
+
+ private:
+  /// b(t, u) = q − D u + w f − c ζ^b + (L u_c) on free points: the part of the right side that is
+  /// not −(−L u) for the free values. The fixed values enter separately, at the times each scheme
+  /// needs them.
+  Vector rhs(double t, const Vector& state, Linearisation& lin) {
+    lin = linearise(sys_, state, t);
+    const Vector f = volume_source(sys_, t);
+    Vector b(n_);
+    for_each(n_, [&](std::size_t a) { b[a] = sys_.fixed[a] ? 0.0 : lin.q[a] + f[a]; });
+    if (sys_.pure_neumann && sys_.spec.neumann_correction) rep_.neumann_c = apply_neumann_correction(sys_, b);
+    return b;
+  }
+
+  void explicit_euler(double t, double t_next, const Vector& u, Vector& next) {
+    Linearisation lin;
+    const Vector b = rhs(t, u, lin);
+    sys_.op->apply(u, lu_);
+    const Vector uc_next = fixed_values(sys_, t_next);
+    for_each(n_, [&](std::size_t a) { next[a] = sys_.fixed[a] ? uc_next[a] : u[a] + dt_ * (lu_[a] + b[a] - lin.diag[a] * u[a]); });
+    if (sys_.part.distributed()) sys_.part.ranks->exchange(sys_.part, next);  // the halo rows read beyond the window
+  }
+
+  /// θ-scheme: (I + θ dt A) u^{n+1} = u^n − (1 − θ) dt A u^n + dt [θ b^{n+1} + (1 − θ) b^n],
+  /// A u = −L u + D u on the free points, D and q linearised at u^n; θ = 1 implicit Euler, ½
+  /// Crank–Nicolson.
+  void theta_scheme(long step, double t, double t_next, const Vector& u, Vector& next) {
+    const double theta = options_.scheme == TimeScheme::implicit_euler ? 1.0 : 0.5;
+    Linearisation lin, lin_next;
+    const Vector uc_next = fixed_values(sys_, t_next);
+    const Vector b_next = rhs(t_next, u, lin_next);
+    Vector state = u;
+    for_each(n_, [&](std::size_t a) {
+      if (sys_.fixed[a]) state[a] = 0.0;
+    });
+    Vector b(n_);
+    if (theta < 1.0) {
+      const Vector b_now = rhs(t, u, lin);
+      const Vector uc = fixed_values(sys_, t);
+      sys_.op->apply(state, lu_);
+      for_each(n_, [&](std::size_t a) {
+        b[a] = sys_.fixed[a]
+                   ? 0.0
+                   : u[a] / dt_ - (1.0 - theta) * (-lu_[a] + lin_next.diag[a] * u[a]) + theta * b_next[a] + (1.0 - theta) * b_now[a];
+      });
+      // fixed values at both times enter through L u_c
+      Vector mix(n_);
+      for_each(n_, [&](std::size_t a) { mix[a] = sys_.fixed[a] ? theta * uc_next[a] + (1.0 - theta) * uc[a] : 0.0; });
+      add_fixed_contribution(sys_, mix, b);
+    } else {
+      for_each(n_, [&](std::size_t a) { b[a] = sys_.fixed[a] ? 0.0 : u[a] / dt_ + b_next[a]; });
+      add_fixed_contribution(sys_, uc_next, b);
+    }
+    x_ = u;
+    // One multigrid or AMG hierarchy for the run while D does not depend on u (linear data).
+    if (!options_.linear.linear_solver && options_.linear.preconditioner != PreconditionerChoice::jacobi &&
+        (!hierarchy_ || !lin_next.exact))
+      hierarchy_ = std::make_unique<Preconditioner>(sys_, 1.0 / dt_, theta, lin_next.diag, options_.linear.preconditioner);
+    const CgResult cg = conjugate_gradients(sys_, 1.0 / dt_, theta, lin_next.diag, b, x_, options_.linear, false, hierarchy_.get());
+    rep_.linear_iterations += cg.iterations;
+    if (!cg.converged)
+      throw ConvergenceError("the linear solve of time step " + std::to_string(step) + " (t = " + format_number(t_next) +
+                             ") did not converge: relative residual " + format_number(cg.residual) + " after " +
+                             std::to_string(cg.iterations) + " iterations");
+    for_each(n_, [&](std::size_t a) { next[a] = sys_.fixed[a] ? uc_next[a] : x_[a]; });
+  }
+
+  const System& sys_;
+  const TransientOptions& options_;
+  const double dt_;
+  TransientReport& rep_;
+  const std::size_t n_;
+  Vector lu_, x_;
+  std::unique_ptr<Preconditioner> hierarchy_;
+};
+
+/// @throw ConvergenceError when the new state is not finite or its largest value `size` exceeds
+/// `blowup` (1e10 times the initial scale).
+void refuse_blow_up(long step, double t_next, double size, double change, double blowup, double dt, double dt_limit) {
+  if (std::isfinite(size) && std::isfinite(change) && size <= blowup) return;
+  std::ostringstream msg;
+  msg << "the solution blew up at step " << step << " (t = " << format_number(t_next) << "): "
+      << (std::isfinite(size) ? "max |u| = " + format_number(size) + " exceeds 1e10 times the initial scale"
+                              : std::string("non-finite values"))
+      << "; dt = " << format_number(dt) << ", stability limit " << format_number(dt_limit) << " — use a smaller dt or an implicit scheme";
+  throw ConvergenceError(msg.str());
+}
+
+}  // namespace
+
 TransientReport solve_transient(const System& sys, Vector& u, const TransientOptions& options) {
   const std::size_t n = sys.size();
   if (u.size() != n) throw ParameterError("initial state has " + std::to_string(u.size()) + " values for " + std::to_string(n) + " points");
@@ -508,18 +633,7 @@ TransientReport solve_transient(const System& sys, Vector& u, const TransientOpt
   const ExplicitDtLimits limits = options.limits ? *options.limits : explicit_dt_limits(sys, u, options.t_start);
   rep.dt_limit = limits.estimate;
   rep.dt_limit_gershgorin = limits.gershgorin;
-  double dt = options.dt;
-  if (options.scheme == TimeScheme::explicit_euler) {
-    if (dt <= 0.0) dt = 0.9 * rep.dt_limit;
-    if (dt > rep.dt_limit * (1.0 + 1e-12) && !options.force)
-      throw ParameterError("explicit time step dt = " + format_number(dt) + " is above the stability limit " + format_number(rep.dt_limit) +
-                           " (2 / the largest eigenvalue of the operator, estimated by Lanczos); use dt <= " + format_number(rep.dt_limit) +
-                           ", dt = auto, an implicit scheme, or force it");
-  } else if (!(dt > 0.0)) {
-    throw ParameterError("the implicit schemes need a time step dt > 0 (auto is only for explicit Euler)");
-  }
-  const long steps = static_cast<long>(std::ceil((options.t_end - options.t_start) / dt - 1e-9));
-  dt = (options.t_end - options.t_start) / static_cast<double>(steps);
+  const auto [dt, steps] = time_step(options, rep.dt_limit);
   rep.dt = dt;
   auto mass = [&](const Vector& w) { return owned_sum(sys, [&](std::size_t a) { return sys.inside[a] ? v[a] * w[a] : 0.0; }); };
   {
@@ -533,83 +647,15 @@ TransientReport solve_transient(const System& sys, Vector& u, const TransientOpt
   const double blowup = 1e10 * scale0;
   if (options.observer) options.observer(0, options.t_start, u);
 
-  // b(t, u) = q − D u + w f − c ζ^b + (L u_c) on free points: the part of the right side that is
-  // not −(−L u) for the free values.
-  // The fixed values enter separately, at the times each scheme needs them.
-  auto rhs = [&](double t, const Vector& state, Linearisation& lin) {
-    lin = linearise(sys, state, t);
-    const Vector f = volume_source(sys, t);
-    Vector b(n);
-    for_each(n, [&](std::size_t a) { b[a] = sys.fixed[a] ? 0.0 : lin.q[a] + f[a]; });
-    if (sys.pure_neumann && sys.spec.neumann_correction) rep.neumann_c = apply_neumann_correction(sys, b);
-    return b;
-  };
-
-  Vector lu, next(n), x(n);
-  std::unique_ptr<Preconditioner> hierarchy;
+  TimeStepper stepper(sys, options, dt, rep);
+  Vector next(n);
   double t = options.t_start;
   for (long step = 1; step <= steps; ++step) {
     const double t_next = options.t_start + dt * static_cast<double>(step);
-    Linearisation lin;
-    double change = 0.0;
-    if (options.scheme == TimeScheme::explicit_euler) {
-      const Vector b = rhs(t, u, lin);
-      sys.op->apply(u, lu);
-      const Vector uc_next = fixed_values(sys, t_next);
-      for_each(n, [&](std::size_t a) { next[a] = sys.fixed[a] ? uc_next[a] : u[a] + dt * (lu[a] + b[a] - lin.diag[a] * u[a]); });
-      if (sys.part.distributed()) sys.part.ranks->exchange(sys.part, next);  // the halo rows read beyond the window
-    } else {
-      // θ-scheme: (I + θ dt A) u^{n+1} = u^n − (1 − θ) dt A u^n + dt [θ b^{n+1} + (1 − θ) b^n],
-      // A u = −L u + D u on the free points, D and q linearised at u^n.
-      const double theta = options.scheme == TimeScheme::implicit_euler ? 1.0 : 0.5;
-      Linearisation lin_next;
-      const Vector uc_next = fixed_values(sys, t_next);
-      const Vector b_next = rhs(t_next, u, lin_next);
-      Vector state = u;
-      for_each(n, [&](std::size_t a) {
-        if (sys.fixed[a]) state[a] = 0.0;
-      });
-      Vector b(n);
-      if (theta < 1.0) {
-        const Vector b_now = rhs(t, u, lin);
-        const Vector uc = fixed_values(sys, t);
-        sys.op->apply(state, lu);
-        for_each(n, [&](std::size_t a) {
-          b[a] = sys.fixed[a]
-                     ? 0.0
-                     : u[a] / dt - (1.0 - theta) * (-lu[a] + lin_next.diag[a] * u[a]) + theta * b_next[a] + (1.0 - theta) * b_now[a];
-        });
-        // fixed values at both times enter through L u_c
-        Vector mix(n);
-        for_each(n, [&](std::size_t a) { mix[a] = sys.fixed[a] ? theta * uc_next[a] + (1.0 - theta) * uc[a] : 0.0; });
-        add_fixed_contribution(sys, mix, b);
-      } else {
-        for_each(n, [&](std::size_t a) { b[a] = sys.fixed[a] ? 0.0 : u[a] / dt + b_next[a]; });
-        add_fixed_contribution(sys, uc_next, b);
-      }
-      x = u;
-      // One multigrid or AMG hierarchy for the run while D does not depend on u (linear data).
-      if (!options.linear.linear_solver && options.linear.preconditioner != PreconditionerChoice::jacobi && (!hierarchy || !lin_next.exact))
-        hierarchy = std::make_unique<Preconditioner>(sys, 1.0 / dt, theta, lin_next.diag, options.linear.preconditioner);
-      const CgResult cg = conjugate_gradients(sys, 1.0 / dt, theta, lin_next.diag, b, x, options.linear, false, hierarchy.get());
-      rep.linear_iterations += cg.iterations;
-      if (!cg.converged)
-        throw ConvergenceError("the linear solve of time step " + std::to_string(step) + " (t = " + format_number(t_next) +
-                               ") did not converge: relative residual " + format_number(cg.residual) + " after " +
-                               std::to_string(cg.iterations) + " iterations");
-      for_each(n, [&](std::size_t a) { next[a] = sys.fixed[a] ? uc_next[a] : x[a]; });
-    }
-    change = owned_max(sys, [&](std::size_t a) { return std::abs(next[a] - u[a]); });
+    stepper.step(step, t, t_next, u, next);
+    const double change = owned_max(sys, [&](std::size_t a) { return std::abs(next[a] - u[a]); });
     const double size = owned_max(sys, [&](std::size_t a) { return std::isfinite(next[a]) ? std::abs(next[a]) : HUGE_VAL; });
-    if (!std::isfinite(size) || !std::isfinite(change) || size > blowup) {
-      std::ostringstream msg;
-      msg << "the solution blew up at step " << step << " (t = " << format_number(t_next) << "): "
-          << (std::isfinite(size) ? "max |u| = " + format_number(size) + " exceeds 1e10 times the initial scale"
-                                  : std::string("non-finite values"))
-          << "; dt = " << format_number(dt) << ", stability limit " << format_number(rep.dt_limit)
-          << " — use a smaller dt or an implicit scheme";
-      throw ConvergenceError(msg.str());
-    }
+    refuse_blow_up(step, t_next, size, change, blowup, dt, rep.dt_limit);
     u.swap(next);
     t = t_next;
     rep.steps = step;
