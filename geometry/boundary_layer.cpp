@@ -5,6 +5,7 @@
 
 #include <nlgeo/geometry/boundary_layer.hpp>
 #include <nlgeo/geometry/errors.hpp>
+#include <nlgeo/geometry/named_enum.hpp>
 
 namespace nlgeo {
 namespace {
@@ -27,19 +28,10 @@ double step_kernel(double r, double sigma) {
 }  // namespace
 
 LayerKernel parse_layer_kernel(const std::string& name) {
-  if (name == "constant") return LayerKernel::constant;
-  if (name == "smooth") return LayerKernel::smooth;
-  if (name == "linear") return LayerKernel::linear;
-  if (name == "ddm-clamp") return LayerKernel::ddm_clamp;
-  if (name == "ddm-tanh") return LayerKernel::ddm_tanh;
-  throw ParameterError("unknown boundary-layer kernel '" + name + "'; use constant, smooth, linear, ddm-clamp or ddm-tanh");
+  return parse_named_enum<LayerKernel>(name, kLayerKernels, "boundary-layer kernel");
 }
 
-PhaseField parse_phase_field(const std::string& name) {
-  if (name == "clamp") return PhaseField::clamp;
-  if (name == "tanh") return PhaseField::tanh;
-  throw ParameterError("unknown phase field '" + name + "'; use clamp or tanh");
-}
+PhaseField parse_phase_field(const std::string& name) { return parse_named_enum<PhaseField>(name, kPhaseFields, "phase field"); }
 
 double layer_support(const BoundaryLayerOptions& options) {
   switch (options.kernel) {

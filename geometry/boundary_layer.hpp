@@ -4,6 +4,7 @@
 // that ∫_Ω ζ^b_ε(d_Γ) g̃ v dx → ∫_Γ g v (eq. 12d). DDM (eq. 20b) uses ζ^b_ε = |∇φ_ε|.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -24,6 +25,9 @@ enum class LayerKernel {
   /// |∇φ_ε| of φ_ε = ½(1 − tanh(3s/ε)): (3/2ε) sech²(3s/ε), on both sides of Γ.
   ddm_tanh,
 };
+/// Every LayerKernel, in the order their names are listed: the one list every reader accepts.
+inline constexpr std::array kLayerKernels{LayerKernel::constant, LayerKernel::smooth, LayerKernel::linear, LayerKernel::ddm_clamp,
+                                          LayerKernel::ddm_tanh};
 
 /// Phase fields φ_ε (smoothed indicators of Ω).
 enum class PhaseField {
@@ -32,6 +36,8 @@ enum class PhaseField {
   /// ½(1 − tanh(3s/ε)).
   tanh,
 };
+/// Every PhaseField, in the order their names are listed.
+inline constexpr std::array kPhaseFields{PhaseField::clamp, PhaseField::tanh};
 
 /// Parses "constant" | "smooth" | "linear" | "ddm-clamp" | "ddm-tanh". @throw ParameterError otherwise.
 LayerKernel parse_layer_kernel(const std::string& name);

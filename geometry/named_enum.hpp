@@ -19,6 +19,14 @@ std::vector<std::string> enum_names(std::span<const E> values) {
   return names;
 }
 
+/// The names of `values`, comma-separated ("a, b, c"), as messages list them.
+template <class E>
+std::string joined_names(std::span<const E> values) {
+  std::string out;
+  for (E v : values) out += (out.empty() ? "" : ", ") + to_string(v);
+  return out;
+}
+
 /// The value among `values` whose to_string is `name`.
 /// @throw ParameterError "unknown WHAT 'NAME'; valid: a, b, c" otherwise.
 template <class E>

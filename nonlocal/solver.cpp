@@ -4,6 +4,7 @@
 #include <cmath>
 #include <sstream>
 
+#include <nlgeo/geometry/named_enum.hpp>
 #include <nlgeo/nonlocal/amg_preconditioner.hpp>
 #include <nlgeo/nonlocal/detail/krylov.hpp>
 #include <nlgeo/nonlocal/detail/owned_sums.hpp>
@@ -356,24 +357,22 @@ void add_fixed_contribution(const System& sys, const Vector& uc, Vector& b) {
 }  // namespace
 
 NullspaceChoice parse_nullspace_choice(const std::string& name) {
-  if (name == "mean") return NullspaceChoice::mean;
-  if (name == "mass") return NullspaceChoice::mass;
-  throw ParameterError("unknown nullspace rule '" + name + "'; valid: mean, mass");
+  return parse_named_enum<NullspaceChoice>(name, kNullspaceChoices, "nullspace rule");
 }
 
 PreconditionerChoice parse_preconditioner_choice(const std::string& name) {
-  for (const PreconditionerChoice choice :
-       {PreconditionerChoice::jacobi, PreconditionerChoice::multigrid, PreconditionerChoice::amg, PreconditionerChoice::amg_surrogate})
+  for (const PreconditionerChoice choice : kPreconditionerChoices)
     if (name == to_string(choice)) return choice;
-  throw ParameterError("unknown preconditioner '" + name +
-                       "'; valid: jacobi, multigrid, amg, amg-surrogate (the amg ones build with PETSc only)");
+  throw ParameterError("unknown preconditioner '" + name + "'; valid: " + joined_names<PreconditionerChoice>(kPreconditionerChoices) +
+                       " (the amg ones build with PETSc only)");
 }
 
 TimeScheme parse_time_scheme(const std::string& name) {
-  if (name == "explicit" || name == "explicit-euler") return TimeScheme::explicit_euler;
-  if (name == "implicit" || name == "implicit-euler") return TimeScheme::implicit_euler;
-  if (name == "crank-nicolson" || name == "cn") return TimeScheme::crank_nicolson;
-  throw ParameterError("unknown time scheme '" + name + "'; valid: explicit, implicit, crank-nicolson");
+  // Also the long and short forms "explicit-euler", "implicit-euler" and "cn".
+  if (name == "explicit-euler") return TimeScheme::explicit_euler;
+  if (name == "implicit-euler") return TimeScheme::implicit_euler;
+  if (name == "cn") return TimeScheme::crank_nicolson;
+  return parse_named_enum<TimeScheme>(name, kTimeSchemes, "time scheme");
 }
 
 Solution solve_steady(const System& sys, const SolverOptions& options, double t) {

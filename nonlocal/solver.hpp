@@ -33,6 +33,8 @@ enum class NullspaceChoice {
   /// Total mass Σ V_i u_i over Ω equals `nullspace_value`.
   mass,
 };
+/// Every NullspaceChoice, in the order their names are listed: the one list every reader accepts.
+inline constexpr std::array kNullspaceChoices{NullspaceChoice::mean, NullspaceChoice::mass};
 
 /// The name of `choice`: "mean" or "mass" (what parse_nullspace_choice() reads).
 inline std::string to_string(NullspaceChoice choice) { return choice == NullspaceChoice::mean ? "mean" : "mass"; }
@@ -52,6 +54,9 @@ enum class PreconditionerChoice {
   /// hypre BoomerAMG on the 7-point surrogate the multigrid aggregates. Builds with PETSc only.
   amg_surrogate,
 };
+/// Every PreconditionerChoice, in the order their names are listed.
+inline constexpr std::array kPreconditionerChoices{PreconditionerChoice::multigrid, PreconditionerChoice::jacobi, PreconditionerChoice::amg,
+                                                   PreconditionerChoice::amg_surrogate};
 /// The name of `choice`: "jacobi", "multigrid", "amg" or "amg-surrogate" (what parse_preconditioner_choice() reads).
 inline std::string to_string(PreconditionerChoice choice) {
   switch (choice) {
@@ -201,6 +206,8 @@ Solution solve_steady(const System& system, const SolverOptions& options = {}, d
 /// stable only below explicit_dt_limit()), `implicit_euler` (θ = 1: backward Euler, first order, unconditionally
 /// stable) or `crank_nicolson` (θ = ½, second order in dt); the implicit ones solve one linear system per step.
 enum class TimeScheme { explicit_euler, implicit_euler, crank_nicolson };
+/// Every TimeScheme, in the order their names are listed.
+inline constexpr std::array kTimeSchemes{TimeScheme::explicit_euler, TimeScheme::implicit_euler, TimeScheme::crank_nicolson};
 /// The scheme named "explicit" (or "explicit-euler"), "implicit" (or "implicit-euler"), "crank-nicolson" (or "cn").
 /// @throw ParameterError for another name; the message lists the valid ones.
 TimeScheme parse_time_scheme(const std::string& name);

@@ -601,7 +601,7 @@ const std::vector<Field<ProblemSpec>>& discretization_fields() {
       flag<D>("line_of_sight", &D::line_of_sight,
               "points within δ interact only when the segment between them stays in Ω: no heat through gaps of the outside "
               "narrower than δ or around re-entrant corners (report.json `operator.cut_pairs`)"),
-      choose<D>("phase", &D::phase, {PhaseField::clamp, PhaseField::tanh}, "phase", "DDM phase field"),
+      choose<D>("phase", &D::phase, kPhaseFields, "phase", "DDM phase field"),
       flag<D>("source_weight_phase", &D::source_weight_phase, "DDM source weight φ (true) or 1"),
       pick<D>("averaging_kernel", &D::averaging_kernel, {"quintic", "gaussian", "linear"}, "averaging kernel",
               "vc-nonlocal averaging kernel K_μ"),
@@ -621,20 +621,17 @@ const std::vector<Field<Scene>>& problem_fields() {
       own<S>("exact", "none", "u*(x, y, z, t): errors in the report, `error` field"),
       own<S>("boundary", "", "[[problem.boundary]] tables, below; at least one"),
       flag<S>("neumann_correction", in(&S::spec, &ProblemSpec::neumann_correction), "subtract c ζ^b (eq. 22b) for pure Neumann data"),
-      choose<S>("nullspace", in(&S::solver, &SolverOptions::nullspace), {NullspaceChoice::mean, NullspaceChoice::mass}, "nullspace rule",
+      choose<S>("nullspace", in(&S::solver, &SolverOptions::nullspace), kNullspaceChoices, "nullspace rule",
                 "pure Neumann: fix the mean or the mass of u"),
       real<S>("nullspace_value", in(&S::solver, &SolverOptions::nullspace_value), Bound::any, "the value of that mean or mass"),
       own<S>("tolerance", "1e-10", "CG relative residual (< 1)"),
       count<S>("max_iterations", in(&S::solver, &SolverOptions::max_iterations), 0, "CG iteration limit (0: 20000)"),
       count<S>("max_outer_iterations", in(&S::solver, &SolverOptions::max_outer_iterations), 1,
                "Newton/Picard iteration limit for a flux g that reads u, or vc-nonlocal data"),
-      choose<S>(
-          "preconditioner", in(&S::solver, &SolverOptions::preconditioner),
-          {PreconditionerChoice::multigrid, PreconditionerChoice::jacobi, PreconditionerChoice::amg, PreconditionerChoice::amg_surrogate},
-          "preconditioner",
-          "CG's preconditioner: multigrid (iterations independent of h), jacobi (the diagonal), amg (hypre BoomerAMG on the "
-          "assembled nonlocal matrix; builds with PETSc only) or amg-surrogate (BoomerAMG on the 7-point surrogate; builds with "
-          "PETSc only)"),
+      choose<S>("preconditioner", in(&S::solver, &SolverOptions::preconditioner), kPreconditionerChoices, "preconditioner",
+                "CG's preconditioner: multigrid (iterations independent of h), jacobi (the diagonal), amg (hypre BoomerAMG on the "
+                "assembled nonlocal matrix; builds with PETSc only) or amg-surrogate (BoomerAMG on the 7-point surrogate; builds with "
+                "PETSc only)"),
   };
   return fields;
 }
@@ -660,8 +657,7 @@ const std::vector<Field<Scene>>& time_fields() {
       own<S>("mode", "`\"steady\"`", "`steady` or `transient`"),
       real<S>("t_end", in(&S::stepping, &TransientOptions::t_end), Bound::positive, "end time"),
       own<S>("dt", "`\"auto\"`", "time step; `auto` = 0.9 of the explicit stability limit (explicit scheme only)"),
-      choose<S>("scheme", in(&S::stepping, &TransientOptions::scheme),
-                {TimeScheme::explicit_euler, TimeScheme::implicit_euler, TimeScheme::crank_nicolson}, "time scheme", "time scheme"),
+      choose<S>("scheme", in(&S::stepping, &TransientOptions::scheme), kTimeSchemes, "time scheme", "time scheme"),
       count<S>("output_every", in(&S::time, &SceneTime::output_every), 0, "a frame every N steps (0: first and last)"),
       own<S>("initial", "0", "u at t = 0 (x, y, z)"),
       real<S>("steady_tolerance", in(&S::stepping, &TransientOptions::steady_tolerance), Bound::non_negative,
