@@ -32,12 +32,12 @@ endfunction()
 # The libraries, in-process.
 foreach(name test_geometry_basics test_analytic_shapes test_winding_number test_curvature test_vtk_writer test_mesh_io
              test_mesh_check test_mesh_orientation test_distance test_smooth_surface test_kernels test_stencil
-             test_stencil_operator test_solver test_multigrid test_distributed_build test_progress test_system_stages
+             test_stencil_operator test_solver test_multigrid test_distributed_build test_system_stages
              test_bench test_verification test_band_field test_edges)
   nlgeo_test(${name} unit)
 endforeach()
 # The app library, in-process.
-foreach(name test_expression test_scene test_pinned_reports)
+foreach(name test_expression test_scene test_pinned_reports test_progress)
   nlgeo_test(${name} unit)
   target_link_libraries(${name} PRIVATE nlgeo_app)
 endforeach()

@@ -5,13 +5,17 @@
 
 #include <map>
 #include <mutex>
+#include <sstream>
 #include <string>
+#include <thread>
 
 #include <nlgeo/geometry/analytic_shapes.hpp>
 #include <nlgeo/geometry/distance_band.hpp>
 #include <nlgeo/geometry/progress.hpp>
 #include <nlgeo/nonlocal/problem.hpp>
 #include <nlgeo/nonlocal/solver.hpp>
+
+#include "apps/common/terminal_progress.hpp"
 
 namespace nlgeo {
 namespace {
@@ -113,6 +117,24 @@ TEST(ProgressEvent, SolversCountIterationsAndStepsAndStopOnThrow) {
   EXPECT_DOUBLE_EQ(steps.max_fraction, 1.0);
   to.progress = [](const ProgressEvent&) { throw Stop{}; };
   EXPECT_THROW(solve_transient(sys, u, to), Stop);
+}
+
+// The terminal's line for a stage gives the stage's whole time, however many parts (the library's
+// loops, each with its own fractions and time left) it ran: the report's figure, not the last part's.
+TEST(TerminalProgress, StageLineTimesTheWholeStageNotItsLastPart) {
+  std::ostringstream out;
+  app::Progress progress(app::ProgressMode::plain, out, [](const ProgressEvent&) {});
+  progress.begin("points, operator and boundary layer");
+  const ProgressFn hook = progress.hook();
+  hook(ProgressEvent{"sampling the geometry", 0.5});
+  std::this_thread::sleep_for(std::chrono::milliseconds(400));
+  hook(ProgressEvent{"boundary layer", 0.5});  // a new part: its own time left
+  progress.end("done");
+  const std::string text = out.str();
+  const std::size_t at = text.find("points, operator and boundary layer: done, ");
+  ASSERT_NE(at, std::string::npos) << text;
+  const double seconds = std::stod(text.substr(at + std::string("points, operator and boundary layer: done, ").size()));
+  EXPECT_GE(seconds, 0.35) << text;  // the last part alone took < 0.05 s
 }
 
 }  // namespace

@@ -73,7 +73,7 @@ void Progress::clear_bar() {
 void Progress::begin(const std::string& stage) {
   stage_ = stage;
   part_.clear();
-  stage_start_ = Clock::now();
+  begun_ = stage_start_ = Clock::now();
   last_draw_ = stage_start_;
   last_fraction_ = 0.0;
   if (mode_ == ProgressMode::quiet) return;
@@ -131,7 +131,7 @@ void Progress::update(double fraction, const std::string& status, double count, 
 
 void Progress::end(const std::string& summary) {
   if (mode_ == ProgressMode::quiet) return;
-  const double elapsed = std::chrono::duration<double>(Clock::now() - stage_start_).count();
+  const double elapsed = std::chrono::duration<double>(Clock::now() - begun_).count();
   clear_bar();
   out_ << "  " << stage_ << ": " << summary << (summary.empty() ? "" : ", ") << duration_text(elapsed) << '\n' << std::flush;
 }

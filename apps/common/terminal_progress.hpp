@@ -53,7 +53,7 @@ class Progress {
   /// Whether update(fraction, ...) would draw now: lets a caller called every step skip building
   /// its status text (a clock read and a comparison).
   bool due(double fraction) const;
-  /// The stage finished, with a one-line summary.
+  /// The stage finished, with a one-line summary and the time since begin(), all its parts.
   void end(const std::string& summary);
   /// A line that is not progress (echo, warnings); clears a live bar first.
   void line(const std::string& text);
@@ -68,7 +68,9 @@ class Progress {
   std::mutex draw_;
   std::string part_;
   std::string stage_;
-  std::chrono::steady_clock::time_point stage_start_{}, last_draw_{};
+  /// When begin() started the stage (end() reports the time since), and when its current part
+  /// started (rates and the time left are extrapolated from it).
+  std::chrono::steady_clock::time_point begun_{}, stage_start_{}, last_draw_{};
   double last_fraction_ = -1.0;
   bool bar_shown_ = false;
 };
