@@ -245,9 +245,13 @@ Command register_sdf(CLI::App& app) {
       ->check(CLI::IsMember(enum_names<SignSource>(kSignSources)))
       ->capture_default_str();
   cmd->add_option("--epsilon", args->epsilon, "boundary-layer width epsilon, world units; default 3 voxels");
-  cmd->add_option("--layer-kernel", args->kernel, "constant | smooth | ddm-clamp | ddm-tanh")->capture_default_str();
+  cmd->add_option("--layer-kernel", args->kernel, "boundary-layer kernel")
+      ->check(CLI::IsMember(enum_names<LayerKernel>(kLayerKernels)))
+      ->capture_default_str();
   cmd->add_option("--sigma", args->sigma, "support of the constant layer kernel, in units of epsilon")->capture_default_str();
-  cmd->add_option("--phase", args->phase, "phase field: clamp = clamp(-s/eps,0,1) | tanh = (1 - tanh(3s/eps))/2")->capture_default_str();
+  cmd->add_option("--phase", args->phase, "phase field: clamp = clamp(-s/eps,0,1), tanh = (1 - tanh(3s/eps))/2")
+      ->check(CLI::IsMember(enum_names<PhaseField>(kPhaseFields)))
+      ->capture_default_str();
   cmd->add_option("--fields", args->fields,
                   "fields to write, comma-separated: sdf normal closest layer phase region curvature "
                   "(default: sdf,normal,layer,phase, and region with --backend exact)")
