@@ -534,11 +534,31 @@ int SystemBuilder::leaves_domain(const Vec3& xa, double sa, const Vec3& xb, doub
   const Vec3 direction = (1.0 / length) * chord;
   const UniformGrid& grid = sys.points.nodes.grid;
   const double min_step = h / 16.0, outside = kOutsideTolerance * h;
-  const auto s_at = [&](const Coord& c) {  // a node's s; 0 (it certifies nothing) when not sampled
-    if (!grid.contains(c)) return 0.0;
-    if (const std::int64_t j = sys.points.nodes.find_near(c, near); j >= 0) return sys.s[static_cast<std::size_t>(j)];
-    const std::int64_t e = find_sorted_near(outside_nodes, grid.linear_index(c), near_outside);
-    return e >= 0 ? outside_s[static_cast<std::size_t>(e)] : 0.0;
+  // The nodes' s along a grid row, x = c.x … c.x + side − 1 (0 where a node is not sampled, or
+  // off the grid: it certifies nothing): one search per row among the points, then among the
+  // outside nodes, and the rest by walking on (a row's nodes are consecutive keys).
+  double row[4];
+  const auto fill_row = [&](const Coord& c, int side) {
+    std::fill(row, row + side, 0.0);
+    if ((d > 1 && (c[1] < 0 || c[1] >= grid.dims[1])) || (d > 2 && (c[2] < 0 || c[2] >= grid.dims[2]))) return;
+    const int first = std::max(0, -c[0]), last = std::min(side, grid.dims[0] - c[0]);  // [first, last) on the grid
+    if (first >= last) return;
+    const std::int64_t key = grid.linear_index({c[0] + first, c[1], c[2]});
+    bool found[4] = {false, false, false, false};
+    const auto scan = [&](const std::vector<std::int64_t>& keys, const std::vector<double>& values, std::size_t hint) {
+      if (keys.empty()) return;
+      hint = std::min(hint, keys.size() - 1);
+      const std::int64_t at = keys[hint], reach = (key >= at ? key - at : at - key) + side;
+      const auto lo = key >= at ? hint : static_cast<std::size_t>(std::max<std::int64_t>(0, static_cast<std::int64_t>(hint) - reach));
+      const auto hi = key >= at ? std::min(keys.size(), hint + static_cast<std::size_t>(reach) + 1) : hint + 1;
+      for (auto it = std::lower_bound(keys.begin() + static_cast<std::ptrdiff_t>(lo), keys.begin() + static_cast<std::ptrdiff_t>(hi), key);
+           it != keys.end() && *it < key + (last - first); ++it) {
+        const auto i = static_cast<std::size_t>(first + (*it - key));
+        if (!found[i]) row[i] = values[static_cast<std::size_t>(it - keys.begin())], found[i] = true;
+      }
+    };
+    scan(sys.points.nodes.nodes, sys.s, near);
+    scan(outside_nodes, outside_s, near_outside);
   };
   // The farthest t the balls of the nodes about p carry the segment to from t (t itself when none
   // holds p), or −1 when p is in an outside node's ball: the corners of p's cell (ring 0) or the
@@ -547,18 +567,22 @@ int SystemBuilder::leaves_domain(const Vec3& xa, double sa, const Vec3& xb, doub
     Coord base{};
     for (std::size_t k = 0; k < static_cast<std::size_t>(d); ++k)
       base[k] = static_cast<int>(std::floor((p[k] - grid.origin[k]) / h)) - ring;
-    const int side = 2 + 2 * ring, count = d == 3 ? side * side * side : d == 2 ? side * side : side;
+    const int side = 2 + 2 * ring, rows = d == 3 ? side * side : d == 2 ? side : 1;
     double reach = t;
-    for (int node = 0; node < count; ++node) {
+    for (int r = 0; r < rows; ++r) {
       Coord c = base;
-      for (int k = 0, rest = node; k < d; ++k, rest /= side) c[static_cast<std::size_t>(k)] += rest % side;
-      const double s = s_at(c);
-      const Vec3 x = grid.position(c);
-      const double gap = norm(p - x);
-      if (s > outside && gap < s - outside) return -1.0;
-      if (s < 0.0 && gap < -s) {
-        const double u = dot(x - xa, direction), across = std::max(0.0, dot(x - xa, x - xa) - u * u);
-        reach = std::max(reach, u + std::sqrt(std::max(0.0, s * s - across)));
+      if (d > 1) c[1] += r % side;
+      if (d > 2) c[2] += r / side;
+      fill_row(c, side);
+      for (int i = 0; i < side; ++i, ++c[0]) {
+        const double s = row[i];
+        const Vec3 x = grid.position(c);
+        const double gap = norm(p - x);
+        if (s > outside && gap < s - outside) return -1.0;
+        if (s < 0.0 && gap < -s) {
+          const double u = dot(x - xa, direction), across = std::max(0.0, dot(x - xa, x - xa) - u * u);
+          reach = std::max(reach, u + std::sqrt(std::max(0.0, s * s - across)));
+        }
       }
     }
     return reach;
