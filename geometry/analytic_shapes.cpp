@@ -142,6 +142,7 @@ class Interval final : public AnalyticShape {
   double volume() const override { return b_ - a_; }
   BoundingBox bounds() const override { return {{a_, 0.0, 0.0}, {b_, 0.0, 0.0}}; }
   std::string name() const override { return "interval"; }
+  bool convex() const override { return true; }
 
  private:
   double a_, b_;
@@ -169,6 +170,7 @@ class Disc final : public AnalyticShape {
   double volume() const override { return pi * r_ * r_; }
   BoundingBox bounds() const override { return {{c_[0] - r_, c_[1] - r_, 0.0}, {c_[0] + r_, c_[1] + r_, 0.0}}; }
   std::string name() const override { return "disc"; }
+  bool convex() const override { return true; }
 
  private:
   Vec3 c_;
@@ -196,6 +198,7 @@ class Ball final : public AnalyticShape {
   double volume() const override { return 4.0 / 3.0 * pi * r_ * r_ * r_; }
   BoundingBox bounds() const override { return {{c_[0] - r_, c_[1] - r_, c_[2] - r_}, {c_[0] + r_, c_[1] + r_, c_[2] + r_}}; }
   std::string name() const override { return "ball"; }
+  bool convex() const override { return true; }
 
  private:
   Vec3 c_;
@@ -244,6 +247,7 @@ class Box final : public AnalyticShape {
   }
   BoundingBox bounds() const override { return {lo_, hi_}; }
   std::string name() const override { return "box"; }
+  bool convex() const override { return true; }
   /// Faces 2k (x_k = min_k) and 2k + 1 (x_k = max_k), each a plane extended beyond its rectangle.
   int face_count() const override { return 6; }
   FaceSample face_query(int face, const Vec3& x) const override {
@@ -313,6 +317,7 @@ class Cylinder final : public AnalyticShape {
     return box;
   }
   std::string name() const override { return "cylinder"; }
+  bool convex() const override { return true; }
   /// Face 0 is the side (the infinite cylinder ρ = r), 1 the cap t = +h, 2 the cap t = −h.
   int face_count() const override { return 3; }
   FaceSample face_query(int face, const Vec3& x) const override {
@@ -501,6 +506,7 @@ class Rotated final : public AnalyticShape {
     return out;
   }
   std::string name() const override { return shape_->name(); }
+  bool convex() const override { return shape_->convex(); }
   int face_count() const override { return shape_->face_count(); }
   FaceSample face_query(int face, const Vec3& x) const override {
     FaceSample f = shape_->face_query(face, to_local(x));

@@ -64,6 +64,10 @@ class AnalyticShape : public DistanceField {
   /// Short lower-case name of the kind of shape ("interval", "disc", "ball", "box", "cylinder",
   /// "torus"), as used by the scene file's `shape` key.
   virtual std::string name() const = 0;
+
+  /// True when Ω is convex (interval, disc, ball, box, cylinder, and those rotated): every segment
+  /// between two points of Ω stays in Ω, so no pair of points is ever out of each other's sight.
+  virtual bool convex() const { return false; }
 };
 
 /// The interval Ω = (a, b) of the x axis (1D). s(x) = max(a − x0, x0 − b) uses x0 only.

@@ -25,6 +25,7 @@ Domain analytic_domain(const AnalyticShape& shape) {
   dom.dimension = shape.dimension();
   dom.bounds = shape.bounds();
   dom.principal_curvatures = [&shape](const Vec3& x) { return shape.principal_curvatures(x); };
+  dom.convex = shape.convex();
   return dom;
 }
 

@@ -218,6 +218,9 @@ struct Domain {
   /// Principal curvatures at the closest point, used by the `jacobian` option only (empty: the
   /// Jacobian is 1).
   std::function<std::array<double, 2>(const Vec3&)> principal_curvatures;
+  /// Ω is convex (analytic_domain() says so for the convex shapes): no segment between two of its
+  /// points leaves it, so the line-of-sight test has nothing to cut and is skipped.
+  bool convex = false;
 };
 
 /// A share of a point's boundary layer carried by a face other than its nearest one (near edges

@@ -444,6 +444,9 @@ void SystemBuilder::make_stencil() {
 void SystemBuilder::find_cut_pairs() {
   sys.cut_pairs.clear();
   if (!spec.line_of_sight || (spec.formulation != Formulation::vc_local && spec.formulation != Formulation::vc_nonlocal)) return;
+  // In a convex Ω every segment between two points (the ends below stay in Ω or on Γ) stays in Ω:
+  // nothing to cut.
+  if (domain.convex) return;
   const std::size_t n = sys.size();
   const std::vector<StencilOffset>& offsets = sys.stencil.offsets;
   std::vector<std::int32_t> mirror(offsets.size(), -1);  // the offset −o of each o

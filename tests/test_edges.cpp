@@ -166,6 +166,27 @@ TEST(LineOfSight, InsidePairsAreCutExactlyWhenTheirSegmentLeavesTheDomain) {
   EXPECT_EQ(missed, 0) << "of " << leave << " pairs whose segment leaves Ω";
 }
 
+// A convex shape has no pair out of sight: the test is skipped there (no traces at all), and the
+// system is bit for bit the one without line of sight; the torus, which is not convex, is traced.
+TEST(LineOfSight, ConvexShapesSkipTheTestAndKeepEveryPair) {
+  const double h = 1.0 / 16;
+  for (const auto& shape : {make_ball({0.0, 0.0, 0.0}, 0.5), make_box({-0.5, -0.4, -0.35}, {0.5, 0.4, 0.35}),
+                            make_rotated(make_cylinder({0.0, 0.0, 0.0}, {0.0, 0.0, 1.0}, 0.4, 0.4), {1.0, 2.0, 3.0}, 35.0, {})}) {
+    SCOPED_TRACE(shape->name());
+    ASSERT_TRUE(shape->convex());
+    ProblemSpec spec = manufactured_robin_spec(h);
+    const System with = build_system(analytic_domain(*shape), spec);
+    spec.line_of_sight = false;
+    const System without = build_system(analytic_domain(*shape), spec);
+    EXPECT_EQ(with.sight_tests, 0);
+    EXPECT_TRUE(with.cut_pairs.empty());
+    EXPECT_EQ(solve_steady(with).u, solve_steady(without).u);
+  }
+  const auto torus = make_torus({0.0, 0.0, 0.0}, {0.0, 0.0, 1.0}, 0.6, 0.3);
+  EXPECT_FALSE(torus->convex());
+  EXPECT_GT(build_system(analytic_domain(*torus), manufactured_robin_spec(h)).sight_tests, 0);
+}
+
 struct EdgeCase {
   const char* shape;
   const char* data;
