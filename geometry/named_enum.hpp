@@ -31,12 +31,9 @@ std::string joined_names(std::span<const E> values) {
 /// @throw ParameterError "unknown WHAT 'NAME'; valid: a, b, c" otherwise.
 template <class E>
 E parse_named_enum(const std::string& name, std::span<const E> values, const char* what) {
-  std::string valid;
-  for (E v : values) {
+  for (E v : values)
     if (to_string(v) == name) return v;
-    valid += (valid.empty() ? "" : ", ") + to_string(v);
-  }
-  throw ParameterError("unknown " + std::string(what) + " '" + name + "'; valid: " + valid);
+  throw ParameterError("unknown " + std::string(what) + " '" + name + "'; valid: " + joined_names(values));
 }
 
 }  // namespace nlgeo

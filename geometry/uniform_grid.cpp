@@ -15,16 +15,21 @@ std::int64_t ActiveSet::find(const Coord& c) const {
   return it - nodes.begin();
 }
 
-std::int64_t find_sorted_near(const std::vector<std::int64_t>& keys, std::int64_t key, std::size_t near) {
-  if (keys.empty()) return -1;
+std::size_t lower_bound_near(const std::vector<std::int64_t>& keys, std::int64_t key, std::size_t near) {
+  if (keys.empty()) return 0;
   near = std::min(near, keys.size() - 1);
   const std::int64_t at = keys[near];
   const auto reach = static_cast<std::size_t>(key >= at ? key - at : at - key);
+  // Distinct integers: the first entry ≥ key lies within `reach` of `near`, on key's side.
   const std::size_t lo = key >= at ? near : (near > reach ? near - reach : 0);
   const std::size_t hi = key >= at ? std::min(keys.size(), near + reach + 1) : near + 1;
-  const auto end = keys.begin() + static_cast<std::ptrdiff_t>(hi);
-  const auto it = std::lower_bound(keys.begin() + static_cast<std::ptrdiff_t>(lo), end, key);
-  return it == end || *it != key ? -1 : it - keys.begin();
+  return static_cast<std::size_t>(
+      std::lower_bound(keys.begin() + static_cast<std::ptrdiff_t>(lo), keys.begin() + static_cast<std::ptrdiff_t>(hi), key) - keys.begin());
+}
+
+std::int64_t find_sorted_near(const std::vector<std::int64_t>& keys, std::int64_t key, std::size_t near) {
+  const std::size_t at = lower_bound_near(keys, key, near);
+  return at < keys.size() && keys[at] == key ? static_cast<std::int64_t>(at) : -1;
 }
 
 std::int64_t ActiveSet::find_near(const Coord& c, std::size_t from) const {

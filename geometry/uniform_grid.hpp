@@ -72,9 +72,13 @@ struct ActiveSet {
   std::int64_t find_near(const Coord& c, std::size_t from) const;
 };
 
-/// The index of `key` in sorted, distinct `keys`, or −1, searching only the entries it can lie
-/// in given a nearby entry: |index − near| ≤ |key − keys[near]| (near is clamped to the last
-/// entry). Local, cache-friendly lookups of grid neighbours.
+/// The position of the first entry ≥ `key` in sorted, distinct `keys` (keys.size() when none),
+/// searching only the entries it can lie in given a nearby entry: |position − near| ≤
+/// |key − keys[near]| (near is clamped to the last entry). Local, cache-friendly lookups of grid
+/// neighbours, and of a grid row's run of consecutive keys.
+std::size_t lower_bound_near(const std::vector<std::int64_t>& keys, std::int64_t key, std::size_t near);
+
+/// The index of `key` in sorted, distinct `keys`, or −1 (lower_bound_near's search).
 std::int64_t find_sorted_near(const std::vector<std::int64_t>& keys, std::int64_t key, std::size_t near);
 
 /// A named field over the active nodes of an ActiveSet: `components` values per node (1 scalar,

@@ -549,15 +549,9 @@ int SystemBuilder::leaves_domain(const Vec3& xa, double sa, const Vec3& xb, doub
     const std::int64_t key = grid.linear_index({c[0] + first, c[1], c[2]});
     bool found[4] = {false, false, false, false};
     const auto scan = [&](const std::vector<std::int64_t>& keys, const std::vector<double>& values, std::size_t hint) {
-      if (keys.empty()) return;
-      hint = std::min(hint, keys.size() - 1);
-      const std::int64_t at = keys[hint], reach = (key >= at ? key - at : at - key) + side;
-      const auto lo = key >= at ? hint : static_cast<std::size_t>(std::max<std::int64_t>(0, static_cast<std::int64_t>(hint) - reach));
-      const auto hi = key >= at ? std::min(keys.size(), hint + static_cast<std::size_t>(reach) + 1) : hint + 1;
-      for (auto it = std::lower_bound(keys.begin() + static_cast<std::ptrdiff_t>(lo), keys.begin() + static_cast<std::ptrdiff_t>(hi), key);
-           it != keys.end() && *it < key + (last - first); ++it) {
-        const auto i = static_cast<std::size_t>(first + (*it - key));
-        if (!found[i]) row[i] = values[static_cast<std::size_t>(it - keys.begin())], found[i] = true;
+      for (std::size_t j = lower_bound_near(keys, key, hint); j < keys.size() && keys[j] < key + (last - first); ++j) {
+        const auto i = static_cast<std::size_t>(first + (keys[j] - key));
+        if (!found[i]) row[i] = values[j], found[i] = true;
       }
     };
     scan(sys.points.nodes.nodes, sys.s, near);

@@ -455,33 +455,21 @@ Field<T> pick(std::string key, Member<T, std::string> member, Names options, std
           {}};
 }
 
-/// An option that is one of the libraries' enums, named by its to_string.
-template <class T, class E>
-Field<T> choose(std::string key, Member<T, E> member, std::vector<E> values, std::string what, std::string meaning) {
+/// An option that is one of the libraries' enums, named by its to_string: `member` a member pointer
+/// or a Member, `values` the accepted values (the enum's k… list, or a subset of it).
+template <class T, class M, class Values>
+Field<T> choose(std::string key, M member_of, const Values& values, std::string what, std::string meaning) {
+  using E = typename Values::value_type;
+  const Member<T, E> member(member_of);
+  const std::vector<E> accepted(values.begin(), values.end());
   std::string list;
-  for (const std::string& o : names_of(values)) list += (list.empty() ? "`" : ", `") + o + "`";
+  for (const std::string& o : names_of(accepted)) list += (list.empty() ? "`" : ", `") + o + "`";
   return {key,
           "`" + in_quotes(to_string(member.fallback())) + "`",
           std::move(meaning) + ": " + list,
-          [key, member, values, what](const Section& s, T& t) { member.ref(t) = s.choose(key, member.get(t), values, what); },
+          [key, member, accepted, what](const Section& s, T& t) { member.ref(t) = s.choose(key, member.get(t), accepted, what); },
           [member](const T& t) { return nlohmann::json(to_string(member.get(t))); },
           {}};
-}
-
-template <class T, class E>
-Field<T> choose(std::string key, E T::*member, std::vector<E> values, std::string what, std::string meaning) {
-  return choose(std::move(key), Member<T, E>(member), std::move(values), std::move(what), std::move(meaning));
-}
-
-/// With one of the libraries' lists of every value (kFormulations, kSignSources, ...).
-template <class T, class E, std::size_t N>
-Field<T> choose(std::string key, E T::*member, const std::array<E, N>& values, std::string what, std::string meaning) {
-  return choose(std::move(key), Member<T, E>(member), std::vector<E>(values.begin(), values.end()), std::move(what), std::move(meaning));
-}
-
-template <class T, class E, std::size_t N>
-Field<T> choose(std::string key, Member<T, E> member, const std::array<E, N>& values, std::string what, std::string meaning) {
-  return choose(std::move(key), std::move(member), std::vector<E>(values.begin(), values.end()), std::move(what), std::move(meaning));
 }
 
 template <class T>
@@ -523,7 +511,7 @@ const std::vector<Field<SceneGeometry>>& geometry_fields() {
       only(real<G>("scale", &G::scale, Bound::positive, "file coordinates × scale + translate"), "mesh"),
       own<G>("translate", "[0, 0, 0]", "added to the scaled file coordinates", "mesh"),
       only(flag<G>("repair", &G::repair, "as `nlgeo check --repair` before solving: stitch cracks, fill every hole"), "mesh"),
-      only(choose<G>("fill_holes", &G::fill_holes, {HoleFilling::small, HoleFilling::all, HoleFilling::none}, "hole filling",
+      only(choose<G>("fill_holes", &G::fill_holes, std::array{HoleFilling::small, HoleFilling::all, HoleFilling::none}, "hole filling",
                      "holes of an open mesh filled before solving, so that the domain's boundary is a surface of the mesh (CGAL's "
                      "triangulate, refine and fair; report.json `mesh.preparation.holes` lists each with its area and bulge): "
                      "`small` those spanning at most a fifth of their part's bounding-box diagonal, `all` every one (as "
@@ -587,8 +575,8 @@ const std::vector<Field<ProblemSpec>>& discretization_fields() {
       pick<D>("kernel", &D::kernel, kKernels, "kernel", "interaction kernel"),
       flag<D>("moment_correction", &D::moment_correction, "exact discrete second moment (asymptotic compatibility)"),
       choose<D>("layer", &D::layer, kLayerChoices, "layer", "vc-local/vc-nonlocal boundary layer (consistent: the default treatment)"),
-      choose<D>("layer_kernel", &D::layer_kernel, {LayerKernel::constant, LayerKernel::smooth, LayerKernel::linear}, "layer kernel",
-                "the kernel layer's profile"),
+      choose<D>("layer_kernel", &D::layer_kernel, std::array{LayerKernel::constant, LayerKernel::smooth, LayerKernel::linear},
+                "layer kernel", "the kernel layer's profile"),
       real<D>("sigma", &D::sigma, Bound::positive, "the kernel layer's support, in units of ε"),
       flag<D>("cell_average", &D::cell_average, "kernel layer averaged over each cell"),
       flag<D>("cut_cells", &D::cut_cells, "part (2) of the default treatment: cut cells at Γ (Design)"),

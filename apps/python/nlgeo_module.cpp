@@ -33,6 +33,7 @@
 #include <nlgeo/geometry/mesh_check.hpp>
 #include <nlgeo/geometry/mesh_io.hpp>
 #include <nlgeo/geometry/mesh_orientation.hpp>
+#include <nlgeo/geometry/named_enum.hpp>
 #include <nlgeo/nonlocal/solver.hpp>
 
 #include "apps/common/json_report.hpp"
@@ -272,12 +273,9 @@ py::tuple signed_distance(Mesh& m, const DoubleArray& points, int threads) {
 /// One of the libraries' enums by its name (to_string).
 template <class Enum, std::size_t N>
 Enum choice(const std::string& key, const std::string& value, const std::array<Enum, N>& values) {
-  std::string names;
-  for (Enum e : values) {
+  for (Enum e : values)
     if (to_string(e) == value) return e;
-    names += (names.empty() ? "" : ", ") + to_string(e);
-  }
-  throw ParameterError(key + ": '" + value + "' is not one of " + names);
+  throw ParameterError(key + ": '" + value + "' is not one of " + joined_names<Enum>(values));
 }
 
 /// The sdf job's results: band nodes, their fields (no copies), the grid and the report.
